@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(quadsmc VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADSMC_WERROR "Treat compiler warnings as errors" ON)
+option(QUADSMC_SANITIZERS "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QUADSMC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(QUADSMC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(TBB REQUIRED)
+find_program(GNUPLOT_EXECUTABLE gnuplot)
+
+# Warning and sanitizer flags shared by every quadsmc target.
+add_library(quadsmc_build_flags INTERFACE)
+target_compile_options(quadsmc_build_flags INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor>
+  $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Wpedantic>
+  $<$<BOOL:${QUADSMC_WERROR}>:-Werror>)
+if(QUADSMC_SANITIZERS)
+  target_compile_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+target_include_directories(quadsmc_build_flags INTERFACE ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+
+# Modules, in dependency order: apps -> {tuning, calibration, firmware} -> io -> core.
+foreach(module core io tuning calibration firmware apps)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+
+if(QUADSMC_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(QUADSMC_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,10 @@
+# One benchmark program per module; each file here is added when it exists.
+foreach(b simulator_bench estimator_bench tuning_bench firmware_bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${b}.cc)
+    add_executable(${b} ${b}.cc)
+    target_link_libraries(${b} PRIVATE quadsmc::core benchmark::benchmark quadsmc_build_flags)
+    if(TARGET quadsmc::io)
+      target_link_libraries(${b} PRIVATE quadsmc::io)
+    endif()
+  endif()
+endforeach()

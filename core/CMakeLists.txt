@@ -1,0 +1,16 @@
+add_library(quadsmc_core
+  vehicle.cc
+  trajectory.cc
+  smc_controller.cc
+  pd_controller.cc
+  simulator.cc
+  metrics.cc
+)
+add_library(quadsmc::core ALIAS quadsmc_core)
+target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE quadsmc_build_flags)
+target_include_directories(quadsmc_core PUBLIC ${PROJECT_SOURCE_DIR})
+
+# Sensor models and estimators (issue 4) add their sources to the same target.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/estimation/CMakeLists.txt)
+  add_subdirectory(estimation)
+endif()

@@ -1,0 +1,135 @@
+// SO(3) maps: hat, vee, exp, log, re-orthonormalisation and rotation checks.
+//
+// Conventions (see core/NOTATION.md): a rotation matrix R_AB maps coordinates
+// in frame B to frame A. Angles are in radians. Templated on the scalar so
+// that Ceres Jets and float flow through.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+namespace quadsmc {
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+
+using Vec3d = Vec3<double>;
+using Mat3d = Mat3<double>;
+
+/// hat(w) v = w x v.
+template <typename T>
+Mat3<T> Hat(const Vec3<T>& w) {
+  Mat3<T> m;
+  m << T(0), -w.z(), w.y(),  //
+      w.z(), T(0), -w.x(),   //
+      -w.y(), w.x(), T(0);
+  return m;
+}
+
+/// Inverse of Hat: reads (m21, m02, m10). Exact only for a skew-symmetric m;
+/// for a general matrix use VeeOfAntisymmetrised.
+template <typename T>
+Vec3<T> Vee(const Mat3<T>& m) {
+  return Vec3<T>(m(2, 1), m(0, 2), m(1, 0));
+}
+
+/// (A - A^T)^vee, for any 3x3 A.
+template <typename T>
+Vec3<T> VeeOfAntisymmetrised(const Mat3<T>& a) {
+  return Vec3<T>(a(2, 1) - a(1, 2), a(0, 2) - a(2, 0), a(1, 0) - a(0, 1));
+}
+
+/// Rodrigues: exp(hat(phi)) for a rotation vector phi [rad].
+/// Small-angle branch: Taylor series to 4th order keeps full precision for
+/// |phi| < 1e-4 where sin(theta)/theta suffers cancellation in (1-cos)/theta^2.
+template <typename T>
+Mat3<T> ExpSO3(const Vec3<T>& phi) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T theta2 = phi.squaredNorm();
+  const Mat3<T> K = Hat(phi);
+  T a;  // sin(theta)/theta
+  T b;  // (1 - cos(theta))/theta^2
+  if (theta2 < T(1e-8)) {
+    a = T(1) - theta2 / T(6) + theta2 * theta2 / T(120);
+    b = T(0.5) - theta2 / T(24) + theta2 * theta2 / T(720);
+  } else {
+    const T theta = sqrt(theta2);
+    a = sin(theta) / theta;
+    b = (T(1) - cos(theta)) / theta2;
+  }
+  return Mat3<T>::Identity() + a * K + b * K * K;
+}
+
+/// Principal logarithm: returns phi with |phi| in [0, pi] and exp(hat(phi)) = R.
+/// Three regimes: small angle (series), generic (eq. 19 of Xia et al. 2017 with
+/// theta in [0, pi]; ERRATA "Minor"), and near pi where sin(theta) -> 0 and the
+/// axis is read from the symmetric part R + R^T = 2 cos(theta) I + 2 (1 - cos) n n^T.
+inline Vec3d LogSO3(const Mat3d& R) {
+  const double cos_theta = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
+  const Vec3d v = VeeOfAntisymmetrised(R) * 0.5;  // = sin(theta) n
+  const double sin_theta = v.norm();
+  const double theta = std::atan2(sin_theta, cos_theta);
+  if (theta < 1e-4) {
+    // theta/sin(theta) = 1 + theta^2/6 + 7 theta^4/360
+    return (1.0 + theta * theta / 6.0) * v;
+  }
+  if (theta < M_PI - 1e-3) {
+    return (theta / sin_theta) * v;
+  }
+  // Near pi: n n^T = (R + R^T - 2 cos I) / (2 (1 - cos)). Take the column of
+  // largest diagonal for conditioning, then fix its sign with v = sin(theta) n.
+  const Mat3d S = (R + R.transpose() - 2.0 * cos_theta * Mat3d::Identity()) / (2.0 * (1.0 - cos_theta));
+  int i = 0;
+  S.diagonal().maxCoeff(&i);
+  Vec3d n = S.col(i) / std::sqrt(std::max(S(i, i), 1e-300));
+  n.normalize();
+  if (n.dot(v) < 0.0) n = -n;
+  return theta * n;
+}
+
+/// True when R is orthonormal with det +1 to within tol (Frobenius norm of
+/// R^T R - I and |det - 1|).
+inline bool IsRotation(const Mat3d& R, double tol = 1e-6) {
+  if (!R.allFinite()) return false;
+  return (R.transpose() * R - Mat3d::Identity()).norm() <= tol && std::abs(R.determinant() - 1.0) <= tol;
+}
+
+/// One step of the Newton iteration for the polar factor, R <- (3R - R R^T R)/2.
+/// Quadratically convergent near SO(3); costs two 3x3 products and no
+/// decomposition, so it is cheap enough to run after every integrator step
+/// where the drift per step is ~1e-15.
+template <typename T>
+Mat3<T> ReorthonormaliseStep(const Mat3<T>& R) {
+  return T(1.5) * R - T(0.5) * R * R.transpose() * R;
+}
+
+/// Nearest rotation in the Frobenius norm (SVD). For inputs, not for hot loops.
+inline Mat3d ProjectToSO3(const Mat3d& M) {
+  Eigen::JacobiSVD<Mat3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3d D = Mat3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
+
+/// Elementary rotations [rad].
+inline Mat3d RotX(double a) { return Eigen::AngleAxisd(a, Vec3d::UnitX()).toRotationMatrix(); }
+inline Mat3d RotY(double a) { return Eigen::AngleAxisd(a, Vec3d::UnitY()).toRotationMatrix(); }
+inline Mat3d RotZ(double a) { return Eigen::AngleAxisd(a, Vec3d::UnitZ()).toRotationMatrix(); }
+
+/// Angle of a rotation [rad] in [0, pi].
+inline double RotationAngle(const Mat3d& R) {
+  return std::atan2(0.5 * VeeOfAntisymmetrised(R).norm(), std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0));
+}
+
+/// Tilt angle of body z from world z [rad]: acos(e3 . R_WB e3).
+inline double TiltAngle(const Mat3d& R_WB) { return std::acos(std::clamp(R_WB(2, 2), -1.0, 1.0)); }
+
+}  // namespace quadsmc

@@ -1,10 +1,5 @@
 add_library(quadsmc_core
-  vehicle.cc
-  trajectory.cc
-  smc_controller.cc
-  pd_controller.cc
-  simulator.cc
-  metrics.cc
+  so3.cc
 )
 add_library(quadsmc::core ALIAS quadsmc_core)
 target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE quadsmc_build_flags)

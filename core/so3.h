@@ -10,7 +10,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 
 namespace quadsmc {
 
@@ -70,37 +69,13 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
 
 /// Principal logarithm: returns phi with |phi| in [0, pi] and exp(hat(phi)) = R.
 /// Three regimes: small angle (series), generic (eq. 19 of Xia et al. 2017 with
-/// theta in [0, pi]; ERRATA "Minor"), and near pi where sin(theta) -> 0 and the
-/// axis is read from the symmetric part R + R^T = 2 cos(theta) I + 2 (1 - cos) n n^T.
-inline Vec3d LogSO3(const Mat3d& R) {
-  const double cos_theta = std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0);
-  const Vec3d v = VeeOfAntisymmetrised(R) * 0.5;  // = sin(theta) n
-  const double sin_theta = v.norm();
-  const double theta = std::atan2(sin_theta, cos_theta);
-  if (theta < 1e-4) {
-    // theta/sin(theta) = 1 + theta^2/6 + 7 theta^4/360
-    return (1.0 + theta * theta / 6.0) * v;
-  }
-  if (theta < M_PI - 1e-3) {
-    return (theta / sin_theta) * v;
-  }
-  // Near pi: n n^T = (R + R^T - 2 cos I) / (2 (1 - cos)). Take the column of
-  // largest diagonal for conditioning, then fix its sign with v = sin(theta) n.
-  const Mat3d S = (R + R.transpose() - 2.0 * cos_theta * Mat3d::Identity()) / (2.0 * (1.0 - cos_theta));
-  int i = 0;
-  S.diagonal().maxCoeff(&i);
-  Vec3d n = S.col(i) / std::sqrt(std::max(S(i, i), 1e-300));
-  n.normalize();
-  if (n.dot(v) < 0.0) n = -n;
-  return theta * n;
-}
+/// theta in [0, pi]; ERRATA "Minor"), and near pi, where sin(theta) -> 0 and the
+/// axis is read from the symmetric part.
+Vec3d LogSO3(const Mat3d& R);
 
 /// True when R is orthonormal with det +1 to within tol (Frobenius norm of
 /// R^T R - I and |det - 1|).
-inline bool IsRotation(const Mat3d& R, double tol = 1e-6) {
-  if (!R.allFinite()) return false;
-  return (R.transpose() * R - Mat3d::Identity()).norm() <= tol && std::abs(R.determinant() - 1.0) <= tol;
-}
+bool IsRotation(const Mat3d& R, double tol = 1e-6);
 
 /// One step of the Newton iteration for the polar factor, R <- (3R - R R^T R)/2.
 /// Quadratically convergent near SO(3); costs two 3x3 products and no
@@ -112,12 +87,7 @@ Mat3<T> ReorthonormaliseStep(const Mat3<T>& R) {
 }
 
 /// Nearest rotation in the Frobenius norm (SVD). For inputs, not for hot loops.
-inline Mat3d ProjectToSO3(const Mat3d& M) {
-  Eigen::JacobiSVD<Mat3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3d D = Mat3d::Identity();
-  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-  return svd.matrixU() * D * svd.matrixV().transpose();
-}
+Mat3d ProjectToSO3(const Mat3d& M);
 
 /// Elementary rotations [rad].
 inline Mat3d RotX(double a) { return Eigen::AngleAxisd(a, Vec3d::UnitX()).toRotationMatrix(); }

@@ -1,0 +1,38 @@
+// The one error type for bad user input: "file:line: field: reason".
+#pragma once
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace quadsmc::io {
+
+/// Thrown by every reader on bad input. what() is one line that names the
+/// file, the 1-based line (0 when unknown) and the field.
+class InputError : public std::runtime_error {
+ public:
+  InputError(const std::string& file, int line, const std::string& field, const std::string& reason)
+      : std::runtime_error(Format(file, line, field, reason)), file_(file), line_(line), field_(field) {}
+
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+  const std::string& field() const { return field_; }
+
+ private:
+  static std::string Format(const std::string& file, int line, const std::string& field, const std::string& reason) {
+    // ostringstream rather than operator+: GCC 12 -O2 reports a false
+    // -Wrestrict on chained std::string concatenation.
+    std::ostringstream s;
+    s << file;
+    if (line > 0) s << ':' << line;
+    s << ": ";
+    if (!field.empty()) s << "field '" << field << "': ";
+    s << reason;
+    return s.str();
+  }
+  std::string file_;
+  int line_ = 0;
+  std::string field_;
+};
+
+}  // namespace quadsmc::io

@@ -1,5 +1,14 @@
 add_library(quadsmc_core
   so3.cc
+  vehicle.cc
+  quadrotor_plant.cc
+  trajectory.cc
+  desired_attitude.cc
+  smc_controller.cc
+  pd_controller.cc
+  disturbance.cc
+  metrics.cc
+  simulator.cc
 )
 add_library(quadsmc::core ALIAS quadsmc_core)
 target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE quadsmc_build_flags)

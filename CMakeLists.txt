@@ -28,7 +28,9 @@ add_library(quadsmc_build_flags INTERFACE)
 target_compile_options(quadsmc_build_flags INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor>
   $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Wpedantic>
-  $<$<BOOL:${QUADSMC_WERROR}>:-Werror>)
+  $<$<BOOL:${QUADSMC_WERROR}>:-Werror>
+  # GCC 12 reports false -Wrestrict on std::string concatenation at -O2 (GCC bug 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<COMPILE_LANGUAGE:CXX>>:-Wno-restrict>)
 if(QUADSMC_SANITIZERS)
   target_compile_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined)

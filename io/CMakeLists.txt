@@ -1,5 +1,23 @@
+find_package(nlohmann_json 3.10 REQUIRED)
+
+# data/*/*.yaml compiled into the library (regenerated when a data file changes).
+file(GLOB_RECURSE QUADSMC_DATA_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/*/*.yaml)
+set(QUADSMC_EMBEDDED_CC ${PROJECT_BINARY_DIR}/generated/io/embedded_data.cc)
+add_custom_command(
+  OUTPUT ${QUADSMC_EMBEDDED_CC}
+  COMMAND ${CMAKE_COMMAND} -DDATA_DIR=${PROJECT_SOURCE_DIR}/data -DOUT=${QUADSMC_EMBEDDED_CC}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
+  DEPENDS ${QUADSMC_DATA_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_data.cmake
+  COMMENT "Embedding data/ files")
+
 add_library(quadsmc_io
   yaml_reader.cc
+  scenario_io.cc
+  gains_io.cc
+  results_io.cc
+  atomic_file.cc
+  plots.cc
+  ${QUADSMC_EMBEDDED_CC}
 )
 add_library(quadsmc::io ALIAS quadsmc_io)
-target_link_libraries(quadsmc_io PUBLIC quadsmc::core yaml-cpp PRIVATE quadsmc_build_flags)
+target_link_libraries(quadsmc_io PUBLIC quadsmc::core yaml-cpp nlohmann_json::nlohmann_json PRIVATE quadsmc_build_flags)

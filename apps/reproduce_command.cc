@@ -1,0 +1,149 @@
+#include "apps/reproduce_command.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+
+#include "core/simulator.h"
+#include "io/atomic_file.h"
+#include "io/gains_io.h"
+#include "io/plots.h"
+#include "io/results_io.h"
+#include "io/scenario_io.h"
+
+namespace quadsmc::apps {
+namespace {
+
+// Table 2 of Xia et al. 2017: inner-loop gains (beta, lambda, gamma) of Cases 1-4.
+constexpr double kTable2[4][3] = {{10, 1, 0.1}, {10, 5, 0.1}, {10, 1, 1}, {12, 1, 0.1}};
+// Table 3: IAE e_R1..3, ISE e_R1..3, ISCI u2..u4 of Cases 1-4 (as printed).
+constexpr double kTable3[4][9] = {
+    {0.9682, 0.3469, 1.0215, 0.4407, 0.0845, 0.3788, 0.3028, 0.3809, 38.9353},
+    {0.6981, 0.3435, 0.6408, 0.2748, 0.1024, 0.2152, 0.0275, 0.1890, 38.6488},
+    {0.7641, 0.2911, 0.7862, 0.3699, 0.0791, 0.3035, 0.2422, 0.3760, 38.8503},
+    {1.2993, 0.4847, 1.3257, 0.5999, 0.1073, 0.5238, 0.5210, 0.4912, 39.3407}};
+// Table 4: MAE, IAE, ISE for x, y, z; rows Case 1 PD, Case 1 SMC, Case 2 PD, Case 2 SMC.
+constexpr double kTable4[4][9] = {
+    {1, 1.2819, 0.6831, 0.5441, 0.8947, 0.2843, 1.0052, 1.1981, 0.6336},
+    {1, 1.0367, 0.6080, 0.2608, 0.3024, 0.0535, 1.0017, 1.0085, 0.5592},
+    {1, 1.6168, 0.7109, 0.5465, 1.2783, 0.3123, 1.0052, 1.4237, 0.6357},
+    {1, 1.1433, 0.6104, 0.2607, 0.4089, 0.0541, 1.0017, 1.0469, 0.5601}};
+
+std::string F(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4f", v);
+  return b;
+}
+std::string G(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+SimulationResult RunAndKeep(const Scenario& sc, const ReproduceOptions& o, const std::string& folder) {
+  SimulationOptions so;
+  so.record_log = !o.out_dir.empty();
+  const SimulationResult r = Simulate(sc, so);
+  if (!o.out_dir.empty()) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::path(o.out_dir) / folder;
+    io::WriteFileAtomic((dir / "metrics.json").string(), io::MetricsToJson(r).dump(2) + "\n");
+    io::WriteFileAtomic((dir / "log.csv").string(), io::LogToCsv(r.log));
+    if (o.plots) io::WriteSimulationPlots(dir.string(), folder, sc.trajectory.attitude_only());
+  }
+  return r;
+}
+
+void Table3(const ReproduceOptions& o, bool printed, std::ostream& md) {
+  const Scenario base = io::ReadScenario(printed ? "attitude_printed" : "attitude");
+  md << "\n### Table 3: inner loop alone, " << (printed ? "printed eq. (35) (det = -1, improper)" : "proper R_d = Rz(pi t) Rx(-pi/2)")
+     << ", " << base.duration_s << " s\n\n";
+  md << "| Case | source | IAE e_R1 | IAE e_R2 | IAE e_R3 | ISE e_R1 | ISE e_R2 | ISE e_R3 | ISCI u2 | ISCI u3 | ISCI u4 |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (int c = 0; c < 4; ++c) {
+    Scenario sc = base;
+    SmcGains g = std::get<SmcGains>(sc.gains);
+    g.inner.beta.setConstant(kTable2[c][0]);
+    g.inner.lambda.setConstant(kTable2[c][1]);
+    g.inner.gamma.setConstant(kTable2[c][2]);
+    sc.gains = g;
+    const SimulationResult r = RunAndKeep(sc, o, std::string(printed ? "table3_printed_case" : "table3_case") + std::to_string(c + 1));
+    md << "| " << c + 1 << " | paper |";
+    for (double v : kTable3[c]) md << " " << F(v) << " |";
+    md << "\n| " << c + 1 << " | quadsmc |";
+    for (int i = 0; i < 3; ++i) md << " " << F(r.metrics.attitude[i].iae) << " |";
+    for (int i = 0; i < 3; ++i) md << " " << F(r.metrics.attitude[i].ise) << " |";
+    for (int i = 1; i < 4; ++i) md << " " << G(r.metrics.inputs[i].isci) << " |";
+    md << "\n";
+  }
+}
+
+void Table4(const ReproduceOptions& o, std::ostream& md) {
+  md << "\n### Table 4: helix with model uncertainty (Case 1) and disturbances (Case 2)\n\n";
+  md << "| Case | controller | source | MAE x | IAE x | ISE x | MAE y | IAE y | ISE y | MAE z | IAE z | ISE z |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  int row = 0;
+  for (int c = 1; c <= 2; ++c) {
+    for (const char* ctrl : {"pd", "smc"}) {
+      Scenario sc = io::ReadScenario(c == 1 ? "helix_case1" : "helix_case2");
+      if (std::string(ctrl) == "pd") sc.gains = io::ReadGainsFile("paper_pd").gains;
+      const SimulationResult r = RunAndKeep(sc, o, "table4_case" + std::to_string(c) + "_" + ctrl);
+      const std::string name = std::string(ctrl) == "pd" ? "PD + PD" : "SMC + SMC";
+      md << "| " << c << " | " << name << " | paper |";
+      for (double v : kTable4[row]) md << " " << F(v) << " |";
+      md << "\n| " << c << " | " << name << " | quadsmc" << (r.diverged ? " (diverged)" : "") << " |";
+      for (int i = 0; i < 3; ++i) {
+        const ErrorIndices& e = r.metrics.position[i];
+        md << " " << F(e.mae) << " | " << F(e.iae) << " | " << F(e.ise) << " |";
+      }
+      md << "\n";
+      ++row;
+    }
+  }
+}
+
+void Figures(const ReproduceOptions& o, std::ostream& md) {
+  md << "\n### Figures 4-6: nominal tracking (SMC + SMC)\n\n";
+  md << "| trajectory | MAE x | MAE y | MAE z | RMS x 2nd half | RMS y 2nd half | RMS z 2nd half | max tilt [deg] | max abs u2 [N m] |\n";
+  md << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const char* name : {"helix", "circle", "rectangle"}) {
+    const SimulationResult r = RunAndKeep(io::ReadScenario(name), o, std::string("figure_") + name);
+    md << "| " << name << (r.diverged ? " (diverged)" : "") << " |";
+    for (int i = 0; i < 3; ++i) md << " " << F(r.metrics.position[i].mae) << " |";
+    for (int i = 0; i < 3; ++i) md << " " << F(r.metrics.position[i].rms_last_half) << " |";
+    md << " " << F(r.metrics.max_tilt_rad * 180.0 / M_PI) << " | " << G(r.metrics.inputs[1].max_abs) << " |\n";
+  }
+}
+
+}  // namespace
+
+int RunReproduce(const ReproduceOptions& o, std::ostream& out) {
+  std::ostringstream md;
+  md << "## Section 4 of Xia, Cheng, Yao (Sensors 2017), reproduced by quadsmc\n\n"
+     << "Gains: data/gains/paper_smc.yaml (Table 2 Case 2 inner loop; the paper gives no outer gains) and\n"
+     << "data/gains/paper_pd.yaml (Table 6 set 3 outer loop). docs/reproduction.md explains every difference.\n";
+  Table3(o, false, md);
+  if (o.printed_eq35) Table3(o, true, md);
+  Table4(o, md);
+  Figures(o, md);
+  out << md.str();
+  if (!o.out_dir.empty()) {
+    io::WriteFileAtomic((std::filesystem::path(o.out_dir) / "reproduce.md").string(), md.str());
+  }
+  return 0;
+}
+
+Command AddReproduceCommand(CLI::App& app) {
+  auto opts = std::make_shared<ReproduceOptions>();
+  CLI::App* cmd = app.add_subcommand("reproduce", "Run every Section 4 experiment and print Tables 3 and 4 beside the paper's");
+  cmd->add_option("--out", opts->out_dir, "Optional folder for reproduce.md and one sub-folder per run");
+  cmd->add_flag("--printed-eq35", opts->printed_eq35, "Also run Table 3 with the printed, improper eq. (35) matrix");
+  cmd->add_flag("--plots", opts->plots, "With --out, also draw the plots of every run");
+  return Command{cmd, [opts]() { return RunReproduce(*opts, std::cout); }};
+}
+
+}  // namespace quadsmc::apps

@@ -1,0 +1,92 @@
+#include "apps/simulate_command.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <ostream>
+
+#include <CLI/CLI.hpp>
+
+#include "core/simulator.h"
+#include "io/atomic_file.h"
+#include "io/gains_io.h"
+#include "io/input_error.h"
+#include "io/plots.h"
+#include "io/results_io.h"
+#include "io/scenario_io.h"
+
+namespace quadsmc::apps {
+
+namespace {
+
+std::string Fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+}  // namespace
+
+int RunSimulate(const SimulateOptions& o, std::ostream& out) {
+  Scenario sc = io::ReadScenario(o.scenario);
+  if (!o.gains.empty()) sc.gains = io::ReadGainsFile(o.gains).gains;
+  if (const std::string problem = ValidateScenario(sc); !problem.empty()) {
+    throw io::InputError(o.gains.empty() ? o.scenario : o.gains, 0, problem.substr(0, problem.find(':')),
+                         problem.substr(problem.find(':') + 2));
+  }
+  SimulationOptions so;
+  so.record_log = true;
+  so.log_rate_hz = o.log_rate_hz;
+  const SimulationResult r = Simulate(sc, so);
+  const nlohmann::json metrics = io::MetricsToJson(r);
+
+  namespace fs = std::filesystem;
+  io::WriteFileAtomic((fs::path(o.out_dir) / "metrics.json").string(), metrics.dump(2) + "\n");
+  io::WriteFileAtomic((fs::path(o.out_dir) / "log.csv").string(), io::LogToCsv(r.log));
+  std::string plot_note;
+  if (o.plots) plot_note = io::WriteSimulationPlots(o.out_dir, sc.name + " (" + io::ControllerName(sc.gains) + ")", sc.trajectory.attitude_only());
+
+  if (o.json) {
+    out << metrics.dump(2) << "\n";
+    return 0;
+  }
+  out << "scenario " << sc.name << ", controller " << io::ControllerName(sc.gains) << ", " << sc.duration_s << " s: "
+      << (r.diverged ? "DIVERGED at " + Fmt("%.3f", r.diverged_at_s) + " s (" + r.divergence_reason + ")" : "completed")
+      << "\n";
+  if (!sc.trajectory.attitude_only()) {
+    out << "axis      MAE [m]    IAE [m s]   ISE [m2 s]  RMS 2nd half [m]\n";
+    const char* axes = "xyz";
+    for (int i = 0; i < 3; ++i) {
+      const ErrorIndices& e = r.metrics.position[i];
+      out << "  " << axes[i] << "  " << Fmt("%11.4f", e.mae) << Fmt("%12.4f", e.iae) << Fmt("%12.4f", e.ise)
+          << Fmt("%14.5f", e.rms_last_half) << "\n";
+    }
+  }
+  out << "e_R      IAE         ISE\n";
+  for (int i = 0; i < 3; ++i) {
+    out << "  e_R" << i + 1 << Fmt("%10.4f", r.metrics.attitude[i].iae) << Fmt("%12.4f", r.metrics.attitude[i].ise) << "\n";
+  }
+  out << "ISCI     u1 " << Fmt("%.4g", r.metrics.inputs[0].isci) << "  u2 " << Fmt("%.4g", r.metrics.inputs[1].isci)
+      << "  u3 " << Fmt("%.4g", r.metrics.inputs[2].isci) << "  u4 " << Fmt("%.4g", r.metrics.inputs[3].isci) << "\n";
+  out << "max tilt " << Fmt("%.1f", r.metrics.max_tilt_rad * 180.0 / M_PI) << " deg, motor saturation "
+      << Fmt("%.1f", 100.0 * r.metrics.motor_saturation_share) << " % of steps\n";
+  out << "wrote " << (fs::path(o.out_dir) / "metrics.json").string() << ", log.csv"
+      << (o.plots && plot_note.empty() ? ", plots (*.png)" : "") << "\n";
+  if (!plot_note.empty()) out << "note: " << plot_note << "\n";
+  return 0;
+}
+
+Command AddSimulateCommand(CLI::App& app) {
+  auto opts = std::make_shared<SimulateOptions>();
+  CLI::App* cmd = app.add_subcommand("simulate", "Simulate one closed-loop scenario; writes metrics.json, log.csv, plots");
+  cmd->add_option("--scenario", opts->scenario, "Scenario YAML file or built-in name (helix, circle, rectangle, ...)")->required();
+  cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune); overrides the scenario's gains");
+  cmd->add_option("--out", opts->out_dir, "Output folder")->required();
+  cmd->add_option("--log-rate-hz", opts->log_rate_hz, "Rate of log.csv rows [Hz]")->check(CLI::PositiveNumber);
+  cmd->add_flag("!--no-plots", opts->plots, "Do not run gnuplot");
+  cmd->add_flag("--json", opts->json, "Print metrics.json to stdout instead of the summary table");
+  return Command{cmd, [opts]() { return RunSimulate(*opts, std::cout); }};
+}
+
+}  // namespace quadsmc::apps

@@ -1,0 +1,31 @@
+// Vehicle and scenario files (docs/formats.md): strict parsing into core types.
+#pragma once
+
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "core/scenario.h"
+
+namespace quadsmc::io {
+
+/// A vehicle file or a built-in name ("paper_table1", "quad_2kg_realistic").
+VehicleParams ReadVehicle(const std::string& path_or_name);
+VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, const std::string& path);
+
+/// A scenario file or a built-in name (data/scenarios/<name>.yaml). Relative
+/// paths inside it are resolved against its folder. The result is validated
+/// (ValidateScenario); problems are reported with file, line and field.
+Scenario ReadScenario(const std::string& path_or_name);
+Scenario ParseScenario(const YAML::Node& node, const std::string& file, const std::string& base_dir);
+
+/// A trajectory mapping ({type: helix, ...}); used by scenarios and tuning configs.
+Trajectory ParseTrajectory(const YAML::Node& node, const std::string& file, const std::string& path,
+                           const std::string& base_dir);
+/// A list of disturbance entries.
+DisturbanceSpec ParseDisturbances(const YAML::Node& seq, const std::string& file, const std::string& path);
+
+/// Reads a `t,x,y,z,yaw` CSV into a spline trajectory.
+Trajectory ReadTrajectoryCsv(const std::string& path);
+
+}  // namespace quadsmc::io

@@ -5,6 +5,7 @@
 #include <string>
 #include <variant>
 
+#include "core/cascade_controller.h"
 #include "core/disturbance.h"
 #include "core/metrics.h"
 #include "core/pd_controller.h"
@@ -16,12 +17,6 @@
 namespace quadsmc {
 
 enum class IntegratorKind { kRk4, kDopri5 };
-
-/// Where the inner loop's w_d and dw_d come from.
-enum class AttitudeRateSource {
-  kFeedforward,  ///< differential flatness of the reference (FeedforwardAttitude)
-  kNumerical,    ///< filtered finite differences of R_WD at the outer rate (RateDifferentiator)
-};
 
 using ControllerGains = std::variant<SmcGains, PdGains>;
 
@@ -67,5 +62,8 @@ std::string ValidateScenario(const Scenario& s);
 
 /// The controller's nominal model: the vehicle as it is at t = 0.
 NominalModel NominalModelOf(const VehicleParams& v);
+
+/// The cascade timing and rate settings of a scenario.
+CascadeSettings CascadeSettingsOf(const Scenario& s);
 
 }  // namespace quadsmc

@@ -69,7 +69,13 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
 
   odeint::runge_kutta4<PlantVector> rk4;
   auto dopri = odeint::make_controlled(sc.dopri5_abs_tol, sc.dopri5_rel_tol, odeint::runge_kutta_dopri5<PlantVector>());
+  const bool no_disturbance = disturbances.no_force() && disturbances.no_torque();
+  const double cos_max_tilt = std::cos(sc.divergence.max_tilt_rad);
   const auto system = [&](const PlantVector& xs, PlantVector& dxdt, double t) {
+    if (no_disturbance) {
+      plant.Derivatives(xs, input, dxdt);
+      return;
+    }
     PlantInput<double> u = input;
     u.force_ext_W_N = disturbances.ForceW(t);
     u.torque_ext_B_Nm = disturbances.TorqueB(t);
@@ -117,9 +123,10 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     input.thrust_N = act.u_applied[0];
     input.moment_B_Nm = act.u_applied.tail<3>();
 
-    const double tilt = TiltAngle(state.R_WB);
+    // Tilt through its cosine, e3 . R_WB e3, to keep acos out of the loop.
+    const double cos_tilt = state.R_WB(2, 2);
     const Vec3d e_p = attitude_only ? Vec3d::Zero() : Vec3d(ref.p_W - state.p_WB);
-    metrics.Add(t, e_p, cmd.e_R, act.u_applied, act.saturated, tilt);
+    metrics.Add(t, e_p, cmd.e_R, act.u_applied, act.saturated, cos_tilt);
 
     if (log_every > 0 && k % log_every == 0) {
       LogRow row;
@@ -135,13 +142,13 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       row.q_WB = QuaternionWxyz(state.R_WB);
       row.u = act.u_applied;
       row.motor_thrusts_N = act.motor_thrusts_N;
-      row.tilt_rad = tilt;
+      row.tilt_rad = TiltAngle(state.R_WB);
       row.saturated = act.saturated;
       result.log.push_back(row);
     }
 
     if (!attitude_only) {
-      if (tilt > sc.divergence.max_tilt_rad) {
+      if (cos_tilt < cos_max_tilt) {
         diverge(t, "tilt past the limit");
         break;
       }
@@ -161,8 +168,10 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     } else {
       odeint::integrate_adaptive(dopri, system, x, t, t + dt, dt);
     }
-    // One Newton polar step per step keeps R on SO(3) to round-off.
-    ReorthonormaliseFlat(x);
+    // RK4 leaves R off SO(3) by ~1e-16 per step; one Newton polar step per
+    // outer period removes it (tests/core/closed_loop_test.cc shows the drift
+    // with and without it).
+    if (opt.reorthonormalise && (k + 1) % outer_every == 0) ReorthonormaliseFlat(x);
   }
   if (!result.diverged) {
     const RigidBodyState final_state = Unpack(x);

@@ -129,11 +129,16 @@ void RateDifferentiator::Initialize(const AttitudeReference& ref, RateDifferenti
   state->w_D = ref.w_WD_D;
   state->dw_D = ref.dw_WD_D;
   state->initialized = true;
+  state->hold_next = true;
 }
 
 AttitudeReference RateDifferentiator::Update(const Mat3d& R_WD, RateDifferentiatorState* state) const {
   if (!state->initialized) {
     Initialize(AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()}, state);
+    state->hold_next = false;
+  } else if (state->hold_next) {
+    state->hold_next = false;
+    state->R_prev = R_WD;
   } else {
     const Vec3d w_raw = LogSO3(state->R_prev.transpose() * R_WD) / period_s_;
     const Vec3d w_prev = state->w_D;

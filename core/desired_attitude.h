@@ -36,11 +36,14 @@ struct RateDifferentiatorState {
   Vec3d w_D{Vec3d::Zero()};
   Vec3d dw_D{Vec3d::Zero()};
   bool initialized{false};
+  bool hold_next{false};  ///< set by Initialize: the next Update returns the given rates
 };
 
 class RateDifferentiator {
  public:
   RateDifferentiator(double period_s, double time_constant_s);
+  /// Seeds the filter with known rates; the next Update (with the same R_WD,
+  /// at the same instant) returns them instead of a difference against itself.
   void Initialize(const AttitudeReference& ref, RateDifferentiatorState* state) const;
   /// Feeds the next sample; returns R_WD with the filtered rates.
   AttitudeReference Update(const Mat3d& R_WD, RateDifferentiatorState* state) const;

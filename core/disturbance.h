@@ -69,6 +69,10 @@ class Disturbances {
   Disturbances(const DisturbanceSpec& spec, double duration_s);
   Vec3d ForceW(double t) const;
   Vec3d TorqueB(double t) const;
+  /// True when there is no additive force / torque at all (the common case
+  /// that the plant derivative skips).
+  bool no_force() const { return forces_W_.empty() && gusts_.empty(); }
+  bool no_torque() const { return torques_B_.empty(); }
   const std::vector<ModelStep>& model_steps() const { return model_steps_; }
 
  private:

@@ -1,5 +1,6 @@
 #include "core/metrics.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace quadsmc {
@@ -7,8 +8,19 @@ namespace quadsmc {
 MetricsAccumulator::MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings)
     : dt_(dt_s), late_start_s_(0.5 * planned_duration_s), settings_(settings) {}
 
+void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double dt, bool late) {
+  const double a = std::abs(e);
+  ErrorIndices& x = s->idx;
+  x.iae += a * dt;
+  x.ise += e * e * dt;
+  x.mae = std::max(x.mae, a);
+  x.min = std::min(x.min, e);
+  x.max = std::max(x.max, e);
+  if (late) s->sum_sq_late += e * e;
+}
+
 void MetricsAccumulator::AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band,
-                                  double within_band) {
+                                  double within_band, double inv_n) {
   const double a = std::abs(e);
   ErrorIndices& x = s->idx;
   x.iae += a * dt;
@@ -27,24 +39,25 @@ void MetricsAccumulator::AddError(ErrorState* s, double e, double t, double dt, 
     if (opposite > 0.0) s->crossed = true;
     if (s->crossed) x.overshoot = std::max(x.overshoot, opposite);
   }
+  // Welford's running variance; samples are equally spaced, so it is the time-weighted one.
+  const double delta = e - s->mean;
+  s->mean += delta * inv_n;
+  s->m2 += delta * (e - s->mean);
 }
 
 void MetricsAccumulator::Add(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated,
-                             double tilt_rad) {
+                             double cos_tilt) {
   const bool late = t >= late_start_s_ - 1e-12;
   ++n_;
   if (late) ++n_late_;
+  const double inv_n = 1.0 / static_cast<double>(n_);
   for (int i = 0; i < 3; ++i) {
-    for (int pass = 0; pass < 2; ++pass) {
-      ErrorState& s = pass == 0 ? pos_[i] : att_[i];
-      const double e = pass == 0 ? e_p[i] : e_R[i];
-      if (n_ == 1) s.idx.min = s.idx.max = e;
-      AddError(&s, e, t, dt_, late, settings_.settle_band_m, settings_.within_band_m);
-      // Welford's running variance; samples are equally spaced, so it is the time-weighted one.
-      const double delta = e - s.mean;
-      s.mean += delta / static_cast<double>(n_);
-      s.m2 += delta * (e - s.mean);
+    if (n_ == 1) {
+      pos_[i].idx.min = pos_[i].idx.max = e_p[i];
+      att_[i].idx.min = att_[i].idx.max = e_R[i];
     }
+    AddError(&pos_[i], e_p[i], t, dt_, late, settings_.settle_band_m, settings_.within_band_m, inv_n);
+    AddAttitudeError(&att_[i], e_R[i], dt_, late);
   }
   if (late) eR_sq_late_ += e_R.squaredNorm();
   for (int j = 0; j < 4; ++j) {
@@ -55,7 +68,7 @@ void MetricsAccumulator::Add(double t, const Vec3d& e_p, const Vec3d& e_R, const
   }
   u_prev_ = u;
   if (saturated) ++n_saturated_;
-  max_tilt_ = std::max(max_tilt_, tilt_rad);
+  min_cos_tilt_ = std::min(min_cos_tilt_, cos_tilt);
 }
 
 ErrorIndices MetricsAccumulator::FinishError(const ErrorState& s, long n, long n_late, double dt, double t_end) {
@@ -83,7 +96,7 @@ RunMetrics MetricsAccumulator::Finish() const {
     for (auto& in : m.inputs) in.chattering /= t_end;
   }
   if (n_late_ > 0) m.attitude_error_rms_last_half = std::sqrt(eR_sq_late_ / static_cast<double>(n_late_));
-  m.max_tilt_rad = max_tilt_;
+  m.max_tilt_rad = std::acos(std::clamp(min_cos_tilt_, -1.0, 1.0));
   m.motor_saturation_share = n_ > 0 ? static_cast<double>(n_saturated_) / static_cast<double>(n_) : 0.0;
   m.duration_s = t_end;
   return m;

@@ -49,7 +49,8 @@ class MetricsAccumulator {
  public:
   MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings);
 
-  void Add(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated, double tilt_rad);
+  /// @param cos_tilt e3 . R_WB e3 (the cosine of the tilt angle).
+  void Add(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated, double cos_tilt);
   RunMetrics Finish() const;
 
  private:
@@ -62,7 +63,9 @@ class MetricsAccumulator {
     long within{0};
     ErrorIndices idx;
   };
-  static void AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band, double within_band);
+  static void AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band, double within_band,
+                       double inv_n);
+  static void AddAttitudeError(ErrorState* s, double e, double dt, bool late);
   static ErrorIndices FinishError(const ErrorState& s, long n, long n_late, double dt, double t_end);
 
   const double dt_;
@@ -73,7 +76,7 @@ class MetricsAccumulator {
   std::array<InputIndices, 4> inputs_;
   Vec4d u_prev_{Vec4d::Zero()};
   double eR_sq_late_{0.0};
-  double max_tilt_{0.0};
+  double min_cos_tilt_{1.0};
   long n_{0};
   long n_late_{0};
   long n_saturated_{0};

@@ -27,6 +27,8 @@ struct LogRow {
 struct SimulationOptions {
   bool record_log{false};
   double log_rate_hz{100.0};
+  /// Re-project R_WB onto SO(3) once per outer period (off only to measure drift).
+  bool reorthonormalise{true};
 };
 
 struct SimulationResult {

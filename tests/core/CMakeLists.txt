@@ -1,1 +1,5 @@
 quadsmc_add_test(so3_test SOURCES so3_test.cc LIBS quadsmc::core)
+quadsmc_add_test(vehicle_test SOURCES vehicle_test.cc LIBS quadsmc::core)
+quadsmc_add_test(quadrotor_plant_test SOURCES quadrotor_plant_test.cc LIBS quadsmc::core)
+quadsmc_add_test(desired_attitude_test SOURCES desired_attitude_test.cc LIBS quadsmc::core)
+quadsmc_add_test(trajectory_test SOURCES trajectory_test.cc LIBS quadsmc::core)

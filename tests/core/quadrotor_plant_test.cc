@@ -1,0 +1,98 @@
+#include "core/quadrotor_plant.h"
+
+#include <random>
+
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+#include <gtest/gtest.h>
+
+namespace quadsmc {
+namespace {
+
+namespace odeint = boost::numeric::odeint;
+
+PlantVector Integrate(const QuadrotorPlant& plant, PlantVector x, const PlantInput<double>& u, double duration,
+                      double dt) {
+  odeint::runge_kutta4<PlantVector> rk4;
+  const auto sys = [&](const PlantVector& xs, PlantVector& dx, double) { plant.Derivatives(xs, u, dx); };
+  const long n = std::lround(duration / dt);
+  for (long k = 0; k < n; ++k) rk4.do_step(sys, x, k * dt, dt);
+  return x;
+}
+
+TEST(QuadrotorPlant, HoverIsAnExactEquilibrium) {
+  // GIVEN level attitude, zero velocity, thrust m g, no moment
+  const QuadrotorPlant plant(MakePlantParams(2.0, Vec3d(1.25, 1.25, 2.5).asDiagonal(), Vec3d::Constant(0.012), 9.81));
+  RigidBodyState s;
+  s.p_WB = Vec3d(1, 2, 3);
+  s.R_WB = RotZ(0.7);  // any yaw
+  PlantInput<double> u;
+  u.thrust_N = 2.0 * 9.81;
+  PlantVector dx{};
+  plant.Derivatives(Pack(s), u, dx);
+  // THEN every derivative is zero (to the rounding of m g / m - g)
+  for (double d : dx) EXPECT_NEAR(d, 0.0, 1e-15);
+}
+
+TEST(QuadrotorPlant, TorqueFreeBodyConservesAngularMomentumAndEnergy) {
+  // GIVEN an asymmetric body spinning about a generic axis, no moment, no thrust
+  const Mat3d J = Vec3d(0.03, 0.05, 0.07).asDiagonal();
+  const QuadrotorPlant plant(MakePlantParams(1.0, J, Vec3d::Zero(), 9.81));
+  RigidBodyState s;
+  s.w_WB_B = Vec3d(1.0, 3.0, -2.0);
+  const Vec3d L0_W = s.R_WB * J * s.w_WB_B;
+  const double E0 = 0.5 * s.w_WB_B.dot(J * s.w_WB_B);
+  // WHEN integrated for 10 s with RK4 at 1 kHz
+  const RigidBodyState end = Unpack(Integrate(plant, Pack(s), PlantInput<double>{}, 10.0, 1e-3));
+  // THEN momentum in W and kinetic energy are kept: RK4's global error is
+  // O((w dt)^4) ~ (3.7e-3)^4 ~ 2e-10 per unit time; allow 1e-8 relative over 10 s.
+  const Vec3d L_W = end.R_WB * J * end.w_WB_B;
+  EXPECT_LT((L_W - L0_W).norm() / L0_W.norm(), 1e-8);
+  EXPECT_NEAR(0.5 * end.w_WB_B.dot(J * end.w_WB_B), E0, 1e-8 * E0);
+  // and R drifts off SO(3) only by round-off-level amounts without re-projection
+  EXPECT_LT((end.R_WB.transpose() * end.R_WB - Mat3d::Identity()).norm(), 1e-9);
+}
+
+TEST(QuadrotorPlant, DragOnlyDecayMatchesTheAnalyticSolution) {
+  // GIVEN level hover thrust and an initial horizontal velocity: m dv/dt = -K v
+  const double m = 2.0, k = 0.3;
+  const QuadrotorPlant plant(MakePlantParams(m, Mat3d::Identity(), Vec3d(k, k, k), 9.81));
+  RigidBodyState s;
+  s.v_WB_W = Vec3d(2.0, -1.0, 0.0);
+  PlantInput<double> u;
+  u.thrust_N = m * 9.81;
+  const double T = 5.0;
+  const RigidBodyState end = Unpack(Integrate(plant, Pack(s), u, T, 1e-3));
+  // THEN v(T) = v0 exp(-k T / m), x(T) = v0 m / k (1 - exp(-k T / m)); RK4 error ~1e-15 here.
+  const double decay = std::exp(-k * T / m);
+  EXPECT_NEAR(end.v_WB_W.x(), 2.0 * decay, 1e-12);
+  EXPECT_NEAR(end.v_WB_W.y(), -1.0 * decay, 1e-12);
+  EXPECT_NEAR(end.p_WB.x(), 2.0 * m / k * (1.0 - decay), 1e-11);
+  EXPECT_NEAR(end.p_WB.z(), 0.0, 1e-12);
+}
+
+TEST(QuadrotorPlant, RotationMatchesAnIndependentQuaternionIntegration) {
+  // GIVEN a constant body rate (a spinning symmetric body keeps it: J = I)
+  const QuadrotorPlant plant(MakePlantParams(1.0, Mat3d::Identity(), Vec3d::Zero(), 9.81));
+  RigidBodyState s;
+  s.w_WB_B = Vec3d(0.4, -1.1, 2.3);
+  const double T = 3.0;
+  const RigidBodyState end = Unpack(Integrate(plant, Pack(s), PlantInput<double>{}, T, 1e-3));
+  // THEN R(T) = exp(hat(w) T), the closed form of q' = q (0, w)/2 with constant w.
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(s.w_WB_B.norm() * T, s.w_WB_B.normalized()));
+  EXPECT_LT((end.R_WB - q.toRotationMatrix()).norm(), 1e-10);
+}
+
+TEST(QuadrotorPlant, DerivativesAcceptFloat) {
+  // The plant is templated on the scalar so float32 firmware models can run it.
+  const QuadrotorPlant plant(MakePlantParams(2.0, Mat3d::Identity(), Vec3d::Zero(), 9.81));
+  std::array<float, 18> x{};
+  x[6] = x[10] = x[14] = 1.0f;
+  PlantInput<float> u;
+  u.thrust_N = 2.0f * 9.81f;
+  std::array<float, 18> dx{};
+  plant.Derivatives(x, u, dx);
+  EXPECT_NEAR(dx[5], 0.0f, 1e-6f);  // float rounding of 9.81
+}
+
+}  // namespace
+}  // namespace quadsmc

@@ -1,0 +1,9 @@
+# Sensor models and estimators (issue 4): part of quadsmc_core (Eigen + std only).
+target_sources(quadsmc_core PRIVATE
+  complementary_filter.cc
+  ekf.cc
+  imu_model.cc
+  multilateration.cc
+  range_kf.cc
+  uwb_model.cc
+)

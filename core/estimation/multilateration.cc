@@ -24,6 +24,19 @@ namespace {
 
 enum class Geometry { kGeneral, kCoplanar, kCollinear };
 
+// 99.9% quantiles of chi-square with 1..13 degrees of freedom (standard
+// tables; kMaxAnchors - 3 = 13). A consistent fit of N ranges has
+// SSR / sigma^2 ~ chi2(N - 3).
+constexpr double kChi2_999[] = {10.828, 13.816, 16.266, 18.467, 20.515, 22.458, 24.322,
+                                26.124, 27.877, 29.588, 31.264, 32.909, 34.528};
+static_assert(sizeof(kChi2_999) / sizeof(double) == kMaxAnchors - 3);
+
+bool Consistent(double ssr, double max_abs_residual, int used, const MultilaterationOptions& opt) {
+  const double var = opt.range_sigma * opt.range_sigma;
+  if (max_abs_residual > opt.outlier_sigmas * opt.range_sigma) return false;
+  return used <= 3 || ssr <= kChi2_999[used - 4] * var;
+}
+
 struct Fit {
   MultilaterationStatus status{MultilaterationStatus::kOk};
   Vec3d p{Vec3d::Zero()};
@@ -119,7 +132,20 @@ Fit SolveSubset(std::span<const Vec3d> a, std::span<const double> d, int skip, c
   // Gauss-Newton on r_i = |p - a_i| - d_i with J_r_p = (p - a_i)^T / |p - a_i|.
   // A tiny Levenberg term keeps the 3x3 solve defined when the tag sits in
   // the plane of coplanar anchors (the normal direction is then flat).
+  // Backtracking halves a step that increases the cost (large residuals, e.g.
+  // an outlier, make plain Gauss-Newton overshoot); converged when the step
+  // or the relative cost decrease is negligible.
+  auto cost = [&](const Vec3d& q) {
+    double c2 = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (!used(i)) continue;
+      const double r = (q - a[static_cast<std::size_t>(i)]).norm() - d[static_cast<std::size_t>(i)];
+      c2 += r * r;
+    }
+    return c2;
+  };
   bool converged = false;
+  double cost_now = cost(p);
   for (fit.iterations = 1; fit.iterations <= opt.max_iterations; ++fit.iterations) {
     Mat3d JtJ = Mat3d::Zero();
     Vec3d Jtr = Vec3d::Zero();
@@ -132,10 +158,18 @@ Fit SolveSubset(std::span<const Vec3d> a, std::span<const double> d, int skip, c
       Jtr += J * (rho - d[static_cast<std::size_t>(i)]);
     }
     JtJ.diagonal().array() += 1e-12 * JtJ.trace();
-    const Vec3d step = -JtJ.ldlt().solve(Jtr);
-    p += step;
+    Vec3d step = -JtJ.ldlt().solve(Jtr);
     if (!step.allFinite()) break;
-    if (step.norm() < opt.step_tolerance) {
+    double c_new = cost(p + step);
+    for (int halvings = 0; c_new > cost_now && halvings < 30; ++halvings) {
+      step *= 0.5;
+      c_new = cost(p + step);
+    }
+    p += step;
+    const bool tiny_step = step.norm() < opt.step_tolerance;
+    const bool flat = cost_now - c_new <= 1e-12 * cost_now;
+    cost_now = std::min(cost_now, c_new);
+    if (tiny_step || flat) {
       converged = true;
       break;
     }
@@ -189,7 +223,9 @@ MultilaterationResult Multilaterate(std::span<const Vec3d> p_WA, std::span<const
   const Fit full = SolveSubset(p_WA, ranges, -1, options);
   if (full.status != MultilaterationStatus::kOk) return ToResult(full, options);
   const double threshold = options.outlier_sigmas * options.range_sigma;
-  if (full.max_abs_residual <= threshold) return ToResult(full, options);
+  // Both tests: one residual above outlier_sigmas, or the sum of squares
+  // above its chi-square bound (a large outlier spreads over all residuals).
+  if (Consistent(full.ssr, full.max_abs_residual, full.used, options)) return ToResult(full, options);
 
   // Leave one out: with N - 1 >= 4 ranges left the remaining fit still has
   // redundancy, so an honest subset shows small residuals and the dropped range
@@ -201,7 +237,7 @@ MultilaterationResult Multilaterate(std::span<const Vec3d> p_WA, std::span<const
   Fit best_fit;
   for (int j = 0; j < n; ++j) {
     const Fit f = SolveSubset(p_WA, ranges, j, options);
-    if (f.status != MultilaterationStatus::kOk || f.max_abs_residual > threshold) continue;
+    if (f.status != MultilaterationStatus::kOk || !Consistent(f.ssr, f.max_abs_residual, f.used, options)) continue;
     const double left_out = std::abs((f.p - p_WA[static_cast<std::size_t>(j)]).norm() - ranges[static_cast<std::size_t>(j)]);
     if (left_out <= threshold) continue;
     if (best < 0 || f.ssr < best_fit.ssr) {

@@ -38,11 +38,12 @@ inline bool Succeeded(MultilaterationStatus s) {
 
 struct MultilaterationOptions {
   double range_sigma{std::sqrt(0.018)};  ///< 1-sigma range noise [m] (eq. 38 default)
-  /// A range whose residual exceeds this many sigmas is inconsistent.
+  /// A fit is inconsistent when one residual exceeds this many sigmas or the
+  /// sum of squared residuals exceeds the 99.9% point of chi2(N - 3) sigma^2.
   double outlier_sigmas{4.0};
   bool reject_one_outlier{true};
-  int max_iterations{20};
-  double step_tolerance{1e-10};  ///< [m]
+  int max_iterations{50};
+  double step_tolerance{1e-10};  ///< [m]; also stops when the cost falls by < 1e-12 relative
   /// Anchor spread: the anchors are degenerate along a direction whose RMS
   /// extent is below this fraction of the largest extent.
   double degeneracy_ratio{1e-3};

@@ -1,0 +1,176 @@
+#include "io/scenario_io.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "io/embedded_data.h"
+#include "io/gains_io.h"
+#include "io/input_error.h"
+#include "io/results_io.h"
+
+namespace quadsmc::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const fs::path dir = fs::path(testing::TempDir()) / "quadsmc_scenario_io_test";
+  fs::create_directories(dir);
+  const fs::path p = dir / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+// Expects ReadScenario(path) to fail with a message that names file, line and field.
+void ExpectScenarioError(const std::string& text, int line, const std::string& field, const std::string& reason_part) {
+  const std::string path = WriteTemp("bad.yaml", text);
+  try {
+    ReadScenario(path);
+    FAIL() << "no error for:\n" << text;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(e.file(), path) << msg;
+    EXPECT_EQ(e.line(), line) << msg;
+    EXPECT_EQ(e.field(), field) << msg;
+    EXPECT_NE(msg.find(reason_part), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << "one line: " << msg;
+  }
+}
+
+TEST(ScenarioIo, EveryBuiltInScenarioLoadsAndValidates) {
+  const auto names = EmbeddedNames("scenarios");
+  ASSERT_GE(names.size(), 7u);
+  for (const auto& n : names) {
+    Scenario s;
+    ASSERT_NO_THROW(s = ReadScenario(n)) << n;
+    EXPECT_EQ(ValidateScenario(s), "") << n;
+  }
+}
+
+TEST(ScenarioIo, ReadsEveryFieldItDocuments) {
+  const std::string path = WriteTemp("full.yaml", R"(name: full
+vehicle: quad_2kg_realistic
+controller: pd
+gains: {controller: pd, outer: {kp: [4, 4, 6], kd: 3}, inner: {kR: 40, kw: 12}}
+duration_s: 7.5
+rates: {outer_hz: 200, inner_hz: 1000, substeps: 2}
+integrator: {type: dopri5, abs_tol: 1e-9, rel_tol: 1e-9}
+attitude_reference: {rates: feedforward, between_updates: hold}
+trajectory: {type: waypoints, smoothness: min_jerk, points: [{t_s: 0, position_m: [0, 0, 1]}, {t_s: 3, position_m: [1, 1, 2], yaw_rad: 0.5}]}
+initial_state: {position_m: [0, 0, 1], rpy_rad: [0.1, 0, 0]}
+disturbances:
+  - {type: mass_step, t_s: 2, delta_kg: 0.3}
+  - {type: torque_B, shape: cos, amplitude_Nm: [0.01, 0, 0], omega_radps: 2}
+  - {type: gust_W, sigma_N: [1, 1, 0], correlation_time_s: 0.3, seed: 5}
+divergence: {max_tilt_deg: 80}
+metrics: {settle_band_m: 0.02}
+)");
+  const Scenario s = ReadScenario(path);
+  EXPECT_EQ(s.name, "full");
+  EXPECT_TRUE(s.vehicle.motor_limits_enabled);
+  const auto& pd = std::get<PdGains>(s.gains);
+  EXPECT_EQ(pd.kp, Vec3d(4, 4, 6));
+  EXPECT_EQ(pd.kd, Vec3d(3, 3, 3));
+  EXPECT_DOUBLE_EQ(s.duration_s, 7.5);
+  EXPECT_EQ(s.rates.substeps, 2);
+  EXPECT_EQ(s.integrator, IntegratorKind::kDopri5);
+  EXPECT_EQ(s.rate_source, AttitudeRateSource::kFeedforward);
+  EXPECT_FALSE(s.propagate_attitude_reference);
+  EXPECT_EQ(s.disturbances.model_steps.size(), 1u);
+  EXPECT_EQ(s.disturbances.torques_B.size(), 1u);
+  EXPECT_EQ(s.disturbances.gusts_W[0].seed, 5u);
+  EXPECT_NEAR(s.divergence.max_tilt_rad, 80.0 * M_PI / 180.0, 1e-15);
+  EXPECT_NEAR(s.trajectory.Evaluate(3.0).yaw, 0.5, 1e-15);
+}
+
+TEST(ScenarioIo, BadInputNamesFileLineAndField) {
+  ExpectScenarioError("trajectory: {type: helix}\nspeed: 3\n", 2, "speed", "unknown field");
+  ExpectScenarioError("trajectory: {type: helix}\nduration_s: soon\n", 2, "duration_s", "expected a number");
+  ExpectScenarioError("trajectory: {type: helix}\nduration_s: -4\n", 2, "duration_s", "> 0");
+  ExpectScenarioError("trajectory:\n  type: spiral\n", 2, "trajectory.type", "unknown value 'spiral'");
+  ExpectScenarioError("trajectory: {type: helix, radius_m: [1, 2]}\n", 1, "trajectory.radius_m", "expected a number");
+  ExpectScenarioError("trajectory: {type: attitude, printed_improper: true}\n", 1, "trajectory", "not a rotation");
+  ExpectScenarioError("trajectory: {type: helix}\ngains: {outer: {c: [1, 0, 1]}, inner: {}}\n", 2, "gains.outer.c", "> 0");
+  ExpectScenarioError("trajectory: {type: helix}\ngains: {outer: {c: .nan}, inner: {}}\n", 2, "gains.outer.c", "number");
+  ExpectScenarioError("trajectory: {type: helix}\nrates: {outer_hz: 300}\n", 2, "rates.outer_hz", "integer");
+  ExpectScenarioError("trajectory: {type: helix}\ndisturbances:\n  - {type: mass_step, t_s: 1}\n", 3,
+                      "disturbances[0].delta_kg", "missing");
+  ExpectScenarioError("trajectory: {type: helix}\ncontroller: pd\ngains: paper_smc\n", 2, "controller", "gains are for 'smc'");
+  ExpectScenarioError("trajectory: {type: helix\n", 2, "", "YAML syntax error");
+}
+
+TEST(ScenarioIo, VehicleFileErrorsNameTheVehicleFile) {
+  const std::string veh = WriteTemp("neg.yaml", "mass_kg: -2\narm_length_m: 0.2\ninertia_kgm2: [1, 1, 1]\n");
+  try {
+    ReadVehicle(veh);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), veh);
+    EXPECT_EQ(e.line(), 1);
+    EXPECT_EQ(e.field(), "mass_kg");
+  }
+  const std::string tri = WriteTemp("tri.yaml", "mass_kg: 2\narm_length_m: 0.2\ninertia_kgm2: [0.01, 0.01, 0.05]\n");
+  EXPECT_THROW(ReadVehicle(tri), InputError);
+}
+
+TEST(ScenarioIo, TrajectoryCsvErrorsNameTheLine) {
+  const std::string good = WriteTemp("traj.csv", "t,x,y,z,yaw\n0,0,0,1,0\n1,1,0,1,0\n2,1,1,1,0.5\n");
+  const Trajectory t = ReadTrajectoryCsv(good);
+  EXPECT_LT((t.Evaluate(1.0).p_W - Vec3d(1, 0, 1)).norm(), 1e-12);
+  const std::string bad = WriteTemp("bad.csv", "t,x,y,z,yaw\n0,0,0,1,0\n1,1,oops,1,0\n");
+  try {
+    ReadTrajectoryCsv(bad);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(e.field(), "y");
+  }
+  const std::string back = WriteTemp("back.csv", "t,x,y,z,yaw\n0,0,0,1,0\n0,1,0,1,0\n");
+  EXPECT_THROW(ReadTrajectoryCsv(back), InputError);
+}
+
+TEST(GainsIo, RoundTripsBothControllers) {
+  SmcGains smc;
+  smc.outer.c = Vec3d(1.1, 1.2, 1.3);
+  smc.inner.epsilon = 0.37;
+  smc.inner.phi = Vec3d(0.01, 0.02, 0.03);
+  PdGains pd;
+  pd.kR = Vec3d(30, 31, 32);
+  for (const ControllerGains& g : {ControllerGains{smc}, ControllerGains{pd}}) {
+    const std::string path = WriteTemp("gains.yaml", GainsToYaml(g));
+    const GainsFile back = ReadGainsFile(path);
+    EXPECT_EQ(ControllerName(back.gains), ControllerName(g));
+    EXPECT_EQ(GainsToYaml(back.gains), GainsToYaml(g));  // 17 digits: exact
+  }
+  // Built-in gains files parse.
+  EXPECT_EQ(ControllerName(ReadGainsFile("paper_smc").gains), "smc");
+  EXPECT_EQ(ControllerName(ReadGainsFile("paper_pd").gains), "pd");
+  const std::string wrong = WriteTemp("wrong.yaml", "schema: quadsmc.gains/9\nouter: {}\ninner: {}\n");
+  EXPECT_THROW(ReadGainsFile(wrong), InputError);
+}
+
+TEST(ResultsIo, MetricsJsonHasTheContractKeys) {
+  Scenario s = ReadScenario("helix");
+  s.duration_s = 2.0;
+  const nlohmann::json j = MetricsToJson(Simulate(s));
+  // INTERFACES.md section 3
+  EXPECT_FALSE(j.at("diverged").get<bool>());
+  EXPECT_DOUBLE_EQ(j.at("duration_s").get<double>(), 2.0);
+  for (const char* axis : {"x", "y", "z"}) {
+    for (const char* key : {"iae", "ise", "mae", "rms_last_half"}) EXPECT_TRUE(j["position"][axis].contains(key)) << axis << key;
+  }
+  for (const char* e : {"e_R1", "e_R2", "e_R3"}) {
+    EXPECT_TRUE(j["attitude"][e].contains("iae"));
+    EXPECT_TRUE(j["attitude"][e].contains("ise"));
+  }
+  for (const char* u : {"u1", "u2", "u3", "u4"}) EXPECT_TRUE(j["inputs"][u].contains("isci"));
+  // IAE of x over 2 s from a 1 m initial error lies between 0 and 2 m s.
+  const double iae = j["position"]["x"]["iae"].get<double>();
+  EXPECT_GT(iae, 0.1);
+  EXPECT_LT(iae, 2.0);
+}
+
+}  // namespace
+}  // namespace quadsmc::io

@@ -11,11 +11,28 @@ if(QUADSMC_LIBM)
   target_link_libraries(quadsmc_control_c PUBLIC ${QUADSMC_LIBM})
 endif()
 
+# The exporter carries the C sources it copies into the output folder.
+set(QUADSMC_FW_GEN ${PROJECT_BINARY_DIR}/generated/firmware)
+foreach(f quadsmc_control_h quadsmc_control_c)
+  string(REPLACE "quadsmc_control_" "quadsmc_control." src ${f})
+  add_custom_command(
+    OUTPUT ${QUADSMC_FW_GEN}/${f}.inc
+    COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/c/${src} -DOUT=${QUADSMC_FW_GEN}/${f}.inc
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_source.cmake
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/c/${src} ${CMAKE_CURRENT_SOURCE_DIR}/embed_source.cmake
+    COMMENT "Embedding firmware/c/${src}")
+endforeach()
+
 add_library(quadsmc_firmware
   sil_controller.cc
   trajectory_compare.cc
+  calibration_file.cc
+  checksums.cc
+  verification.cc
+  exporter.cc
+  ${QUADSMC_FW_GEN}/quadsmc_control_h.inc
+  ${QUADSMC_FW_GEN}/quadsmc_control_c.inc
 )
 add_library(quadsmc::firmware ALIAS quadsmc_firmware)
 target_link_libraries(quadsmc_firmware PUBLIC quadsmc::io quadsmc_control_c PRIVATE quadsmc_build_flags)
-target_compile_definitions(quadsmc_firmware PRIVATE
-  QUADSMC_CONTROL_C_DIR="${CMAKE_CURRENT_SOURCE_DIR}/c")
+target_compile_definitions(quadsmc_firmware PRIVATE QUADSMC_VERSION="${PROJECT_VERSION}")

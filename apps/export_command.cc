@@ -1,0 +1,43 @@
+#include "apps/export_command.h"
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <ostream>
+
+#include <CLI/CLI.hpp>
+
+namespace quadsmc::apps {
+
+int RunExport(const firmware::ExportOptions& o, std::ostream& out) {
+  const firmware::ExportResult r = firmware::RunExport(o);
+  out << "scenario       late pos RMS [m]  late |e_R| RMS  max tilt [deg]  SIL dp [m] (tol)      SIL dR [rad] (tol)    verdict\n";
+  for (const auto& s : r.report.scenarios) {
+    char line[256];
+    std::snprintf(line, sizeof line, "%-14s %16.4f %15.4f %15.1f  %9.2e (%8.2e)  %9.2e (%8.2e)  %s\n", s.scenario.c_str(),
+                  s.position_rms_last_half_m, s.attitude_rms_last_half, s.max_tilt_rad * 180.0 / M_PI, s.sil.max_position_m,
+                  s.tolerance_position_m, s.sil.max_attitude_rad, s.tolerance_attitude_rad, s.passed ? "pass" : "FAIL");
+    out << line;
+  }
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "0x%08X", r.values_crc32);
+  out << (r.report.passed() ? "verified: " : "WARNING: exported with --force although verification failed: ")
+      << r.report.Summary() << "\n";
+  out << "wrote " << o.out_dir << "/{quadsmc_config.h, quadsmc_control.h, quadsmc_control.c, quadsmc_manifest.json}, values crc32 "
+      << crc << "\n";
+  return 0;
+}
+
+Command AddExportCommand(CLI::App& app) {
+  auto opts = std::make_shared<firmware::ExportOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "export", "Verify SMC gains in software-in-the-loop and write C headers and the C controller for the firmware");
+  cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune) or built-in name (paper_smc)")->required();
+  cmd->add_option("--calibration", opts->calibration, "Calibration YAML written by calibrate (anchors, IMU biases)");
+  cmd->add_option("--vehicle", opts->vehicle, "Vehicle YAML or built-in name; default: the validation scenarios' vehicle");
+  cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically)")->required();
+  cmd->add_flag("--force", opts->force, "Export even when verification fails (the header records it)");
+  return Command{cmd, [opts]() { return RunExport(*opts, std::cout); }};
+}
+
+}  // namespace quadsmc::apps

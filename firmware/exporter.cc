@@ -364,7 +364,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     while (std::getline(in, line)) {
       if (pending) {
         const auto pos = line.find("},  /*");
-        if (pos != std::string::npos) line.replace(pos, 3, "}; /*");
+        if (pos != std::string::npos) line.replace(pos, 6, "};  /*");
         pending = false;
       }
       if (line.size() > 2 && line.compare(line.size() - 2, 2, " =") == 0) pending = true;

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Exports paper_smc with a calibration, then compiles the output as firmware
+# would: host gcc -std=c99 strict, the Arm Cortex-M4 cross compiler (skipped
+# with a message when absent), and two schema mismatches that must NOT compile.
+# Usage: compile_c_test.sh QUADSMC_BINARY HOST_CC
+set -euo pipefail
+quadsmc=$1
+cc=${2:-gcc}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cat > "$work/cal.yaml" <<'YAML'
+anchors:
+  - {id: 0, position: [0, 0, 2], range_bias: 0.07, position_sigma: [0.01, 0.01, 0.02]}
+  - {id: 1, position: [0, 4, 2], position_sigma: [0.01, 0.01, 0.02]}
+imu:
+  gyro_bias: [0.001, -0.002, 0.0005]
+  accel_bias: [0.05, -0.03, 0.12]
+  gyro_matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+YAML
+"$quadsmc" export --gains paper_smc --calibration "$work/cal.yaml" --out "$work/fw" > /dev/null
+cat > "$work/main.c" <<'C'
+#include "quadsmc_config.h"
+/* A firmware-like use: one outer and ten inner steps at hover. */
+int main(void) {
+  quadsmc_controller_state s;
+  quadsmc_state x = {{0.0f, 0.0f, 1.0f}, {0.0f, 0.0f, 0.0f}, {{1.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, {0.0f, 0.0f, 1.0f}}, {0.0f, 0.0f, 0.0f}};
+  quadsmc_reference r = {{0.0f, 0.0f, 1.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}, 0.0f, 0.0f, 0.0f};
+  quadsmc_inner_output out;
+  int k;
+  float expect;
+  quadsmc_controller_init(&s);
+  quadsmc_outer_step(&quadsmc_config_controller, &s, &x, &r);
+  for (k = 0; k < 10; ++k) quadsmc_inner_step(&quadsmc_config_controller, &s, &x, &out);
+  expect = quadsmc_config_controller.vehicle.mass_kg * quadsmc_config_controller.vehicle.gravity_mps2;
+  /* at hover the thrust is m g (to float32 rounding) and each motor carries a quarter */
+  if (out.thrust_N < expect * 0.9999f || out.thrust_N > expect * 1.0001f) return 1;
+  if (out.motor_thrust_N[0] < 0.2499f * expect || out.motor_thrust_N[0] > 0.2501f * expect) return 2;
+  return (int)quadsmc_config_anchors[0].id + QUADSMC_CONFIG_HAS_IMU_ACCEL_MATRIX;
+}
+C
+flags="-std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wshadow"
+echo "host: $cc $flags"
+$cc $flags -O2 -I"$work/fw" -c "$work/fw/quadsmc_control.c" -o "$work/control.o"
+$cc $flags -O2 -I"$work/fw" "$work/main.c" "$work/control.o" -lm -o "$work/main"
+"$work/main"
+echo "host: compiled warning-free and ran (hover thrust = m g)"
+
+# Schema mismatches must fail to compile.
+if $cc $flags -DQUADSMC_EXPECTED_CONFIG_SCHEMA_VERSION=2 -I"$work/fw" -c "$work/main.c" -o /dev/null 2>/dev/null; then
+  echo "FAIL: firmware expecting schema 2 compiled against schema 1"; exit 1
+fi
+mkdir "$work/other"
+sed 's/#define QUADSMC_CONTROL_SCHEMA_VERSION 1/#define QUADSMC_CONTROL_SCHEMA_VERSION 2/' "$work/fw/quadsmc_control.h" > "$work/other/quadsmc_control.h"
+cp "$work/fw/quadsmc_config.h" "$work/other/"
+if $cc $flags -I"$work/other" -c "$work/main.c" -o /dev/null 2>/dev/null; then
+  echo "FAIL: quadsmc_config.h compiled against a control header of schema 2"; exit 1
+fi
+echo "schema: mismatches fail to compile"
+
+if ! command -v arm-none-eabi-gcc > /dev/null; then
+  echo "SKIP: arm-none-eabi-gcc not found (apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi)"
+  exit 0
+fi
+arm="-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard"
+echo "arm: arm-none-eabi-gcc $arm $flags -Os"
+arm-none-eabi-gcc $arm $flags -Os -I"$work/fw" -c "$work/fw/quadsmc_control.c" -o "$work/control_arm.o"
+arm-none-eabi-gcc $arm $flags -Os -I"$work/fw" -c "$work/main.c" -o "$work/main_arm.o"
+arm-none-eabi-size "$work/control_arm.o"
+arm-none-eabi-gcc $arm $flags -O2 -I"$work/fw" -c "$work/fw/quadsmc_control.c" -o "$work/control_arm_o2.o"
+echo "-O2:"; arm-none-eabi-size "$work/control_arm_o2.o"
+# The FPU must do the float math: no calls into soft-float or double helpers.
+if arm-none-eabi-nm "$work/control_arm.o" | grep -E ' U __aeabi_(f|d)' ; then
+  echo "FAIL: soft-float or double helpers referenced"; exit 1
+fi
+echo "arm: compiled warning-free, hardware single-precision only"

@@ -1,0 +1,308 @@
+// quadsmc export: round trip, CRC and schema, determinism, refusals, bad inputs.
+#include "firmware/exporter.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <regex>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "firmware/checksums.h"
+#include "io/gains_io.h"
+#include "io/input_error.h"
+
+namespace quadsmc::firmware {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("quadsmc_fw_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string Write(const fs::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Every value line of quadsmc_config.h ends with "/* <path> [unit] */"; this
+// parser reads the literals back as the C compiler would (strtof), in order.
+struct ParsedValue {
+  std::string path;
+  std::vector<float> f;
+  std::vector<int> i;
+};
+std::vector<ParsedValue> ParseHeader(const std::string& header) {
+  std::vector<ParsedValue> out;
+  const std::regex line_re(R"(^\s*(?:\.\w+ = )?(.*?),?\s*/\* ([\w\.\[\]]+) \[)");
+  const std::regex num_re(R"([-+]?[0-9][0-9eE\.\+\-]*f?)");
+  std::istringstream in(header);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (line.find("*/") == std::string::npos || !std::regex_search(line, m, line_re)) continue;
+    if (line.find("#define") != std::string::npos) continue;
+    ParsedValue v;
+    v.path = m[2];
+    const std::string lits = m[1];
+    for (auto it = std::sregex_iterator(lits.begin(), lits.end(), num_re); it != std::sregex_iterator(); ++it) {
+      const std::string t = it->str();
+      if (t.back() == 'f') {
+        v.f.push_back(std::strtof(t.c_str(), nullptr));
+      } else {
+        v.i.push_back(std::atoi(t.c_str()));
+      }
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::uint32_t CrcOf(const std::vector<ParsedValue>& values) {
+  std::string bytes;
+  const auto put = [&](std::uint32_t u) {
+    for (int k = 0; k < 4; ++k) bytes.push_back(static_cast<char>((u >> (8 * k)) & 0xFFu));
+  };
+  for (const auto& v : values) {
+    for (float f : v.f) {
+      std::uint32_t u;
+      std::memcpy(&u, &f, 4);
+      put(u);
+    }
+    for (int i : v.i) put(static_cast<std::uint32_t>(i));
+  }
+  return Crc32(bytes);
+}
+
+std::uint32_t HeaderCrcDefine(const std::string& header) {
+  std::smatch m;
+  const std::regex re(R"(#define QUADSMC_CONFIG_VALUES_CRC32 0x([0-9A-F]{8})U)");
+  EXPECT_TRUE(std::regex_search(header, m, re));
+  return static_cast<std::uint32_t>(std::stoul(m[1], nullptr, 16));
+}
+
+const char* kCalibration = R"(# as written by quadsmc calibrate
+method: survey
+anchors:
+  - id: 0
+    position: [0.0, 0.0, 2.0]
+    range_bias: 0.07
+    range_bias_sigma: 0.004
+    position_sigma: [0.01, 0.012, 0.02]
+  - id: 3
+    position: [4.1, 0.05, 1.95]
+    position_sigma: [0.02, 0.02, 0.03]
+imu:
+  gyro_bias: [0.001, -0.002, 0.0005]
+  accel_bias: [0.05, -0.03, 0.12]
+  accel_matrix: [[1.01, 0.002, 0], [0, 0.99, 0.001], [0, 0, 1.003]]
+)";
+
+// A tuned-like gains file: what `tune` writes (gains, provenance, validation, cost).
+std::string TunedGains(const fs::path& dir, const std::string& verdict = "pass") {
+  return Write(dir / "gains.yaml", R"(schema: quadsmc.gains/1
+controller: smc
+outer:
+  c: [1.6, 1.6, 1.9]
+  k: [1.4, 1.4, 1.7]
+  eta: [3.9, 3.9, 4.6]
+  phi: [0.12, 0.12, 0.1]
+inner:
+  beta: [11, 11, 8]
+  lambda: [6, 6, 4]
+  gamma: [0.12, 0.12, 0.1]
+  phi: [0.1, 0.1, 0.1]
+  epsilon: 0.5
+provenance: {tool: quadsmc tune, seed: 7}
+validation:
+  verdict: )" + verdict + R"(
+  scenarios: [helix, {scenario: rectangle, cost: 1.2}]
+cost: {total: 3.1}
+)");
+}
+
+TEST(Crc32, KnownVector) { EXPECT_EQ(Crc32("123456789"), 0xCBF43926u); }
+
+TEST(Sha256, KnownVectors) {
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+TEST(Export, PaperGainsRoundTripCrcAndManifest) {
+  // GIVEN the paper's gains and a calibration
+  const fs::path d = TempDir("paper");
+  ExportOptions o;
+  o.gains = "paper_smc";
+  o.calibration = Write(d / "cal.yaml", kCalibration);
+  o.out_dir = (d / "out").string();
+  // WHEN exported
+  const ExportResult r = RunExport(o);
+  // THEN it verified, and the four files are there
+  EXPECT_TRUE(r.report.passed()) << r.report.Summary();
+  for (const char* f : {"quadsmc_config.h", "quadsmc_control.h", "quadsmc_control.c", "quadsmc_manifest.json"}) {
+    EXPECT_TRUE(fs::is_regular_file(d / "out" / f)) << f;
+  }
+  const std::string header = Read(d / "out" / "quadsmc_config.h");
+  const std::vector<ParsedValue> vals = ParseHeader(header);
+  std::map<std::string, ParsedValue> by;
+  for (const auto& v : vals) by[v.path] = v;
+  // Round trip: every value equals float32(YAML value) exactly (strtof of %.9g is exact).
+  const SmcGains g = std::get<SmcGains>(io::ReadGainsFile("paper_smc").gains);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(by.at("controller.outer.c_1ps").f.at(i), static_cast<float>(g.outer.c[i]));
+    EXPECT_EQ(by.at("controller.outer.eta_mps2").f.at(i), static_cast<float>(g.outer.eta[i]));
+    EXPECT_EQ(by.at("controller.inner.gamma_radps2").f.at(i), static_cast<float>(g.inner.gamma[i]));
+  }
+  EXPECT_EQ(by.at("controller.inner.epsilon").f.at(0), 0.5f);
+  EXPECT_EQ(by.at("controller.vehicle.inertia_B_kgm2").f.size(), 9u);
+  EXPECT_EQ(by.at("anchors[0].range_bias_m").f.at(0), 0.07f);
+  EXPECT_EQ(by.at("anchors[1].id").i.at(0), 3);
+  EXPECT_EQ(by.at("anchors[1].has_range_bias").i.at(0), 0);
+  EXPECT_EQ(by.count("anchors[1].range_bias_m"), 0u);  // absent stays absent
+  EXPECT_EQ(by.at("imu.accel_matrix").f.at(0), 1.01f);
+  EXPECT_EQ(by.at("imu.accel_bias_B_mps2").f.at(2), 0.12f);
+  // Absent sections are said to be absent, not zero-filled.
+  EXPECT_NE(header.find("#define QUADSMC_CONFIG_HAS_IMU_GYRO_MATRIX 0"), std::string::npos);
+  EXPECT_NE(header.find("imu.gyro_matrix: absent"), std::string::npos);
+  EXPECT_EQ(header.find("quadsmc_config_imu_gyro_matrix"), std::string::npos);
+  // CRC: recomputed from the parsed values equals the header's define and the result.
+  EXPECT_EQ(CrcOf(vals), HeaderCrcDefine(header));
+  EXPECT_EQ(CrcOf(vals), r.values_crc32);
+  // The manifest lists the same values in the same order.
+  const nlohmann::json man = nlohmann::json::parse(Read(d / "out" / "quadsmc_manifest.json"));
+  ASSERT_EQ(man["values"].size(), vals.size());
+  for (std::size_t k = 0; k < vals.size(); ++k) EXPECT_EQ(man["values"][k]["name"], vals[k].path);
+  EXPECT_EQ(man["schema_version"], kConfigSchemaVersion);
+  EXPECT_EQ(man["inputs"]["calibration"]["sha256"], Sha256Hex(kCalibration));
+}
+
+TEST(Export, CrcDetectsAChangedValue) {
+  const fs::path d = TempDir("tamper");
+  ExportOptions o;
+  o.gains = "paper_smc";
+  o.out_dir = (d / "out").string();
+  const std::string header = BuildExport(o).files.at("quadsmc_config.h");
+  std::string tampered = header;
+  const auto pos = tampered.find(".epsilon = 0.5f");
+  ASSERT_NE(pos, std::string::npos);
+  tampered.replace(pos, std::strlen(".epsilon = 0.5f"), ".epsilon = 0.6f");
+  EXPECT_EQ(CrcOf(ParseHeader(header)), HeaderCrcDefine(header));
+  EXPECT_NE(CrcOf(ParseHeader(tampered)), HeaderCrcDefine(tampered));
+}
+
+TEST(Export, TunedGainsFileIsAcceptedAsItIsAndReExportIsByteIdentical) {
+  const fs::path d = TempDir("tuned");
+  ExportOptions o;
+  o.gains = TunedGains(d);
+  o.calibration = Write(d / "cal.yaml", kCalibration);
+  o.out_dir = (d / "a").string();
+  const ExportResult a = RunExport(o);
+  ASSERT_EQ(a.report.scenarios.size(), 2u);  // validation.scenarios was read
+  EXPECT_EQ(a.report.scenarios[1].scenario, "rectangle");
+  o.out_dir = (d / "b").string();
+  RunExport(o);
+  for (const auto& [name, text] : a.files) {
+    EXPECT_EQ(Read(d / "a" / name), Read(d / "b" / name)) << name;
+    EXPECT_EQ(Read(d / "a" / name), text) << name;
+  }
+  // Re-export over an existing folder replaces it whole.
+  Write(d / "a" / "stale.txt", "x");
+  o.out_dir = (d / "a").string();
+  RunExport(o);
+  EXPECT_FALSE(fs::exists(d / "a" / "stale.txt"));
+}
+
+TEST(Export, RefusesTheTunersFailVerdictUnlessForced) {
+  const fs::path d = TempDir("verdict");
+  ExportOptions o;
+  o.gains = TunedGains(d, "fail");
+  o.out_dir = (d / "out").string();
+  try {
+    RunExport(o);
+    ADD_FAILURE() << "expected a refusal";
+  } catch (const ExportRefused& e) {
+    EXPECT_NE(std::string(e.what()).find("held-out verdict is 'fail'"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(d / "out"));
+  o.force = true;
+  const ExportResult r = RunExport(o);
+  EXPECT_NE(r.files.at("quadsmc_config.h").find("#define QUADSMC_CONFIG_VERIFIED 0"), std::string::npos);
+  EXPECT_NE(r.files.at("quadsmc_config.h").find("FORCED, FAILED"), std::string::npos);
+}
+
+TEST(Export, RefusesDivergingGains) {
+  // GIVEN gains with a far too weak attitude loop and a huge outer switching
+  // gain: the vehicle tips over on the helix
+  const fs::path d = TempDir("diverge");
+  ExportOptions o;
+  o.gains = Write(d / "bad.yaml", R"(schema: quadsmc.gains/1
+controller: smc
+outer: {c: 8, k: 8, eta: 60, phi: 0.01}
+inner: {beta: 0.05, lambda: 0.05, gamma: 0.001, phi: 1.0, epsilon: 0.5}
+validation: {scenarios: [helix]}
+)");
+  o.out_dir = (d / "out").string();
+  try {
+    RunExport(o);
+    ADD_FAILURE() << "expected a refusal";
+  } catch (const ExportRefused& e) {
+    const std::string w = e.what();
+    EXPECT_TRUE(w.find("diverged") != std::string::npos || w.find("exceeds") != std::string::npos) << w;
+    EXPECT_NE(w.find("--force"), std::string::npos);
+  }
+  EXPECT_FALSE(fs::exists(d / "out"));
+}
+
+void ExpectInputError(const ExportOptions& o, const std::string& file, const std::string& needle) {
+  try {
+    RunExport(o);
+    ADD_FAILURE() << "expected an input error";
+  } catch (const io::InputError& e) {
+    const std::string w = e.what();
+    EXPECT_EQ(w.find('\n'), std::string::npos) << "one line: " << w;
+    EXPECT_NE(w.find(file), std::string::npos) << w;
+    EXPECT_NE(w.find(needle), std::string::npos) << w;
+  }
+  EXPECT_FALSE(fs::exists(o.out_dir)) << "nothing written";
+}
+
+TEST(Export, BadInputsFailClearlyWithNothingWritten) {
+  const fs::path d = TempDir("bad");
+  ExportOptions o;
+  o.out_dir = (d / "out").string();
+  o.gains = (d / "missing.yaml").string();
+  ExpectInputError(o, "missing.yaml", "no such file");
+  o.gains = "paper_pd";
+  ExpectInputError(o, "paper_pd", "field 'controller'");
+  o.gains = Write(d / "nan.yaml", "schema: quadsmc.gains/1\ncontroller: smc\nouter: {c: [1, .nan, 1]}\ninner: {}\n");
+  ExpectInputError(o, "nan.yaml:3", "outer.c");
+  o.gains = "paper_smc";
+  o.calibration = Write(d / "cal_bad.yaml", "anchors:\n  - id: 0\n    position: [0, 0]\n");
+  ExpectInputError(o, "cal_bad.yaml:3", "anchors[0].position");
+  o.calibration = Write(d / "cal_dup.yaml", "anchors:\n  - {id: 1, position: [0, 0, 1]}\n  - {id: 1, position: [1, 0, 1]}\n");
+  ExpectInputError(o, "cal_dup.yaml", "duplicate anchor id");
+  o.calibration = Write(d / "cal_typo.yaml", "imu:\n  gyro_bais: [0, 0, 0]\n");
+  ExpectInputError(o, "cal_typo.yaml", "gyro_bais");
+}
+
+}  // namespace
+}  // namespace quadsmc::firmware

@@ -314,24 +314,12 @@ void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_s
   }
   desired_rotation(R_WD, A, ref->yaw_rad, z_B); /* eqs. (11), (13) */
 
-  /* feedforward rates, re-expressed in D: w_D = R_WD^T R_WF w_F */
-  feedforward_attitude(veh, ref, R_WF, w_F, dw_F);
-  m_tmul(R_DF, CM(R_WD), CM(R_WF));
-  m_vec(w_ff, CM(R_DF), w_F);
-  m_vec(dw_ff, CM(R_DF), dw_F);
-
-  if (p->timing.rate_source == QUADSMC_RATES_NUMERICAL) {
+  if (p->timing.rate_source == QUADSMC_RATES_NUMERICAL && s->started) {
+    /* w_raw = Log(R_prev^T R) / T, first-order low-pass on w and on dw */
     const float T = 1.0f / p->timing.outer_rate_hz;
     const float alpha = T / (p->timing.rate_filter_time_constant_s + T);
     qs_mat3 dR;
     qs_vec3 w_raw, w_prev;
-    if (!s->started) {
-      /* start from the reference's own rates, not from zero (ERRATA, "Start-up") */
-      m_copy(s->R_WD_prev, CM(R_WD));
-      v_copy(s->w_WD_D_filtered_radps, w_ff);
-      v_copy(s->dw_WD_D_filtered_radps2, dw_ff);
-    }
-    /* w_raw = Log(R_prev^T R) / T, first-order low-pass on w and on dw */
     m_tmul(dR, CM(s->R_WD_prev), CM(R_WD));
     log_so3(w_raw, CM(dR));
     v_copy(w_prev, s->w_WD_D_filtered_radps);
@@ -344,6 +332,16 @@ void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_s
     v_copy(s->w_WD_D_held_radps, s->w_WD_D_filtered_radps);
     v_copy(s->dw_WD_D_held_radps2, s->dw_WD_D_filtered_radps2);
   } else {
+    /* feedforward rates, re-expressed in D: w_D = R_WD^T R_WF w_F. In numerical
+     * mode they only seed the differentiator at the first step (ERRATA, "Start-up"):
+     * that sample returns them instead of a difference against itself. */
+    feedforward_attitude(veh, ref, R_WF, w_F, dw_F);
+    m_tmul(R_DF, CM(R_WD), CM(R_WF));
+    m_vec(w_ff, CM(R_DF), w_F);
+    m_vec(dw_ff, CM(R_DF), dw_F);
+    m_copy(s->R_WD_prev, CM(R_WD));
+    v_copy(s->w_WD_D_filtered_radps, w_ff);
+    v_copy(s->dw_WD_D_filtered_radps2, dw_ff);
     v_copy(s->w_WD_D_held_radps, w_ff);
     v_copy(s->dw_WD_D_held_radps2, dw_ff);
   }

@@ -1,0 +1,8 @@
+add_library(quadsmc_calibration
+  calibration_result.cc
+  truth_interpolation.cc
+  survey_calibration.cc
+  synthetic_log.cc
+)
+add_library(quadsmc::calibration ALIAS quadsmc_calibration)
+target_link_libraries(quadsmc_calibration PUBLIC quadsmc::io quadsmc::core Ceres::ceres PRIVATE quadsmc_build_flags)

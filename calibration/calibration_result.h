@@ -1,0 +1,58 @@
+// The calibration result of INTERFACES.md section 2 and its atomic writer.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace quadsmc::calibration {
+
+struct AnchorEstimate {
+  int id{};
+  Eigen::Vector3d p_WA{Eigen::Vector3d::Zero()};            ///< [m]
+  Eigen::Vector3d position_sigma{Eigen::Vector3d::Zero()};  ///< [m] 1-sigma (0 when held fixed)
+  /// measured range = true distance + range_bias [m]; nullopt when the run's
+  /// range model has no bias for this anchor.
+  std::optional<double> range_bias;
+  double range_bias_sigma{};  ///< [m]
+};
+
+/// Range model terms shared by all anchors, when estimated.
+struct RangeModelEstimate {
+  std::optional<double> scale;  ///< s in rho = (1 + s) d + b
+  double scale_sigma{};
+  /// Total tag lever arm (log.yaml value + estimated correction) [m].
+  std::optional<Eigen::Vector3d> tag_offset_B;
+  Eigen::Vector3d tag_offset_sigma{Eigen::Vector3d::Zero()};
+};
+
+struct ImuEstimate {
+  std::optional<Eigen::Vector3d> gyro_bias;  ///< [rad/s]
+  Eigen::Vector3d gyro_bias_sigma{Eigen::Vector3d::Zero()};
+  std::optional<Eigen::Vector3d> accel_bias;  ///< [m/s^2]
+  Eigen::Vector3d accel_bias_sigma{Eigen::Vector3d::Zero()};
+  /// calibrated = matrix * (measured - bias); nullopt = identity assumed.
+  std::optional<Eigen::Matrix3d> accel_matrix;
+  std::optional<Eigen::Matrix3d> gyro_matrix;
+};
+
+struct CalibrationResult {
+  std::string method;  ///< "survey", "imu-static", "flight"
+  std::vector<AnchorEstimate> anchors;  ///< empty when anchors were not estimated
+  RangeModelEstimate range_model;
+  std::optional<ImuEstimate> imu;
+  std::vector<std::string> warnings;  ///< observability and data warnings (also in the report)
+  std::string report_markdown;        ///< human-readable report
+};
+
+/// YAML text of INTERFACES.md section 2 (sections not estimated are left out).
+std::string CalibrationYaml(const CalibrationResult& result);
+
+/// Writes `text` to `path` atomically: a temporary file in the same folder,
+/// flushed, then renamed over `path`. On any failure nothing is left behind.
+/// @throws std::runtime_error
+void WriteFileAtomic(const std::string& path, const std::string& text);
+
+}  // namespace quadsmc::calibration

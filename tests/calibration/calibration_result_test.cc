@@ -1,0 +1,66 @@
+#include "calibration/calibration_result.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+namespace quadsmc::calibration {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CalibrationResult, LeavesOutWhatWasNotEstimated) {
+  CalibrationResult r;
+  r.method = "survey";
+  AnchorEstimate a;
+  a.id = 3;
+  a.p_WA = {1.0, 2.0, 0.1 + 0.2};  // not exactly 0.3: must round-trip exactly
+  a.position_sigma = {0.01, 0.02, 0.03};
+  r.anchors.push_back(a);
+  const YAML::Node y = YAML::Load(CalibrationYaml(r));
+  ASSERT_TRUE(y["anchors"]);
+  EXPECT_EQ(y["anchors"][0]["id"].as<int>(), 3);
+  EXPECT_EQ(y["anchors"][0]["position"][2].as<double>(), 0.1 + 0.2);
+  EXPECT_FALSE(y["anchors"][0]["range_bias"]);  // no bias in the model: left out, not 0
+  EXPECT_FALSE(y["imu"]);
+  EXPECT_FALSE(y["range_model"]);
+
+  ImuEstimate imu;
+  imu.accel_bias = Eigen::Vector3d(0.1, 0.2, 0.3);
+  imu.accel_matrix = Eigen::Matrix3d::Identity() * 1.01;
+  r.imu = imu;
+  r.anchors.clear();
+  const YAML::Node y2 = YAML::Load(CalibrationYaml(r));
+  EXPECT_FALSE(y2["anchors"]);
+  EXPECT_FALSE(y2["imu"]["gyro_bias"]);
+  EXPECT_FALSE(y2["imu"]["gyro_matrix"]);
+  EXPECT_EQ(y2["imu"]["accel_matrix"][1][1].as<double>(), 1.01);
+  EXPECT_EQ(y2["imu"]["accel_bias"][2].as<double>(), 0.3);
+}
+
+TEST(CalibrationResult, AtomicWriteReplacesAndLeavesNoTemporaryFiles) {
+  const fs::path dir = fs::temp_directory_path() / ("quadsmc_result_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "c.yaml").string();
+  WriteFileAtomic(path, "first\n");
+  WriteFileAtomic(path, "second\n");
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  EXPECT_EQ(s.str(), "second\n");
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) n += e.is_regular_file() ? 1 : 0;
+  EXPECT_EQ(n, 1);
+  // A missing folder fails and creates nothing.
+  EXPECT_THROW(WriteFileAtomic((dir / "missing" / "c.yaml").string(), "x"), std::runtime_error);
+  EXPECT_FALSE(fs::exists(dir / "missing"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace quadsmc::calibration

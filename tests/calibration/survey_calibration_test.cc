@@ -1,0 +1,227 @@
+#include "calibration/survey_calibration.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "calibration/synthetic_log.h"
+
+namespace quadsmc::calibration {
+namespace {
+
+// Every estimate must lie within kSigmas of the truth by its own reported
+// sigma (4 sigma: a false failure rate below 1e-4 per component), plus the
+// bias a robust loss leaves with a one-sided outlier tail: Huber caps the
+// pull of each NLOS range at k sigma, so the shift is at most
+// p_nlos * k * sigma / (1 - p_nlos).
+constexpr double kSigmas = 4.0;
+
+double HuberShift(const SyntheticSurveyOptions& o, const SurveyOptions& s) {
+  return o.nlos_probability * s.loss_scale_sigmas * o.range_sigma / (1.0 - o.nlos_probability);
+}
+
+void ExpectAnchorsRecovered(const SyntheticSurveyLog& syn, const SurveyOutput& out, double extra_tol) {
+  ASSERT_EQ(out.result.anchors.size(), syn.truth.p_WA.size());
+  for (std::size_t a = 0; a < syn.truth.p_WA.size(); ++a) {
+    const AnchorEstimate& e = out.result.anchors[a];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(e.p_WA[k], syn.truth.p_WA[a][k], kSigmas * e.position_sigma[k] + extra_tol)
+          << "anchor " << e.id << " axis " << k;
+      // Below 0.1 mm would be a miscomputed covariance (sigma_range / sqrt(n) ~ 1 mm);
+      // above half the prior sigma the ranges would add next to nothing.
+      EXPECT_GT(e.position_sigma[k], 1e-4);
+      EXPECT_LT(e.position_sigma[k], 0.5 * syn.log.anchors[a].sigma);
+    }
+  }
+}
+
+TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
+  // GIVEN a 60 s log, per-anchor biases, a range scale, no NLOS, a known lever arm
+  SyntheticSurveyOptions o;
+  o.seed = 7;
+  o.duration = 60.0;
+  o.nlos_probability = 0.0;
+  o.range_scale = 0.02;
+  SyntheticSurveyLog syn = MakeSurveyLog(o);
+  // WHEN calibrated with the matching model (bias per anchor, free, with scale)
+  SurveyOptions s;
+  s.bias = BiasModel::kPerAnchor;
+  s.bias_prior_sigma = 0.0;
+  s.estimate_scale = true;
+  s.scale_prior_sigma = 0.0;
+  s.estimate_tag_offset = false;
+  const SurveyOutput out = RunSurveyCalibration(syn.log, s);
+  // THEN positions, biases and scale are within 4 sigma of the truth
+  ExpectAnchorsRecovered(syn, out, 0.0);
+  for (std::size_t a = 0; a < syn.truth.bias.size(); ++a) {
+    EXPECT_NEAR(*out.result.anchors[a].range_bias, syn.truth.bias[a], kSigmas * out.result.anchors[a].range_bias_sigma);
+  }
+  ASSERT_TRUE(out.result.range_model.scale.has_value());
+  EXPECT_NEAR(*out.result.range_model.scale, o.range_scale, kSigmas * out.result.range_model.scale_sigma);
+  // AND the residual spread is the simulated noise: 1.4826 MAD of n ~ 6000
+  // Gaussian samples has a relative standard error of ~1.6 %; 10 % is loose.
+  EXPECT_NEAR(out.diagnostics.after.robust_sigma, o.range_sigma, 0.1 * o.range_sigma);
+  EXPECT_FALSE(out.result.range_model.tag_offset_B.has_value());  // not estimated -> not reported
+}
+
+TEST(SurveyCalibration, DefaultModelRecoversSharedBiasAndLeverArmDespiteNlos) {
+  // GIVEN one common bias, a lever arm that log.yaml has wrong by 8 cm, and 5 % NLOS outliers
+  SyntheticSurveyOptions o;
+  o.seed = 11;
+  o.duration = 90.0;
+  o.bias_sigma = 0.0;
+  o.nlos_probability = 0.05;
+  o.tag_offset_B = {0.03, -0.02, 0.10};
+  o.tag_offset_error_B = {0.0, 0.0, 0.08};
+  SyntheticSurveyLog syn = MakeSurveyLog(o);
+  // bias_sigma = 0 gives zero per-anchor biases; add one common antenna delay.
+  for (auto& u : syn.log.uwb) u.range += 0.12;
+  const SurveyOptions s;  // defaults: shared bias, tag offset estimated, Huber
+  const SurveyOutput out = RunSurveyCalibration(syn.log, s);
+  const double shift = HuberShift(o, s);
+  ExpectAnchorsRecovered(syn, out, shift);
+  ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
+  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.12, kSigmas * out.result.anchors[0].range_bias_sigma + shift);
+  ASSERT_TRUE(out.result.range_model.tag_offset_B.has_value());
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR((*out.result.range_model.tag_offset_B)[k], o.tag_offset_B[k],
+                kSigmas * out.result.range_model.tag_offset_sigma[k] + shift);
+  }
+}
+
+TEST(SurveyCalibration, FlagsNlosRangesAsOutliers) {
+  SyntheticSurveyOptions o;
+  o.seed = 3;
+  o.duration = 60.0;
+  o.nlos_probability = 0.05;
+  o.truth_gap_period = 0.0;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  SurveyOptions s;
+  s.bias = BiasModel::kPerAnchor;
+  s.bias_prior_sigma = 0.2;
+  const SurveyOutput out = RunSurveyCalibration(syn.log, s);
+  int flagged = 0;
+  for (const auto& a : out.diagnostics.anchors) flagged += a.n_outliers;
+  // Expected flags: NLOS excess (exponential, mean m) beyond 3 sigma, plus the
+  // Gaussian two-sided 3-sigma tail (0.27 %) of the clean ranges.
+  const double thr = s.outlier_sigmas * o.range_sigma;
+  const double n = static_cast<double>(syn.log.uwb.size());
+  const double expected = syn.truth.n_nlos * std::exp(-thr / o.nlos_mean) + 0.0027 * (n - syn.truth.n_nlos);
+  // 25 %: covers the Poisson spread (sqrt(~250) ~ 6 %) and the estimated
+  // (not true) sigma and median that set the threshold.
+  EXPECT_NEAR(flagged, expected, 0.25 * expected);
+  ASSERT_FALSE(out.diagnostics.anchors[0].outlier_lines.empty());
+  EXPECT_EQ(out.diagnostics.anchors[0].outlier_lines.front(), 0);  // in-memory log: no line numbers
+}
+
+TEST(SurveyCalibration, DropsRangesInTruthGapsAndCountsThem) {
+  SyntheticSurveyOptions o;
+  o.seed = 5;
+  o.duration = 60.0;
+  o.truth_gap_period = 10.0;
+  o.truth_gap_length = 0.2;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  // Independently: a range is dropped when the truth samples around it are
+  // more than 50 ms apart.
+  const auto& tr = *syn.log.truth;
+  int expected = 0;
+  for (const auto& u : syn.log.uwb) {
+    for (std::size_t i = 1; i < tr.size(); ++i) {
+      if (tr[i].t - tr[i - 1].t > 0.05 + 1e-9 && u.t > tr[i - 1].t && u.t < tr[i].t) ++expected;
+    }
+  }
+  ASSERT_GT(expected, 0);
+  const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
+  EXPECT_EQ(out.diagnostics.n_ranges_dropped_truth_gap, expected);
+  EXPECT_EQ(out.diagnostics.n_ranges_used + expected, static_cast<int>(syn.log.uwb.size()));
+}
+
+TEST(SurveyCalibration, RefusesCollinearAnchors) {
+  SyntheticSurveyOptions o;
+  o.duration = 10.0;
+  o.collinear_anchors = true;
+  o.prior_error = 0.0;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  try {
+    RunSurveyCalibration(syn.log, SurveyOptions{});
+    FAIL() << "collinear anchors accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.field(), "anchors");
+    EXPECT_NE(std::string(e.what()).find("collinear"), std::string::npos) << e.what();
+  }
+}
+
+TEST(SurveyCalibration, WarnsAboutCoplanarAnchors) {
+  SyntheticSurveyOptions o;
+  o.duration = 30.0;
+  o.coplanar_anchors = true;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
+  bool found = false;
+  for (const auto& w : out.result.warnings) found |= w.find("coplanar") != std::string::npos;
+  EXPECT_TRUE(found);
+  // And a normal box layout gives no such warning.
+  const SurveyOutput box = RunSurveyCalibration(MakeSurveyLog(SyntheticSurveyOptions{.duration = 30.0}).log, {});
+  for (const auto& w : box.result.warnings) EXPECT_EQ(w.find("coplanar"), std::string::npos) << w;
+}
+
+TEST(SurveyCalibration, ReportsBiasPositionCorrelationWhenAnchorsSeeTheTagFromOneSide) {
+  // GIVEN anchors on the corners of a box around the flight volume: each sees the
+  // tag inside one octant, so a free per-anchor bias trades against distance.
+  SyntheticSurveyOptions o;
+  o.seed = 9;
+  o.duration = 30.0;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  SurveyOptions s;
+  s.bias = BiasModel::kPerAnchor;
+  s.bias_prior_sigma = 0.0;
+  const SurveyOutput out = RunSurveyCalibration(syn.log, s);
+  double max_corr = 0.0;
+  for (const auto& a : out.diagnostics.anchors) max_corr = std::max(max_corr, std::abs(a.bias_los_correlation));
+  EXPECT_GT(max_corr, 0.9);
+  bool warned = false;
+  for (const auto& w : out.result.warnings) warned |= w.find("correlated") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(SurveyCalibration, RequiresTruth) {
+  SyntheticSurveyLog syn = MakeSurveyLog(SyntheticSurveyOptions{.duration = 5.0});
+  syn.log.truth.reset();
+  EXPECT_THROW(RunSurveyCalibration(syn.log, SurveyOptions{}), io::InputError);
+}
+
+// Real data (GPLv3, read in place; skipped when the folder is absent). The
+// targets are the issue's: anchors within 30 cm mean and 50 cm max of the
+// survey, robust residual sigma <= 12 cm, with the default range model.
+class SurveyRealData : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(SurveyRealData, MeetsIssueTargets) {
+  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/" + GetParam();
+  if (!std::filesystem::exists(dir + "/uwb.csv")) GTEST_SKIP() << dir << " not present";
+  const io::FlightLog log = io::ReadFlightLog(dir);
+  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
+  const SurveyOutput out = RunSurveyCalibration(log, SurveyOptions{});
+  double sum = 0.0, worst = 0.0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    ASSERT_EQ(out.result.anchors[a].id, surveyed[a].id);
+    const double e = (out.result.anchors[a].p_WA - surveyed[a].p_WA).norm();
+    sum += e;
+    worst = std::max(worst, e);
+  }
+  const double mean = sum / static_cast<double>(surveyed.size());
+  RecordProperty("mean_error_m", std::to_string(mean));
+  RecordProperty("max_error_m", std::to_string(worst));
+  EXPECT_LT(mean, 0.30);
+  EXPECT_LT(worst, 0.50);
+  EXPECT_LE(out.diagnostics.after.robust_sigma, 0.12);
+  // The priors are 26-43 cm off; calibration must improve on them.
+  double prior_sum = 0.0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) prior_sum += (log.anchors[a].p_WA - surveyed[a].p_WA).norm();
+  EXPECT_LT(mean, 0.5 * prior_sum / static_cast<double>(surveyed.size()));
+}
+
+INSTANTIATE_TEST_SUITE_P(Inrol, SurveyRealData, ::testing::Values("filtering2", "model_test"));
+
+}  // namespace
+}  // namespace quadsmc::calibration

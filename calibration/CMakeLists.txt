@@ -2,6 +2,7 @@ add_library(quadsmc_calibration
   calibration_result.cc
   truth_interpolation.cc
   survey_calibration.cc
+  imu_static_calibration.cc
   synthetic_log.cc
 )
 add_library(quadsmc::calibration ALIAS quadsmc_calibration)

@@ -3,6 +3,7 @@ add_library(quadsmc_calibration
   truth_interpolation.cc
   survey_calibration.cc
   imu_static_calibration.cc
+  calibrate_command.cc
   synthetic_log.cc
 )
 add_library(quadsmc::calibration ALIAS quadsmc_calibration)

@@ -75,32 +75,42 @@ std::string CalibrationYaml(const CalibrationResult& res) {
   return y.str();
 }
 
-void WriteFileAtomic(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  if (!fs::is_directory(dir)) throw std::runtime_error("cannot write " + path + ": folder does not exist");
-  std::ostringstream tmp_name;
-  tmp_name << '.' << target.filename().string() << ".tmp." << ::getpid();
-  const fs::path tmp = dir / tmp_name.str();
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
+void WriteFileAtomic(const std::string& path, const std::string& text) { WriteFilesAtomic({{path, text}}); }
+
+void WriteFilesAtomic(const std::vector<std::pair<std::string, std::string>>& files) {
+  std::vector<std::filesystem::path> tmps;
+  const auto cleanup = [&] {
+    for (const auto& t : tmps) {
       std::error_code ec;
-      fs::remove(tmp, ec);
-      throw std::runtime_error("error while writing " + tmp.string());
+      std::filesystem::remove(t, ec);
+    }
+  };
+  for (const auto& [path, text] : files) {
+    const std::filesystem::path target(path);
+    const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+    if (!std::filesystem::is_directory(dir)) {
+      cleanup();
+      throw std::runtime_error("cannot write " + path + ": folder " + dir.string() + " does not exist");
+    }
+    std::ostringstream name;
+    name << '.' << target.filename().string() << ".tmp." << ::getpid();
+    const std::filesystem::path tmp = dir / name.str();
+    tmps.push_back(tmp);
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) {
+      cleanup();
+      throw std::runtime_error("cannot write " + tmp.string());
     }
   }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ec2;
-    fs::remove(tmp, ec2);
-    throw std::runtime_error("cannot rename " + tmp.string() + " to " + path + ": " + ec.message());
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    std::error_code ec;
+    std::filesystem::rename(tmps[i], files[i].first, ec);
+    if (ec) {
+      cleanup();
+      throw std::runtime_error("cannot rename " + tmps[i].string() + " to " + files[i].first + ": " + ec.message());
+    }
   }
 }
 

@@ -3,6 +3,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -54,5 +55,11 @@ std::string CalibrationYaml(const CalibrationResult& result);
 /// flushed, then renamed over `path`. On any failure nothing is left behind.
 /// @throws std::runtime_error
 void WriteFileAtomic(const std::string& path, const std::string& text);
+
+/// Writes every (path, text) pair through temporary files in the targets'
+/// folders, then renames them; on a failure before the renames, no target
+/// is touched and the temporaries are removed.
+/// @throws std::runtime_error
+void WriteFilesAtomic(const std::vector<std::pair<std::string, std::string>>& files);
 
 }  // namespace quadsmc::calibration

@@ -1,0 +1,136 @@
+#include "calibration/calibrate_command.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include "calibration/synthetic_log.h"
+
+namespace quadsmc::calibration {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CalibrateCommandTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / ("quadsmc_calibrate_" + std::string(info->name()) + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "out");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  CalibrateOptions Options(const std::string& log) const {
+    CalibrateOptions o;
+    o.log_dir = (dir_ / log).string();
+    o.out_path = (dir_ / "out" / "calibration.yaml").string();
+    return o;
+  }
+  int Run(const CalibrateOptions& o) {
+    out_.str("");
+    err_.str("");
+    return RunCalibrateCommand(o, out_, err_);
+  }
+  int FilesInOut() const {
+    int n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_ / "out")) ++n;
+    return n;
+  }
+  void WriteSurvey(const std::string& name, SyntheticSurveyOptions so = {}) {
+    so.duration = 30.0;
+    io::WriteFlightLog(MakeSurveyLog(so).log, (dir_ / name).string());
+  }
+  fs::path dir_;
+  std::ostringstream out_, err_;
+};
+
+TEST_F(CalibrateCommandTest, AutoPicksSurveyAndWritesResultAndReport) {
+  WriteSurvey("log");
+  ASSERT_EQ(Run(Options("log")), 0) << err_.str();
+  const YAML::Node y = YAML::LoadFile((dir_ / "out" / "calibration.yaml").string());
+  EXPECT_EQ(y["method"].as<std::string>(), "survey");
+  ASSERT_EQ(y["anchors"].size(), 8u);
+  EXPECT_EQ(y["anchors"][0]["id"].as<int>(), 10);
+  EXPECT_EQ(y["anchors"][0]["position_sigma"].size(), 3u);
+  EXPECT_TRUE(y["anchors"][0]["range_bias"]);  // default model: shared bias
+  EXPECT_FALSE(y["imu"]);                      // not estimated by a survey: left out
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "calibration.report.md"));
+  EXPECT_EQ(FilesInOut(), 2);  // no temporaries left
+  EXPECT_NE(out_.str().find("survey"), std::string::npos);
+}
+
+TEST_F(CalibrateCommandTest, ImuStaticFolderGivesOnlyAnImuSection) {
+  SyntheticStaticImuOptions so;
+  so.accel_bias = {0.1, 0.2, -0.1};
+  io::WriteFlightLog(MakeStaticImuLog(so), (dir_ / "imu").string());
+  CalibrateOptions o = Options("imu");
+  o.report_path = (dir_ / "out" / "r.md").string();
+  ASSERT_EQ(Run(o), 0) << err_.str();
+  const YAML::Node y = YAML::LoadFile(o.out_path);
+  EXPECT_EQ(y["method"].as<std::string>(), "imu-static");
+  EXPECT_FALSE(y["anchors"]);
+  EXPECT_NEAR(y["imu"]["accel_bias"][1].as<double>(), 0.2, 0.01);  // noise floor ~1e-3 m/s^2
+  EXPECT_TRUE(y["imu"]["gyro_matrix"]);
+  EXPECT_TRUE(fs::exists(o.report_path));
+}
+
+TEST_F(CalibrateCommandTest, BadInputExitsOneAndWritesNothing) {
+  WriteSurvey("log");
+  {
+    std::ofstream f(dir_ / "log" / "uwb.csv", std::ios::app);
+    f << "1000,10,-1.5\n";
+  }
+  EXPECT_EQ(Run(Options("log")), 1);
+  EXPECT_NE(err_.str().find("uwb.csv:"), std::string::npos) << err_.str();
+  EXPECT_NE(err_.str().find("range"), std::string::npos) << err_.str();
+  const std::string msg = err_.str();
+  EXPECT_EQ(std::count(msg.begin(), msg.end(), '\n'), 1);  // one line
+  EXPECT_EQ(FilesInOut(), 0);
+}
+
+TEST_F(CalibrateCommandTest, CollinearAnchorsAreRefusedAndNothingIsWritten) {
+  SyntheticSurveyOptions so;
+  so.collinear_anchors = true;
+  so.prior_error = 0.0;
+  WriteSurvey("log", so);
+  EXPECT_EQ(Run(Options("log")), 1);
+  EXPECT_NE(err_.str().find("collinear"), std::string::npos) << err_.str();
+  EXPECT_EQ(FilesInOut(), 0);
+}
+
+TEST_F(CalibrateCommandTest, FlightMethodIsRefusedHonestly) {
+  WriteSurvey("log");
+  CalibrateOptions o = Options("log");
+  o.method = "flight";
+  EXPECT_EQ(Run(o), 2);
+  EXPECT_NE(err_.str().find("not implemented"), std::string::npos) << err_.str();
+  EXPECT_EQ(FilesInOut(), 0);
+}
+
+TEST_F(CalibrateCommandTest, UnknownMethodAndMissingOutputFolder) {
+  WriteSurvey("log");
+  CalibrateOptions o = Options("log");
+  o.method = "magic";
+  EXPECT_EQ(Run(o), 1);
+  o.method = "survey";
+  o.out_path = (dir_ / "nowhere" / "c.yaml").string();
+  EXPECT_EQ(Run(o), 2);
+  EXPECT_FALSE(fs::exists(dir_ / "nowhere"));
+  EXPECT_EQ(FilesInOut(), 0);
+}
+
+TEST_F(CalibrateCommandTest, ParsesModelFlags) {
+  EXPECT_EQ(ParseBiasModel("per-anchor"), BiasModel::kPerAnchor);
+  EXPECT_EQ(ParseRobustLoss("cauchy"), RobustLoss::kCauchy);
+  EXPECT_THROW(ParseBiasModel("each"), io::InputError);
+  EXPECT_THROW(ParseRobustLoss("l1"), io::InputError);
+}
+
+}  // namespace
+}  // namespace quadsmc::calibration

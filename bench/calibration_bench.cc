@@ -1,0 +1,39 @@
+// Survey calibration of a 2-minute synthetic log (12,000 ranges to 8 anchors,
+// 3 % NLOS outliers, truth dropouts), default range model. Target < 1 s.
+#include <benchmark/benchmark.h>
+
+#include "calibration/imu_static_calibration.h"
+#include "calibration/survey_calibration.h"
+#include "calibration/synthetic_log.h"
+
+namespace {
+
+void BM_SurveyCalibration2MinLog(benchmark::State& state) {
+  quadsmc::calibration::SyntheticSurveyOptions o;
+  o.seed = 2024;
+  o.duration = 120.0;
+  o.uwb_rate_hz = 100.0;  // 12,000 ranges
+  const auto syn = quadsmc::calibration::MakeSurveyLog(o);
+  const quadsmc::calibration::SurveyOptions s;
+  for (auto _ : state) {
+    auto out = quadsmc::calibration::RunSurveyCalibration(syn.log, s);
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["ranges"] = static_cast<double>(syn.log.uwb.size());
+}
+BENCHMARK(BM_SurveyCalibration2MinLog)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ImuStaticCalibration(benchmark::State& state) {
+  quadsmc::calibration::SyntheticStaticImuOptions o;
+  o.accel_bias = {0.1, -0.1, 0.2};
+  const auto log = quadsmc::calibration::MakeStaticImuLog(o);
+  for (auto _ : state) {
+    auto out = quadsmc::calibration::RunImuStaticCalibration(log, {});
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_ImuStaticCalibration)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

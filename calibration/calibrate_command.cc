@@ -18,7 +18,11 @@ std::string PickMethod(const CalibrateOptions& o) {
   const fs::path d(o.log_dir);
   const bool uwb = fs::exists(d / "uwb.csv"), truth = fs::exists(d / "truth.csv"), imu = fs::exists(d / "imu.csv");
   if (uwb && truth) return "survey";
-  if (uwb) return "flight";
+  if (uwb && imu) return "flight";
+  if (uwb) {
+    throw io::InputError(o.log_dir + "/truth.csv", 0, "",
+                         "missing: uwb.csv without truth.csv needs imu.csv (flight self-calibration)");
+  }
   if (imu) return "imu-static";
   throw io::InputError(o.log_dir, 0, "", "flight-log folder holds neither imu.csv nor uwb.csv");
 }
@@ -48,15 +52,12 @@ RobustLoss ParseRobustLoss(const std::string& text, const std::string& flag) {
 CalibrateSummary RunCalibrate(const CalibrateOptions& o) {
   if (o.out_path.empty()) throw io::InputError("--out", 0, "out", "an output path is required");
   const std::string method = PickMethod(o);
-  if (method == "flight") {
-    throw std::runtime_error(
-        "flight self-calibration (no truth.csv) is not implemented in this version; supply truth.csv for the survey "
-        "method, or a static IMU session for imu-static");
-  }
   const io::FlightLog log = io::ReadFlightLog(o.log_dir);
   CalibrationResult result;
   if (method == "survey") {
     result = RunSurveyCalibration(log, o.survey).result;
+  } else if (method == "flight") {
+    result = RunFlightCalibration(log, o.flight).result;
   } else {
     result = RunImuStaticCalibration(log, o.imu_static).result;
   }

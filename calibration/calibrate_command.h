@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/flight_calibration.h"
 #include "calibration/imu_static_calibration.h"
 #include "calibration/survey_calibration.h"
 
@@ -14,14 +15,15 @@ namespace quadsmc::calibration {
 struct CalibrateOptions {
   std::string log_dir;   ///< flight-log folder (INTERFACES.md section 1)
   std::string out_path;  ///< calibration YAML (INTERFACES.md section 2)
-  /// "" or "auto": survey when the folder has uwb.csv and truth.csv,
-  /// imu-static when it has imu.csv but no uwb.csv; or "survey", "imu-static",
-  /// "flight" (flight self-calibration is not implemented: refused).
+  /// "" or "auto": survey when the folder has uwb.csv and truth.csv, flight
+  /// when it has uwb.csv and imu.csv but no truth.csv, imu-static when it has
+  /// imu.csv but no uwb.csv; or "survey", "imu-static", "flight".
   std::string method;
   /// Markdown report; "" = next to the output: <out without .yaml>.report.md
   std::string report_path;
   SurveyOptions survey;
   ImuStaticOptions imu_static;
+  FlightOptions flight;
 };
 
 struct CalibrateSummary {

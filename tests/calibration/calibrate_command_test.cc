@@ -104,12 +104,31 @@ TEST_F(CalibrateCommandTest, CollinearAnchorsAreRefusedAndNothingIsWritten) {
   EXPECT_EQ(FilesInOut(), 0);
 }
 
-TEST_F(CalibrateCommandTest, FlightMethodIsRefusedHonestly) {
-  WriteSurvey("log");
-  CalibrateOptions o = Options("log");
-  o.method = "flight";
-  EXPECT_EQ(Run(o), 2);
-  EXPECT_NE(err_.str().find("not implemented"), std::string::npos) << err_.str();
+TEST_F(CalibrateCommandTest, AutoPicksFlightWithoutTruthAndWritesAnchorsAndImuBiases) {
+  SyntheticSurveyOptions so;
+  so.duration = 15.0;
+  io::FlightLog log = MakeSurveyLog(so).log;
+  log.truth.reset();
+  io::WriteFlightLog(log, (dir_ / "flight").string());
+  ASSERT_EQ(Run(Options("flight")), 0) << err_.str();
+  const YAML::Node y = YAML::LoadFile((dir_ / "out" / "calibration.yaml").string());
+  EXPECT_EQ(y["method"].as<std::string>(), "flight");
+  EXPECT_EQ(y["anchors"].size(), 8u);
+  EXPECT_TRUE(y["imu"]["gyro_bias"]);
+  EXPECT_TRUE(y["imu"]["accel_bias"]);
+  EXPECT_FALSE(y["imu"]["accel_matrix"]);  // not estimated by flight: left out
+  EXPECT_EQ(FilesInOut(), 2);
+}
+
+TEST_F(CalibrateCommandTest, UwbWithoutTruthOrImuIsRefused) {
+  SyntheticSurveyOptions so;
+  so.duration = 5.0;
+  so.imu_rate_hz = 0.0;
+  io::FlightLog log = MakeSurveyLog(so).log;
+  log.truth.reset();
+  io::WriteFlightLog(log, (dir_ / "bare").string());
+  EXPECT_EQ(Run(Options("bare")), 1);
+  EXPECT_NE(err_.str().find("truth.csv"), std::string::npos) << err_.str();
   EXPECT_EQ(FilesInOut(), 0);
 }
 

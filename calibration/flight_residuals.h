@@ -1,0 +1,221 @@
+// Ceres residuals of the flight self-calibration (no truth): IMU factors
+// between keyframes, range factors at the range times, and the gauge.
+//
+// IMU model (INTERFACES.md): w_m = w_WB_B + b_g, a_m = R_WB^T (a_W + g e3) + b_a.
+// Biases are constant over the log. The preintegration is recomputed from
+// the raw samples inside each functor (templated on the bias), so there is
+// no first-order bias-Jacobian approximation.
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/dynamic_autodiff_cost_function.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace quadsmc::calibration {
+
+/// One integration step: measured rates held over dt [s].
+struct ImuStep {
+  Eigen::Vector3d w_m_B{Eigen::Vector3d::Zero()};  ///< [rad/s]
+  Eigen::Vector3d a_m_B{Eigen::Vector3d::Zero()};  ///< [m/s^2]
+  double dt{};                                     ///< [s]
+};
+
+/// Unit quaternion exp(phi / 2) of a rotation vector [rad]; Jet-safe.
+template <typename T>
+Eigen::Quaternion<T> QuaternionExp(const Eigen::Matrix<T, 3, 1>& phi) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T th2 = phi.squaredNorm();
+  if (th2 < T(1e-12)) {
+    // First order; exact to 1e-12 and differentiable at 0.
+    return Eigen::Quaternion<T>(T(1), T(0.5) * phi.x(), T(0.5) * phi.y(), T(0.5) * phi.z()).normalized();
+  }
+  const T th = sqrt(th2);
+  const T s = sin(T(0.5) * th) / th;
+  return Eigen::Quaternion<T>(cos(T(0.5) * th), s * phi.x(), s * phi.y(), s * phi.z());
+}
+
+/// Preintegrated IMU from the first step's start: rotation dq (B_i to B_t),
+/// velocity and position increments in B_i, without gravity [m/s], [m].
+template <typename T>
+struct Preintegrated {
+  Eigen::Quaternion<T> dq{Eigen::Quaternion<T>::Identity()};
+  Eigen::Matrix<T, 3, 1> dv{Eigen::Matrix<T, 3, 1>::Zero()};
+  Eigen::Matrix<T, 3, 1> dp{Eigen::Matrix<T, 3, 1>::Zero()};
+  T dt{0};
+};
+
+template <typename T>
+Preintegrated<T> Preintegrate(const std::vector<ImuStep>& steps, const T* b_g_ptr, const T* b_a_ptr) {
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> b_g(b_g_ptr);
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> b_a(b_a_ptr);
+  Preintegrated<T> x;
+  for (const auto& s : steps) {
+    const T dt(s.dt);
+    const Eigen::Matrix<T, 3, 1> a = x.dq * (s.a_m_B.cast<T>() - b_a);
+    x.dp += x.dv * dt + T(0.5) * a * dt * dt;
+    x.dv += a * dt;
+    x.dq = x.dq * QuaternionExp<T>(Eigen::Matrix<T, 3, 1>((s.w_m_B.cast<T>() - b_g) * dt));
+    x.dt += dt;
+  }
+  return x;
+}
+
+/// IMU factor between keyframes i and j (9 residuals, whitened):
+///   r_R = 2 vec(dq^-1 q_i^-1 q_j) / sigma_R                                 [1]
+///   r_v = (R_i^T (v_j - v_i - g_W dt) - dv) / sigma_v                        [1]
+///   r_p = (R_i^T (p_j - p_i - v_i dt - g_W dt^2 / 2) - dp) / sigma_p          [1]
+/// with g_W = -g e3 and sigmas from white-noise densities (cross terms
+/// ignored): sigma_R = n_g sqrt(dt), sigma_v = n_a sqrt(dt), sigma_p = n_a dt^1.5 / sqrt(3).
+class ImuFactor {
+ public:
+  ImuFactor(std::vector<ImuStep> steps, double gravity, double gyro_noise_density, double accel_noise_density)
+      : steps_(std::move(steps)), gravity_(gravity), n_g_(gyro_noise_density), n_a_(accel_noise_density) {}
+
+  template <typename T>
+  bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const p_j, const T* const v_j,
+                  const T* const q_j, const T* const b_g, const T* const b_a, T* r) const {
+    using Vec = Eigen::Matrix<T, 3, 1>;
+    const Preintegrated<T> d = Preintegrate<T>(steps_, b_g, b_a);
+    const Eigen::Map<const Vec> pi(p_i), vi(v_i), pj(p_j), vj(v_j);
+    const Eigen::Map<const Eigen::Quaternion<T>> qi(q_i), qj(q_j);
+    const T dt = d.dt;
+    const Vec g_W(T(0), T(0), T(-gravity_));
+    Eigen::Quaternion<T> e = d.dq.conjugate() * qi.conjugate() * qj;
+    if (e.w() < T(0)) e.coeffs() = -e.coeffs();
+    const T sdt = sqrt(dt);
+    const Vec r_R = T(2) * e.vec() / (T(n_g_) * sdt);
+    const Vec r_v = (qi.conjugate() * (vj - vi - g_W * dt) - d.dv) / (T(n_a_) * sdt);
+    const Vec r_p = (qi.conjugate() * (pj - pi - vi * dt - T(0.5) * g_W * dt * dt) - d.dp) /
+                    (T(n_a_) * dt * sdt / T(std::sqrt(3.0)));
+    for (int k = 0; k < 3; ++k) {
+      r[k] = r_R[k];
+      r[3 + k] = r_v[k];
+      r[6 + k] = r_p[k];
+    }
+    return true;
+  }
+
+  static ceres::CostFunction* Create(std::vector<ImuStep> steps, double gravity, double n_g, double n_a) {
+    return new ceres::AutoDiffCostFunction<ImuFactor, 9, 3, 3, 4, 3, 3, 4, 3, 3>(
+        new ImuFactor(std::move(steps), gravity, n_g, n_a));
+  }
+
+ private:
+  const std::vector<ImuStep> steps_;
+  const double gravity_;  // [m/s^2]
+  const double n_g_;      // [rad/s/sqrt(Hz)]
+  const double n_a_;      // [m/s^2/sqrt(Hz)]
+};
+
+/// Range at time t between keyframes (t_i <= t < t_j), tag pose propagated
+/// from keyframe i with the IMU samples up to t:
+///   p_WB(t) = p_i + v_i tau + g_W tau^2 / 2 + R_i dp,  R_WB(t) = R_i dR
+///   r = (rho - (|p_WA - p_WB(t) - R_WB(t) tag_offset_B| + b)) / sigma     [1]
+class FlightRangeFactor {
+ public:
+  FlightRangeFactor(std::vector<ImuStep> steps, double gravity, const Eigen::Vector3d& tag_offset_B, double range,
+                    double sigma)
+      : steps_(std::move(steps)), gravity_(gravity), tag_offset_B_(tag_offset_B), range_(range), sigma_(sigma) {}
+
+  template <typename T>
+  bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const b_g, const T* const b_a,
+                  const T* const p_WA_ptr, const T* const b, T* r) const {
+    using Vec = Eigen::Matrix<T, 3, 1>;
+    const Preintegrated<T> d = Preintegrate<T>(steps_, b_g, b_a);
+    const Eigen::Map<const Vec> pi(p_i), vi(v_i), p_WA(p_WA_ptr);
+    const Eigen::Map<const Eigen::Quaternion<T>> qi(q_i);
+    const Vec g_W(T(0), T(0), T(-gravity_));
+    const T tau = d.dt;
+    const Vec p_WB = pi + vi * tau + T(0.5) * g_W * tau * tau + qi * d.dp;
+    const Vec p_WT = p_WB + (qi * d.dq) * tag_offset_B_.cast<T>();
+    r[0] = (T(range_) - ((p_WA - p_WT).norm() + b[0])) / T(sigma_);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(std::vector<ImuStep> steps, double gravity, const Eigen::Vector3d& tag_offset_B,
+                                     double range, double sigma) {
+    return new ceres::AutoDiffCostFunction<FlightRangeFactor, 1, 3, 3, 4, 3, 3, 3, 1>(
+        new FlightRangeFactor(std::move(steps), gravity, tag_offset_B, range, sigma));
+  }
+
+ private:
+  const std::vector<ImuStep> steps_;
+  const double gravity_;
+  const Eigen::Vector3d tag_offset_B_;
+  const double range_;
+  const double sigma_;
+};
+
+/// Anchor-to-anchor range: r = (rho - (|p_A - p_B| + b_AA)) / sigma   [1]
+class AnchorAnchorRangeResidual {
+ public:
+  AnchorAnchorRangeResidual(double range, double sigma) : range_(range), sigma_(sigma) {}
+  template <typename T>
+  bool operator()(const T* const p_a, const T* const p_b, const T* const b_aa, T* r) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> a(p_a), bb(p_b);
+    r[0] = (T(range_) - ((a - bb).norm() + b_aa[0])) / T(sigma_);
+    return true;
+  }
+  static ceres::CostFunction* Create(double range, double sigma) {
+    return new ceres::AutoDiffCostFunction<AnchorAnchorRangeResidual, 1, 3, 3, 1>(
+        new AnchorAnchorRangeResidual(range, sigma));
+  }
+
+ private:
+  const double range_;
+  const double sigma_;
+};
+
+/// Gauge of the flight problem (4 residuals, stiff): the estimated anchors
+/// keep the centroid c and the mean heading of their priors,
+///   r_c   = (mean_i p_i - mean_i p_i_prior) / eps                       [1]
+///   r_yaw = sum_i ((p_i - c) x (p_i_prior - c_prior))_z / (sum_i |d_i,xy|^2 eps)   [1]
+/// Tilt needs no gauge: gravity in the IMU factors fixes it.
+class AnchorGaugeResidual {
+ public:
+  AnchorGaugeResidual(std::vector<Eigen::Vector3d> p_prior, double eps) : p_prior_(std::move(p_prior)), eps_(eps) {
+    c_prior_.setZero();
+    for (const auto& p : p_prior_) c_prior_ += p / static_cast<double>(p_prior_.size());
+    spread_ = 0.0;
+    for (const auto& p : p_prior_) spread_ += (p - c_prior_).head<2>().squaredNorm();
+  }
+
+  template <typename T>
+  bool operator()(T const* const* p, T* r) const {
+    using Vec = Eigen::Matrix<T, 3, 1>;
+    const int n = static_cast<int>(p_prior_.size());
+    Vec c = Vec::Zero();
+    for (int i = 0; i < n; ++i) c += Eigen::Map<const Vec>(p[i]) / T(n);
+    T yaw(0);
+    for (int i = 0; i < n; ++i) {
+      const Vec d = Eigen::Map<const Vec>(p[i]) - c;
+      const Eigen::Vector3d d0 = p_prior_[i] - c_prior_;
+      yaw += d.x() * T(d0.y()) - d.y() * T(d0.x());
+    }
+    for (int k = 0; k < 3; ++k) r[k] = (c[k] - T(c_prior_[k])) / T(eps_);
+    r[3] = yaw / T(spread_ * eps_);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const std::vector<Eigen::Vector3d>& p_prior, double eps) {
+    auto* f = new ceres::DynamicAutoDiffCostFunction<AnchorGaugeResidual, 4>(new AnchorGaugeResidual(p_prior, eps));
+    for (std::size_t i = 0; i < p_prior.size(); ++i) f->AddParameterBlock(3);
+    f->SetNumResiduals(4);
+    return f;
+  }
+
+ private:
+  const std::vector<Eigen::Vector3d> p_prior_;
+  const double eps_;  // [m]
+  Eigen::Vector3d c_prior_;
+  double spread_{};
+};
+
+}  // namespace quadsmc::calibration

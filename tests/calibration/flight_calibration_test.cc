@@ -1,0 +1,130 @@
+#include "calibration/flight_calibration.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "calibration/synthetic_log.h"
+#include "core/so3.h"
+
+namespace quadsmc::calibration {
+namespace {
+
+// 4 sigma by the estimate's own covariance: < 1e-4 false failures per entry.
+constexpr double kSigmas = 4.0;
+
+// The flight problem's gauge (docs/calibration.md): the estimated anchors keep
+// the centroid and mean heading of the priors. The truth expressed in that
+// frame is what the estimate should match: p -> c_prior + Rz(psi) (p - c_true).
+struct Gauge {
+  Eigen::Vector3d c_true, c_prior;
+  Eigen::Matrix3d Rz;
+  Eigen::Vector3d Apply(const Eigen::Vector3d& p) const { return c_prior + Rz * (p - c_true); }
+};
+
+Gauge GaugeOf(const std::vector<Eigen::Vector3d>& p_true, const std::vector<io::AnchorPrior>& priors) {
+  Gauge g;
+  g.c_true.setZero();
+  g.c_prior.setZero();
+  const double n = static_cast<double>(p_true.size());
+  for (std::size_t i = 0; i < p_true.size(); ++i) {
+    g.c_true += p_true[i] / n;
+    g.c_prior += priors[i].p_WA / n;
+  }
+  double s = 0.0, c = 0.0;  // yaw that zeroes sum_i cross_z(Rz d_true_i, d_prior_i)
+  for (std::size_t i = 0; i < p_true.size(); ++i) {
+    const Eigen::Vector3d a = p_true[i] - g.c_true, b = priors[i].p_WA - g.c_prior;
+    s += a.x() * b.y() - a.y() * b.x();
+    c += a.x() * b.x() + a.y() * b.y();
+  }
+  g.Rz = RotZ(std::atan2(s, c));
+  return g;
+}
+
+TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
+  // GIVEN a 30 s synthetic flight with IMU biases, a common range bias, 3 % NLOS,
+  // and anchor priors 20 cm off; truth removed from the log
+  SyntheticSurveyOptions o;
+  o.seed = 3;
+  o.duration = 30.0;
+  o.bias_sigma = 0.0;
+  SyntheticSurveyLog syn = MakeSurveyLog(o);
+  io::FlightLog log = syn.log;
+  log.truth.reset();
+  for (auto& u : log.uwb) u.range += 0.1;
+  FlightOptions fo;
+  // The generator's per-sample noise at 200 Hz as densities.
+  fo.gyro_noise_density = o.gyro_noise / std::sqrt(o.imu_rate_hz);
+  fo.accel_noise_density = o.accel_noise / std::sqrt(o.imu_rate_hz);
+  // WHEN self-calibrated
+  const FlightOutput out = RunFlightCalibration(log, fo);
+  const Gauge gauge = GaugeOf(syn.truth.p_WA, syn.log.anchors);
+  // THEN anchors match the truth in the gauge frame within 4 sigma (+ the
+  // Huber shift bound p_nlos k sigma / (1 - p_nlos) of the one-sided NLOS tail)
+  const double shift = o.nlos_probability * fo.loss_scale_sigmas * o.range_sigma / (1.0 - o.nlos_probability);
+  double mean_err = 0.0;
+  for (std::size_t a = 0; a < syn.truth.p_WA.size(); ++a) {
+    const AnchorEstimate& e = out.result.anchors[a];
+    const Eigen::Vector3d expected = gauge.Apply(syn.truth.p_WA[a]);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(e.p_WA[k], expected[k], kSigmas * e.position_sigma[k] + shift) << "anchor " << e.id << " axis " << k;
+      EXPECT_LT(e.position_sigma[k], 0.5 * o.prior_sigma);  // the flight adds information to the prior
+    }
+    mean_err += (e.p_WA - expected).norm() / static_cast<double>(syn.truth.p_WA.size());
+  }
+  // The anchor error must be well below the prior error (E|U(-0.2,0.2)^3| ~ 0.19 m).
+  EXPECT_LT(mean_err, 0.1);
+  ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
+  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, kSigmas * out.result.anchors[0].range_bias_sigma + shift);
+  const ImuEstimate& imu = *out.result.imu;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR((*imu.gyro_bias)[k], o.gyro_bias[k], kSigmas * imu.gyro_bias_sigma[k]) << k;
+    EXPECT_NEAR((*imu.accel_bias)[k], o.accel_bias[k], kSigmas * imu.accel_bias_sigma[k]) << k;
+  }
+  // AND the keyframe trajectory follows the truth: RMS below 2x the range noise
+  // (it is pinned by ~10 ranges per keyframe and the IMU in between).
+  double ss = 0.0;
+  const auto& tr = *syn.log.truth;
+  std::size_t j = 0;
+  int n = 0;
+  for (std::size_t k = 0; k < out.diagnostics.keyframe_t.size(); ++k) {
+    const double t = out.diagnostics.keyframe_t[k];
+    while (j + 1 < tr.size() && tr[j].t < t - 1e-9) ++j;
+    if (std::abs(tr[j].t - t) > 1e-9) continue;  // keyframe inside a truth dropout
+    ss += (out.diagnostics.keyframe_p_WB[k] - gauge.Apply(tr[j].p_WB)).squaredNorm();
+    ++n;
+  }
+  ASSERT_GT(n, 100);
+  EXPECT_LT(std::sqrt(ss / n), 2.0 * o.range_sigma);
+}
+
+TEST(FlightCalibration, NeedsAnImu) {
+  SyntheticSurveyOptions o;
+  o.duration = 5.0;
+  o.imu_rate_hz = 0.0;
+  EXPECT_THROW(RunFlightCalibration(MakeSurveyLog(o).log, FlightOptions{}), io::InputError);
+}
+
+// Real data without its truth (GPLv3, read in place when present): measured,
+// not a target of the issue. The gauge (centroid and heading of the priors)
+// is part of the error here: the priors' centroid is itself ~10 cm off.
+TEST(FlightCalibration, RealFiltering2WithoutTruthImprovesOnThePriors) {
+  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
+  if (!std::filesystem::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
+  io::FlightLog log = io::ReadFlightLog(dir);
+  log.truth.reset();
+  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
+  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  double err = 0.0, prior = 0.0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    err += (out.result.anchors[a].p_WA - surveyed[a].p_WA).norm() / surveyed.size();
+    prior += (log.anchors[a].p_WA - surveyed[a].p_WA).norm() / surveyed.size();
+  }
+  RecordProperty("mean_error_m", std::to_string(err));
+  EXPECT_LT(err, 0.8 * prior);
+  EXPECT_LE(out.diagnostics.after.robust_sigma, 0.12);
+}
+
+}  // namespace
+}  // namespace quadsmc::calibration

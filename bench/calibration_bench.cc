@@ -1,7 +1,10 @@
+// Calibration benchmarks on seeded synthetic logs (calibration/synthetic_log.h).
+//
 // Survey calibration of a 2-minute synthetic log (12,000 ranges to 8 anchors,
 // 3 % NLOS outliers, truth dropouts), default range model. Target < 1 s.
 #include <benchmark/benchmark.h>
 
+#include "calibration/flight_calibration.h"
 #include "calibration/imu_static_calibration.h"
 #include "calibration/survey_calibration.h"
 #include "calibration/synthetic_log.h"
@@ -33,6 +36,23 @@ void BM_ImuStaticCalibration(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ImuStaticCalibration)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Flight self-calibration (no truth) of a 90 s synthetic log: 9,000 ranges,
+// IMU at 200 Hz, 900 keyframes. Target < 10 s.
+void BM_FlightCalibration90sLog(benchmark::State& state) {
+  quadsmc::calibration::SyntheticSurveyOptions o;
+  o.seed = 2025;
+  o.duration = 90.0;
+  auto syn = quadsmc::calibration::MakeSurveyLog(o);
+  syn.log.truth.reset();
+  const quadsmc::calibration::FlightOptions f;
+  for (auto _ : state) {
+    auto out = quadsmc::calibration::RunFlightCalibration(syn.log, f);
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["ranges"] = static_cast<double>(syn.log.uwb.size());
+}
+BENCHMARK(BM_FlightCalibration90sLog)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 

@@ -25,6 +25,9 @@ struct RangeObs {
   int anchor{};  // index into log.anchors
   double range{};
   std::vector<ImuStep> steps;  // from the keyframe to the range time
+  Eigen::Quaterniond dq{Eigen::Quaterniond::Identity()};  // increments at the current bias
+  Eigen::Vector3d dp{Eigen::Vector3d::Zero()};
+  double tau{};
 };
 
 struct Keyframe {
@@ -226,15 +229,23 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   double b_aa = 0.0;
   const auto bias_of = [&](int a) { return opt.bias == BiasModel::kPerAnchor ? &bias[a] : &bias[0]; };
 
+  const auto update_increments = [&]() {
+    for (auto& o : obs) {
+      const Preintegrated<double> d = Preintegrate<double>(o.steps, b_g.data(), b_a.data());
+      o.dq = d.dq;
+      o.dp = d.dp;
+      o.tau = d.dt;
+    }
+  };
+  update_increments();
   const auto range_residuals = [&]() {
     std::vector<double> e(obs.size());
     for (std::size_t i = 0; i < obs.size(); ++i) {
       const auto& o = obs[i];
       const Keyframe& k = kf[o.keyframe];
       double r = 0.0;
-      FlightRangeFactor f(o.steps, g, log.meta.tag_offset_B, o.range, 1.0);
-      f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), b_g.data(), b_a.data(), p_WA[o.anchor].data(),
-        bias_of(o.anchor), &r);
+      FlightRangeFactor f(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, 1.0);
+      f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor), &r);
       e[i] = r;
     }
     return e;
@@ -246,8 +257,13 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.05) : opt.range_sigma;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
-  for (int pass = 0; pass < (auto_sigma ? 2 : 1); ++pass) {
-    if (pass == 1) sigma = std::max(Summarise(range_residuals()).robust_sigma, 1e-3);
+  // Pass 0 is coarse (a few iterations at a conservative sigma); pass 1 refines
+  // with the re-estimated sigma and the increments at the new bias.
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass > 0) {
+      update_increments();
+      if (auto_sigma) sigma = std::max(Summarise(range_residuals()).robust_sigma, 1e-3);
+    }
     problem = std::make_unique<ceres::Problem>();
     ceres::LossFunction* loss = nullptr;
     if (opt.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(opt.loss_scale_sigmas);
@@ -261,9 +277,9 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     for (int k = 0; k < n_kf; ++k) problem->SetManifold(kf[k].q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
     for (const auto& o : obs) {
       Keyframe& k = kf[o.keyframe];
-      problem->AddResidualBlock(FlightRangeFactor::Create(o.steps, g, log.meta.tag_offset_B, o.range, sigma), loss,
-                                k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), b_g.data(), b_a.data(),
-                                p_WA[o.anchor].data(), bias_of(o.anchor));
+      problem->AddResidualBlock(
+          FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, sigma), loss,
+          k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor));
     }
     if (log.anchor_ranges) {
       for (const auto& r : *log.anchor_ranges) {
@@ -289,7 +305,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
 
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    so.max_num_iterations = opt.max_iterations;
+    so.max_num_iterations = pass == 0 ? std::min(opt.max_iterations, 8) : opt.max_iterations;
     so.num_threads = opt.num_threads;
     so.logging_type = ceres::SILENT;
     so.function_tolerance = 1e-8;

@@ -115,38 +115,45 @@ class ImuFactor {
 };
 
 /// Range at time t between keyframes (t_i <= t < t_j), tag pose propagated
-/// from keyframe i with the IMU samples up to t:
+/// from keyframe i with the IMU increments (dq, dp over tau = t - t_i)
+/// preintegrated at the current bias estimate and held fixed:
 ///   p_WB(t) = p_i + v_i tau + g_W tau^2 / 2 + R_i dp,  R_WB(t) = R_i dR
 ///   r = (rho - (|p_WA - p_WB(t) - R_WB(t) tag_offset_B| + b)) / sigma     [1]
+/// Holding the increments fixed ignores their bias dependence, which is at
+/// most |db_a| tau^2 / 2 + |db_g| tau |tag_offset_B| (< 1 mm for tau <= 0.1 s
+/// and bias changes below 0.2 m/s^2 and 0.05 rad/s); the bias is carried by
+/// the IMU factors and the increments are recomputed between solver passes.
 class FlightRangeFactor {
  public:
-  FlightRangeFactor(std::vector<ImuStep> steps, double gravity, const Eigen::Vector3d& tag_offset_B, double range,
-                    double sigma)
-      : steps_(std::move(steps)), gravity_(gravity), tag_offset_B_(tag_offset_B), range_(range), sigma_(sigma) {}
+  FlightRangeFactor(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau, double gravity,
+                    const Eigen::Vector3d& tag_offset_B, double range, double sigma)
+      : dq_(dq), dp_(dp), tau_(tau), gravity_(gravity), tag_offset_B_(tag_offset_B), range_(range), sigma_(sigma) {}
 
   template <typename T>
-  bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const b_g, const T* const b_a,
-                  const T* const p_WA_ptr, const T* const b, T* r) const {
+  bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const p_WA_ptr,
+                  const T* const b, T* r) const {
     using Vec = Eigen::Matrix<T, 3, 1>;
-    const Preintegrated<T> d = Preintegrate<T>(steps_, b_g, b_a);
     const Eigen::Map<const Vec> pi(p_i), vi(v_i), p_WA(p_WA_ptr);
     const Eigen::Map<const Eigen::Quaternion<T>> qi(q_i);
     const Vec g_W(T(0), T(0), T(-gravity_));
-    const T tau = d.dt;
-    const Vec p_WB = pi + vi * tau + T(0.5) * g_W * tau * tau + qi * d.dp;
-    const Vec p_WT = p_WB + (qi * d.dq) * tag_offset_B_.cast<T>();
+    const T tau(tau_);
+    const Vec p_WB = pi + vi * tau + T(0.5) * g_W * tau * tau + qi * dp_.cast<T>();
+    const Vec p_WT = p_WB + (qi * dq_.cast<T>()) * tag_offset_B_.cast<T>();
     r[0] = (T(range_) - ((p_WA - p_WT).norm() + b[0])) / T(sigma_);
     return true;
   }
 
-  static ceres::CostFunction* Create(std::vector<ImuStep> steps, double gravity, const Eigen::Vector3d& tag_offset_B,
-                                     double range, double sigma) {
-    return new ceres::AutoDiffCostFunction<FlightRangeFactor, 1, 3, 3, 4, 3, 3, 3, 1>(
-        new FlightRangeFactor(std::move(steps), gravity, tag_offset_B, range, sigma));
+  static ceres::CostFunction* Create(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau,
+                                     double gravity, const Eigen::Vector3d& tag_offset_B, double range,
+                                     double sigma) {
+    return new ceres::AutoDiffCostFunction<FlightRangeFactor, 1, 3, 3, 4, 3, 1>(
+        new FlightRangeFactor(dq, dp, tau, gravity, tag_offset_B, range, sigma));
   }
 
  private:
-  const std::vector<ImuStep> steps_;
+  const Eigen::Quaterniond dq_;  // B_i to B_t
+  const Eigen::Vector3d dp_;     // [m] in B_i, without gravity
+  const double tau_;             // [s]
   const double gravity_;
   const Eigen::Vector3d tag_offset_B_;
   const double range_;

@@ -227,6 +227,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   for (int a = 0; a < n_anchors; ++a) p_prior[a] = p_WA[a] = log.anchors[a].p_WA;
   std::vector<double> bias(n_anchors, 0.0);
   double b_aa = 0.0;
+  Eigen::Vector3d dtag_B = Eigen::Vector3d::Zero();
   const auto bias_of = [&](int a) { return opt.bias == BiasModel::kPerAnchor ? &bias[a] : &bias[0]; };
 
   const auto update_increments = [&]() {
@@ -245,7 +246,8 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
       const Keyframe& k = kf[o.keyframe];
       double r = 0.0;
       FlightRangeFactor f(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, 1.0);
-      f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor), &r);
+      f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor),
+        dtag_B.data(), &r);
       e[i] = r;
     }
     return e;
@@ -279,7 +281,8 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
       Keyframe& k = kf[o.keyframe];
       problem->AddResidualBlock(
           FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, sigma), loss,
-          k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor));
+          k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor),
+          dtag_B.data());
     }
     if (log.anchor_ranges) {
       for (const auto& r : *log.anchor_ranges) {
@@ -302,6 +305,12 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     // Gauge: origin and heading of W = those of the prior anchor set (0.1 mm stiff).
     problem->AddResidualBlock(AnchorGaugeResidual::Create(p_prior, 1e-4), nullptr, anchor_blocks);
     if (opt.bias == BiasModel::kNone) problem->SetParameterBlockConstant(&bias[0]);
+    if (!opt.estimate_tag_offset) {
+      problem->SetParameterBlockConstant(dtag_B.data());
+    } else if (opt.tag_offset_prior_sigma > 0.0) {
+      problem->AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma),
+                                nullptr, dtag_B.data());
+    }
 
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -332,6 +341,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   for (const double* b : bias_blocks) blocks.push_back(b);
   blocks.push_back(b_g.data());
   blocks.push_back(b_a.data());
+  if (opt.estimate_tag_offset) blocks.push_back(dtag_B.data());
   std::vector<std::pair<const double*, const double*>> pairs;
   for (const double* b : blocks) pairs.emplace_back(b, b);
   ceres::Covariance::Options co;
@@ -377,6 +387,10 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   ie.accel_bias = b_a;
   ie.accel_bias_sigma = diag_sigma(b_a.data(), 3);
   res.imu = ie;
+  if (opt.estimate_tag_offset) {
+    res.range_model.tag_offset_B = log.meta.tag_offset_B + dtag_B;
+    res.range_model.tag_offset_sigma = diag_sigma(dtag_B.data(), 3);
+  }
   for (const auto& k : kf) {
     diag.keyframe_t.push_back(k.t);
     diag.keyframe_p_WB.push_back(k.p_WB);
@@ -414,7 +428,12 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   m << "\nGyro bias " << b_g.transpose() << " +- " << ie.gyro_bias_sigma.transpose() << " rad/s\n\nAccel bias "
     << b_a.transpose() << " +- " << ie.accel_bias_sigma.transpose() << " m/s^2\n";
   m << "\n## Solver\n\n" << diag.solver_summary << "\n\nSolve time " << diag.solve_seconds << " s.\n";
-  m << "\nNot estimated in this run: IMU scale/misalignment (identity assumed), range scale, tag offset (log.yaml).\n";
+  if (res.range_model.tag_offset_B) {
+    m << "\nTag offset (log.yaml + correction) " << res.range_model.tag_offset_B->transpose() << " +- "
+      << res.range_model.tag_offset_sigma.transpose() << " m\n";
+  }
+  m << "\nNot estimated in this run: IMU scale/misalignment (identity assumed), range scale"
+    << (opt.estimate_tag_offset ? "" : ", tag offset (log.yaml value used)") << ".\n";
   res.report_markdown = m.str();
   return out;
 }

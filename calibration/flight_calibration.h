@@ -26,6 +26,12 @@ struct FlightOptions {
   /// kShared (default) or kNone; kPerAnchor is accepted but see the survey notes.
   BiasModel bias{BiasModel::kShared};
   double anchor_prior_sigma_scale{1.0};
+  /// Estimate a correction dtag_B to the lever arm of log.yaml (the tag's
+  /// apparent ranging centre), with a zero-mean prior [m] (<= 0: no prior).
+  /// Off by default: without truth it trades with the attitude and did not
+  /// improve the anchors on the real data (docs/calibration.md).
+  bool estimate_tag_offset{false};
+  double tag_offset_prior_sigma{0.2};
   RobustLoss loss{RobustLoss::kHuber};
   double loss_scale_sigmas{1.5};
   double range_sigma{0.0};  ///< [m]; <= 0: estimated (two passes, as the survey)

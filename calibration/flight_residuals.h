@@ -118,7 +118,7 @@ class ImuFactor {
 /// from keyframe i with the IMU increments (dq, dp over tau = t - t_i)
 /// preintegrated at the current bias estimate and held fixed:
 ///   p_WB(t) = p_i + v_i tau + g_W tau^2 / 2 + R_i dp,  R_WB(t) = R_i dR
-///   r = (rho - (|p_WA - p_WB(t) - R_WB(t) tag_offset_B| + b)) / sigma     [1]
+///   r = (rho - (|p_WA - p_WB(t) - R_WB(t) (tag_offset_B + dtag_B)| + b)) / sigma     [1]
 /// Holding the increments fixed ignores their bias dependence, which is at
 /// most |db_a| tau^2 / 2 + |db_g| tau |tag_offset_B| (< 1 mm for tau <= 0.1 s
 /// and bias changes below 0.2 m/s^2 and 0.05 rad/s); the bias is carried by
@@ -131,14 +131,14 @@ class FlightRangeFactor {
 
   template <typename T>
   bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const p_WA_ptr,
-                  const T* const b, T* r) const {
+                  const T* const b, const T* const dtag_B_ptr, T* r) const {
     using Vec = Eigen::Matrix<T, 3, 1>;
-    const Eigen::Map<const Vec> pi(p_i), vi(v_i), p_WA(p_WA_ptr);
+    const Eigen::Map<const Vec> pi(p_i), vi(v_i), p_WA(p_WA_ptr), dtag_B(dtag_B_ptr);
     const Eigen::Map<const Eigen::Quaternion<T>> qi(q_i);
     const Vec g_W(T(0), T(0), T(-gravity_));
     const T tau(tau_);
     const Vec p_WB = pi + vi * tau + T(0.5) * g_W * tau * tau + qi * dp_.cast<T>();
-    const Vec p_WT = p_WB + (qi * dq_.cast<T>()) * tag_offset_B_.cast<T>();
+    const Vec p_WT = p_WB + (qi * dq_.cast<T>()) * (tag_offset_B_.cast<T>() + dtag_B);
     r[0] = (T(range_) - ((p_WA - p_WT).norm() + b[0])) / T(sigma_);
     return true;
   }
@@ -146,7 +146,7 @@ class FlightRangeFactor {
   static ceres::CostFunction* Create(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau,
                                      double gravity, const Eigen::Vector3d& tag_offset_B, double range,
                                      double sigma) {
-    return new ceres::AutoDiffCostFunction<FlightRangeFactor, 1, 3, 3, 4, 3, 1>(
+    return new ceres::AutoDiffCostFunction<FlightRangeFactor, 1, 3, 3, 4, 3, 1, 3>(
         new FlightRangeFactor(dq, dp, tau, gravity, tag_offset_B, range, sigma));
   }
 

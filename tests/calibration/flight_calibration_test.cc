@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -97,6 +98,44 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
   }
   ASSERT_GT(n, 100);
   EXPECT_LT(std::sqrt(ss / n), 2.0 * o.range_sigma);
+}
+
+TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {
+  // GIVEN a short flight, with and without 2 Hz anchor-to-anchor ranges (5 cm noise, 0.05 m common delay)
+  SyntheticSurveyOptions o;
+  o.seed = 8;
+  o.duration = 15.0;
+  o.nlos_probability = 0.0;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  io::FlightLog plain = syn.log;
+  plain.truth.reset();
+  io::FlightLog with_aa = plain;
+  with_aa.anchor_ranges.emplace();
+  std::mt19937 rng(17);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const int n = static_cast<int>(syn.truth.p_WA.size());
+  for (int step = 0; step < 30; ++step) {
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) {
+        const double d = (syn.truth.p_WA[a] - syn.truth.p_WA[b]).norm() + 0.05 + noise(rng);
+        with_aa.anchor_ranges->push_back({0.5 * step, plain.anchors[a].id, plain.anchors[b].id, d});
+      }
+    }
+  }
+  FlightOptions fo;
+  fo.gyro_noise_density = o.gyro_noise / std::sqrt(o.imu_rate_hz);
+  fo.accel_noise_density = o.accel_noise / std::sqrt(o.imu_rate_hz);
+  const FlightOutput a = RunFlightCalibration(plain, fo);
+  const FlightOutput b = RunFlightCalibration(with_aa, fo);
+  // THEN every anchor's position is better determined with them, and still consistent with the truth
+  const Gauge gauge = GaugeOf(syn.truth.p_WA, syn.log.anchors);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_LT(b.result.anchors[i].position_sigma.norm(), a.result.anchors[i].position_sigma.norm()) << i;
+    const Eigen::Vector3d expected = gauge.Apply(syn.truth.p_WA[i]);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(b.result.anchors[i].p_WA[k], expected[k], kSigmas * b.result.anchors[i].position_sigma[k]);
+    }
+  }
 }
 
 TEST(FlightCalibration, NeedsAnImu) {

@@ -295,6 +295,11 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
     est.id = log.anchors[a].id;
     est.p_WA = x.p_WA[a];
     for (int k = 0; k < 3; ++k) est.position_sigma[k] = sigma_of(x.p_WA[a].data(), k);
+    if (eb[a].empty()) {
+      // Not in the problem: the estimate is the prior, and so is its sigma.
+      est.position_sigma.setConstant(log.anchors[a].sigma);
+      res.warnings.push_back("anchor " + std::to_string(d.id) + ": no usable ranges, left at its prior");
+    }
     if (opt.bias != BiasModel::kNone) {
       const double* b = opt.bias == BiasModel::kShared ? &x.bias[0] : &x.bias[a];
       est.range_bias = *b;

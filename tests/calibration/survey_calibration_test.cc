@@ -185,6 +185,18 @@ TEST(SurveyCalibration, ReportsBiasPositionCorrelationWhenAnchorsSeeTheTagFromOn
   EXPECT_TRUE(warned);
 }
 
+TEST(SurveyCalibration, AnchorWithoutRangesStaysAtItsPriorAndSaysSo) {
+  SyntheticSurveyLog syn = MakeSurveyLog(SyntheticSurveyOptions{.duration = 20.0});
+  const int silent = syn.log.anchors[2].id;
+  std::erase_if(syn.log.uwb, [&](const io::UwbRange& u) { return u.anchor == silent; });
+  const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
+  EXPECT_EQ(out.result.anchors[2].p_WA, syn.log.anchors[2].p_WA);
+  EXPECT_EQ(out.result.anchors[2].position_sigma, Eigen::Vector3d::Constant(syn.log.anchors[2].sigma));
+  bool warned = false;
+  for (const auto& w : out.result.warnings) warned |= w.find("no usable ranges") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
 TEST(SurveyCalibration, RequiresTruth) {
   SyntheticSurveyLog syn = MakeSurveyLog(SyntheticSurveyOptions{.duration = 5.0});
   syn.log.truth.reset();

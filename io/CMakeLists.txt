@@ -17,6 +17,7 @@ add_library(quadsmc_io
   results_io.cc
   atomic_file.cc
   plots.cc
+  flight_log.cc
   ${QUADSMC_EMBEDDED_CC}
 )
 add_library(quadsmc::io ALIAS quadsmc_io)

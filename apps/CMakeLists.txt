@@ -3,9 +3,10 @@ add_library(quadsmc_commands
   simulate_command.cc
   reproduce_command.cc
   export_command.cc
+  calibrate_command.cc
 )
 add_library(quadsmc::commands ALIAS quadsmc_commands)
-target_link_libraries(quadsmc_commands PUBLIC quadsmc::io quadsmc::firmware CLI11::CLI11 PRIVATE quadsmc_build_flags)
+target_link_libraries(quadsmc_commands PUBLIC quadsmc::io quadsmc::firmware quadsmc::calibration CLI11::CLI11 PRIVATE quadsmc_build_flags)
 
 add_executable(quadsmc main.cc)
 target_link_libraries(quadsmc PRIVATE quadsmc::commands quadsmc_build_flags)

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "apps/calibrate_command.h"
 #include "apps/export_command.h"
 #include "apps/reproduce_command.h"
 #include "apps/simulate_command.h"
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   std::vector<quadsmc::apps::Command> commands;
   commands.push_back(quadsmc::apps::AddSimulateCommand(app));
   commands.push_back(quadsmc::apps::AddReproduceCommand(app));
+  commands.push_back(quadsmc::apps::AddCalibrateCommand(app));
   commands.push_back(quadsmc::apps::AddExportCommand(app));
   try {
     app.parse(argc, argv);

@@ -32,7 +32,9 @@ target_compile_options(quadsmc_build_flags INTERFACE
   # GCC 12 reports false -Wrestrict on std::string concatenation at -O2 (GCC bug 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<COMPILE_LANGUAGE:CXX>>:-Wno-restrict>)
 if(QUADSMC_SANITIZERS)
-  target_compile_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -O1 keeps the sanitized suite fast enough for CI (ASan's recommendation).
+  target_compile_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=all -O1)
   target_link_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 target_include_directories(quadsmc_build_flags INTERFACE ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)

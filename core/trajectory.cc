@@ -119,7 +119,8 @@ struct Evaluator {
 
 }  // namespace
 
-SampledTrajectory::SampledTrajectory(std::vector<double> t_s, std::vector<Vec3d> p_W, std::vector<double> yaw_rad)
+SampledTrajectory::SampledTrajectory(std::vector<double> t_s, const std::vector<Vec3d>& p_W,
+                                     const std::vector<double>& yaw_rad)
     : t_(std::move(t_s)) {
   if (t_.size() < 2 || p_W.size() != t_.size() || yaw_rad.size() != t_.size()) {
     throw std::invalid_argument("sampled trajectory needs >= 2 rows of equal length");

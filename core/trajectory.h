@@ -81,7 +81,7 @@ struct WaypointTrajectory {
 class SampledTrajectory {
  public:
   /// Columns of equal length >= 2, t strictly increasing.
-  SampledTrajectory(std::vector<double> t_s, std::vector<Vec3d> p_W, std::vector<double> yaw_rad);
+  SampledTrajectory(std::vector<double> t_s, const std::vector<Vec3d>& p_W, const std::vector<double>& yaw_rad);
   FlatReference Evaluate(double t) const;
   double start_time() const { return t_.front(); }
   double end_time() const { return t_.back(); }

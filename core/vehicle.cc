@@ -12,7 +12,7 @@ std::string ValidateVehicle(const VehicleParams& v) {
     return "inertia_kgm2: must be symmetric";
   }
   const Eigen::SelfAdjointEigenSolver<Mat3d> eig(v.inertia_B_kgm2);
-  const Vec3d d = eig.eigenvalues();  // ascending
+  const Vec3d& d = eig.eigenvalues();  // ascending
   if (!(d[0] > 0.0)) return "inertia_kgm2: must be positive definite";
   // Principal moments of a rigid body satisfy the triangle inequality.
   if (d[0] + d[1] < d[2] * (1.0 - 1e-9)) return "inertia_kgm2: principal moments violate the triangle inequality";

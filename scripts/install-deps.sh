@@ -8,7 +8,7 @@ packages=(
   libeigen3-dev libboost-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libnlopt-cxx-dev libceres-dev libtbb-dev
-  gnuplot-nox
+  gnuplot-nox clang-tidy
   gcc-arm-none-eabi libnewlib-arm-none-eabi
 )
 

@@ -2,9 +2,10 @@
 add_library(quadsmc_commands
   simulate_command.cc
   reproduce_command.cc
+  tune_command.cc
 )
 add_library(quadsmc::commands ALIAS quadsmc_commands)
-target_link_libraries(quadsmc_commands PUBLIC quadsmc::io CLI11::CLI11 PRIVATE quadsmc_build_flags)
+target_link_libraries(quadsmc_commands PUBLIC quadsmc::io quadsmc::tuning CLI11::CLI11 PRIVATE quadsmc_build_flags)
 
 add_executable(quadsmc main.cc)
 target_link_libraries(quadsmc PRIVATE quadsmc::commands quadsmc_build_flags)

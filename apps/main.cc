@@ -7,6 +7,7 @@
 
 #include "apps/reproduce_command.h"
 #include "apps/simulate_command.h"
+#include "apps/tune_command.h"
 #include "io/input_error.h"
 
 int main(int argc, char** argv) {
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   std::vector<quadsmc::apps::Command> commands;
   commands.push_back(quadsmc::apps::AddSimulateCommand(app));
   commands.push_back(quadsmc::apps::AddReproduceCommand(app));
+  commands.push_back(quadsmc::apps::AddTuneCommand(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,92 @@
+#include "apps/tune_command.h"
+
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <ostream>
+
+#include <CLI/CLI.hpp>
+
+#include "io/input_error.h"
+#include "tuning/report.h"
+#include "tuning/tuner.h"
+
+namespace quadsmc::apps {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void OnSigint(int) {
+  g_stop.store(true);
+  // A second Ctrl-C ends the program the usual way.
+  std::signal(SIGINT, SIG_DFL);
+}
+
+}  // namespace
+
+int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* stop) {
+  namespace fs = std::filesystem;
+  // Parsing reads and checks everything (scenarios, gains, vehicle) before any file is written.
+  const tuning::TuningConfig config = tuning::ReadTuningConfig(o.config);
+  tuning::TuningRunOptions run;
+  run.threads = o.threads;
+  run.stop = stop;
+  run.resume = o.resume;
+  run.history_path = (fs::path(o.out_dir) / "history.txt").string();
+  const bool tty = o.progress && isatty(fileno(stderr));
+  const int budget = [&] {
+    int n = 0;
+    for (const auto& s : config.search.stages) n += s.max_evaluations;
+    return n;
+  }();
+  double last_print = -1.0;
+  if (tty) {
+    run.progress = [&](int evals, double best, double elapsed) {
+      if (elapsed - last_print < 0.2 && evals < budget) return;
+      last_print = elapsed;
+      const double left = config.search.max_time_s > 0.0 ? std::max(0.0, config.search.max_time_s - elapsed) : 0.0;
+      std::fprintf(stderr, "\rtune: %d/%d evaluations, best cost %.5g, %.1f s elapsed%s   ", evals, budget, best, elapsed,
+                   config.search.max_time_s > 0.0 ? (", <= " + std::to_string(static_cast<int>(left)) + " s left").c_str() : "");
+      std::fflush(stderr);
+    };
+  }
+  const tuning::TuningOutcome outcome = tuning::RunTuning(config, run);
+  if (tty) std::fprintf(stderr, "\n");
+  const std::string note = tuning::WriteTuningOutputs(outcome, o.out_dir);
+  if (o.json) {
+    out << tuning::SummaryJson(outcome).dump(2) << "\n";
+    return 0;
+  }
+  const auto& t = outcome.smc;
+  out << "tune " << config.name << ": " << t.search.evaluations << " evaluations on " << outcome.training_names.size()
+      << " scenarios, " << outcome.threads << " thread(s), " << outcome.wall_time_s << " s"
+      << (t.search.interrupted ? " (interrupted: best so far kept)" : "") << "\n";
+  out << "training cost " << t.train_start.penalised << " -> " << t.train_tuned.penalised << "\n";
+  out << "tuned gains " << outcome.verdict << "\n";
+  out << "wrote " << (fs::path(o.out_dir) / "gains.yaml").string() << ", report.md, summary.json, history.txt\n";
+  if (!note.empty()) out << "note: " << note << "\n";
+  return 0;
+}
+
+Command AddTuneCommand(CLI::App& app) {
+  auto opts = std::make_shared<TuneOptions>();
+  CLI::App* cmd = app.add_subcommand("tune", "Tune controller gains on a scenario set; writes gains.yaml and report.md");
+  cmd->add_option("--config", opts->config, "Tuning config YAML (default: the embedded default, docs/tuning.md)");
+  cmd->add_option("--out", opts->out_dir, "Output folder")->required();
+  cmd->add_option("--threads", opts->threads, "Threads (0: all cores; default: as the config says)")->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the summary lines");
+  cmd->add_flag("--resume", opts->resume, "Resume from OUT/history.txt (same config): replays it, then continues");
+  cmd->add_flag("!--no-progress", opts->progress, "No progress line on the terminal");
+  return Command{cmd, [opts]() {
+                   g_stop.store(false);
+                   std::signal(SIGINT, OnSigint);
+                   return RunTune(*opts, std::cout, &g_stop);
+                 }};
+}
+
+}  // namespace quadsmc::apps

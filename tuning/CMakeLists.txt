@@ -1,0 +1,15 @@
+add_library(quadsmc_tuning
+  parameter_space.cc
+  scenario_set.cc
+  cost.cc
+  constraints.cc
+  evaluator.cc
+  search.cc
+  history.cc
+  tuning_config.cc
+  tuner.cc
+  report.cc
+)
+add_library(quadsmc::tuning ALIAS quadsmc_tuning)
+target_link_libraries(quadsmc_tuning PUBLIC quadsmc::io TBB::tbb PRIVATE NLopt::nlopt quadsmc_build_flags)
+target_compile_definitions(quadsmc_tuning PRIVATE QUADSMC_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,97 @@
+// The optimizer: NLopt stages (e.g. a global search, then a local polish) on
+// a box in search coordinates, with inequality constraints where the
+// algorithm takes them and penalties otherwise, an evaluation cache that
+// makes resuming a replay, and a stop flag for Ctrl-C.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace quadsmc::tuning {
+
+/// Value of the problem at one point: objective and constraints g <= 0.
+struct PointValue {
+  double objective{0.0};
+  std::vector<double> constraints;
+  double Violation() const;
+};
+
+struct StageSettings {
+  std::string algorithm{"GN_CRS2_LM"};  ///< an NLopt algorithm name, e.g. LN_BOBYQA
+  int max_evaluations{200};
+  double max_time_s{0.0};                ///< 0: no limit of its own
+  double xtol_rel{1e-4};
+  double ftol_rel{0.0};
+  int population{0};                     ///< 0: NLopt's default
+  double initial_step{0.0};              ///< local algorithms: fraction of the box; 0: NLopt's default
+};
+
+struct SearchSettings {
+  std::vector<StageSettings> stages;
+  std::uint64_t seed{1};
+  double max_time_s{0.0};                ///< whole search; 0: none. A time limit makes results timing-dependent.
+  bool use_nlopt_constraints{true};      ///< false: penalties only
+  double penalty_weight{10.0};
+};
+
+struct SearchProblem {
+  std::vector<double> lower, upper, start;
+  int num_constraints{0};
+  std::function<PointValue(const std::vector<double>&)> function;
+};
+
+/// One evaluated point, as kept in the history.
+struct HistoryEntry {
+  std::vector<double> u;
+  PointValue value;
+};
+
+/// Points already evaluated (from a history file): looked up bit-exactly.
+using EvaluationCache = std::map<std::vector<double>, PointValue>;
+
+struct SearchHooks {
+  const std::atomic<bool>* stop{nullptr};
+  /// After each new point: evaluation number, best penalised cost so far, seconds since start.
+  std::function<void(int, double, double)> progress;
+  /// After each new (not cached) evaluation, e.g. to append to a history file.
+  std::function<void(const HistoryEntry&)> record;
+  const EvaluationCache* cache{nullptr};
+};
+
+struct StageReport {
+  std::string algorithm;
+  bool constrained{false};  ///< constraints passed to NLopt (else penalised)
+  int evaluations{0};
+  std::string stop_reason;
+  double best_after{0.0};
+};
+
+struct SearchResult {
+  std::vector<double> best_u;
+  PointValue best;
+  double best_penalised{0.0};
+  int evaluations{0};        ///< points evaluated (cached replays included)
+  int replayed{0};           ///< of those, served from the cache
+  std::vector<double> trace;       ///< penalised cost of each evaluation
+  std::vector<double> best_trace;  ///< best-so-far after each evaluation
+  std::vector<StageReport> stages;
+  bool interrupted{false};
+  double wall_time_s{0.0};
+};
+
+/// True if NLopt knows the algorithm name (as in nlopt_algorithm_to_string).
+bool IsKnownAlgorithm(const std::string& name);
+/// True for algorithms that need gradients (the tuner has none).
+bool NeedsGradient(const std::string& name);
+
+/// Runs the stages in order; each starts from the best point so far. The
+/// best point is ranked feasibility first (lowest violation, then lowest
+/// objective), so a penalty weight never trades a violation for cost.
+/// Throws std::invalid_argument for an unknown algorithm or bad box.
+SearchResult Search(const SearchProblem& problem, const SearchSettings& settings, const SearchHooks& hooks = {});
+
+}  // namespace quadsmc::tuning

@@ -16,10 +16,8 @@ parameters:
   - {gain: outer.k, axes: z, lower: 0.2, upper: 10}
   - {gain: outer.eta, axes: all, lower: 0.2, upper: 30}
   - {gain: outer.phi, axes: all, lower: 0.02, upper: 5}
-  - {gain: inner.beta, axes: roll_pitch, lower: 1, upper: 50}
-  - {gain: inner.beta, axes: yaw, lower: 1, upper: 50}
-  - {gain: inner.lambda, axes: roll_pitch, lower: 0.5, upper: 50}
-  - {gain: inner.lambda, axes: yaw, lower: 0.5, upper: 50}
+  - {gain: inner.beta, axes: all, lower: 1, upper: 50}
+  - {gain: inner.lambda, axes: all, lower: 0.5, upper: 50}
 training:
   trajectories:
     - {scenario: helix}
@@ -72,13 +70,13 @@ constraints:
   penalty_weight: 10
   max_tilt_deg: 35
   max_thrust_ratio: 2.5
-  max_moment_Nm: 300
+  max_moment_Nm: 2500
   max_saturation_share: 0.05
 search:
   seed: 1
   threads: 0
   max_time_s: 45
   stages:
-    - {algorithm: GN_ISRES, max_evaluations: 450, population: 40}
-    - {algorithm: LN_COBYLA, max_evaluations: 200, initial_step: 0.05, xtol_rel: 1e-4}
+    - {algorithm: GN_ISRES, max_evaluations: 250, population: 30}
+    - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
 report: {sensitivity: true, sensitivity_step: 0.1}

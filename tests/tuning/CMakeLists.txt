@@ -1,0 +1,5 @@
+quadsmc_add_test(parameter_space_test SOURCES parameter_space_test.cc LIBS quadsmc::tuning)
+quadsmc_add_test(cost_test SOURCES cost_test.cc LIBS quadsmc::tuning)
+quadsmc_add_test(search_test SOURCES search_test.cc LIBS quadsmc::tuning)
+quadsmc_add_test(tuning_config_test SOURCES tuning_config_test.cc LIBS quadsmc::tuning)
+quadsmc_add_test(tuner_test SOURCES tuner_test.cc LIBS quadsmc::tuning)

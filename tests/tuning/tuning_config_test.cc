@@ -1,0 +1,86 @@
+#include "tuning/tuning_config.h"
+
+#include <regex>
+
+#include <gtest/gtest.h>
+
+#include "io/input_error.h"
+
+namespace quadsmc::tuning {
+namespace {
+
+// A small valid config; each test breaks one line of it.
+std::string Config(const std::string& parameter_line, const std::string& algorithm = "GN_CRS2_LM") {
+  return "schema: quadsmc.tuning/1\n"                     // 1
+         "start_gains: paper_smc\n"                        // 2
+         "parameters:\n"                                   // 3
+         "  - {gain: outer.k, lower: 0.5, upper: 5}\n"     // 4
+         "  - " + parameter_line + "\n"                    // 5
+         "training:\n"                                     // 6
+         "  trajectories:\n"                               // 7
+         "    - {scenario: helix, duration_s: 4}\n"        // 8
+         "search:\n"                                       // 9
+         "  stages:\n"                                     // 10
+         "    - {algorithm: " + algorithm + ", max_evaluations: 10}\n";  // 11
+}
+
+// Expects an InputError whose message names the file, the line and the field.
+void ExpectError(const std::string& text, int line, const std::string& field, const std::string& words) {
+  try {
+    ParseTuningConfig(text, "bad.yaml", "");
+    FAIL() << "accepted:\n" << text;
+  } catch (const io::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.file(), "bad.yaml");
+    EXPECT_EQ(e.line(), line) << what;
+    EXPECT_EQ(e.field(), field) << what;
+    EXPECT_NE(what.find("bad.yaml:" + std::to_string(line) + ": field '" + field + "'"), std::string::npos) << what;
+    EXPECT_NE(what.find(words), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << "one line: " << what;
+  }
+}
+
+TEST(TuningConfig, ValidConfigParses) {
+  const TuningConfig c = ParseTuningConfig(Config("{gain: inner.beta, axes: roll_pitch, lower: 2, upper: 40}"), "ok.yaml", "");
+  ASSERT_EQ(c.parameters.size(), 2u);
+  EXPECT_EQ(c.parameters[1].axes, AxisSet::kXY);
+  EXPECT_EQ(c.training.trajectories.size(), 1u);
+  EXPECT_EQ(c.training.trajectories[0].duration_s, 4.0);
+  EXPECT_EQ(c.search.stages[0].algorithm, "GN_CRS2_LM");
+  // The hash is of the text: a one-character change changes it.
+  const TuningConfig d = ParseTuningConfig(Config("{gain: inner.beta, axes: roll_pitch, lower: 2, upper: 41}"), "ok.yaml", "");
+  EXPECT_NE(c.hash, d.hash);
+}
+
+TEST(TuningConfig, EmbeddedDefaultParses) {
+  const TuningConfig c = ReadTuningConfig("");
+  EXPECT_EQ(c.training.trajectories.size(), 3u);
+  EXPECT_EQ(c.training.cases.size(), 3u);
+  EXPECT_FALSE(c.validation.trajectories.empty());
+  EXPECT_FALSE(c.constraints.limits.empty());
+}
+
+TEST(TuningConfig, UnknownGainNameFails) {
+  ExpectError(Config("{gain: outer.kappa, lower: 1, upper: 2}"), 5, "parameters[1].gain", "unknown gain 'outer.kappa'");
+  // A PD gain name for an SMC start is unknown too.
+  ExpectError(Config("{gain: outer.kp, lower: 1, upper: 2}"), 5, "parameters[1].gain", "unknown gain 'outer.kp'");
+}
+
+TEST(TuningConfig, LowerBoundAboveUpperFails) {
+  ExpectError(Config("{gain: inner.beta, lower: 20, upper: 2}"), 5, "parameters[1].lower", "not below upper bound");
+  ExpectError(Config("{gain: inner.beta, lower: -1, upper: 2}"), 5, "parameters[1].lower", "log-scale bound must be > 0");
+}
+
+TEST(TuningConfig, UnknownAlgorithmFails) {
+  ExpectError(Config("{gain: inner.beta, lower: 2, upper: 20}", "GN_CRS3"), 11, "search.stages[0].algorithm",
+              "unknown NLopt algorithm 'GN_CRS3'");
+  ExpectError(Config("{gain: inner.beta, lower: 2, upper: 20}", "LD_MMA"), 11, "search.stages[0].algorithm", "needs gradients");
+}
+
+TEST(TuningConfig, UnknownKeysAndOverlapsFail) {
+  ExpectError(Config("{gain: inner.beta, lower: 2, upper: 20, uper: 3}"), 5, "parameters[1].uper", "");
+  ExpectError(Config("{gain: outer.k, axes: z, lower: 2, upper: 20}"), 5, "parameters[1].axes", "tuned twice");
+}
+
+}  // namespace
+}  // namespace quadsmc::tuning

@@ -366,13 +366,14 @@ std::string WriteTuningOutputs(const TuningOutcome& o, const std::string& dir) {
   std::string note;
   if (o.config.plots) {
     const std::string gp = R"(set datafile separator ','
-set terminal pngcairo size 1100,700 font ',10'
+set terminal pngcairo size 1100,700 font ',10' noenhanced
 set grid
 set output 'convergence.png'
 set title 'Convergence: penalised training cost'
 set xlabel 'evaluation'; set ylabel 'cost'; set logscale y
-plot 'convergence.csv' using 1:2 with points pt 7 ps 0.3 title 'evaluated', '' using 1:3 with lines lw 2 title 'best so far'
+plot 'convergence.csv' using 1:2 with points pt 7 ps 0.3 title 'evaluated', '' using 1:3 with lines lw 2 title 'best so far (feasibility first)'
 unset logscale y
+unset title
 set output 'tracking.png'
 set multiplot layout 2,1 title 'Tracking on )" + o.tracking_scenario + R"(: start vs tuned gains'
 set xlabel ''; set ylabel '|e_p| [m]'; set logscale y

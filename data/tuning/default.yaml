@@ -14,8 +14,10 @@ parameters:
   - {gain: outer.c, axes: z, lower: 0.2, upper: 10}
   - {gain: outer.k, axes: xy, lower: 0.2, upper: 10}
   - {gain: outer.k, axes: z, lower: 0.2, upper: 10}
-  - {gain: outer.eta, axes: all, lower: 0.2, upper: 30}
-  - {gain: outer.phi, axes: all, lower: 0.02, upper: 5}
+  - {gain: outer.eta, axes: xy, lower: 0.2, upper: 30}
+  - {gain: outer.eta, axes: z, lower: 0.2, upper: 30}
+  - {gain: outer.phi, axes: xy, lower: 0.02, upper: 5}
+  - {gain: outer.phi, axes: z, lower: 0.02, upper: 5}
   - {gain: inner.beta, axes: all, lower: 1, upper: 50}
   - {gain: inner.lambda, axes: all, lower: 0.5, upper: 50}
 training:
@@ -75,8 +77,10 @@ constraints:
 search:
   seed: 1
   threads: 0
-  max_time_s: 45
+  # Evaluation limits decide the result (deterministic); the time limits only keep the
+  # whole command under 60 s on a loaded 2-core machine (then the result depends on load).
+  max_time_s: 46
   stages:
-    - {algorithm: GN_ISRES, max_evaluations: 250, population: 30}
+    - {algorithm: GN_ISRES, max_evaluations: 250, population: 30, max_time_s: 28}
     - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
 report: {sensitivity: true, sensitivity_step: 0.1}

@@ -304,8 +304,11 @@ TuningConfig ReadTuningConfig(const std::string& path) {
     if (!text) throw std::runtime_error("the embedded tuning default is missing (data/tuning/default.yaml)");
     return ParseTuningConfig(*text, "<built-in tuning default>", "");
   }
+  if (!fs::exists(path)) {
+    if (const auto text = io::EmbeddedFile("tuning", path)) return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "");
+  }
   std::ifstream in(path);
-  if (!in) throw io::InputError(path, 0, "", "cannot open file");
+  if (!in) throw io::InputError(path, 0, "", "cannot open file (and not a built-in tuning config: default, smc_vs_pd)");
   std::stringstream ss;
   ss << in.rdbuf();
   return ParseTuningConfig(ss.str(), path, fs::path(path).parent_path().string());

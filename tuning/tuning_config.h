@@ -47,7 +47,8 @@ struct TuningConfig {
   PdComparisonConfig pd;
 };
 
-/// Reads a config file; an empty path reads the embedded default (data/tuning/default.yaml).
+/// Reads a config file or a built-in name (data/tuning/<name>.yaml: default, smc_vs_pd);
+/// an empty path reads the embedded default.
 TuningConfig ReadTuningConfig(const std::string& path);
 /// Parses config text; `file` names it in messages, relative paths resolve against base_dir.
 TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base_dir);

@@ -1,0 +1,79 @@
+#include "tuning/scenario_set.h"
+
+#include <gtest/gtest.h>
+
+namespace quadsmc::tuning {
+namespace {
+
+ScenarioSetSpec Spec(int samples) {
+  ScenarioSetSpec s;
+  s.vehicle.mass_kg = 2.0;
+  s.vehicle.motor_limits_enabled = true;
+  s.vehicle.motor_thrust_max_N = 10.0;
+  s.trajectories = {{"helix", PaperHelix(), {}, 20.0}, {"circle", PaperVerticalCircle(), {}, 10.0}};
+  DisturbanceCase payload{"payload", {}};
+  payload.disturbances.model_steps.push_back({ModelStep::Kind::kMass, 8.0, 0.5, 0.0});
+  s.cases = {{"nominal", {}}, payload};
+  s.monte_carlo = {samples, true, 77, 10.0, 20.0, 30.0, 5.0};
+  return s;
+}
+
+TEST(ScenarioSet, CrossProductInFixedOrderWithNamedRuns) {
+  const std::vector<Scenario> set = BuildScenarioSet(Spec(2));
+  ASSERT_EQ(set.size(), 2u * 2u * 3u);  // trajectories x cases x (nominal + 2 samples)
+  EXPECT_EQ(set[0].name, "helix/nominal");
+  EXPECT_EQ(set[1].name, "helix/nominal/mc0");
+  EXPECT_EQ(set[5].name, "helix/payload/mc1");
+  EXPECT_EQ(set[6].name, "circle/nominal");
+  EXPECT_EQ(set[6].duration_s, 10.0);
+  EXPECT_TRUE(set[0].disturbances.model_steps.empty());
+  EXPECT_EQ(set[3].disturbances.model_steps.size(), 1u);  // the payload step only
+}
+
+TEST(ScenarioSet, SamplesAreSeededWithinBoundsAndSharedAcrossTrajectories) {
+  const std::vector<Scenario> a = BuildScenarioSet(Spec(8));
+  const std::vector<Scenario> b = BuildScenarioSet(Spec(8));
+  const std::size_t per_traj = a.size() / 2;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].vehicle.motor_thrust_max_N, b[i].vehicle.motor_thrust_max_N);  // seeded: reproducible
+    const double thrust = a[i].vehicle.motor_thrust_max_N;
+    EXPECT_GE(thrust, 10.0 * 0.95);
+    EXPECT_LE(thrust, 10.0 * 1.05);
+    for (const ModelStep& m : a[i].disturbances.model_steps) {
+      if (m.t_s != 0.0) continue;  // the case's own payload step
+      if (m.kind == ModelStep::Kind::kMass) {
+        EXPECT_LE(std::abs(m.mass_delta_kg), 0.1 * 2.0);
+      }
+      if (m.kind == ModelStep::Kind::kInertia) {
+        EXPECT_LE(std::abs(m.inertia_delta_fraction), 0.2);
+      }
+    }
+    // Sample k of the circle is sample k of the helix.
+    if (i < per_traj) {
+      EXPECT_EQ(a[i].vehicle.drag_Ns_per_m, a[i + per_traj].vehicle.drag_Ns_per_m);
+    }
+  }
+  // The samples differ from one another (a constant draw would pass the bounds checks).
+  EXPECT_NE(a[1].vehicle.motor_thrust_max_N, a[2].vehicle.motor_thrust_max_N);
+}
+
+TEST(ScenarioSet, SignedUnitIsUniformOnMinusOneOne) {
+  // 4000 draws: the mean of U(-1, 1) has std 1/sqrt(3 * 4000) ~ 0.009; 0.04 is over 4 sigma.
+  double sum = 0.0, lo = 1.0, hi = -1.0;
+  for (int k = 0; k < 1000; ++k) {
+    for (int d = 0; d < 4; ++d) {
+      const double x = SignedUnit(5, k, d);
+      sum += x;
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  }
+  EXPECT_NEAR(sum / 4000.0, 0.0, 0.04);
+  EXPECT_GE(lo, -1.0);
+  EXPECT_LT(hi, 1.0);
+  EXPECT_LT(lo, -0.99);
+  EXPECT_GT(hi, 0.99);
+}
+
+}  // namespace
+}  // namespace quadsmc::tuning

@@ -67,7 +67,7 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
       << " scenarios, " << outcome.threads << " thread(s), " << outcome.wall_time_s << " s"
       << (t.search.interrupted ? " (interrupted: best so far kept)" : "") << "\n";
   out << "training cost " << t.train_start.penalised << " -> " << t.train_tuned.penalised << "\n";
-  out << "tuned gains " << outcome.verdict << "\n";
+  out << "verdict: " << outcome.verdict << "\n";
   out << "wrote " << (fs::path(o.out_dir) / "gains.yaml").string() << ", report.md, summary.json, history.txt\n";
   if (!note.empty()) out << "note: " << note << "\n";
   return 0;

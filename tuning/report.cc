@@ -243,7 +243,7 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
   const TuningConfig& c = o.config;
   const ControllerTuning& t = o.smc;
   md << "# Tuning report: " << c.name << "\n\n";
-  md << "**Verdict: the tuned gains " << o.verdict << ".**\n\n";
+  md << "**Verdict: " << o.verdict << ".**\n\n";
   md << "- config: `" << c.source << "` (FNV-1a 64 hash " << HashHex(c.hash) << "), seed " << c.search.seed << ", "
      << o.threads << " thread(s), quadsmc " << QUADSMC_VERSION << "\n";
   md << "- wall time " << F(o.wall_time_s, "%.1f") << " s (search " << F(t.search.wall_time_s, "%.1f") << " s), "

@@ -98,10 +98,10 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   const Evaluation& s1 = out.has_validation ? *out.smc.valid_tuned : out.smc.train_tuned;
   out.beats_start = Beats(s1, s0);
   char buf[320];
-  std::snprintf(buf, sizeof buf, "%s: tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",
-                out.beats_start ? "BEATS the start gains" : "does NOT beat the start gains", s1.penalised,
-                s0.penalised, s1.violation, s0.violation);
-  out.verdict = std::string(out.has_validation ? "on the held-out set " : "on the training set (no held-out set) ") + buf;
+  std::snprintf(buf, sizeof buf, ": tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",
+                s1.penalised, s0.penalised, s1.violation, s0.violation);
+  out.verdict = std::string(out.beats_start ? "the tuned gains BEAT the start gains" : "the tuned gains do NOT beat the start gains") +
+                (out.has_validation ? " on the held-out set" : " on the training set (no held-out set configured)") + buf;
 
   if (config.sensitivity && !interrupted) {
     const ParameterSpace& space = *out.smc.space;

@@ -5,3 +5,4 @@ quadsmc_add_test(tuning_config_test SOURCES tuning_config_test.cc LIBS quadsmc::
 quadsmc_add_test(tuner_test SOURCES tuner_test.cc LIBS quadsmc::tuning)
 quadsmc_add_test(history_test SOURCES history_test.cc LIBS quadsmc::tuning)
 quadsmc_add_test(scenario_set_test SOURCES scenario_set_test.cc LIBS quadsmc::tuning)
+quadsmc_add_test(tune_command_test SOURCES tune_command_test.cc LIBS quadsmc::commands)

@@ -9,6 +9,7 @@
 #include "apps/export_command.h"
 #include "apps/reproduce_command.h"
 #include "apps/simulate_command.h"
+#include "apps/tune_command.h"
 #include "io/input_error.h"
 
 int main(int argc, char** argv) {
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   std::vector<quadsmc::apps::Command> commands;
   commands.push_back(quadsmc::apps::AddSimulateCommand(app));
   commands.push_back(quadsmc::apps::AddReproduceCommand(app));
+  commands.push_back(quadsmc::apps::AddTuneCommand(app));
   commands.push_back(quadsmc::apps::AddCalibrateCommand(app));
   commands.push_back(quadsmc::apps::AddExportCommand(app));
   try {

@@ -174,7 +174,9 @@ std::string GainsFileText(const TuningOutcome& o) {
   y << YAML::EndMap;
   y << YAML::Key << "validation" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "beats_start" << YAML::Value << o.beats_start;
-  y << YAML::Key << "verdict" << YAML::Value << o.verdict;
+  // `verdict` is the machine-readable pass/fail that `export` checks (docs/export.md).
+  y << YAML::Key << "verdict" << YAML::Value << (o.beats_start ? "pass" : "fail");
+  y << YAML::Key << "verdict_text" << YAML::Value << o.verdict;
   y << YAML::Key << "held_out_scenarios" << YAML::Value << YAML::Flow << o.validation_names;
   if (o.has_validation) {
     y << YAML::Key << "start" << YAML::Value;

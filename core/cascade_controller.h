@@ -52,10 +52,12 @@ class CascadeController {
 
   /// Position loop at time t: holds F_d and the attitude reference until the next call.
   void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const {
-    const OuterLoopOutput out = law_.ComputeOuter(x, ref);
+    // Numerical rates need the feedforward ones only to seed the differentiator.
+    const bool numerical = settings_.rate_source == AttitudeRateSource::kNumerical;
+    const OuterLoopOutput out = law_.ComputeOuter(x, ref, !numerical || !mem->started);
     mem->force_W_N = out.force_W_N;
     mem->s_outer = out.s;
-    if (settings_.rate_source == AttitudeRateSource::kNumerical) {
+    if (numerical) {
       // Start from the reference's own rates: a start from zero turns the
       // first difference into a dw_d spike (ERRATA, "Start-up").
       if (!mem->started) differentiator_.Initialize(out.attitude, &mem->differentiator);

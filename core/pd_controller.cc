@@ -6,7 +6,7 @@ namespace quadsmc {
 
 PdController::PdController(const PdGains& gains, const NominalModel& model) : gains_(gains), model_(model) {}
 
-OuterLoopOutput PdController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref) const {
+OuterLoopOutput PdController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates) const {
   const double m = model_.mass_kg;
   const Vec3d K_over_m = model_.drag_Ns_per_m / m;
   const Vec3d e_x = x.p_WB - ref.p_W;
@@ -17,7 +17,8 @@ OuterLoopOutput PdController::ComputeOuter(const RigidBodyState& x, const FlatRe
   out.force_W_N = m * A;
   out.s = -e_x;  // reported with the SMC's sign, e_p = p_d - p
   const Mat3d R_WD = DesiredRotation(A, ref.yaw, x.R_WB.col(2));
-  out.attitude = ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD);
+  out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
+                            : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
   return out;
 }
 

@@ -20,7 +20,9 @@ class PdController {
 
   /// e_x = p - p_d, e_v = v - v_d (Lee's sign), A = -kp e_x - kd e_v + g e3 + a_d + K v / m,
   /// F_d = m A, b3_D = A / |A|, heading as in DesiredRotation.
-  OuterLoopOutput ComputeOuter(const RigidBodyState& x, const FlatReference& ref) const;
+  /// `with_rates`: also compute the feedforward w_d, dw_d (FeedforwardAttitude);
+  /// without, attitude holds R_WD only (zero rates).
+  OuterLoopOutput ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates = true) const;
 
   /// e_R = (R_d^T R - R^T R_d)^vee / 2, e_W = W - R^T R_d W_d,
   /// M = J (-kR e_R - kw e_W) + W x J W - J (hat(W) R^T R_d W_d - R^T R_d dW_d).

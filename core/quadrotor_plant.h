@@ -53,29 +53,37 @@ class QuadrotorPlant {
   /// Time derivative of the flat state; x and dxdt may not alias.
   template <typename T>
   void Derivatives(const std::array<T, 18>& x, const PlantInput<T>& u, std::array<T, 18>& dxdt) const {
-    const T m = T(params_.mass_kg);
-    Mat3<T> R;
-    R << x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14];
-    const Vec3<T> v(x[3], x[4], x[5]);
-    const Vec3<T> w(x[15], x[16], x[17]);
-    const Vec3<T> K = params_.drag_Ns_per_m.template cast<T>();
-    // eq. (3): F = R T e3 - m g e3 - K v, plus external force.
-    Vec3<T> a = (u.thrust_N * R.col(2) - K.cwiseProduct(v) + u.force_ext_W_N) / m;
-    a.z() -= T(params_.gravity_mps2);
-    // eq. (2), rotational part: J dw = M - w x J w.
-    const Mat3<T> J = params_.inertia_B_kgm2.template cast<T>();
-    const Vec3<T> dw =
-        params_.inertia_inv_B.template cast<T>() * (u.moment_B_Nm + u.torque_ext_B_Nm - w.cross(J * w));
-    // eq. (1): dR = R hat(w).
-    const Mat3<T> dR = R * Hat(w);
+    // Written out by hand: this runs four times per plant step, and the
+    // explicit form (no 3x3 temporaries, hat(w)'s zeros skipped) is about
+    // half the instructions of the Eigen expression.
+    const T inv_m = T(1.0 / params_.mass_kg);
+    const T* R = &x[6];  // row-major
+    const T w0 = x[15], w1 = x[16], w2 = x[17];
+    // eq. (3): m a = T R e3 - m g e3 - K v + f_ext
     for (int i = 0; i < 3; ++i) {
       dxdt[i] = x[3 + i];
-      dxdt[3 + i] = a[i];
-      dxdt[15 + i] = dw[i];
+      dxdt[3 + i] = (u.thrust_N * R[3 * i + 2] - T(params_.drag_Ns_per_m[i]) * x[3 + i] + u.force_ext_W_N[i]) * inv_m;
     }
+    dxdt[5] -= T(params_.gravity_mps2);
+    // eq. (1): dR = R hat(w), row by row: (r0, r1, r2) hat(w) = (r1 w2 - r2 w1, r2 w0 - r0 w2, r0 w1 - r1 w0).
     for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) dxdt[6 + 3 * r + c] = dR(r, c);
+      const T r0 = R[3 * r], r1 = R[3 * r + 1], r2 = R[3 * r + 2];
+      dxdt[6 + 3 * r] = r1 * w2 - r2 * w1;
+      dxdt[7 + 3 * r] = r2 * w0 - r0 * w2;
+      dxdt[8 + 3 * r] = r0 * w1 - r1 * w0;
     }
+    // eq. (2): J dw = M + tau_ext - w x J w
+    const Mat3d& J = params_.inertia_B_kgm2;
+    const Mat3d& Ji = params_.inertia_inv_B;
+    const T Jw0 = T(J(0, 0)) * w0 + T(J(0, 1)) * w1 + T(J(0, 2)) * w2;
+    const T Jw1 = T(J(1, 0)) * w0 + T(J(1, 1)) * w1 + T(J(1, 2)) * w2;
+    const T Jw2 = T(J(2, 0)) * w0 + T(J(2, 1)) * w1 + T(J(2, 2)) * w2;
+    const T t0 = u.moment_B_Nm[0] + u.torque_ext_B_Nm[0] - (w1 * Jw2 - w2 * Jw1);
+    const T t1 = u.moment_B_Nm[1] + u.torque_ext_B_Nm[1] - (w2 * Jw0 - w0 * Jw2);
+    const T t2 = u.moment_B_Nm[2] + u.torque_ext_B_Nm[2] - (w0 * Jw1 - w1 * Jw0);
+    dxdt[15] = T(Ji(0, 0)) * t0 + T(Ji(0, 1)) * t1 + T(Ji(0, 2)) * t2;
+    dxdt[16] = T(Ji(1, 0)) * t0 + T(Ji(1, 1)) * t1 + T(Ji(1, 2)) * t2;
+    dxdt[17] = T(Ji(2, 0)) * t0 + T(Ji(2, 1)) * t1 + T(Ji(2, 2)) * t2;
   }
 
  private:

@@ -11,7 +11,7 @@ AttitudeReference ReexpressRates(const AttitudeReference& ff, const Mat3d& R_WD)
 
 SmcController::SmcController(const SmcGains& gains, const NominalModel& model) : gains_(gains), model_(model) {}
 
-OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref) const {
+OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates) const {
   const SmcOuterGains& g = gains_.outer;
   const double m = model_.mass_kg;
   const Vec3d K_over_m = model_.drag_Ns_per_m / m;
@@ -26,7 +26,8 @@ OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatR
   out.force_W_N = m * A;
   out.s = s;
   const Mat3d R_WD = DesiredRotation(A, ref.yaw, x.R_WB.col(2));
-  out.attitude = ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD);
+  out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
+                            : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
   return out;
 }
 

@@ -38,7 +38,9 @@ class SmcController {
   /// the reaching law ds/dt = -k s - eta sat(s/phi) (eq. 8) requires
   ///   A = c e_v + k s + eta sat(s/phi) + a_d + g e3 + K v / m,  F_d = m A,
   /// the thrust T = F_d . R e3 (eq. 10) and z_D = A / |A| (eq. 11).
-  OuterLoopOutput ComputeOuter(const RigidBodyState& x, const FlatReference& ref) const;
+  /// `with_rates`: also compute the feedforward w_d, dw_d (FeedforwardAttitude);
+  /// without, attitude holds R_WD only (zero rates).
+  OuterLoopOutput ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates = true) const;
 
   /// Attitude loop. R_e = R_WD^T R_WB (eq. 14), e_w = w - R_e^T w_d (eq. 15),
   /// e_R = epsilon (R_e - R_e^T)^vee (eq. 20), s = beta e_R + e_w (eq. 21), and

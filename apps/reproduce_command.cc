@@ -1,5 +1,6 @@
 #include "apps/reproduce_command.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -32,6 +33,18 @@ constexpr double kTable4[4][9] = {
     {1, 1.0367, 0.6080, 0.2608, 0.3024, 0.0535, 1.0017, 1.0085, 0.5592},
     {1, 1.6168, 0.7109, 0.5465, 1.2783, 0.3123, 1.0052, 1.4237, 0.6357},
     {1, 1.1433, 0.6104, 0.2607, 0.4089, 0.0541, 1.0017, 1.0469, 0.5601}};
+
+// Table 7 (Section 5.2, experiments): per axis x, y, z: settling time [s],
+// error range min, max [m], share within +-0.2 m [%], standard deviation [m].
+// Rows: Case 1 SMC, Case 1 PD, Case 2 SMC, Case 2 PD (as printed).
+struct Table7Row {
+  double settle[3], lo[3], hi[3], share_pct[3], std_dev[3];
+};
+constexpr Table7Row kTable7[4] = {
+    {{3.39, 3.42, 4.49}, {-0.25, -0.41, -0.76}, {0.26, 0.31, 0.32}, {98.3, 95.6, 92.7}, {0.0921, 0.1006, 0.1353}},
+    {{5.29, 5.30, 6.44}, {-0.31, -0.72, -0.78}, {0.32, 0.41, 0.42}, {94.3, 87.8, 89.4}, {0.09724, 0.1514, 0.1396}},
+    {{3.43, 3.45, 4.53}, {-0.31, -0.43, -0.77}, {0.35, 0.33, 0.34}, {96.2, 93.8, 90.8}, {0.0935, 0.1018, 0.1364}},
+    {{5.69, 5.68, 6.83}, {-0.38, -0.73, -0.79}, {0.45, 0.46, 0.53}, {88.0, 80.4, 78.2}, {0.1283, 0.1698, 0.1738}}};
 
 std::string F(double v) {
   char b[32];
@@ -106,6 +119,64 @@ void Table4(const ReproduceOptions& o, std::ostream& md) {
   }
 }
 
+std::string F2(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return b;
+}
+
+void Table7Cells(const double settle[3], const double lo[3], const double hi[3], const double share_pct[3],
+                 const double std_dev[3], std::ostream& md) {
+  for (int i = 0; i < 3; ++i) md << " " << (std::isnan(settle[i]) ? std::string("never") : F2(settle[i])) << " |";
+  for (int i = 0; i < 3; ++i) md << " (" << F2(lo[i]) << ", " << F2(hi[i]) << ") |";
+  for (int i = 0; i < 3; ++i) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.1f", share_pct[i]);
+    md << " " << b << "% |";
+  }
+  for (int i = 0; i < 3; ++i) md << " " << F(std_dev[i]) << " |";
+  md << "\n";
+}
+
+// Section 5.2 in experiment mode: the helix flown on estimated state.
+void Table7(const ReproduceOptions& o, std::ostream& md) {
+  md << "\n### Table 7: helix on estimated state (Section 5.2), Case 1 nominal, Case 2 disturbed\n\n"
+     << "Scenarios data/scenarios/experiment_helix_{smc,pd}[_case2].yaml, seed 1: UWB 100 Hz (4 anchors, "
+        "0.018 m^2), MPU6000 IMU 1 kHz, complementary-filter attitude. Errors are true p_d - p over the whole "
+        "20 s (settling: last exit from +-0.2 m). `ekf_position` is the paper's chain (range KF, "
+        "multilateration, EKF position update); `ekf_ranges` fuses each range in the EKF.\n\n";
+  md << "| Case | controller | source | settle x [s] | settle y | settle z | range x [m] | range y | range z "
+        "| within 0.2 m x | y | z | std x [m] | std y | std z |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  int row = 0;
+  for (int c = 1; c <= 2; ++c) {
+    for (const char* ctrl : {"smc", "pd"}) {
+      const std::string name = std::string("experiment_helix_") + ctrl + (c == 2 ? "_case2" : "");
+      const std::string label = std::string(ctrl) == "pd" ? "PD + PD" : "SMC + SMC";
+      const Table7Row& p = kTable7[row++];
+      md << "| " << c << " | " << label << " | paper |";
+      Table7Cells(p.settle, p.lo, p.hi, p.share_pct, p.std_dev, md);
+      for (EstimatorKind kind : {EstimatorKind::kEkfPosition, EstimatorKind::kEkfRanges}) {
+        Scenario sc = io::ReadScenario(name);
+        sc.estimation.estimator = kind;
+        const char* kname = kind == EstimatorKind::kEkfPosition ? "ekf_position" : "ekf_ranges";
+        const SimulationResult r = RunAndKeep(sc, o, "table7_" + name.substr(18) + "_" + kname);
+        double settle[3], lo[3], hi[3], share[3], sd[3];
+        for (int i = 0; i < 3; ++i) {
+          const ErrorIndices& e = r.metrics.position[i];
+          settle[i] = e.settling_time_s;
+          lo[i] = e.min;
+          hi[i] = e.max;
+          share[i] = 100.0 * e.share_within_band;
+          sd[i] = e.std_dev;
+        }
+        md << "| " << c << " | " << label << " | quadsmc " << kname << (r.diverged ? " (diverged)" : "") << " |";
+        Table7Cells(settle, lo, hi, share, sd, md);
+      }
+    }
+  }
+}
+
 void Figures(const ReproduceOptions& o, std::ostream& md) {
   md << "\n### Figures 4-6: nominal tracking (SMC + SMC)\n\n";
   md << "| trajectory | MAE x | MAE y | MAE z | RMS x 2nd half | RMS y 2nd half | RMS z 2nd half | max tilt [deg] | max abs u2 [N m] |\n";
@@ -123,13 +194,14 @@ void Figures(const ReproduceOptions& o, std::ostream& md) {
 
 int RunReproduce(const ReproduceOptions& o, std::ostream& out) {
   std::ostringstream md;
-  md << "## Section 4 of Xia, Cheng, Yao (Sensors 2017), reproduced by quadsmc\n\n"
+  md << "## Sections 4 and 5.2 of Xia, Cheng, Yao (Sensors 2017), reproduced by quadsmc\n\n"
      << "Gains: data/gains/paper_smc.yaml (Table 2 Case 2 inner loop; the paper gives no outer gains) and\n"
      << "data/gains/paper_pd.yaml (Table 6 set 3 outer loop). docs/reproduction.md explains every difference.\n";
   Table3(o, false, md);
   if (o.printed_eq35) Table3(o, true, md);
   Table4(o, md);
   Figures(o, md);
+  Table7(o, md);
   out << md.str();
   if (!o.out_dir.empty()) {
     io::WriteFileAtomic((std::filesystem::path(o.out_dir) / "reproduce.md").string(), md.str());
@@ -139,7 +211,7 @@ int RunReproduce(const ReproduceOptions& o, std::ostream& out) {
 
 Command AddReproduceCommand(CLI::App& app) {
   auto opts = std::make_shared<ReproduceOptions>();
-  CLI::App* cmd = app.add_subcommand("reproduce", "Run every Section 4 experiment and print Tables 3 and 4 beside the paper's");
+  CLI::App* cmd = app.add_subcommand("reproduce", "Run every Section 4 simulation and the Section 5.2 experiment on estimated state; print Tables 3, 4 and 7 beside the paper's");
   cmd->add_option("--out", opts->out_dir, "Optional folder for reproduce.md and one sub-folder per run");
   cmd->add_flag("--printed-eq35", opts->printed_eq35, "Also run Table 3 with the printed, improper eq. (35) matrix");
   cmd->add_flag("--plots", opts->plots, "With --out, also draw the plots of every run");

@@ -1,5 +1,6 @@
 // `quadsmc reproduce`: every simulation of Section 4 of Xia et al. 2017, with
-// the paper's printed values beside ours (Tables 3 and 4).
+// the paper's printed values beside ours (Tables 3 and 4), and the Section 5.2
+// experiment on estimated state (Table 7).
 #pragma once
 
 #include <iosfwd>

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/estimated_simulation.h"
 #include "core/simulator.h"
 #include "io/atomic_file.h"
 #include "io/gains_io.h"
@@ -15,6 +16,7 @@
 #include "io/plots.h"
 #include "io/results_io.h"
 #include "io/scenario_io.h"
+#include "io/sim_flight_log.h"
 
 namespace quadsmc::apps {
 
@@ -38,10 +40,19 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   SimulationOptions so;
   so.record_log = true;
   so.log_rate_hz = o.log_rate_hz;
-  const SimulationResult r = Simulate(sc, so);
+  // Estimated-state scenarios, and --flight-log, also simulate the sensors
+  // and write them as DIR/flight_log/ (INTERFACES.md section 1).
+  const bool with_sensors = sc.state == StateSource::kEstimated || o.flight_log;
+  SensorRecord record;
+  const SimulationResult r =
+      with_sensors ? SimulateEstimated(sc, so, &record, sc.state == StateSource::kEstimated) : Simulate(sc, so);
   const nlohmann::json metrics = io::MetricsToJson(r);
 
   namespace fs = std::filesystem;
+  if (with_sensors) {
+    io::WriteFlightLog(io::MakeFlightLog(record, sc.estimation, sc.vehicle.gravity_mps2, sc.name),
+                       (fs::path(o.out_dir) / "flight_log").string());
+  }
   io::WriteFileAtomic((fs::path(o.out_dir) / "metrics.json").string(), metrics.dump(2) + "\n");
   io::WriteFileAtomic((fs::path(o.out_dir) / "log.csv").string(), io::LogToCsv(r.log));
   std::string plot_note;
@@ -71,8 +82,13 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
       << "  u3 " << Fmt("%.4g", r.metrics.inputs[2].isci) << "  u4 " << Fmt("%.4g", r.metrics.inputs[3].isci) << "\n";
   out << "max tilt " << Fmt("%.1f", r.metrics.max_tilt_rad * 180.0 / M_PI) << " deg, motor saturation "
       << Fmt("%.1f", 100.0 * r.metrics.motor_saturation_share) << " % of steps\n";
+  if (sc.state == StateSource::kEstimated) {
+    out << "state: estimated (" << record.ekf_updates_accepted << " EKF updates accepted, "
+        << record.ekf_updates_rejected << " gated, " << record.multilateration_failures
+        << " multilateration failures)\n";
+  }
   out << "wrote " << (fs::path(o.out_dir) / "metrics.json").string() << ", log.csv"
-      << (o.plots && plot_note.empty() ? ", plots (*.png)" : "") << "\n";
+      << (o.plots && plot_note.empty() ? ", plots (*.png)" : "") << (with_sensors ? ", flight_log/" : "") << "\n";
   if (!plot_note.empty()) out << "note: " << plot_note << "\n";
   return 0;
 }
@@ -85,6 +101,8 @@ Command AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--out", opts->out_dir, "Output folder")->required();
   cmd->add_option("--log-rate-hz", opts->log_rate_hz, "Rate of log.csv rows [Hz]")->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-plots", opts->plots, "Do not run gnuplot");
+  cmd->add_flag("--flight-log", opts->flight_log,
+                "Also simulate the sensors (the scenario's estimation: or the defaults) and write DIR/flight_log/");
   cmd->add_flag("--json", opts->json, "Print metrics.json to stdout instead of the summary table");
   return Command{cmd, [opts]() { return RunSimulate(*opts, std::cout); }};
 }

@@ -15,6 +15,9 @@ struct SimulateOptions {
   bool plots{true};
   double log_rate_hz{100.0};
   bool json{false};      ///< print metrics.json to stdout instead of the table
+  /// Write DIR/flight_log/ also for a perfect-state scenario (default sensors;
+  /// the controller still reads the true state). Always on for state: estimated.
+  bool flight_log{false};
 };
 
 /// Runs the command; throws io::InputError on bad input before writing anything.

@@ -11,6 +11,8 @@
 #include "core/estimation/imu_model.h"
 #include "core/estimation/multilateration.h"
 #include "core/estimation/uwb_model.h"
+#include "core/simulator.h"
+#include "io/scenario_io.h"
 
 namespace quadsmc::estimation {
 namespace {
@@ -105,6 +107,19 @@ void BM_ImuSample(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ImuSample);
+
+// A 20 s estimated-state closed loop (issue 4, "Speed"): the Section 5.2 helix
+// with SMC + SMC, IMU 1 kHz, UWB 100 Hz, through Simulate() as the tuner runs
+// it. Arg 0: the paper's chain (ekf_position); 1: tightly coupled (ekf_ranges).
+void BM_EstimatedClosedLoopHelix20s(benchmark::State& state) {
+  Scenario sc = io::ReadScenario("experiment_helix_smc");
+  sc.estimation.estimator = state.range(0) == 0 ? EstimatorKind::kEkfPosition : EstimatorKind::kEkfRanges;
+  for (auto _ : state) {
+    const SimulationResult r = Simulate(sc);
+    benchmark::DoNotOptimize(r.metrics.position[0].iae);
+  }
+}
+BENCHMARK(BM_EstimatedClosedLoopHelix20s)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace quadsmc::estimation

@@ -9,6 +9,8 @@ add_library(quadsmc_core
   disturbance.cc
   metrics.cc
   simulator.cc
+  estimation_spec.cc
+  estimated_simulation.cc
 )
 add_library(quadsmc::core ALIAS quadsmc_core)
 target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE quadsmc_build_flags)

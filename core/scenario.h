@@ -7,6 +7,7 @@
 
 #include "core/cascade_controller.h"
 #include "core/disturbance.h"
+#include "core/estimation_spec.h"
 #include "core/metrics.h"
 #include "core/pd_controller.h"
 #include "core/quadrotor_plant.h"
@@ -55,6 +56,10 @@ struct Scenario {
   MetricSettings metrics;
   /// Lets the printed, improper eq. (35) reference run (reproduces Table 3).
   bool allow_improper_reference{false};
+  /// What the controller reads (issue 4): the plant state or the estimator's.
+  StateSource state{StateSource::kTrue};
+  /// Sensors and estimators; used when state == kEstimated (and for flight logs).
+  EstimationSpec estimation;
 };
 
 /// Checks a scenario; returns "" or the first problem as "field: reason".

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "core/closed_loop.h"
+#include "core/estimated_simulation.h"
 
 namespace quadsmc {
 
@@ -33,6 +34,16 @@ std::string ValidateScenario(const Scenario& s) {
         return os.str();
       }
     }
+  }
+  if (s.state == StateSource::kEstimated) {
+    if (s.trajectory.attitude_only()) return "state: estimated needs a position trajectory";
+    if (!(s.rates.inner_hz == s.estimation.imu.rate_hz)) {
+      return "estimation.sensors.imu.rate_hz: must equal rates.inner_hz (one IMU sample per inner step)";
+    }
+    if (!(s.rates.outer_hz == s.estimation.uwb.rate_hz)) {
+      return "estimation.sensors.uwb.rate_hz: must equal rates.outer_hz (the outer loop runs at the UWB rate)";
+    }
+    if (std::string e = ValidateEstimation(s.estimation); !e.empty()) return e;
   }
   const auto check_gain = [](const Vec3d& g, const char* name) -> std::string {
     if (!g.allFinite() || (g.array() <= 0.0).any()) return std::string("gains.") + name + ": every entry must be > 0";
@@ -65,6 +76,7 @@ CascadeSettings CascadeSettingsOf(const Scenario& s) {
 SimulationResult Simulate(const Scenario& scenario, const SimulationOptions& options) {
   const std::string problem = ValidateScenario(scenario);
   if (!problem.empty()) throw std::invalid_argument(problem);
+  if (scenario.state == StateSource::kEstimated) return SimulateEstimated(scenario, options);
   const NominalModel model = NominalModelOf(scenario.vehicle);
   const CascadeSettings settings = CascadeSettingsOf(scenario);
   if (const auto* smc = std::get_if<SmcGains>(&scenario.gains)) {

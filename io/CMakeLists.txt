@@ -18,6 +18,7 @@ add_library(quadsmc_io
   atomic_file.cc
   plots.cc
   flight_log.cc
+  sim_flight_log.cc
   ${QUADSMC_EMBEDDED_CC}
 )
 add_library(quadsmc::io ALIAS quadsmc_io)

@@ -25,6 +25,137 @@ std::string JoinNames(const std::vector<std::string>& names) {
   return s;
 }
 
+void ParseImuAxis(YamlMap* m, estimation::ImuAxisSpec* a) {
+  a->full_scale = m->GetPositive("full_scale", a->full_scale);
+  a->lsb = m->GetNonNegative("lsb", a->lsb);
+  a->noise_density = m->GetNonNegative("noise_density", a->noise_density);
+  a->bias_random_walk = m->GetNonNegative("bias_random_walk", a->bias_random_walk);
+  a->initial_bias_sigma = m->GetNonNegative("initial_bias_sigma", a->initial_bias_sigma);
+  m->Finish();
+}
+
+double GetProbability(YamlMap* m, const std::string& key, double fallback) {
+  const double p = m->GetNonNegative(key, fallback);
+  if (p > 1.0) m->Fail(key, "must be in [0, 1]");
+  return p;
+}
+
+std::vector<estimation::UwbAnchor> ParseAnchors(YamlMap* uwb, const std::string& file) {
+  const YAML::Node n = uwb->node()["anchors"];
+  if (n.IsMap()) {
+    YamlMap m = uwb->GetMap("anchors");
+    YamlMap r = m.GetMap("rectangle");
+    AnchorRectangle rect;
+    rect.x0_m = r.GetPositive("x0_m", rect.x0_m);
+    rect.y0_m = r.GetPositive("y0_m", rect.y0_m);
+    rect.z0_m = r.GetDouble("z0_m", rect.z0_m);
+    const std::vector<double> o =
+        r.Has("origin_m") ? r.GetDoubleList("origin_m") : std::vector<double>{rect.origin_x_m, rect.origin_y_m};
+    if (o.size() != 2) r.Fail("origin_m", "expected [x, y]");
+    rect.origin_x_m = o[0];
+    rect.origin_y_m = o[1];
+    rect.range_bias_m = r.GetDouble("range_bias_m", rect.range_bias_m);
+    r.Finish();
+    m.Finish();
+    return RectangleAnchors(rect);
+  }
+  const YAML::Node seq = uwb->GetSequence("anchors");
+  std::vector<estimation::UwbAnchor> out;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    YamlMap a(seq[i], file, uwb->FieldPath("anchors") + "[" + std::to_string(i) + "]");
+    estimation::UwbAnchor anchor;
+    anchor.id = a.GetInt("id");
+    for (const auto& prev : out) {
+      if (prev.id == anchor.id) a.Fail("id", "duplicate anchor id " + std::to_string(anchor.id));
+    }
+    anchor.p_WA = a.GetVec3("position_m");
+    anchor.range_bias = a.GetDouble("range_bias_m", 0.0);
+    a.Finish();
+    out.push_back(anchor);
+  }
+  if (out.size() < 4 || out.size() > static_cast<std::size_t>(estimation::kMaxAnchors)) {
+    uwb->Fail("anchors", "need 4 to " + std::to_string(estimation::kMaxAnchors) + " anchors, got " +
+                             std::to_string(out.size()));
+  }
+  return out;
+}
+
+EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
+  EstimationSpec e;
+  e.seed = static_cast<std::uint64_t>(m.GetInt("seed", 1));
+  if (m.Has("seed") && m.GetInt("seed") < 0) m.Fail("seed", "must be >= 0");
+  e.estimator = m.GetChoice("estimator", {"ekf_position", "ekf_ranges"}, "ekf_position") == "ekf_position"
+                    ? EstimatorKind::kEkfPosition
+                    : EstimatorKind::kEkfRanges;
+  e.attitude = m.GetChoice("attitude", {"complementary", "ekf"}, "complementary") == "complementary"
+                   ? AttitudeSource::kComplementary
+                   : AttitudeSource::kEkf;
+  if (auto sensors = m.GetOptionalMap("sensors")) {
+    if (auto imu = sensors->GetOptionalMap("imu")) {
+      e.imu.rate_hz = imu->GetPositive("rate_hz", e.imu.rate_hz);
+      e.random_turn_on_bias = imu->GetBool("random_turn_on_bias", e.random_turn_on_bias);
+      if (auto g = imu->GetOptionalMap("gyro")) ParseImuAxis(&*g, &e.imu.gyro);
+      if (auto a = imu->GetOptionalMap("accel")) ParseImuAxis(&*a, &e.imu.accel);
+      imu->Finish();
+    }
+    if (auto uwb = sensors->GetOptionalMap("uwb")) {
+      e.uwb.rate_hz = uwb->GetPositive("rate_hz", e.uwb.rate_hz);
+      e.uwb.schedule = uwb->GetChoice("schedule", {"simultaneous", "round_robin"}, "simultaneous") == "simultaneous"
+                           ? estimation::UwbSchedule::kSimultaneous
+                           : estimation::UwbSchedule::kRoundRobin;
+      e.uwb.noise_variance = uwb->GetNonNegative("noise_variance_m2", e.uwb.noise_variance);
+      e.uwb.dropout_probability = GetProbability(&*uwb, "dropout_probability", e.uwb.dropout_probability);
+      e.uwb.nlos_probability = GetProbability(&*uwb, "nlos_probability", e.uwb.nlos_probability);
+      e.uwb.nlos_scale = uwb->GetNonNegative("nlos_scale_m", e.uwb.nlos_scale);
+      e.uwb.nlos_shape = uwb->GetPositive("nlos_shape", e.uwb.nlos_shape);
+      e.uwb.tag_offset_B = uwb->GetVec3("tag_offset_m", e.uwb.tag_offset_B);
+      if (uwb->Has("anchors")) e.anchors = ParseAnchors(&*uwb, file);
+      uwb->Finish();
+    }
+    if (auto mag = sensors->GetOptionalMap("magnetometer")) {
+      e.magnetometer.enabled = mag->GetBool("enabled", e.magnetometer.enabled);
+      e.magnetometer.m_W = mag->GetVec3("field_direction_W", e.magnetometer.m_W);
+      if (!(e.magnetometer.m_W.norm() > 0.0)) mag->Fail("field_direction_W", "must not be zero");
+      e.magnetometer.noise_sigma = mag->GetNonNegative("noise_sigma", e.magnetometer.noise_sigma);
+      mag->Finish();
+    }
+    sensors->Finish();
+  }
+  if (auto r = m.GetOptionalMap("range_kf")) {
+    e.range_kf.process_variance = r->GetNonNegative("process_variance_m2", e.range_kf.process_variance);
+    e.range_kf.measurement_variance = r->GetPositive("measurement_variance_m2", e.range_kf.measurement_variance);
+    e.range_kf.gate_sigmas = r->GetPositive("gate_sigmas", e.range_kf.gate_sigmas);
+    r->Finish();
+  }
+  if (auto c = m.GetOptionalMap("complementary")) {
+    e.complementary.k_p = c->GetNonNegative("k_p", e.complementary.k_p);
+    e.complementary.k_i = c->GetNonNegative("k_i", e.complementary.k_i);
+    e.complementary.k_acc = c->GetNonNegative("k_acc", e.complementary.k_acc);
+    e.complementary.k_mag = c->GetNonNegative("k_mag", e.complementary.k_mag);
+    e.complementary.accel_gate = c->GetPositive("accel_gate", e.complementary.accel_gate);
+    c->Finish();
+  }
+  if (auto s = m.GetOptionalMap("initial_sigmas")) {
+    e.initial_sigmas.p = s->GetPositive("p_m", e.initial_sigmas.p);
+    e.initial_sigmas.v = s->GetPositive("v_mps", e.initial_sigmas.v);
+    e.initial_sigmas.theta = s->GetPositive("theta_rad", e.initial_sigmas.theta);
+    e.initial_sigmas.b_a = s->GetPositive("b_a_mps2", e.initial_sigmas.b_a);
+    e.initial_sigmas.b_g = s->GetPositive("b_g_radps", e.initial_sigmas.b_g);
+    s->Finish();
+  }
+  e.multilateration_range_sigma_m = m.GetPositive("multilateration_range_sigma_m", e.multilateration_range_sigma_m);
+  e.gate_probability = m.GetPositive("gate_probability", e.gate_probability);
+  if (!(e.gate_probability > 0.5 && e.gate_probability <= 1.0)) m.Fail("gate_probability", "must be in (0.5, 1]");
+  if (auto fl = m.GetOptionalMap("flight_log")) {
+    e.log_anchor_prior_sigma_m = fl->GetNonNegative("anchor_prior_sigma_m", e.log_anchor_prior_sigma_m);
+    fl->Finish();
+  }
+  m.Finish();
+  const std::string problem = ValidateEstimation(e);
+  if (!problem.empty()) m.Fail(problem.substr(std::string("estimation.").size(), problem.find(':') - 11), problem.substr(problem.find(':') + 2));
+  return e;
+}
+
 }  // namespace
 
 VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, const std::string& path) {
@@ -333,6 +464,8 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
     mt->Finish();
   }
   s.allow_improper_reference = m.GetBool("allow_improper_reference", false);
+  s.state = m.GetChoice("state", {"true", "estimated"}, "true") == "true" ? StateSource::kTrue : StateSource::kEstimated;
+  if (auto est = m.GetOptionalMap("estimation")) s.estimation = ParseEstimation(*est, file);
   m.Finish();
   const std::string problem = ValidateScenario(s);
   if (!problem.empty()) {

@@ -1,0 +1,175 @@
+// The controller on estimated state (core/estimated_state_controller.h): it
+// tracks the Section 5.2 helix, is deterministic per seed, its EKF stays
+// consistent in the loop, and a bad `estimation:` block names file, line, field.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/estimated_simulation.h"
+#include "core/simulator.h"
+#include "io/input_error.h"
+#include "io/scenario_io.h"
+
+namespace quadsmc {
+namespace {
+
+Scenario Experiment(EstimatorKind kind, std::uint64_t seed = 1) {
+  Scenario sc = io::ReadScenario("experiment_helix_smc");
+  sc.estimation.estimator = kind;
+  sc.estimation.seed = seed;
+  return sc;
+}
+
+double HorizontalRms(const SimulationResult& r) {
+  return std::hypot(r.metrics.position[0].rms_last_half, r.metrics.position[1].rms_last_half) / std::sqrt(2.0);
+}
+
+// One raw UWB range has sigma sqrt(0.018) = 0.134 m (eq. 38). An estimator
+// worth flying must place the vehicle better than one raw range does, so this
+// is the bound on the RMS tracking error over the second half, per axis.
+constexpr double kRawRangeSigma = 0.1341640786499874;
+
+TEST(InLoop, TracksTheHelixOnEstimatedState) {
+  // GIVEN the Section 5.2 helix with SMC + SMC on estimated state
+  Scenario perfect = io::ReadScenario("experiment_helix_smc");
+  perfect.state = StateSource::kTrue;
+  const SimulationResult truth_run = Simulate(perfect);
+  for (EstimatorKind kind : {EstimatorKind::kEkfPosition, EstimatorKind::kEkfRanges}) {
+    SCOPED_TRACE(kind == EstimatorKind::kEkfPosition ? "ekf_position" : "ekf_ranges");
+    // WHEN it flies through Simulate() (the tuner's entry point)
+    const SimulationResult r = Simulate(Experiment(kind));
+    // THEN it completes, each axis tracks to better than one raw range sigma
+    ASSERT_FALSE(r.diverged) << r.divergence_reason;
+    for (int i = 0; i < 3; ++i) EXPECT_LT(r.metrics.position[i].rms_last_half, kRawRangeSigma) << "axis " << i;
+    // AND the controller really reads the estimate: the error is larger than
+    // on perfect state (the estimate's noise and lag reach the plant).
+    EXPECT_GT(HorizontalRms(r), 2.0 * HorizontalRms(truth_run));
+  }
+  // The paper's chain filters each range with eq. (38), a random walk whose
+  // steady gain is K = 0.072 at q = 1e-4, r = 0.018: at a range rate of 1 m/s
+  // it lags by (1 - K)/K * 10 ms = 0.13 m. The tightly coupled EKF has no such
+  // lag, so it must track better.
+  EXPECT_LT(HorizontalRms(Simulate(Experiment(EstimatorKind::kEkfRanges))),
+            HorizontalRms(Simulate(Experiment(EstimatorKind::kEkfPosition))));
+}
+
+void ExpectBitIdentical(const RunMetrics& a, const RunMetrics& b) {
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(a.position[i].iae, b.position[i].iae);
+    EXPECT_EQ(a.position[i].std_dev, b.position[i].std_dev);
+    EXPECT_EQ(a.position[i].min, b.position[i].min);
+    EXPECT_EQ(a.position[i].max, b.position[i].max);
+    EXPECT_EQ(a.attitude[i].ise, b.attitude[i].ise);
+  }
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(a.inputs[i].isci, b.inputs[i].isci);
+}
+
+TEST(InLoop, SameSeedGivesBitIdenticalMetricsAndLogs) {
+  for (EstimatorKind kind : {EstimatorKind::kEkfPosition, EstimatorKind::kEkfRanges}) {
+    SensorRecord rec_a, rec_b;
+    const SimulationResult a = SimulateEstimated(Experiment(kind, 7), {}, &rec_a);
+    const SimulationResult b = SimulateEstimated(Experiment(kind, 7), {}, &rec_b);
+    ExpectBitIdentical(a.metrics, b.metrics);
+    ASSERT_EQ(rec_a.uwb.size(), rec_b.uwb.size());
+    for (std::size_t i = 0; i < rec_a.uwb.size(); ++i) ASSERT_EQ(rec_a.uwb[i].range, rec_b.uwb[i].range);
+    ASSERT_EQ(rec_a.imu.size(), rec_b.imu.size());
+    EXPECT_EQ(rec_a.imu.back().accel_B, rec_b.imu.back().accel_B);
+    // A different seed is a different flight.
+    const SimulationResult c = Simulate(Experiment(kind, 8));
+    EXPECT_NE(a.metrics.position[0].iae, c.metrics.position[0].iae);
+  }
+}
+
+TEST(InLoop, RecordHasOneSamplePerStep) {
+  SensorRecord rec;
+  const Scenario sc = Experiment(EstimatorKind::kEkfRanges);
+  SimulateEstimated(sc, {}, &rec);
+  // 20 s: IMU samples cover [t_k, t_k+1] for k = 0 .. 19998 (the last step
+  // ends at 19.999 s); UWB slots at 0, 10 ms, ..., 19.99 s, 4 anchors each.
+  EXPECT_EQ(rec.imu.size(), 19999u);
+  EXPECT_EQ(rec.truth.size(), 2000u);
+  EXPECT_EQ(rec.uwb.size(), 8000u);
+  EXPECT_DOUBLE_EQ(rec.imu[1].t - rec.imu[0].t, 1e-3);
+}
+
+// Wilson-Hilferty: the p-quantile of chi2(k) for normal quantile z.
+double ChiSquareQuantile(double k, double z) {
+  const double c = 2.0 / (9.0 * k);
+  return k * std::pow(1.0 - c + z * std::sqrt(c), 3.0);
+}
+
+TEST(InLoop, TightlyCoupledEkfIsConsistentInTheLoop) {
+  // GIVEN N seeded closed-loop flights with the tightly coupled EKF
+  constexpr int kRuns = 12;
+  constexpr int kDim = 15;
+  std::vector<double> sum;  // per UWB step, sum over runs of NEES
+  std::vector<double> t;
+  for (int run = 0; run < kRuns; ++run) {
+    SensorRecord rec;
+    const SimulationResult r = SimulateEstimated(Experiment(EstimatorKind::kEkfRanges, 100 + run), {}, &rec);
+    ASSERT_FALSE(r.diverged);
+    if (sum.empty()) sum.assign(rec.nees.size(), 0.0), t = rec.nees_t;
+    ASSERT_EQ(rec.nees.size(), sum.size());
+    for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += rec.nees[i];
+  }
+  // THEN the run-averaged NEES at checkpoints every 0.5 s (independent enough:
+  // the position error decorrelates in ~0.1 s) lies in the two-sided 95%
+  // interval of chi2(N * 15) / N at most checkpoints. The truth is the plant,
+  // not the filter's model (quantisation, held samples over a moving
+  // attitude), so allow 80% inside where an exact model would give 95%, and
+  // bound the time-averaged NEES to 10% of the dimension.
+  const double lo = ChiSquareQuantile(kRuns * kDim, -1.96) / kRuns;
+  const double hi = ChiSquareQuantile(kRuns * kDim, 1.96) / kRuns;
+  int inside = 0, checked = 0;
+  double mean = 0.0;
+  for (std::size_t i = 0; i < sum.size(); i += 50) {
+    const double avg = sum[i] / kRuns;
+    ++checked;
+    inside += (avg >= lo && avg <= hi) ? 1 : 0;
+    mean += avg;
+  }
+  mean /= checked;
+  RecordProperty("mean_nees", std::to_string(mean));
+  EXPECT_GE(inside, static_cast<int>(0.8 * checked)) << "inside " << inside << " of " << checked << " [" << lo << ", " << hi << "]";
+  EXPECT_NEAR(mean, kDim, 0.1 * kDim);
+}
+
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+void ExpectInputError(const std::string& yaml, const std::string& file_line, const std::string& field) {
+  const std::string path = WriteTemp("quadsmc_in_loop_bad.yaml", yaml);
+  try {
+    io::ReadScenario(path);
+    FAIL() << "accepted:\n" << yaml;
+  } catch (const io::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(path + ":" + file_line), std::string::npos) << what;
+    EXPECT_NE(what.find(field), std::string::npos) << what;
+  }
+}
+
+TEST(InLoop, BadEstimationConfigNamesFileLineField) {
+  const std::string head = "name: bad\ntrajectory: {type: helix}\nstate: estimated\n";
+  ExpectInputError(head + "estimation:\n  estimator: kalman\n", "5", "estimation.estimator");
+  ExpectInputError(head + "estimation:\n  sensors:\n    uwb:\n      noise_variance_m2: -1\n", "7",
+                   "estimation.sensors.uwb.noise_variance_m2");
+  ExpectInputError(head + "estimation:\n  sensors:\n    uwb:\n      anchors:\n        - {id: 0, position_m: [0, 0, 0]}\n"
+                          "        - {id: 0, position_m: [1, 0, 0]}\n",
+                   "9", "estimation.sensors.uwb.anchors[1].id");
+  ExpectInputError(head + "estimation:\n  sensors:\n    uwb:\n      anchors:\n        - {id: 0, position_m: [0, 0, 0]}\n",
+                   "8", "estimation.sensors.uwb.anchors");
+  ExpectInputError(head + "estimation:\n  sensors:\n    imu: {rate_hz: 500}\n", "5", "estimation.sensors.imu.rate_hz");
+  ExpectInputError(head + "estimation:\n  senors: {}\n", "5", "estimation.senors");
+  ExpectInputError("name: bad\ntrajectory: {type: helix}\nstate: maybe\n", "3", "state");
+}
+
+}  // namespace
+}  // namespace quadsmc

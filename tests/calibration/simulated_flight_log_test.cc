@@ -3,6 +3,7 @@
 // anchors from it.
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -59,7 +60,10 @@ TEST(SimulatedFlightLog, ReadsBackToTheSameNumbers) {
   ASSERT_EQ(back.truth->size(), f.record.truth.size());
   for (std::size_t i = 0; i < back.truth->size(); ++i) {
     ASSERT_EQ((*back.truth)[i].p_WB, f.record.truth[i].p_WB);
-    ASSERT_EQ((*back.truth)[i].q_WB.coeffs(), f.record.truth[i].q_WB.coeffs());
+    // The reader renormalises q (io/flight_log.cc); on a quaternion that is
+    // unit to round-off that moves each coefficient by at most a few ulps.
+    ASSERT_LT(((*back.truth)[i].q_WB.coeffs() - f.record.truth[i].q_WB.coeffs()).cwiseAbs().maxCoeff(),
+              4 * std::numeric_limits<double>::epsilon());
   }
   ASSERT_EQ(back.anchors.size(), f.scenario.estimation.anchors.size());
   for (std::size_t i = 0; i < back.anchors.size(); ++i) {

@@ -14,8 +14,6 @@ void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double dt, bo
   x.iae += a * dt;
   x.ise += e * e * dt;
   x.mae = std::max(x.mae, a);
-  x.min = std::min(x.min, e);
-  x.max = std::max(x.max, e);
   if (late) s->sum_sq_late += e * e;
 }
 

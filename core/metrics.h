@@ -36,7 +36,7 @@ struct InputIndices {
 
 struct RunMetrics {
   std::array<ErrorIndices, 3> position;  ///< e_p = p_d - p per world axis [m]
-  std::array<ErrorIndices, 3> attitude;  ///< e_R components [-]
+  std::array<ErrorIndices, 3> attitude;  ///< e_R components [-]: iae, ise, mae, rms_last_half only
   std::array<InputIndices, 4> inputs;    ///< u1 [N], u2..u4 [N m]
   double attitude_error_rms_last_half{std::numeric_limits<double>::quiet_NaN()};  ///< |e_R|
   double max_tilt_rad{0.0};

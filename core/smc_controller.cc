@@ -32,7 +32,8 @@ OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatR
 }
 
 Vec3d AttitudeErrorRate(const Mat3d& R_e, const Vec3d& e_w, double epsilon) {
-  return epsilon * (R_e.trace() * Mat3d::Identity() - R_e.transpose()) * e_w;
+  // epsilon (tr(R_e) I - R_e^T) e_w, without forming the matrix.
+  return epsilon * (R_e.trace() * e_w - R_e.transpose() * e_w);
 }
 
 InnerLoopOutput SmcController::ComputeInner(const RigidBodyState& x, const AttitudeReference& ref) const {

@@ -45,8 +45,10 @@ Vec3<T> VeeOfAntisymmetrised(const Mat3<T>& a) {
 }
 
 /// Rodrigues: exp(hat(phi)) for a rotation vector phi [rad].
-/// Small-angle branch: Taylor series to 4th order keeps full precision for
-/// |phi| < 1e-4 where sin(theta)/theta suffers cancellation in (1-cos)/theta^2.
+/// Below 0.05 rad (the per-step rotations of a simulation) a = sin(theta)/theta
+/// and b = (1 - cos(theta))/theta^2 come from their Taylor series to theta^8:
+/// the first omitted terms are theta^10/11! and theta^10/12!, below 3e-21 there,
+/// so the series is exact in double precision and needs no sin, cos or sqrt.
 template <typename T>
 Mat3<T> ExpSO3(const Vec3<T>& phi) {
   using std::cos;
@@ -56,9 +58,10 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
   const Mat3<T> K = Hat(phi);
   T a;  // sin(theta)/theta
   T b;  // (1 - cos(theta))/theta^2
-  if (theta2 < T(1e-8)) {
-    a = T(1) - theta2 / T(6) + theta2 * theta2 / T(120);
-    b = T(0.5) - theta2 / T(24) + theta2 * theta2 / T(720);
+  if (theta2 < T(0.0025)) {
+    const T t2 = theta2;
+    a = T(1) - t2 / T(6) * (T(1) - t2 / T(20) * (T(1) - t2 / T(42) * (T(1) - t2 / T(72))));
+    b = T(0.5) * (T(1) - t2 / T(12) * (T(1) - t2 / T(30) * (T(1) - t2 / T(56) * (T(1) - t2 / T(90)))));
   } else {
     const T theta = sqrt(theta2);
     a = sin(theta) / theta;

@@ -34,8 +34,11 @@ std::string Slurp(const fs::path& p) {
 }
 
 CommandResult Quadsmc(const std::string& args) {
+  // ctest runs each test in its own process, possibly in parallel: name the
+  // folder after the test and the call so that no two processes share it.
   static int n = 0;
-  const fs::path dir = TempDir("run" + std::to_string(++n));
+  const fs::path dir = TempDir(std::string(testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+                               std::to_string(++n));
   const std::string cmd = std::string(QUADSMC_BIN) + " " + args + " >" + (dir / "out").string() + " 2>" +
                           (dir / "err").string();
   const int status = std::system(cmd.c_str());

@@ -108,9 +108,18 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       diverge(t, "non-finite state");
       break;
     }
-    const FlatReference ref = attitude_only ? FlatReference{} : sc.trajectory.Evaluate(t);
+    const bool outer_step = k % outer_every == 0;
+    // The full reference (with derivatives) only where the position loop runs.
+    FlatReference ref;
+    if (!attitude_only) {
+      if (outer_step) {
+        ref = sc.trajectory.Evaluate(t);
+      } else {
+        ref.p_W = sc.trajectory.EvaluatePosition(t);
+      }
+    }
 
-    if (k % outer_every == 0) {
+    if (outer_step) {
       if (attitude_only) {
         fc.AttitudeOnlyStep(t, sc.trajectory.EvaluateAttitude(t), &memory);
       } else {

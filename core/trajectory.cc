@@ -194,6 +194,20 @@ FlatReference SampledTrajectory::Evaluate(double t) const {
 
 FlatReference Trajectory::Evaluate(double t) const { return std::visit(Evaluator{t}, impl_); }
 
+Vec3d Trajectory::EvaluatePosition(double t) const {
+  // Closed forms for the periodic references (one sincos instead of the full
+  // derivative chain); everything else is cheap enough through Evaluate.
+  if (const auto* h = std::get_if<HelixTrajectory>(&impl_)) {
+    return Vec3d(h->radius_m * std::cos(h->omega_radps * t), h->radius_m * std::sin(h->omega_radps * t),
+                 h->z0_m + h->climb_mps * t);
+  }
+  if (const auto* c = std::get_if<VerticalCircleTrajectory>(&impl_)) {
+    const Vec3d u(std::cos(c->plane_azimuth_rad), std::sin(c->plane_azimuth_rad), 0.0);
+    return c->center_W + c->radius_m * (std::cos(c->omega_radps * t) * u + std::sin(c->omega_radps * t) * Vec3d::UnitZ());
+  }
+  return Evaluate(t).p_W;
+}
+
 AttitudeReference Trajectory::EvaluateAttitude(double t) const {
   AttitudeReference a;
   const auto* att = std::get_if<AttitudeOnlyTrajectory>(&impl_);

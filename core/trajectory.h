@@ -114,6 +114,8 @@ class Trajectory {
   explicit Trajectory(TrajectoryVariant impl, std::string name = "") : impl_(std::move(impl)), name_(std::move(name)) {}
 
   FlatReference Evaluate(double t) const;
+  /// p_d(t) alone (what the metrics need at the inner rate); equals Evaluate(t).p_W.
+  Vec3d EvaluatePosition(double t) const;
   /// True for the attitude-only reference: no position is tracked.
   bool attitude_only() const { return std::holds_alternative<AttitudeOnlyTrajectory>(impl_); }
   /// Desired attitude of an attitude-only reference (identity otherwise).

@@ -92,3 +92,24 @@ TEST(Trajectory, AttitudeReferenceOfEq35_ErratumE3) {
 
 }  // namespace
 }  // namespace quadsmc
+
+namespace quadsmc {
+namespace {
+
+TEST(Trajectory, EvaluatePositionEqualsEvaluate) {
+  WaypointTrajectory w;
+  w.t_s = {0.0, 2.0};
+  w.p_W = {Vec3d(0, 0, 1), Vec3d(1, 2, 2)};
+  w.yaw_rad = {0.0, 1.0};
+  VerticalCircleTrajectory c;
+  c.plane_azimuth_rad = 0.7;
+  for (const Trajectory& traj : {PaperHelix(), Trajectory(c), PaperRectangle(), Trajectory(w)}) {
+    for (double t : {0.0, 0.37, 1.9, 7.3}) {
+      // Same formulas evaluated in a different order: a few ulps of O(1) numbers.
+      EXPECT_LT((traj.EvaluatePosition(t) - traj.Evaluate(t).p_W).norm(), 1e-14) << traj.name() << " " << t;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace quadsmc

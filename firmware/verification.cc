@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/closed_loop.h"
+#include "firmware/rounded_input_cascade.h"
 #include "firmware/sil_controller.h"
 #include "io/input_error.h"
 #include "io/scenario_io.h"
@@ -12,32 +13,6 @@
 
 namespace quadsmc::firmware {
 namespace {
-
-// The C++ cascade fed with float32-rounded state: measures how much the closed
-// loop amplifies float32-sized perturbations on a scenario.
-class RoundedInputCascade {
- public:
-  using Memory = CascadeMemory;
-  explicit RoundedInputCascade(const CascadeController<SmcController>& c) : c_(c) {}
-  static RigidBodyState Round(const RigidBodyState& x) {
-    RigidBodyState r = x;
-    r.p_WB = x.p_WB.cast<float>().cast<double>();
-    r.v_WB_W = x.v_WB_W.cast<float>().cast<double>();
-    r.R_WB = x.R_WB.cast<float>().cast<double>();
-    r.w_WB_B = x.w_WB_B.cast<float>().cast<double>();
-    return r;
-  }
-  void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* m) const {
-    c_.OuterStep(t, Round(x), ref, m);
-  }
-  void AttitudeOnlyStep(double t, const AttitudeReference& a, Memory* m) const { c_.AttitudeOnlyStep(t, a, m); }
-  CascadeCommand InnerStep(double t, const RigidBodyState& x, const Memory& m) const {
-    return c_.InnerStep(t, Round(x), m);
-  }
-
- private:
-  const CascadeController<SmcController> c_;
-};
 
 std::string Num(double v) {
   char b[32];

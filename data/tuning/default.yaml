@@ -78,9 +78,28 @@ search:
   seed: 1
   threads: 0
   # Evaluation limits decide the result (deterministic); the time limits only keep the
-  # whole command under 60 s on a loaded 2-core machine (then the result depends on load).
-  max_time_s: 46
+  # whole command (SMC and PD searches) under 60 s on a loaded 2-core machine (then the
+  # result depends on load). On an idle 2-core machine each search takes about 12 s.
+  max_time_s: 25
   stages:
-    - {algorithm: GN_ISRES, max_evaluations: 250, population: 30, max_time_s: 28}
+    - {algorithm: GN_ISRES, max_evaluations: 250, population: 30, max_time_s: 15}
     - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
+# The fair comparison (ERRATA, "Pitfalls"): PD+PD tuned with the same cost, scenarios,
+# constraints and budget, reported beside the tuned SMC.
+compare_pd:
+  enabled: true
+  start_gains: paper_pd
+  parameters:
+    - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
+    - {gain: outer.kp, axes: z, lower: 1, upper: 100}
+    - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
+    - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
+    - {gain: inner.kR, axes: all, lower: 2, upper: 500}
+    - {gain: inner.kw, axes: all, lower: 1, upper: 100}
+  search:
+    seed: 1
+    max_time_s: 25
+    stages:
+      - {algorithm: GN_ISRES, max_evaluations: 250, population: 30, max_time_s: 15}
+      - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
 report: {sensitivity: true, sensitivity_step: 0.1}

@@ -142,6 +142,42 @@ TEST(Simulator, Rk4AtOneKilohertzAgreesWithTightDormandPrince) {
   EXPECT_NEAR(rk4.metrics.position[0].iae, dp.metrics.position[0].iae, 1e-7);
 }
 
+TEST(Simulator, InnerReachingLawHoldsAlongAClosedLoopRun) {
+  // GIVEN the helix on the Table 1 vehicle (motors unsaturated: no limits; the
+  // controller's nominal model is the plant), logged at the 1 kHz control rate
+  Scenario s = Helix();
+  s.duration_s = 6.0;
+  SimulationOptions o;
+  o.record_log = true;
+  o.log_rate_hz = 1000.0;
+  const SimulationResult r = Simulate(s, o);
+  ASSERT_EQ(r.log.size(), 6000u);
+  const SmcInnerGains g = std::get<SmcGains>(s.gains).inner;
+  const Mat3d J_inv = s.vehicle.inertia_B_kgm2.inverse();
+  const double dt = 1e-3;
+  int checked = 0;
+  for (std::size_t k = 1000; k + 1 < r.log.size(); ++k) {
+    // Skip the steps that straddle an outer update (every 10th): the held w_d, dw_d jump there.
+    if ((k + 1) % 10 == 0) continue;
+    const LogRow& a = r.log[k];
+    const LogRow& b = r.log[k + 1];
+    const auto reach = [&](const Vec3d& sv) {
+      return Vec3d(-g.lambda.cwiseProduct(sv) - g.gamma.cwiseProduct(Sat(sv.cwiseQuotient(g.phi))));
+    };
+    const Vec3d ds_fd = (b.s_inner - a.s_inner) / dt;
+    const Vec3d reach_mid = 0.5 * (reach(a.s_inner) + reach(b.s_inner));
+    // THEN ds/dt follows -lambda s - gamma sat(s/phi). The law holds exactly at
+    // each sample; within a step the moment is held (ZOH) while the law's moment
+    // moves to the next sample's value, so ds/dt can drift from the reaching law
+    // by up to J^-1 |M_{k+1} - M_k| over the step, about half of it on average.
+    const Vec3d dM = b.u.tail<3>() - a.u.tail<3>();
+    const double bound = (J_inv * dM).norm() + 1e-6;
+    EXPECT_LE((ds_fd - reach_mid).norm(), bound) << "t = " << a.t;
+    ++checked;
+  }
+  EXPECT_GT(checked, 4000);
+}
+
 TEST(Simulator, MotorLimitsAreRealAndCounted) {
   // GIVEN a 2:1 thrust-to-weight vehicle asked for a 3 m step in 0 s
   Scenario s;

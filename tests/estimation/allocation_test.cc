@@ -19,6 +19,11 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// The replacements below pair malloc with free. GCC 12 at -O1 (the sanitizer
+// build) inlines them into gtest's `new TestClass` and then reports a
+// mismatched new/delete that is not there: silence that one warning here.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;

@@ -36,6 +36,9 @@ if(QUADSMC_SANITIZERS)
   target_compile_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=all -O1)
   target_link_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined)
+  # GCC documents -Wmaybe-uninitialized as unreliable with sanitizers; at -O1 +
+  # ASan it fires inside <regex> and <functional>. The Release build keeps it.
+  target_compile_options(quadsmc_build_flags INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 target_include_directories(quadsmc_build_flags INTERFACE ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 

@@ -24,7 +24,9 @@ std::string ValidateScenario(const Scenario& s) {
   if (s.rates.substeps < 1) return "rates.substeps: must be >= 1";
   if (!IsRotation(s.initial_state.R_WB, 1e-6)) return "initial_state: attitude is not a rotation";
   if (s.trajectory.attitude_only() && !s.allow_improper_reference) {
-    for (double t = 0.0; t <= s.duration_s; t += 0.25) {
+    const int samples = static_cast<int>(s.duration_s / 0.25);
+    for (int i = 0; i <= samples; ++i) {
+      const double t = 0.25 * i;
       const Mat3d R = s.trajectory.EvaluateAttitude(t).R_WD;
       if (!IsRotation(R, 1e-9)) {
         std::ostringstream os;

@@ -56,7 +56,9 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   io::WriteFileAtomic((fs::path(o.out_dir) / "metrics.json").string(), metrics.dump(2) + "\n");
   io::WriteFileAtomic((fs::path(o.out_dir) / "log.csv").string(), io::LogToCsv(r.log));
   std::string plot_note;
-  if (o.plots) plot_note = io::WriteSimulationPlots(o.out_dir, sc.name + " (" + io::ControllerName(sc.gains) + ")", sc.trajectory.attitude_only());
+  if (o.plots)
+    plot_note = io::WriteSimulationPlots(o.out_dir, sc.name + " (" + io::ControllerName(sc.gains) + ")",
+                                         sc.trajectory.attitude_only());
 
   if (o.json) {
     out << metrics.dump(2) << "\n";
@@ -76,7 +78,8 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   }
   out << "e_R      IAE         ISE\n";
   for (int i = 0; i < 3; ++i) {
-    out << "  e_R" << i + 1 << Fmt("%10.4f", r.metrics.attitude[i].iae) << Fmt("%12.4f", r.metrics.attitude[i].ise) << "\n";
+    out << "  e_R" << i + 1 << Fmt("%10.4f", r.metrics.attitude[i].iae) << Fmt("%12.4f", r.metrics.attitude[i].ise)
+        << "\n";
   }
   out << "ISCI     u1 " << Fmt("%.4g", r.metrics.inputs[0].isci) << "  u2 " << Fmt("%.4g", r.metrics.inputs[1].isci)
       << "  u3 " << Fmt("%.4g", r.metrics.inputs[2].isci) << "  u4 " << Fmt("%.4g", r.metrics.inputs[3].isci) << "\n";
@@ -87,6 +90,14 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
         << record.ekf_updates_rejected << " gated, " << record.multilateration_failures
         << " multilateration failures)\n";
   }
+  if (r.estimation) {
+    const EstimatorDiagnostics& d = *r.estimation;
+    out << "estimate error RMS: position " << Fmt("%.3f", d.PositionErrorRms()) << " m, velocity "
+        << Fmt("%.3f", d.VelocityErrorRmsPerAxis()) << " m/s per axis (EKF sigma " << Fmt("%.3f", d.MeanVelocitySigma())
+        << "), attitude " << Fmt("%.4f", d.AttitudeErrorRms()) << " rad; gyro clipped on "
+        << Fmt("%.2f", 100.0 * d.GyroClippedShare()) << " % of samples, accelerometer on "
+        << Fmt("%.2f", 100.0 * d.AccelClippedShare()) << " %\n";
+  }
   out << "wrote " << (fs::path(o.out_dir) / "metrics.json").string() << ", log.csv"
       << (o.plots && plot_note.empty() ? ", plots (*.png)" : "") << (with_sensors ? ", flight_log/" : "") << "\n";
   if (!plot_note.empty()) out << "note: " << plot_note << "\n";
@@ -95,8 +106,10 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
 
 Command AddSimulateCommand(CLI::App& app) {
   auto opts = std::make_shared<SimulateOptions>();
-  CLI::App* cmd = app.add_subcommand("simulate", "Simulate one closed-loop scenario; writes metrics.json, log.csv, plots");
-  cmd->add_option("--scenario", opts->scenario, "Scenario YAML file or built-in name (helix, circle, rectangle, ...)")->required();
+  CLI::App* cmd =
+      app.add_subcommand("simulate", "Simulate one closed-loop scenario; writes metrics.json, log.csv, plots");
+  cmd->add_option("--scenario", opts->scenario, "Scenario YAML file or built-in name (helix, circle, rectangle, ...)")
+      ->required();
   cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune); overrides the scenario's gains");
   cmd->add_option("--out", opts->out_dir, "Output folder")->required();
   cmd->add_option("--log-rate-hz", opts->log_rate_hz, "Rate of log.csv rows [Hz]")->check(CLI::PositiveNumber);

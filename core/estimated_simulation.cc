@@ -24,17 +24,25 @@ SimulationResult SimulateEstimated(const Scenario& sc, const SimulationOptions& 
   }
   if (record != nullptr) {
     *record = SensorRecord{};
-    record->Reserve(sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz, static_cast<int>(sc.estimation.anchors.size()));
+    record->Reserve(sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz,
+                    static_cast<int>(sc.estimation.anchors.size()));
   }
   const NominalModel model = NominalModelOf(sc.vehicle);
   const CascadeSettings settings = CascadeSettingsOf(sc);
   const double g = sc.vehicle.gravity_mps2;
+  EstimatorDiagnostics diag;
+  SimulationResult result;
   if (const auto* smc = std::get_if<SmcGains>(&sc.gains)) {
     const CascadeController inner(SmcController(*smc, model), settings);
-    return SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record), options);
+    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),
+                                options);
+  } else {
+    const CascadeController inner(PdController(std::get<PdGains>(sc.gains), model), settings);
+    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),
+                                options);
   }
-  const CascadeController inner(PdController(std::get<PdGains>(sc.gains), model), settings);
-  return SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record), options);
+  result.estimation = diag;
+  return result;
 }
 
 }  // namespace quadsmc

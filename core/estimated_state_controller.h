@@ -35,6 +35,7 @@
 #include "core/estimation/multilateration.h"
 #include "core/estimation_spec.h"
 #include "core/quadrotor_plant.h"
+#include "core/simulator.h"
 
 namespace quadsmc {
 
@@ -82,8 +83,9 @@ struct EstimatorMemory {
   estimation::RangeKfState range_kf;
   std::array<estimation::UwbRange, estimation::kMaxAnchors> ranges{};
   std::array<bool, estimation::kMaxAnchors> ranged{};  ///< anchor ranged in this UWB slot
-  Vec3d gyro_last{Vec3d::Zero()};  ///< last gyro sample [rad/s]
-  RigidBodyState estimate;        ///< what the wrapped controller sees
+  Vec3d gyro_last{Vec3d::Zero()};                      ///< last gyro sample [rad/s]
+  RigidBodyState estimate;                             ///< what the wrapped controller sees
+  long consecutive_gated{0};                           ///< current run of rejected EKF updates
 };
 
 template <class Inner>
@@ -98,8 +100,9 @@ class EstimatedStateController {
   ///   but the wrapped controller reads the true state (a perfect-state
   ///   flight that still writes a flight log).
   /// @param record optional; must outlive the run and be reserved.
+  /// @param diagnostics optional; accumulates over the run (start it zeroed).
   EstimatedStateController(const Inner& inner, const EstimationSpec& spec, double gravity, bool feed_estimate = true,
-                           SensorRecord* record = nullptr)
+                           SensorRecord* record = nullptr, EstimatorDiagnostics* diagnostics = nullptr)
       : inner_(inner),
         spec_(spec),
         imu_model_(WithGravity(spec.imu, gravity)),
@@ -108,7 +111,8 @@ class EstimatedStateController {
         cf_(MakeCfParams(spec, gravity)),
         range_kf_(spec.range_kf),
         feed_estimate_(feed_estimate),
-        record_(record) {}
+        record_(record),
+        diag_(diagnostics) {}
 
   void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const {
     Advance(t, x, &mem->est);
@@ -185,12 +189,17 @@ class EstimatedStateController {
     k.a_WB_W = (x.v_WB_W - x0.v_WB_W) / dt;
     const estimation::ImuSample s = imu_model_.Sample(k, m->t_last, &m->imu);
     if (record_ != nullptr) record_->imu.push_back(s);
+    if (diag_ != nullptr) {
+      ++diag_->imu_samples;
+      if (s.gyro_clipped) ++diag_->gyro_clipped_samples;
+      if (s.accel_clipped) ++diag_->accel_clipped_samples;
+    }
 
     ekf_.Predict(&m->ekf, s, dt);
     if (spec_.magnetometer.enabled) {
-      const Vec3d m_B = x.R_WB.transpose() * spec_.magnetometer.m_W.normalized() +
-                        spec_.magnetometer.noise_sigma *
-                            Vec3d(m->mag_rng.Normal(), m->mag_rng.Normal(), m->mag_rng.Normal());
+      const Vec3d m_B =
+          x.R_WB.transpose() * spec_.magnetometer.m_W.normalized() +
+          spec_.magnetometer.noise_sigma * Vec3d(m->mag_rng.Normal(), m->mag_rng.Normal(), m->mag_rng.Normal());
       cf_.Update(&m->cf, s, dt, &m_B);
     } else {
       cf_.Update(&m->cf, s, dt, nullptr);
@@ -213,7 +222,12 @@ class EstimatedStateController {
     }
   }
 
-  void Count(const estimation::EkfUpdateResult& r) const {
+  void Count(const estimation::EkfUpdateResult& r, EstimatorMemory* m) const {
+    m->consecutive_gated = r.accepted ? 0 : m->consecutive_gated + 1;
+    if (diag_ != nullptr) {
+      (r.accepted ? diag_->updates_accepted : diag_->updates_gated)++;
+      diag_->max_consecutive_gated = std::max(diag_->max_consecutive_gated, m->consecutive_gated);
+    }
     if (record_ == nullptr) return;
     (r.accepted ? record_->ekf_updates_accepted : record_->ekf_updates_rejected)++;
   }
@@ -237,7 +251,7 @@ class EstimatedStateController {
         const auto& a = anchors[static_cast<std::size_t>(r.anchor_index)];
         const estimation::EkfUpdateResult res =
             ekf_.UpdateRange(&m->ekf, a.p_WA, r.range, a.range_bias, spec_.uwb.noise_variance);
-        Count(res);
+        Count(res, m);
       }
     } else if (n > 0) {
       range_kf_.Predict(&m->range_kf);
@@ -261,16 +275,25 @@ class EstimatedStateController {
       opt.range_sigma = spec_.multilateration_range_sigma_m;
       opt.has_prior = true;
       opt.prior_p_W = m->ekf.p_WB + m->ekf.R_WB() * spec_.uwb.tag_offset_B;
-      const auto sol = estimation::Multilaterate(std::span<const Vec3d>(p_WA.data(), static_cast<std::size_t>(used)),
-                                                 std::span<const double>(dis.data(), static_cast<std::size_t>(used)),
-                                                 opt);
+      const auto sol =
+          estimation::Multilaterate(std::span<const Vec3d>(p_WA.data(), static_cast<std::size_t>(used)),
+                                    std::span<const double>(dis.data(), static_cast<std::size_t>(used)), opt);
       if (estimation::Succeeded(sol.status)) {
-        Count(ekf_.UpdatePosition(&m->ekf, sol.p_W, sol.covariance));
-      } else if (record_ != nullptr) {
-        ++record_->multilateration_failures;
+        Count(ekf_.UpdatePosition(&m->ekf, sol.p_W, sol.covariance), m);
+      } else {
+        if (record_ != nullptr) ++record_->multilateration_failures;
+        if (diag_ != nullptr) ++diag_->multilateration_failures;
       }
     }
     Publish(m);
+    if (diag_ != nullptr) {
+      ++diag_->uwb_steps;
+      diag_->sum_sq_position_error_m2 += (x.p_WB - m->estimate.p_WB).squaredNorm();
+      diag_->sum_sq_velocity_error_m2ps2 += (x.v_WB_W - m->estimate.v_WB_W).squaredNorm();
+      diag_->sum_sq_attitude_error_rad2 += LogSO3(m->estimate.R_WB.transpose() * x.R_WB).squaredNorm();
+      diag_->sum_velocity_sigma_mps +=
+          std::sqrt(std::max(0.0, m->ekf.P.block<3, 3>(estimation::kIdxV, estimation::kIdxV).trace() / 3.0));
+    }
     if (record_ != nullptr) {
       record_->nees_t.push_back(t);
       record_->nees.push_back(Nees(x, *m));
@@ -298,6 +321,7 @@ class EstimatedStateController {
   const estimation::RangeKf range_kf_;
   const bool feed_estimate_;
   SensorRecord* const record_;
+  EstimatorDiagnostics* const diag_;
 };
 
 }  // namespace quadsmc

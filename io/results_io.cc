@@ -9,7 +9,8 @@ namespace {
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json ErrorJson(const ErrorIndices& e, bool with_tracking_indices) {
-  nlohmann::json j = {{"iae", Num(e.iae)}, {"ise", Num(e.ise)}, {"mae", Num(e.mae)}, {"rms_last_half", Num(e.rms_last_half)}};
+  nlohmann::json j = {
+      {"iae", Num(e.iae)}, {"ise", Num(e.ise)}, {"mae", Num(e.mae)}, {"rms_last_half", Num(e.rms_last_half)}};
   if (with_tracking_indices) {
     j["overshoot"] = Num(e.overshoot);
     j["settling_time_s"] = Num(e.settling_time_s);
@@ -38,10 +39,26 @@ nlohmann::json MetricsToJson(const SimulationResult& r) {
   j["attitude"]["norm_rms_last_half"] = Num(m.attitude_error_rms_last_half);
   j["attitude"]["max_tilt_deg"] = Num(m.max_tilt_rad * 180.0 / M_PI);
   for (int k = 0; k < 4; ++k) {
-    j["inputs"]["u" + std::to_string(k + 1)] = {
-        {"isci", Num(m.inputs[k].isci)}, {"max_abs", Num(m.inputs[k].max_abs)}, {"chattering", Num(m.inputs[k].chattering)}};
+    j["inputs"]["u" + std::to_string(k + 1)] = {{"isci", Num(m.inputs[k].isci)},
+                                                {"max_abs", Num(m.inputs[k].max_abs)},
+                                                {"chattering", Num(m.inputs[k].chattering)}};
   }
   j["motors"]["saturation_share"] = Num(m.motor_saturation_share);
+  if (r.estimation) {
+    const EstimatorDiagnostics& d = *r.estimation;
+    j["estimation"] = {{"imu_samples", d.imu_samples},
+                       {"gyro_clipped_share", Num(d.GyroClippedShare())},
+                       {"accel_clipped_share", Num(d.AccelClippedShare())},
+                       {"updates_accepted", d.updates_accepted},
+                       {"updates_gated", d.updates_gated},
+                       {"gated_share", Num(d.GatedShare())},
+                       {"max_consecutive_gated", d.max_consecutive_gated},
+                       {"multilateration_failures", d.multilateration_failures},
+                       {"position_error_rms_m", Num(d.PositionErrorRms())},
+                       {"velocity_error_rms_per_axis_mps", Num(d.VelocityErrorRmsPerAxis())},
+                       {"attitude_error_rms_rad", Num(d.AttitudeErrorRms())},
+                       {"velocity_sigma_mean_mps", Num(d.MeanVelocitySigma())}};
+  }
   return j;
 }
 

@@ -23,41 +23,51 @@ std::vector<Scenario> BuildScenarioSet(const ScenarioSetSpec& spec) {
 
   std::vector<Scenario> out;
   for (const TrajectoryCase& tc : spec.trajectories) {
+    // Sensor seeds: the innermost loop; -1 means "the estimation's own seed".
+    std::vector<long long> seeds;
+    for (std::uint64_t sd : tc.seeds) seeds.push_back(static_cast<long long>(sd));
+    if (seeds.empty()) seeds.push_back(-1);
     for (const DisturbanceCase& dc : cases) {
       for (int k : samples) {
-        Scenario s;
-        s.name = tc.name + "/" + dc.name + (k >= 0 ? "/mc" + std::to_string(k) : "");
-        s.vehicle = spec.vehicle;
-        s.trajectory = tc.trajectory;
-        s.initial_state = tc.initial_state;
-        s.duration_s = tc.duration_s;
-        s.rates = spec.rates;
-        s.divergence = spec.divergence;
-        s.disturbances = dc.disturbances;
-        if (k >= 0) {
-          // Stream k: the same sample k whatever the trajectory and case.
-          const double dm = mc.mass_pct / 100.0 * SignedUnit(mc.seed, k, 0);
-          const double dj = mc.inertia_pct / 100.0 * SignedUnit(mc.seed, k, 1);
-          const double dd = mc.drag_pct / 100.0 * SignedUnit(mc.seed, k, 2);
-          const double dt = mc.motor_limit_pct / 100.0 * SignedUnit(mc.seed, k, 3);
-          if (dm != 0.0) {
-            ModelStep step;
-            step.kind = ModelStep::Kind::kMass;
-            step.t_s = 0.0;
-            step.mass_delta_kg = dm * spec.vehicle.mass_kg;
-            s.disturbances.model_steps.push_back(step);
+        for (long long seed : seeds) {
+          Scenario s;
+          s.name = tc.name + "/" + dc.name + (k >= 0 ? "/mc" + std::to_string(k) : "") +
+                   (seed >= 0 ? "/seed" + std::to_string(seed) : "");
+          s.state = tc.state;
+          s.estimation = tc.estimation;
+          if (seed >= 0) s.estimation.seed = static_cast<std::uint64_t>(seed);
+          s.vehicle = spec.vehicle;
+          s.trajectory = tc.trajectory;
+          s.initial_state = tc.initial_state;
+          s.duration_s = tc.duration_s;
+          s.rates = spec.rates;
+          s.divergence = spec.divergence;
+          s.disturbances = dc.disturbances;
+          if (k >= 0) {
+            // Stream k: the same sample k whatever the trajectory and case.
+            const double dm = mc.mass_pct / 100.0 * SignedUnit(mc.seed, k, 0);
+            const double dj = mc.inertia_pct / 100.0 * SignedUnit(mc.seed, k, 1);
+            const double dd = mc.drag_pct / 100.0 * SignedUnit(mc.seed, k, 2);
+            const double dt = mc.motor_limit_pct / 100.0 * SignedUnit(mc.seed, k, 3);
+            if (dm != 0.0) {
+              ModelStep step;
+              step.kind = ModelStep::Kind::kMass;
+              step.t_s = 0.0;
+              step.mass_delta_kg = dm * spec.vehicle.mass_kg;
+              s.disturbances.model_steps.push_back(step);
+            }
+            if (dj != 0.0) {
+              ModelStep step;
+              step.kind = ModelStep::Kind::kInertia;
+              step.t_s = 0.0;
+              step.inertia_delta_fraction = dj;
+              s.disturbances.model_steps.push_back(step);
+            }
+            s.vehicle.drag_Ns_per_m *= (1.0 + dd);
+            if (s.vehicle.motor_limits_enabled) s.vehicle.motor_thrust_max_N *= (1.0 + dt);
           }
-          if (dj != 0.0) {
-            ModelStep step;
-            step.kind = ModelStep::Kind::kInertia;
-            step.t_s = 0.0;
-            step.inertia_delta_fraction = dj;
-            s.disturbances.model_steps.push_back(step);
-          }
-          s.vehicle.drag_Ns_per_m *= (1.0 + dd);
-          if (s.vehicle.motor_limits_enabled) s.vehicle.motor_thrust_max_N *= (1.0 + dt);
+          out.push_back(std::move(s));
         }
-        out.push_back(std::move(s));
       }
     }
   }

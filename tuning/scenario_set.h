@@ -15,6 +15,13 @@ struct TrajectoryCase {
   Trajectory trajectory;
   RigidBodyState initial_state;
   double duration_s{20.0};
+  /// From a referenced `state: estimated` scenario: the controller flies on
+  /// the estimate of its sensors and estimators (issue 4, "In the loop").
+  StateSource state{StateSource::kTrue};
+  EstimationSpec estimation;
+  /// Estimated state only: one scenario per sensor seed ("name/seedN"); empty:
+  /// the estimation's own seed, one scenario.
+  std::vector<std::uint64_t> seeds;
 };
 
 struct DisturbanceCase {

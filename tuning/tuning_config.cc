@@ -45,7 +45,8 @@ std::vector<GainParameter> ParseParameters(io::YamlMap& root, const std::string&
     if (std::find(names.begin(), names.end(), p.gain) == names.end()) {
       std::string list;
       for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-      m.Fail("gain", "unknown gain '" + p.gain + "' for the " + (smc ? "smc" : "pd") + " controller (known: " + list + ")");
+      m.Fail("gain",
+             "unknown gain '" + p.gain + "' for the " + (smc ? "smc" : "pd") + " controller (known: " + list + ")");
     }
     const std::string axes = m.GetString("axes", "all");
     if (!ParseAxisSet(axes, &p.axes)) m.Fail("axes", "expected all, xy (roll_pitch), x, y or z, got '" + axes + "'");
@@ -55,12 +56,14 @@ std::vector<GainParameter> ParseParameters(io::YamlMap& root, const std::string&
     p.upper = m.GetDouble("upper");
     if (p.log_scale && !(p.lower > 0.0)) m.Fail("lower", "a log-scale bound must be > 0");
     if (!(p.lower < p.upper)) {
-      m.Fail("lower", "lower bound " + std::to_string(p.lower) + " is not below upper bound " + std::to_string(p.upper));
+      m.Fail("lower",
+             "lower bound " + std::to_string(p.lower) + " is not below upper bound " + std::to_string(p.upper));
     }
     for (const GainParameter& q : out) {
-      const bool overlap = q.gain == p.gain && (q.axes == AxisSet::kAll || p.axes == AxisSet::kAll || q.axes == p.axes ||
-                                                (q.axes == AxisSet::kXY && (p.axes == AxisSet::kX || p.axes == AxisSet::kY)) ||
-                                                (p.axes == AxisSet::kXY && (q.axes == AxisSet::kX || q.axes == AxisSet::kY)));
+      const bool overlap =
+          q.gain == p.gain && (q.axes == AxisSet::kAll || p.axes == AxisSet::kAll || q.axes == p.axes ||
+                               (q.axes == AxisSet::kXY && (p.axes == AxisSet::kX || p.axes == AxisSet::kY)) ||
+                               (p.axes == AxisSet::kXY && (q.axes == AxisSet::kX || q.axes == AxisSet::kY)));
       if (overlap) m.Fail("axes", p.Label() + " overlaps " + q.Label() + ": an axis is tuned twice");
     }
     m.Finish();
@@ -73,9 +76,11 @@ StageSettings ParseStage(io::YamlMap& m) {
   StageSettings st;
   st.algorithm = m.GetString("algorithm");
   if (!IsKnownAlgorithm(st.algorithm)) {
-    m.Fail("algorithm", "unknown NLopt algorithm '" + st.algorithm + "' (e.g. GN_CRS2_LM, GN_ISRES, LN_BOBYQA, LN_SBPLX, LN_COBYLA)");
+    m.Fail("algorithm", "unknown NLopt algorithm '" + st.algorithm +
+                            "' (e.g. GN_CRS2_LM, GN_ISRES, LN_BOBYQA, LN_SBPLX, LN_COBYLA)");
   }
-  if (NeedsGradient(st.algorithm)) m.Fail("algorithm", st.algorithm + " needs gradients; use a derivative-free LN_ or GN_ algorithm");
+  if (NeedsGradient(st.algorithm))
+    m.Fail("algorithm", st.algorithm + " needs gradients; use a derivative-free LN_ or GN_ algorithm");
   if (st.algorithm.find("AUGLAG") != std::string::npos || st.algorithm.find("MLSL") != std::string::npos) {
     m.Fail("algorithm", st.algorithm + " needs a subsidiary optimizer, which the tuner does not configure");
   }
@@ -101,7 +106,8 @@ SearchSettings ParseSearch(io::YamlMap& m, int* threads) {
     if (*threads < 0) m.Fail("threads", "must be >= 0 (0: all cores)");
   }
   const YAML::Node seq = m.GetSequence("stages");
-  if (!seq.IsSequence() || seq.size() == 0) m.Fail("stages", "expected a non-empty list of {algorithm, max_evaluations}");
+  if (!seq.IsSequence() || seq.size() == 0)
+    m.Fail("stages", "expected a non-empty list of {algorithm, max_evaluations}");
   for (std::size_t i = 0; i < seq.size(); ++i) {
     io::YamlMap st(seq[i], m.file(), Indexed(m.FieldPath("stages"), i));
     s.stages.push_back(ParseStage(st));
@@ -124,6 +130,22 @@ TrajectoryCase ParseTrajectoryCase(io::YamlMap& m, const std::string& base) {
     tc.trajectory = s.trajectory;
     tc.initial_state = s.initial_state;
     tc.duration_s = m.GetPositive("duration_s", s.duration_s);
+    tc.state = s.state;
+    tc.estimation = s.estimation;
+    if (m.Has("seeds")) {
+      if (s.state != StateSource::kEstimated) m.Fail("seeds", "only a `state: estimated` scenario has sensor seeds");
+      const YAML::Node seq = m.GetSequence("seeds");
+      if (!seq.IsSequence() || seq.size() == 0) m.Fail("seeds", "expected a non-empty list of integers >= 0");
+      for (std::size_t i = 0; i < seq.size(); ++i) {
+        long long v = -1;
+        try {
+          v = seq[i].as<long long>();
+        } catch (const YAML::Exception&) {
+        }
+        if (v < 0) m.Fail("seeds", "entry " + std::to_string(i) + ": expected an integer >= 0");
+        tc.seeds.push_back(static_cast<std::uint64_t>(v));
+      }
+    }
   } else {
     tc.trajectory = io::ParseTrajectory(m.GetMap("trajectory").node(), m.file(), m.FieldPath("trajectory"), base);
     tc.name = m.GetString("name", tc.trajectory.name().empty() ? "trajectory" : tc.trajectory.name());
@@ -141,6 +163,15 @@ ScenarioSetSpec ParseSet(io::YamlMap& m, const ScenarioSetSpec& base_spec, const
   for (std::size_t i = 0; i < trajs.size(); ++i) {
     io::YamlMap t(trajs[i], m.file(), Indexed(m.FieldPath("trajectories"), i));
     spec.trajectories.push_back(ParseTrajectoryCase(t, base));
+    const TrajectoryCase& tc = spec.trajectories.back();
+    // The estimated-state loop runs one IMU sample per inner step and one UWB
+    // slot per outer step: the referenced scenario's sensors must match the
+    // set's rates.
+    if (tc.state == StateSource::kEstimated &&
+        (tc.estimation.imu.rate_hz != spec.rates.inner_hz || tc.estimation.uwb.rate_hz != spec.rates.outer_hz)) {
+      t.Fail("scenario", "its IMU/UWB rates (" + std::to_string(tc.estimation.imu.rate_hz) + " / " +
+                             std::to_string(tc.estimation.uwb.rate_hz) + " Hz) must equal rates.inner_hz/outer_hz");
+    }
   }
   if (m.Has("cases")) {
     const YAML::Node cases = m.GetSequence("cases");
@@ -182,7 +213,8 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
   c.hash = Fnv1a64(text);
   io::YamlMap root(io::LoadYamlString(text, file), file, "");
   const std::string schema = root.GetString("schema", kTuningSchema);
-  if (schema != kTuningSchema) root.Fail("schema", "unsupported schema '" + schema + "' (this version reads " + kTuningSchema + ")");
+  if (schema != kTuningSchema)
+    root.Fail("schema", "unsupported schema '" + schema + "' (this version reads " + kTuningSchema + ")");
   c.name = root.GetString("name", fs::path(file).stem().string());
   c.start = ReadGains(root, "start_gains", "paper_smc", base, &c.start_name);
   const bool smc = std::holds_alternative<SmcGains>(c.start);
@@ -208,7 +240,8 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
   }
   if (auto d = root.GetOptionalMap("divergence")) {
     base_spec.divergence.max_tilt_rad = d->GetPositive("max_tilt_deg", 150.0) * M_PI / 180.0;
-    base_spec.divergence.max_position_error_m = d->GetPositive("max_position_error_m", base_spec.divergence.max_position_error_m);
+    base_spec.divergence.max_position_error_m =
+        d->GetPositive("max_position_error_m", base_spec.divergence.max_position_error_m);
     base_spec.divergence.max_angular_rate_radps =
         d->GetPositive("max_angular_rate_radps", base_spec.divergence.max_angular_rate_radps);
     d->Finish();
@@ -223,7 +256,8 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
   }
 
   if (auto m = root.GetOptionalMap("cost")) {
-    c.cost.tracking = m->GetChoice("tracking", {"iae", "ise"}, "iae") == "iae" ? TrackingNorm::kIae : TrackingNorm::kIse;
+    c.cost.tracking =
+        m->GetChoice("tracking", {"iae", "ise"}, "iae") == "iae" ? TrackingNorm::kIae : TrackingNorm::kIse;
     const std::string agg = m->GetChoice("aggregate", {"mean", "worst", "cvar"}, "mean");
     c.cost.aggregation = agg == "mean" ? Aggregation::kMean : agg == "worst" ? Aggregation::kWorst : Aggregation::kCvar;
     c.cost.cvar_alpha = m->GetDouble("cvar_alpha", c.cost.cvar_alpha);
@@ -251,7 +285,8 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
     m->Finish();
   }
   if (auto m = root.GetOptionalMap("constraints")) {
-    c.constraints.mode = m->GetChoice("mode", {"auto", "penalty"}, "auto") == "auto" ? ConstraintMode::kAuto : ConstraintMode::kPenalty;
+    c.constraints.mode =
+        m->GetChoice("mode", {"auto", "penalty"}, "auto") == "auto" ? ConstraintMode::kAuto : ConstraintMode::kPenalty;
     c.constraints.penalty_weight = m->GetPositive("penalty_weight", c.constraints.penalty_weight);
     const std::pair<const char*, ConstraintKind> kinds[] = {{"max_tilt_deg", ConstraintKind::kMaxTilt},
                                                             {"max_thrust_ratio", ConstraintKind::kMaxThrust},
@@ -305,7 +340,8 @@ TuningConfig ReadTuningConfig(const std::string& path) {
     return ParseTuningConfig(*text, "<built-in tuning default>", "");
   }
   if (!fs::exists(path)) {
-    if (const auto text = io::EmbeddedFile("tuning", path)) return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "");
+    if (const auto text = io::EmbeddedFile("tuning", path))
+      return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "");
   }
   std::ifstream in(path);
   if (!in) throw io::InputError(path, 0, "", "cannot open file (and not a built-in tuning config: default, smc_vs_pd)");

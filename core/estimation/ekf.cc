@@ -1,6 +1,7 @@
 #include "core/estimation/ekf.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -17,6 +18,18 @@ EkfParams EkfParams::FromImuSpec(const ImuSpec& spec) {
   p.accel_bias_random_walk = spec.accel.bias_random_walk;
   p.imu_rate_hz = spec.rate_hz;
   p.gravity = spec.gravity;
+  // The largest value the sensor can output (ImuModel::QuantiseAndClip). A
+  // clipped axis's true value is past the limit by an unknown amount; we
+  // take 1-sigma = the full scale itself (a rate of up to twice the range
+  // within ~2 sigma), wide enough that the filter leans on the UWB instead.
+  const auto limit = [](const ImuAxisSpec& a) {
+    if (!(a.full_scale > 0.0)) return std::numeric_limits<double>::infinity();
+    return a.lsb > 0.0 ? std::floor(a.full_scale / a.lsb) * a.lsb : a.full_scale;
+  };
+  p.gyro_clip_radps = limit(spec.gyro);
+  p.accel_clip_mps2 = limit(spec.accel);
+  p.gyro_clipped_sigma_radps = spec.gyro.full_scale > 0.0 ? spec.gyro.full_scale : 0.0;
+  p.accel_clipped_sigma_mps2 = spec.accel.full_scale > 0.0 ? spec.accel.full_scale : 0.0;
   return p;
 }
 
@@ -48,8 +61,8 @@ void Ekf::PropagateNominal(EkfState* x, const ImuSample& imu, double dt) const {
   const Vec3d f_B = imu.accel_B - x->b_a;
   const Vec3d w_B = imu.gyro_B - x->b_g;
   const Vec3d a_W = R * f_B - params_.gravity * Vec3d::UnitZ();  // eq. (42): a_k
-  x->p_WB += x->v_WB_W * dt + 0.5 * dt * dt * a_W;                // eq. (46), first row
-  x->v_WB_W += a_W * dt;                                          // eq. (46), second row
+  x->p_WB += x->v_WB_W * dt + 0.5 * dt * dt * a_W;               // eq. (46), first row
+  x->v_WB_W += a_W * dt;                                         // eq. (46), second row
   // eq. (44) is the first-order truncation of this exponential; the exact
   // map keeps |q| = 1 to round-off for any w T.
   x->q_WB = (x->q_WB * QuaternionExp(w_B * dt)).normalized();
@@ -89,22 +102,42 @@ NoiseJacobian Ekf::NoiseInputJacobian(const EkfState& x, const ImuSample& imu, d
   return G;
 }
 
+std::pair<Vec3d, Vec3d> Ekf::SampleNoiseVariance(const ImuSample& imu) const {
+  Vec3d var_g = Vec3d::Constant(params_.gyro_noise_density * params_.gyro_noise_density * params_.imu_rate_hz);
+  Vec3d var_a = Vec3d::Constant(params_.accel_noise_density * params_.accel_noise_density * params_.imu_rate_hz);
+  const double extra_g = params_.gyro_clipped_sigma_radps * params_.gyro_clipped_sigma_radps;
+  const double extra_a = params_.accel_clipped_sigma_mps2 * params_.accel_clipped_sigma_mps2;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(imu.gyro_B(i)) >= params_.gyro_clip_radps) var_g(i) += extra_g;
+    if (std::abs(imu.accel_B(i)) >= params_.accel_clip_mps2) var_a(i) += extra_a;
+  }
+  return {var_g, var_a};
+}
+
 ErrorCov Ekf::DiscreteProcessNoise(const EkfState& x, const ImuSample& imu, double dt) const {
-  // cov(n_a) = sigma_wa^2 * rate (one sample's white noise), cov of the bias
-  // increments = sigma_wb^2 dt (eq. 41 integrated over dt). Written out block
-  // by block (R R^T = I) instead of forming G diag G^T: same result, cheaper.
-  const double var_a = params_.accel_noise_density * params_.accel_noise_density * params_.imu_rate_hz;
-  const double var_g = params_.gyro_noise_density * params_.gyro_noise_density * params_.imu_rate_hz;
+  // cov(n) = diag(var) per sample: density^2 * rate (one sample's white
+  // noise), more on a clipped axis; cov of the bias increments = sigma_wb^2 dt
+  // (eq. 41 integrated over dt). Written out block by block instead of
+  // forming G diag G^T: same result, cheaper. Unclipped, the accelerometer
+  // noise is isotropic and R diag R^T = var I.
+  const auto [var_g, var_a] = SampleNoiseVariance(imu);
   const double var_ba = params_.accel_bias_random_walk * params_.accel_bias_random_walk * dt;
   const double var_bg = params_.gyro_bias_random_walk * params_.gyro_bias_random_walk * dt;
   const Mat3d Jr = RightJacobianSO3((imu.gyro_B - x.b_g) * dt);
   const double dt2 = dt * dt;
+  Mat3d cov_a_W;
+  if (var_a.maxCoeff() == var_a.minCoeff()) {
+    cov_a_W = var_a(0) * Mat3d::Identity();
+  } else {
+    const Mat3d R = x.R_WB();
+    cov_a_W = R * var_a.asDiagonal() * R.transpose();
+  }
   ErrorCov Q = ErrorCov::Zero();
-  Q.block<3, 3>(kIdxP, kIdxP).diagonal().setConstant(0.25 * dt2 * dt2 * var_a);
-  Q.block<3, 3>(kIdxP, kIdxV).diagonal().setConstant(0.5 * dt2 * dt * var_a);
-  Q.block<3, 3>(kIdxV, kIdxP).diagonal().setConstant(0.5 * dt2 * dt * var_a);
-  Q.block<3, 3>(kIdxV, kIdxV).diagonal().setConstant(dt2 * var_a);
-  Q.block<3, 3>(kIdxTheta, kIdxTheta) = dt2 * var_g * Jr * Jr.transpose();
+  Q.block<3, 3>(kIdxP, kIdxP) = 0.25 * dt2 * dt2 * cov_a_W;
+  Q.block<3, 3>(kIdxP, kIdxV) = 0.5 * dt2 * dt * cov_a_W;
+  Q.block<3, 3>(kIdxV, kIdxP) = 0.5 * dt2 * dt * cov_a_W;
+  Q.block<3, 3>(kIdxV, kIdxV) = dt2 * cov_a_W;
+  Q.block<3, 3>(kIdxTheta, kIdxTheta) = dt2 * Jr * var_g.asDiagonal() * Jr.transpose();
   Q.block<3, 3>(kIdxBa, kIdxBa).diagonal().setConstant(var_ba);
   Q.block<3, 3>(kIdxBg, kIdxBg).diagonal().setConstant(var_bg);
   return Q;

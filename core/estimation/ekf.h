@@ -19,6 +19,7 @@
 
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -44,15 +45,24 @@ using RangeJacobian = Eigen::Matrix<double, 1, kErrorStateDim>;
 
 struct EkfParams {
   double gyro_noise_density{0.005 * std::numbers::pi / 180.0};  ///< sigma_wg [rad/s/sqrt(Hz)]
-  double accel_noise_density{400e-6 * 9.80665};     ///< sigma_wa [m/s^2/sqrt(Hz)]
-  double gyro_bias_random_walk{3.0e-5};             ///< sigma_wbg [rad/s^2/sqrt(Hz)]
-  double accel_bias_random_walk{1.0e-3};            ///< sigma_wba [m/s^3/sqrt(Hz)]
-  double imu_rate_hz{1000.0};  ///< rate of the IMU samples; each carries noise density^2 * rate
-  double gravity{9.81};        ///< [m/s^2]
+  double accel_noise_density{400e-6 * 9.80665};                 ///< sigma_wa [m/s^2/sqrt(Hz)]
+  double gyro_bias_random_walk{3.0e-5};                         ///< sigma_wbg [rad/s^2/sqrt(Hz)]
+  double accel_bias_random_walk{1.0e-3};                        ///< sigma_wba [m/s^3/sqrt(Hz)]
+  double imu_rate_hz{1000.0};         ///< rate of the IMU samples; each carries noise density^2 * rate
+  double gravity{9.81};               ///< [m/s^2]
   Vec3d tag_offset_B{Vec3d::Zero()};  ///< UWB tag lever arm in B [m]
   /// Updates whose normalised innovation squared exceeds this are rejected
   /// (chi-square gate); infinity accepts everything.
   double nis_gate{std::numeric_limits<double>::infinity()};
+  /// Sensor output limits [rad/s], [m/s^2]: an axis that reads at or beyond
+  /// its limit is clipped, the true value lies somewhere past it. That step
+  /// then carries extra white noise of 1-sigma *_clipped_sigma on the axis
+  /// (instead of trusting a reading that is wrong by an unknown amount).
+  /// Infinity: the sensor never clips.
+  double gyro_clip_radps{std::numeric_limits<double>::infinity()};
+  double accel_clip_mps2{std::numeric_limits<double>::infinity()};
+  double gyro_clipped_sigma_radps{0.0};
+  double accel_clipped_sigma_mps2{0.0};
 
   /// Noise parameters matching an ImuModel's spec (what a calibrated filter would use).
   static EkfParams FromImuSpec(const ImuSpec& spec);
@@ -60,24 +70,24 @@ struct EkfParams {
 
 /// Filter memory: nominal state and error covariance.
 struct EkfState {
-  double t{0.0};                                   ///< time of the estimate [s]
-  Vec3d p_WB{Vec3d::Zero()};                       ///< [m]
-  Vec3d v_WB_W{Vec3d::Zero()};                     ///< [m/s]
+  double t{0.0};                                            ///< time of the estimate [s]
+  Vec3d p_WB{Vec3d::Zero()};                                ///< [m]
+  Vec3d v_WB_W{Vec3d::Zero()};                              ///< [m/s]
   Eigen::Quaterniond q_WB{Eigen::Quaterniond::Identity()};  ///< unit, Hamilton
-  Vec3d b_a{Vec3d::Zero()};                        ///< accelerometer bias [m/s^2]
-  Vec3d b_g{Vec3d::Zero()};                        ///< gyro bias [rad/s]
-  ErrorCov P{ErrorCov::Identity()};                ///< covariance of dx
+  Vec3d b_a{Vec3d::Zero()};                                 ///< accelerometer bias [m/s^2]
+  Vec3d b_g{Vec3d::Zero()};                                 ///< gyro bias [rad/s]
+  ErrorCov P{ErrorCov::Identity()};                         ///< covariance of dx
 
   Mat3d R_WB() const { return q_WB.toRotationMatrix(); }
 };
 
 /// 1-sigma of the initial error, per block.
 struct EkfInitialSigmas {
-  double p{0.1};      ///< [m]
-  double v{0.1};      ///< [m/s]
+  double p{0.1};       ///< [m]
+  double v{0.1};       ///< [m/s]
   double theta{0.05};  ///< [rad]
-  double b_a{0.1};    ///< [m/s^2]
-  double b_g{0.02};   ///< [rad/s]
+  double b_a{0.1};     ///< [m/s^2]
+  double b_g{0.02};    ///< [rad/s]
 };
 
 struct EkfUpdateResult {
@@ -113,6 +123,9 @@ class Ekf {
   ErrorCov TransitionJacobian(const EkfState& state, const ImuSample& imu, double dt) const;
   /// G = J_dx+_n with n = (n_a, n_g, w_ba, w_bg) the per-step noise.
   NoiseJacobian NoiseInputJacobian(const EkfState& state, const ImuSample& imu, double dt) const;
+  /// Per-axis variance of one sample's white noise, (gyro, accel): the
+  /// density^2 * rate, plus *_clipped_sigma^2 on each clipped axis.
+  std::pair<Vec3d, Vec3d> SampleNoiseVariance(const ImuSample& imu) const;
   /// Q_d = G diag(cov n) G^T.
   ErrorCov DiscreteProcessNoise(const EkfState& state, const ImuSample& imu, double dt) const;
   /// Predicted tag position p + R tag_offset_B and H = J_z_dx.

@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
+#include <Eigen/Cholesky>
 
 #include "core/estimation/ekf.h"
 #include "core/estimation/imu_model.h"
@@ -119,7 +119,8 @@ RunStats Run(std::uint64_t seed, Fusion fusion, double sigma_z, int checkpoint_e
       } else {
         const int n = uwb.Sample(truth.kinematics(), t1, &uwb_state, ranges);
         for (int i = 0; i < n; ++i) {
-          const UwbAnchor& a = uwb.anchors()[static_cast<std::size_t>(ranges[static_cast<std::size_t>(i)].anchor_index)];
+          const UwbAnchor& a =
+              uwb.anchors()[static_cast<std::size_t>(ranges[static_cast<std::size_t>(i)].anchor_index)];
           ekf.UpdateRange(&x, a.p_WA, ranges[static_cast<std::size_t>(i)].range, a.range_bias, uwb_spec.noise_variance);
         }
       }
@@ -155,7 +156,8 @@ struct NeesSummary {
 NeesSummary MonteCarlo(Fusion fusion, int runs, double sigma_z) {
   const int checkpoint_every = 500;  // 0.5 s
   std::vector<RunStats> all;
-  for (int r = 0; r < runs; ++r) all.push_back(Run(100 + static_cast<std::uint64_t>(r), fusion, sigma_z, checkpoint_every, 2.0));
+  for (int r = 0; r < runs; ++r)
+    all.push_back(Run(100 + static_cast<std::uint64_t>(r), fusion, sigma_z, checkpoint_every, 2.0));
   // Average NEES over the runs at each checkpoint: runs * mean ~ chi2(15 runs).
   const auto bounds = ChiSquareInterval(kErrorStateDim * runs, 0.05);
   const std::size_t n_checks = all[0].nees.size();
@@ -244,8 +246,10 @@ TEST(EkfConsistency, NoiseFreeImuDeadReckonsExactly) {
   // reproduces the truth to round-off: the truth follows the same discrete
   // model, so this checks the gravity sign and frame conventions of eq. (40).
   ImuSpec spec;
-  spec.gyro = {.full_scale = 100.0, .lsb = 0.0, .noise_density = 0.0, .bias_random_walk = 0.0, .initial_bias_sigma = 0.0};
-  spec.accel = {.full_scale = 1000.0, .lsb = 0.0, .noise_density = 0.0, .bias_random_walk = 0.0, .initial_bias_sigma = 0.0};
+  spec.gyro = {
+      .full_scale = 100.0, .lsb = 0.0, .noise_density = 0.0, .bias_random_walk = 0.0, .initial_bias_sigma = 0.0};
+  spec.accel = {
+      .full_scale = 1000.0, .lsb = 0.0, .noise_density = 0.0, .bias_random_walk = 0.0, .initial_bias_sigma = 0.0};
   const ImuModel imu(spec);
   const Ekf ekf(EkfParams::FromImuSpec(spec));
   DiscreteTruth truth;
@@ -280,6 +284,52 @@ TEST(EkfConsistency, GateRejectsOutlierRange) {
   const EkfUpdateResult ok = ekf.UpdateRange(&x, p_WA, 3.05, 0.0, 0.018);
   EXPECT_TRUE(ok.accepted);
   EXPECT_LT(x.P(kIdxP, kIdxP), before.P(kIdxP, kIdxP));
+}
+
+TEST(EkfClipping, ClippedAxisCarriesTheFullScaleAsExtraNoise) {
+  // GIVEN the MPU6000 spec (+-1000 deg/s, +-8 g) and a zero covariance, WHEN
+  // one sample reads the gyro's largest output on x and the accelerometer's on
+  // z (clipped: the truth is somewhere past it), THEN that step's attitude
+  // variance about x is dt^2 (sigma_g^2 rate + full_scale^2): the reading is
+  // wrong by an unknown amount of the order of the full scale, and the filter
+  // says so instead of trusting it. The unclipped axes keep the white-noise
+  // variance alone.
+  const ImuSpec spec;
+  const EkfParams p = EkfParams::FromImuSpec(spec);
+  const Ekf ekf(p);
+  EkfState x = ekf.InitialState(0.0, Vec3d::Zero(), Vec3d::Zero(), Eigen::Quaterniond::Identity());
+  x.P.setZero();
+  ImuSample s;
+  s.gyro_B = Vec3d(p.gyro_clip_radps, 0.0, 0.0);
+  s.accel_B = Vec3d(0.0, 0.0, -p.accel_clip_mps2);
+  ekf.Predict(&x, s, kDt);
+  const double var_g = spec.gyro.noise_density * spec.gyro.noise_density * spec.rate_hz;
+  const double var_a = spec.accel.noise_density * spec.accel.noise_density * spec.rate_hz;
+  const double fs_g = spec.gyro.full_scale;
+  const double fs_a = spec.accel.full_scale;
+  // Rotation about x by phi = w dt = 0.017 rad: J_r leaves x alone (exact to
+  // round-off) and scales y, z by 1 - phi^2/12 + ... (2.5e-5; 1e-4 allowed).
+  EXPECT_NEAR(x.P(kIdxTheta, kIdxTheta), kDt * kDt * (var_g + fs_g * fs_g), 1e-12 * kDt * kDt * fs_g * fs_g);
+  EXPECT_NEAR(x.P(kIdxTheta + 1, kIdxTheta + 1), kDt * kDt * var_g, 1e-4 * kDt * kDt * var_g);
+  EXPECT_NEAR(x.P(kIdxTheta + 2, kIdxTheta + 2), kDt * kDt * var_g, 1e-4 * kDt * kDt * var_g);
+  // Level attitude: body z is world z, so the world-z velocity takes it.
+  EXPECT_NEAR(x.P(kIdxV + 2, kIdxV + 2), kDt * kDt * (var_a + fs_a * fs_a), 1e-12 * kDt * kDt * fs_a * fs_a);
+  EXPECT_NEAR(x.P(kIdxV, kIdxV), kDt * kDt * var_a, 1e-9 * kDt * kDt * var_a);
+  // One quantisation step inside the range is an ordinary sample.
+  EkfState y = ekf.InitialState(0.0, Vec3d::Zero(), Vec3d::Zero(), Eigen::Quaterniond::Identity());
+  y.P.setZero();
+  s.gyro_B(0) = p.gyro_clip_radps - spec.gyro.lsb;
+  s.accel_B(2) = 0.0;
+  ekf.Predict(&y, s, kDt);
+  EXPECT_NEAR(y.P(kIdxTheta, kIdxTheta), kDt * kDt * var_g, 1e-9 * kDt * kDt * var_g);
+  // The model flags exactly those samples that the filter treats as clipped.
+  const ImuModel imu(spec);
+  ImuModelState st = imu.InitialState(3, Vec3d::Zero(), Vec3d::Zero());
+  TrueKinematics k;
+  k.w_WB_B = Vec3d(2.0 * fs_g, 0.0, 0.0);
+  const ImuSample clipped = imu.Sample(k, 0.0, &st);
+  EXPECT_TRUE(clipped.gyro_clipped);
+  EXPECT_GE(std::abs(clipped.gyro_B(0)), p.gyro_clip_radps);
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include "core/estimated_simulation.h"
 #include "core/simulator.h"
+#include "io/gains_io.h"
 #include "io/input_error.h"
 #include "io/scenario_io.h"
 
@@ -34,9 +35,9 @@ double HorizontalRms(const SimulationResult& r) {
 constexpr double kRawRangeSigma = 0.1341640786499874;
 
 TEST(InLoop, TracksTheHelixOnEstimatedState) {
-  // SMC + SMC with the tightly coupled EKF diverges on most seeds (the SMC's
-  // gyro-noise chattering breaks the EKF: docs/estimation.md, "In the loop"),
-  // so SMC flies the paper's chain here; PD + PD flies both.
+  // SMC + SMC with the Table-4-fit gains and the tightly coupled EKF drives
+  // the gyro past its full scale (TightlyCoupledNeedsGainsTunedOnEstimatedState
+  // below), so those gains fly the paper's chain here; PD + PD flies both.
   struct Case {
     const char* ctrl;
     EstimatorKind kind;
@@ -147,7 +148,8 @@ TEST(InLoop, TightlyCoupledEkfIsConsistentInTheLoop) {
   }
   mean /= checked;
   RecordProperty("mean_nees", std::to_string(mean));
-  EXPECT_GE(inside, static_cast<int>(0.8 * checked)) << "inside " << inside << " of " << checked << " [" << lo << ", " << hi << "]";
+  EXPECT_GE(inside, static_cast<int>(0.8 * checked))
+      << "inside " << inside << " of " << checked << " [" << lo << ", " << hi << "]";
   EXPECT_NEAR(mean, kDim, 0.1 * kDim);
 }
 
@@ -174,14 +176,61 @@ TEST(InLoop, BadEstimationConfigNamesFileLineField) {
   ExpectInputError(head + "estimation:\n  estimator: kalman\n", "5", "estimation.estimator");
   ExpectInputError(head + "estimation:\n  sensors:\n    uwb:\n      noise_variance_m2: -1\n", "7",
                    "estimation.sensors.uwb.noise_variance_m2");
-  ExpectInputError(head + "estimation:\n  sensors:\n    uwb:\n      anchors:\n        - {id: 0, position_m: [0, 0, 0]}\n"
-                          "        - {id: 0, position_m: [1, 0, 0]}\n",
+  ExpectInputError(head +
+                       "estimation:\n  sensors:\n    uwb:\n      anchors:\n        - {id: 0, position_m: [0, 0, 0]}\n"
+                       "        - {id: 0, position_m: [1, 0, 0]}\n",
                    "9", "estimation.sensors.uwb.anchors[1].id");
-  ExpectInputError(head + "estimation:\n  sensors:\n    uwb:\n      anchors:\n        - {id: 0, position_m: [0, 0, 0]}\n",
-                   "8", "estimation.sensors.uwb.anchors");
+  ExpectInputError(
+      head + "estimation:\n  sensors:\n    uwb:\n      anchors:\n        - {id: 0, position_m: [0, 0, 0]}\n", "8",
+      "estimation.sensors.uwb.anchors");
   ExpectInputError(head + "estimation:\n  sensors:\n    imu: {rate_hz: 500}\n", "5", "estimation.sensors.imu.rate_hz");
   ExpectInputError(head + "estimation:\n  senors: {}\n", "5", "estimation.senors");
   ExpectInputError("name: bad\ntrajectory: {type: helix}\nstate: maybe\n", "3", "state");
+}
+
+Scenario Ranges(std::uint64_t seed, const std::string& gains) {
+  Scenario sc = io::ReadScenario("experiment_helix_ranges");
+  sc.estimation.seed = seed;
+  sc.gains = io::ReadGainsFile(gains).gains;
+  return sc;
+}
+
+TEST(InLoop, TightlyCoupledNeedsGainsTunedOnEstimatedState) {
+  // The Table-4-fit outer gains have a boundary layer phi = 0.1 m/s with
+  // eta = 4.79 m/s^2: inside it the switching term is a velocity gain
+  // eta/phi = 48 1/s. The tightly coupled EKF's velocity error is ~0.025 m/s
+  // per axis and nearly white at the 100 Hz UWB rate, so the commanded
+  // acceleration jumps by ~1.2 m/s^2 (~7 deg of tilt) every outer step; the
+  // inner loop chases those steps with body rates past the MPU6000's
+  // +-1000 deg/s and the estimators, fed clipped rates, lose the attitude.
+  // GIVEN seed 101 (one of those that diverged before the EKF knew about
+  // clipping) WHEN those gains fly THEN the diagnostics show the saturated gyro.
+  const SimulationResult paper = Simulate(Ranges(101, "paper_smc"));
+  ASSERT_TRUE(paper.estimation.has_value());
+  EXPECT_GT(paper.estimation->GyroClippedShare(), 0.01) << "measured ~20 % of the samples";
+  // GIVEN the gains `quadsmc tune --config data/tuning/estimated_state.yaml`
+  // found on 3 training seeds (outer phi_xy 0.78 m/s: eta/phi = 7.8 1/s),
+  // WHEN they fly 12 unseen sensor seeds, THEN every flight completes, tracks
+  // each axis better than one raw range sigma, and the gyro stays in range
+  // except for the take-off transient (1 m initial offset; < 0.5 % of samples).
+  double ratio_sum = 0.0;
+  for (std::uint64_t seed = 100; seed < 112; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const SimulationResult r = Simulate(Ranges(seed, "experiment_smc"));
+    ASSERT_FALSE(r.diverged) << r.divergence_reason;
+    for (int i = 0; i < 3; ++i) EXPECT_LT(r.metrics.position[i].rms_last_half, kRawRangeSigma) << "axis " << i;
+    ASSERT_TRUE(r.estimation.has_value());
+    EXPECT_LT(r.estimation->GyroClippedShare(), 0.005);
+    EXPECT_LT(r.estimation->GatedShare(), 0.01) << "a 0.999 gate on a consistent filter rejects ~0.1 %";
+    ratio_sum += r.estimation->VelocityErrorRmsPerAxis() / r.estimation->MeanVelocitySigma();
+  }
+  // The EKF's own velocity sigma must describe its real error: over 12 runs
+  // of ~20 independent error correlation times each (EKF time constant ~1 s),
+  // the RMS ratio has a spread of ~1/sqrt(2 * 240) = 5 %; +-25 % allows for
+  // the linearisation and the complementary-filter attitude the controller
+  // flies on (measured 1.08).
+  EXPECT_GT(ratio_sum / 12.0, 0.8);
+  EXPECT_LT(ratio_sum / 12.0, 1.25);
 }
 
 }  // namespace

@@ -7,14 +7,23 @@
 namespace quadsmc::tuning {
 namespace {
 
+// A perfect-state trajectory case of the set.
+TrajectoryCase Case(const std::string& name, const Trajectory& trajectory, double duration_s) {
+  TrajectoryCase tc;
+  tc.name = name;
+  tc.trajectory = trajectory;
+  tc.duration_s = duration_s;
+  return tc;
+}
+
 // Six short runs of unequal cost (three trajectories x two cases), so that two
 // threads finish them in a different order from one thread.
 std::vector<Scenario> SixRuns() {
   ScenarioSetSpec spec;
   spec.vehicle.mass_kg = 2.0;
   spec.vehicle.inertia_B_kgm2 = Vec3d(1.25, 1.25, 2.5).asDiagonal();
-  spec.trajectories = {{"helix", PaperHelix(), {}, 4.0}, {"circle", PaperVerticalCircle(), {}, 3.0},
-                       {"rectangle", PaperRectangle(), {}, 6.0}};
+  spec.trajectories = {Case("helix", PaperHelix(), 4.0), Case("circle", PaperVerticalCircle(), 3.0),
+                       Case("rectangle", PaperRectangle(), 6.0)};
   DisturbanceCase payload{"payload", {}};
   payload.disturbances.model_steps.push_back({ModelStep::Kind::kMass, 1.0, 0.5, 0.0});
   spec.cases = {{"nominal", {}}, payload};

@@ -5,12 +5,21 @@
 namespace quadsmc::tuning {
 namespace {
 
+// A perfect-state trajectory case of the set.
+TrajectoryCase Case(const std::string& name, const Trajectory& trajectory, double duration_s) {
+  TrajectoryCase tc;
+  tc.name = name;
+  tc.trajectory = trajectory;
+  tc.duration_s = duration_s;
+  return tc;
+}
+
 ScenarioSetSpec Spec(int samples) {
   ScenarioSetSpec s;
   s.vehicle.mass_kg = 2.0;
   s.vehicle.motor_limits_enabled = true;
   s.vehicle.motor_thrust_max_N = 10.0;
-  s.trajectories = {{"helix", PaperHelix(), {}, 20.0}, {"circle", PaperVerticalCircle(), {}, 10.0}};
+  s.trajectories = {Case("helix", PaperHelix(), 20.0), Case("circle", PaperVerticalCircle(), 10.0)};
   DisturbanceCase payload{"payload", {}};
   payload.disturbances.model_steps.push_back({ModelStep::Kind::kMass, 8.0, 0.5, 0.0});
   s.cases = {{"nominal", {}}, payload};

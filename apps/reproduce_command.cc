@@ -144,7 +144,9 @@ void Table7(const ReproduceOptions& o, std::ostream& md) {
      << "Scenarios data/scenarios/experiment_helix_{smc,pd}[_case2].yaml, seed 1: UWB 100 Hz (4 anchors, "
         "0.018 m^2), MPU6000 IMU 1 kHz, complementary-filter attitude. Errors are true p_d - p over the whole "
         "20 s (settling: last exit from +-0.2 m). `ekf_position` is the paper's chain (range KF, "
-        "multilateration, EKF position update); `ekf_ranges` fuses each range in the EKF.\n\n";
+        "multilateration, EKF position update); `ekf_ranges` fuses each range in the EKF. Gains: paper_smc / "
+        "paper_pd, and for SMC also experiment_smc (tuned on estimated state by "
+        "data/tuning/estimated_state.yaml).\n\n";
   md << "| Case | controller | source | settle x [s] | settle y | settle z | range x [m] | range y | range z "
         "| within 0.2 m x | y | z | std x [m] | std y | std z |\n";
   md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -156,11 +158,18 @@ void Table7(const ReproduceOptions& o, std::ostream& md) {
       const Table7Row& p = kTable7[row++];
       md << "| " << c << " | " << label << " | paper |";
       Table7Cells(p.settle, p.lo, p.hi, p.share_pct, p.std_dev, md);
-      for (EstimatorKind kind : {EstimatorKind::kEkfPosition, EstimatorKind::kEkfRanges}) {
+      // SMC also flies the gains tuned on estimated state (data/gains/experiment_smc.yaml) with the
+      // tightly coupled filter: the Table-4-fit gains are too stiff for it (docs/estimation.md).
+      const bool smc = std::string(ctrl) == "smc";
+      for (int v = 0; v < (smc ? 3 : 2); ++v) {
+        const EstimatorKind kind = v == 0 ? EstimatorKind::kEkfPosition : EstimatorKind::kEkfRanges;
         Scenario sc = io::ReadScenario(name);
         sc.estimation.estimator = kind;
-        const char* kname = kind == EstimatorKind::kEkfPosition ? "ekf_position" : "ekf_ranges";
-        const SimulationResult r = RunAndKeep(sc, o, "table7_" + name.substr(18) + "_" + kname);
+        if (v == 2) sc.gains = io::ReadGainsFile("experiment_smc").gains;
+        const std::string kname = std::string(kind == EstimatorKind::kEkfPosition ? "ekf_position" : "ekf_ranges") +
+                                  (v == 2 ? ", experiment_smc gains" : "");
+        const SimulationResult r =
+            RunAndKeep(sc, o, "table7_" + name.substr(18) + "_" + (v == 2 ? "ekf_ranges_tuned" : kname));
         double settle[3], lo[3], hi[3], share[3], sd[3];
         for (int i = 0; i < 3; ++i) {
           const ErrorIndices& e = r.metrics.position[i];

@@ -35,6 +35,10 @@ Command AddExportCommand(CLI::App& app) {
   cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune) or built-in name (paper_smc)")->required();
   cmd->add_option("--calibration", opts->calibration, "Calibration YAML written by calibrate (anchors, IMU biases)");
   cmd->add_option("--vehicle", opts->vehicle, "Vehicle YAML or built-in name; default: the validation scenarios' vehicle");
+  cmd->add_option("--estimation", opts->estimation,
+                  "Scenario YAML (or a file with an estimation: section) whose estimation spec sets the header's "
+                  "estimator values; default: the gains file's first state: estimated validation scenario, else the "
+                  "EstimationSpec defaults");
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically)")->required();
   cmd->add_flag("--force", opts->force, "Export even when verification fails (the header records it)");
   return Command{cmd, [opts]() { return RunExport(*opts, std::cout); }};

@@ -85,6 +85,10 @@ class SampledTrajectory {
   FlatReference Evaluate(double t) const;
   double start_time() const { return t_.front(); }
   double end_time() const { return t_.back(); }
+  /// The knots the splines were fitted to (what a writer needs to rebuild it exactly).
+  const std::vector<double>& knot_times_s() const { return t_; }
+  Vec3d knot_position_W(std::size_t i) const { return Vec3d(x_.y[i], y_.y[i], z_.y[i]); }
+  double knot_yaw_rad(std::size_t i) const { return yaw_.y[i]; }
 
  private:
   struct Spline {

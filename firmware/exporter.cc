@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -59,6 +60,7 @@ struct Entry {
   std::vector<float> f;
   std::vector<int> i;
   std::string unit;
+  std::string source;  ///< where the value came from ("" : said by the section)
 };
 
 // Renders header lines and records the same values, in the same order, for
@@ -77,22 +79,27 @@ class Writer {
     }
     const bool brace = v.size() > 1;
     h_ << std::string(indent, ' ') << c_field << (brace ? "{" : "") << lit << (brace ? "}" : "") << ",  /* " << path
-       << " [" << unit << "] */\n";
-    entries_.push_back(Entry{path, std::move(v), {}, unit});
+       << " [" << unit << "]" << SourceNote() << " */\n";
+    entries_.push_back(Entry{path, std::move(v), {}, unit, TakeSource()});
   }
   void Float(int indent, const std::string& c_field, const std::string& path, double v, const std::string& unit) {
     Floats(indent, c_field, path, {static_cast<float>(v)}, unit);
   }
   void Int(int indent, const std::string& c_field, const std::string& path, int v, const std::string& unit) {
-    h_ << std::string(indent, ' ') << c_field << v << ",  /* " << path << " [" << unit << "] */\n";
-    entries_.push_back(Entry{path, {}, {v}, unit});
+    h_ << std::string(indent, ' ') << c_field << v << ",  /* " << path << " [" << unit << "]" << SourceNote() << " */\n";
+    entries_.push_back(Entry{path, {}, {v}, unit, TakeSource()});
   }
+  /// The source of the next value, written into its comment and the manifest.
+  void Source(std::string s) { source_ = std::move(s); }
   std::string text() const { return h_.str(); }
   const std::vector<Entry>& entries() const { return entries_; }
 
  private:
+  std::string SourceNote() const { return source_.empty() ? "" : "; from " + source_; }
+  std::string TakeSource() { return std::exchange(source_, std::string()); }
   std::ostringstream h_;
   std::vector<Entry> entries_;
+  std::string source_;
 };
 
 std::vector<float> F3(const Vec3d& v) {
@@ -163,9 +170,88 @@ nlohmann::json EntriesJson(const std::vector<Entry>& entries) {
       std::vector<double> d(e.f.begin(), e.f.end());
       v = d.size() == 1 ? nlohmann::json(d[0]) : nlohmann::json(d);
     }
-    arr.push_back({{"name", e.path}, {"value", v}, {"unit", e.unit}});
+    nlohmann::json j = {{"name", e.path}, {"value", v}, {"unit", e.unit}};
+    if (!e.source.empty()) j["source"] = e.source;
+    arr.push_back(j);
   }
   return arr;
+}
+
+// Where the estimator values come from: a file's `estimation:` section (each
+// value then cites its line, or says the section leaves it at its default), or
+// the EstimationSpec defaults.
+struct EstimatorSource {
+  EstimationSpec spec;
+  std::string file;     ///< file name as shown ("" : the defaults)
+  std::string path;     ///< the file as given (for hashing; "" when none or built-in)
+  YAML::Node section;   ///< the estimation mapping in that file (null: every value is a default)
+  std::string prefix;   ///< its field path
+  std::string summary;  ///< the header's one-line description
+
+  // The node at `keys` below the section, or a null node.
+  static YAML::Node Find(const YAML::Node& n, const std::vector<std::string>& keys, std::size_t k = 0) {
+    if (k == keys.size()) return n;
+    if (!n || !n.IsMap() || !n[keys[k]]) return YAML::Node();
+    return Find(n[keys[k]], keys, k + 1);
+  }
+  std::string Of(const std::vector<std::string>& keys, const std::string& default_note) const {
+    std::string dotted = prefix;
+    for (const auto& k : keys) dotted += "." + k;
+    if (const YAML::Node n = Find(section, keys)) return file + ":" + std::to_string(n.Mark().line + 1) + " " + dotted;
+    if (!file.empty()) return "default, " + default_note + " (" + file + " leaves " + dotted + " unset)";
+    return "default, " + default_note;
+  }
+};
+
+YAML::Node EstimationNodeOfScenarioFile(const std::string& name) {
+  try {
+    const YAML::Node root = fs::is_regular_file(name) ? io::LoadYamlFile(name)
+                                                       : io::LoadYamlString(*io::EmbeddedFile("scenarios", name), name);
+    return root.IsMap() && root["estimation"] ? root["estimation"] : YAML::Node();
+  } catch (const std::exception&) {
+    return YAML::Node();
+  }
+}
+
+EstimatorSource ResolveEstimator(const ExportOptions& opt, const io::GainsFile& gf, const ValidationSet& set) {
+  EstimatorSource src;
+  if (!opt.estimation.empty()) {
+    if (!fs::is_regular_file(opt.estimation)) throw io::InputError(opt.estimation, 0, "", "no such estimation file");
+    const YAML::Node root = io::LoadYamlFile(opt.estimation);
+    if (root.IsMap() && root["trajectory"]) {
+      // A whole scenario: read (and checked) as `simulate` would.
+      src.spec = io::ReadScenario(opt.estimation).estimation;
+    } else {
+      io::YamlMap r(root, opt.estimation, "");
+      r.GetString("name", "");
+      src.spec = io::ParseEstimationSection(r.GetMap("estimation").node(), opt.estimation, "estimation");
+      r.Finish();
+    }
+    src.section = root["estimation"];
+    src.file = fs::path(opt.estimation).filename().string();
+    src.path = opt.estimation;
+    src.prefix = "estimation";
+    src.summary = src.file + " sha256 " + Sha256Hex(ReadWhole(opt.estimation)) + " (--estimation)";
+    return src;
+  }
+  for (std::size_t i = 0; i < set.scenarios.size(); ++i) {
+    if (set.scenarios[i].state != StateSource::kEstimated) continue;
+    src.spec = set.scenarios[i].estimation;
+    const YAML::Node e = gf.validation["scenarios"][i];
+    if (e.IsMap() && e["scenario"] && e["scenario"].IsMap()) {
+      src.section = e["scenario"]["estimation"];
+      src.file = fs::path(opt.gains).filename().string();
+      src.prefix = "validation.scenarios[" + std::to_string(i) + "].scenario.estimation";
+    } else {
+      src.section = EstimationNodeOfScenarioFile(set.names[i]);
+      src.file = fs::path(set.names[i]).filename().string();
+      src.prefix = "estimation";
+    }
+    src.summary = "validation scenario '" + set.names[i] + "' (the gains file's first state: estimated scenario)";
+    return src;
+  }
+  src.summary = "EstimationSpec defaults (core/estimation_spec.h): no --estimation and no state: estimated validation scenario";
+  return src;
 }
 
 }  // namespace
@@ -183,6 +269,15 @@ ExportResult BuildExport(const ExportOptions& opt) {
   std::optional<CalibrationFile> cal;
   if (!opt.calibration.empty()) cal = ReadCalibrationFile(opt.calibration);
 
+  // The exported timing and vehicle are those every validation scenario flew
+  // (ValidationScenarios has checked that they share one timing).
+  const ValidationSet set = ValidationScenarios(*smc, gf.validation, opt.gains, vehicle_override);
+  const Scenario& ref = set.scenarios.front();
+  const VehicleParams& veh = set.controller_vehicle;
+  const quadsmc_controller_params p = MakeControllerParams(*smc, veh, ref.rates, CascadeSettingsOf(ref));
+  const CascadeSettings cs = CascadeSettingsOf(ref);
+  const EstimatorSource est = ResolveEstimator(opt, gf, set);
+
   // --- verification -------------------------------------------------------------
   ExportResult res;
   res.report = VerifyGains(*smc, gf.validation, opt.gains, vehicle_override);
@@ -191,22 +286,6 @@ ExportResult BuildExport(const ExportOptions& opt) {
     throw ExportRefused("export refused (" + opt.gains + "): " + res.report.Summary() +
                         "; nothing written (use --force to export anyway)");
   }
-
-  // The exported timing and vehicle are those every validation scenario flew.
-  const std::vector<Scenario> scs = ValidationScenarios(*smc, gf.validation, opt.gains, vehicle_override, nullptr);
-  const Scenario& ref = scs.front();
-  const quadsmc_controller_params p = MakeControllerParams(*smc, ref.vehicle, ref.rates, CascadeSettingsOf(ref));
-  for (std::size_t i = 1; i < scs.size(); ++i) {
-    const quadsmc_controller_params q = MakeControllerParams(*smc, scs[i].vehicle, scs[i].rates, CascadeSettingsOf(scs[i]));
-    if (std::memcmp(&p.vehicle, &q.vehicle, sizeof p.vehicle) != 0 || std::memcmp(&p.timing, &q.timing, sizeof p.timing) != 0) {
-      throw io::InputError(opt.gains, 0, "validation.scenarios",
-                           "scenarios '" + res.report.scenario_sources.front() + "' and '" +
-                               res.report.scenario_sources[i] +
-                               "' differ in vehicle or loop rates; one export serves one vehicle (use --vehicle)");
-    }
-  }
-  const VehicleParams& veh = ref.vehicle;
-  const CascadeSettings cs = CascadeSettingsOf(ref);
 
   // --- values -------------------------------------------------------------------
   Writer w;
@@ -353,6 +432,107 @@ ExportResult BuildExport(const ExportOptions& opt) {
       mat("gyro_matrix", m.gyro_matrix);
     }
   }
+  w.Line("");
+  {
+    // Estimator (Section 5 of Xia et al. 2017): sensor noise and filter settings.
+    const EstimationSpec& e = est.spec;
+    const estimation::ImuSpec& imu = e.imu;
+    const bool ranges = e.estimator == EstimatorKind::kEkfRanges;
+    const int gate_dof = ranges ? 1 : 3;
+    const bool gated = e.gate_probability < 1.0;
+    const std::string imu_note = "MPU6000 of Table 5 and its datasheet (core/estimation/imu_model.h)";
+    const std::string rw_note = "assumed, not in the MPU6000 datasheet (core/estimation/imu_model.h)";
+    const std::string spec_note = "core/estimation_spec.h";
+    w.Line("/* Estimator parameters. Source: " + est.summary + ".");
+    w.Line(" * Each value's comment says where it came from. */");
+    w.Line("typedef struct {");
+    w.Line("  int estimator;                 /* 0: range KF + multilateration + EKF position update, 1: EKF on raw ranges */");
+    w.Line("  int attitude_source;           /* 0: complementary filter, 1: EKF attitude */");
+    w.Line("  float imu_rate_hz;");
+    w.Line("  float gyro_noise_density_radps_per_sqrthz;");
+    w.Line("  float gyro_bias_random_walk_radps2_per_sqrthz;");
+    w.Line("  float accel_noise_density_mps2_per_sqrthz;");
+    w.Line("  float accel_bias_random_walk_mps3_per_sqrthz;");
+    w.Line("  float uwb_rate_hz;");
+    w.Line("  float uwb_range_noise_variance_m2;");
+    w.Line("  float range_kf_q_m2;             /* eq. (38) process noise per UWB step */");
+    w.Line("  float range_kf_r_m2;             /* eq. (38) measurement noise */");
+    w.Line("  float multilateration_range_sigma_m;");
+    w.Line("  int ekf_gate_enabled;            /* 0: every update accepted (gate probability 1) */");
+    w.Line("  int ekf_gate_dof;                /* 3: position update, 1: range update */");
+    w.Line("  float ekf_gate_probability;");
+    w.Line("  float ekf_gate_chi2;             /* NIS threshold; 0 when the gate is off */");
+    w.Line("  float cf_k_p_radps;");
+    w.Line("  float cf_k_i_radps2;");
+    w.Line("  float cf_k_acc;");
+    w.Line("  float cf_k_mag;                  /* 0 when the magnetometer is off */");
+    w.Line("  float cf_accel_gate;");
+    w.Line("  float cf_max_bias_radps;");
+    w.Line("  float tag_offset_B_m[3];         /* UWB tag lever arm in B */");
+    w.Line("} quadsmc_config_estimator_params;");
+    w.Line("static const quadsmc_config_estimator_params quadsmc_config_estimator = {");
+    w.Source(est.Of({"estimator"}, spec_note));
+    w.Int(2, ".estimator = ", "estimator.estimator", ranges ? 1 : 0, "0 ekf_position, 1 ekf_ranges");
+    w.Source(est.Of({"attitude"}, spec_note));
+    w.Int(2, ".attitude_source = ", "estimator.attitude_source", e.attitude == AttitudeSource::kEkf ? 1 : 0,
+          "0 complementary, 1 ekf");
+    w.Source(est.Of({"sensors", "imu", "rate_hz"}, spec_note));
+    w.Float(2, ".imu_rate_hz = ", "estimator.imu_rate_hz", imu.rate_hz, "Hz");
+    w.Source(est.Of({"sensors", "imu", "gyro", "noise_density"}, imu_note));
+    w.Float(2, ".gyro_noise_density_radps_per_sqrthz = ", "estimator.gyro_noise_density_radps_per_sqrthz",
+            imu.gyro.noise_density, "rad/s/sqrt(Hz)");
+    w.Source(est.Of({"sensors", "imu", "gyro", "bias_random_walk"}, rw_note));
+    w.Float(2, ".gyro_bias_random_walk_radps2_per_sqrthz = ", "estimator.gyro_bias_random_walk_radps2_per_sqrthz",
+            imu.gyro.bias_random_walk, "rad/s^2/sqrt(Hz)");
+    w.Source(est.Of({"sensors", "imu", "accel", "noise_density"}, imu_note));
+    w.Float(2, ".accel_noise_density_mps2_per_sqrthz = ", "estimator.accel_noise_density_mps2_per_sqrthz",
+            imu.accel.noise_density, "m/s^2/sqrt(Hz)");
+    w.Source(est.Of({"sensors", "imu", "accel", "bias_random_walk"}, rw_note));
+    w.Float(2, ".accel_bias_random_walk_mps3_per_sqrthz = ", "estimator.accel_bias_random_walk_mps3_per_sqrthz",
+            imu.accel.bias_random_walk, "m/s^3/sqrt(Hz)");
+    w.Source(est.Of({"sensors", "uwb", "rate_hz"}, "Section 5.2's 100 Hz (" + spec_note + ")"));
+    w.Float(2, ".uwb_rate_hz = ", "estimator.uwb_rate_hz", e.uwb.rate_hz, "Hz");
+    w.Source(est.Of({"sensors", "uwb", "noise_variance_m2"}, "the paper's 0.018 m^2 (eq. 38)"));
+    w.Float(2, ".uwb_range_noise_variance_m2 = ", "estimator.uwb_range_noise_variance_m2", e.uwb.noise_variance, "m^2");
+    w.Source(est.Of({"range_kf", "process_variance_m2"}, "the paper's q = 1e-4 m^2 (eq. 38)"));
+    w.Float(2, ".range_kf_q_m2 = ", "estimator.range_kf_q_m2", e.range_kf.process_variance, "m^2");
+    w.Source(est.Of({"range_kf", "measurement_variance_m2"}, "the paper's r = 0.018 m^2 (eq. 38)"));
+    w.Float(2, ".range_kf_r_m2 = ", "estimator.range_kf_r_m2", e.range_kf.measurement_variance, "m^2");
+    w.Source(est.Of({"multilateration_range_sigma_m"}, "sqrt(0.018) m (" + spec_note + ")"));
+    w.Float(2, ".multilateration_range_sigma_m = ", "estimator.multilateration_range_sigma_m",
+            e.multilateration_range_sigma_m, "m");
+    w.Source(est.Of({"gate_probability"}, spec_note));
+    w.Int(2, ".ekf_gate_enabled = ", "estimator.ekf_gate_enabled", gated ? 1 : 0, "0/1");
+    w.Source(est.Of({"estimator"}, spec_note));
+    w.Int(2, ".ekf_gate_dof = ", "estimator.ekf_gate_dof", gate_dof, "-");
+    w.Source(est.Of({"gate_probability"}, spec_note));
+    w.Float(2, ".ekf_gate_probability = ", "estimator.ekf_gate_probability", e.gate_probability, "-");
+    w.Source("chi-square quantile of ekf_gate_probability at ekf_gate_dof (ChiSquareGate)");
+    w.Float(2, ".ekf_gate_chi2 = ", "estimator.ekf_gate_chi2", gated ? ChiSquareGate(gate_dof, e.gate_probability) : 0.0,
+            "-, 0 when the gate is off");
+    w.Source(est.Of({"complementary", "k_p"}, spec_note));
+    w.Float(2, ".cf_k_p_radps = ", "estimator.cf_k_p_radps", e.complementary.k_p, "rad/s");
+    w.Source(est.Of({"complementary", "k_i"}, spec_note));
+    w.Float(2, ".cf_k_i_radps2 = ", "estimator.cf_k_i_radps2", e.complementary.k_i, "rad/s^2");
+    w.Source(est.Of({"complementary", "k_acc"}, spec_note));
+    w.Float(2, ".cf_k_acc = ", "estimator.cf_k_acc", e.complementary.k_acc, "-");
+    w.Source(e.magnetometer.enabled ? est.Of({"complementary", "k_mag"}, spec_note)
+                                    : est.Of({"sensors", "magnetometer", "enabled"}, spec_note) + ": magnetometer off");
+    w.Float(2, ".cf_k_mag = ", "estimator.cf_k_mag", e.magnetometer.enabled ? e.complementary.k_mag : 0.0, "-");
+    w.Source(est.Of({"complementary", "accel_gate"}, spec_note));
+    w.Float(2, ".cf_accel_gate = ", "estimator.cf_accel_gate", e.complementary.accel_gate, "-, share of g");
+    w.Source(est.Of({"complementary", "max_bias_radps"}, spec_note));
+    w.Float(2, ".cf_max_bias_radps = ", "estimator.cf_max_bias_radps", e.complementary.max_bias, "rad/s");
+    if (cal && cal->range_model && cal->range_model->tag_offset_B_m) {
+      // The calibrated lever arm is a measurement of this airframe; it beats any assumed one.
+      w.Source(fs::path(opt.calibration).filename().string() + " range_model.tag_offset_B (calibrated)");
+      w.Floats(2, ".tag_offset_B_m = ", "estimator.tag_offset_B_m", F3(*cal->range_model->tag_offset_B_m), "m");
+    } else {
+      w.Source(est.Of({"sensors", "uwb", "tag_offset_m"}, spec_note));
+      w.Floats(2, ".tag_offset_B_m = ", "estimator.tag_offset_B_m", F3(e.uwb.tag_offset_B), "m");
+    }
+    w.Line("};");
+  }
   // A trailing comma after a scalar initialiser in braces is valid C; for the
   // `[3] =` forms the Writer emits "{..},": fix those lines into declarations.
   std::string body = w.text();
@@ -375,8 +555,10 @@ ExportResult BuildExport(const ExportOptions& opt) {
   for (const Entry& e : w.entries()) {
     for (float f : e.f) {
       if (!std::isfinite(f)) {
-        throw io::InputError(e.path.rfind("controller.", 0) == 0 ? opt.gains : opt.calibration, 0, e.path,
-                             "value is not finite in float32");
+        const std::string file = e.path.rfind("controller.", 0) == 0  ? opt.gains
+                                 : e.path.rfind("estimator.", 0) == 0 ? (est.path.empty() ? opt.gains : est.path)
+                                                                      : opt.calibration;
+        throw io::InputError(file, 0, e.path, "value is not finite in float32");
       }
     }
   }
@@ -385,8 +567,8 @@ ExportResult BuildExport(const ExportOptions& opt) {
   // --- header ---------------------------------------------------------------------
   const std::string gains_sha = Sha256Hex(GainsBytes(opt.gains));
   const std::string cal_sha = cal ? Sha256Hex(ReadWhole(opt.calibration)) : "";
-  const std::string vehicle_note = opt.vehicle.empty() ? "the validation scenarios' vehicle (" + veh.name + ")"
-                                                       : fs::path(opt.vehicle).filename().string();
+  const std::string vehicle_note =
+      opt.vehicle.empty() ? res.report.vehicle_source : fs::path(opt.vehicle).filename().string();
   std::ostringstream h;
   h << "/*\n * quadsmc_config.h: written by `quadsmc export`; do not edit (re-export instead).\n"
     << " * schema:        " << kConfigSchema << " (QUADSMC_CONFIG_SCHEMA_VERSION " << kConfigSchemaVersion << ")\n"
@@ -395,6 +577,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     << " * calibration:   "
     << (cal ? fs::path(opt.calibration).filename().string() + " sha256 " + cal_sha : std::string("none")) << "\n"
     << " * vehicle:       " << vehicle_note << "\n"
+    << " * estimation:    " << est.summary << "\n"
     << " * values crc32:  " << Hex32(res.values_crc32)
     << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
     << " *                bytes of every value below in order, integers as int32; see docs/export.md)\n"
@@ -420,6 +603,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
   man["inputs"]["gains"] = {{"file", fs::path(opt.gains).filename().string()}, {"sha256", gains_sha}};
   if (cal) man["inputs"]["calibration"] = {{"file", fs::path(opt.calibration).filename().string()}, {"sha256", cal_sha}};
   man["inputs"]["vehicle"] = vehicle_note;
+  man["inputs"]["estimation"] = est.summary;
   char crc[16];
   std::snprintf(crc, sizeof crc, "0x%08X", res.values_crc32);
   man["values_crc32"] = crc;

@@ -19,6 +19,11 @@ struct ExportOptions {
   std::string gains;        ///< gains file or built-in name (paper_smc)
   std::string calibration;  ///< optional calibration YAML
   std::string vehicle;      ///< optional vehicle file or built-in name; default: the scenarios' vehicle
+  /// Optional scenario YAML (or a file with only an `estimation:` section)
+  /// whose estimation spec sets the header's estimator values; default: the
+  /// gains file's first `state: estimated` validation scenario, else the
+  /// EstimationSpec defaults (docs/export.md, "Estimator").
+  std::string estimation;
   std::string out_dir;
   bool force{false};        ///< export even when verification fails (the header says so)
 };

@@ -97,7 +97,7 @@ void CFlightController::AttitudeOnlyStep(double t, const AttitudeReference& att,
   mem->t_outer_s = t;
 }
 
-CascadeCommand CFlightController::InnerStep(double t, const RigidBodyState& x, Memory& mem) const {
+CascadeCommand CFlightController::InnerStep(double t, const RigidBodyState& x, const Memory& mem) const {
   const long expected = std::lround((t - mem.t_outer_s) * params_.timing.inner_rate_hz);
   if (!mem.initialised || static_cast<long>(mem.state.inner_steps_since_outer) != expected) {
     throw std::logic_error("SIL: the C controller's inner-step count (" +

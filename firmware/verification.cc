@@ -2,9 +2,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <sstream>
 
 #include "core/closed_loop.h"
+#include "core/estimated_state_controller.h"
 #include "firmware/rounded_input_cascade.h"
 #include "firmware/sil_controller.h"
 #include "io/input_error.h"
@@ -56,47 +59,118 @@ std::string VerificationReport::Summary() const {
   return o.str();
 }
 
-std::vector<Scenario> ValidationScenarios(const SmcGains& gains, const YAML::Node& validation,
-                                          const std::string& gains_file,
-                                          const std::optional<VehicleParams>& vehicle_override,
-                                          std::vector<std::string>* names) {
-  std::vector<std::string> list;
+namespace {
+
+// A scenario file or built-in name from a validation entry.
+Scenario ReadNamed(const std::string& name, const std::string& gains_file, const YAML::Node& at,
+                   const std::string& field) {
+  try {
+    return io::ReadScenario(name);
+  } catch (const io::InputError& e) {
+    // The gains file's entry is the place to fix when the name itself is unknown.
+    if (e.file() == name && e.line() == 0) throw io::InputError(gains_file, at.Mark().line + 1, field, e.what());
+    throw;
+  }
+}
+
+// Flies `fc` on `sc`: on the plant state, or behind the scenario's sensors and
+// estimators for `state: estimated` (what core's Simulate does for the C++ cascade).
+template <class FlightController>
+SimulationResult Fly(const Scenario& sc, const FlightController& fc, const SimulationOptions& o) {
+  if (sc.state == StateSource::kEstimated) {
+    return SimulateClosedLoop(sc, EstimatedStateController<FlightController>(fc, sc.estimation, sc.vehicle.gravity_mps2),
+                              o);
+  }
+  return SimulateClosedLoop(sc, fc, o);
+}
+
+}  // namespace
+
+ValidationSet ValidationScenarios(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+                                  const std::optional<VehicleParams>& vehicle_override) {
+  ValidationSet set;
+  const std::string base_dir = std::filesystem::path(gains_file).parent_path().string();
+  std::vector<int> lines;  // of each entry, for the consistency errors below
   if (validation && validation.IsMap() && validation["scenarios"]) {
     const YAML::Node seq = validation["scenarios"];
     const int line = seq.Mark().line + 1;
     if (!seq.IsSequence() || seq.size() == 0) {
-      throw io::InputError(gains_file, line, "validation.scenarios", "expected a non-empty list of scenario names");
+      throw io::InputError(gains_file, line, "validation.scenarios", "expected a non-empty list of scenarios");
     }
     for (std::size_t i = 0; i < seq.size(); ++i) {
       const YAML::Node e = seq[i];
       const std::string field = "validation.scenarios[" + std::to_string(i) + "]";
       if (e.IsScalar()) {
-        list.push_back(e.Scalar());
+        set.names.push_back(e.Scalar());
+        set.scenarios.push_back(ReadNamed(e.Scalar(), gains_file, e, field));
+      } else if (e.IsMap() && e["scenario"] && e["scenario"].IsMap()) {
+        // Inline, as the tuner writes its held-out scenarios; its gains (if any) are replaced below.
+        Scenario sc = io::ParseScenario(e["scenario"], gains_file, base_dir, field + ".scenario");
+        if (e["name"]) {
+          if (!e["name"].IsScalar()) throw io::InputError(gains_file, e["name"].Mark().line + 1, field + ".name", "expected a string");
+          sc.name = e["name"].Scalar();
+        }
+        set.names.push_back(sc.name);
+        set.scenarios.push_back(sc);
       } else if (e.IsMap() && (e["scenario"] || e["name"])) {
         const YAML::Node n = e["scenario"] ? e["scenario"] : e["name"];
         if (!n.IsScalar()) throw io::InputError(gains_file, n.Mark().line + 1, field, "expected a scenario name");
-        list.push_back(n.Scalar());
+        set.names.push_back(n.Scalar());
+        set.scenarios.push_back(ReadNamed(n.Scalar(), gains_file, n, field + ".scenario"));
       } else {
         throw io::InputError(gains_file, e.Mark().line + 1, field,
-                             "expected a scenario name or a map with 'scenario'");
+                             "expected a scenario name, a map with 'scenario' (a name or an inline scenario map)");
       }
+      lines.push_back(e.Mark().line + 1);
     }
   } else {
-    list = DefaultValidationScenarios();
+    for (const auto& name : DefaultValidationScenarios()) {
+      set.names.push_back(name);
+      set.scenarios.push_back(io::ReadScenario(name));
+      lines.push_back(0);
+    }
   }
-  std::vector<Scenario> out;
-  for (const auto& name : list) {
-    Scenario sc = io::ReadScenario(name);
+  const bool declared = validation && validation.IsMap() && validation["vehicle"];
+  if (vehicle_override) {
+    set.controller_vehicle = *vehicle_override;
+    set.vehicle_source = "--vehicle (" + vehicle_override->name + ")";
+  } else if (declared) {
+    set.controller_vehicle = io::ParseVehicle(validation["vehicle"], gains_file, "validation.vehicle");
+    set.vehicle_source = "the gains file's validation.vehicle (" + set.controller_vehicle.name + ")";
+  } else {
+    set.controller_vehicle = set.scenarios.front().vehicle;
+    set.vehicle_source = "the validation scenarios' vehicle (" + set.controller_vehicle.name + ")";
+  }
+  const auto params = [&](const Scenario& sc) {
+    return MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc));
+  };
+  const quadsmc_controller_params p0 = params(set.scenarios.front());
+  for (std::size_t i = 0; i < set.scenarios.size(); ++i) {
+    Scenario& sc = set.scenarios[i];
+    const std::string field = lines[i] > 0 ? "validation.scenarios[" + std::to_string(i) + "]" : "validation.scenarios";
     sc.gains = gains;
     if (vehicle_override) sc.vehicle = *vehicle_override;
     if (sc.trajectory.attitude_only()) {
-      throw io::InputError(gains_file, 0, "validation.scenarios",
-                           "scenario '" + name + "' is attitude-only; export validates the full cascade");
+      throw io::InputError(gains_file, lines[i], field,
+                           "scenario '" + set.names[i] + "' is attitude-only; export validates the full cascade");
     }
-    out.push_back(sc);
+    const quadsmc_controller_params p = params(sc);
+    if (std::memcmp(&p.timing, &p0.timing, sizeof p.timing) != 0) {
+      throw io::InputError(gains_file, lines[i], field,
+                           "scenarios '" + set.names.front() + "' and '" + set.names[i] +
+                               "' differ in loop rates or attitude-reference settings; one export serves one timing");
+    }
+    if (!vehicle_override && !declared) {
+      const quadsmc_controller_params own = MakeControllerParams(gains, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
+      if (std::memcmp(&own.vehicle, &p0.vehicle, sizeof p0.vehicle) != 0) {
+        throw io::InputError(gains_file, lines[i], field,
+                             "scenarios '" + set.names.front() + "' and '" + set.names[i] +
+                                 "' differ in vehicle; one export serves one vehicle (use --vehicle, or declare the "
+                                 "controller's vehicle in validation.vehicle)");
+      }
+    }
   }
-  if (names) *names = list;
-  return out;
+  return set;
 }
 
 VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
@@ -108,44 +182,38 @@ VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validati
       rep.tuner_verdict = v.GetChoice("verdict", {"pass", "fail"}, "pass");
       if (rep.tuner_verdict != "pass") rep.problems.push_back("the tuner's held-out verdict is '" + rep.tuner_verdict + "'");
     }
-    if (auto lim = v.GetOptionalMap("limits")) {
-      rep.limits.max_position_rms_last_half_m =
-          lim->GetPositive("max_position_rms_last_half_m", rep.limits.max_position_rms_last_half_m);
-      rep.limits.max_attitude_rms_last_half =
-          lim->GetPositive("max_attitude_rms_last_half", rep.limits.max_attitude_rms_last_half);
-      rep.limits.max_tilt_rad = lim->GetPositive("max_tilt_deg", rep.limits.max_tilt_rad * 180.0 / M_PI) * M_PI / 180.0;
-      lim->Finish();
-    }
+    if (auto lim = v.GetOptionalMap("limits")) rep.limits = io::ParseValidationLimits(*lim);
     // Other keys belong to the tuner (its scores, seeds, notes); export does not interpret them.
   }
-  std::vector<std::string> names;
-  const std::vector<Scenario> scs = ValidationScenarios(gains, validation, gains_file, vehicle_override, &names);
-  rep.scenario_sources = names;
+  const ValidationSet set = ValidationScenarios(gains, validation, gains_file, vehicle_override);
+  rep.scenario_sources = set.names;
+  rep.vehicle_source = set.vehicle_source;
   SimulationOptions o;
   o.record_log = true;
   o.log_rate_hz = 100.0;
-  for (std::size_t i = 0; i < scs.size(); ++i) {
-    const Scenario& sc = scs[i];
+  const NominalModel model = NominalModelOf(set.controller_vehicle);
+  for (std::size_t i = 0; i < set.scenarios.size(); ++i) {
+    const Scenario& sc = set.scenarios[i];
     ScenarioVerdict sv;
-    sv.scenario = names[i];
+    sv.scenario = set.names[i];
     if (const std::string p = ValidateScenario(sc); !p.empty()) {
       sv.problems.push_back("invalid scenario: " + p);
       rep.scenarios.push_back(sv);
       continue;
     }
-    const SimulationResult cpp = Simulate(sc, o);
-    const CascadeController<SmcController> cascade(SmcController(gains, NominalModelOf(sc.vehicle)),
-                                                   CascadeSettingsOf(sc));
-    const SimulationResult rounded = SimulateClosedLoop(sc, RoundedInputCascade(cascade), o);
-    const SimulationResult c = SimulateWithCController(sc, o);
+    // All three runs use the exported controller's model on the scenario's plant.
+    const CascadeController<SmcController> cascade(SmcController(gains, model), CascadeSettingsOf(sc));
+    const SimulationResult cpp = Fly(sc, cascade, o);
+    const SimulationResult rounded = Fly(sc, RoundedInputCascade(cascade), o);
+    const SimulationResult c =
+        Fly(sc, CFlightController(MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc))), o);
     sv.sil = CompareTrajectories(cpp, c);
     sv.rounding = CompareTrajectories(cpp, rounded);
     sv.tolerance_position_m = std::max(tol.factor * sv.rounding.max_position_m, tol.floor_position_m);
     sv.tolerance_attitude_rad = std::max(tol.factor * sv.rounding.max_attitude_rad, tol.floor_attitude_rad);
     sv.diverged = c.diverged;
     const RunMetrics& m = c.metrics;
-    sv.position_rms_last_half_m = std::hypot(m.position[0].rms_last_half, m.position[1].rms_last_half,
-                                             m.position[2].rms_last_half);
+    sv.position_rms_last_half_m = io::PositionRmsLastHalf(m);
     sv.attitude_rms_last_half = m.attitude_error_rms_last_half;
     sv.max_tilt_rad = m.max_tilt_rad;
     if (c.diverged) {
@@ -161,18 +229,7 @@ VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validati
         sv.problems.push_back("SIL attitude deviation " + Num(sv.sil.max_attitude_rad) + " rad exceeds " +
                               Num(sv.tolerance_attitude_rad) + " rad");
       }
-      if (!(sv.position_rms_last_half_m <= rep.limits.max_position_rms_last_half_m)) {
-        sv.problems.push_back("late position RMS " + Num(sv.position_rms_last_half_m) + " m exceeds " +
-                              Num(rep.limits.max_position_rms_last_half_m) + " m");
-      }
-      if (!(sv.attitude_rms_last_half <= rep.limits.max_attitude_rms_last_half)) {
-        sv.problems.push_back("late attitude error RMS " + Num(sv.attitude_rms_last_half) + " exceeds " +
-                              Num(rep.limits.max_attitude_rms_last_half) + " (limit cycle?)");
-      }
-      if (!(sv.max_tilt_rad <= rep.limits.max_tilt_rad)) {
-        sv.problems.push_back("max tilt " + Num(sv.max_tilt_rad * 180.0 / M_PI) + " deg exceeds " +
-                              Num(rep.limits.max_tilt_rad * 180.0 / M_PI) + " deg");
-      }
+      for (const std::string& p : io::LimitProblems(m, rep.limits)) sv.problems.push_back(p);
     }
     sv.passed = sv.problems.empty();
     rep.scenarios.push_back(sv);

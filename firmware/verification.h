@@ -11,16 +11,13 @@
 
 #include "core/scenario.h"
 #include "firmware/trajectory_compare.h"
+#include "io/validation_limits.h"
 
 namespace quadsmc::firmware {
 
-/// Verdict limits on the C controller's run of each scenario (docs/export.md).
-/// Overridable by the gains file's `validation.limits`.
-struct VerdictLimits {
-  double max_position_rms_last_half_m{0.10};  ///< |(rms_x, rms_y, rms_z)| over t >= T/2
-  double max_attitude_rms_last_half{0.10};    ///< RMS of |e_R| over t >= T/2 (catches limit cycles)
-  double max_tilt_rad{60.0 * M_PI / 180.0};
-};
+/// Verdict limits on the C controller's run of each scenario (docs/export.md):
+/// the gains file's `validation.limits`, as the tuner writes them.
+using VerdictLimits = io::ValidationLimits;
 
 /// SIL agreement: the C run must stay within `factor` times the deviation that
 /// rounding the C++ controller's inputs to float32 causes on the same
@@ -49,7 +46,8 @@ struct ScenarioVerdict {
 };
 
 struct VerificationReport {
-  std::vector<std::string> scenario_sources;  ///< where the list came from
+  std::vector<std::string> scenario_sources;  ///< the scenarios' names, in the order flown
+  std::string vehicle_source;                 ///< where the exported controller's vehicle came from
   std::string tuner_verdict;                  ///< validation.verdict, "" when absent
   std::vector<std::string> problems;          ///< file-level problems (the tuner's verdict)
   std::vector<ScenarioVerdict> scenarios;
@@ -59,11 +57,27 @@ struct VerificationReport {
   std::string Summary() const;
 };
 
-/// The scenarios of a verification, with the exported gains (and vehicle) in place.
-std::vector<Scenario> ValidationScenarios(const SmcGains& gains, const YAML::Node& validation,
-                                          const std::string& gains_file,
-                                          const std::optional<VehicleParams>& vehicle_override,
-                                          std::vector<std::string>* names);
+/// What a verification flies, with the exported gains in place.
+struct ValidationSet {
+  std::vector<std::string> names;   ///< one per scenario: its name or the entry's `name`
+  std::vector<Scenario> scenarios;  ///< the plants: each scenario's own vehicle
+  /// The exported controller's nominal model and mixer: --vehicle, else the
+  /// gains file's `validation.vehicle` (the tuner's nominal vehicle, whose
+  /// Monte-Carlo samples are the scenarios' plants), else the one vehicle all
+  /// scenarios share.
+  VehicleParams controller_vehicle;
+  std::string vehicle_source;
+};
+
+/// The scenarios of a verification. `validation.scenarios` entries are
+/// built-in names or paths, `{scenario: NAME_OR_PATH}`, or inline scenario
+/// maps `{name: N, scenario: {...}}` as the tuner writes them (read with
+/// io::ParseScenario; errors name the gains file, the line and
+/// `validation.scenarios[i].scenario.<field>`). Without the key: the defaults.
+/// Throws io::InputError, also when the scenarios differ in loop timing or (with
+/// no declared vehicle) in vehicle: one export serves one controller.
+ValidationSet ValidationScenarios(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+                                  const std::optional<VehicleParams>& vehicle_override);
 
 /// Runs the verification. `validation` is the gains file's `validation:` node
 /// (null when absent). Throws io::InputError for a malformed validation section.

@@ -13,6 +13,8 @@ add_custom_command(
 add_library(quadsmc_io
   yaml_reader.cc
   scenario_io.cc
+  scenario_writer.cc
+  validation_limits.cc
   gains_io.cc
   results_io.cc
   atomic_file.cc

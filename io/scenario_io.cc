@@ -82,8 +82,7 @@ std::vector<estimation::UwbAnchor> ParseAnchors(YamlMap* uwb, const std::string&
 
 EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
   EstimationSpec e;
-  e.seed = static_cast<std::uint64_t>(m.GetInt("seed", 1));
-  if (m.Has("seed") && m.GetInt("seed") < 0) m.Fail("seed", "must be >= 0");
+  e.seed = m.GetUint64("seed", e.seed);
   e.estimator = m.GetChoice("estimator", {"ekf_position", "ekf_ranges"}, "ekf_position") == "ekf_position"
                     ? EstimatorKind::kEkfPosition
                     : EstimatorKind::kEkfRanges;
@@ -133,6 +132,7 @@ EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
     e.complementary.k_acc = c->GetNonNegative("k_acc", e.complementary.k_acc);
     e.complementary.k_mag = c->GetNonNegative("k_mag", e.complementary.k_mag);
     e.complementary.accel_gate = c->GetPositive("accel_gate", e.complementary.accel_gate);
+    e.complementary.max_bias = c->GetPositive("max_bias_radps", e.complementary.max_bias);
     c->Finish();
   }
   if (auto s = m.GetOptionalMap("initial_sigmas")) {
@@ -157,6 +157,10 @@ EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
 }
 
 }  // namespace
+
+EstimationSpec ParseEstimationSection(const YAML::Node& node, const std::string& file, const std::string& path) {
+  return ParseEstimation(YamlMap(node, file, path), file);
+}
 
 VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, const std::string& path) {
   YamlMap m(node, file, path);
@@ -251,7 +255,8 @@ Trajectory ParseTrajectory(const YAML::Node& node, const std::string& file, cons
                            const std::string& base_dir) {
   YamlMap m(node, file, path);
   const std::string type = m.GetChoice(
-      "type", {"helix", "circle", "rectangle", "polyline", "hover", "step", "waypoints", "csv", "attitude"}, "");
+      "type", {"helix", "circle", "rectangle", "polyline", "hover", "step", "waypoints", "csv", "spline", "attitude"},
+      "");
   const std::string name = m.GetString("name", type);
   Trajectory out;
   if (type == "helix") {
@@ -325,6 +330,29 @@ Trajectory ParseTrajectory(const YAML::Node& node, const std::string& file, cons
   } else if (type == "csv") {
     const std::string csv = Resolve(base_dir, m.GetString("file"));
     out = ReadTrajectoryCsv(csv);
+    if (m.Has("name")) out = Trajectory(out.impl(), name);
+  } else if (type == "spline") {
+    // The knots of a `csv` trajectory inline: [t, x, y, z, yaw] rows.
+    const YAML::Node rows = m.GetSequence("knots");
+    std::vector<double> t, yaw;
+    std::vector<Vec3d> p;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const std::string f = m.FieldPath("knots") + "[" + std::to_string(i) + "]";
+      if (!rows[i].IsSequence() || rows[i].size() != 5) m.FailAt(rows[i], f, "expected [t, x, y, z, yaw]");
+      double v[5];
+      for (int k = 0; k < 5; ++k) {
+        char* end = nullptr;
+        const std::string c = rows[i][k].IsScalar() ? rows[i][k].Scalar() : "";
+        v[k] = std::strtod(c.c_str(), &end);
+        if (c.empty() || *end != '\0' || !std::isfinite(v[k])) m.FailAt(rows[i][k], f, "expected a finite number");
+      }
+      if (!t.empty() && !(v[0] > t.back())) m.FailAt(rows[i], f, "times must increase strictly");
+      t.push_back(v[0]);
+      p.emplace_back(v[1], v[2], v[3]);
+      yaw.push_back(v[4]);
+    }
+    if (t.size() < 2) m.Fail("knots", "need at least 2 knots");
+    out = Trajectory(SampledTrajectory(t, p, yaw), name);
   } else {  // attitude
     AttitudeOnlyTrajectory a;
     a.printed_improper = m.GetBool("printed_improper", false);
@@ -373,7 +401,7 @@ DisturbanceSpec ParseDisturbances(const YAML::Node& seq, const std::string& file
       g.correlation_time_s = m.GetPositive("correlation_time_s", 1.0);
       g.t_start_s = m.GetNonNegative("t_start_s", 0.0);
       g.t_end_s = m.GetDouble("t_end_s", g.t_end_s);
-      g.seed = static_cast<std::uint64_t>(m.GetInt("seed", 1));
+      g.seed = m.GetUint64("seed", g.seed);
       d.gusts_W.push_back(g);
     }
     m.Finish();
@@ -381,11 +409,15 @@ DisturbanceSpec ParseDisturbances(const YAML::Node& seq, const std::string& file
   return d;
 }
 
-Scenario ParseScenario(const YAML::Node& node, const std::string& file, const std::string& base_dir) {
-  YamlMap m(node, file, "");
+Scenario ParseScenario(const YAML::Node& node, const std::string& file, const std::string& base_dir,
+                       const std::string& path) {
+  YamlMap m(node, file, path);
   Scenario s;
   s.name = m.GetString("name", fs::path(file).stem().string());
-  {
+  if (m.Has("vehicle") && m.node()["vehicle"].IsMap()) {
+    s.vehicle = ParseVehicle(m.node()["vehicle"], file, m.FieldPath("vehicle"));
+    m.Ignore("vehicle");
+  } else {
     const std::string veh = m.GetString("vehicle", "paper_table1");
     try {
       s.vehicle = ReadVehicle(fs::exists(Resolve(base_dir, veh)) ? Resolve(base_dir, veh) : veh);
@@ -399,7 +431,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
     const YAML::Node g = m.node()["gains"];
     GainsFile gf;
     if (g.IsMap()) {
-      gf = ParseGains(g, file, "gains");
+      gf = ParseGains(g, file, m.FieldPath("gains"));
     } else {
       const std::string ref = m.GetString("gains");
       try {
@@ -438,22 +470,39 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
     s.propagate_attitude_reference = a->GetChoice("between_updates", {"propagate", "hold"}, "propagate") == "propagate";
     a->Finish();
   }
-  s.trajectory = ParseTrajectory(m.GetMap("trajectory").node(), file, "trajectory", base_dir);
+  s.trajectory = ParseTrajectory(m.GetMap("trajectory").node(), file, m.FieldPath("trajectory"), base_dir);
   if (auto x0 = m.GetOptionalMap("initial_state")) {
     s.initial_state.p_WB = x0->GetVec3("position_m", Vec3d::Zero());
     s.initial_state.v_WB_W = x0->GetVec3("velocity_mps", Vec3d::Zero());
-    const Vec3d rpy = x0->GetVec3("rpy_rad", Vec3d::Zero());
-    s.initial_state.R_WB = RotZ(rpy.z()) * RotY(rpy.y()) * RotX(rpy.x());
+    if (x0->Has("R_WB")) {
+      // The exact matrix (what the scenario writer emits); ValidateScenario checks it is a rotation.
+      if (x0->Has("rpy_rad")) x0->Fail("rpy_rad", "give either rpy_rad or R_WB, not both");
+      s.initial_state.R_WB = x0->GetMat3("R_WB");
+      x0->Ignore("rpy_rad");
+    } else {
+      const Vec3d rpy = x0->GetVec3("rpy_rad", Vec3d::Zero());
+      s.initial_state.R_WB = RotZ(rpy.z()) * RotY(rpy.y()) * RotX(rpy.x());
+      x0->Ignore("R_WB");
+    }
     s.initial_state.w_WB_B = x0->GetVec3("angular_velocity_radps", Vec3d::Zero());
     x0->Finish();
   }
   if (m.Has("disturbances")) {
-    s.disturbances = ParseDisturbances(m.GetSequence("disturbances"), file, "disturbances");
+    s.disturbances = ParseDisturbances(m.GetSequence("disturbances"), file, m.FieldPath("disturbances"));
   } else {
     m.Ignore("disturbances");
   }
   if (auto dv = m.GetOptionalMap("divergence")) {
-    s.divergence.max_tilt_rad = dv->GetPositive("max_tilt_deg", s.divergence.max_tilt_rad * 180.0 / M_PI) * M_PI / 180.0;
+    if (dv->Has("max_tilt_rad")) {
+      // Radians as stored: the writer's exact form (deg -> rad would round).
+      if (dv->Has("max_tilt_deg")) dv->Fail("max_tilt_deg", "give either max_tilt_deg or max_tilt_rad, not both");
+      s.divergence.max_tilt_rad = dv->GetPositive("max_tilt_rad");
+      dv->Ignore("max_tilt_deg");
+    } else {
+      s.divergence.max_tilt_rad =
+          dv->GetPositive("max_tilt_deg", s.divergence.max_tilt_rad * 180.0 / M_PI) * M_PI / 180.0;
+      dv->Ignore("max_tilt_rad");
+    }
     s.divergence.max_position_error_m = dv->GetPositive("max_position_error_m", s.divergence.max_position_error_m);
     s.divergence.max_angular_rate_radps = dv->GetPositive("max_angular_rate_radps", s.divergence.max_angular_rate_radps);
     dv->Finish();
@@ -473,7 +522,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
     const std::string field = problem.substr(0, problem.find(':'));
     const std::string top = field.substr(0, field.find('.'));
     const YAML::Node at = node[top] ? node[top] : node;
-    throw InputError(file, at.Mark().line + 1, field, problem.substr(problem.find(':') + 2));
+    throw InputError(file, at.Mark().line + 1, m.FieldPath(field), problem.substr(problem.find(':') + 2));
   }
   return s;
 }

@@ -17,11 +17,18 @@ VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, cons
 /// paths inside it are resolved against its folder. The result is validated
 /// (ValidateScenario); problems are reported with file, line and field.
 Scenario ReadScenario(const std::string& path_or_name);
-Scenario ParseScenario(const YAML::Node& node, const std::string& file, const std::string& base_dir);
+/// @param path dotted field path of `node` inside `file` ("" for a scenario
+///   file's root; e.g. "validation.scenarios[3].scenario" for an inline map), so
+///   that errors name the full field.
+Scenario ParseScenario(const YAML::Node& node, const std::string& file, const std::string& base_dir,
+                       const std::string& path = "");
 
 /// A trajectory mapping ({type: helix, ...}); used by scenarios and tuning configs.
 Trajectory ParseTrajectory(const YAML::Node& node, const std::string& file, const std::string& path,
                            const std::string& base_dir);
+/// A scenario's `estimation:` mapping (sensors and estimators), checked with
+/// ValidateEstimation; `path` is its dotted field path ("estimation").
+EstimationSpec ParseEstimationSection(const YAML::Node& node, const std::string& file, const std::string& path);
 /// A list of disturbance entries.
 DisturbanceSpec ParseDisturbances(const YAML::Node& seq, const std::string& file, const std::string& path);
 

@@ -1,5 +1,6 @@
 #include "io/yaml_reader.h"
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -93,6 +94,24 @@ int YamlMap::GetInt(const std::string& key) {
 
 int YamlMap::GetInt(const std::string& key, int fallback) {
   return Has(key) ? GetInt(key) : (read_.insert(key), fallback);
+}
+
+std::uint64_t YamlMap::GetUint64(const std::string& key, std::uint64_t fallback) {
+  if (!Has(key)) {
+    read_.insert(key);
+    return fallback;
+  }
+  const YAML::Node n = Required(key);
+  if (!n.IsScalar()) Fail(key, "expected a non-negative integer");
+  const std::string s = n.Scalar();
+  std::uint64_t v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec == std::errc() && r.ptr == s.data() + s.size()) return v;
+  const double d = ToDouble(n, FieldPath(key));
+  if (d < 0.0 || d != std::floor(d) || d > 9007199254740992.0) {
+    Fail(key, "expected a non-negative integer, got '" + s + "'");
+  }
+  return static_cast<std::uint64_t>(d);
 }
 
 bool YamlMap::GetBool(const std::string& key, bool fallback) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <set>
 #include <string>
@@ -44,6 +45,9 @@ class YamlMap {
   double GetNonNegative(const std::string& key, double fallback);
   int GetInt(const std::string& key);
   int GetInt(const std::string& key, int fallback);
+  /// A non-negative integer of up to 64 bits (seeds); written as plain digits
+  /// (an integer-valued number such as 1e3 is accepted too, up to 2^53).
+  std::uint64_t GetUint64(const std::string& key, std::uint64_t fallback);
   bool GetBool(const std::string& key, bool fallback);
   std::string GetString(const std::string& key);
   std::string GetString(const std::string& key, const std::string& fallback);

@@ -10,6 +10,8 @@
 
 #include "io/atomic_file.h"
 #include "io/gains_io.h"
+#include "io/scenario_writer.h"
+#include "io/validation_limits.h"
 #include "tuning/history.h"
 
 #ifndef QUADSMC_VERSION
@@ -178,7 +180,28 @@ std::string GainsFileText(const TuningOutcome& o) {
   y << YAML::Key << "verdict" << YAML::Value << (o.beats_start ? "pass" : "fail");
   y << YAML::Key << "verdict_text" << YAML::Value << o.verdict;
   y << YAML::Key << "held_out_scenarios" << YAML::Value << YAML::Flow << o.validation_names;
+  // The limits export checks on every held-out scenario, and whether the tuned
+  // gains' C++ runs meet them here.
+  y << YAML::Key << "limits" << YAML::Value;
+  io::EmitValidationLimits(y, o.config.validation_limits);
   if (o.has_validation) {
+    y << YAML::Key << "limits_met" << YAML::Value << o.limit_failures.empty();
+    if (!o.limit_failures.empty()) y << YAML::Key << "limit_failures" << YAML::Value << o.limit_failures;
+    // The controller's nominal vehicle; the scenarios below carry their plants
+    // (Monte-Carlo samples differ from it in drag and motor limits).
+    y << YAML::Key << "vehicle" << YAML::Value;
+    io::EmitVehicle(y, o.config.validation.vehicle);
+    // The held-out scenarios inline, so the file is self-contained; their gains
+    // are left out: export flies them with this file's gains.
+    y << YAML::Key << "scenarios" << YAML::Value << YAML::BeginSeq;
+    io::ScenarioWriteOptions wo;
+    wo.gains = false;
+    for (const Scenario& s : o.validation_scenarios) {
+      y << YAML::BeginMap << YAML::Key << "name" << YAML::Value << s.name << YAML::Key << "scenario" << YAML::Value;
+      io::EmitScenario(y, s, wo);
+      y << YAML::EndMap;
+    }
+    y << YAML::EndSeq;
     y << YAML::Key << "start" << YAML::Value;
     EmitEvaluation(y, *o.smc.valid_start, o.config.constraints);
     y << YAML::Key << "tuned" << YAML::Value;
@@ -246,6 +269,17 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
   const ControllerTuning& t = o.smc;
   md << "# Tuning report: " << c.name << "\n\n";
   md << "**Verdict: " << o.verdict << ".**\n\n";
+  if (o.has_validation) {
+    const io::ValidationLimits& l = c.validation_limits;
+    md << "Export's limits (`validation.limits` in gains.yaml: late position RMS <= " << F(l.max_position_rms_last_half_m)
+       << " m, late |e_R| RMS <= " << F(l.max_attitude_rms_last_half) << ", tilt <= " << F(l.max_tilt_rad * 180.0 / M_PI)
+       << " deg) on the tuned gains' held-out runs: "
+       << (o.limit_failures.empty() ? std::string("all met") : "NOT met (" + std::to_string(o.limit_failures.size()) + ")")
+       << ". gains.yaml carries the " << o.validation_scenarios.size()
+       << " held-out scenarios inline; `quadsmc export` flies them.\n";
+    for (const auto& f : o.limit_failures) md << "- " << f << "\n";
+    md << "\n";
+  }
   md << "- config: `" << c.source << "` (FNV-1a 64 hash " << HashHex(c.hash) << "), seed " << c.search.seed << ", "
      << o.threads << " thread(s), quadsmc " << QUADSMC_VERSION << "\n";
   md << "- wall time " << F(o.wall_time_s, "%.1f") << " s (search " << F(t.search.wall_time_s, "%.1f") << " s), "

@@ -83,6 +83,7 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   if (!config.validation.trajectories.empty()) {
     const std::vector<Scenario> valid_set = BuildScenarioSet(config.validation);
     for (const Scenario& s : valid_set) out.validation_names.push_back(s.name);
+    out.validation_scenarios = valid_set;
     valid = std::make_unique<Evaluator>(valid_set, config.cost, config.constraints, config.reference, threads);
     out.has_validation = true;
   }
@@ -97,6 +98,19 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   const Evaluation& s0 = out.has_validation ? *out.smc.valid_start : out.smc.train_start;
   const Evaluation& s1 = out.has_validation ? *out.smc.valid_tuned : out.smc.train_tuned;
   out.beats_start = Beats(s1, s0);
+  if (out.has_validation) {
+    // The limits `export` will check on the C controller, here on the C++ runs of the tuned gains.
+    for (std::size_t i = 0; i < s1.runs.size(); ++i) {
+      const RunOutcome& r = s1.runs[i];
+      if (r.diverged) {
+        out.limit_failures.push_back(out.validation_names[i] + ": diverged (" + r.divergence_reason + ")");
+        continue;
+      }
+      for (const std::string& p : io::LimitProblems(r.metrics, config.validation_limits)) {
+        out.limit_failures.push_back(out.validation_names[i] + ": " + p);
+      }
+    }
+  }
   char buf[320];
   std::snprintf(buf, sizeof buf, ": tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",
                 s1.penalised, s0.penalised, s1.violation, s0.violation);

@@ -45,6 +45,12 @@ struct ControllerTuning {
 struct TuningOutcome {
   TuningConfig config;
   std::vector<std::string> training_names, validation_names;
+  /// The held-out scenarios as flown (gains left default): gains.yaml carries
+  /// them inline so that `export` flies exactly these.
+  std::vector<Scenario> validation_scenarios;
+  /// config.validation_limits broken by the tuned gains' held-out runs
+  /// ("scenario: problem"); empty when all hold (or without a held-out set).
+  std::vector<std::string> limit_failures;
   ControllerTuning smc;  ///< the main tuning (whatever its controller)
   std::optional<ControllerTuning> pd;
   bool has_validation{false};

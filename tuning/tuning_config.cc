@@ -219,6 +219,7 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
     c.training = ParseSet(t, base_spec, base);
   }
   if (auto v = root.GetOptionalMap("validation")) {
+    if (auto lim = v->GetOptionalMap("limits")) c.validation_limits = io::ParseValidationLimits(*lim);
     c.validation = ParseSet(*v, base_spec, base);
   }
 

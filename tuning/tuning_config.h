@@ -12,6 +12,7 @@
 #include "tuning/parameter_space.h"
 #include "tuning/scenario_set.h"
 #include "tuning/search.h"
+#include "io/validation_limits.h"
 
 namespace quadsmc::tuning {
 
@@ -37,6 +38,9 @@ struct TuningConfig {
   std::vector<GainParameter> parameters;
   ScenarioSetSpec training;
   ScenarioSetSpec validation;
+  /// `validation.limits`: the verdict limits `export` checks on the held-out
+  /// scenarios; written into gains.yaml and checked on the tuned held-out runs.
+  io::ValidationLimits validation_limits;
   CostSettings cost;
   ConstraintSettings constraints;
   SearchSettings search;

@@ -2,6 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include "core/simulator.h"
+#include "io/scenario_io.h"
+#include "io/scenario_writer.h"
+#include "io/yaml_reader.h"
+#include "tests/common/simulation_equality.h"
+#include "tuning/tuning_config.h"
+
 namespace quadsmc::tuning {
 namespace {
 
@@ -73,6 +80,34 @@ TEST(ScenarioSet, SignedUnitIsUniformOnMinusOneOne) {
   EXPECT_LT(hi, 1.0);
   EXPECT_LT(lo, -0.99);
   EXPECT_GT(hi, 0.99);
+}
+
+}  // namespace
+}  // namespace quadsmc::tuning
+
+namespace quadsmc::tuning {
+namespace {
+
+TEST(ScenarioSet, DefaultConfigSetsRoundTripThroughTheScenarioWriterBitIdentically) {
+  // GIVEN the embedded default's training and held-out sets (with the held-out
+  // Monte-Carlo vehicle samples, whose drag differs from the nominal vehicle)
+  const TuningConfig c = ReadTuningConfig("");
+  std::vector<Scenario> all = BuildScenarioSet(c.training);
+  const std::vector<Scenario> held_out = BuildScenarioSet(c.validation);
+  ASSERT_EQ(held_out.size(), 12u);  // 2 trajectories x 2 cases x (nominal + 2 samples)
+  EXPECT_NE(held_out[1].vehicle.drag_Ns_per_m, c.validation.vehicle.drag_Ns_per_m) << "mc0 has its own drag";
+  all.insert(all.end(), held_out.begin(), held_out.end());
+  SimulationOptions o;
+  o.record_log = true;
+  for (Scenario s : all) {
+    SCOPED_TRACE(s.name);
+    s.gains = c.start;
+    // WHEN written (as gains.yaml carries them) and read back
+    const std::string text = io::ScenarioToYaml(s);
+    const Scenario b = io::ParseScenario(io::LoadYamlString(text, "set.yaml"), "set.yaml", "");
+    // THEN the simulation is bit-identical: metrics, log and final state
+    testing_util::ExpectBitIdentical(Simulate(s, o), Simulate(b, o), s.name);
+  }
 }
 
 }  // namespace

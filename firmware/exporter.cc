@@ -184,20 +184,20 @@ struct EstimatorSource {
   EstimationSpec spec;
   std::string file;     ///< file name as shown ("" : the defaults)
   std::string path;     ///< the file as given (for hashing; "" when none or built-in)
-  YAML::Node section;   ///< the estimation mapping in that file (null: every value is a default)
+  YAML::Node section{YAML::NodeType::Undefined};  ///< the estimation mapping in that file (undefined: all defaults)
   std::string prefix;   ///< its field path
   std::string summary;  ///< the header's one-line description
 
-  // The node at `keys` below the section, or a null node.
-  static YAML::Node Find(const YAML::Node& n, const std::vector<std::string>& keys, std::size_t k = 0) {
-    if (k == keys.size()) return n;
-    if (!n || !n.IsMap() || !n[keys[k]]) return YAML::Node();
-    return Find(n[keys[k]], keys, k + 1);
+  // The 1-based line of the value at `keys` below the section; 0 when the file does not set it.
+  static int LineOf(const YAML::Node& n, const std::vector<std::string>& keys, std::size_t k = 0) {
+    if (!n.IsDefined() || n.IsNull()) return 0;
+    if (k == keys.size()) return n.Mark().line + 1;
+    return n.IsMap() ? LineOf(n[keys[k]], keys, k + 1) : 0;
   }
   std::string Of(const std::vector<std::string>& keys, const std::string& default_note) const {
     std::string dotted = prefix;
     for (const auto& k : keys) dotted += "." + k;
-    if (const YAML::Node n = Find(section, keys)) return file + ":" + std::to_string(n.Mark().line + 1) + " " + dotted;
+    if (const int line = LineOf(section, keys); line > 0) return file + ":" + std::to_string(line) + " " + dotted;
     if (!file.empty()) return "default, " + default_note + " (" + file + " leaves " + dotted + " unset)";
     return "default, " + default_note;
   }
@@ -207,9 +207,9 @@ YAML::Node EstimationNodeOfScenarioFile(const std::string& name) {
   try {
     const YAML::Node root = fs::is_regular_file(name) ? io::LoadYamlFile(name)
                                                        : io::LoadYamlString(*io::EmbeddedFile("scenarios", name), name);
-    return root.IsMap() && root["estimation"] ? root["estimation"] : YAML::Node();
+    return root.IsMap() && root["estimation"] ? root["estimation"] : YAML::Node(YAML::NodeType::Undefined);
   } catch (const std::exception&) {
-    return YAML::Node();
+    return YAML::Node(YAML::NodeType::Undefined);
   }
 }
 

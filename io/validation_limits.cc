@@ -29,7 +29,11 @@ void EmitValidationLimits(YAML::Emitter& y, const ValidationLimits& l) {
   y << YAML::BeginMap;
   y << YAML::Key << "max_position_rms_last_half_m" << YAML::Value << ExactNumber(l.max_position_rms_last_half_m);
   y << YAML::Key << "max_attitude_rms_last_half" << YAML::Value << ExactNumber(l.max_attitude_rms_last_half);
-  y << YAML::Key << "max_tilt_deg" << YAML::Value << ExactNumber(l.max_tilt_rad * 180.0 / M_PI);
+  // 15 digits: a limit given in degrees (X pi / 180) reads back as X, so the
+  // re-read radians equal the original (rad -> deg -> rad at 17 digits can end 1 ulp off, "59.99999999999999").
+  char deg[32];
+  std::snprintf(deg, sizeof deg, "%.15g", l.max_tilt_rad * 180.0 / M_PI);
+  y << YAML::Key << "max_tilt_deg" << YAML::Value << std::string(deg);
   y << YAML::EndMap;
 }
 

@@ -11,6 +11,7 @@
 #include <map>
 #include <random>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -19,6 +20,7 @@
 #include "firmware/checksums.h"
 #include "io/gains_io.h"
 #include "io/input_error.h"
+#include "core/estimation_spec.h"
 
 namespace quadsmc::firmware {
 namespace {
@@ -302,6 +304,128 @@ TEST(Export, BadInputsFailClearlyWithNothingWritten) {
   ExpectInputError(o, "cal_dup.yaml", "duplicate anchor id");
   o.calibration = Write(d / "cal_typo.yaml", "imu:\n  gyro_bais: [0, 0, 0]\n");
   ExpectInputError(o, "cal_typo.yaml", "gyro_bais");
+}
+
+
+// The manifest's values as name -> JSON value.
+std::map<std::string, nlohmann::json> ManifestValues(const std::string& manifest) {
+  std::map<std::string, nlohmann::json> out;
+  const nlohmann::json man = nlohmann::json::parse(manifest);  // kept alive: the loop runs over a part of it
+  for (const auto& v : man["values"]) out[v["name"].get<std::string>()] = v["value"];
+  return out;
+}
+
+TEST(ExportEstimator, DefaultsRoundTripToFloat32AndSayWhereTheyCameFrom) {
+  // GIVEN no --estimation and no estimated-state validation scenario
+  const fs::path d = TempDir("estimator_default");
+  ExportOptions o;
+  o.gains = "paper_smc";
+  o.out_dir = (d / "out").string();
+  const ExportResult r = RunExport(o);
+  const std::string header = Read(d / "out" / "quadsmc_config.h");
+  std::map<std::string, ParsedValue> by;
+  for (const auto& v : ParseHeader(header)) by[v.path] = v;
+  // THEN each estimator value is float32(EstimationSpec default) exactly (strtof of %.9g is exact)
+  const EstimationSpec e;
+  const std::pair<const char*, double> expected[] = {
+      {"estimator.imu_rate_hz", e.imu.rate_hz},
+      {"estimator.gyro_noise_density_radps_per_sqrthz", e.imu.gyro.noise_density},
+      {"estimator.gyro_bias_random_walk_radps2_per_sqrthz", e.imu.gyro.bias_random_walk},
+      {"estimator.accel_noise_density_mps2_per_sqrthz", e.imu.accel.noise_density},
+      {"estimator.accel_bias_random_walk_mps3_per_sqrthz", e.imu.accel.bias_random_walk},
+      {"estimator.uwb_rate_hz", e.uwb.rate_hz},
+      {"estimator.uwb_range_noise_variance_m2", 0.018},  // the paper's value
+      {"estimator.range_kf_q_m2", 1e-4},                 // eq. (38)
+      {"estimator.range_kf_r_m2", 0.018},
+      {"estimator.ekf_gate_probability", e.gate_probability},
+      {"estimator.ekf_gate_chi2", ChiSquareGate(3, e.gate_probability)},
+      {"estimator.cf_k_p_radps", e.complementary.k_p},
+      {"estimator.cf_k_i_radps2", e.complementary.k_i},
+      {"estimator.cf_k_mag", e.complementary.k_mag},
+  };
+  for (const auto& [path, v] : expected) {
+    ASSERT_EQ(by.count(path), 1u) << path;
+    EXPECT_EQ(by.at(path).f.at(0), static_cast<float>(v)) << path;
+  }
+  EXPECT_EQ(by.at("estimator.ekf_gate_dof").i.at(0), 3);
+  EXPECT_EQ(by.at("estimator.tag_offset_B_m").f.size(), 3u);
+  // The gate is the chi-square 99.9 % quantile for 3 dof: 16.266 (tables give 16.27).
+  EXPECT_NEAR(by.at("estimator.ekf_gate_chi2").f.at(0), 16.266, 1e-3);
+  // Every value names its source.
+  EXPECT_NE(header.find("uwb_range_noise_variance_m2 [m^2]; from default, the paper's 0.018 m^2 (eq. 38)"),
+            std::string::npos);
+  EXPECT_NE(header.find("gyro_noise_density_radps_per_sqrthz [rad/s/sqrt(Hz)]; from default, MPU6000 of Table 5"),
+            std::string::npos);
+  // The values are in the CRC and the manifest, in header order.
+  const std::vector<ParsedValue> vals = ParseHeader(header);
+  EXPECT_EQ(CrcOf(vals), r.values_crc32);
+  const nlohmann::json man = nlohmann::json::parse(Read(d / "out" / "quadsmc_manifest.json"));
+  ASSERT_EQ(man["values"].size(), vals.size());
+  for (std::size_t k = 0; k < vals.size(); ++k) EXPECT_EQ(man["values"][k]["name"], vals[k].path);
+}
+
+TEST(ExportEstimator, TheEstimationOverrideChangesExactlyItsValues) {
+  const fs::path d = TempDir("estimator_override");
+  ExportOptions o;
+  o.gains = "paper_smc";
+  o.out_dir = (d / "a").string();
+  const ExportResult a = RunExport(o);
+  // GIVEN an estimation file that sets three values (and the magnetometer off)
+  o.estimation = Write(d / "est.yaml", R"(# only an estimation section
+estimation:
+  sensors:
+    imu:
+      gyro: {noise_density: 2.0e-4}
+    magnetometer: {enabled: false}
+  range_kf: {process_variance_m2: 3.0e-4}
+)");
+  o.out_dir = (d / "b").string();
+  const ExportResult b = RunExport(o);
+  const auto va = ManifestValues(a.files.at("quadsmc_manifest.json"));
+  const auto vb = ManifestValues(b.files.at("quadsmc_manifest.json"));
+  ASSERT_EQ(va.size(), vb.size());
+  std::set<std::string> changed;
+  for (const auto& [name, value] : va) {
+    if (vb.at(name) != value) changed.insert(name);
+  }
+  // THEN exactly those values changed (k_mag: the magnetometer is off)
+  EXPECT_EQ(changed, (std::set<std::string>{"estimator.gyro_noise_density_radps_per_sqrthz", "estimator.range_kf_q_m2",
+                                            "estimator.cf_k_mag"}));
+  EXPECT_EQ(vb.at("estimator.gyro_noise_density_radps_per_sqrthz").get<double>(), static_cast<double>(2.0e-4f));
+  EXPECT_EQ(vb.at("estimator.range_kf_q_m2").get<double>(), static_cast<double>(3.0e-4f));
+  EXPECT_EQ(vb.at("estimator.cf_k_mag").get<double>(), 0.0);
+  const std::string h = b.files.at("quadsmc_config.h");
+  EXPECT_NE(h.find("from est.yaml:5 estimation.sensors.imu.gyro.noise_density"), std::string::npos);
+  EXPECT_NE(h.find("(est.yaml leaves estimation.sensors.uwb.noise_variance_m2 unset)"), std::string::npos);
+  EXPECT_NE(h.find(" * estimation:    est.yaml sha256 "), std::string::npos);
+  // A whole scenario file works as well: its estimation section is read.
+  o.estimation = (fs::path(QUADSMC_SOURCE_DIR) / "data" / "scenarios" / "experiment_helix_smc.yaml").string();
+  o.out_dir = (d / "c").string();
+  const auto vc = ManifestValues(RunExport(o).files.at("quadsmc_manifest.json"));
+  EXPECT_EQ(vc.at("estimator.uwb_range_noise_variance_m2"), va.at("estimator.uwb_range_noise_variance_m2"));
+  // A calibrated tag lever arm beats the assumed one.
+  o.estimation.clear();
+  o.calibration = Write(d / "cal.yaml", "range_model:\n  tag_offset_B: [0.01, -0.02, 0.05]\n");
+  o.out_dir = (d / "e").string();
+  const ExportResult e = RunExport(o);
+  EXPECT_EQ(ManifestValues(e.files.at("quadsmc_manifest.json")).at("estimator.tag_offset_B_m")[2].get<double>(),
+            static_cast<double>(0.05f));
+  EXPECT_NE(e.files.at("quadsmc_config.h").find("from cal.yaml range_model.tag_offset_B (calibrated)"), std::string::npos);
+}
+
+TEST(ExportEstimator, ABadEstimationFileFailsWithFileLineFieldAndWritesNothing) {
+  const fs::path d = TempDir("estimator_bad");
+  ExportOptions o;
+  o.gains = "paper_smc";
+  o.out_dir = (d / "out").string();
+  o.estimation = Write(d / "neg.yaml", "estimation:\n  sensors:\n    imu:\n      gyro: {noise_density: -1}\n");
+  ExpectInputError(o, "neg.yaml:4", "field 'estimation.sensors.imu.gyro.noise_density'");
+  o.estimation = Write(d / "typo.yaml", "estimation:\n  range_kf: {procss_variance_m2: 1e-4}\n");
+  ExpectInputError(o, "typo.yaml:2", "estimation.range_kf.procss_variance_m2");
+  o.estimation = Write(d / "none.yaml", "name: x\n");
+  ExpectInputError(o, "none.yaml", "field 'estimation'");
+  o.estimation = (d / "missing.yaml").string();
+  ExpectInputError(o, "missing.yaml", "no such estimation file");
 }
 
 }  // namespace

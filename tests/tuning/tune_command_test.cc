@@ -10,6 +10,7 @@
 
 #include "apps/simulate_command.h"
 #include "io/input_error.h"
+#include "io/scenario_io.h"
 
 namespace quadsmc::apps {
 namespace {
@@ -72,6 +73,19 @@ TEST(TuneCommand, WritesGainsThatSimulateAccepts) {
   for (const char* f : {"gains.yaml", "report.md", "summary.json", "history.txt", "convergence.csv", "tracking.csv"}) {
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
   }
+  // The held-out scenarios are in the gains file, inline, under the names of held_out_scenarios,
+  // and each reads back with the scenario reader.
+  const YAML::Node g = YAML::LoadFile((dir / "out" / "gains.yaml").string());
+  const YAML::Node v = g["validation"];
+  ASSERT_TRUE(v["scenarios"].IsSequence());
+  ASSERT_EQ(v["scenarios"].size(), v["held_out_scenarios"].size());
+  for (std::size_t i = 0; i < v["scenarios"].size(); ++i) {
+    EXPECT_EQ(v["scenarios"][i]["name"].as<std::string>(), v["held_out_scenarios"][i].as<std::string>());
+    const Scenario sc = io::ParseScenario(v["scenarios"][i]["scenario"], "gains.yaml", "");
+    EXPECT_EQ(sc.duration_s, 5.0);  // the config's helix, shortened
+  }
+  EXPECT_TRUE(v["limits"]["max_tilt_deg"]);  // the limits export will check
+  EXPECT_TRUE(v["vehicle"]["mass_kg"]);      // the controller's nominal vehicle
   SimulateOptions s;
   s.scenario = "circle";
   s.gains = (dir / "out" / "gains.yaml").string();

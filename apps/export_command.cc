@@ -11,12 +11,14 @@ namespace quadsmc::apps {
 
 int RunExport(const firmware::ExportOptions& o, std::ostream& out) {
   const firmware::ExportResult r = firmware::RunExport(o);
-  out << "scenario                 late pos RMS [m]  late |e_R| RMS  max tilt [deg]  SIL dp [m] (tol)      SIL dR [rad] (tol)    verdict\n";
+  out << "scenario                 late pos RMS [m]  late |e_R| RMS  max tilt [deg]  SIL dp [m] (tol)      SIL dR "
+         "[rad] (tol)    verdict\n";
   for (const auto& s : r.report.scenarios) {
     char line[256];
-    std::snprintf(line, sizeof line, "%-24s %16.4f %15.4f %15.1f  %9.2e (%8.2e)  %9.2e (%8.2e)  %s\n", s.scenario.c_str(),
-                  s.position_rms_last_half_m, s.attitude_rms_last_half, s.max_tilt_rad * 180.0 / M_PI, s.sil.max_position_m,
-                  s.tolerance_position_m, s.sil.max_attitude_rad, s.tolerance_attitude_rad, s.passed ? "pass" : "FAIL");
+    std::snprintf(line, sizeof line, "%-24s %16.4f %15.4f %15.1f  %9.2e (%8.2e)  %9.2e (%8.2e)  %s\n",
+                  s.scenario.c_str(), s.position_rms_last_half_m, s.attitude_rms_last_half,
+                  s.max_tilt_rad * 180.0 / M_PI, s.sil.max_position_m, s.tolerance_position_m, s.sil.max_attitude_rad,
+                  s.tolerance_attitude_rad, s.passed ? "pass" : "FAIL");
     out << line;
   }
   char crc[16];

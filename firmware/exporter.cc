@@ -86,7 +86,8 @@ class Writer {
     Floats(indent, c_field, path, {static_cast<float>(v)}, unit);
   }
   void Int(int indent, const std::string& c_field, const std::string& path, int v, const std::string& unit) {
-    h_ << std::string(indent, ' ') << c_field << v << ",  /* " << path << " [" << unit << "]" << SourceNote() << " */\n";
+    h_ << std::string(indent, ' ') << c_field << v << ",  /* " << path << " [" << unit << "]" << SourceNote()
+       << " */\n";
     entries_.push_back(Entry{path, {}, {v}, unit, TakeSource()});
   }
   /// The source of the next value, written into its comment and the manifest.
@@ -182,11 +183,11 @@ nlohmann::json EntriesJson(const std::vector<Entry>& entries) {
 // the EstimationSpec defaults.
 struct EstimatorSource {
   EstimationSpec spec;
-  std::string file;     ///< file name as shown ("" : the defaults)
-  std::string path;     ///< the file as given (for hashing; "" when none or built-in)
+  std::string file;                               ///< file name as shown ("" : the defaults)
+  std::string path;                               ///< the file as given (for hashing; "" when none or built-in)
   YAML::Node section{YAML::NodeType::Undefined};  ///< the estimation mapping in that file (undefined: all defaults)
-  std::string prefix;   ///< its field path
-  std::string summary;  ///< the header's one-line description
+  std::string prefix;                             ///< its field path
+  std::string summary;                            ///< the header's one-line description
 
   // The 1-based line of the value at `keys` below the section; 0 when the file does not set it.
   static int LineOf(const YAML::Node& n, const std::vector<std::string>& keys, std::size_t k = 0) {
@@ -206,7 +207,7 @@ struct EstimatorSource {
 YAML::Node EstimationNodeOfScenarioFile(const std::string& name) {
   try {
     const YAML::Node root = fs::is_regular_file(name) ? io::LoadYamlFile(name)
-                                                       : io::LoadYamlString(*io::EmbeddedFile("scenarios", name), name);
+                                                      : io::LoadYamlString(*io::EmbeddedFile("scenarios", name), name);
     return root.IsMap() && root["estimation"] ? root["estimation"] : YAML::Node(YAML::NodeType::Undefined);
   } catch (const std::exception&) {
     return YAML::Node(YAML::NodeType::Undefined);
@@ -250,7 +251,8 @@ EstimatorSource ResolveEstimator(const ExportOptions& opt, const io::GainsFile& 
     src.summary = "validation scenario '" + set.names[i] + "' (the gains file's first state: estimated scenario)";
     return src;
   }
-  src.summary = "EstimationSpec defaults (core/estimation_spec.h): no --estimation and no state: estimated validation scenario";
+  src.summary =
+      "EstimationSpec defaults (core/estimation_spec.h): no --estimation and no state: estimated validation scenario";
   return src;
 }
 
@@ -446,7 +448,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     w.Line("/* Estimator parameters. Source: " + est.summary + ".");
     w.Line(" * Each value's comment says where it came from. */");
     w.Line("typedef struct {");
-    w.Line("  int estimator;                 /* 0: range KF + multilateration + EKF position update, 1: EKF on raw ranges */");
+    w.Line("  int estimator;                 /* 0: range KF, multilateration, EKF position; 1: EKF on ranges */");
     w.Line("  int attitude_source;           /* 0: complementary filter, 1: EKF attitude */");
     w.Line("  float imu_rate_hz;");
     w.Line("  float gyro_noise_density_radps_per_sqrthz;");
@@ -508,8 +510,8 @@ ExportResult BuildExport(const ExportOptions& opt) {
     w.Source(est.Of({"gate_probability"}, spec_note));
     w.Float(2, ".ekf_gate_probability = ", "estimator.ekf_gate_probability", e.gate_probability, "-");
     w.Source("chi-square quantile of ekf_gate_probability at ekf_gate_dof (ChiSquareGate)");
-    w.Float(2, ".ekf_gate_chi2 = ", "estimator.ekf_gate_chi2", gated ? ChiSquareGate(gate_dof, e.gate_probability) : 0.0,
-            "-, 0 when the gate is off");
+    w.Float(2, ".ekf_gate_chi2 = ", "estimator.ekf_gate_chi2",
+            gated ? ChiSquareGate(gate_dof, e.gate_probability) : 0.0, "-, 0 when the gate is off");
     w.Source(est.Of({"complementary", "k_p"}, spec_note));
     w.Float(2, ".cf_k_p_radps = ", "estimator.cf_k_p_radps", e.complementary.k_p, "rad/s");
     w.Source(est.Of({"complementary", "k_i"}, spec_note));
@@ -578,8 +580,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     << (cal ? fs::path(opt.calibration).filename().string() + " sha256 " + cal_sha : std::string("none")) << "\n"
     << " * vehicle:       " << vehicle_note << "\n"
     << " * estimation:    " << est.summary << "\n"
-    << " * values crc32:  " << Hex32(res.values_crc32)
-    << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
+    << " * values crc32:  " << Hex32(res.values_crc32) << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
     << " *                bytes of every value below in order, integers as int32; see docs/export.md)\n"
     << " * verification:  " << (passed ? "" : "FORCED, FAILED: ") << res.report.Summary() << "\n"
     << " * Units are SI; each value's unit is in its comment. All floats are float32.\n */\n"

@@ -78,8 +78,8 @@ Scenario ReadNamed(const std::string& name, const std::string& gains_file, const
 template <class FlightController>
 SimulationResult Fly(const Scenario& sc, const FlightController& fc, const SimulationOptions& o) {
   if (sc.state == StateSource::kEstimated) {
-    return SimulateClosedLoop(sc, EstimatedStateController<FlightController>(fc, sc.estimation, sc.vehicle.gravity_mps2),
-                              o);
+    return SimulateClosedLoop(
+        sc, EstimatedStateController<FlightController>(fc, sc.estimation, sc.vehicle.gravity_mps2), o);
   }
   return SimulateClosedLoop(sc, fc, o);
 }
@@ -107,7 +107,8 @@ ValidationSet ValidationScenarios(const SmcGains& gains, const YAML::Node& valid
         // Inline, as the tuner writes its held-out scenarios; its gains (if any) are replaced below.
         Scenario sc = io::ParseScenario(e["scenario"], gains_file, base_dir, field + ".scenario");
         if (e["name"]) {
-          if (!e["name"].IsScalar()) throw io::InputError(gains_file, e["name"].Mark().line + 1, field + ".name", "expected a string");
+          if (!e["name"].IsScalar())
+            throw io::InputError(gains_file, e["name"].Mark().line + 1, field + ".name", "expected a string");
           sc.name = e["name"].Scalar();
         }
         set.names.push_back(sc.name);
@@ -205,8 +206,8 @@ VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validati
     const CascadeController<SmcController> cascade(SmcController(gains, model), CascadeSettingsOf(sc));
     const SimulationResult cpp = Fly(sc, cascade, o);
     const SimulationResult rounded = Fly(sc, RoundedInputCascade(cascade), o);
-    const SimulationResult c =
-        Fly(sc, CFlightController(MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc))), o);
+    const SimulationResult c = Fly(
+        sc, CFlightController(MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc))), o);
     sv.sil = CompareTrajectories(cpp, c);
     sv.rounding = CompareTrajectories(cpp, rounded);
     sv.tolerance_position_m = std::max(tol.factor * sv.rounding.max_position_m, tol.floor_position_m);

@@ -148,7 +148,9 @@ void EmitProfile(YAML::Emitter& y, const TimeProfile& p, const char* type, const
                  const std::string& path) {
   MapWriter m(y, path);
   m.Word("type", type);
-  m.Word("shape", p.shape == TimeProfile::Shape::kSin ? "sin" : p.shape == TimeProfile::Shape::kCos ? "cos" : "constant");
+  m.Word("shape", p.shape == TimeProfile::Shape::kSin   ? "sin"
+                  : p.shape == TimeProfile::Shape::kCos ? "cos"
+                                                        : "constant");
   m.Vec(amplitude_key, p.amplitude);
   m.Num("omega_radps", p.omega_radps);
   m.Num("phase_rad", p.phase_rad);

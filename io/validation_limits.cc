@@ -20,7 +20,8 @@ ValidationLimits ParseValidationLimits(YamlMap& m, const ValidationLimits& d) {
   ValidationLimits l;
   l.max_position_rms_last_half_m = m.GetPositive("max_position_rms_last_half_m", d.max_position_rms_last_half_m);
   l.max_attitude_rms_last_half = m.GetPositive("max_attitude_rms_last_half", d.max_attitude_rms_last_half);
-  l.max_tilt_rad = m.Has("max_tilt_deg") ? m.GetPositive("max_tilt_deg") * M_PI / 180.0 : (m.Ignore("max_tilt_deg"), d.max_tilt_rad);
+  l.max_tilt_rad =
+      m.Has("max_tilt_deg") ? m.GetPositive("max_tilt_deg") * M_PI / 180.0 : (m.Ignore("max_tilt_deg"), d.max_tilt_rad);
   m.Finish();
   return l;
 }
@@ -53,8 +54,8 @@ std::vector<std::string> LimitProblems(const RunMetrics& m, const ValidationLimi
                 Num(l.max_attitude_rms_last_half) + " (limit cycle?)");
   }
   if (!(m.max_tilt_rad <= l.max_tilt_rad)) {
-    p.push_back("max tilt " + Num(m.max_tilt_rad * 180.0 / M_PI) + " deg exceeds " + Num(l.max_tilt_rad * 180.0 / M_PI) +
-                " deg");
+    p.push_back("max tilt " + Num(m.max_tilt_rad * 180.0 / M_PI) + " deg exceeds " +
+                Num(l.max_tilt_rad * 180.0 / M_PI) + " deg");
   }
   return p;
 }

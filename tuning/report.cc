@@ -271,10 +271,11 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
   md << "**Verdict: " << o.verdict << ".**\n\n";
   if (o.has_validation) {
     const io::ValidationLimits& l = c.validation_limits;
-    md << "Export's limits (`validation.limits` in gains.yaml: late position RMS <= " << F(l.max_position_rms_last_half_m)
-       << " m, late |e_R| RMS <= " << F(l.max_attitude_rms_last_half) << ", tilt <= " << F(l.max_tilt_rad * 180.0 / M_PI)
-       << " deg) on the tuned gains' held-out runs: "
-       << (o.limit_failures.empty() ? std::string("all met") : "NOT met (" + std::to_string(o.limit_failures.size()) + ")")
+    md << "Export's limits (`validation.limits` in gains.yaml: late position RMS <= "
+       << F(l.max_position_rms_last_half_m) << " m, late |e_R| RMS <= " << F(l.max_attitude_rms_last_half)
+       << ", tilt <= " << F(l.max_tilt_rad * 180.0 / M_PI) << " deg) on the tuned gains' held-out runs: "
+       << (o.limit_failures.empty() ? std::string("all met")
+                                    : "NOT met (" + std::to_string(o.limit_failures.size()) + ")")
        << ". gains.yaml carries the " << o.validation_scenarios.size()
        << " held-out scenarios inline; `quadsmc export` flies them.\n";
     for (const auto& f : o.limit_failures) md << "- " << f << "\n";

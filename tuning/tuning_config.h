@@ -7,12 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "io/validation_limits.h"
 #include "tuning/constraints.h"
 #include "tuning/cost.h"
 #include "tuning/parameter_space.h"
 #include "tuning/scenario_set.h"
 #include "tuning/search.h"
-#include "io/validation_limits.h"
 
 namespace quadsmc::tuning {
 

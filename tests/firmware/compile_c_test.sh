@@ -35,6 +35,8 @@ int main(void) {
   /* at hover the thrust is m g (to float32 rounding) and each motor carries a quarter */
   if (out.thrust_N < expect * 0.9999f || out.thrust_N > expect * 1.0001f) return 1;
   if (out.motor_thrust_N[0] < 0.2499f * expect || out.motor_thrust_N[0] > 0.2501f * expect) return 2;
+  /* the estimator section is there and holds the defaults (3-dof position gate, 1 kHz IMU) */
+  if (quadsmc_config_estimator.ekf_gate_dof != 3 || quadsmc_config_estimator.imu_rate_hz != 1000.0f) return 3;
   return (int)quadsmc_config_anchors[0].id + QUADSMC_CONFIG_HAS_IMU_ACCEL_MATRIX;
 }
 C

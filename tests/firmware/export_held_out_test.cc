@@ -111,7 +111,8 @@ TEST(ExportHeldOut, FliesExactlyTheTunersHeldOutScenariosFromTheGainsFileAsWritt
   const nlohmann::json man = nlohmann::json::parse(Read(d / "out" / "quadsmc_manifest.json"));
   for (const auto& v : man["values"]) {
     if (v["name"] == "controller.vehicle.drag_Ns_per_m") {
-      EXPECT_EQ(v["value"][0].get<double>(), static_cast<double>(static_cast<float>(t.config.validation.vehicle.drag_Ns_per_m[0])));
+      EXPECT_EQ(v["value"][0].get<double>(),
+                static_cast<double>(static_cast<float>(t.config.validation.vehicle.drag_Ns_per_m[0])));
     }
   }
   // On a nominal-vehicle scenario the C controller tracks what the tuner's C++
@@ -121,7 +122,8 @@ TEST(ExportHeldOut, FliesExactlyTheTunersHeldOutScenariosFromTheGainsFileAsWritt
     ASSERT_EQ(t.validation_names[i].find("/mc"), std::string::npos);
     const RunMetrics& m = t.smc.valid_tuned->runs[i].metrics;
     EXPECT_LT(r.report.scenarios[i].sil.max_position_m, 1e-6) << t.validation_names[i];
-    EXPECT_NEAR(r.report.scenarios[i].position_rms_last_half_m, io::PositionRmsLastHalf(m), 1e-5) << t.validation_names[i];
+    EXPECT_NEAR(r.report.scenarios[i].position_rms_last_half_m, io::PositionRmsLastHalf(m), 1e-5)
+        << t.validation_names[i];
   }
 }
 

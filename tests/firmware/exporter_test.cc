@@ -17,10 +17,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/estimation_spec.h"
 #include "firmware/checksums.h"
 #include "io/gains_io.h"
 #include "io/input_error.h"
-#include "core/estimation_spec.h"
 
 namespace quadsmc::firmware {
 namespace {
@@ -306,7 +306,6 @@ TEST(Export, BadInputsFailClearlyWithNothingWritten) {
   ExpectInputError(o, "cal_typo.yaml", "gyro_bais");
 }
 
-
 // The manifest's values as name -> JSON value.
 std::map<std::string, nlohmann::json> ManifestValues(const std::string& manifest) {
   std::map<std::string, nlohmann::json> out;
@@ -410,7 +409,8 @@ estimation:
   const ExportResult e = RunExport(o);
   EXPECT_EQ(ManifestValues(e.files.at("quadsmc_manifest.json")).at("estimator.tag_offset_B_m")[2].get<double>(),
             static_cast<double>(0.05f));
-  EXPECT_NE(e.files.at("quadsmc_config.h").find("from cal.yaml range_model.tag_offset_B (calibrated)"), std::string::npos);
+  EXPECT_NE(e.files.at("quadsmc_config.h").find("from cal.yaml range_model.tag_offset_B (calibrated)"),
+            std::string::npos);
 }
 
 TEST(ExportEstimator, ABadEstimationFileFailsWithFileLineFieldAndWritesNothing) {

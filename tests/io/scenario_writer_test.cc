@@ -142,8 +142,11 @@ Scenario EverythingScenario(const std::string& csv_path) {
   e.uwb.nlos_scale = 0.25;
   e.uwb.nlos_shape = 2.5;
   e.uwb.tag_offset_B = Vec3d(0.02, 0.0, 0.05);
-  e.anchors = {{0, Vec3d(-3, -3, 0), 0.05}, {1, Vec3d(-3, 3, 0.1), -0.02}, {7, Vec3d(3, 3, 2.5), 0.0},
-               {3, Vec3d(3, -3, 0), 0.01}, {4, Vec3d(0, 0, 3), 0.0}};
+  e.anchors = {{0, Vec3d(-3, -3, 0), 0.05},
+               {1, Vec3d(-3, 3, 0.1), -0.02},
+               {7, Vec3d(3, 3, 2.5), 0.0},
+               {3, Vec3d(3, -3, 0), 0.01},
+               {4, Vec3d(0, 0, 3), 0.0}};
   e.magnetometer.enabled = false;
   e.magnetometer.m_W = Vec3d(0.4, 0.1, -0.9);
   e.magnetometer.noise_sigma = 0.01;
@@ -255,7 +258,8 @@ trajectory: {type: helix}
   }
   // R_WB and rpy_rad together are ambiguous.
   try {
-    ReadBack("trajectory: {type: helix}\ninitial_state: {rpy_rad: [0, 0, 0], R_WB: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}\n");
+    ReadBack(
+        "trajectory: {type: helix}\ninitial_state: {rpy_rad: [0, 0, 0], R_WB: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}\n");
     FAIL() << "accepted both";
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "initial_state.rpy_rad") << e.what();

@@ -84,3 +84,25 @@ TEST(TuningConfig, UnknownKeysAndOverlapsFail) {
 
 }  // namespace
 }  // namespace quadsmc::tuning
+
+namespace quadsmc::tuning {
+namespace {
+
+TEST(TuningConfig, ValidationLimitsParseAndBadOnesNameTheirField) {
+  const std::string base = Config("{gain: outer.c, lower: 0.5, upper: 5}") +
+                           "validation:\n"                                          // 12
+                           "  trajectories: [{scenario: circle, duration_s: 4}]\n"  // 13
+                           "  limits:\n";                                           // 14
+  // Unset limits are export's defaults; set ones are read in their file units.
+  EXPECT_EQ(ParseTuningConfig(Config("{gain: outer.c, lower: 0.5, upper: 5}"), "ok.yaml", "").validation_limits.max_tilt_rad,
+            io::ValidationLimits{}.max_tilt_rad);
+  const TuningConfig c = ParseTuningConfig(base + "    {max_tilt_deg: 45, max_position_rms_last_half_m: 0.2}\n", "ok.yaml", "");
+  EXPECT_DOUBLE_EQ(c.validation_limits.max_tilt_rad, 45.0 * M_PI / 180.0);
+  EXPECT_EQ(c.validation_limits.max_position_rms_last_half_m, 0.2);
+  EXPECT_EQ(c.validation_limits.max_attitude_rms_last_half, io::ValidationLimits{}.max_attitude_rms_last_half);
+  ExpectError(base + "    max_tilt_deg: -5\n", 15, "validation.limits.max_tilt_deg", "must be > 0");
+  ExpectError(base + "    max_tilt: 5\n", 15, "validation.limits.max_tilt", "unknown field");
+}
+
+}  // namespace
+}  // namespace quadsmc::tuning

@@ -11,12 +11,14 @@ namespace quadsmc::apps {
 
 int RunExport(const firmware::ExportOptions& o, std::ostream& out) {
   const firmware::ExportResult r = firmware::RunExport(o);
-  out << "scenario       late pos RMS [m]  late |e_R| RMS  max tilt [deg]  SIL dp [m] (tol)      SIL dR [rad] (tol)    verdict\n";
+  out << "scenario                 late pos RMS [m]  late |e_R| RMS  max tilt [deg]  SIL dp [m] (tol)      SIL dR "
+         "[rad] (tol)    verdict\n";
   for (const auto& s : r.report.scenarios) {
     char line[256];
-    std::snprintf(line, sizeof line, "%-14s %16.4f %15.4f %15.1f  %9.2e (%8.2e)  %9.2e (%8.2e)  %s\n", s.scenario.c_str(),
-                  s.position_rms_last_half_m, s.attitude_rms_last_half, s.max_tilt_rad * 180.0 / M_PI, s.sil.max_position_m,
-                  s.tolerance_position_m, s.sil.max_attitude_rad, s.tolerance_attitude_rad, s.passed ? "pass" : "FAIL");
+    std::snprintf(line, sizeof line, "%-24s %16.4f %15.4f %15.1f  %9.2e (%8.2e)  %9.2e (%8.2e)  %s\n",
+                  s.scenario.c_str(), s.position_rms_last_half_m, s.attitude_rms_last_half,
+                  s.max_tilt_rad * 180.0 / M_PI, s.sil.max_position_m, s.tolerance_position_m, s.sil.max_attitude_rad,
+                  s.tolerance_attitude_rad, s.passed ? "pass" : "FAIL");
     out << line;
   }
   char crc[16];
@@ -35,6 +37,10 @@ Command AddExportCommand(CLI::App& app) {
   cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune) or built-in name (paper_smc)")->required();
   cmd->add_option("--calibration", opts->calibration, "Calibration YAML written by calibrate (anchors, IMU biases)");
   cmd->add_option("--vehicle", opts->vehicle, "Vehicle YAML or built-in name; default: the validation scenarios' vehicle");
+  cmd->add_option("--estimation", opts->estimation,
+                  "Scenario YAML (or a file with an estimation: section) whose estimation spec sets the header's "
+                  "estimator values; default: the gains file's first state: estimated validation scenario, else the "
+                  "EstimationSpec defaults");
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically)")->required();
   cmd->add_flag("--force", opts->force, "Export even when verification fails (the header records it)");
   return Command{cmd, [opts]() { return RunExport(*opts, std::cout); }};

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "io/validation_limits.h"
 #include "tuning/constraints.h"
 #include "tuning/cost.h"
 #include "tuning/parameter_space.h"
@@ -37,6 +38,9 @@ struct TuningConfig {
   std::vector<GainParameter> parameters;
   ScenarioSetSpec training;
   ScenarioSetSpec validation;
+  /// `validation.limits`: the verdict limits `export` checks on the held-out
+  /// scenarios; written into gains.yaml and checked on the tuned held-out runs.
+  io::ValidationLimits validation_limits;
   CostSettings cost;
   ConstraintSettings constraints;
   SearchSettings search;

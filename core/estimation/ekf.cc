@@ -1,5 +1,6 @@
 #include "core/estimation/ekf.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -10,6 +11,11 @@
 
 namespace quadsmc::estimation {
 
+namespace {
+/// 1-sigma of a clipped axis's unknown excess, as a fraction of the full scale.
+constexpr double kClippedSigmaFraction = 0.1;
+}  // namespace
+
 EkfParams EkfParams::FromImuSpec(const ImuSpec& spec) {
   EkfParams p;
   p.gyro_noise_density = spec.gyro.noise_density;
@@ -19,17 +25,21 @@ EkfParams EkfParams::FromImuSpec(const ImuSpec& spec) {
   p.imu_rate_hz = spec.rate_hz;
   p.gravity = spec.gravity;
   // The largest value the sensor can output (ImuModel::QuantiseAndClip). A
-  // clipped axis's true value is past the limit by an unknown amount; we
-  // take 1-sigma = the full scale itself (a rate of up to twice the range
-  // within ~2 sigma), wide enough that the filter leans on the UWB instead.
+  // clipped axis's true value is past the limit by an unknown amount that
+  // starts at zero when the signal crosses the limit: 1-sigma = 10 % of the
+  // full scale (100 deg/s for the MPU6000 gyro). This keeps the filter
+  // honest; it does not rescue a controller that drives the gyro past its
+  // range: on the 12-seed SMC/ekf_ranges case of docs/estimation.md the
+  // flights lost are 8 of 12 with no inflation, 1 with 0.1, 2 with 0.3, 4
+  // with 1.0, and which seeds fail changes with it (the loop is chaotic there).
   const auto limit = [](const ImuAxisSpec& a) {
     if (!(a.full_scale > 0.0)) return std::numeric_limits<double>::infinity();
     return a.lsb > 0.0 ? std::floor(a.full_scale / a.lsb) * a.lsb : a.full_scale;
   };
   p.gyro_clip_radps = limit(spec.gyro);
   p.accel_clip_mps2 = limit(spec.accel);
-  p.gyro_clipped_sigma_radps = spec.gyro.full_scale > 0.0 ? spec.gyro.full_scale : 0.0;
-  p.accel_clipped_sigma_mps2 = spec.accel.full_scale > 0.0 ? spec.accel.full_scale : 0.0;
+  p.gyro_clipped_sigma_radps = kClippedSigmaFraction * std::max(spec.gyro.full_scale, 0.0);
+  p.accel_clipped_sigma_mps2 = kClippedSigmaFraction * std::max(spec.accel.full_scale, 0.0);
   return p;
 }
 

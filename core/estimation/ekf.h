@@ -58,7 +58,8 @@ struct EkfParams {
   /// its limit is clipped, the true value lies somewhere past it. That step
   /// then carries extra white noise of 1-sigma *_clipped_sigma on the axis
   /// (instead of trusting a reading that is wrong by an unknown amount).
-  /// Infinity: the sensor never clips.
+  /// Infinity: the sensor never clips. FromImuSpec: the largest output and
+  /// 10 % of the full scale.
   double gyro_clip_radps{std::numeric_limits<double>::infinity()};
   double accel_clip_mps2{std::numeric_limits<double>::infinity()};
   double gyro_clipped_sigma_radps{0.0};

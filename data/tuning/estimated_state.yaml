@@ -32,6 +32,11 @@ training:
         - {type: mass_step, t_s: 8, delta_kg: 0.5}
         - {type: inertia_step, t_s: 16, delta_fraction: 0.1}
 validation:
+  # Verdict limits export checks (written into gains.yaml). 0.2 m late position RMS: Table 7's
+  # +-0.2 m band. The paper's chain alone lags ~0.13 m at 1 m/s range rate (its range KF has a
+  # steady gain of 0.072, docs/estimation.md), so export's perfect-state default of 0.1 m would
+  # fail the estimator, not the gains.
+  limits: {max_position_rms_last_half_m: 0.2}
   trajectories:
     # Sensor seeds the search never saw, on both estimator chains.
     - {scenario: experiment_helix_ranges, seeds: [100, 101, 102, 103]}

@@ -290,10 +290,9 @@ TEST(EkfClipping, ClippedAxisCarriesTheFullScaleAsExtraNoise) {
   // GIVEN the MPU6000 spec (+-1000 deg/s, +-8 g) and a zero covariance, WHEN
   // one sample reads the gyro's largest output on x and the accelerometer's on
   // z (clipped: the truth is somewhere past it), THEN that step's attitude
-  // variance about x is dt^2 (sigma_g^2 rate + full_scale^2): the reading is
-  // wrong by an unknown amount of the order of the full scale, and the filter
-  // says so instead of trusting it. The unclipped axes keep the white-noise
-  // variance alone.
+  // variance about x is dt^2 (sigma_g^2 rate + (0.1 full_scale)^2): the
+  // reading is wrong by an unknown amount, and the filter says so instead of
+  // trusting it. The unclipped axes keep the white-noise variance alone.
   const ImuSpec spec;
   const EkfParams p = EkfParams::FromImuSpec(spec);
   const Ekf ekf(p);
@@ -305,8 +304,8 @@ TEST(EkfClipping, ClippedAxisCarriesTheFullScaleAsExtraNoise) {
   ekf.Predict(&x, s, kDt);
   const double var_g = spec.gyro.noise_density * spec.gyro.noise_density * spec.rate_hz;
   const double var_a = spec.accel.noise_density * spec.accel.noise_density * spec.rate_hz;
-  const double fs_g = spec.gyro.full_scale;
-  const double fs_a = spec.accel.full_scale;
+  const double fs_g = 0.1 * spec.gyro.full_scale;  // the clipped-axis sigma
+  const double fs_a = 0.1 * spec.accel.full_scale;
   // Rotation about x by phi = w dt = 0.017 rad: J_r leaves x alone (exact to
   // round-off) and scales y, z by 1 - phi^2/12 + ... (2.5e-5; 1e-4 allowed).
   EXPECT_NEAR(x.P(kIdxTheta, kIdxTheta), kDt * kDt * (var_g + fs_g * fs_g), 1e-12 * kDt * kDt * fs_g * fs_g);
@@ -326,7 +325,7 @@ TEST(EkfClipping, ClippedAxisCarriesTheFullScaleAsExtraNoise) {
   const ImuModel imu(spec);
   ImuModelState st = imu.InitialState(3, Vec3d::Zero(), Vec3d::Zero());
   TrueKinematics k;
-  k.w_WB_B = Vec3d(2.0 * fs_g, 0.0, 0.0);
+  k.w_WB_B = Vec3d(2.0 * spec.gyro.full_scale, 0.0, 0.0);
   const ImuSample clipped = imu.Sample(k, 0.0, &st);
   EXPECT_TRUE(clipped.gyro_clipped);
   EXPECT_GE(std::abs(clipped.gyro_B(0)), p.gyro_clip_radps);

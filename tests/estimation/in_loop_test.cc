@@ -95,8 +95,9 @@ TEST(InLoop, SameSeedGivesBitIdenticalMetricsAndLogs) {
 
 TEST(InLoop, RecordHasOneSamplePerStep) {
   SensorRecord rec;
-  const Scenario sc = Experiment(EstimatorKind::kEkfRanges);
-  SimulateEstimated(sc, {}, &rec);
+  // A flight that completes (PD + PD flies every seed with this filter).
+  const Scenario sc = Experiment(EstimatorKind::kEkfRanges, 1, "pd");
+  ASSERT_FALSE(SimulateEstimated(sc, {}, &rec).diverged);
   // 20 s: IMU samples cover [t_k, t_k+1] for k = 0 .. 19998 (the last step
   // ends at 19.999 s); UWB slots at 0, 10 ms, ..., 19.99 s, 4 anchors each.
   EXPECT_EQ(rec.imu.size(), 19999u);

@@ -12,6 +12,7 @@
 #include "core/estimation/multilateration.h"
 #include "core/estimation/uwb_model.h"
 #include "core/simulator.h"
+#include "io/gains_io.h"
 #include "io/scenario_io.h"
 
 namespace quadsmc::estimation {
@@ -110,12 +111,18 @@ BENCHMARK(BM_ImuSample);
 
 // A 20 s estimated-state closed loop (issue 4, "Speed"): the Section 5.2 helix
 // with SMC + SMC, IMU 1 kHz, UWB 100 Hz, through Simulate() as the tuner runs
-// it. Arg 0: the paper's chain (ekf_position); 1: tightly coupled (ekf_ranges).
+// it. Arg 0: the paper's chain (ekf_position, paper_smc gains); 1: tightly
+// coupled (ekf_ranges) with the gains tuned on estimated state (experiment_smc:
+// the Table-4-fit gains lose that flight, which would time a shorter run).
 void BM_EstimatedClosedLoopHelix20s(benchmark::State& state) {
-  Scenario sc = io::ReadScenario("experiment_helix_smc");
-  sc.estimation.estimator = state.range(0) == 0 ? EstimatorKind::kEkfPosition : EstimatorKind::kEkfRanges;
+  Scenario sc = io::ReadScenario(state.range(0) == 0 ? "experiment_helix_smc" : "experiment_helix_ranges");
+  if (state.range(0) == 1) sc.gains = io::ReadGainsFile("experiment_smc").gains;
   for (auto _ : state) {
     const SimulationResult r = Simulate(sc);
+    if (r.diverged) {
+      state.SkipWithError("the flight diverged: the figure would time a shorter run");
+      break;
+    }
     benchmark::DoNotOptimize(r.metrics.position[0].iae);
   }
 }

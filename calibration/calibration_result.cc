@@ -54,8 +54,12 @@ std::string CalibrationYaml(const CalibrationResult& res) {
     }
   }
   const auto& rm = res.range_model;
-  if (rm.scale || rm.tag_offset_B) {
+  if (rm.scale || rm.tag_offset_B || rm.residual_sigma_m) {
     y << "range_model:   # rho = (1 + scale) * |p_WA - p_WT| + range_bias\n";
+    if (rm.residual_sigma_m) {
+      y << "  residual_sigma_m: " << Num(*rm.residual_sigma_m)
+        << "   # 1.4826 MAD of the range residuals after calibration: the range noise to assume\n";
+    }
     if (rm.scale) y << "  scale: " << Num(*rm.scale) << "\n  scale_sigma: " << Num(rm.scale_sigma) << "\n";
     if (rm.tag_offset_B) {
       y << "  tag_offset_B: " << Vec(*rm.tag_offset_B) << "\n";
@@ -65,7 +69,8 @@ std::string CalibrationYaml(const CalibrationResult& res) {
   if (res.imu) {
     const auto& m = *res.imu;
     y << "imu:\n";
-    if (m.gyro_bias) y << "  gyro_bias: " << Vec(*m.gyro_bias) << "\n  gyro_bias_sigma: " << Vec(m.gyro_bias_sigma) << "\n";
+    if (m.gyro_bias)
+      y << "  gyro_bias: " << Vec(*m.gyro_bias) << "\n  gyro_bias_sigma: " << Vec(m.gyro_bias_sigma) << "\n";
     if (m.accel_bias) {
       y << "  accel_bias: " << Vec(*m.accel_bias) << "\n  accel_bias_sigma: " << Vec(m.accel_bias_sigma) << "\n";
     }

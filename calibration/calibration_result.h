@@ -27,6 +27,10 @@ struct RangeModelEstimate {
   /// Total tag lever arm (log.yaml value + estimated correction) [m].
   std::optional<Eigen::Vector3d> tag_offset_B;
   Eigen::Vector3d tag_offset_sigma{Eigen::Vector3d::Zero()};
+  /// Robust 1-sigma (1.4826 MAD) of the range residuals after calibration [m]:
+  /// the range noise a filter flying this site should assume (`export` takes
+  /// it for the UWB noise). nullopt when the run had no range residuals.
+  std::optional<double> residual_sigma_m;
 };
 
 struct ImuEstimate {

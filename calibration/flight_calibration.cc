@@ -387,6 +387,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   ie.accel_bias = b_a;
   ie.accel_bias_sigma = diag_sigma(b_a.data(), 3);
   res.imu = ie;
+  res.range_model.residual_sigma_m = diag.after.robust_sigma;
   if (opt.estimate_tag_offset) {
     res.range_model.tag_offset_B = log.meta.tag_offset_B + dtag_B;
     res.range_model.tag_offset_sigma = diag_sigma(dtag_B.data(), 3);

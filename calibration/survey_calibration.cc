@@ -343,6 +343,7 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
       res.warnings.push_back(w.str());
     }
   }
+  res.range_model.residual_sigma_m = diag.after.robust_sigma;
   if (opt.estimate_scale) {
     res.range_model.scale = x.scale;
     res.range_model.scale_sigma = sigma_of(&x.scale, 0);

@@ -62,6 +62,7 @@ CalibrationFile ReadCalibrationFile(const std::string& path) {
     if (rm->Has("scale_sigma")) r.scale_sigma = rm->GetNonNegative("scale_sigma", 0.0);
     r.tag_offset_B_m = OptionalVec3(*rm, "tag_offset_B");
     r.tag_offset_sigma_m = OptionalNonNegativeVec3(*rm, "tag_offset_sigma");
+    if (rm->Has("residual_sigma_m")) r.residual_sigma_m = rm->GetPositive("residual_sigma_m");
     rm->Finish();
     out.range_model = r;
   }

@@ -32,6 +32,7 @@ struct CalibratedRangeModel {
   std::optional<double> scale_sigma;
   std::optional<Eigen::Vector3d> tag_offset_B_m;
   std::optional<Eigen::Vector3d> tag_offset_sigma_m;
+  std::optional<double> residual_sigma_m;   ///< robust range-residual 1-sigma after calibration [m]
 };
 
 struct CalibrationFile {

@@ -307,22 +307,26 @@ ExportResult BuildExport(const ExportOptions& opt) {
   w.Line("  },");
   w.Line("  .vehicle = {");
   w.Float(4, ".mass_kg = ", "controller.vehicle.mass_kg", veh.mass_kg, "kg");
-  w.Floats(4, ".inertia_B_kgm2 = ", "controller.vehicle.inertia_B_kgm2", F33(veh.inertia_B_kgm2), "kg m^2, row-major", 3);
+  w.Floats(4, ".inertia_B_kgm2 = ", "controller.vehicle.inertia_B_kgm2", F33(veh.inertia_B_kgm2), "kg m^2, row-major",
+           3);
   w.Floats(4, ".drag_Ns_per_m = ", "controller.vehicle.drag_Ns_per_m", F3(veh.drag_Ns_per_m), "N s/m");
   w.Float(4, ".gravity_mps2 = ", "controller.vehicle.gravity_mps2", veh.gravity_mps2, "m/s^2");
   w.Float(4, ".arm_length_m = ", "controller.vehicle.arm_length_m", veh.arm_length_m, "m");
-  w.Float(4, ".yaw_moment_per_thrust_m = ", "controller.vehicle.yaw_moment_per_thrust_m", veh.yaw_moment_per_thrust_m, "m");
-  w.Int(4, ".motor_limits_enabled = ", "controller.vehicle.motor_limits_enabled", p.vehicle.motor_limits_enabled, "0/1");
-  w.Float(4, ".motor_thrust_min_N = ", "controller.vehicle.motor_thrust_min_N", p.vehicle.motor_thrust_min_N, "N, 0 when limits are off");
-  w.Float(4, ".motor_thrust_max_N = ", "controller.vehicle.motor_thrust_max_N", p.vehicle.motor_thrust_max_N, "N, 0 when limits are off");
+  w.Float(4, ".yaw_moment_per_thrust_m = ", "controller.vehicle.yaw_moment_per_thrust_m", veh.yaw_moment_per_thrust_m,
+          "m");
+  w.Int(4, ".motor_limits_enabled = ", "controller.vehicle.motor_limits_enabled", p.vehicle.motor_limits_enabled,
+        "0/1");
+  w.Float(4, ".motor_thrust_min_N = ", "controller.vehicle.motor_thrust_min_N", p.vehicle.motor_thrust_min_N,
+          "N, 0 when limits are off");
+  w.Float(4, ".motor_thrust_max_N = ", "controller.vehicle.motor_thrust_max_N", p.vehicle.motor_thrust_max_N,
+          "N, 0 when limits are off");
   w.Line("  },");
   w.Line("  .timing = {");
   w.Float(4, ".outer_rate_hz = ", "controller.timing.outer_rate_hz", ref.rates.outer_hz, "Hz");
   w.Float(4, ".inner_rate_hz = ", "controller.timing.inner_rate_hz", ref.rates.inner_hz, "Hz");
   w.Float(4, ".rate_filter_time_constant_s = ", "controller.timing.rate_filter_time_constant_s",
           cs.rate_filter_time_constant_s, "s");
-  w.Int(4, ".rate_source = ", "controller.timing.rate_source", p.timing.rate_source,
-        "0 numerical, 1 feedforward");
+  w.Int(4, ".rate_source = ", "controller.timing.rate_source", p.timing.rate_source, "0 numerical, 1 feedforward");
   w.Int(4, ".propagate_attitude_reference = ", "controller.timing.propagate_attitude_reference",
         p.timing.propagate_attitude_reference, "0/1");
   w.Line("  },");
@@ -369,7 +373,8 @@ ExportResult BuildExport(const ExportOptions& opt) {
         w.Int(4, ".has_range_bias = ", pre + "has_range_bias", a.range_bias_m ? 1 : 0, "0/1");
         if (a.range_bias_m) w.Float(4, ".range_bias_m = ", pre + "range_bias_m", *a.range_bias_m, "m");
         w.Int(4, ".has_position_sigma = ", pre + "has_position_sigma", a.position_sigma_m ? 1 : 0, "0/1");
-        if (a.position_sigma_m) w.Floats(4, ".position_sigma_m = ", pre + "position_sigma_m", F3(*a.position_sigma_m), "m");
+        if (a.position_sigma_m)
+          w.Floats(4, ".position_sigma_m = ", pre + "position_sigma_m", F3(*a.position_sigma_m), "m");
         w.Int(4, ".has_range_bias_sigma = ", pre + "has_range_bias_sigma", a.range_bias_sigma_m ? 1 : 0, "0/1");
         if (a.range_bias_sigma_m) {
           w.Float(4, ".range_bias_sigma_m = ", pre + "range_bias_sigma_m", *a.range_bias_sigma_m, "m");
@@ -494,15 +499,27 @@ ExportResult BuildExport(const ExportOptions& opt) {
             imu.accel.bias_random_walk, "m/s^3/sqrt(Hz)");
     w.Source(est.Of({"sensors", "uwb", "rate_hz"}, "Section 5.2's 100 Hz (" + spec_note + ")"));
     w.Float(2, ".uwb_rate_hz = ", "estimator.uwb_rate_hz", e.uwb.rate_hz, "Hz");
-    w.Source(est.Of({"sensors", "uwb", "noise_variance_m2"}, "the paper's 0.018 m^2 (eq. 38)"));
-    w.Float(2, ".uwb_range_noise_variance_m2 = ", "estimator.uwb_range_noise_variance_m2", e.uwb.noise_variance, "m^2");
+    // A calibrated site's range residual sigma is a measurement of this installation's UWB noise:
+    // like the calibrated lever arm below, it beats an assumed value. It feeds the three places
+    // the paper uses its 0.018 m^2: the range update, eq. (38)'s r and the multilateration sigma.
+    const bool has_cal_sigma = cal && cal->range_model && cal->range_model->residual_sigma_m.has_value();
+    const double cal_sigma = has_cal_sigma ? cal->range_model->residual_sigma_m.value() : 0.0;
+    const std::string cal_note =
+        has_cal_sigma ? fs::path(opt.calibration).filename().string() + " range_model.residual_sigma_m (calibrated)"
+                      : std::string();
+    const double range_var = has_cal_sigma ? cal_sigma * cal_sigma : e.uwb.noise_variance;
+    w.Source(has_cal_sigma ? cal_note + ", squared"
+                           : est.Of({"sensors", "uwb", "noise_variance_m2"}, "the paper's 0.018 m^2 (eq. 38)"));
+    w.Float(2, ".uwb_range_noise_variance_m2 = ", "estimator.uwb_range_noise_variance_m2", range_var, "m^2");
     w.Source(est.Of({"range_kf", "process_variance_m2"}, "the paper's q = 1e-4 m^2 (eq. 38)"));
     w.Float(2, ".range_kf_q_m2 = ", "estimator.range_kf_q_m2", e.range_kf.process_variance, "m^2");
-    w.Source(est.Of({"range_kf", "measurement_variance_m2"}, "the paper's r = 0.018 m^2 (eq. 38)"));
-    w.Float(2, ".range_kf_r_m2 = ", "estimator.range_kf_r_m2", e.range_kf.measurement_variance, "m^2");
-    w.Source(est.Of({"multilateration_range_sigma_m"}, "sqrt(0.018) m (" + spec_note + ")"));
+    w.Source(has_cal_sigma ? cal_note + ", squared"
+                           : est.Of({"range_kf", "measurement_variance_m2"}, "the paper's r = 0.018 m^2 (eq. 38)"));
+    w.Float(2, ".range_kf_r_m2 = ", "estimator.range_kf_r_m2",
+            has_cal_sigma ? range_var : e.range_kf.measurement_variance, "m^2");
+    w.Source(has_cal_sigma ? cal_note : est.Of({"multilateration_range_sigma_m"}, "sqrt(0.018) m (" + spec_note + ")"));
     w.Float(2, ".multilateration_range_sigma_m = ", "estimator.multilateration_range_sigma_m",
-            e.multilateration_range_sigma_m, "m");
+            has_cal_sigma ? cal_sigma : e.multilateration_range_sigma_m, "m");
     w.Source(est.Of({"gate_probability"}, spec_note));
     w.Int(2, ".ekf_gate_enabled = ", "estimator.ekf_gate_enabled", gated ? 1 : 0, "0/1");
     w.Source(est.Of({"estimator"}, spec_note));
@@ -602,7 +619,8 @@ ExportResult BuildExport(const ExportOptions& opt) {
   man["schema_version"] = kConfigSchemaVersion;
   man["tool"] = std::string("quadsmc ") + QUADSMC_VERSION;
   man["inputs"]["gains"] = {{"file", fs::path(opt.gains).filename().string()}, {"sha256", gains_sha}};
-  if (cal) man["inputs"]["calibration"] = {{"file", fs::path(opt.calibration).filename().string()}, {"sha256", cal_sha}};
+  if (cal)
+    man["inputs"]["calibration"] = {{"file", fs::path(opt.calibration).filename().string()}, {"sha256", cal_sha}};
   man["inputs"]["vehicle"] = vehicle_note;
   man["inputs"]["estimation"] = est.summary;
   char crc[16];

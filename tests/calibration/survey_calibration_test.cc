@@ -63,6 +63,10 @@ TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
   // Gaussian samples has a relative standard error of ~1.6 %; 10 % is loose.
   EXPECT_NEAR(out.diagnostics.after.robust_sigma, o.range_sigma, 0.1 * o.range_sigma);
   EXPECT_FALSE(out.result.range_model.tag_offset_B.has_value());  // not estimated -> not reported
+  // AND that spread goes out as the site's range noise (export's UWB noise).
+  ASSERT_TRUE(out.result.range_model.residual_sigma_m.has_value());
+  EXPECT_EQ(*out.result.range_model.residual_sigma_m, out.diagnostics.after.robust_sigma);
+  EXPECT_NE(CalibrationYaml(out.result).find("residual_sigma_m: "), std::string::npos);
 }
 
 TEST(SurveyCalibration, DefaultModelRecoversSharedBiasAndLeverArmDespiteNlos) {

@@ -300,7 +300,8 @@ TEST(Export, BadInputsFailClearlyWithNothingWritten) {
   o.gains = "paper_smc";
   o.calibration = Write(d / "cal_bad.yaml", "anchors:\n  - id: 0\n    position: [0, 0]\n");
   ExpectInputError(o, "cal_bad.yaml:3", "anchors[0].position");
-  o.calibration = Write(d / "cal_dup.yaml", "anchors:\n  - {id: 1, position: [0, 0, 1]}\n  - {id: 1, position: [1, 0, 1]}\n");
+  o.calibration =
+      Write(d / "cal_dup.yaml", "anchors:\n  - {id: 1, position: [0, 0, 1]}\n  - {id: 1, position: [1, 0, 1]}\n");
   ExpectInputError(o, "cal_dup.yaml", "duplicate anchor id");
   o.calibration = Write(d / "cal_typo.yaml", "imu:\n  gyro_bais: [0, 0, 0]\n");
   ExpectInputError(o, "cal_typo.yaml", "gyro_bais");
@@ -411,6 +412,44 @@ estimation:
             static_cast<double>(0.05f));
   EXPECT_NE(e.files.at("quadsmc_config.h").find("from cal.yaml range_model.tag_offset_B (calibrated)"),
             std::string::npos);
+}
+
+TEST(ExportEstimator, ACalibratedRangeNoiseReplacesTheAssumedOne) {
+  // GIVEN the same export without and with a calibration whose range
+  // residuals have a robust sigma of 8.1 cm (the real filtering2 site)
+  const fs::path d = TempDir("estimator_cal_noise");
+  ExportOptions o;
+  o.gains = "paper_smc";
+  o.out_dir = (d / "a").string();
+  const auto va = ManifestValues(RunExport(o).files.at("quadsmc_manifest.json"));
+  o.calibration = Write(d / "cal.yaml", "range_model:\n  residual_sigma_m: 0.081\n");
+  o.out_dir = (d / "b").string();
+  const ExportResult b = RunExport(o);
+  const auto vb = ManifestValues(b.files.at("quadsmc_manifest.json"));
+  std::set<std::string> changed;
+  for (const auto& [name, value] : va) {
+    if (vb.at(name) != value) changed.insert(name);
+  }
+  // THEN exactly the three values that stand for the UWB noise change: the
+  // range update's variance, eq. (38)'s r and the multilateration sigma
+  EXPECT_EQ(changed, (std::set<std::string>{"estimator.uwb_range_noise_variance_m2", "estimator.range_kf_r_m2",
+                                            "estimator.multilateration_range_sigma_m"}));
+  EXPECT_EQ(vb.at("estimator.uwb_range_noise_variance_m2").get<double>(), static_cast<double>(float(0.081 * 0.081)));
+  EXPECT_EQ(vb.at("estimator.range_kf_r_m2").get<double>(), static_cast<double>(float(0.081 * 0.081)));
+  EXPECT_EQ(vb.at("estimator.multilateration_range_sigma_m").get<double>(), static_cast<double>(0.081f));
+  EXPECT_NE(b.files.at("quadsmc_config.h").find("from cal.yaml range_model.residual_sigma_m (calibrated), squared"),
+            std::string::npos);
+  // A non-positive sigma is a bad calibration file: file, line, field, nothing written.
+  o.calibration = Write(d / "bad.yaml", "range_model:\n  residual_sigma_m: 0\n");
+  o.out_dir = (d / "c").string();
+  try {
+    RunExport(o);
+    FAIL() << "accepted a zero residual sigma";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.field(), "range_model.residual_sigma_m");
+  }
+  EXPECT_FALSE(fs::exists(d / "c"));
 }
 
 TEST(ExportEstimator, ABadEstimationFileFailsWithFileLineFieldAndWritesNothing) {

@@ -2,19 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/trajectory_case.h"
 #include "tuning/scenario_set.h"
 
 namespace quadsmc::tuning {
 namespace {
 
-// A perfect-state trajectory case of the set.
-TrajectoryCase Case(const std::string& name, const Trajectory& trajectory, double duration_s) {
-  TrajectoryCase tc;
-  tc.name = name;
-  tc.trajectory = trajectory;
-  tc.duration_s = duration_s;
-  return tc;
-}
+using test_support::Case;
 
 // Six short runs of unequal cost (three trajectories x two cases), so that two
 // threads finish them in a different order from one thread.

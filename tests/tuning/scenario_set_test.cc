@@ -7,19 +7,13 @@
 #include "io/scenario_writer.h"
 #include "io/yaml_reader.h"
 #include "tests/common/simulation_equality.h"
+#include "tests/common/trajectory_case.h"
 #include "tuning/tuning_config.h"
 
 namespace quadsmc::tuning {
 namespace {
 
-// A perfect-state trajectory case of the set.
-TrajectoryCase Case(const std::string& name, const Trajectory& trajectory, double duration_s) {
-  TrajectoryCase tc;
-  tc.name = name;
-  tc.trajectory = trajectory;
-  tc.duration_s = duration_s;
-  return tc;
-}
+using test_support::Case;
 
 ScenarioSetSpec Spec(int samples) {
   ScenarioSetSpec s;

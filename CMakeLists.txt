@@ -45,11 +45,12 @@ endif()
 target_include_directories(quadsmc_build_flags INTERFACE ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 
 # Modules, in dependency order: apps -> {tuning, calibration, firmware} -> io -> core.
-foreach(module core io tuning calibration firmware apps)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
+# The libraries live under quadsmc/ so that every header is included as "quadsmc/<module>/<file>.h",
+# in this tree and in an installed prefix alike.
+foreach(module core io tuning calibration firmware)
+  add_subdirectory(quadsmc/${module})
 endforeach()
+add_subdirectory(apps)
 
 if(QUADSMC_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -5,7 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "calibration/calibrate_command.h"
+#include "quadsmc/calibration/calibrate_command.h"
 
 namespace quadsmc::apps {
 

@@ -4,7 +4,7 @@
 #include <iosfwd>
 
 #include "apps/command.h"
-#include "firmware/exporter.h"
+#include "quadsmc/firmware/exporter.h"
 
 namespace quadsmc::apps {
 

@@ -10,7 +10,7 @@
 #include "apps/reproduce_command.h"
 #include "apps/simulate_command.h"
 #include "apps/tune_command.h"
-#include "io/input_error.h"
+#include "quadsmc/io/input_error.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"quadsmc: simulate, tune, calibrate and export an SO(3) sliding-mode quadrotor controller"};

@@ -9,12 +9,12 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/simulator.h"
-#include "io/atomic_file.h"
-#include "io/gains_io.h"
-#include "io/plots.h"
-#include "io/results_io.h"
-#include "io/scenario_io.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/io/atomic_file.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/plots.h"
+#include "quadsmc/io/results_io.h"
+#include "quadsmc/io/scenario_io.h"
 
 namespace quadsmc::apps {
 namespace {

@@ -8,15 +8,15 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/estimated_simulation.h"
-#include "core/simulator.h"
-#include "io/atomic_file.h"
-#include "io/gains_io.h"
-#include "io/input_error.h"
-#include "io/plots.h"
-#include "io/results_io.h"
-#include "io/scenario_io.h"
-#include "io/sim_flight_log.h"
+#include "quadsmc/core/estimated_simulation.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/io/atomic_file.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/io/plots.h"
+#include "quadsmc/io/results_io.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/sim_flight_log.h"
 
 namespace quadsmc::apps {
 

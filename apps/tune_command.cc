@@ -11,9 +11,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "io/input_error.h"
-#include "tuning/report.h"
-#include "tuning/tuner.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/tuning/report.h"
+#include "quadsmc/tuning/tuner.h"
 
 namespace quadsmc::apps {
 

@@ -1,13 +1,13 @@
-// Calibration benchmarks on seeded synthetic logs (calibration/synthetic_log.h).
+// Calibration benchmarks on seeded synthetic logs (quadsmc/calibration/synthetic_log.h).
 //
 // Survey calibration of a 2-minute synthetic log (12,000 ranges to 8 anchors,
 // 3 % NLOS outliers, truth dropouts), default range model. Target < 1 s.
 #include <benchmark/benchmark.h>
 
-#include "calibration/flight_calibration.h"
-#include "calibration/imu_static_calibration.h"
-#include "calibration/survey_calibration.h"
-#include "calibration/synthetic_log.h"
+#include "quadsmc/calibration/flight_calibration.h"
+#include "quadsmc/calibration/imu_static_calibration.h"
+#include "quadsmc/calibration/survey_calibration.h"
+#include "quadsmc/calibration/synthetic_log.h"
 
 namespace {
 

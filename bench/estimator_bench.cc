@@ -6,14 +6,14 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/estimation/complementary_filter.h"
-#include "core/estimation/ekf.h"
-#include "core/estimation/imu_model.h"
-#include "core/estimation/multilateration.h"
-#include "core/estimation/uwb_model.h"
-#include "core/simulator.h"
-#include "io/gains_io.h"
-#include "io/scenario_io.h"
+#include "quadsmc/core/estimation/complementary_filter.h"
+#include "quadsmc/core/estimation/ekf.h"
+#include "quadsmc/core/estimation/imu_model.h"
+#include "quadsmc/core/estimation/multilateration.h"
+#include "quadsmc/core/estimation/uwb_model.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/scenario_io.h"
 
 namespace quadsmc::estimation {
 namespace {

@@ -1,10 +1,10 @@
-// Cost of one step of the exported C controller (firmware/c/quadsmc_control.c)
+// Cost of one step of the exported C controller (quadsmc/firmware/c/quadsmc_control.c)
 // on the build machine. The Cortex-M4 instruction estimate is in docs/export.md.
 #include <benchmark/benchmark.h>
 
-#include "firmware/sil_controller.h"
-#include "io/gains_io.h"
-#include "io/scenario_io.h"
+#include "quadsmc/firmware/sil_controller.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/scenario_io.h"
 
 namespace {
 

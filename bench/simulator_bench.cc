@@ -2,8 +2,8 @@
 //   build/bench/simulator_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include "core/simulator.h"
-#include "io/scenario_io.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/io/scenario_io.h"
 
 namespace {
 

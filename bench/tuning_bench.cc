@@ -3,9 +3,9 @@
 // and 2 threads. One evaluation = every scenario simulated once + the reduction.
 #include <benchmark/benchmark.h>
 
-#include "tuning/evaluator.h"
-#include "tuning/scenario_set.h"
-#include "tuning/tuning_config.h"
+#include "quadsmc/tuning/evaluator.h"
+#include "quadsmc/tuning/scenario_set.h"
+#include "quadsmc/tuning/tuning_config.h"
 
 namespace {
 

@@ -12,7 +12,5 @@ function(quadsmc_add_test name)
 endfunction()
 
 foreach(module core estimation io tuning calibration firmware apps)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
+  add_subdirectory(${module})
 endforeach()

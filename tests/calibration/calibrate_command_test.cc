@@ -1,4 +1,4 @@
-#include "calibration/calibrate_command.h"
+#include "quadsmc/calibration/calibrate_command.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -9,7 +9,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
-#include "calibration/synthetic_log.h"
+#include "quadsmc/calibration/synthetic_log.h"
 
 namespace quadsmc::calibration {
 namespace {

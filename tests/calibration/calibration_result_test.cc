@@ -1,4 +1,4 @@
-#include "calibration/calibration_result.h"
+#include "quadsmc/calibration/calibration_result.h"
 
 #include <filesystem>
 #include <fstream>

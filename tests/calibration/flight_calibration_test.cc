@@ -1,4 +1,4 @@
-#include "calibration/flight_calibration.h"
+#include "quadsmc/calibration/flight_calibration.h"
 
 #include <cmath>
 #include <filesystem>
@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "calibration/synthetic_log.h"
-#include "core/so3.h"
+#include "quadsmc/calibration/synthetic_log.h"
+#include "quadsmc/core/so3.h"
 
 namespace quadsmc::calibration {
 namespace {

@@ -1,4 +1,4 @@
-#include "calibration/imu_static_calibration.h"
+#include "quadsmc/calibration/imu_static_calibration.h"
 
 #include <cmath>
 #include <filesystem>
@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "calibration/synthetic_log.h"
+#include "quadsmc/calibration/synthetic_log.h"
 
 namespace quadsmc::calibration {
 namespace {

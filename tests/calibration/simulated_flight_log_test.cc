@@ -1,4 +1,4 @@
-// A simulated flight written as a flight-log folder (io/sim_flight_log.h):
+// A simulated flight written as a flight-log folder (quadsmc/io/sim_flight_log.h):
 // it reads back to the same numbers, and `calibrate` recovers the simulated
 // anchors from it.
 #include <cmath>
@@ -9,11 +9,11 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
-#include "calibration/calibrate_command.h"
-#include "core/estimated_simulation.h"
-#include "io/flight_log.h"
-#include "io/scenario_io.h"
-#include "io/sim_flight_log.h"
+#include "quadsmc/calibration/calibrate_command.h"
+#include "quadsmc/core/estimated_simulation.h"
+#include "quadsmc/io/flight_log.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/sim_flight_log.h"
 
 namespace quadsmc {
 namespace {
@@ -60,7 +60,7 @@ TEST(SimulatedFlightLog, ReadsBackToTheSameNumbers) {
   ASSERT_EQ(back.truth->size(), f.record.truth.size());
   for (std::size_t i = 0; i < back.truth->size(); ++i) {
     ASSERT_EQ((*back.truth)[i].p_WB, f.record.truth[i].p_WB);
-    // The reader renormalises q (io/flight_log.cc); on a quaternion that is
+    // The reader renormalises q (quadsmc/io/flight_log.cc); on a quaternion that is
     // unit to round-off that moves each coefficient by at most a few ulps.
     ASSERT_LT(((*back.truth)[i].q_WB.coeffs() - f.record.truth[i].q_WB.coeffs()).cwiseAbs().maxCoeff(),
               4 * std::numeric_limits<double>::epsilon());

@@ -1,11 +1,11 @@
-#include "calibration/survey_calibration.h"
+#include "quadsmc/calibration/survey_calibration.h"
 
 #include <cmath>
 #include <filesystem>
 
 #include <gtest/gtest.h>
 
-#include "calibration/synthetic_log.h"
+#include "quadsmc/calibration/synthetic_log.h"
 
 namespace quadsmc::calibration {
 namespace {

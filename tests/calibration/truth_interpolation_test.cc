@@ -1,8 +1,8 @@
-#include "calibration/truth_interpolation.h"
+#include "quadsmc/calibration/truth_interpolation.h"
 
 #include <gtest/gtest.h>
 
-#include "core/so3.h"
+#include "quadsmc/core/so3.h"
 
 namespace quadsmc::calibration {
 namespace {

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "core/simulator.h"
+#include "quadsmc/core/simulator.h"
 
 namespace quadsmc::testing_util {
 

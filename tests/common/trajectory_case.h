@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "tuning/scenario_set.h"
+#include "quadsmc/tuning/scenario_set.h"
 
 namespace quadsmc::tuning::test_support {
 

@@ -1,4 +1,4 @@
-#include "core/desired_attitude.h"
+#include "quadsmc/core/desired_attitude.h"
 
 #include <random>
 

@@ -1,4 +1,4 @@
-#include "core/quadrotor_plant.h"
+#include "quadsmc/core/quadrotor_plant.h"
 
 #include <random>
 

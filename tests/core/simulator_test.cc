@@ -1,4 +1,4 @@
-#include "core/simulator.h"
+#include "quadsmc/core/simulator.h"
 
 #include <gtest/gtest.h>
 

@@ -1,13 +1,13 @@
-#include "core/smc_controller.h"
+#include "quadsmc/core/smc_controller.h"
 
 #include <random>
 
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
 #include <gtest/gtest.h>
 
-#include "core/desired_attitude.h"
-#include "core/pd_controller.h"
-#include "core/quadrotor_plant.h"
+#include "quadsmc/core/desired_attitude.h"
+#include "quadsmc/core/pd_controller.h"
+#include "quadsmc/core/quadrotor_plant.h"
 
 namespace quadsmc {
 namespace {

@@ -1,4 +1,4 @@
-#include "core/so3.h"
+#include "quadsmc/core/so3.h"
 
 #include <random>
 

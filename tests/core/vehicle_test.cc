@@ -1,4 +1,4 @@
-#include "core/vehicle.h"
+#include "quadsmc/core/vehicle.h"
 
 #include <random>
 

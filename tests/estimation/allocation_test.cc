@@ -8,12 +8,12 @@
 
 #include <gtest/gtest.h>
 
-#include "core/estimation/complementary_filter.h"
-#include "core/estimation/ekf.h"
-#include "core/estimation/imu_model.h"
-#include "core/estimation/multilateration.h"
-#include "core/estimation/range_kf.h"
-#include "core/estimation/uwb_model.h"
+#include "quadsmc/core/estimation/complementary_filter.h"
+#include "quadsmc/core/estimation/ekf.h"
+#include "quadsmc/core/estimation/imu_model.h"
+#include "quadsmc/core/estimation/multilateration.h"
+#include "quadsmc/core/estimation/range_kf.h"
+#include "quadsmc/core/estimation/uwb_model.h"
 
 namespace {
 std::atomic<long> g_allocations{0};

@@ -1,4 +1,4 @@
-#include "core/estimation/complementary_filter.h"
+#include "quadsmc/core/estimation/complementary_filter.h"
 
 #include <cmath>
 

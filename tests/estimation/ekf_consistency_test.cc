@@ -13,10 +13,10 @@
 #include <gtest/gtest.h>
 #include <Eigen/Cholesky>
 
-#include "core/estimation/ekf.h"
-#include "core/estimation/imu_model.h"
-#include "core/estimation/multilateration.h"
-#include "core/estimation/uwb_model.h"
+#include "quadsmc/core/estimation/ekf.h"
+#include "quadsmc/core/estimation/imu_model.h"
+#include "quadsmc/core/estimation/multilateration.h"
+#include "quadsmc/core/estimation/uwb_model.h"
 #include "tests/estimation/test_util.h"
 
 namespace quadsmc::estimation {

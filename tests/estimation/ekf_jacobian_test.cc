@@ -2,8 +2,8 @@
 // the manifold: (f(x (+) h e_i) (-) f(x) - (f(x (+) -h e_i) (-) f(x))) / 2h.
 #include <gtest/gtest.h>
 
-#include "core/estimation/ekf.h"
-#include "core/estimation/lie.h"
+#include "quadsmc/core/estimation/ekf.h"
+#include "quadsmc/core/estimation/lie.h"
 #include "tests/estimation/test_util.h"
 
 namespace quadsmc::estimation {

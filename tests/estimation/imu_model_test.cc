@@ -1,4 +1,4 @@
-#include "core/estimation/imu_model.h"
+#include "quadsmc/core/estimation/imu_model.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-// The controller on estimated state (core/estimated_state_controller.h): it
+// The controller on estimated state (quadsmc/core/estimated_state_controller.h): it
 // tracks the Section 5.2 helix, is deterministic per seed, its EKF stays
 // consistent in the loop, and a bad `estimation:` block names file, line, field.
 #include <cmath>
@@ -9,11 +9,11 @@
 
 #include <gtest/gtest.h>
 
-#include "core/estimated_simulation.h"
-#include "core/simulator.h"
-#include "io/gains_io.h"
-#include "io/input_error.h"
-#include "io/scenario_io.h"
+#include "quadsmc/core/estimated_simulation.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/io/scenario_io.h"
 
 namespace quadsmc {
 namespace {

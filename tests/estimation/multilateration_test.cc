@@ -1,4 +1,4 @@
-#include "core/estimation/multilateration.h"
+#include "quadsmc/core/estimation/multilateration.h"
 
 #include <array>
 #include <vector>

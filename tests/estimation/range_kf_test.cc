@@ -1,4 +1,4 @@
-#include "core/estimation/range_kf.h"
+#include "quadsmc/core/estimation/range_kf.h"
 
 #include <cmath>
 

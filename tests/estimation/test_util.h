@@ -6,9 +6,9 @@
 
 #include <boost/math/distributions/chi_squared.hpp>
 
-#include "core/estimation/lie.h"
-#include "core/estimation/random.h"
-#include "core/estimation/true_kinematics.h"
+#include "quadsmc/core/estimation/lie.h"
+#include "quadsmc/core/estimation/random.h"
+#include "quadsmc/core/estimation/true_kinematics.h"
 
 namespace quadsmc::estimation::testing {
 

@@ -1,4 +1,4 @@
-#include "core/estimation/uwb_model.h"
+#include "quadsmc/core/estimation/uwb_model.h"
 
 #include <algorithm>
 #include <array>

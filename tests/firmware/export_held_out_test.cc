@@ -12,12 +12,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "firmware/exporter.h"
-#include "io/gains_io.h"
-#include "io/input_error.h"
-#include "tuning/report.h"
-#include "tuning/tuner.h"
-#include "tuning/tuning_config.h"
+#include "quadsmc/firmware/exporter.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/tuning/report.h"
+#include "quadsmc/tuning/tuner.h"
+#include "quadsmc/tuning/tuning_config.h"
 
 namespace quadsmc::firmware {
 namespace {

@@ -1,5 +1,5 @@
 // quadsmc export: round trip, CRC and schema, determinism, refusals, bad inputs.
-#include "firmware/exporter.h"
+#include "quadsmc/firmware/exporter.h"
 
 #include <unistd.h>
 
@@ -17,10 +17,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "core/estimation_spec.h"
-#include "firmware/checksums.h"
-#include "io/gains_io.h"
-#include "io/input_error.h"
+#include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/firmware/checksums.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/input_error.h"
 
 namespace quadsmc::firmware {
 namespace {

@@ -1,5 +1,5 @@
 // Software-in-the-loop agreement of the C controller with the C++ cascade.
-#include "firmware/sil_controller.h"
+#include "quadsmc/firmware/sil_controller.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,12 +10,12 @@
 
 #include <gtest/gtest.h>
 
-#include "core/closed_loop.h"
-#include "firmware/rounded_input_cascade.h"
-#include "firmware/trajectory_compare.h"
-#include "firmware/verification.h"
-#include "io/gains_io.h"
-#include "io/scenario_io.h"
+#include "quadsmc/core/closed_loop.h"
+#include "quadsmc/firmware/rounded_input_cascade.h"
+#include "quadsmc/firmware/trajectory_compare.h"
+#include "quadsmc/firmware/verification.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/scenario_io.h"
 
 namespace quadsmc::firmware {
 namespace {

@@ -1,4 +1,4 @@
-#include "io/flight_log.h"
+#include "quadsmc/io/flight_log.h"
 
 #include <filesystem>
 #include <fstream>

@@ -1,14 +1,14 @@
-#include "io/scenario_io.h"
+#include "quadsmc/io/scenario_io.h"
 
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
-#include "io/embedded_data.h"
-#include "io/gains_io.h"
-#include "io/input_error.h"
-#include "io/results_io.h"
+#include "quadsmc/io/embedded_data.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/io/results_io.h"
 
 namespace quadsmc::io {
 namespace {

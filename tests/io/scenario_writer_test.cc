@@ -1,7 +1,7 @@
 // io::ScenarioToYaml: write -> read gives a scenario whose simulation is
 // bit-identical to the original's, for every built-in scenario and for a
 // scenario that sets every field the reader knows to a non-default value.
-#include "io/scenario_writer.h"
+#include "quadsmc/io/scenario_writer.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -14,11 +14,11 @@
 
 #include <gtest/gtest.h>
 
-#include "core/simulator.h"
-#include "io/embedded_data.h"
-#include "io/input_error.h"
-#include "io/scenario_io.h"
-#include "io/yaml_reader.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/io/embedded_data.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/yaml_reader.h"
 #include "tests/common/simulation_equality.h"
 
 namespace quadsmc::io {

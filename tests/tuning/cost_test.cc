@@ -1,4 +1,4 @@
-#include "tuning/cost.h"
+#include "quadsmc/tuning/cost.h"
 
 #include <gtest/gtest.h>
 

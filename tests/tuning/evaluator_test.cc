@@ -1,9 +1,9 @@
-#include "tuning/evaluator.h"
+#include "quadsmc/tuning/evaluator.h"
 
 #include <gtest/gtest.h>
 
 #include "tests/common/trajectory_case.h"
-#include "tuning/scenario_set.h"
+#include "quadsmc/tuning/scenario_set.h"
 
 namespace quadsmc::tuning {
 namespace {

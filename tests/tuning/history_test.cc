@@ -1,4 +1,4 @@
-#include "tuning/history.h"
+#include "quadsmc/tuning/history.h"
 
 #include <cmath>
 #include <filesystem>

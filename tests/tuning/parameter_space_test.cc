@@ -1,4 +1,4 @@
-#include "tuning/parameter_space.h"
+#include "quadsmc/tuning/parameter_space.h"
 
 #include <cmath>
 #include <random>

@@ -1,14 +1,14 @@
-#include "tuning/scenario_set.h"
+#include "quadsmc/tuning/scenario_set.h"
 
 #include <gtest/gtest.h>
 
-#include "core/simulator.h"
-#include "io/scenario_io.h"
-#include "io/scenario_writer.h"
-#include "io/yaml_reader.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/scenario_writer.h"
+#include "quadsmc/io/yaml_reader.h"
 #include "tests/common/simulation_equality.h"
 #include "tests/common/trajectory_case.h"
-#include "tuning/tuning_config.h"
+#include "quadsmc/tuning/tuning_config.h"
 
 namespace quadsmc::tuning {
 namespace {

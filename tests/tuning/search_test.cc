@@ -1,4 +1,4 @@
-#include "tuning/search.h"
+#include "quadsmc/tuning/search.h"
 
 #include <cmath>
 

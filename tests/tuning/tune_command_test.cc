@@ -9,8 +9,8 @@
 #include <gtest/gtest.h>
 
 #include "apps/simulate_command.h"
-#include "io/input_error.h"
-#include "io/scenario_io.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/io/scenario_io.h"
 
 namespace quadsmc::apps {
 namespace {

@@ -1,4 +1,4 @@
-#include "tuning/tuner.h"
+#include "quadsmc/tuning/tuner.h"
 
 #include <filesystem>
 #include <fstream>
@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "io/gains_io.h"
-#include "tuning/report.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/tuning/report.h"
 
 namespace quadsmc::tuning {
 namespace {

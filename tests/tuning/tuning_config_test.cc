@@ -1,11 +1,11 @@
-#include "tuning/tuning_config.h"
+#include "quadsmc/tuning/tuning_config.h"
 
 #include <regex>
 
 #include <gtest/gtest.h>
 
-#include "io/input_error.h"
-#include "tuning/scenario_set.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/tuning/scenario_set.h"
 
 namespace quadsmc::tuning {
 namespace {

@@ -1,0 +1,67 @@
+// Flight self-calibration without truth: the tag trajectory (keyframes),
+// anchor positions, range bias and IMU biases jointly from IMU factors,
+// range factors, anchor-to-anchor ranges and the anchor priors. See
+// docs/calibration.md, "Flight self-calibration".
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "quadsmc/calibration/calibration_result.h"
+#include "quadsmc/calibration/robust_stats.h"
+#include "quadsmc/calibration/survey_calibration.h"
+#include "quadsmc/io/flight_log.h"
+
+namespace quadsmc::calibration {
+
+struct FlightOptions {
+  double keyframe_dt{0.1};  ///< [s] keyframe spacing (rounded to whole IMU samples)
+  /// White-noise densities [rad/s/sqrt(Hz)], [m/s^2/sqrt(Hz)]; <= 0: from the
+  /// initial rest when it is still, else the fallbacks below.
+  double gyro_noise_density{0.0};
+  double accel_noise_density{0.0};
+  double fallback_gyro_noise_density{2e-3};
+  double fallback_accel_noise_density{2e-2};
+  double initial_static_duration{1.0};  ///< [s] used for noise and gyro-bias initialisation
+  /// kShared (default) or kNone; kPerAnchor is accepted but see the survey notes.
+  BiasModel bias{BiasModel::kShared};
+  double anchor_prior_sigma_scale{1.0};
+  /// Estimate a correction dtag_B to the lever arm of log.yaml (the tag's
+  /// apparent ranging centre), with a zero-mean prior [m] (<= 0: no prior).
+  /// Off by default: without truth it trades with the attitude and did not
+  /// improve the anchors on the real data (docs/calibration.md).
+  bool estimate_tag_offset{false};
+  double tag_offset_prior_sigma{0.2};
+  RobustLoss loss{RobustLoss::kHuber};
+  double loss_scale_sigmas{1.5};
+  double range_sigma{0.0};  ///< [m]; <= 0: estimated (two passes, as the survey)
+  double outlier_sigmas{3.0};
+  int max_iterations{60};
+  int num_threads{2};
+};
+
+struct FlightDiagnostics {
+  int n_keyframes{};
+  int n_ranges_used{};
+  int n_ranges_dropped{};  ///< outside the IMU span
+  double gyro_noise_density{}, accel_noise_density{};
+  double range_sigma_used{};
+  ResidualStats before, after;  ///< range residuals at the initial guess / solution
+  std::vector<int> outliers_per_anchor;
+  std::string solver_summary;
+  double solve_seconds{};
+  /// Keyframe trajectory (times [s], positions [m]), for evaluation.
+  std::vector<double> keyframe_t;
+  std::vector<Eigen::Vector3d> keyframe_p_WB;
+};
+
+struct FlightOutput {
+  CalibrationResult result;
+  FlightDiagnostics diagnostics;
+};
+
+/// @throws io::InputError when imu.csv, uwb.csv or anchors.yaml are missing,
+///   anchors are collinear, or too few ranges overlap the IMU.
+FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions& options);
+
+}  // namespace quadsmc::calibration

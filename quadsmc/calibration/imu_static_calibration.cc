@@ -1,0 +1,321 @@
+#include "quadsmc/calibration/imu_static_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <ceres/covariance.h>
+
+#include "quadsmc/calibration/imu_residuals.h"
+#include "quadsmc/calibration/robust_stats.h"
+
+namespace quadsmc::calibration {
+namespace {
+
+struct AccelFit {
+  double m[6] = {1, 1, 1, 0, 0, 0};
+  Eigen::Vector3d b_a{Eigen::Vector3d::Zero()};
+  double rms{std::numeric_limits<double>::infinity()};
+  double max_abs{};
+  Eigen::Matrix<double, 9, 9> cov{Eigen::Matrix<double, 9, 9>::Zero()};  // [m(6), b(3)]
+  bool cov_ok{};
+  std::string summary;
+};
+
+AccelFit FitAccel(const std::vector<StaticInterval>& poses, double gravity, const ImuStaticOptions& opt,
+                  bool with_covariance) {
+  AccelFit f;
+  ceres::Problem problem;
+  for (const auto& p : poses) {
+    problem.AddResidualBlock(StaticGravityResidual::Create(p.a_mean_B, gravity), nullptr, f.m, f.b_a.data());
+  }
+  if (!opt.estimate_accel_matrix) problem.SetParameterBlockConstant(f.m);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 200;
+  so.function_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-14;
+  so.gradient_tolerance = 1e-16;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  f.summary = summary.BriefReport();
+  double ss = 0.0;
+  for (const auto& p : poses) {
+    const double r = gravity - (AccelMatrix(f.m) * (p.a_mean_B - f.b_a)).norm();
+    ss += r * r;
+    f.max_abs = std::max(f.max_abs, std::abs(r));
+  }
+  const int n = static_cast<int>(poses.size());
+  f.rms = std::sqrt(ss / n);
+  if (with_covariance) {
+    // Residuals are unweighted [m/s^2]; scale the covariance by the residual
+    // variance per degree of freedom (the noise level of a pose's mean).
+    const int n_par = opt.estimate_accel_matrix ? 9 : 3;
+    const double s2 = ss / std::max(1, n - n_par);
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    ceres::Covariance cov(co);
+    std::vector<std::pair<const double*, const double*>> pairs = {{f.b_a.data(), f.b_a.data()}};
+    if (opt.estimate_accel_matrix) {
+      pairs.push_back({f.m, f.m});
+      pairs.push_back({f.m, f.b_a.data()});
+    }
+    if (cov.Compute(pairs, &problem)) {
+      f.cov_ok = true;
+      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> cb;
+      cov.GetCovarianceBlock(f.b_a.data(), f.b_a.data(), cb.data());
+      f.cov.block<3, 3>(6, 6) = cb * s2;
+      if (opt.estimate_accel_matrix) {
+        Eigen::Matrix<double, 6, 6, Eigen::RowMajor> cm;
+        cov.GetCovarianceBlock(f.m, f.m, cm.data());
+        f.cov.block<6, 6>(0, 0) = cm * s2;
+      }
+    }
+  }
+  return f;
+}
+
+double AngleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+}  // namespace
+
+std::vector<double> AccelVarianceLevel(const std::vector<io::ImuSample>& imu, int half_window) {
+  const int n = static_cast<int>(imu.size());
+  // Prefix sums of a and a^2 per axis, around the first sample to keep the
+  // cancellation in E[a^2] - E[a]^2 small.
+  const Eigen::Vector3d a0 = imu.front().a_m_B;
+  std::vector<Eigen::Vector3d> s1(n + 1, Eigen::Vector3d::Zero()), s2(n + 1, Eigen::Vector3d::Zero());
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = imu[i].a_m_B - a0;
+    s1[i + 1] = s1[i] + d;
+    s2[i + 1] = s2[i] + d.cwiseProduct(d);
+  }
+  std::vector<double> level(n);
+  for (int i = 0; i < n; ++i) {
+    const int lo = std::max(0, i - half_window);
+    const int hi = std::min(n, i + half_window + 1);
+    const double m = hi - lo;
+    const Eigen::Vector3d mean = (s1[hi] - s1[lo]) / m;
+    const Eigen::Vector3d var = ((s2[hi] - s2[lo]) / m - mean.cwiseProduct(mean)).cwiseMax(0.0);
+    level[i] = var.norm();
+  }
+  return level;
+}
+
+std::vector<StaticInterval> DetectStaticIntervals(const std::vector<io::ImuSample>& imu,
+                                                  const std::vector<double>& level, double threshold,
+                                                  int min_samples) {
+  std::vector<StaticInterval> out;
+  const int n = static_cast<int>(imu.size());
+  int i = 0;
+  while (i < n) {
+    if (level[i] >= threshold) {
+      ++i;
+      continue;
+    }
+    int j = i;
+    while (j < n && level[j] < threshold) ++j;
+    if (j - i >= min_samples) {
+      StaticInterval s;
+      s.begin = i;
+      s.end = j;
+      for (int k = i; k < j; ++k) s.a_mean_B += imu[k].a_m_B;
+      s.a_mean_B /= (j - i);
+      out.push_back(s);
+    }
+    i = j;
+  }
+  return out;
+}
+
+ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStaticOptions& opt) {
+  const std::string file = log.folder.empty() ? "imu.csv" : log.folder + "/imu.csv";
+  const auto& imu = log.imu;
+  if (imu.size() < 100) throw io::InputError(file, 0, "", "IMU static calibration needs imu.csv (>= 100 samples)");
+  const double g = log.meta.gravity;
+  ImuStaticOutput out;
+  ImuStaticDiagnostics& diag = out.diagnostics;
+  CalibrationResult& res = out.result;
+  res.method = "imu-static";
+
+  std::vector<double> dts;
+  for (std::size_t i = 1; i < imu.size(); ++i) dts.push_back(imu[i].t - imu[i - 1].t);
+  const double dt = Median(dts);
+  if (!(dt > 0.0)) throw io::InputError(file, 0, "t", "IMU time stamps do not advance");
+
+  // Initial rest: gyro bias (sample mean; its sigma is the standard error of
+  // the mean under white noise) and the variance reference.
+  int n_init = 0;
+  while (n_init < static_cast<int>(imu.size()) && imu[n_init].t - imu.front().t < opt.initial_static_duration) ++n_init;
+  if (n_init < 20) throw io::InputError(file, 0, "t", "initial rest shorter than 20 samples");
+  Eigen::Vector3d w_mean = Eigen::Vector3d::Zero(), a_mean = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n_init; ++i) {
+    w_mean += imu[i].w_m_B;
+    a_mean += imu[i].a_m_B;
+  }
+  w_mean /= n_init;
+  a_mean /= n_init;
+  Eigen::Vector3d w_var = Eigen::Vector3d::Zero(), a_var = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n_init; ++i) {
+    w_var += (imu[i].w_m_B - w_mean).cwiseAbs2();
+    a_var += (imu[i].a_m_B - a_mean).cwiseAbs2();
+  }
+  w_var /= (n_init - 1);
+  a_var /= (n_init - 1);
+  // A rest with an accelerometer spread above 0.2 m/s^2 (tens of times the
+  // noise of any MEMS part) means the device moved.
+  if (a_var.cwiseSqrt().maxCoeff() > 0.2) {
+    std::ostringstream s;
+    s << "the first " << opt.initial_static_duration << " s are not at rest (accelerometer std "
+      << a_var.cwiseSqrt().maxCoeff() << " m/s^2 > 0.2): start the session with the IMU still, or pass a shorter initial rest";
+    throw io::InputError(file, 0, "ax", s.str());
+  }
+  ImuEstimate est;
+  est.gyro_bias = w_mean;
+  est.gyro_bias_sigma = (w_var / n_init).cwiseSqrt();
+
+  const int half = std::max(1, static_cast<int>(std::lround(0.5 * opt.window / dt)));
+  const std::vector<double> level = AccelVarianceLevel(imu, half);
+  const double ref = Median(std::vector<double>(level.begin(), level.begin() + n_init));
+  const int min_samples = std::max(2, static_cast<int>(std::lround(opt.min_static_duration / dt)));
+
+  AccelFit best;
+  for (double k : opt.threshold_factors) {
+    auto poses = DetectStaticIntervals(imu, level, k * ref, min_samples);
+    if (static_cast<int>(poses.size()) < opt.min_poses) continue;
+    AccelFit f = FitAccel(poses, g, opt, false);
+    if (f.rms < best.rms) {
+      best = f;
+      diag.intervals = std::move(poses);
+      diag.threshold_factor = k;
+    }
+  }
+  if (diag.intervals.empty()) {
+    int most = 0;
+    for (double k : opt.threshold_factors) {
+      most = std::max(most, static_cast<int>(DetectStaticIntervals(imu, level, k * ref, min_samples).size()));
+    }
+    throw io::InputError(file, 0, "", "found at most " + std::to_string(most) + " static poses, need " +
+                                          std::to_string(opt.min_poses) +
+                                          " (hold the IMU still for a few seconds in many orientations)");
+  }
+  best = FitAccel(diag.intervals, g, opt, true);
+  diag.accel_summary = best.summary;
+  double ss0 = 0.0;
+  for (const auto& p : diag.intervals) ss0 += std::pow(g - p.a_mean_B.norm(), 2);
+  diag.accel_rms_before = std::sqrt(ss0 / diag.intervals.size());
+  diag.accel_rms_after = best.rms;
+  diag.accel_max_after = best.max_abs;
+  const Eigen::Matrix3d M_a = AccelMatrix(best.m);
+  est.accel_bias = best.b_a;
+  est.accel_bias_sigma = best.cov.block<3, 3>(6, 6).diagonal().cwiseSqrt();
+  if (opt.estimate_accel_matrix) est.accel_matrix = M_a;
+  if (!best.cov_ok) res.warnings.push_back("accelerometer covariance could not be computed (rank deficient poses)");
+
+  // Gravity directions of the poses in the calibrated accelerometer frame.
+  std::vector<Eigen::Vector3d> u;
+  for (const auto& p : diag.intervals) u.push_back((M_a * (p.a_mean_B - best.b_a)).normalized());
+
+  double gm[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const auto integrate = [&](const double* G, int k) {
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> M_g(G);
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    for (int i = diag.intervals[k].end - 1; i < diag.intervals[k + 1].begin; ++i) {
+      const Eigen::Vector3d w = M_g * (0.5 * (imu[i].w_m_B + imu[i + 1].w_m_B) - w_mean);
+      R = R * ExpSO3(Eigen::Vector3d(w * (imu[i + 1].t - imu[i].t)));
+    }
+    return R;
+  };
+  const auto angle_rms = [&](const double* G) {
+    double ss = 0.0;
+    for (std::size_t k = 0; k + 1 < u.size(); ++k) {
+      ss += std::pow(AngleBetween(u[k + 1], integrate(G, static_cast<int>(k)).transpose() * u[k]), 2);
+    }
+    return std::sqrt(ss / (u.size() - 1));
+  };
+  diag.gyro_angle_rms_before = angle_rms(gm);
+  if (opt.estimate_gyro_matrix) {
+    ceres::Problem problem;
+    for (std::size_t k = 0; k + 1 < u.size(); ++k) {
+      std::vector<Eigen::Vector3d> w;
+      std::vector<double> dts_k;
+      for (int i = diag.intervals[k].end - 1; i <= diag.intervals[k + 1].begin; ++i) {
+        w.push_back(imu[i].w_m_B);
+        if (i < diag.intervals[k + 1].begin) dts_k.push_back(imu[i + 1].t - imu[i].t);
+      }
+      problem.AddResidualBlock(GyroGravityResidual::Create(std::move(w), std::move(dts_k), w_mean, u[k], u[k + 1]),
+                               nullptr, gm);
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = 100;
+    so.num_threads = opt.num_threads;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    diag.gyro_summary = summary.BriefReport();
+    est.gyro_matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(gm);
+    const int n_res = 3 * (static_cast<int>(u.size()) - 1);
+    if (n_res < 3 * 9) res.warnings.push_back("few motions between poses: gyro matrix weakly determined");
+  }
+  diag.gyro_angle_rms_after = angle_rms(gm);
+  res.imu = est;
+
+  // Observability: the accelerometer model needs poses spread over the sphere.
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  for (const auto& d : u) S += d * d.transpose();
+  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(S / u.size()).eigenvalues();
+  if (ev.minCoeff() < 0.05) {
+    std::ostringstream w;
+    w << std::setprecision(3) << "static poses do not span all axes (smallest eigenvalue of mean u u^T " << ev.minCoeff()
+      << " < 0.05): the bias and scale along that axis are weak";
+    res.warnings.push_back(w.str());
+  }
+
+  std::ostringstream m;
+  m << std::setprecision(6);
+  m << "# quadsmc calibration report: imu-static\n\nLog: `" << log.folder << "`\n\n";
+  m << "Model: calibrated = M (measured - b); accel M upper triangular (scale + non-orthogonality), gyro M general "
+       "3x3 (scale + misalignment to the accel frame). Gravity g = "
+    << g << " m/s^2.\n\n";
+  m << "- initial rest: " << n_init << " samples (" << opt.initial_static_duration << " s)\n";
+  m << "- static poses: " << diag.intervals.size() << " (threshold " << diag.threshold_factor
+    << " x the rest's variance level, window " << opt.window << " s, min " << opt.min_static_duration << " s)\n";
+  m << "- accel residual g - |M (a - b)| RMS: before (raw) " << diag.accel_rms_before << " m/s^2, after "
+    << diag.accel_rms_after << " m/s^2 (max " << diag.accel_max_after << ")\n";
+  m << "- gyro: gravity direction carried across the motions, RMS angle error: before (M_g = I) "
+    << diag.gyro_angle_rms_before * 180.0 / M_PI << " deg, after " << diag.gyro_angle_rms_after * 180.0 / M_PI
+    << " deg\n\n";
+  m << "## Estimates (1-sigma)\n\n";
+  m << "- gyro bias [rad/s]: " << est.gyro_bias->transpose() << " +- " << est.gyro_bias_sigma.transpose()
+    << " (mean of the initial rest; sigma = standard error of the mean)\n";
+  m << "- accel bias [m/s^2]: " << est.accel_bias->transpose() << " +- " << est.accel_bias_sigma.transpose()
+    << " (ceres::Covariance scaled by the residual variance)\n";
+  if (est.accel_matrix) {
+    m << "- accel matrix:\n\n```\n" << *est.accel_matrix << "\n```\n";
+    m << "  sigma of [sx sy sz mxy mxz myz]: " << best.cov.block<6, 6>(0, 0).diagonal().cwiseSqrt().transpose()
+      << "\n";
+  } else {
+    m << "- accel matrix: not estimated (identity assumed)\n";
+  }
+  if (est.gyro_matrix) {
+    m << "- gyro matrix:\n\n```\n" << *est.gyro_matrix << "\n```\n";
+  } else {
+    m << "- gyro matrix: not estimated (identity assumed)\n";
+  }
+  m << "\n## Warnings\n\n";
+  if (res.warnings.empty()) m << "none\n";
+  for (const auto& w : res.warnings) m << "- " << w << "\n";
+  m << "\n## Solver\n\n- accel: " << diag.accel_summary << "\n- gyro: " << diag.gyro_summary << "\n";
+  m << "\nNot estimated in this run: anchors (no UWB in this problem).\n";
+  res.report_markdown = m.str();
+  return out;
+}
+
+}  // namespace quadsmc::calibration

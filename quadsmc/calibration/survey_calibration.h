@@ -1,0 +1,93 @@
+// Survey calibration: anchor positions and the range model from a log with a
+// reference trajectory (truth.csv). See docs/calibration.md, "Survey".
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "quadsmc/calibration/calibration_result.h"
+#include "quadsmc/calibration/robust_stats.h"
+#include "quadsmc/io/flight_log.h"
+
+namespace quadsmc::calibration {
+
+enum class BiasModel { kNone, kShared, kPerAnchor };
+enum class RobustLoss { kNone, kHuber, kCauchy };
+
+/// The user-selectable range model and solver settings. Defaults are the
+/// model that meets the real-data targets (docs/calibration.md).
+struct SurveyOptions {
+  /// Default kShared: one bias common to all anchors (the tag's own antenna
+  /// delay); kPerAnchor trades against anchor distance when each anchor sees
+  /// the tag from one side (docs/calibration.md).
+  BiasModel bias{BiasModel::kShared};
+  /// Zero-mean prior on each bias [m]; <= 0: no prior (bias free).
+  double bias_prior_sigma{0.0};
+  bool estimate_scale{false};
+  /// Zero-mean prior on the range scale s; <= 0: no prior.
+  double scale_prior_sigma{0.05};
+  /// Estimate a correction dtag_B to the tag lever arm of log.yaml.
+  bool estimate_tag_offset{true};
+  /// Zero-mean prior on dtag_B [m]; <= 0: no prior.
+  double tag_offset_prior_sigma{0.2};
+  /// Prior strength: anchors.yaml sigmas are multiplied by this. Smaller
+  /// holds the anchors closer to the tape measure; <= 0 drops the priors
+  /// (anchors free; an anchor with sigma 0 stays fixed regardless).
+  double anchor_prior_sigma_scale{1.0};
+  RobustLoss loss{RobustLoss::kHuber};
+  /// Robust-loss scale in units of the range sigma.
+  double loss_scale_sigmas{1.5};
+  /// Range noise sigma [m]; <= 0: estimated as 1.4826 MAD of the residuals
+  /// (one solve at a conservative sigma, re-estimate, solve again).
+  double range_sigma{0.0};
+  /// |e| > outlier_sigmas * robust sigma after calibration marks an outlier.
+  double outlier_sigmas{3.0};
+  double max_truth_gap{0.05};  ///< [s]
+  int max_iterations{100};
+  int num_threads{2};
+};
+
+/// Per-anchor diagnostics.
+struct AnchorDiagnostics {
+  int id{};
+  ResidualStats before;  ///< residuals at the prior (no bias, no scale, log.yaml lever arm)
+  ResidualStats after;
+  int n_outliers{};
+  std::vector<int> outlier_lines;  ///< uwb.csv line numbers
+  /// Correlation of the bias with the position along the mean line of sight
+  /// (from the tag to the anchor); 0 when the bias is not estimated.
+  double bias_los_correlation{};
+  std::vector<int> hist_before, hist_after;  ///< counts in kHistEdges bins
+};
+
+struct SurveyDiagnostics {
+  int n_ranges_used{};
+  int n_ranges_dropped_truth_gap{};  ///< no truth within max_truth_gap (or outside truth)
+  double range_sigma_used{};        ///< [m]
+  ResidualStats before, after;      ///< all anchors
+  std::vector<AnchorDiagnostics> anchors;
+  std::string solver_summary;
+  double solve_seconds{};
+};
+
+struct SurveyOutput {
+  CalibrationResult result;
+  SurveyDiagnostics diagnostics;
+};
+
+/// Histogram bin edges of the report [m]: (-inf,-0.5), [-0.5,-0.3), ... [0.5, inf).
+inline const std::vector<double> kHistEdges = {-0.5, -0.3, -0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2, 0.3, 0.5};
+
+/// @throws io::InputError when the log has no truth/uwb/anchors, or the
+///   anchors are collinear (named file anchors.yaml, field anchors).
+SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions& options);
+
+/// Markdown report of a survey run.
+std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& options, const SurveyOutput& out);
+
+/// Checks the anchor geometry: throws io::InputError for collinear anchors
+/// (fewer than 3 anchors, or the second principal extent below 0.05 m);
+/// returns a warning text for coplanar anchors ("" otherwise).
+std::string CheckAnchorGeometry(const io::FlightLog& log);
+
+}  // namespace quadsmc::calibration

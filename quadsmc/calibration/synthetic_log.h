@@ -1,0 +1,83 @@
+// Seeded synthetic flight logs with known defects, for tests and benchmarks
+// (so that neither needs the real data).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "quadsmc/io/flight_log.h"
+
+namespace quadsmc::calibration {
+
+struct SyntheticSurveyOptions {
+  std::uint32_t seed{1};
+  double duration{120.0};      ///< [s]
+  double uwb_rate_hz{100.0};   ///< ranges per second, all anchors (round robin)
+  double truth_rate_hz{100.0};
+  double imu_rate_hz{200.0};   ///< 0: no imu.csv
+  int n_anchors{8};            ///< on the corners of a box (up to 8), then on its edges
+  Eigen::Vector3d anchor_box_min{-3.0, -3.0, 0.3};  ///< [m]
+  Eigen::Vector3d anchor_box_max{3.0, 3.0, 2.7};    ///< [m]
+  bool coplanar_anchors{false};  ///< put every anchor at the box's upper height
+  bool collinear_anchors{false}; ///< put every anchor on the box's x axis edge
+  double range_sigma{0.05};      ///< [m] Gaussian range noise
+  double bias_sigma{0.1};        ///< [m] per-anchor true biases ~ N(0, bias_sigma^2)
+  double range_scale{0.0};       ///< true s in rho = (1 + s) d + b
+  double nlos_probability{0.03}; ///< share of ranges with a positive NLOS excess
+  double nlos_mean{0.6};         ///< [m] mean of the exponential NLOS excess
+  double prior_error{0.2};       ///< [m] prior = true + U(-e, e) per axis
+  double prior_sigma{0.3};       ///< [m] sigma written to anchors.yaml
+  Eigen::Vector3d tag_offset_B{0.0, 0.0, 0.05};  ///< [m] true lever arm (also written to log.yaml)
+  Eigen::Vector3d tag_offset_error_B{Eigen::Vector3d::Zero()};  ///< [m] true - logged lever arm
+  double truth_gap_period{10.0};  ///< [s] one truth dropout every period (0: none)
+  double truth_gap_length{0.2};   ///< [s]
+  Eigen::Vector3d gyro_bias{0.01, -0.02, 0.005};  ///< [rad/s]
+  Eigen::Vector3d accel_bias{0.1, -0.05, 0.2};    ///< [m/s^2]
+  double gyro_noise{0.002};   ///< [rad/s] per sample
+  double accel_noise{0.02};   ///< [m/s^2] per sample
+  double gravity{9.81};
+};
+
+/// The values a calibration should recover.
+struct SyntheticSurveyTruth {
+  std::vector<Eigen::Vector3d> p_WA;  ///< per anchor, same order as log.anchors
+  std::vector<double> bias;           ///< [m]
+  double range_scale{};
+  Eigen::Vector3d tag_offset_B{Eigen::Vector3d::Zero()};
+  int n_nlos{};
+};
+
+struct SyntheticSurveyLog {
+  io::FlightLog log;
+  SyntheticSurveyTruth truth;
+};
+
+/// A handheld-like tag trajectory (Lissajous in a 3 m x 3 m x 1.2 m volume,
+/// yaw turning, tilts up to ~17 deg) with truth, ranges and IMU.
+SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& options);
+
+struct SyntheticStaticImuOptions {
+  std::uint32_t seed{1};
+  double rate_hz{100.0};
+  double initial_static{30.0};  ///< [s]
+  int n_poses{30};
+  double static_duration{4.0};  ///< [s] per pose
+  double motion_duration{2.0};  ///< [s] per turn between poses
+  double gravity{9.81};
+  /// True sensor model: measured = matrix^-1 * true + bias + noise.
+  Eigen::Matrix3d accel_matrix{Eigen::Matrix3d::Identity()};
+  Eigen::Vector3d accel_bias{Eigen::Vector3d::Zero()};
+  Eigen::Matrix3d gyro_matrix{Eigen::Matrix3d::Identity()};
+  Eigen::Vector3d gyro_bias{Eigen::Vector3d::Zero()};
+  double accel_noise{0.01};  ///< [m/s^2] per sample
+  double gyro_noise{0.002};  ///< [rad/s] per sample
+};
+
+/// A multi-position static IMU session (imu.csv + log.yaml only): a static
+/// start, then random orientations joined by smooth single-axis turns about
+/// the IMU origin (so the specific force is gravity only).
+io::FlightLog MakeStaticImuLog(const SyntheticStaticImuOptions& options);
+
+}  // namespace quadsmc::calibration

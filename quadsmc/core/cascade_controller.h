@@ -1,0 +1,108 @@
+// The multi-rate cascade as the flight computer runs it (Section 5 of Xia et al.
+// 2017): the position law at the outer rate, the attitude law at the inner rate,
+// zero-order hold between them, and the desired angular rates for the inner loop.
+// All memory lives in CascadeMemory, owned by the caller.
+#pragma once
+
+#include "quadsmc/core/controller_types.h"
+#include "quadsmc/core/desired_attitude.h"
+#include "quadsmc/core/vehicle.h"
+
+namespace quadsmc {
+
+/// Where the inner loop's w_d and dw_d come from.
+enum class AttitudeRateSource {
+  kFeedforward,  ///< differential flatness of the reference (FeedforwardAttitude)
+  kNumerical,    ///< filtered finite differences of R_WD at the outer rate (RateDifferentiator)
+};
+
+struct CascadeSettings {
+  double outer_period_s{0.01};
+  AttitudeRateSource rate_source{AttitudeRateSource::kNumerical};
+  double rate_filter_time_constant_s{0.005};
+  bool propagate_attitude_reference{true};
+};
+
+struct CascadeMemory {
+  RateDifferentiatorState differentiator;
+  AttitudeReference attitude_held;   ///< R_WD, w_d, dw_d from the last outer step
+  Vec3d force_W_N{Vec3d::Zero()};    ///< F_d from the last outer step
+  Vec3d s_outer{Vec3d::Zero()};
+  double t_outer_s{0.0};
+  bool started{false};
+};
+
+/// What the inner step commands, with the signals the log and metrics need.
+struct CascadeCommand {
+  Vec4d u{Vec4d::Zero()};  ///< (T [N], M_B [N m])
+  Vec3d e_R{Vec3d::Zero()};
+  Vec3d e_w{Vec3d::Zero()};
+  Vec3d s_inner{Vec3d::Zero()};
+  Vec3d s_outer{Vec3d::Zero()};
+};
+
+/// Law is SmcController or PdController (ComputeOuter / ComputeInner).
+template <class Law>
+class CascadeController {
+ public:
+  using Memory = CascadeMemory;
+
+  CascadeController(const Law& law, const CascadeSettings& settings)
+      : law_(law), settings_(settings), differentiator_(settings.outer_period_s, settings.rate_filter_time_constant_s) {}
+
+  /// Position loop at time t: holds F_d and the attitude reference until the next call.
+  void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const {
+    // Numerical rates need the feedforward ones only to seed the differentiator.
+    const bool numerical = settings_.rate_source == AttitudeRateSource::kNumerical;
+    const OuterLoopOutput out = law_.ComputeOuter(x, ref, !numerical || !mem->started);
+    mem->force_W_N = out.force_W_N;
+    mem->s_outer = out.s;
+    if (numerical) {
+      // Start from the reference's own rates: a start from zero turns the
+      // first difference into a dw_d spike (ERRATA, "Start-up").
+      if (!mem->started) differentiator_.Initialize(out.attitude, &mem->differentiator);
+      mem->attitude_held = differentiator_.Update(out.attitude.R_WD, &mem->differentiator);
+    } else {
+      mem->attitude_held = out.attitude;
+    }
+    mem->t_outer_s = t;
+    mem->started = true;
+  }
+
+  /// Attitude-only experiments (eq. 35): no position loop, no thrust.
+  void AttitudeOnlyStep(double t, const AttitudeReference& att, Memory* mem) const {
+    mem->force_W_N.setZero();
+    mem->s_outer.setZero();
+    mem->attitude_held = att;
+    mem->t_outer_s = t;
+    mem->started = true;
+  }
+
+  /// Attitude loop at time t, between outer steps. With propagation on, R_WD
+  /// moves along the held rates: R_WD(t) = R_WD(t_k) Exp(w_d tau + dw_d tau^2 / 2).
+  CascadeCommand InnerStep(double t, const RigidBodyState& x, const Memory& mem) const {
+    AttitudeReference att = mem.attitude_held;
+    const double tau = t - mem.t_outer_s;
+    if (settings_.propagate_attitude_reference && tau > 0.0) {
+      att.R_WD = att.R_WD * ExpSO3<double>(att.w_WD_D * tau + 0.5 * att.dw_WD_D * tau * tau);
+      att.w_WD_D += att.dw_WD_D * tau;
+    }
+    const InnerLoopOutput inner = law_.ComputeInner(x, att);
+    CascadeCommand c;
+    c.u << ThrustAlongBodyZ(mem.force_W_N, x.R_WB), inner.moment_B_Nm;
+    c.e_R = inner.e_R;
+    c.e_w = inner.e_w;
+    c.s_inner = inner.s;
+    c.s_outer = mem.s_outer;
+    return c;
+  }
+
+  const Law& law() const { return law_; }
+
+ private:
+  const Law law_;
+  const CascadeSettings settings_;
+  const RateDifferentiator differentiator_;
+};
+
+}  // namespace quadsmc

@@ -1,0 +1,195 @@
+// The closed-loop simulation loop, templated on the flight controller so that
+// the C++ cascade and the exported C controller (software-in-the-loop) run the
+// same plant, disturbances, metrics and log. Include only where a custom
+// controller is simulated; everyone else calls Simulate() (quadsmc/core/simulator.h).
+//
+// FlightController concept:
+//   using Memory = ...;                                  // default-constructible
+//   void OuterStep(double t, const RigidBodyState&, const FlatReference&, Memory*) const;
+//   void AttitudeOnlyStep(double t, const AttitudeReference&, Memory*) const;
+//   CascadeCommand InnerStep(double t, const RigidBodyState&, const Memory&) const;
+#pragma once
+
+#include <cmath>
+
+#include <boost/numeric/odeint/integrate/integrate_adaptive.hpp>
+#include <boost/numeric/odeint/stepper/generation.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+#include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
+
+#include "quadsmc/core/simulator.h"
+
+namespace quadsmc {
+namespace closed_loop_detail {
+
+inline Eigen::Vector4d QuaternionWxyz(const Mat3d& R) {
+  const Eigen::Quaterniond q(R);
+  return Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+}
+
+inline void ReorthonormaliseFlat(PlantVector& x) {
+  Mat3d R;
+  R << x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14];
+  R = ReorthonormaliseStep(R);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) x[6 + 3 * r + c] = R(r, c);
+  }
+}
+
+}  // namespace closed_loop_detail
+
+/// Runs scenario `sc` (validated by the caller) with flight controller `fc`.
+template <class FlightController>
+SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt) {
+  namespace odeint = boost::numeric::odeint;
+  using closed_loop_detail::QuaternionWxyz;
+  using closed_loop_detail::ReorthonormaliseFlat;
+  const double dt = 1.0 / sc.rates.inner_hz;
+  const int outer_every = static_cast<int>(std::lround(sc.rates.inner_hz / sc.rates.outer_hz));
+  const long n_steps = std::lround(sc.duration_s * sc.rates.inner_hz);
+  const bool attitude_only = sc.trajectory.attitude_only();
+  const VehicleParams& veh = sc.vehicle;
+  const MotorMixer mixer(veh.arm_length_m, veh.yaw_moment_per_thrust_m);
+  const Disturbances disturbances(sc.disturbances, sc.duration_s);
+  typename FlightController::Memory memory{};
+
+  double mass = veh.mass_kg;
+  Mat3d inertia = veh.inertia_B_kgm2;
+  QuadrotorPlant plant(MakePlantParams(mass, inertia, veh.drag_Ns_per_m, veh.gravity_mps2));
+  std::size_t next_model_step = 0;
+
+  MetricsAccumulator metrics(dt, sc.duration_s, sc.metrics);
+  SimulationResult result;
+  result.planned_duration_s = sc.duration_s;
+  const long log_every = opt.record_log ? std::max(1L, std::lround(sc.rates.inner_hz / opt.log_rate_hz)) : 0;
+  if (opt.record_log) result.log.reserve(static_cast<std::size_t>(n_steps / log_every + 2));
+
+  PlantVector x = Pack(sc.initial_state);
+  PlantInput<double> input;
+
+  odeint::runge_kutta4<PlantVector> rk4;
+  auto dopri = odeint::make_controlled(sc.dopri5_abs_tol, sc.dopri5_rel_tol, odeint::runge_kutta_dopri5<PlantVector>());
+  const bool no_disturbance = disturbances.no_force() && disturbances.no_torque();
+  const double cos_max_tilt = std::cos(sc.divergence.max_tilt_rad);
+  const auto system = [&](const PlantVector& xs, PlantVector& dxdt, double t) {
+    if (no_disturbance) {
+      plant.Derivatives(xs, input, dxdt);
+      return;
+    }
+    PlantInput<double> u = input;
+    u.force_ext_W_N = disturbances.ForceW(t);
+    u.torque_ext_B_Nm = disturbances.TorqueB(t);
+    plant.Derivatives(xs, u, dxdt);
+  };
+
+  const auto diverge = [&](double t, const char* why) {
+    result.diverged = true;
+    result.diverged_at_s = t;
+    result.divergence_reason = why;
+  };
+
+  long k = 0;
+  for (; k < n_steps; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    // Model changes (the controller keeps its nominal model).
+    while (next_model_step < disturbances.model_steps().size() &&
+           disturbances.model_steps()[next_model_step].t_s <= t + 1e-12) {
+      const ModelStep& ms = disturbances.model_steps()[next_model_step++];
+      if (ms.kind == ModelStep::Kind::kMass) {
+        mass += ms.mass_delta_kg;
+      } else {
+        inertia *= 1.0 + ms.inertia_delta_fraction;
+      }
+      plant = QuadrotorPlant(MakePlantParams(mass, inertia, veh.drag_Ns_per_m, veh.gravity_mps2));
+    }
+
+    const RigidBodyState state = Unpack(x);
+    if (!std::isfinite(state.p_WB.sum() + state.v_WB_W.sum() + state.R_WB.sum() + state.w_WB_B.sum())) {
+      diverge(t, "non-finite state");
+      break;
+    }
+    const bool outer_step = k % outer_every == 0;
+    // The full reference (with derivatives) only where the position loop runs.
+    FlatReference ref;
+    if (!attitude_only) {
+      if (outer_step) {
+        ref = sc.trajectory.Evaluate(t);
+      } else {
+        ref.p_W = sc.trajectory.EvaluatePosition(t);
+      }
+    }
+
+    if (outer_step) {
+      if (attitude_only) {
+        fc.AttitudeOnlyStep(t, sc.trajectory.EvaluateAttitude(t), &memory);
+      } else {
+        fc.OuterStep(t, state, ref, &memory);
+      }
+    }
+    const CascadeCommand cmd = fc.InnerStep(t, state, memory);
+    const Vec4d& u_cmd = cmd.u;
+    const ActuatorOutput act = ApplyMotorLimits(mixer, veh, u_cmd);
+    input.thrust_N = act.u_applied[0];
+    input.moment_B_Nm = act.u_applied.tail<3>();
+
+    // Tilt through its cosine, e3 . R_WB e3, to keep acos out of the loop.
+    const double cos_tilt = state.R_WB(2, 2);
+    const Vec3d e_p = attitude_only ? Vec3d::Zero() : Vec3d(ref.p_W - state.p_WB);
+    metrics.Add(t, e_p, cmd.e_R, act.u_applied, act.saturated, cos_tilt);
+
+    if (log_every > 0 && k % log_every == 0) {
+      LogRow row;
+      row.t = t;
+      row.p_WB = state.p_WB;
+      row.p_d = ref.p_W;
+      row.v_WB_W = state.v_WB_W;
+      row.e_p = e_p;
+      row.e_R = cmd.e_R;
+      row.e_w = cmd.e_w;
+      row.s_outer = cmd.s_outer;
+      row.s_inner = cmd.s_inner;
+      row.q_WB = QuaternionWxyz(state.R_WB);
+      row.u = act.u_applied;
+      row.motor_thrusts_N = act.motor_thrusts_N;
+      row.tilt_rad = TiltAngle(state.R_WB);
+      row.saturated = act.saturated;
+      result.log.push_back(row);
+    }
+
+    if (!attitude_only) {
+      if (cos_tilt < cos_max_tilt) {
+        diverge(t, "tilt past the limit");
+        break;
+      }
+      if (e_p.norm() > sc.divergence.max_position_error_m) {
+        diverge(t, "position error past the limit");
+        break;
+      }
+    }
+    if (state.w_WB_B.norm() > sc.divergence.max_angular_rate_radps) {
+      diverge(t, "angular rate past the limit");
+      break;
+    }
+
+    if (sc.integrator == IntegratorKind::kRk4) {
+      const double h = dt / sc.rates.substeps;
+      for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(system, x, t + j * h, h);
+    } else {
+      odeint::integrate_adaptive(dopri, system, x, t, t + dt, dt);
+    }
+    // RK4 leaves R off SO(3) by ~1e-16 per step; one Newton polar step per
+    // outer period removes it (tests/core/closed_loop_test.cc shows the drift
+    // with and without it).
+    if (opt.reorthonormalise && (k + 1) % outer_every == 0) ReorthonormaliseFlat(x);
+  }
+  if (!result.diverged) {
+    const RigidBodyState final_state = Unpack(x);
+    if (!final_state.R_WB.allFinite() || !final_state.p_WB.allFinite()) diverge(sc.duration_s, "non-finite state");
+  }
+  result.metrics = metrics.Finish();
+  result.final_state = Unpack(x);
+  return result;
+}
+
+
+}  // namespace quadsmc

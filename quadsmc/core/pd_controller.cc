@@ -1,0 +1,42 @@
+#include "quadsmc/core/pd_controller.h"
+
+#include "quadsmc/core/desired_attitude.h"
+
+namespace quadsmc {
+
+PdController::PdController(const PdGains& gains, const NominalModel& model) : gains_(gains), model_(model) {}
+
+OuterLoopOutput PdController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates) const {
+  const double m = model_.mass_kg;
+  const Vec3d K_over_m = model_.drag_Ns_per_m / m;
+  const Vec3d e_x = x.p_WB - ref.p_W;
+  const Vec3d e_v = x.v_WB_W - ref.v_W;
+  Vec3d A = -gains_.kp.cwiseProduct(e_x) - gains_.kd.cwiseProduct(e_v) + ref.a_W + K_over_m.cwiseProduct(x.v_WB_W);
+  A.z() += model_.gravity_mps2;
+  OuterLoopOutput out;
+  out.force_W_N = m * A;
+  out.s = -e_x;  // reported with the SMC's sign, e_p = p_d - p
+  const Mat3d R_WD = DesiredRotation(A, ref.yaw, x.R_WB.col(2));
+  out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
+                            : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
+  return out;
+}
+
+InnerLoopOutput PdController::ComputeInner(const RigidBodyState& x, const AttitudeReference& ref) const {
+  const Mat3d& J = model_.inertia_B_kgm2;
+  const Vec3d& W = x.w_WB_B;
+  const Mat3d R_e = ref.R_WD.transpose() * x.R_WB;
+  const Mat3d Rt_Rd = R_e.transpose();
+  const Vec3d e_R = 0.5 * VeeOfAntisymmetrised(R_e);
+  const Vec3d W_d_in_B = Rt_Rd * ref.w_WD_D;
+  const Vec3d e_W = W - W_d_in_B;
+  InnerLoopOutput out;
+  out.moment_B_Nm = J * (-gains_.kR.cwiseProduct(e_R) - gains_.kw.cwiseProduct(e_W)) + W.cross(J * W) -
+                    J * (W.cross(W_d_in_B) - Rt_Rd * ref.dw_WD_D);
+  out.e_R = e_R;
+  out.e_w = e_W;
+  out.s = e_W;
+  return out;
+}
+
+}  // namespace quadsmc

@@ -1,0 +1,119 @@
+// Rigid-body quadrotor on SO(3) with linear drag: eqs. (1)-(3), Xia et al. 2017.
+//
+//   dp_WB/dt   = v_WB_W
+//   dv_WB_W/dt = (T R_WB e3 - m g e3 - K v_WB_W + f_ext_W) / m
+//   dR_WB/dt   = R_WB hat(w_WB_B)
+//   J dw_WB_B/dt = M_B - w_WB_B x J w_WB_B + tau_ext_B
+#pragma once
+
+#include <array>
+
+#include "quadsmc/core/so3.h"
+
+namespace quadsmc {
+
+/// Kinematic state of B in W.
+struct RigidBodyState {
+  Vec3d p_WB{Vec3d::Zero()};    ///< [m]
+  Vec3d v_WB_W{Vec3d::Zero()};  ///< [m/s]
+  Mat3d R_WB{Mat3d::Identity()};
+  Vec3d w_WB_B{Vec3d::Zero()};  ///< [rad/s]
+};
+
+/// Flat state for Boost.Odeint: p (3), v (3), R row-major (9), w (3).
+using PlantVector = std::array<double, 18>;
+
+/// Parameters the plant integrates with (the true vehicle, which may differ
+/// from the controller's nominal model after a mass or inertia step).
+struct PlantParams {
+  double mass_kg{1.0};
+  Mat3d inertia_B_kgm2{Mat3d::Identity()};
+  Mat3d inertia_inv_B{Mat3d::Identity()};  ///< J^-1, cached so the derivative has no decomposition
+  Vec3d drag_Ns_per_m{Vec3d::Zero()};
+  double gravity_mps2{9.81};
+};
+
+/// Plant inputs held over an integration step, plus the external disturbances.
+template <typename T>
+struct PlantInput {
+  T thrust_N{0};
+  Vec3<T> moment_B_Nm{Vec3<T>::Zero()};
+  Vec3<T> force_ext_W_N{Vec3<T>::Zero()};
+  Vec3<T> torque_ext_B_Nm{Vec3<T>::Zero()};
+};
+
+/// The quadrotor's equations of motion. Templated on the scalar so that
+/// automatic-differentiation types and float flow through.
+class QuadrotorPlant {
+ public:
+  explicit QuadrotorPlant(const PlantParams& params) : params_(params) {}
+
+  const PlantParams& params() const { return params_; }
+
+  /// Time derivative of the flat state; x and dxdt may not alias.
+  template <typename T>
+  void Derivatives(const std::array<T, 18>& x, const PlantInput<T>& u, std::array<T, 18>& dxdt) const {
+    // Written out by hand: this runs four times per plant step, and the
+    // explicit form (no 3x3 temporaries, hat(w)'s zeros skipped) is about
+    // half the instructions of the Eigen expression.
+    const T inv_m = T(1.0 / params_.mass_kg);
+    const T* R = &x[6];  // row-major
+    const T w0 = x[15], w1 = x[16], w2 = x[17];
+    // eq. (3): m a = T R e3 - m g e3 - K v + f_ext
+    for (int i = 0; i < 3; ++i) {
+      dxdt[i] = x[3 + i];
+      dxdt[3 + i] = (u.thrust_N * R[3 * i + 2] - T(params_.drag_Ns_per_m[i]) * x[3 + i] + u.force_ext_W_N[i]) * inv_m;
+    }
+    dxdt[5] -= T(params_.gravity_mps2);
+    // eq. (1): dR = R hat(w), row by row: (r0, r1, r2) hat(w) = (r1 w2 - r2 w1, r2 w0 - r0 w2, r0 w1 - r1 w0).
+    for (int r = 0; r < 3; ++r) {
+      const T r0 = R[3 * r], r1 = R[3 * r + 1], r2 = R[3 * r + 2];
+      dxdt[6 + 3 * r] = r1 * w2 - r2 * w1;
+      dxdt[7 + 3 * r] = r2 * w0 - r0 * w2;
+      dxdt[8 + 3 * r] = r0 * w1 - r1 * w0;
+    }
+    // eq. (2): J dw = M + tau_ext - w x J w
+    const Mat3d& J = params_.inertia_B_kgm2;
+    const Mat3d& Ji = params_.inertia_inv_B;
+    const T Jw0 = T(J(0, 0)) * w0 + T(J(0, 1)) * w1 + T(J(0, 2)) * w2;
+    const T Jw1 = T(J(1, 0)) * w0 + T(J(1, 1)) * w1 + T(J(1, 2)) * w2;
+    const T Jw2 = T(J(2, 0)) * w0 + T(J(2, 1)) * w1 + T(J(2, 2)) * w2;
+    const T t0 = u.moment_B_Nm[0] + u.torque_ext_B_Nm[0] - (w1 * Jw2 - w2 * Jw1);
+    const T t1 = u.moment_B_Nm[1] + u.torque_ext_B_Nm[1] - (w2 * Jw0 - w0 * Jw2);
+    const T t2 = u.moment_B_Nm[2] + u.torque_ext_B_Nm[2] - (w0 * Jw1 - w1 * Jw0);
+    dxdt[15] = T(Ji(0, 0)) * t0 + T(Ji(0, 1)) * t1 + T(Ji(0, 2)) * t2;
+    dxdt[16] = T(Ji(1, 0)) * t0 + T(Ji(1, 1)) * t1 + T(Ji(1, 2)) * t2;
+    dxdt[17] = T(Ji(2, 0)) * t0 + T(Ji(2, 1)) * t1 + T(Ji(2, 2)) * t2;
+  }
+
+ private:
+  PlantParams params_;
+};
+
+inline PlantVector Pack(const RigidBodyState& s) {
+  PlantVector x{};
+  for (int i = 0; i < 3; ++i) {
+    x[i] = s.p_WB[i];
+    x[3 + i] = s.v_WB_W[i];
+    x[15 + i] = s.w_WB_B[i];
+  }
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) x[6 + 3 * r + c] = s.R_WB(r, c);
+  }
+  return x;
+}
+
+inline RigidBodyState Unpack(const PlantVector& x) {
+  RigidBodyState s;
+  s.p_WB = Vec3d(x[0], x[1], x[2]);
+  s.v_WB_W = Vec3d(x[3], x[4], x[5]);
+  s.R_WB << x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14];
+  s.w_WB_B = Vec3d(x[15], x[16], x[17]);
+  return s;
+}
+
+/// Builds plant parameters with the cached inverse inertia.
+PlantParams MakePlantParams(double mass_kg, const Mat3d& inertia_B_kgm2, const Vec3d& drag_Ns_per_m,
+                            double gravity_mps2);
+
+}  // namespace quadsmc

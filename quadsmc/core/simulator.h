@@ -1,0 +1,85 @@
+// The closed loop: plant + multi-rate zero-order-hold cascade controller.
+// This is the product's hot loop: no heap allocation, no virtual dispatch and
+// no I/O per step (the log buffer is reserved before the run).
+#pragma once
+
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadsmc/core/metrics.h"
+#include "quadsmc/core/scenario.h"
+
+namespace quadsmc {
+
+/// One row of the fixed-rate log.
+struct LogRow {
+  double t{0.0};
+  Vec3d p_WB{Vec3d::Zero()}, p_d{Vec3d::Zero()}, v_WB_W{Vec3d::Zero()};
+  Vec3d e_p{Vec3d::Zero()}, e_R{Vec3d::Zero()}, e_w{Vec3d::Zero()};
+  Vec3d s_outer{Vec3d::Zero()}, s_inner{Vec3d::Zero()};
+  Eigen::Vector4d q_WB{1, 0, 0, 0};  ///< w, x, y, z
+  Vec4d u{Vec4d::Zero()};            ///< applied (T, M_B)
+  Vec4d motor_thrusts_N{Vec4d::Zero()};
+  double tilt_rad{0.0};
+  bool saturated{false};
+};
+
+struct SimulationOptions {
+  bool record_log{false};
+  double log_rate_hz{100.0};
+  /// Re-project R_WB onto SO(3) once per outer period (off only to measure drift).
+  bool reorthonormalise{true};
+};
+
+/// What the estimators did in a `state: estimated` run (issue 4): sensor
+/// saturation, update bookkeeping and the estimate's error against the truth,
+/// sampled at every UWB step. A control engineer reads it to tell a control
+/// problem from an estimation problem.
+struct EstimatorDiagnostics {
+  long imu_samples{0};
+  long gyro_clipped_samples{0};   ///< samples with some gyro axis at its full scale
+  long accel_clipped_samples{0};  ///< same for the accelerometer
+  long updates_accepted{0};       ///< EKF updates (positions or ranges) that passed the gate
+  long updates_gated{0};          ///< rejected by the chi-square gate
+  long max_consecutive_gated{0};  ///< longest run of rejected updates
+  long multilateration_failures{0};
+  long uwb_steps{0};
+  double sum_sq_position_error_m2{0.0};     ///< sum over UWB steps of |p - p^|^2
+  double sum_sq_velocity_error_m2ps2{0.0};  ///< |v - v^|^2
+  double sum_sq_attitude_error_rad2{0.0};   ///< |Log(R^T R^)|^2 of the attitude the controller reads
+  double sum_velocity_sigma_mps{0.0};       ///< sqrt(trace(P_vv) / 3), the EKF's own 1-sigma
+
+  double GyroClippedShare() const { return imu_samples > 0 ? double(gyro_clipped_samples) / imu_samples : 0.0; }
+  double AccelClippedShare() const { return imu_samples > 0 ? double(accel_clipped_samples) / imu_samples : 0.0; }
+  double GatedShare() const {
+    const long n = updates_accepted + updates_gated;
+    return n > 0 ? double(updates_gated) / n : 0.0;
+  }
+  double PositionErrorRms() const { return uwb_steps > 0 ? std::sqrt(sum_sq_position_error_m2 / uwb_steps) : 0.0; }
+  /// Per-axis RMS of the velocity error [m/s] (the 3-D RMS / sqrt(3)).
+  double VelocityErrorRmsPerAxis() const {
+    return uwb_steps > 0 ? std::sqrt(sum_sq_velocity_error_m2ps2 / (3.0 * uwb_steps)) : 0.0;
+  }
+  double AttitudeErrorRms() const { return uwb_steps > 0 ? std::sqrt(sum_sq_attitude_error_rad2 / uwb_steps) : 0.0; }
+  double MeanVelocitySigma() const { return uwb_steps > 0 ? sum_velocity_sigma_mps / uwb_steps : 0.0; }
+};
+
+struct SimulationResult {
+  bool diverged{false};
+  double diverged_at_s{0.0};
+  std::string divergence_reason;
+  double planned_duration_s{0.0};
+  RunMetrics metrics;
+  RigidBodyState final_state;
+  std::vector<LogRow> log;
+  /// Set for `state: estimated` runs (and flights that record sensors).
+  std::optional<EstimatorDiagnostics> estimation;
+};
+
+/// Runs a validated scenario. Never throws for a diverging run; it ends early
+/// with diverged = true. Throws std::invalid_argument for an invalid scenario.
+SimulationResult Simulate(const Scenario& scenario, const SimulationOptions& options = {});
+
+}  // namespace quadsmc

@@ -1,0 +1,60 @@
+#include "quadsmc/core/smc_controller.h"
+
+#include "quadsmc/core/desired_attitude.h"
+
+namespace quadsmc {
+
+AttitudeReference ReexpressRates(const AttitudeReference& ff, const Mat3d& R_WD) {
+  const Mat3d R_DF = R_WD.transpose() * ff.R_WD;
+  return AttitudeReference{R_WD, R_DF * ff.w_WD_D, R_DF * ff.dw_WD_D};
+}
+
+SmcController::SmcController(const SmcGains& gains, const NominalModel& model) : gains_(gains), model_(model) {}
+
+OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates) const {
+  const SmcOuterGains& g = gains_.outer;
+  const double m = model_.mass_kg;
+  const Vec3d K_over_m = model_.drag_Ns_per_m / m;
+  const Vec3d e_p = ref.p_W - x.p_WB;    // eq. (6)
+  const Vec3d e_v = ref.v_W - x.v_WB_W;  // eq. (6)
+  const Vec3d s = g.c.cwiseProduct(e_p) + e_v;  // eq. (7)
+  Vec3d A = g.c.cwiseProduct(e_v) + g.k.cwiseProduct(s) + g.eta.cwiseProduct(Sat(s.cwiseQuotient(g.phi))) + ref.a_W +
+            K_over_m.cwiseProduct(x.v_WB_W);
+  A.z() += model_.gravity_mps2;
+
+  OuterLoopOutput out;
+  out.force_W_N = m * A;
+  out.s = s;
+  const Mat3d R_WD = DesiredRotation(A, ref.yaw, x.R_WB.col(2));
+  out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
+                            : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
+  return out;
+}
+
+Vec3d AttitudeErrorRate(const Mat3d& R_e, const Vec3d& e_w, double epsilon) {
+  // epsilon (tr(R_e) I - R_e^T) e_w, without forming the matrix.
+  return epsilon * (R_e.trace() * e_w - R_e.transpose() * e_w);
+}
+
+InnerLoopOutput SmcController::ComputeInner(const RigidBodyState& x, const AttitudeReference& ref) const {
+  const SmcInnerGains& g = gains_.inner;
+  const Mat3d& J = model_.inertia_B_kgm2;
+  const Vec3d& w = x.w_WB_B;
+  const Mat3d R_e = ref.R_WD.transpose() * x.R_WB;           // eq. (14)
+  const Vec3d w_d_in_B = R_e.transpose() * ref.w_WD_D;         // R_e^T w_d
+  const Vec3d e_w = w - w_d_in_B;                              // eq. (15)
+  const Vec3d e_R = g.epsilon * VeeOfAntisymmetrised(R_e);    // eq. (20)
+  const Vec3d s = g.beta.cwiseProduct(e_R) + e_w;             // eq. (21)
+  const Vec3d de_R = AttitudeErrorRate(R_e, e_w, g.epsilon);   // eq. (23)
+  const Vec3d reach = -g.lambda.cwiseProduct(s) - g.gamma.cwiseProduct(Sat(s.cwiseQuotient(g.phi)));  // eq. (22)
+  const Vec3d dw_required =
+      -g.beta.cwiseProduct(de_R) - e_w.cross(w_d_in_B) + R_e.transpose() * ref.dw_WD_D + reach;
+  InnerLoopOutput out;
+  out.moment_B_Nm = w.cross(J * w) + J * dw_required;  // eq. (25), ERRATA E2
+  out.e_R = e_R;
+  out.e_w = e_w;
+  out.s = s;
+  return out;
+}
+
+}  // namespace quadsmc

@@ -1,0 +1,62 @@
+// SMC + SMC cascade of Xia, Cheng, Yao (Sensors 2017), as re-derived in docs/controllers.md.
+#pragma once
+
+#include "quadsmc/core/controller_types.h"
+
+namespace quadsmc {
+
+/// Outer-loop gains, per world axis (eqs. 7-8 with sat(s/phi) for sgn(s)).
+struct SmcOuterGains {
+  Vec3d c{Vec3d::Constant(1.35)};    ///< sliding-surface slope [1/s]
+  Vec3d k{Vec3d::Constant(1.29)};    ///< proportional reaching gain [1/s]
+  Vec3d eta{Vec3d::Constant(4.79)};  ///< switching gain [m/s^2]
+  Vec3d phi{Vec3d::Constant(0.1)};   ///< boundary layer [m/s]
+};
+
+/// Inner-loop gains, per body axis (eqs. 20-22 with sat(s/phi) for sgn(s)).
+struct SmcInnerGains {
+  Vec3d beta{Vec3d::Constant(10.0)};    ///< sliding-surface slope [1/s]
+  Vec3d lambda{Vec3d::Constant(5.0)};   ///< proportional reaching gain [1/s]
+  Vec3d gamma{Vec3d::Constant(0.1)};    ///< switching gain [rad/s^2]
+  Vec3d phi{Vec3d::Constant(0.1)};      ///< boundary layer [rad/s]
+  double epsilon{0.5};                  ///< e_R scale (eq. 20); 0.5 gives Lee's e_R
+};
+
+struct SmcGains {
+  SmcOuterGains outer;
+  SmcInnerGains inner;
+};
+
+/// sat(x) = clamp(x, -1, 1), element-wise.
+inline Vec3d Sat(const Vec3d& x) { return x.cwiseMax(-1.0).cwiseMin(1.0); }
+
+class SmcController {
+ public:
+  SmcController(const SmcGains& gains, const NominalModel& model);
+
+  /// Position loop. With e_p = p_d - p, e_v = v_d - v (eq. 6) and s = c e_p + e_v (eq. 7),
+  /// the reaching law ds/dt = -k s - eta sat(s/phi) (eq. 8) requires
+  ///   A = c e_v + k s + eta sat(s/phi) + a_d + g e3 + K v / m,  F_d = m A,
+  /// the thrust T = F_d . R e3 (eq. 10) and z_D = A / |A| (eq. 11).
+  /// `with_rates`: also compute the feedforward w_d, dw_d (FeedforwardAttitude);
+  /// without, attitude holds R_WD only (zero rates).
+  OuterLoopOutput ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates = true) const;
+
+  /// Attitude loop. R_e = R_WD^T R_WB (eq. 14), e_w = w - R_e^T w_d (eq. 15),
+  /// e_R = epsilon (R_e - R_e^T)^vee (eq. 20), s = beta e_R + e_w (eq. 21), and
+  ///   M = w x J w + J (-beta de_R - e_w x (R_e^T w_d) + R_e^T dw_d - lambda s - gamma sat(s/phi))
+  /// with de_R = epsilon (tr(R_e) I - R_e^T) e_w (eq. 23): eq. (25) as corrected in ERRATA E2.
+  InnerLoopOutput ComputeInner(const RigidBodyState& x, const AttitudeReference& ref) const;
+
+  const SmcGains& gains() const { return gains_; }
+  const NominalModel& model() const { return model_; }
+
+ private:
+  const SmcGains gains_;
+  const NominalModel model_;
+};
+
+/// de_R/dt of eq. (23) for the attitude error R_e and e_w.
+Vec3d AttitudeErrorRate(const Mat3d& R_e, const Vec3d& e_w, double epsilon);
+
+}  // namespace quadsmc

@@ -1,0 +1,108 @@
+// SO(3) maps: hat, vee, exp, log, re-orthonormalisation and rotation checks.
+//
+// Conventions (see quadsmc/core/NOTATION.md): a rotation matrix R_AB maps coordinates
+// in frame B to frame A. Angles are in radians. Templated on the scalar so
+// that Ceres Jets and float flow through.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace quadsmc {
+
+template <typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+
+using Vec3d = Vec3<double>;
+using Mat3d = Mat3<double>;
+
+/// hat(w) v = w x v.
+template <typename T>
+Mat3<T> Hat(const Vec3<T>& w) {
+  Mat3<T> m;
+  m << T(0), -w.z(), w.y(),  //
+      w.z(), T(0), -w.x(),   //
+      -w.y(), w.x(), T(0);
+  return m;
+}
+
+/// Inverse of Hat: reads (m21, m02, m10). Exact only for a skew-symmetric m;
+/// for a general matrix use VeeOfAntisymmetrised.
+template <typename T>
+Vec3<T> Vee(const Mat3<T>& m) {
+  return Vec3<T>(m(2, 1), m(0, 2), m(1, 0));
+}
+
+/// (A - A^T)^vee, for any 3x3 A.
+template <typename T>
+Vec3<T> VeeOfAntisymmetrised(const Mat3<T>& a) {
+  return Vec3<T>(a(2, 1) - a(1, 2), a(0, 2) - a(2, 0), a(1, 0) - a(0, 1));
+}
+
+/// Rodrigues: exp(hat(phi)) for a rotation vector phi [rad].
+/// Below 0.05 rad (the per-step rotations of a simulation) a = sin(theta)/theta
+/// and b = (1 - cos(theta))/theta^2 come from their Taylor series to theta^8:
+/// the first omitted terms are theta^10/11! and theta^10/12!, below 3e-21 there,
+/// so the series is exact in double precision and needs no sin, cos or sqrt.
+template <typename T>
+Mat3<T> ExpSO3(const Vec3<T>& phi) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T theta2 = phi.squaredNorm();
+  const Mat3<T> K = Hat(phi);
+  T a;  // sin(theta)/theta
+  T b;  // (1 - cos(theta))/theta^2
+  if (theta2 < T(0.0025)) {
+    const T t2 = theta2;
+    a = T(1) - t2 / T(6) * (T(1) - t2 / T(20) * (T(1) - t2 / T(42) * (T(1) - t2 / T(72))));
+    b = T(0.5) * (T(1) - t2 / T(12) * (T(1) - t2 / T(30) * (T(1) - t2 / T(56) * (T(1) - t2 / T(90)))));
+  } else {
+    const T theta = sqrt(theta2);
+    a = sin(theta) / theta;
+    b = (T(1) - cos(theta)) / theta2;
+  }
+  return Mat3<T>::Identity() + a * K + b * K * K;
+}
+
+/// Principal logarithm: returns phi with |phi| in [0, pi] and exp(hat(phi)) = R.
+/// Three regimes: small angle (series), generic (eq. 19 of Xia et al. 2017 with
+/// theta in [0, pi]; ERRATA "Minor"), and near pi, where sin(theta) -> 0 and the
+/// axis is read from the symmetric part.
+Vec3d LogSO3(const Mat3d& R);
+
+/// True when R is orthonormal with det +1 to within tol (Frobenius norm of
+/// R^T R - I and |det - 1|).
+bool IsRotation(const Mat3d& R, double tol = 1e-6);
+
+/// One step of the Newton iteration for the polar factor, R <- (3R - R R^T R)/2.
+/// Quadratically convergent near SO(3); costs two 3x3 products and no
+/// decomposition, so it is cheap enough to run after every integrator step
+/// where the drift per step is ~1e-15.
+template <typename T>
+Mat3<T> ReorthonormaliseStep(const Mat3<T>& R) {
+  return T(1.5) * R - T(0.5) * R * R.transpose() * R;
+}
+
+/// Nearest rotation in the Frobenius norm (SVD). For inputs, not for hot loops.
+Mat3d ProjectToSO3(const Mat3d& M);
+
+/// Elementary rotations [rad].
+inline Mat3d RotX(double a) { return Eigen::AngleAxisd(a, Vec3d::UnitX()).toRotationMatrix(); }
+inline Mat3d RotY(double a) { return Eigen::AngleAxisd(a, Vec3d::UnitY()).toRotationMatrix(); }
+inline Mat3d RotZ(double a) { return Eigen::AngleAxisd(a, Vec3d::UnitZ()).toRotationMatrix(); }
+
+/// Angle of a rotation [rad] in [0, pi].
+inline double RotationAngle(const Mat3d& R) {
+  return std::atan2(0.5 * VeeOfAntisymmetrised(R).norm(), std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0));
+}
+
+/// Tilt angle of body z from world z [rad]: acos(e3 . R_WB e3).
+inline double TiltAngle(const Mat3d& R_WB) { return std::acos(std::clamp(R_WB(2, 2), -1.0, 1.0)); }
+
+}  // namespace quadsmc

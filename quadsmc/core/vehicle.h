@@ -1,0 +1,61 @@
+// Vehicle parameters and the motor mixing of eq. (5), Xia et al. 2017.
+#pragma once
+
+#include <limits>
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include "quadsmc/core/so3.h"
+
+namespace quadsmc {
+
+using Vec4d = Eigen::Matrix<double, 4, 1>;
+
+/// Physical parameters of a plus-configuration quadrotor (see quadsmc/core/NOTATION.md).
+struct VehicleParams {
+  std::string name;
+  double mass_kg{2.0};
+  Mat3d inertia_B_kgm2{Mat3d::Identity()};  ///< J about the centre of mass, in B
+  double arm_length_m{0.2};                  ///< l, centre to motor axis
+  Vec3d drag_Ns_per_m{Vec3d::Zero()};        ///< K = diag(drag), F_drag = -K v_WB_W (eq. 3)
+  double yaw_moment_per_thrust_m{0.016};     ///< k_Q: Q_i = k_Q T_i
+  bool motor_limits_enabled{false};
+  double motor_thrust_min_N{0.0};
+  double motor_thrust_max_N{std::numeric_limits<double>::infinity()};
+  double gravity_mps2{9.81};
+};
+
+/// Returns an empty string when the parameters are physical, else the first problem
+/// as "field: reason" (field names as in the vehicle YAML).
+std::string ValidateVehicle(const VehicleParams& v);
+
+/// The linear map of eq. (5) between motor thrusts (T1..T4) [N] and the inputs
+/// u = (u1 [N], u2..u4 [N m]), and its closed-form inverse.
+class MotorMixer {
+ public:
+  MotorMixer(double arm_length_m, double yaw_moment_per_thrust_m);
+
+  /// u = A T, eq. (5) with Q_i = k_Q T_i.
+  Vec4d ToInputs(const Vec4d& thrusts_N) const;
+  /// T = A^-1 u.
+  Vec4d ToMotorThrusts(const Vec4d& u) const;
+
+ private:
+  const double l_;
+  const double k_q_;
+};
+
+/// What the motors deliver for a commanded u.
+struct ActuatorOutput {
+  Vec4d u_applied{Vec4d::Zero()};
+  Vec4d motor_thrusts_N{Vec4d::Zero()};
+  bool saturated{false};
+};
+
+/// Clips each motor thrust to [min, max] when limits are enabled and maps back.
+/// Per-motor clipping is what an ESC does; it does not prioritise thrust over yaw.
+ActuatorOutput ApplyMotorLimits(const MotorMixer& mixer, const VehicleParams& vehicle, const Vec4d& u_commanded);
+
+}  // namespace quadsmc

@@ -1,0 +1,132 @@
+#include "quadsmc/firmware/sil_controller.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "quadsmc/core/closed_loop.h"
+
+namespace quadsmc::firmware {
+namespace {
+
+void Put3(float out[3], const Vec3d& v) {
+  for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(v[i]);
+}
+void Put33(float out[3][3], const Mat3d& m) {
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out[r][c] = static_cast<float>(m(r, c));
+  }
+}
+Vec3d Get3(const float v[3]) { return Vec3d(v[0], v[1], v[2]); }
+
+quadsmc_state ToC(const RigidBodyState& x) {
+  quadsmc_state s{};
+  Put3(s.p_WB_W_m, x.p_WB);
+  Put3(s.v_WB_W_mps, x.v_WB_W);
+  Put33(s.R_WB, x.R_WB);
+  Put3(s.w_WB_B_radps, x.w_WB_B);
+  return s;
+}
+
+quadsmc_reference ToC(const FlatReference& r) {
+  quadsmc_reference c{};
+  Put3(c.p_W_m, r.p_W);
+  Put3(c.v_W_mps, r.v_W);
+  Put3(c.a_W_mps2, r.a_W);
+  Put3(c.j_W_mps3, r.j_W);
+  Put3(c.s_W_mps4, r.s_W);
+  c.yaw_rad = static_cast<float>(r.yaw);
+  c.yaw_rate_radps = static_cast<float>(r.yaw_rate);
+  c.yaw_acc_radps2 = static_cast<float>(r.yaw_acc);
+  return c;
+}
+
+}  // namespace
+
+quadsmc_controller_params MakeControllerParams(const SmcGains& g, const VehicleParams& v, const LoopRates& rates,
+                                               const CascadeSettings& cascade) {
+  quadsmc_controller_params p{};
+  Put3(p.outer.c_1ps, g.outer.c);
+  Put3(p.outer.k_1ps, g.outer.k);
+  Put3(p.outer.eta_mps2, g.outer.eta);
+  Put3(p.outer.phi_mps, g.outer.phi);
+  Put3(p.inner.beta_1ps, g.inner.beta);
+  Put3(p.inner.lambda_1ps, g.inner.lambda);
+  Put3(p.inner.gamma_radps2, g.inner.gamma);
+  Put3(p.inner.phi_radps, g.inner.phi);
+  p.inner.epsilon = static_cast<float>(g.inner.epsilon);
+  p.vehicle.mass_kg = static_cast<float>(v.mass_kg);
+  Put33(p.vehicle.inertia_B_kgm2, v.inertia_B_kgm2);
+  Put3(p.vehicle.drag_Ns_per_m, v.drag_Ns_per_m);
+  p.vehicle.gravity_mps2 = static_cast<float>(v.gravity_mps2);
+  p.vehicle.arm_length_m = static_cast<float>(v.arm_length_m);
+  p.vehicle.yaw_moment_per_thrust_m = static_cast<float>(v.yaw_moment_per_thrust_m);
+  p.vehicle.motor_limits_enabled = v.motor_limits_enabled ? 1 : 0;
+  p.vehicle.motor_thrust_min_N = v.motor_limits_enabled ? static_cast<float>(v.motor_thrust_min_N) : 0.0f;
+  p.vehicle.motor_thrust_max_N = v.motor_limits_enabled ? static_cast<float>(v.motor_thrust_max_N) : 0.0f;
+  p.timing.outer_rate_hz = static_cast<float>(rates.outer_hz);
+  p.timing.inner_rate_hz = static_cast<float>(rates.inner_hz);
+  p.timing.rate_filter_time_constant_s = static_cast<float>(cascade.rate_filter_time_constant_s);
+  p.timing.rate_source =
+      cascade.rate_source == AttitudeRateSource::kNumerical ? QUADSMC_RATES_NUMERICAL : QUADSMC_RATES_FEEDFORWARD;
+  p.timing.propagate_attitude_reference = cascade.propagate_attitude_reference ? 1 : 0;
+  return p;
+}
+
+void CFlightController::OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const {
+  if (!mem->initialised) {
+    quadsmc_controller_init(&mem->state);
+    mem->initialised = true;
+  }
+  const quadsmc_state xs = ToC(x);
+  const quadsmc_reference rs = ToC(ref);
+  quadsmc_outer_step(&params_, &mem->state, &xs, &rs);
+  mem->t_outer_s = t;
+}
+
+void CFlightController::AttitudeOnlyStep(double t, const AttitudeReference& att, Memory* mem) const {
+  if (!mem->initialised) {
+    quadsmc_controller_init(&mem->state);
+    mem->initialised = true;
+  }
+  quadsmc_attitude_reference a{};
+  Put33(a.R_WD, att.R_WD);
+  Put3(a.w_WD_D_radps, att.w_WD_D);
+  Put3(a.dw_WD_D_radps2, att.dw_WD_D);
+  quadsmc_outer_set_attitude(&mem->state, &a);
+  mem->t_outer_s = t;
+}
+
+CascadeCommand CFlightController::InnerStep(double t, const RigidBodyState& x, const Memory& mem) const {
+  const long expected = std::lround((t - mem.t_outer_s) * params_.timing.inner_rate_hz);
+  if (!mem.initialised || static_cast<long>(mem.state.inner_steps_since_outer) != expected) {
+    throw std::logic_error("SIL: the C controller's inner-step count (" +
+                           std::to_string(mem.state.inner_steps_since_outer) + ") disagrees with the clock (" +
+                           std::to_string(expected) + ")");
+  }
+  const quadsmc_state xs = ToC(x);
+  quadsmc_inner_output out{};
+  quadsmc_inner_step(&params_, &mem.state, &xs, &out);
+  CascadeCommand c;
+  c.u << out.u_applied[0], out.u_applied[1], out.u_applied[2], out.u_applied[3];
+  c.e_R = Get3(out.e_R);
+  c.e_w = Get3(out.e_w_radps);
+  c.s_inner = Get3(out.s_inner_radps);
+  c.s_outer = Get3(mem.state.s_outer_mps);
+  return c;
+}
+
+SimulationResult SimulateWithCController(const Scenario& sc, const SimulationOptions& options) {
+  const std::string problem = ValidateScenario(sc);
+  if (!problem.empty()) throw std::invalid_argument(problem);
+  const auto* smc = std::get_if<SmcGains>(&sc.gains);
+  if (smc == nullptr) throw std::invalid_argument("gains: the C controller is SMC+SMC; PD gains cannot fly it");
+  const CFlightController fc(MakeControllerParams(*smc, sc.vehicle, sc.rates, CascadeSettingsOf(sc)));
+  return SimulateClosedLoop(sc, fc, options);
+}
+
+SimulationResult SimulateWithCppController(const Scenario& sc, const SimulationOptions& options) {
+  return Simulate(sc, options);
+}
+
+}  // namespace quadsmc::firmware

@@ -1,0 +1,241 @@
+#include "quadsmc/firmware/verification.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+#include "quadsmc/core/closed_loop.h"
+#include "quadsmc/core/estimated_state_controller.h"
+#include "quadsmc/firmware/rounded_input_cascade.h"
+#include "quadsmc/firmware/sil_controller.h"
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/yaml_reader.h"
+
+namespace quadsmc::firmware {
+namespace {
+
+std::string Num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+}  // namespace
+
+const std::vector<std::string>& DefaultValidationScenarios() {
+  static const std::vector<std::string> k = {"helix", "circle", "rectangle", "helix_case1", "helix_case2"};
+  return k;
+}
+
+bool VerificationReport::passed() const {
+  if (!problems.empty()) return false;
+  for (const auto& s : scenarios) {
+    if (!s.passed) return false;
+  }
+  return !scenarios.empty();
+}
+
+std::string VerificationReport::Summary() const {
+  std::ostringstream o;
+  if (passed()) {
+    o << "passed on";
+    for (std::size_t i = 0; i < scenarios.size(); ++i) o << (i ? ", " : " ") << scenarios[i].scenario;
+    return o.str();
+  }
+  bool first = true;
+  for (const auto& p : problems) {
+    o << (first ? "" : "; ") << p;
+    first = false;
+  }
+  for (const auto& s : scenarios) {
+    for (const auto& p : s.problems) {
+      o << (first ? "" : "; ") << s.scenario << ": " << p;
+      first = false;
+    }
+  }
+  return o.str();
+}
+
+namespace {
+
+// A scenario file or built-in name from a validation entry.
+Scenario ReadNamed(const std::string& name, const std::string& gains_file, const YAML::Node& at,
+                   const std::string& field) {
+  try {
+    return io::ReadScenario(name);
+  } catch (const io::InputError& e) {
+    // The gains file's entry is the place to fix when the name itself is unknown.
+    if (e.file() == name && e.line() == 0) throw io::InputError(gains_file, at.Mark().line + 1, field, e.what());
+    throw;
+  }
+}
+
+// Flies `fc` on `sc`: on the plant state, or behind the scenario's sensors and
+// estimators for `state: estimated` (what core's Simulate does for the C++ cascade).
+template <class FlightController>
+SimulationResult Fly(const Scenario& sc, const FlightController& fc, const SimulationOptions& o) {
+  if (sc.state == StateSource::kEstimated) {
+    return SimulateClosedLoop(
+        sc, EstimatedStateController<FlightController>(fc, sc.estimation, sc.vehicle.gravity_mps2), o);
+  }
+  return SimulateClosedLoop(sc, fc, o);
+}
+
+}  // namespace
+
+ValidationSet ValidationScenarios(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+                                  const std::optional<VehicleParams>& vehicle_override) {
+  ValidationSet set;
+  const std::string base_dir = std::filesystem::path(gains_file).parent_path().string();
+  std::vector<int> lines;  // of each entry, for the consistency errors below
+  if (validation && validation.IsMap() && validation["scenarios"]) {
+    const YAML::Node seq = validation["scenarios"];
+    const int line = seq.Mark().line + 1;
+    if (!seq.IsSequence() || seq.size() == 0) {
+      throw io::InputError(gains_file, line, "validation.scenarios", "expected a non-empty list of scenarios");
+    }
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const YAML::Node e = seq[i];
+      const std::string field = "validation.scenarios[" + std::to_string(i) + "]";
+      if (e.IsScalar()) {
+        set.names.push_back(e.Scalar());
+        set.scenarios.push_back(ReadNamed(e.Scalar(), gains_file, e, field));
+      } else if (e.IsMap() && e["scenario"] && e["scenario"].IsMap()) {
+        // Inline, as the tuner writes its held-out scenarios; its gains (if any) are replaced below.
+        Scenario sc = io::ParseScenario(e["scenario"], gains_file, base_dir, field + ".scenario");
+        if (e["name"]) {
+          if (!e["name"].IsScalar())
+            throw io::InputError(gains_file, e["name"].Mark().line + 1, field + ".name", "expected a string");
+          sc.name = e["name"].Scalar();
+        }
+        set.names.push_back(sc.name);
+        set.scenarios.push_back(sc);
+      } else if (e.IsMap() && (e["scenario"] || e["name"])) {
+        const YAML::Node n = e["scenario"] ? e["scenario"] : e["name"];
+        if (!n.IsScalar()) throw io::InputError(gains_file, n.Mark().line + 1, field, "expected a scenario name");
+        set.names.push_back(n.Scalar());
+        set.scenarios.push_back(ReadNamed(n.Scalar(), gains_file, n, field + ".scenario"));
+      } else {
+        throw io::InputError(gains_file, e.Mark().line + 1, field,
+                             "expected a scenario name, a map with 'scenario' (a name or an inline scenario map)");
+      }
+      lines.push_back(e.Mark().line + 1);
+    }
+  } else {
+    for (const auto& name : DefaultValidationScenarios()) {
+      set.names.push_back(name);
+      set.scenarios.push_back(io::ReadScenario(name));
+      lines.push_back(0);
+    }
+  }
+  const bool declared = validation && validation.IsMap() && validation["vehicle"];
+  if (vehicle_override) {
+    set.controller_vehicle = *vehicle_override;
+    set.vehicle_source = "--vehicle (" + vehicle_override->name + ")";
+  } else if (declared) {
+    set.controller_vehicle = io::ParseVehicle(validation["vehicle"], gains_file, "validation.vehicle");
+    set.vehicle_source = "the gains file's validation.vehicle (" + set.controller_vehicle.name + ")";
+  } else {
+    set.controller_vehicle = set.scenarios.front().vehicle;
+    set.vehicle_source = "the validation scenarios' vehicle (" + set.controller_vehicle.name + ")";
+  }
+  const auto params = [&](const Scenario& sc) {
+    return MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc));
+  };
+  const quadsmc_controller_params p0 = params(set.scenarios.front());
+  for (std::size_t i = 0; i < set.scenarios.size(); ++i) {
+    Scenario& sc = set.scenarios[i];
+    const std::string field = lines[i] > 0 ? "validation.scenarios[" + std::to_string(i) + "]" : "validation.scenarios";
+    sc.gains = gains;
+    if (vehicle_override) sc.vehicle = *vehicle_override;
+    if (sc.trajectory.attitude_only()) {
+      throw io::InputError(gains_file, lines[i], field,
+                           "scenario '" + set.names[i] + "' is attitude-only; export validates the full cascade");
+    }
+    const quadsmc_controller_params p = params(sc);
+    if (std::memcmp(&p.timing, &p0.timing, sizeof p.timing) != 0) {
+      throw io::InputError(gains_file, lines[i], field,
+                           "scenarios '" + set.names.front() + "' and '" + set.names[i] +
+                               "' differ in loop rates or attitude-reference settings; one export serves one timing");
+    }
+    if (!vehicle_override && !declared) {
+      const quadsmc_controller_params own = MakeControllerParams(gains, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
+      if (std::memcmp(&own.vehicle, &p0.vehicle, sizeof p0.vehicle) != 0) {
+        throw io::InputError(gains_file, lines[i], field,
+                             "scenarios '" + set.names.front() + "' and '" + set.names[i] +
+                                 "' differ in vehicle; one export serves one vehicle (use --vehicle, or declare the "
+                                 "controller's vehicle in validation.vehicle)");
+      }
+    }
+  }
+  return set;
+}
+
+VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+                               const std::optional<VehicleParams>& vehicle_override, const SilTolerance& tol) {
+  VerificationReport rep;
+  if (validation && validation.IsMap()) {
+    io::YamlMap v(validation, gains_file, "validation");
+    if (v.Has("verdict")) {
+      rep.tuner_verdict = v.GetChoice("verdict", {"pass", "fail"}, "pass");
+      if (rep.tuner_verdict != "pass") rep.problems.push_back("the tuner's held-out verdict is '" + rep.tuner_verdict + "'");
+    }
+    if (auto lim = v.GetOptionalMap("limits")) rep.limits = io::ParseValidationLimits(*lim);
+    // Other keys belong to the tuner (its scores, seeds, notes); export does not interpret them.
+  }
+  const ValidationSet set = ValidationScenarios(gains, validation, gains_file, vehicle_override);
+  rep.scenario_sources = set.names;
+  rep.vehicle_source = set.vehicle_source;
+  SimulationOptions o;
+  o.record_log = true;
+  o.log_rate_hz = 100.0;
+  const NominalModel model = NominalModelOf(set.controller_vehicle);
+  for (std::size_t i = 0; i < set.scenarios.size(); ++i) {
+    const Scenario& sc = set.scenarios[i];
+    ScenarioVerdict sv;
+    sv.scenario = set.names[i];
+    if (const std::string p = ValidateScenario(sc); !p.empty()) {
+      sv.problems.push_back("invalid scenario: " + p);
+      rep.scenarios.push_back(sv);
+      continue;
+    }
+    // All three runs use the exported controller's model on the scenario's plant.
+    const CascadeController<SmcController> cascade(SmcController(gains, model), CascadeSettingsOf(sc));
+    const SimulationResult cpp = Fly(sc, cascade, o);
+    const SimulationResult rounded = Fly(sc, RoundedInputCascade(cascade), o);
+    const SimulationResult c = Fly(
+        sc, CFlightController(MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc))), o);
+    sv.sil = CompareTrajectories(cpp, c);
+    sv.rounding = CompareTrajectories(cpp, rounded);
+    sv.tolerance_position_m = std::max(tol.factor * sv.rounding.max_position_m, tol.floor_position_m);
+    sv.tolerance_attitude_rad = std::max(tol.factor * sv.rounding.max_attitude_rad, tol.floor_attitude_rad);
+    sv.diverged = c.diverged;
+    const RunMetrics& m = c.metrics;
+    sv.position_rms_last_half_m = io::PositionRmsLastHalf(m);
+    sv.attitude_rms_last_half = m.attitude_error_rms_last_half;
+    sv.max_tilt_rad = m.max_tilt_rad;
+    if (c.diverged) {
+      sv.problems.push_back("the C controller diverged at t = " + Num(c.diverged_at_s) + " s (" +
+                            c.divergence_reason + ")");
+    } else {
+      if (cpp.diverged || !sv.sil.same_length) sv.problems.push_back("the C++ and C runs end at different times");
+      if (!(sv.sil.max_position_m <= sv.tolerance_position_m)) {
+        sv.problems.push_back("SIL position deviation " + Num(sv.sil.max_position_m) + " m exceeds " +
+                              Num(sv.tolerance_position_m) + " m");
+      }
+      if (!(sv.sil.max_attitude_rad <= sv.tolerance_attitude_rad)) {
+        sv.problems.push_back("SIL attitude deviation " + Num(sv.sil.max_attitude_rad) + " rad exceeds " +
+                              Num(sv.tolerance_attitude_rad) + " rad");
+      }
+      for (const std::string& p : io::LimitProblems(m, rep.limits)) sv.problems.push_back(p);
+    }
+    sv.passed = sv.problems.empty();
+    rep.scenarios.push_back(sv);
+  }
+  return rep;
+}
+
+}  // namespace quadsmc::firmware

@@ -1,0 +1,12 @@
+# Writes OUT, a C++ source that holds every data/<kind>/*.yaml as a string.
+file(GLOB_RECURSE files RELATIVE "${DATA_DIR}" "${DATA_DIR}/*/*.yaml")
+list(SORT files)
+set(body "")
+foreach(f ${files})
+  file(READ "${DATA_DIR}/${f}" text)
+  get_filename_component(kind "${f}" DIRECTORY)
+  get_filename_component(name "${f}" NAME_WE)
+  string(APPEND body "    {\"${kind}\", \"${name}\", R\"quadsmc_embed(${text})quadsmc_embed\"},\n")
+endforeach()
+file(WRITE "${OUT}.tmp" "// Generated from data/ by quadsmc/io/embed_data.cmake; do not edit.\n#include \"quadsmc/io/embedded_data.h\"\n\nnamespace quadsmc::io {\nnamespace {\nstruct Entry {\n  const char* kind;\n  const char* name;\n  const char* text;\n};\nconst Entry kEntries[] = {\n${body}};\n}  // namespace\n\nstd::optional<std::string> EmbeddedFile(const std::string& kind, const std::string& name) {\n  for (const Entry& e : kEntries) {\n    if (kind == e.kind && name == e.name) return std::string(e.text);\n  }\n  return std::nullopt;\n}\n\nstd::vector<std::string> EmbeddedNames(const std::string& kind) {\n  std::vector<std::string> out;\n  for (const Entry& e : kEntries) {\n    if (kind == e.kind) out.emplace_back(e.name);\n  }\n  return out;\n}\n\n}  // namespace quadsmc::io\n")
+file(COPY_FILE "${OUT}.tmp" "${OUT}" ONLY_IF_DIFFERENT)

@@ -1,0 +1,392 @@
+#include "quadsmc/io/flight_log.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "quadsmc/io/yaml_reader.h"
+
+namespace quadsmc::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A parsed CSV file: the columns a caller asked for, row by row, with the
+// 1-based line of each row. Extra columns are allowed (INTERFACES.md: extend
+// freely) and skipped.
+struct CsvTable {
+  std::string path;
+  std::vector<std::string> columns;       // requested names, in request order
+  std::vector<std::vector<double>> rows;  // rows[i][k] = value of columns[k]
+  std::vector<int> lines;
+};
+
+std::string Trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream ss(line);
+  while (std::getline(ss, cell, ',')) out.push_back(Trim(cell));
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+double ParseCell(const std::string& cell, const std::string& path, int line, const std::string& field) {
+  double v = 0.0;
+  const char* b = cell.data();
+  const char* e = cell.data() + cell.size();
+  // from_chars rejects a leading '+', which some writers emit.
+  if (b != e && *b == '+') ++b;
+  const auto r = std::from_chars(b, e, v);
+  if (cell.empty() || r.ec != std::errc() || r.ptr != e) {
+    throw InputError(path, line, field, "expected a number, got '" + cell + "'");
+  }
+  if (!std::isfinite(v)) throw InputError(path, line, field, "must be finite, got '" + cell + "'");
+  return v;
+}
+
+CsvTable ReadCsv(const std::string& path, const std::vector<std::string>& required) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open file");
+  CsvTable t;
+  t.path = path;
+  t.columns = required;
+  std::string raw;
+  int line_no = 0;
+  std::vector<int> index;  // index[k] = position of required[k] in the file's header
+  std::size_t n_cells = 0;
+  bool have_header = false;
+  while (std::getline(in, raw)) {
+    ++line_no;
+    const std::string line = Trim(raw);
+    if (line.empty()) continue;  // blank lines (and a trailing newline) carry nothing
+    const std::vector<std::string> cells = Split(line);
+    if (!have_header) {
+      have_header = true;
+      n_cells = cells.size();
+      double probe = 0.0;
+      const auto pr = std::from_chars(cells[0].data(), cells[0].data() + cells[0].size(), probe);
+      if (!cells[0].empty() && pr.ec == std::errc() && pr.ptr == cells[0].data() + cells[0].size()) {
+        throw InputError(path, line_no, required.front(),
+                         "missing header row (first line is data; expected columns starting '" + required.front() +
+                             ",')");
+      }
+      std::set<std::string> seen;
+      for (const auto& c : cells) {
+        if (!seen.insert(c).second) throw InputError(path, line_no, c, "column appears twice in the header");
+      }
+      for (const auto& name : required) {
+        const auto it = std::find(cells.begin(), cells.end(), name);
+        if (it == cells.end()) {
+          throw InputError(path, line_no, name, "required column is missing from the header '" + line + "'");
+        }
+        index.push_back(static_cast<int>(it - cells.begin()));
+      }
+      continue;
+    }
+    if (cells.size() != n_cells) {
+      throw InputError(path, line_no, "", "expected " + std::to_string(n_cells) + " comma-separated cells, got " +
+                                              std::to_string(cells.size()) + " in '" + line + "'");
+    }
+    std::vector<double> row(required.size());
+    for (std::size_t k = 0; k < required.size(); ++k) row[k] = ParseCell(cells[index[k]], path, line_no, required[k]);
+    t.rows.push_back(std::move(row));
+    t.lines.push_back(line_no);
+  }
+  if (!have_header) throw InputError(path, 0, "", "empty file (expected a header row)");
+  if (t.rows.empty()) throw InputError(path, line_no, "", "no data rows after the header");
+  return t;
+}
+
+void CheckTimeOrder(const CsvTable& t) {
+  for (std::size_t i = 1; i < t.rows.size(); ++i) {
+    if (t.rows[i][0] < t.rows[i - 1][0]) {
+      std::ostringstream s;
+      s.precision(9);
+      s << "time goes backwards (" << t.rows[i][0] << " s after " << t.rows[i - 1][0] << " s on line " << t.lines[i - 1]
+        << ")";
+      throw InputError(t.path, t.lines[i], "t", s.str());
+    }
+  }
+}
+
+int ToId(double v, const CsvTable& t, std::size_t row, const std::string& field) {
+  if (v != std::floor(v) || std::abs(v) > 1e9) {
+    throw InputError(t.path, t.lines[row], field, "anchor id must be an integer");
+  }
+  return static_cast<int>(v);
+}
+
+void CheckRange(double r, const std::string& path, int line, const std::string& field) {
+  if (r < 0.0) throw InputError(path, line, field, "negative range " + std::to_string(r) + " m");
+}
+
+// Ranges in millimetres (or centimetres) show up as an implausible median.
+template <typename Rows>
+void CheckRangeMagnitude(const Rows& ranges, const std::vector<int>& lines, const std::string& path,
+                         const std::string& field) {
+  std::vector<double> r(ranges.begin(), ranges.end());
+  const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
+  std::nth_element(r.begin(), mid, r.end());
+  if (*mid > kMaxPlausibleMedianRange) {
+    int first_line = lines.empty() ? 0 : lines.front();
+    for (std::size_t i = 0; i < ranges.size(); ++i) {
+      if (ranges[i] > kMaxPlausibleMedianRange) {
+        first_line = lines[i];
+        break;
+      }
+    }
+    std::ostringstream s;
+    s << "median range is " << *mid << " m (> " << kMaxPlausibleMedianRange
+      << " m): ranges must be in metres, not millimetres";
+    throw InputError(path, first_line, field, s.str());
+  }
+}
+
+LogMetadata ReadLogYaml(const std::string& path) {
+  LogMetadata m;
+  const YAML::Node root = LoadYamlFile(path);
+  YamlMap map(root, path, "");
+  m.tag_offset_B = map.GetVec3("tag_offset_B", Eigen::Vector3d::Zero());
+  m.gravity = map.GetPositive("gravity", 9.81);
+  if (m.gravity < 9.7 || m.gravity > 9.9) map.Fail("gravity", "implausible local gravity (expected 9.7..9.9 m/s^2)");
+  // log.yaml may carry free-form notes (INTERFACES.md); keep scalars as text.
+  for (auto it = root.begin(); it != root.end(); ++it) {
+    const std::string k = it->first.as<std::string>();
+    if (k == "tag_offset_B" || k == "gravity") continue;
+    if (it->second.IsScalar()) {
+      m.notes[k] = it->second.Scalar();
+    } else {
+      YAML::Emitter e;
+      e << YAML::Flow << it->second;
+      m.notes[k] = e.c_str();
+    }
+  }
+  return m;
+}
+
+// Shortest decimal that parses back to the same double.
+std::string Num(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::ofstream OpenForWrite(const fs::path& p) {
+  std::ofstream out(p);
+  if (!out) throw std::runtime_error("cannot write " + p.string());
+  return out;
+}
+
+void CloseChecked(std::ofstream& out, const fs::path& p) {
+  out.close();
+  if (!out) throw std::runtime_error("error while writing " + p.string());
+}
+
+}  // namespace
+
+int FlightLog::AnchorIndex(int id) const {
+  for (std::size_t i = 0; i < anchors.size(); ++i) {
+    if (anchors[i].id == id) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::vector<AnchorPrior> ReadAnchorsYaml(const std::string& path) {
+  const YAML::Node root = LoadYamlFile(path);
+  YamlMap map(root, path, "");
+  const YAML::Node seq = map.GetSequence("anchors");
+  map.Finish();
+  std::vector<AnchorPrior> out;
+  std::set<int> ids;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    YamlMap a(seq[i], path, "anchors[" + std::to_string(i) + "]");
+    AnchorPrior p;
+    p.id = a.GetInt("id");
+    p.p_WA = a.GetVec3("position");
+    p.sigma = a.GetNonNegative("sigma", 0.0);
+    a.Finish();
+    if (!ids.insert(p.id).second) a.Fail("id", "duplicate anchor id " + std::to_string(p.id));
+    out.push_back(p);
+  }
+  if (out.empty()) map.Fail("anchors", "no anchors listed");
+  return out;
+}
+
+FlightLog ReadFlightLog(const std::string& folder) {
+  FlightLog log;
+  log.folder = folder;
+  const fs::path dir(folder);
+  if (!fs::is_directory(dir)) throw InputError(folder, 0, "", "not a folder");
+  const auto has = [&](const char* name) { return fs::exists(dir / name); };
+  const auto path = [&](const char* name) { return (dir / name).string(); };
+  if (!has("imu.csv") && !has("uwb.csv")) {
+    throw InputError(folder, 0, "", "flight-log folder holds neither imu.csv nor uwb.csv");
+  }
+
+  if (has("log.yaml")) log.meta = ReadLogYaml(path("log.yaml"));
+  if (has("anchors.yaml")) log.anchors = ReadAnchorsYaml(path("anchors.yaml"));
+
+  if (has("imu.csv")) {
+    const CsvTable t = ReadCsv(path("imu.csv"), {"t", "gx", "gy", "gz", "ax", "ay", "az"});
+    CheckTimeOrder(t);
+    log.imu.reserve(t.rows.size());
+    for (const auto& r : t.rows) {
+      ImuSample s;
+      s.t = r[0];
+      s.w_m_B = {r[1], r[2], r[3]};
+      s.a_m_B = {r[4], r[5], r[6]};
+      log.imu.push_back(s);
+    }
+  }
+
+  if (has("uwb.csv")) {
+    const std::string p = path("uwb.csv");
+    if (log.anchors.empty()) throw InputError(path("anchors.yaml"), 0, "", "missing: uwb.csv needs anchors.yaml");
+    const CsvTable t = ReadCsv(p, {"t", "anchor", "range"});
+    CheckTimeOrder(t);
+    std::vector<double> ranges;
+    ranges.reserve(t.rows.size());
+    for (std::size_t i = 0; i < t.rows.size(); ++i) {
+      UwbRange u;
+      u.t = t.rows[i][0];
+      u.anchor = ToId(t.rows[i][1], t, i, "anchor");
+      u.range = t.rows[i][2];
+      u.line = t.lines[i];
+      if (log.AnchorIndex(u.anchor) < 0) {
+        throw InputError(p, u.line, "anchor", "anchor id " + std::to_string(u.anchor) + " is not in anchors.yaml");
+      }
+      CheckRange(u.range, p, u.line, "range");
+      ranges.push_back(u.range);
+      log.uwb.push_back(u);
+    }
+    CheckRangeMagnitude(ranges, t.lines, p, "range");
+  }
+
+  if (has("truth.csv")) {
+    const std::string p = path("truth.csv");
+    const CsvTable t = ReadCsv(p, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"});
+    CheckTimeOrder(t);
+    std::vector<TruthPose> truth;
+    truth.reserve(t.rows.size());
+    for (std::size_t i = 0; i < t.rows.size(); ++i) {
+      const auto& r = t.rows[i];
+      TruthPose pose;
+      pose.t = r[0];
+      pose.p_WB = {r[1], r[2], r[3]};
+      Eigen::Quaterniond q(r[4], r[5], r[6], r[7]);
+      const double n = q.norm();
+      if (std::abs(n - 1.0) > kQuaternionNormTol) {
+        std::ostringstream s;
+        s << "quaternion norm is " << n << ", expected a unit quaternion (|q| - 1 within " << kQuaternionNormTol << ")";
+        throw InputError(p, t.lines[i], "qw", s.str());
+      }
+      pose.q_WB = q.normalized();
+      truth.push_back(pose);
+    }
+    log.truth = std::move(truth);
+  }
+
+  if (has("anchor_ranges.csv")) {
+    const std::string p = path("anchor_ranges.csv");
+    const CsvTable t = ReadCsv(p, {"t", "a", "b", "range"});
+    CheckTimeOrder(t);
+    std::vector<AnchorRange> ar;
+    std::vector<double> ranges;
+    for (std::size_t i = 0; i < t.rows.size(); ++i) {
+      AnchorRange x;
+      x.t = t.rows[i][0];
+      x.a = ToId(t.rows[i][1], t, i, "a");
+      x.b = ToId(t.rows[i][2], t, i, "b");
+      x.range = t.rows[i][3];
+      for (const auto& [id, field] : {std::pair{x.a, "a"}, std::pair{x.b, "b"}}) {
+        if (log.AnchorIndex(id) < 0) {
+          throw InputError(p, t.lines[i], field, "anchor id " + std::to_string(id) + " is not in anchors.yaml");
+        }
+      }
+      if (x.a == x.b) throw InputError(p, t.lines[i], "b", "an anchor-to-anchor range needs two different anchors");
+      CheckRange(x.range, p, t.lines[i], "range");
+      ranges.push_back(x.range);
+      ar.push_back(x);
+    }
+    CheckRangeMagnitude(ranges, t.lines, p, "range");
+    log.anchor_ranges = std::move(ar);
+  }
+  return log;
+}
+
+void WriteFlightLog(const FlightLog& log, const std::string& folder) {
+  const fs::path dir(folder);
+  fs::create_directories(dir);
+  if (!log.imu.empty()) {
+    const fs::path p = dir / "imu.csv";
+    auto out = OpenForWrite(p);
+    out << "t,gx,gy,gz,ax,ay,az\n";
+    for (const auto& s : log.imu) {
+      out << Num(s.t) << ',' << Num(s.w_m_B.x()) << ',' << Num(s.w_m_B.y()) << ',' << Num(s.w_m_B.z()) << ','
+          << Num(s.a_m_B.x()) << ',' << Num(s.a_m_B.y()) << ',' << Num(s.a_m_B.z()) << '\n';
+    }
+    CloseChecked(out, p);
+  }
+  if (!log.uwb.empty()) {
+    const fs::path p = dir / "uwb.csv";
+    auto out = OpenForWrite(p);
+    out << "t,anchor,range\n";
+    for (const auto& u : log.uwb) out << Num(u.t) << ',' << u.anchor << ',' << Num(u.range) << '\n';
+    CloseChecked(out, p);
+  }
+  if (!log.anchors.empty()) {
+    const fs::path p = dir / "anchors.yaml";
+    auto out = OpenForWrite(p);
+    out << "# prior anchor positions [m] in W, 1-sigma [m] per axis\nanchors:\n";
+    for (const auto& a : log.anchors) {
+      out << "  - {id: " << a.id << ", position: [" << Num(a.p_WA.x()) << ", " << Num(a.p_WA.y()) << ", "
+          << Num(a.p_WA.z()) << "], sigma: " << Num(a.sigma) << "}\n";
+    }
+    CloseChecked(out, p);
+  }
+  if (log.truth && !log.truth->empty()) {
+    const fs::path p = dir / "truth.csv";
+    auto out = OpenForWrite(p);
+    out << "t,x,y,z,qw,qx,qy,qz\n";
+    for (const auto& x : *log.truth) {
+      out << Num(x.t) << ',' << Num(x.p_WB.x()) << ',' << Num(x.p_WB.y()) << ',' << Num(x.p_WB.z()) << ','
+          << Num(x.q_WB.w()) << ',' << Num(x.q_WB.x()) << ',' << Num(x.q_WB.y()) << ',' << Num(x.q_WB.z()) << '\n';
+    }
+    CloseChecked(out, p);
+  }
+  if (log.anchor_ranges && !log.anchor_ranges->empty()) {
+    const fs::path p = dir / "anchor_ranges.csv";
+    auto out = OpenForWrite(p);
+    out << "t,a,b,range\n";
+    for (const auto& x : *log.anchor_ranges) out << Num(x.t) << ',' << x.a << ',' << x.b << ',' << Num(x.range) << '\n';
+    CloseChecked(out, p);
+  }
+  {
+    const fs::path p = dir / "log.yaml";
+    auto out = OpenForWrite(p);
+    out << "# flight-log metadata (INTERFACES.md section 1)\n";
+    out << "tag_offset_B: [" << Num(log.meta.tag_offset_B.x()) << ", " << Num(log.meta.tag_offset_B.y()) << ", "
+        << Num(log.meta.tag_offset_B.z()) << "]   # [m] UWB tag in B\n";
+    out << "gravity: " << Num(log.meta.gravity) << "   # [m/s^2]\n";
+    for (const auto& [k, v] : log.meta.notes) {
+      YAML::Emitter e;
+      e << YAML::BeginMap << YAML::Key << k << YAML::Value << v << YAML::EndMap;
+      out << e.c_str() << '\n';
+    }
+    CloseChecked(out, p);
+  }
+}
+
+}  // namespace quadsmc::io

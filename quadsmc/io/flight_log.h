@@ -1,0 +1,102 @@
+// The flight-log folder of INTERFACES.md section 1: reader (strict, every
+// error names file, line and field) and writer (shortest round-trip decimal,
+// so a log written and read back holds bit-identical numbers).
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "quadsmc/io/input_error.h"
+
+namespace quadsmc::io {
+
+/// One row of imu.csv. Both vectors are in the body frame B.
+struct ImuSample {
+  double t{};                              ///< [s]
+  Eigen::Vector3d w_m_B{Eigen::Vector3d::Zero()};  ///< measured angular rate [rad/s]
+  Eigen::Vector3d a_m_B{Eigen::Vector3d::Zero()};  ///< measured specific force [m/s^2]
+};
+
+/// One row of uwb.csv: measured tag-to-anchor distance.
+struct UwbRange {
+  double t{};      ///< [s]
+  int anchor{};    ///< anchor id (present in anchors.yaml)
+  double range{};  ///< [m]
+  int line{};      ///< 1-based line in uwb.csv (0 for ranges built in memory)
+};
+
+/// One anchor of anchors.yaml: prior (tape-measured) position and its 1-sigma.
+struct AnchorPrior {
+  int id{};
+  Eigen::Vector3d p_WA{Eigen::Vector3d::Zero()};  ///< [m]
+  double sigma{};  ///< [m] per axis; 0 means "known exactly" (held fixed by calibration)
+};
+
+/// One row of truth.csv: pose of B in W.
+struct TruthPose {
+  double t{};                                           ///< [s]
+  Eigen::Vector3d p_WB{Eigen::Vector3d::Zero()};        ///< [m]
+  Eigen::Quaterniond q_WB{Eigen::Quaterniond::Identity()};  ///< body-to-world, unit
+};
+
+/// One row of anchor_ranges.csv.
+struct AnchorRange {
+  double t{};      ///< [s]
+  int a{};         ///< anchor id
+  int b{};         ///< anchor id
+  double range{};  ///< [m]
+};
+
+/// log.yaml.
+struct LogMetadata {
+  Eigen::Vector3d tag_offset_B{Eigen::Vector3d::Zero()};  ///< UWB tag position in B [m]
+  double gravity{9.81};                                   ///< local gravity [m/s^2]
+  /// Other top-level keys (free-form notes), scalar values kept as text.
+  std::map<std::string, std::string> notes;
+};
+
+/// Everything a flight-log folder holds. Empty vectors mean "file absent".
+struct FlightLog {
+  std::vector<ImuSample> imu;
+  std::vector<UwbRange> uwb;
+  std::vector<AnchorPrior> anchors;
+  std::optional<std::vector<TruthPose>> truth;
+  std::optional<std::vector<AnchorRange>> anchor_ranges;
+  LogMetadata meta;
+  std::string folder;  ///< where it was read from ("" when built in memory)
+
+  /// Index into `anchors` of the anchor with this id, or -1.
+  int AnchorIndex(int id) const;
+};
+
+/// Reads a flight-log folder. Every file is optional except that the folder
+/// must hold imu.csv or uwb.csv, and uwb.csv needs anchors.yaml (ids are
+/// checked against it).
+/// @throws InputError naming file, line and field on the first problem:
+///   missing file/column, empty file, non-numeric cell (stray text line),
+///   NaN/inf, time going backwards, negative range, ranges whose median is
+///   above kMaxPlausibleMedianRange (millimetres), unknown anchor id,
+///   non-unit quaternion, duplicate anchor id.
+FlightLog ReadFlightLog(const std::string& folder);
+
+/// Reads an anchors.yaml-style file (also used for anchors_surveyed.yaml).
+std::vector<AnchorPrior> ReadAnchorsYaml(const std::string& path);
+
+/// Writes the folder (created if needed). Files for empty parts are not
+/// written; log.yaml is always written. Numbers use the shortest decimal that
+/// reads back to the same double.
+/// @throws std::runtime_error when a file cannot be written.
+void WriteFlightLog(const FlightLog& log, const std::string& folder);
+
+/// A median UWB range above this [m] means the file is not in metres
+/// (indoor/outdoor UWB two-way ranging tops out well below 100 m).
+inline constexpr double kMaxPlausibleMedianRange = 100.0;
+/// |q| must be within this of 1 (files carry >= 6 significant digits).
+inline constexpr double kQuaternionNormTol = 1e-3;
+
+}  // namespace quadsmc::io

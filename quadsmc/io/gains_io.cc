@@ -1,0 +1,108 @@
+#include "quadsmc/io/gains_io.h"
+
+#include <filesystem>
+
+#include "quadsmc/io/embedded_data.h"
+#include "quadsmc/io/yaml_reader.h"
+
+namespace quadsmc::io {
+
+GainsFile ParseGains(const YAML::Node& node, const std::string& file, const std::string& path) {
+  YamlMap root(node, file, path);
+  GainsFile out;
+  const std::string schema = root.GetString("schema", kGainsSchema);
+  if (schema != kGainsSchema) root.Fail("schema", "unsupported schema '" + schema + "' (this version reads " + kGainsSchema + ")");
+  const std::string controller = root.GetChoice("controller", {"smc", "pd"}, "smc");
+  YamlMap outer = root.GetMap("outer");
+  YamlMap inner = root.GetMap("inner");
+  if (controller == "smc") {
+    SmcGains g;
+    g.outer.c = outer.GetPositiveVec3OrScalar("c", g.outer.c);
+    g.outer.k = outer.GetPositiveVec3OrScalar("k", g.outer.k);
+    g.outer.eta = outer.GetPositiveVec3OrScalar("eta", g.outer.eta);
+    g.outer.phi = outer.GetPositiveVec3OrScalar("phi", g.outer.phi);
+    g.inner.beta = inner.GetPositiveVec3OrScalar("beta", g.inner.beta);
+    g.inner.lambda = inner.GetPositiveVec3OrScalar("lambda", g.inner.lambda);
+    g.inner.gamma = inner.GetPositiveVec3OrScalar("gamma", g.inner.gamma);
+    g.inner.phi = inner.GetPositiveVec3OrScalar("phi", g.inner.phi);
+    g.inner.epsilon = inner.GetPositive("epsilon", g.inner.epsilon);
+    out.gains = g;
+  } else {
+    PdGains g;
+    g.kp = outer.GetPositiveVec3OrScalar("kp", g.kp);
+    g.kd = outer.GetPositiveVec3OrScalar("kd", g.kd);
+    g.kR = inner.GetPositiveVec3OrScalar("kR", g.kR);
+    g.kw = inner.GetPositiveVec3OrScalar("kw", g.kw);
+    out.gains = g;
+  }
+  outer.Finish();
+  inner.Finish();
+  for (const char* key : {"provenance", "validation", "cost"}) {
+    if (root.Has(key)) {
+      const YAML::Node n = root.node()[key];
+      if (!n.IsMap()) root.Fail(key, "expected a mapping");
+      (std::string(key) == "provenance" ? out.provenance : std::string(key) == "validation" ? out.validation : out.cost) = n;
+    }
+    root.Ignore(key);
+  }
+  root.Finish();
+  return out;
+}
+
+GainsFile ReadGainsFile(const std::string& path_or_name) {
+  if (std::filesystem::exists(path_or_name)) return ParseGains(LoadYamlFile(path_or_name), path_or_name, "");
+  if (auto text = EmbeddedFile("gains", path_or_name)) {
+    const std::string name = "<built-in gains " + path_or_name + ">";
+    return ParseGains(LoadYamlString(*text, name), name, "");
+  }
+  throw InputError(path_or_name, 0, "", "no such file, and not a built-in gains name (paper_smc, paper_pd)");
+}
+
+std::string ControllerName(const ControllerGains& g) { return std::holds_alternative<SmcGains>(g) ? "smc" : "pd"; }
+
+namespace {
+void EmitVec(YAML::Emitter& out, const char* key, const Vec3d& v) {
+  out << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (int i = 0; i < 3; ++i) out << v[i];
+  out << YAML::EndSeq;
+}
+}  // namespace
+
+void EmitGains(YAML::Emitter& out, const ControllerGains& gains) {
+  out << YAML::Key << "schema" << YAML::Value << kGainsSchema;
+  out << YAML::Key << "controller" << YAML::Value << ControllerName(gains);
+  if (const auto* g = std::get_if<SmcGains>(&gains)) {
+    out << YAML::Key << "outer" << YAML::Value << YAML::BeginMap;
+    EmitVec(out, "c", g->outer.c);
+    EmitVec(out, "k", g->outer.k);
+    EmitVec(out, "eta", g->outer.eta);
+    EmitVec(out, "phi", g->outer.phi);
+    out << YAML::EndMap << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
+    EmitVec(out, "beta", g->inner.beta);
+    EmitVec(out, "lambda", g->inner.lambda);
+    EmitVec(out, "gamma", g->inner.gamma);
+    EmitVec(out, "phi", g->inner.phi);
+    out << YAML::Key << "epsilon" << YAML::Value << g->inner.epsilon;
+    out << YAML::EndMap;
+  } else {
+    const auto& p = std::get<PdGains>(gains);
+    out << YAML::Key << "outer" << YAML::Value << YAML::BeginMap;
+    EmitVec(out, "kp", p.kp);
+    EmitVec(out, "kd", p.kd);
+    out << YAML::EndMap << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
+    EmitVec(out, "kR", p.kR);
+    EmitVec(out, "kw", p.kw);
+    out << YAML::EndMap;
+  }
+}
+
+std::string GainsToYaml(const ControllerGains& g) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  EmitGains(out, g);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace quadsmc::io

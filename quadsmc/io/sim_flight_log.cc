@@ -1,0 +1,37 @@
+#include "quadsmc/io/sim_flight_log.h"
+
+#include <string>
+
+#include "quadsmc/core/estimation/random.h"
+
+namespace quadsmc::io {
+
+FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, double gravity,
+                        const std::string& scenario_name) {
+  FlightLog log;
+  log.imu.reserve(record.imu.size());
+  for (const auto& s : record.imu) log.imu.push_back(ImuSample{s.t, s.gyro_B, s.accel_B});
+  log.uwb.reserve(record.uwb.size());
+  for (const auto& r : record.uwb) log.uwb.push_back(UwbRange{r.t, r.anchor_id, r.range, 0});
+  // A stream of its own (the sensors use 4 seed + 0..2).
+  estimation::Rng rng(4 * spec.seed + 3);
+  const double s = spec.log_anchor_prior_sigma_m;
+  for (const auto& a : spec.anchors) {
+    const double dx = rng.Normal();
+    const double dy = rng.Normal();
+    const double dz = rng.Normal();
+    log.anchors.push_back(AnchorPrior{a.id, a.p_WA + s * Eigen::Vector3d(dx, dy, dz), s});
+  }
+  std::vector<TruthPose> truth;
+  truth.reserve(record.truth.size());
+  for (const auto& x : record.truth) truth.push_back(TruthPose{x.t, x.p_WB, x.q_WB});
+  log.truth = std::move(truth);
+  log.meta.tag_offset_B = spec.uwb.tag_offset_B;
+  log.meta.gravity = gravity;
+  log.meta.notes["source"] = "quadsmc simulate (scenario " + scenario_name + ")";
+  log.meta.notes["seed"] = std::to_string(spec.seed);
+  log.meta.notes["anchor_prior"] = "true anchors moved by N(0, " + std::to_string(s) + " m^2) per axis";
+  return log;
+}
+
+}  // namespace quadsmc::io

@@ -1,0 +1,70 @@
+// One cost evaluation: a gains set run on every scenario of a set, in
+// parallel with oneTBB, reduced in the scenarios' fixed order so that the
+// result is bit-identical for any thread count.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <tbb/task_arena.h>
+
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/tuning/constraints.h"
+#include "quadsmc/tuning/cost.h"
+
+
+namespace quadsmc::tuning {
+
+struct RunOutcome {
+  double cost{0.0};
+  CostTerms terms;
+  bool diverged{false};
+  double diverged_at_s{0.0};
+  std::string divergence_reason;
+  RunMetrics metrics;
+};
+
+struct Evaluation {
+  double objective{0.0};                 ///< aggregated cost, without constraint penalties
+  std::vector<double> constraints;       ///< g per configured limit (<= 0: holds)
+  double violation{0.0};                 ///< sum max(0, g)
+  double penalised{0.0};                 ///< objective + penalty_weight * violation
+  int diverged_runs{0};
+  std::array<double, kNumTerms> mean_terms{};  ///< over completed runs
+  std::vector<RunOutcome> runs;          ///< in scenario order
+  bool feasible() const { return violation <= 0.0; }
+};
+
+class Evaluator {
+ public:
+  /// Runs `reference` once on every scenario to fix the normalisation.
+  /// @param threads 0: all cores (oneTBB default), else that many.
+  Evaluator(std::vector<Scenario> scenarios, CostSettings cost, ConstraintSettings constraints,
+            const ControllerGains& reference, int threads);
+  ~Evaluator();
+  Evaluator(const Evaluator&) = delete;
+  Evaluator& operator=(const Evaluator&) = delete;
+
+  Evaluation Evaluate(const ControllerGains& gains) const;
+  /// One run with its log (for plots).
+  SimulationResult RunLogged(const ControllerGains& gains, int scenario_index) const;
+
+  const std::vector<Scenario>& scenarios() const { return scenarios_; }
+  const CostSettings& cost_settings() const { return cost_; }
+  const ConstraintSettings& constraint_settings() const { return constraints_; }
+  const std::vector<RawIndices>& reference_indices() const { return reference_; }
+  int threads() const { return threads_; }
+
+ private:
+  std::vector<SimulationResult> RunAll(const ControllerGains& gains) const;
+
+  const std::vector<Scenario> scenarios_;
+  const CostSettings cost_;
+  const ConstraintSettings constraints_;
+  const int threads_;
+  std::unique_ptr<tbb::task_arena> arena_;
+  std::vector<RawIndices> reference_;
+};
+
+}  // namespace quadsmc::tuning

@@ -1,0 +1,432 @@
+#include "quadsmc/tuning/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "quadsmc/io/atomic_file.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/scenario_writer.h"
+#include "quadsmc/io/validation_limits.h"
+#include "quadsmc/tuning/history.h"
+
+#ifndef QUADSMC_VERSION
+#define QUADSMC_VERSION "unknown"
+#endif
+
+namespace quadsmc::tuning {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string F(double v, const char* fmt = "%.4g") {
+  if (std::isnan(v)) return "n/a";
+  char b[64];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+std::string ConstraintDisplay(const ConstraintLimit& c, double g) {
+  // Back from g = value / limit - 1 to the value in the limit's units (deg for tilt).
+  const double scale = c.kind == ConstraintKind::kMaxTilt ? 180.0 / M_PI : 1.0;
+  return F((g + 1.0) * c.limit * scale);
+}
+
+double LimitDisplay(const ConstraintLimit& c) { return c.kind == ConstraintKind::kMaxTilt ? c.limit * 180.0 / M_PI : c.limit; }
+
+bool AnyStageConstrained(const SearchResult& s) {
+  for (const auto& st : s.stages) {
+    if (st.constrained) return true;
+  }
+  return false;
+}
+
+void EmitEvaluation(YAML::Emitter& y, const Evaluation& e, const ConstraintSettings& cs) {
+  y << YAML::BeginMap;
+  y << YAML::Key << "objective" << YAML::Value << e.objective;
+  y << YAML::Key << "penalised" << YAML::Value << e.penalised;
+  y << YAML::Key << "violation" << YAML::Value << e.violation;
+  y << YAML::Key << "diverged_runs" << YAML::Value << e.diverged_runs;
+  y << YAML::Key << "mean_terms" << YAML::Value << YAML::BeginMap;
+  for (int i = 0; i < kNumTerms; ++i) y << YAML::Key << TermNames()[i] << YAML::Value << e.mean_terms[i];
+  y << YAML::EndMap;
+  y << YAML::Key << "constraints" << YAML::Value << YAML::BeginMap;
+  for (std::size_t j = 0; j < cs.limits.size(); ++j) y << YAML::Key << ConstraintName(cs.limits[j].kind) << YAML::Value << e.constraints[j];
+  y << YAML::EndMap << YAML::EndMap;
+}
+
+// Every metric of one run as (name, value) rows, for the before/after tables.
+std::vector<std::pair<std::string, double>> MetricRows(const RunOutcome& r) {
+  const RunMetrics& m = r.metrics;
+  std::vector<std::pair<std::string, double>> rows;
+  const char* ax[] = {"x", "y", "z"};
+  for (int i = 0; i < 3; ++i) {
+    const ErrorIndices& e = m.position[i];
+    rows.push_back({std::string("IAE ") + ax[i] + " [m s]", e.iae});
+    rows.push_back({std::string("ISE ") + ax[i] + " [m2 s]", e.ise});
+    rows.push_back({std::string("MAE ") + ax[i] + " [m]", e.mae});
+    rows.push_back({std::string("RMS 2nd half ") + ax[i] + " [m]", e.rms_last_half});
+    rows.push_back({std::string("overshoot ") + ax[i] + " [m]", e.overshoot});
+    rows.push_back({std::string("settling ") + ax[i] + " [s]", e.settling_time_s});
+  }
+  for (int i = 0; i < 3; ++i) {
+    rows.push_back({"IAE e_R" + std::to_string(i + 1), m.attitude[i].iae});
+    rows.push_back({"ISE e_R" + std::to_string(i + 1), m.attitude[i].ise});
+  }
+  rows.push_back({"RMS 2nd half |e_R|", m.attitude_error_rms_last_half});
+  rows.push_back({"max tilt [deg]", m.max_tilt_rad * 180.0 / M_PI});
+  for (int i = 0; i < 4; ++i) {
+    const std::string u = "u" + std::to_string(i + 1);
+    rows.push_back({"ISCI " + u, m.inputs[i].isci});
+    rows.push_back({"max |" + u + "|", m.inputs[i].max_abs});
+    rows.push_back({"chattering " + u + " [1/s]", m.inputs[i].chattering});
+  }
+  rows.push_back({"motor saturation share", m.motor_saturation_share});
+  rows.push_back({"cost", r.cost});
+  return rows;
+}
+
+void ScenarioTables(std::ostringstream& md, const std::vector<std::string>& names, const Evaluation& a,
+                    const Evaluation& b) {
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const RunOutcome& ra = a.runs[i];
+    const RunOutcome& rb = b.runs[i];
+    md << "\n#### " << names[i] << "\n\n";
+    if (ra.diverged || rb.diverged) {
+      md << "Start: " << (ra.diverged ? "DIVERGED at " + F(ra.diverged_at_s) + " s (" + ra.divergence_reason + ")" : "completed")
+         << "; tuned: " << (rb.diverged ? "DIVERGED at " + F(rb.diverged_at_s) + " s (" + rb.divergence_reason + ")" : "completed")
+         << ". Metrics of a diverged run cover the time until divergence.\n\n";
+    }
+    md << "| metric | start | tuned |\n|---|---:|---:|\n";
+    const auto rows_a = MetricRows(ra);
+    const auto rows_b = MetricRows(rb);
+    for (std::size_t k = 0; k < rows_a.size(); ++k) {
+      md << "| " << rows_a[k].first << " | " << F(rows_a[k].second) << " | " << F(rows_b[k].second) << " |\n";
+    }
+  }
+}
+
+void SummaryTable(std::ostringstream& md, const std::string& title, const Evaluation& a, const Evaluation& b,
+                  const ConstraintSettings& cs) {
+  md << "\n### " << title << "\n\n| quantity | start | tuned |\n|---|---:|---:|\n";
+  md << "| aggregated cost (objective) | " << F(a.objective) << " | " << F(b.objective) << " |\n";
+  md << "| penalised cost | " << F(a.penalised) << " | " << F(b.penalised) << " |\n";
+  md << "| constraint violation (sum of max(0, g)) | " << F(a.violation) << " | " << F(b.violation) << " |\n";
+  md << "| diverged runs | " << a.diverged_runs << " | " << b.diverged_runs << " |\n";
+  for (int i = 0; i < kNumTerms; ++i) {
+    md << "| mean term: " << TermNames()[i] << " | " << F(a.mean_terms[i]) << " | " << F(b.mean_terms[i]) << " |\n";
+  }
+  for (std::size_t j = 0; j < cs.limits.size(); ++j) {
+    md << "| worst " << ConstraintName(cs.limits[j].kind) << " (limit " << F(LimitDisplay(cs.limits[j])) << ") | "
+       << ConstraintDisplay(cs.limits[j], a.constraints[j]) << " | " << ConstraintDisplay(cs.limits[j], b.constraints[j])
+       << " |\n";
+  }
+}
+
+std::string GainsLine(const ParameterSpace& space, const ControllerGains& g) {
+  std::string s;
+  const auto v = space.ValuesOf(g);
+  for (int i = 0; i < space.size(); ++i) s += (i ? ", " : "") + space.parameters()[i].Label() + " = " + F(v[i]);
+  return s;
+}
+
+std::string RunGnuplot(const std::string& dir, const std::string& script) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found; no figures drawn";
+  try {
+    io::WriteFileAtomic((fs::path(dir) / "tuning_plots.gp").string(), script);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  const std::string cmd = "cd '" + dir + "' && gnuplot tuning_plots.gp >/dev/null 2>gnuplot_tuning.err && rm -f gnuplot_tuning.err";
+  return std::system(cmd.c_str()) == 0 ? "" : "gnuplot failed (see gnuplot_tuning.err); figures may be missing";
+}
+
+}  // namespace
+
+std::string GainsFileText(const TuningOutcome& o) {
+  YAML::Emitter y;
+  y.SetDoublePrecision(17);
+  y << YAML::BeginMap;
+  io::EmitGains(y, o.smc.tuned);
+  y << YAML::Key << "provenance" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "tool" << YAML::Value << "quadsmc tune";
+  y << YAML::Key << "tool_version" << YAML::Value << QUADSMC_VERSION;
+  y << YAML::Key << "config" << YAML::Value << o.config.source;
+  y << YAML::Key << "config_hash" << YAML::Value << "fnv1a64:" + HashHex(o.config.hash);
+  y << YAML::Key << "seed" << YAML::Value << o.config.search.seed;
+  y << YAML::Key << "start_gains" << YAML::Value << o.config.start_name;
+  y << YAML::Key << "algorithm" << YAML::Value << YAML::BeginSeq;
+  for (const auto& st : o.smc.search.stages) {
+    y << YAML::BeginMap << YAML::Key << "name" << YAML::Value << st.algorithm << YAML::Key << "evaluations" << YAML::Value
+      << st.evaluations << YAML::Key << "constraints" << YAML::Value << (st.constrained ? "nlopt" : "penalty")
+      << YAML::Key << "stop" << YAML::Value << st.stop_reason << YAML::EndMap;
+  }
+  y << YAML::EndSeq;
+  y << YAML::Key << "evaluations" << YAML::Value << o.smc.search.evaluations;
+  y << YAML::Key << "replayed_from_history" << YAML::Value << o.smc.search.replayed;
+  y << YAML::Key << "interrupted" << YAML::Value << o.smc.search.interrupted;
+  y << YAML::Key << "threads" << YAML::Value << o.threads;
+  y << YAML::Key << "wall_time_s" << YAML::Value << o.wall_time_s;
+  y << YAML::Key << "training_scenarios" << YAML::Value << YAML::Flow << o.training_names;
+  y << YAML::EndMap;
+  y << YAML::Key << "validation" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "beats_start" << YAML::Value << o.beats_start;
+  // `verdict` is the machine-readable pass/fail that `export` checks (docs/export.md).
+  y << YAML::Key << "verdict" << YAML::Value << (o.beats_start ? "pass" : "fail");
+  y << YAML::Key << "verdict_text" << YAML::Value << o.verdict;
+  y << YAML::Key << "held_out_scenarios" << YAML::Value << YAML::Flow << o.validation_names;
+  // The limits export checks on every held-out scenario, and whether the tuned
+  // gains' C++ runs meet them here.
+  y << YAML::Key << "limits" << YAML::Value;
+  io::EmitValidationLimits(y, o.config.validation_limits);
+  if (o.has_validation) {
+    y << YAML::Key << "limits_met" << YAML::Value << o.limit_failures.empty();
+    if (!o.limit_failures.empty()) y << YAML::Key << "limit_failures" << YAML::Value << o.limit_failures;
+    // The controller's nominal vehicle; the scenarios below carry their plants
+    // (Monte-Carlo samples differ from it in drag and motor limits).
+    y << YAML::Key << "vehicle" << YAML::Value;
+    io::EmitVehicle(y, o.config.validation.vehicle);
+    // The held-out scenarios inline, so the file is self-contained; their gains
+    // are left out: export flies them with this file's gains.
+    y << YAML::Key << "scenarios" << YAML::Value << YAML::BeginSeq;
+    io::ScenarioWriteOptions wo;
+    wo.gains = false;
+    for (const Scenario& s : o.validation_scenarios) {
+      y << YAML::BeginMap << YAML::Key << "name" << YAML::Value << s.name << YAML::Key << "scenario" << YAML::Value;
+      io::EmitScenario(y, s, wo);
+      y << YAML::EndMap;
+    }
+    y << YAML::EndSeq;
+    y << YAML::Key << "start" << YAML::Value;
+    EmitEvaluation(y, *o.smc.valid_start, o.config.constraints);
+    y << YAML::Key << "tuned" << YAML::Value;
+    EmitEvaluation(y, *o.smc.valid_tuned, o.config.constraints);
+  }
+  y << YAML::EndMap;
+  y << YAML::Key << "cost" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "aggregate" << YAML::Value << AggregationName(o.config.cost.aggregation);
+  y << YAML::Key << "tracking" << YAML::Value << (o.config.cost.tracking == TrackingNorm::kIae ? "iae" : "ise");
+  y << YAML::Key << "normalised_by" << YAML::Value << o.config.reference_name;
+  y << YAML::Key << "training_start" << YAML::Value;
+  EmitEvaluation(y, o.smc.train_start, o.config.constraints);
+  y << YAML::Key << "training_tuned" << YAML::Value;
+  EmitEvaluation(y, o.smc.train_tuned, o.config.constraints);
+  y << YAML::EndMap;
+  y << YAML::EndMap;
+  return "# Written by quadsmc tune; readable by `quadsmc simulate --gains` and `quadsmc export --gains`.\n" +
+         std::string(y.c_str()) + "\n";
+}
+
+nlohmann::json SummaryJson(const TuningOutcome& o) {
+  nlohmann::json j;
+  j["config"] = o.config.source;
+  j["config_hash"] = HashHex(o.config.hash);
+  j["seed"] = o.config.search.seed;
+  j["threads"] = o.threads;
+  j["wall_time_s"] = o.wall_time_s;
+  j["evaluations"] = o.smc.search.evaluations;
+  j["interrupted"] = o.smc.search.interrupted;
+  j["beats_start"] = o.beats_start;
+  j["verdict"] = o.verdict;
+  j["diverged_candidates"] = o.diverged_candidates;
+  const auto& space = *o.smc.space;
+  const auto values = space.ToValues(o.smc.search.best_u);
+  for (int i = 0; i < space.size(); ++i) j["tuned"][space.parameters()[i].Label()] = values[i];
+  auto ev = [&](const Evaluation& e) {
+    nlohmann::json x;
+    x["objective"] = e.objective;
+    x["penalised"] = e.penalised;
+    x["violation"] = e.violation;
+    x["diverged_runs"] = e.diverged_runs;
+    for (int i = 0; i < kNumTerms; ++i) x["terms"][TermNames()[i]] = e.mean_terms[i];
+    return x;
+  };
+  j["training"]["start"] = ev(o.smc.train_start);
+  j["training"]["tuned"] = ev(o.smc.train_tuned);
+  if (o.has_validation) {
+    j["validation"]["start"] = ev(*o.smc.valid_start);
+    j["validation"]["tuned"] = ev(*o.smc.valid_tuned);
+  }
+  for (const auto& st : o.smc.search.stages) {
+    j["stages"].push_back({{"algorithm", st.algorithm}, {"evaluations", st.evaluations}, {"constrained", st.constrained},
+                           {"stop", st.stop_reason}, {"best_after", st.best_after}});
+  }
+  if (o.pd) {
+    j["pd"]["training"]["tuned"] = ev(o.pd->train_tuned);
+    if (o.pd->valid_tuned) j["pd"]["validation"]["tuned"] = ev(*o.pd->valid_tuned);
+  }
+  return j;
+}
+
+std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note) {
+  std::ostringstream md;
+  const TuningConfig& c = o.config;
+  const ControllerTuning& t = o.smc;
+  md << "# Tuning report: " << c.name << "\n\n";
+  md << "**Verdict: " << o.verdict << ".**\n\n";
+  if (o.has_validation) {
+    const io::ValidationLimits& l = c.validation_limits;
+    md << "Export's limits (`validation.limits` in gains.yaml: late position RMS <= "
+       << F(l.max_position_rms_last_half_m) << " m, late |e_R| RMS <= " << F(l.max_attitude_rms_last_half)
+       << ", tilt <= " << F(l.max_tilt_rad * 180.0 / M_PI) << " deg) on the tuned gains' held-out runs: "
+       << (o.limit_failures.empty() ? std::string("all met")
+                                    : "NOT met (" + std::to_string(o.limit_failures.size()) + ")")
+       << ". gains.yaml carries the " << o.validation_scenarios.size()
+       << " held-out scenarios inline; `quadsmc export` flies them.\n";
+    for (const auto& f : o.limit_failures) md << "- " << f << "\n";
+    md << "\n";
+  }
+  md << "- config: `" << c.source << "` (FNV-1a 64 hash " << HashHex(c.hash) << "), seed " << c.search.seed << ", "
+     << o.threads << " thread(s), quadsmc " << QUADSMC_VERSION << "\n";
+  md << "- wall time " << F(o.wall_time_s, "%.1f") << " s (search " << F(t.search.wall_time_s, "%.1f") << " s), "
+     << t.search.evaluations << " evaluations of " << o.training_names.size() << " training scenarios"
+     << (t.search.replayed ? " (" + std::to_string(t.search.replayed) + " replayed from the history file)" : "") << "\n";
+  if (t.search.interrupted) md << "- **interrupted (Ctrl-C)**: these are the best gains found before the stop; sensitivity and PD comparison were skipped\n";
+  md << "- start gains `" << c.start_name << "`; cost terms normalised by `" << c.reference_name << "` on each scenario; "
+     << "aggregation " << AggregationName(c.cost.aggregation)
+     << (c.cost.aggregation == Aggregation::kCvar ? " at alpha " + F(c.cost.cvar_alpha) : "") << "\n";
+  md << "- candidates with at least one diverged run during the search: " << o.diverged_candidates << " of "
+     << t.search.evaluations - t.search.replayed << " evaluated";
+  bool any = false;
+  for (std::size_t i = 0; i < o.diverged_per_scenario.size(); ++i) {
+    if (o.diverged_per_scenario[i] > 0) {
+      md << (any ? ", " : " (") << o.training_names[i] << ": " << o.diverged_per_scenario[i];
+      any = true;
+    }
+  }
+  md << (any ? ")" : "") << "\n\n";
+
+  md << "## Search\n\n| stage | algorithm | constraints | evaluations | stopped by | best penalised cost after |\n|---|---|---|---:|---|---:|\n";
+  for (std::size_t k = 0; k < t.search.stages.size(); ++k) {
+    const auto& st = t.search.stages[k];
+    md << "| " << k + 1 << " | " << st.algorithm << " | " << (st.constrained ? "NLopt inequality constraints" : "penalty")
+       << " | " << st.evaluations << " | " << st.stop_reason << " | " << F(st.best_after) << " |\n";
+  }
+  md << "\n![convergence](convergence.png)\n\n";
+
+  md << "## Gains\n\n| parameter | lower | upper | start | tuned | at a bound |\n|---|---:|---:|---:|---:|---|\n";
+  const auto& space = *t.space;
+  const auto start_v = space.ValuesOf(t.start);
+  const auto tuned_v = space.ToValues(t.search.best_u);
+  for (int i = 0; i < space.size(); ++i) {
+    const auto& p = space.parameters()[i];
+    const bool at_bound = std::fabs(std::log(tuned_v[i] / p.lower)) < 1e-3 || std::fabs(std::log(tuned_v[i] / p.upper)) < 1e-3;
+    md << "| " << p.Label() << (p.log_scale ? "" : " (linear)") << " | " << F(p.lower) << " | " << F(p.upper) << " | "
+       << F(start_v[i]) << " | " << F(tuned_v[i]) << " | " << (at_bound ? "yes" : "") << " |\n";
+  }
+  if (space.start_was_clamped()) md << "\nA start value lay outside its bounds and was clamped for the search.\n";
+  md << "\nAll other gains are frozen at the start values.\n";
+
+  md << "\n## Constraints\n\nEach constraint is g = worst value over the scenarios / limit - 1 <= 0; a diverged run counts as g = 1 + (1 - t_div/T). "
+     << "Handled as " << (AnyStageConstrained(t.search) ? "NLopt inequality constraints in the stages marked so, penalties (weight " : "penalties (weight ")
+     << F(c.constraints.penalty_weight) << " per unit of g) elsewhere. A constraint is *active* at the optimum when |g| < 0.02 "
+     << "(binding within 2 % of its limit) or violated.\n\n";
+  md << "| constraint | limit | start (training) | tuned (training) | active at the optimum |\n|---|---:|---:|---:|---|\n";
+  for (std::size_t j = 0; j < c.constraints.limits.size(); ++j) {
+    const auto& lim = c.constraints.limits[j];
+    const double g = t.train_tuned.constraints[j];
+    md << "| " << ConstraintName(lim.kind) << " | " << F(LimitDisplay(lim)) << " | "
+       << ConstraintDisplay(lim, t.train_start.constraints[j]) << " | " << ConstraintDisplay(lim, g) << " | "
+       << (g > 0.0 ? "VIOLATED" : g > -0.02 ? "active (binding)" : "inactive") << " |\n";
+  }
+  if (c.constraints.limits.empty()) md << "| (none configured) | | | | |\n";
+
+  md << "\n## Cost\n\nPer run: cost = sum of weight x term (docs/tuning.md); weights:";
+  const auto w = c.cost.weights.AsArray();
+  for (int i = 0; i < kNumTerms; ++i) md << " " << TermNames()[i] << " " << F(w[i]) << (i + 1 < kNumTerms ? "," : ".");
+  md << "\n";
+  SummaryTable(md, "Training set", t.train_start, t.train_tuned, c.constraints);
+  if (o.has_validation) SummaryTable(md, "Held-out validation set", *t.valid_start, *t.valid_tuned, c.constraints);
+
+  md << "\n## Tracking before and after\n\nScenario `" << o.tracking_scenario
+     << "` (the first held-out scenario), start vs tuned gains.\n\n![tracking](tracking.png)\n";
+
+  if (!o.sensitivity.empty()) {
+    md << "\n## Sensitivity around the optimum\n\nPenalised training cost when one gain moves by -/+ "
+       << F(100 * c.sensitivity_step) << " % (the others at the optimum; optimum cost " << F(t.train_tuned.penalised) << ").\n\n";
+    md << "| parameter | value | cost at -" << F(100 * c.sensitivity_step) << " % | cost at +" << F(100 * c.sensitivity_step)
+       << " % | relative change (max) |\n|---|---:|---:|---:|---:|\n";
+    for (const auto& r : o.sensitivity) {
+      const double base = t.train_tuned.penalised;
+      const double rel = std::max(std::fabs(r.cost_minus - base), std::fabs(r.cost_plus - base)) / std::max(base, 1e-12);
+      md << "| " << r.label << (r.outside_bounds ? " (beyond a bound)" : "") << " | " << F(r.value) << " | " << F(r.cost_minus)
+         << " | " << F(r.cost_plus) << " | " << F(100 * rel, "%.2f") << " % |\n";
+    }
+  }
+
+  md << "\n## SMC tuned vs PD+PD tuned\n\n";
+  if (o.pd) {
+    const auto& p = *o.pd;
+    md << "Both tuned with the same cost, constraints and scenarios (PD: " << p.search.evaluations << " evaluations).\n\n";
+    md << "| set | SMC start | SMC tuned | PD start | PD tuned |\n|---|---:|---:|---:|---:|\n";
+    md << "| training (penalised) | " << F(t.train_start.penalised) << " | " << F(t.train_tuned.penalised) << " | "
+       << F(p.train_start.penalised) << " | " << F(p.train_tuned.penalised) << " |\n";
+    if (o.has_validation) {
+      md << "| held-out (penalised) | " << F(t.valid_start->penalised) << " | " << F(t.valid_tuned->penalised) << " | "
+         << F(p.valid_start->penalised) << " | " << F(p.valid_tuned->penalised) << " |\n";
+    }
+    md << "\nPD tuned gains: " << GainsLine(*p.space, p.tuned) << "\n";
+  } else {
+    md << "Not run: enable `compare_pd` in the config to tune PD+PD with the same machinery (docs/tuning.md).\n";
+  }
+
+  md << "\n## Every metric, start vs tuned\n\n### Training scenarios\n";
+  ScenarioTables(md, o.training_names, t.train_start, t.train_tuned);
+  if (o.has_validation) {
+    md << "\n### Held-out validation scenarios\n";
+    ScenarioTables(md, o.validation_names, *t.valid_start, *t.valid_tuned);
+  }
+  if (!plot_note.empty()) md << "\nNote: " << plot_note << "\n";
+  return md.str();
+}
+
+std::string WriteTuningOutputs(const TuningOutcome& o, const std::string& dir) {
+  const fs::path d(dir);
+  std::ostringstream conv;
+  conv << "evaluation,cost,best\n";
+  const auto& s = o.smc.search;
+  for (std::size_t i = 0; i < s.trace.size(); ++i) conv << i + 1 << "," << s.trace[i] << "," << s.best_trace[i] << "\n";
+  io::WriteFileAtomic((d / "convergence.csv").string(), conv.str());
+  std::ostringstream tr;
+  tr << "t,ep_start,ep_tuned,eR_start,eR_tuned\n";
+  const auto& a = o.tracking_start.log;
+  const auto& b = o.tracking_tuned.log;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    tr << a[i].t << "," << a[i].e_p.norm() << "," << b[i].e_p.norm() << "," << a[i].e_R.norm() << "," << b[i].e_R.norm() << "\n";
+  }
+  io::WriteFileAtomic((d / "tracking.csv").string(), tr.str());
+  std::string note;
+  if (o.config.plots) {
+    const std::string gp = R"(set datafile separator ','
+set terminal pngcairo size 1100,700 font ',10' noenhanced
+set grid
+set output 'convergence.png'
+set title 'Convergence: penalised training cost'
+set xlabel 'evaluation'; set ylabel 'cost'; set logscale y
+plot 'convergence.csv' using 1:2 with points pt 7 ps 0.3 title 'evaluated', '' using 1:3 with lines lw 2 title 'best so far (feasibility first)'
+unset logscale y
+unset title
+set output 'tracking.png'
+set multiplot layout 2,1 title 'Tracking on )" + o.tracking_scenario + R"(: start vs tuned gains'
+set xlabel ''; set ylabel '|e_p| [m]'; set logscale y
+plot 'tracking.csv' using 1:2 with lines title 'start', '' using 1:3 with lines lw 2 title 'tuned'
+set xlabel 't [s]'; set ylabel '|e_R|'
+plot 'tracking.csv' using 1:4 with lines title 'start', '' using 1:5 with lines lw 2 title 'tuned'
+unset multiplot
+)";
+    note = RunGnuplot(dir, gp);
+  } else {
+    note = "figures disabled in the config (report.plots: false)";
+  }
+  io::WriteFileAtomic((d / "gains.yaml").string(), GainsFileText(o));
+  io::WriteFileAtomic((d / "summary.json").string(), SummaryJson(o).dump(2) + "\n");
+  io::WriteFileAtomic((d / "report.md").string(), ReportMarkdown(o, note));
+  return note;
+}
+
+}  // namespace quadsmc::tuning

@@ -1,0 +1,73 @@
+// The whole tuning job: search on the training set, then validation on the
+// held-out set, sensitivity around the optimum and the optional PD+PD
+// comparison. Pure computation: files are written by report.h.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadsmc/tuning/evaluator.h"
+#include "quadsmc/tuning/parameter_space.h"
+#include "quadsmc/tuning/search.h"
+#include "quadsmc/tuning/tuning_config.h"
+
+namespace quadsmc::tuning {
+
+struct TuningRunOptions {
+  int threads{-1};                         ///< >= 0 overrides the config (0: all cores)
+  const std::atomic<bool>* stop{nullptr};  ///< set by Ctrl-C: stop and keep the best so far
+  std::function<void(int, double, double)> progress;
+  std::string history_path;                ///< "" : no history file
+  bool resume{false};                      ///< replay history_path if it exists
+};
+
+struct SensitivityRow {
+  std::string label;
+  double value{0.0};
+  double cost_minus{0.0}, cost_plus{0.0};  ///< penalised training cost at value (1 -+ step)
+  bool outside_bounds{false};
+};
+
+/// Start and tuned gains of one controller on the training and held-out sets.
+struct ControllerTuning {
+  std::string controller;
+  std::unique_ptr<ParameterSpace> space;
+  SearchResult search;
+  ControllerGains start, tuned;
+  Evaluation train_start, train_tuned;
+  std::optional<Evaluation> valid_start, valid_tuned;
+};
+
+struct TuningOutcome {
+  TuningConfig config;
+  std::vector<std::string> training_names, validation_names;
+  /// The held-out scenarios as flown (gains left default): gains.yaml carries
+  /// them inline so that `export` flies exactly these.
+  std::vector<Scenario> validation_scenarios;
+  /// config.validation_limits broken by the tuned gains' held-out runs
+  /// ("scenario: problem"); empty when all hold (or without a held-out set).
+  std::vector<std::string> limit_failures;
+  ControllerTuning smc;  ///< the main tuning (whatever its controller)
+  std::optional<ControllerTuning> pd;
+  bool has_validation{false};
+  bool beats_start{false};  ///< on the held-out set (training if none)
+  std::string verdict;
+  std::vector<SensitivityRow> sensitivity;
+  std::string tracking_scenario;
+  SimulationResult tracking_start, tracking_tuned;
+  int threads{0};
+  int diverged_candidates{0};  ///< evaluations of the search with at least one diverged run
+  std::vector<int> diverged_per_scenario;
+  double wall_time_s{0.0};
+};
+
+TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& options);
+
+/// A PointValue from an Evaluation: objective and constraints g.
+PointValue ToPointValue(const Evaluation& e);
+
+}  // namespace quadsmc::tuning

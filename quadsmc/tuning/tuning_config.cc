@@ -1,0 +1,354 @@
+#include "quadsmc/tuning/tuning_config.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "quadsmc/io/embedded_data.h"
+#include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/yaml_reader.h"
+#include "quadsmc/tuning/history.h"
+
+namespace quadsmc::tuning {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Resolve(const std::string& base_dir, const std::string& p) {
+  if (base_dir.empty() || fs::path(p).is_absolute() || !fs::exists(fs::path(base_dir) / p)) return p;
+  return (fs::path(base_dir) / p).string();
+}
+
+std::string Indexed(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
+
+ControllerGains ReadGains(io::YamlMap& m, const std::string& key, const std::string& fallback, const std::string& base,
+                          std::string* name) {
+  *name = m.GetString(key, fallback);
+  try {
+    return io::ReadGainsFile(Resolve(base, *name)).gains;
+  } catch (const io::InputError& e) {
+    m.Fail(key, std::string("cannot read gains: ") + e.what());
+  }
+}
+
+std::vector<GainParameter> ParseParameters(io::YamlMap& root, const std::string& key, bool smc) {
+  const YAML::Node seq = root.GetSequence(key);
+  if (!seq.IsSequence() || seq.size() == 0) root.Fail(key, "expected a non-empty list of gains to tune");
+  std::vector<GainParameter> out;
+  const std::vector<std::string> names = GainNames(smc);
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    io::YamlMap m(seq[i], root.file(), Indexed(root.FieldPath(key), i));
+    GainParameter p;
+    p.gain = m.GetString("gain");
+    if (std::find(names.begin(), names.end(), p.gain) == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      m.Fail("gain",
+             "unknown gain '" + p.gain + "' for the " + (smc ? "smc" : "pd") + " controller (known: " + list + ")");
+    }
+    const std::string axes = m.GetString("axes", "all");
+    if (!ParseAxisSet(axes, &p.axes)) m.Fail("axes", "expected all, xy (roll_pitch), x, y or z, got '" + axes + "'");
+    if (IsScalarGain(p.gain) && p.axes != AxisSet::kAll) m.Fail("axes", p.gain + " is a scalar; use 'all'");
+    p.log_scale = m.GetChoice("scale", {"log", "linear"}, "log") == "log";
+    p.lower = m.GetDouble("lower");
+    p.upper = m.GetDouble("upper");
+    if (p.log_scale && !(p.lower > 0.0)) m.Fail("lower", "a log-scale bound must be > 0");
+    if (!(p.lower < p.upper)) {
+      m.Fail("lower",
+             "lower bound " + std::to_string(p.lower) + " is not below upper bound " + std::to_string(p.upper));
+    }
+    for (const GainParameter& q : out) {
+      const bool overlap =
+          q.gain == p.gain && (q.axes == AxisSet::kAll || p.axes == AxisSet::kAll || q.axes == p.axes ||
+                               (q.axes == AxisSet::kXY && (p.axes == AxisSet::kX || p.axes == AxisSet::kY)) ||
+                               (p.axes == AxisSet::kXY && (q.axes == AxisSet::kX || q.axes == AxisSet::kY)));
+      if (overlap) m.Fail("axes", p.Label() + " overlaps " + q.Label() + ": an axis is tuned twice");
+    }
+    m.Finish();
+    out.push_back(p);
+  }
+  return out;
+}
+
+StageSettings ParseStage(io::YamlMap& m) {
+  StageSettings st;
+  st.algorithm = m.GetString("algorithm");
+  if (!IsKnownAlgorithm(st.algorithm)) {
+    m.Fail("algorithm", "unknown NLopt algorithm '" + st.algorithm +
+                            "' (e.g. GN_CRS2_LM, GN_ISRES, LN_BOBYQA, LN_SBPLX, LN_COBYLA)");
+  }
+  if (NeedsGradient(st.algorithm))
+    m.Fail("algorithm", st.algorithm + " needs gradients; use a derivative-free LN_ or GN_ algorithm");
+  if (st.algorithm.find("AUGLAG") != std::string::npos || st.algorithm.find("MLSL") != std::string::npos) {
+    m.Fail("algorithm", st.algorithm + " needs a subsidiary optimizer, which the tuner does not configure");
+  }
+  st.max_evaluations = m.GetInt("max_evaluations", st.max_evaluations);
+  if (st.max_evaluations < 1) m.Fail("max_evaluations", "must be >= 1");
+  st.max_time_s = m.GetNonNegative("max_time_s", 0.0);
+  st.xtol_rel = m.GetNonNegative("xtol_rel", st.xtol_rel);
+  st.ftol_rel = m.GetNonNegative("ftol_rel", st.ftol_rel);
+  st.population = m.GetInt("population", 0);
+  if (st.population < 0) m.Fail("population", "must be >= 0");
+  st.initial_step = m.GetNonNegative("initial_step", 0.0);
+  if (st.initial_step > 1.0) m.Fail("initial_step", "is a fraction of the box; must be <= 1");
+  m.Finish();
+  return st;
+}
+
+SearchSettings ParseSearch(io::YamlMap& m, int* threads) {
+  SearchSettings s;
+  s.seed = static_cast<std::uint64_t>(m.GetInt("seed", 1));
+  s.max_time_s = m.GetNonNegative("max_time_s", 0.0);
+  if (threads) {
+    *threads = m.GetInt("threads", 0);
+    if (*threads < 0) m.Fail("threads", "must be >= 0 (0: all cores)");
+  }
+  const YAML::Node seq = m.GetSequence("stages");
+  if (!seq.IsSequence() || seq.size() == 0)
+    m.Fail("stages", "expected a non-empty list of {algorithm, max_evaluations}");
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    io::YamlMap st(seq[i], m.file(), Indexed(m.FieldPath("stages"), i));
+    s.stages.push_back(ParseStage(st));
+  }
+  m.Finish();
+  return s;
+}
+
+TrajectoryCase ParseTrajectoryCase(io::YamlMap& m, const std::string& base) {
+  TrajectoryCase tc;
+  if (m.Has("scenario")) {
+    const std::string ref = m.GetString("scenario");
+    Scenario s;
+    try {
+      s = io::ReadScenario(Resolve(base, ref));
+    } catch (const io::InputError& e) {
+      m.Fail("scenario", std::string("cannot read scenario: ") + e.what());
+    }
+    tc.name = m.GetString("name", s.name);
+    tc.trajectory = s.trajectory;
+    tc.initial_state = s.initial_state;
+    tc.duration_s = m.GetPositive("duration_s", s.duration_s);
+    tc.state = s.state;
+    tc.estimation = s.estimation;
+    if (m.Has("seeds")) {
+      if (s.state != StateSource::kEstimated) m.Fail("seeds", "only a `state: estimated` scenario has sensor seeds");
+      const YAML::Node seq = m.GetSequence("seeds");
+      if (!seq.IsSequence() || seq.size() == 0) m.Fail("seeds", "expected a non-empty list of integers >= 0");
+      for (std::size_t i = 0; i < seq.size(); ++i) {
+        long long v = -1;
+        try {
+          v = seq[i].as<long long>();
+        } catch (const YAML::Exception&) {
+        }
+        if (v < 0) m.Fail("seeds", "entry " + std::to_string(i) + ": expected an integer >= 0");
+        tc.seeds.push_back(static_cast<std::uint64_t>(v));
+      }
+    }
+  } else {
+    tc.trajectory = io::ParseTrajectory(m.GetMap("trajectory").node(), m.file(), m.FieldPath("trajectory"), base);
+    tc.name = m.GetString("name", tc.trajectory.name().empty() ? "trajectory" : tc.trajectory.name());
+    tc.initial_state.p_WB = m.GetVec3("initial_position_m", Vec3d::Zero());
+    tc.duration_s = m.GetPositive("duration_s", 20.0);
+  }
+  m.Finish();
+  return tc;
+}
+
+ScenarioSetSpec ParseSet(io::YamlMap& m, const ScenarioSetSpec& base_spec, const std::string& base) {
+  ScenarioSetSpec spec = base_spec;
+  const YAML::Node trajs = m.GetSequence("trajectories");
+  if (!trajs.IsSequence() || trajs.size() == 0) m.Fail("trajectories", "expected a non-empty list");
+  for (std::size_t i = 0; i < trajs.size(); ++i) {
+    io::YamlMap t(trajs[i], m.file(), Indexed(m.FieldPath("trajectories"), i));
+    spec.trajectories.push_back(ParseTrajectoryCase(t, base));
+    const TrajectoryCase& tc = spec.trajectories.back();
+    // The estimated-state loop runs one IMU sample per inner step and one UWB
+    // slot per outer step: the referenced scenario's sensors must match the
+    // set's rates.
+    if (tc.state == StateSource::kEstimated &&
+        (tc.estimation.imu.rate_hz != spec.rates.inner_hz || tc.estimation.uwb.rate_hz != spec.rates.outer_hz)) {
+      t.Fail("scenario", "its IMU/UWB rates (" + std::to_string(tc.estimation.imu.rate_hz) + " / " +
+                             std::to_string(tc.estimation.uwb.rate_hz) + " Hz) must equal rates.inner_hz/outer_hz");
+    }
+  }
+  if (m.Has("cases")) {
+    const YAML::Node cases = m.GetSequence("cases");
+    if (!cases.IsSequence()) m.Fail("cases", "expected a list");
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      io::YamlMap c(cases[i], m.file(), Indexed(m.FieldPath("cases"), i));
+      DisturbanceCase dc;
+      dc.name = c.GetString("name");
+      if (c.Has("disturbances")) {
+        dc.disturbances = io::ParseDisturbances(c.GetSequence("disturbances"), m.file(), c.FieldPath("disturbances"));
+      }
+      c.Finish();
+      spec.cases.push_back(dc);
+    }
+  }
+  if (auto mc = m.GetOptionalMap("monte_carlo")) {
+    spec.monte_carlo.samples = mc->GetInt("samples", 0);
+    if (spec.monte_carlo.samples < 0) mc->Fail("samples", "must be >= 0");
+    spec.monte_carlo.include_nominal = mc->GetBool("include_nominal", true);
+    spec.monte_carlo.seed = static_cast<std::uint64_t>(mc->GetInt("seed", 1));
+    spec.monte_carlo.mass_pct = mc->GetNonNegative("mass_pct", 0.0);
+    spec.monte_carlo.inertia_pct = mc->GetNonNegative("inertia_pct", 0.0);
+    spec.monte_carlo.drag_pct = mc->GetNonNegative("drag_pct", 0.0);
+    spec.monte_carlo.motor_limit_pct = mc->GetNonNegative("motor_limit_pct", 0.0);
+    for (const char* k : {"mass_pct", "inertia_pct", "drag_pct", "motor_limit_pct"}) {
+      if (mc->GetDouble(k, 0.0) >= 100.0) mc->Fail(k, "must be below 100 %");
+    }
+    mc->Finish();
+  }
+  m.Finish();
+  return spec;
+}
+
+}  // namespace
+
+TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base) {
+  TuningConfig c;
+  c.source = file;
+  c.hash = Fnv1a64(text);
+  io::YamlMap root(io::LoadYamlString(text, file), file, "");
+  const std::string schema = root.GetString("schema", kTuningSchema);
+  if (schema != kTuningSchema)
+    root.Fail("schema", "unsupported schema '" + schema + "' (this version reads " + kTuningSchema + ")");
+  c.name = root.GetString("name", fs::path(file).stem().string());
+  c.start = ReadGains(root, "start_gains", "paper_smc", base, &c.start_name);
+  const bool smc = std::holds_alternative<SmcGains>(c.start);
+  if (root.Has("normalise_by")) {
+    c.reference = ReadGains(root, "normalise_by", "", base, &c.reference_name);
+  } else {
+    c.reference = c.start;
+    c.reference_name = c.start_name;
+  }
+
+  ScenarioSetSpec base_spec;
+  const std::string vehicle = root.GetString("vehicle", "paper_table1");
+  try {
+    base_spec.vehicle = io::ReadVehicle(Resolve(base, vehicle));
+  } catch (const io::InputError& e) {
+    root.Fail("vehicle", std::string("cannot read vehicle: ") + e.what());
+  }
+  if (auto r = root.GetOptionalMap("rates")) {
+    base_spec.rates.outer_hz = r->GetPositive("outer_hz", base_spec.rates.outer_hz);
+    base_spec.rates.inner_hz = r->GetPositive("inner_hz", base_spec.rates.inner_hz);
+    base_spec.rates.substeps = r->GetInt("substeps", 1);
+    r->Finish();
+  }
+  if (auto d = root.GetOptionalMap("divergence")) {
+    base_spec.divergence.max_tilt_rad = d->GetPositive("max_tilt_deg", 150.0) * M_PI / 180.0;
+    base_spec.divergence.max_position_error_m =
+        d->GetPositive("max_position_error_m", base_spec.divergence.max_position_error_m);
+    base_spec.divergence.max_angular_rate_radps =
+        d->GetPositive("max_angular_rate_radps", base_spec.divergence.max_angular_rate_radps);
+    d->Finish();
+  }
+  c.parameters = ParseParameters(root, "parameters", smc);
+  {
+    io::YamlMap t = root.GetMap("training");
+    c.training = ParseSet(t, base_spec, base);
+  }
+  if (auto v = root.GetOptionalMap("validation")) {
+    if (auto lim = v->GetOptionalMap("limits")) c.validation_limits = io::ParseValidationLimits(*lim);
+    c.validation = ParseSet(*v, base_spec, base);
+  }
+
+  if (auto m = root.GetOptionalMap("cost")) {
+    c.cost.tracking =
+        m->GetChoice("tracking", {"iae", "ise"}, "iae") == "iae" ? TrackingNorm::kIae : TrackingNorm::kIse;
+    const std::string agg = m->GetChoice("aggregate", {"mean", "worst", "cvar"}, "mean");
+    c.cost.aggregation = agg == "mean" ? Aggregation::kMean : agg == "worst" ? Aggregation::kWorst : Aggregation::kCvar;
+    c.cost.cvar_alpha = m->GetDouble("cvar_alpha", c.cost.cvar_alpha);
+    if (!(c.cost.cvar_alpha >= 0.0 && c.cost.cvar_alpha < 1.0)) m->Fail("cvar_alpha", "must be in [0, 1)");
+    c.cost.divergence_penalty = m->GetPositive("divergence_penalty", c.cost.divergence_penalty);
+    if (auto w = m->GetOptionalMap("weights")) {
+      CostWeights& cw = c.cost.weights;
+      cw.position = w->GetNonNegative("position", cw.position);
+      cw.attitude = w->GetNonNegative("attitude", cw.attitude);
+      cw.effort = w->GetNonNegative("effort", cw.effort);
+      cw.chattering = w->GetNonNegative("chattering", cw.chattering);
+      cw.saturation = w->GetNonNegative("saturation", cw.saturation);
+      cw.settling = w->GetNonNegative("settling", cw.settling);
+      cw.late = w->GetNonNegative("late", cw.late);
+      w->Finish();
+    }
+    if (auto f = m->GetOptionalMap("floors")) {
+      NormalisationFloors& nf = c.cost.floors;
+      nf.position = f->GetPositive("position", nf.position);
+      nf.attitude = f->GetPositive("attitude", nf.attitude);
+      nf.late_position_m = f->GetPositive("late_position_m", nf.late_position_m);
+      nf.late_attitude = f->GetPositive("late_attitude", nf.late_attitude);
+      f->Finish();
+    }
+    m->Finish();
+  }
+  if (auto m = root.GetOptionalMap("constraints")) {
+    c.constraints.mode =
+        m->GetChoice("mode", {"auto", "penalty"}, "auto") == "auto" ? ConstraintMode::kAuto : ConstraintMode::kPenalty;
+    c.constraints.penalty_weight = m->GetPositive("penalty_weight", c.constraints.penalty_weight);
+    const std::pair<const char*, ConstraintKind> kinds[] = {{"max_tilt_deg", ConstraintKind::kMaxTilt},
+                                                            {"max_thrust_ratio", ConstraintKind::kMaxThrust},
+                                                            {"max_moment_Nm", ConstraintKind::kMaxMoment},
+                                                            {"max_saturation_share", ConstraintKind::kMaxSaturation},
+                                                            {"max_overshoot_m", ConstraintKind::kMaxOvershoot}};
+    for (const auto& [key, kind] : kinds) {
+      if (!m->Has(key)) {
+        m->Ignore(key);
+        continue;
+      }
+      double limit = m->GetPositive(key);
+      if (kind == ConstraintKind::kMaxTilt) limit *= M_PI / 180.0;
+      c.constraints.limits.push_back({kind, limit});
+    }
+    m->Finish();
+  }
+  {
+    io::YamlMap s = root.GetMap("search");
+    c.search = ParseSearch(s, &c.threads);
+  }
+  c.search.penalty_weight = c.constraints.penalty_weight;
+  c.search.use_nlopt_constraints = c.constraints.mode == ConstraintMode::kAuto;
+  if (auto r = root.GetOptionalMap("report")) {
+    c.sensitivity = r->GetBool("sensitivity", true);
+    c.sensitivity_step = r->GetPositive("sensitivity_step", 0.1);
+    if (c.sensitivity_step >= 1.0) r->Fail("sensitivity_step", "is a fraction; must be < 1");
+    c.plots = r->GetBool("plots", true);
+    r->Finish();
+  }
+  if (auto p = root.GetOptionalMap("compare_pd")) {
+    c.pd.enabled = p->GetBool("enabled", true);
+    c.pd.start = ReadGains(*p, "start_gains", "paper_pd", base, &c.pd.start_name);
+    if (!std::holds_alternative<PdGains>(c.pd.start)) p->Fail("start_gains", "must be PD gains");
+    if (!smc) p->Fail("enabled", "the PD comparison needs SMC start_gains in the main tuning");
+    c.pd.parameters = ParseParameters(*p, "parameters", false);
+    io::YamlMap s = p->GetMap("search");
+    c.pd.search = ParseSearch(s, nullptr);
+    c.pd.search.penalty_weight = c.search.penalty_weight;
+    c.pd.search.use_nlopt_constraints = c.search.use_nlopt_constraints;
+    p->Finish();
+  }
+  root.Finish();
+  return c;
+}
+
+TuningConfig ReadTuningConfig(const std::string& path) {
+  if (path.empty()) {
+    const auto text = io::EmbeddedFile("tuning", "default");
+    if (!text) throw std::runtime_error("the embedded tuning default is missing (data/tuning/default.yaml)");
+    return ParseTuningConfig(*text, "<built-in tuning default>", "");
+  }
+  if (!fs::exists(path)) {
+    if (const auto text = io::EmbeddedFile("tuning", path))
+      return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "");
+  }
+  std::ifstream in(path);
+  if (!in) throw io::InputError(path, 0, "", "cannot open file (and not a built-in tuning config: default, smc_vs_pd)");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseTuningConfig(ss.str(), path, fs::path(path).parent_path().string());
+}
+
+}  // namespace quadsmc::tuning

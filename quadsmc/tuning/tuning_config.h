@@ -1,0 +1,60 @@
+// The tuning config file (docs/tuning.md): what to tune, on which scenarios,
+// with which cost, constraints and search. Parsed strictly: every error names
+// file, line and field, and unknown keys are rejected.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "quadsmc/io/validation_limits.h"
+#include "quadsmc/tuning/constraints.h"
+#include "quadsmc/tuning/cost.h"
+#include "quadsmc/tuning/parameter_space.h"
+#include "quadsmc/tuning/scenario_set.h"
+#include "quadsmc/tuning/search.h"
+
+namespace quadsmc::tuning {
+
+inline constexpr const char* kTuningSchema = "quadsmc.tuning/1";
+
+/// A second, PD+PD tuning on the same scenarios, cost and constraints.
+struct PdComparisonConfig {
+  bool enabled{false};
+  ControllerGains start{PdGains{}};
+  std::string start_name{"paper_pd"};
+  std::vector<GainParameter> parameters;
+  SearchSettings search;
+};
+
+struct TuningConfig {
+  std::string source;          ///< file path, or "<built-in tuning default>"
+  std::uint64_t hash{0};       ///< FNV-1a 64 of the config text
+  std::string name;
+  ControllerGains start{SmcGains{}};
+  std::string start_name;
+  ControllerGains reference{SmcGains{}};  ///< normalises the cost terms
+  std::string reference_name;
+  std::vector<GainParameter> parameters;
+  ScenarioSetSpec training;
+  ScenarioSetSpec validation;
+  /// `validation.limits`: the verdict limits `export` checks on the held-out
+  /// scenarios; written into gains.yaml and checked on the tuned held-out runs.
+  io::ValidationLimits validation_limits;
+  CostSettings cost;
+  ConstraintSettings constraints;
+  SearchSettings search;
+  int threads{0};              ///< 0: all cores
+  bool sensitivity{true};
+  double sensitivity_step{0.1};
+  bool plots{true};
+  PdComparisonConfig pd;
+};
+
+/// Reads a config file or a built-in name (data/tuning/<name>.yaml: default, smc_vs_pd);
+/// an empty path reads the embedded default.
+TuningConfig ReadTuningConfig(const std::string& path);
+/// Parses config text; `file` names it in messages, relative paths resolve against base_dir.
+TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base_dir);
+
+}  // namespace quadsmc::tuning

@@ -2,6 +2,7 @@
 add_library(quadsmc_commands
   simulate_command.cc
   reproduce_command.cc
+  paper_tables.cc
   export_command.cc
   calibrate_command.cc
   tune_command.cc

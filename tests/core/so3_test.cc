@@ -7,7 +7,8 @@
 namespace quadsmc {
 namespace {
 
-// Round-off of a handful of 3x3 products on unit-norm data: ~10 eps.
+// 1e-12 (about 4500 eps): well above the round-off of a few 3x3 products on vectors of norm <= 3
+// (tens of eps), and still twelve orders below the O(1) error of any wrong formula.
 constexpr double kTol = 1e-12;
 
 Vec3d RandomUnit(std::mt19937_64& rng) {

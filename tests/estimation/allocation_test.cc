@@ -1,4 +1,5 @@
-// The per-sample and update steps must not allocate (firmware later; issue 4).
+// The per-sample and update steps must not allocate: they run at the IMU and UWB rates, as they would on
+// a flight computer.
 // Counts calls of the global operator new around each step.
 #include <array>
 #include <atomic>

@@ -17,6 +17,7 @@
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
 #include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
 
+#include "quadsmc/core/plant_algebra.h"
 #include "quadsmc/core/simulator.h"
 
 namespace quadsmc {
@@ -67,19 +68,27 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   PlantVector x = Pack(sc.initial_state);
   PlantInput<double> input;
 
-  odeint::runge_kutta4<PlantVector> rk4;
+  odeint::runge_kutta4<PlantVector, double, PlantVector, double, FixedArrayAlgebra, SkipZeroOperations> rk4;
   auto dopri = odeint::make_controlled(sc.dopri5_abs_tol, sc.dopri5_rel_tol, odeint::runge_kutta_dopri5<PlantVector>());
   const bool no_disturbance = disturbances.no_force() && disturbances.no_torque();
   const double cos_max_tilt = std::cos(sc.divergence.max_tilt_rad);
   const auto system = [&](const PlantVector& xs, PlantVector& dxdt, double t) {
     if (no_disturbance) {
-      plant.Derivatives(xs, input, dxdt);
+      if (plant.diagonal_inertia()) {
+        plant.DerivativesFast<true, false>(xs, input, dxdt);
+      } else {
+        plant.DerivativesFast<false, false>(xs, input, dxdt);
+      }
       return;
     }
     PlantInput<double> u = input;
     u.force_ext_W_N = disturbances.ForceW(t);
     u.torque_ext_B_Nm = disturbances.TorqueB(t);
-    plant.Derivatives(xs, u, dxdt);
+    if (plant.diagonal_inertia()) {
+      plant.DerivativesFast<true, true>(xs, u, dxdt);
+    } else {
+      plant.DerivativesFast<false, true>(xs, u, dxdt);
+    }
   };
 
   const auto diverge = [&](double t, const char* why) {

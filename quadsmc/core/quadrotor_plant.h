@@ -46,9 +46,22 @@ struct PlantInput {
 /// automatic-differentiation types and float flow through.
 class QuadrotorPlant {
  public:
-  explicit QuadrotorPlant(const PlantParams& params) : params_(params) {}
+  explicit QuadrotorPlant(const PlantParams& params)
+      : params_(params), inv_mass_(1.0 / params.mass_kg), diagonal_inertia_(IsDiagonal(params)) {}
 
   const PlantParams& params() const { return params_; }
+
+  /// True when J and J^-1 have exactly zero off-diagonal entries.
+  bool diagonal_inertia() const { return diagonal_inertia_; }
+
+  /// Derivatives() for double states, specialised for the simulator's hot loop:
+  /// kDiagonalInertia skips the zero entries of J and J^-1 (diagonal_inertia()
+  /// must hold), kExternal = false skips the zero external force and torque.
+  /// For finite states the result equals Derivatives() bit for bit: each
+  /// skipped term is an exact zero added to a sum, and the terms that remain
+  /// are evaluated in the same order.
+  template <bool kDiagonalInertia, bool kExternal>
+  void DerivativesFast(const PlantVector& x, const PlantInput<double>& u, PlantVector& dxdt) const;
 
   /// Time derivative of the flat state; x and dxdt may not alias.
   template <typename T>
@@ -87,8 +100,77 @@ class QuadrotorPlant {
   }
 
  private:
+  static bool IsDiagonal(const PlantParams& p) {
+    const auto off_diagonal_zero = [](const Mat3d& m) {
+      return m(0, 1) == 0.0 && m(0, 2) == 0.0 && m(1, 0) == 0.0 && m(1, 2) == 0.0 && m(2, 0) == 0.0 && m(2, 1) == 0.0;
+    };
+    return off_diagonal_zero(p.inertia_B_kgm2) && off_diagonal_zero(p.inertia_inv_B);
+  }
+
   PlantParams params_;
+  double inv_mass_;
+  bool diagonal_inertia_;
 };
+
+template <bool kDiagonalInertia, bool kExternal>
+inline void QuadrotorPlant::DerivativesFast(const PlantVector& x, const PlantInput<double>& u, PlantVector& dxdt) const {
+  const double inv_m = inv_mass_;
+  const double T = u.thrust_N;
+  const Vec3d& K = params_.drag_Ns_per_m;
+  const double R0 = x[6], R1 = x[7], R2 = x[8], R3 = x[9], R4 = x[10], R5 = x[11], R6 = x[12], R7 = x[13], R8 = x[14];
+  const double w0 = x[15], w1 = x[16], w2 = x[17];
+  dxdt[0] = x[3];
+  dxdt[1] = x[4];
+  dxdt[2] = x[5];
+  if constexpr (kExternal) {
+    dxdt[3] = (T * R2 - K[0] * x[3] + u.force_ext_W_N[0]) * inv_m;
+    dxdt[4] = (T * R5 - K[1] * x[4] + u.force_ext_W_N[1]) * inv_m;
+    dxdt[5] = (T * R8 - K[2] * x[5] + u.force_ext_W_N[2]) * inv_m - params_.gravity_mps2;
+  } else {
+    dxdt[3] = (T * R2 - K[0] * x[3]) * inv_m;
+    dxdt[4] = (T * R5 - K[1] * x[4]) * inv_m;
+    dxdt[5] = (T * R8 - K[2] * x[5]) * inv_m - params_.gravity_mps2;
+  }
+  dxdt[6] = R1 * w2 - R2 * w1;
+  dxdt[7] = R2 * w0 - R0 * w2;
+  dxdt[8] = R0 * w1 - R1 * w0;
+  dxdt[9] = R4 * w2 - R5 * w1;
+  dxdt[10] = R5 * w0 - R3 * w2;
+  dxdt[11] = R3 * w1 - R4 * w0;
+  dxdt[12] = R7 * w2 - R8 * w1;
+  dxdt[13] = R8 * w0 - R6 * w2;
+  dxdt[14] = R6 * w1 - R7 * w0;
+  const Mat3d& J = params_.inertia_B_kgm2;
+  const Mat3d& Ji = params_.inertia_inv_B;
+  double Jw0, Jw1, Jw2;
+  if constexpr (kDiagonalInertia) {
+    Jw0 = J(0, 0) * w0;
+    Jw1 = J(1, 1) * w1;
+    Jw2 = J(2, 2) * w2;
+  } else {
+    Jw0 = J(0, 0) * w0 + J(0, 1) * w1 + J(0, 2) * w2;
+    Jw1 = J(1, 0) * w0 + J(1, 1) * w1 + J(1, 2) * w2;
+    Jw2 = J(2, 0) * w0 + J(2, 1) * w1 + J(2, 2) * w2;
+  }
+  double m0 = u.moment_B_Nm[0], m1 = u.moment_B_Nm[1], m2 = u.moment_B_Nm[2];
+  if constexpr (kExternal) {
+    m0 += u.torque_ext_B_Nm[0];
+    m1 += u.torque_ext_B_Nm[1];
+    m2 += u.torque_ext_B_Nm[2];
+  }
+  const double t0 = m0 - (w1 * Jw2 - w2 * Jw1);
+  const double t1 = m1 - (w2 * Jw0 - w0 * Jw2);
+  const double t2 = m2 - (w0 * Jw1 - w1 * Jw0);
+  if constexpr (kDiagonalInertia) {
+    dxdt[15] = Ji(0, 0) * t0;
+    dxdt[16] = Ji(1, 1) * t1;
+    dxdt[17] = Ji(2, 2) * t2;
+  } else {
+    dxdt[15] = Ji(0, 0) * t0 + Ji(0, 1) * t1 + Ji(0, 2) * t2;
+    dxdt[16] = Ji(1, 0) * t0 + Ji(1, 1) * t1 + Ji(1, 2) * t2;
+    dxdt[17] = Ji(2, 0) * t0 + Ji(2, 1) * t1 + Ji(2, 2) * t2;
+  }
+}
 
 inline PlantVector Pack(const RigidBodyState& s) {
   PlantVector x{};

@@ -80,7 +80,9 @@ class CascadeController {
 
   /// Attitude loop at time t, between outer steps. With propagation on, R_WD
   /// moves along the held rates: R_WD(t) = R_WD(t_k) Exp(w_d tau + dw_d tau^2 / 2).
-  CascadeCommand InnerStep(double t, const RigidBodyState& x, const Memory& mem) const {
+  /// The cascade's inner step only reads `mem`; it takes it by pointer as every FlightController does.
+  CascadeCommand InnerStep(double t, const RigidBodyState& x, Memory* mem_ptr) const {
+    const Memory& mem = *mem_ptr;
     AttitudeReference att = mem.attitude_held;
     const double tau = t - mem.t_outer_s;
     if (settings_.propagate_attitude_reference && tau > 0.0) {

@@ -7,7 +7,10 @@
 //   using Memory = ...;                                  // default-constructible
 //   void OuterStep(double t, const RigidBodyState&, const FlatReference&, Memory*) const;
 //   void AttitudeOnlyStep(double t, const AttitudeReference&, Memory*) const;
-//   CascadeCommand InnerStep(double t, const RigidBodyState&, const Memory&) const;
+//   CascadeCommand InnerStep(double t, const RigidBodyState&, Memory*) const;
+// Every step takes the memory it may change by pointer: a controller whose inner
+// step advances state (an estimator, a C controller's step counter) changes it
+// there, with no `mutable` members. The controller object itself stays const.
 #pragma once
 
 #include <cmath>
@@ -135,7 +138,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
         fc.OuterStep(t, state, ref, &memory);
       }
     }
-    const CascadeCommand cmd = fc.InnerStep(t, state, memory);
+    const CascadeCommand cmd = fc.InnerStep(t, state, &memory);
     const Vec4d& u_cmd = cmd.u;
     const ActuatorOutput act = ApplyMotorLimits(mixer, veh, u_cmd);
     input.thrust_N = act.u_applied[0];

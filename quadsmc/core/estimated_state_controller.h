@@ -16,10 +16,9 @@
 // sample held over the step (the EKF's eq. 46 convention) the velocity and
 // attitude propagate exactly; the residual position error is O(jerk dt^3).
 //
-// The closed loop's InnerStep takes `const Memory&`, so the estimator memory
-// is a `mutable` member of Memory; every advance is keyed on the time stamp,
-// so repeated calls at the same t are no-ops (deterministic whatever the loop
-// does). No heap allocation per step (a SensorRecord is reserved up front).
+// The estimator memory is part of Memory, which every step (inner included)
+// receives by pointer; every advance is keyed on the time stamp, so repeated
+// calls at the same t are no-ops (deterministic whatever the loop does). No heap allocation per step (a SensorRecord is reserved up front).
 #pragma once
 
 #include <algorithm>
@@ -93,7 +92,7 @@ class EstimatedStateController {
  public:
   struct Memory {
     typename Inner::Memory inner{};
-    mutable EstimatorMemory est{};
+    EstimatorMemory est{};
   };
 
   /// @param feed_estimate false: sensors and estimators run and are recorded
@@ -124,9 +123,9 @@ class EstimatedStateController {
     inner_.AttitudeOnlyStep(t, att, &mem->inner);
   }
 
-  CascadeCommand InnerStep(double t, const RigidBodyState& x, const Memory& mem) const {
-    Advance(t, x, &mem.est);
-    return inner_.InnerStep(t, feed_estimate_ ? mem.est.estimate : x, mem.inner);
+  CascadeCommand InnerStep(double t, const RigidBodyState& x, Memory* mem) const {
+    Advance(t, x, &mem->est);
+    return inner_.InnerStep(t, feed_estimate_ ? mem->est.estimate : x, &mem->inner);
   }
 
   const Inner& inner() const { return inner_; }

@@ -25,7 +25,7 @@ class RoundedInputCascade {
     c_.OuterStep(t, Round(x), ref, m);
   }
   void AttitudeOnlyStep(double t, const AttitudeReference& a, Memory* m) const { c_.AttitudeOnlyStep(t, a, m); }
-  CascadeCommand InnerStep(double t, const RigidBodyState& x, const Memory& m) const {
+  CascadeCommand InnerStep(double t, const RigidBodyState& x, Memory* m) const {
     return c_.InnerStep(t, Round(x), m);
   }
 

@@ -97,22 +97,22 @@ void CFlightController::AttitudeOnlyStep(double t, const AttitudeReference& att,
   mem->t_outer_s = t;
 }
 
-CascadeCommand CFlightController::InnerStep(double t, const RigidBodyState& x, const Memory& mem) const {
-  const long expected = std::lround((t - mem.t_outer_s) * params_.timing.inner_rate_hz);
-  if (!mem.initialised || static_cast<long>(mem.state.inner_steps_since_outer) != expected) {
+CascadeCommand CFlightController::InnerStep(double t, const RigidBodyState& x, Memory* mem) const {
+  const long expected = std::lround((t - mem->t_outer_s) * params_.timing.inner_rate_hz);
+  if (!mem->initialised || static_cast<long>(mem->state.inner_steps_since_outer) != expected) {
     throw std::logic_error("SIL: the C controller's inner-step count (" +
-                           std::to_string(mem.state.inner_steps_since_outer) + ") disagrees with the clock (" +
+                           std::to_string(mem->state.inner_steps_since_outer) + ") disagrees with the clock (" +
                            std::to_string(expected) + ")");
   }
   const quadsmc_state xs = ToC(x);
   quadsmc_inner_output out{};
-  quadsmc_inner_step(&params_, &mem.state, &xs, &out);
+  quadsmc_inner_step(&params_, &mem->state, &xs, &out);
   CascadeCommand c;
   c.u << out.u_applied[0], out.u_applied[1], out.u_applied[2], out.u_applied[3];
   c.e_R = Get3(out.e_R);
   c.e_w = Get3(out.e_w_radps);
   c.s_inner = Get3(out.s_inner_radps);
-  c.s_outer = Get3(mem.state.s_outer_mps);
+  c.s_outer = Get3(mem->state.s_outer_mps);
   return c;
 }
 

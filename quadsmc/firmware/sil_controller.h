@@ -20,11 +20,10 @@ quadsmc_controller_params MakeControllerParams(const SmcGains& gains, const Vehi
 /// C controller's u after its own mixing and per-motor clipping.
 class CFlightController {
  public:
-  /// The C state is `mutable`: the C inner step advances it (it counts its
-  /// steps since the last outer step), while the FlightController concept and
-  /// EstimatedStateController hand InnerStep a const Memory.
+  /// The C state; the C inner step advances it (it counts its steps since the
+  /// last outer step), so InnerStep takes the memory by pointer.
   struct Memory {
-    mutable quadsmc_controller_state state{};
+    quadsmc_controller_state state{};
     double t_outer_s{0.0};
     bool initialised{false};
   };
@@ -34,7 +33,7 @@ class CFlightController {
   void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const;
   void AttitudeOnlyStep(double t, const AttitudeReference& att, Memory* mem) const;
   /// Checks the C controller's inner-step count against the simulation clock.
-  CascadeCommand InnerStep(double t, const RigidBodyState& x, const Memory& mem) const;
+  CascadeCommand InnerStep(double t, const RigidBodyState& x, Memory* mem) const;
 
   const quadsmc_controller_params& params() const { return params_; }
 

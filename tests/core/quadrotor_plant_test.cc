@@ -3,6 +3,8 @@
 #include <random>
 
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+
+#include "quadsmc/core/plant_algebra.h"
 #include <gtest/gtest.h>
 
 namespace quadsmc {
@@ -92,6 +94,78 @@ TEST(QuadrotorPlant, DerivativesAcceptFloat) {
   std::array<float, 18> dx{};
   plant.Derivatives(x, u, dx);
   EXPECT_NEAR(dx[5], 0.0f, 1e-6f);  // float rounding of 9.81
+}
+
+// The simulator's specialised derivative and odeint stepping through the
+// fixed-size algebra claim bit-identity with the generic path (each skipped
+// term is an exact zero); compared with ==, no tolerance.
+RigidBodyState RandomState(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> d(-3.0, 3.0);
+  RigidBodyState s;
+  s.p_WB = Vec3d(d(rng), d(rng), d(rng));
+  s.v_WB_W = Vec3d(d(rng), d(rng), d(rng));
+  s.R_WB = ExpSO3<double>(Vec3d(d(rng), d(rng), d(rng)));
+  s.w_WB_B = Vec3d(d(rng), d(rng), d(rng));
+  return s;
+}
+
+PlantInput<double> RandomInput(std::mt19937_64& rng, bool external) {
+  std::uniform_real_distribution<double> d(-2.0, 2.0);
+  PlantInput<double> u;
+  u.thrust_N = 20.0 + d(rng);
+  u.moment_B_Nm = Vec3d(d(rng), d(rng), d(rng));
+  if (external) {
+    u.force_ext_W_N = Vec3d(d(rng), d(rng), d(rng));
+    u.torque_ext_B_Nm = Vec3d(d(rng), d(rng), d(rng));
+  }
+  return u;
+}
+
+TEST(QuadrotorPlant, SpecialisedDerivativeIsBitIdenticalToTheGenericOne) {
+  std::mt19937_64 rng(11);
+  Mat3d J_full;
+  J_full << 0.02, 0.001, -0.0005, 0.001, 0.025, 0.0002, -0.0005, 0.0002, 0.04;
+  const QuadrotorPlant diagonal(MakePlantParams(1.7, Vec3d(0.02, 0.021, 0.04).asDiagonal(), Vec3d(0.1, 0.2, 0.3), 9.8));
+  const QuadrotorPlant full(MakePlantParams(1.7, J_full, Vec3d(0.1, 0.2, 0.3), 9.8));
+  ASSERT_TRUE(diagonal.diagonal_inertia());
+  ASSERT_FALSE(full.diagonal_inertia());
+  for (int trial = 0; trial < 200; ++trial) {
+    const PlantVector x = Pack(RandomState(rng));
+    for (const bool external : {false, true}) {
+      const PlantInput<double> u = RandomInput(rng, external);
+      PlantVector generic{}, fast{};
+      diagonal.Derivatives(x, u, generic);
+      if (external) {
+        diagonal.DerivativesFast<true, true>(x, u, fast);
+      } else {
+        diagonal.DerivativesFast<true, false>(x, u, fast);
+      }
+      EXPECT_EQ(generic, fast) << "diagonal J, external " << external;
+      full.Derivatives(x, u, generic);
+      if (external) {
+        full.DerivativesFast<false, true>(x, u, fast);
+      } else {
+        full.DerivativesFast<false, false>(x, u, fast);
+      }
+      EXPECT_EQ(generic, fast) << "full J, external " << external;
+    }
+  }
+}
+
+TEST(QuadrotorPlant, FixedArrayAlgebraStepsBitIdenticallyToOdeintsDefault) {
+  std::mt19937_64 rng(12);
+  const QuadrotorPlant plant(MakePlantParams(1.7, Vec3d(0.02, 0.021, 0.04).asDiagonal(), Vec3d(0.1, 0.2, 0.3), 9.8));
+  odeint::runge_kutta4<PlantVector> reference;
+  odeint::runge_kutta4<PlantVector, double, PlantVector, double, FixedArrayAlgebra, SkipZeroOperations> fast;
+  PlantVector a = Pack(RandomState(rng));
+  PlantVector b = a;
+  const PlantInput<double> u = RandomInput(rng, true);
+  const auto sys = [&](const PlantVector& xs, PlantVector& dx, double) { plant.Derivatives(xs, u, dx); };
+  for (int k = 0; k < 1000; ++k) {
+    reference.do_step(sys, a, k * 1e-3, 1e-3);
+    fast.do_step(sys, b, k * 1e-3, 1e-3);
+  }
+  EXPECT_EQ(a, b);
 }
 
 }  // namespace

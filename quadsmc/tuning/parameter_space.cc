@@ -5,6 +5,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "quadsmc/io/gains_io.h"
+
 namespace quadsmc::tuning {
 
 namespace {
@@ -88,24 +90,25 @@ std::string GainParameter::Label() const {
   return IsScalarGain(gain) ? gain : gain + "[" + AxisSetName(axes) + "]";
 }
 
-std::vector<std::string> GainNames(bool smc) {
-  if (smc) {
+std::vector<std::string> GainNames(const std::string& controller) {
+  if (controller == "smc") {
     return {"outer.c", "outer.k", "outer.eta", "outer.phi", "inner.beta", "inner.lambda", "inner.gamma", "inner.phi",
             "inner.epsilon"};
   }
-  return {"outer.kp", "outer.kd", "inner.kR", "inner.kw"};
+  if (controller == "pd") return {"outer.kp", "outer.kd", "inner.kR", "inner.kw"};
+  return {};
 }
 
 bool IsScalarGain(const std::string& name) { return name == "inner.epsilon"; }
 
 ParameterSpace::ParameterSpace(ControllerGains start, std::vector<GainParameter> parameters)
     : start_(std::move(start)), parameters_(std::move(parameters)) {
-  const bool smc = std::holds_alternative<SmcGains>(start_);
-  const std::vector<std::string> names = GainNames(smc);
+  const std::string kind = io::ControllerName(start_);
+  const std::vector<std::string> names = GainNames(kind);
   std::set<std::pair<std::string, int>> used;
   for (const GainParameter& p : parameters_) {
     if (std::find(names.begin(), names.end(), p.gain) == names.end()) {
-      throw std::invalid_argument("unknown gain '" + p.gain + "' for the " + (smc ? "smc" : "pd") + " controller");
+      throw std::invalid_argument("unknown gain '" + p.gain + "' for the " + kind + " controller");
     }
     if (IsScalarGain(p.gain) && p.axes != AxisSet::kAll) {
       throw std::invalid_argument(p.gain + " is a scalar: axes must be 'all'");

@@ -25,8 +25,8 @@ struct GainParameter {
   std::string Label() const;
 };
 
-/// Gain names of a controller as the config spells them.
-std::vector<std::string> GainNames(bool smc);
+/// Gain names of a controller kind ("smc", "pd") as the config spells them; empty for an unknown kind.
+std::vector<std::string> GainNames(const std::string& controller);
 /// True for the scalar gain inner.epsilon (only AxisSet::kAll is allowed).
 bool IsScalarGain(const std::string& name);
 /// Parses "all", "xy", "x", "y", "z" (also "roll_pitch", "roll", "pitch", "yaw").

@@ -1,5 +1,6 @@
 #include "quadsmc/tuning/report.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -146,6 +147,33 @@ std::string RunGnuplot(const std::string& dir, const std::string& script) {
   return std::system(cmd.c_str()) == 0 ? "" : "gnuplot failed (see gnuplot_tuning.err); figures may be missing";
 }
 
+std::string Upper(std::string s) {
+  for (char& ch : s) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  return s;
+}
+
+// One line on the convergence check of a controller's returned gains.
+std::string ConvergenceText(const TuningOutcome& o, const ControllerTuning& t) {
+  const double tol = o.config.search.convergence_tolerance;
+  const std::string step = F(100 * o.config.sensitivity_step) + " %";
+  if (t.chosen < 0) return "not applicable: the start gains were returned";
+  const SearchResult& s = t.search;
+  if (s.interrupted) return "not checked: interrupted";
+  if (!s.convergence_checked) return "not checked";
+  if (s.converged) {
+    return "yes: no coordinate step of " + step + " lowers the penalised training cost by more than " +
+           F(100 * tol) + " % (after " + std::to_string(s.polish_rounds) + " polish round(s) from improving steps)";
+  }
+  std::string what = "no";
+  if (s.improving_coordinate >= 0) {
+    what += ": " + t.space->parameters()[static_cast<std::size_t>(s.improving_coordinate)].Label() + " at " +
+            (s.improving_sign < 0 ? "-" : "+") + step + " lowered the penalised training cost by " +
+            F(100 * s.improving_share, "%.3g") + " % (limit " + F(100 * tol) + " %); the returned gains include that step";
+  }
+  if (s.time_limited) what += " (a wall-clock limit fired)";
+  return what;
+}
+
 }  // namespace
 
 std::string GainsFileText(const TuningOutcome& o) {
@@ -168,9 +196,20 @@ std::string GainsFileText(const TuningOutcome& o) {
   }
   y << YAML::EndSeq;
   y << YAML::Key << "evaluations" << YAML::Value << o.smc.search.evaluations;
-  y << YAML::Key << "replayed_from_history" << YAML::Value << o.smc.search.replayed;
+  y << YAML::Key << "searches" << YAML::Value << static_cast<int>(o.smc.runs.size());
+  y << YAML::Key << "chosen_search_seed" << YAML::Value;
+  if (o.smc.chosen >= 0) {
+    y << o.smc.runs[static_cast<std::size_t>(o.smc.chosen)].seed;
+  } else {
+    y << "none (start gains returned)";
+  }
+  y << YAML::Key << "evaluations_all_searches" << YAML::Value << o.smc.evaluations;
+  y << YAML::Key << "converged" << YAML::Value << (o.smc.converged ? "yes" : "no");
+  y << YAML::Key << "convergence" << YAML::Value << ConvergenceText(o, o.smc);
   y << YAML::Key << "interrupted" << YAML::Value << o.smc.search.interrupted;
-  y << YAML::Key << "threads" << YAML::Value << o.threads;
+  // Thread count and wall time are how the run went, not what it found: the rest of
+  // this file is the same for any machine, load and thread count.
+  y << YAML::Key << "time_limited" << YAML::Value << o.time_limited;
   y << YAML::Key << "wall_time_s" << YAML::Value << o.wall_time_s;
   y << YAML::Key << "training_scenarios" << YAML::Value << YAML::Flow << o.training_names;
   y << YAML::EndMap;
@@ -235,7 +274,7 @@ nlohmann::json SummaryJson(const TuningOutcome& o) {
   j["verdict"] = o.verdict;
   j["diverged_candidates"] = o.diverged_candidates;
   const auto& space = *o.smc.space;
-  const auto values = space.ToValues(o.smc.search.best_u);
+  const auto values = space.ValuesOf(o.smc.tuned);
   for (int i = 0; i < space.size(); ++i) j["tuned"][space.parameters()[i].Label()] = values[i];
   auto ev = [&](const Evaluation& e) {
     nlohmann::json x;
@@ -256,9 +295,44 @@ nlohmann::json SummaryJson(const TuningOutcome& o) {
     j["stages"].push_back({{"algorithm", st.algorithm}, {"evaluations", st.evaluations}, {"constrained", st.constrained},
                            {"stop", st.stop_reason}, {"best_after", st.best_after}});
   }
-  if (o.pd) {
-    j["pd"]["training"]["tuned"] = ev(o.pd->train_tuned);
-    if (o.pd->valid_tuned) j["pd"]["validation"]["tuned"] = ev(*o.pd->valid_tuned);
+  j["converged"] = o.smc.converged;
+  j["convergence"] = ConvergenceText(o, o.smc);
+  j["time_limited"] = o.time_limited;
+  // The comparison: every controller, every search, and the verdicts.
+  auto controller = [&](const ControllerTuning& t) {
+    nlohmann::json x;
+    x["controller"] = t.controller;
+    x["start_gains"] = t.start_name;
+    x["searches"] = t.runs.size();
+    x["evaluations"] = t.evaluations;
+    x["set"] = o.has_validation ? "held-out" : "training";
+    x["best"] = t.best;
+    x["median"] = t.median;
+    x["worst"] = t.worst;
+    x["start"] = o.has_validation ? t.valid_start->penalised : t.train_start.penalised;
+    x["returned"] = t.chosen >= 0 ? "search" : "start";
+    x["returned_cost"] = o.has_validation ? t.valid_tuned->penalised : t.train_tuned.penalised;
+    x["converged"] = t.converged;
+    for (const SearchRun& r : t.runs) {
+      nlohmann::json k;
+      k["seed"] = r.seed;
+      k["evaluations"] = r.search.evaluations;
+      k["converged"] = r.search.converged;
+      k["training_penalised"] = r.train_tuned.penalised;
+      if (r.valid_tuned) k["held_out_penalised"] = r.valid_tuned->penalised;
+      k["worse_than_start"] = r.worse_than_start;
+      if (r.worse_than_start) k["why"] = r.why;
+      x["runs"].push_back(k);
+    }
+    return x;
+  };
+  if (o.config.compare.enabled) {
+    j["comparison"]["controllers"].push_back(controller(o.smc));
+    for (const ControllerTuning& t : o.contenders) j["comparison"]["controllers"].push_back(controller(t));
+    for (const ComparisonVerdict& v : o.comparison) {
+      j["comparison"]["verdicts"].push_back({{"a", v.a}, {"b", v.b}, {"significant", v.significant},
+                                             {"winner", v.winner}, {"median_gap", v.median_gap}, {"text", v.text}});
+    }
   }
   return j;
 }
@@ -283,10 +357,16 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
   }
   md << "- config: `" << c.source << "` (FNV-1a 64 hash " << HashHex(c.hash) << "), seed " << c.search.seed << ", "
      << o.threads << " thread(s), quadsmc " << QUADSMC_VERSION << "\n";
-  md << "- wall time " << F(o.wall_time_s, "%.1f") << " s (search " << F(t.search.wall_time_s, "%.1f") << " s), "
-     << t.search.evaluations << " evaluations of " << o.training_names.size() << " training scenarios"
+  md << "- wall time " << F(o.wall_time_s, "%.1f") << " s (the returned search " << F(t.search.wall_time_s, "%.1f")
+     << " s), " << t.search.evaluations << " evaluations of " << o.training_names.size() << " training scenarios in the "
+     << "returned search, " << t.evaluations << " in its " << t.runs.size() << " search(es)"
      << (t.search.replayed ? " (" + std::to_string(t.search.replayed) + " replayed from the history file)" : "") << "\n";
-  if (t.search.interrupted) md << "- **interrupted (Ctrl-C)**: these are the best gains found before the stop; sensitivity and PD comparison were skipped\n";
+  if (t.search.interrupted) md << "- **interrupted (Ctrl-C)**: these are the best gains found before the stop; sensitivity and the comparison were skipped\n";
+  md << "- converged: **" << (t.converged ? "yes" : "no") << "** (" << ConvergenceText(o, t) << ")\n";
+  if (o.time_limited) {
+    md << "- **a wall-clock limit fired**: a stage stopped on time, not on its evaluation budget or tolerance, so these "
+          "results depend on the machine's speed and load; raise or remove `max_time_s` for a reproducible result\n";
+  }
   md << "- start gains `" << c.start_name << "`; cost terms normalised by `" << c.reference_name << "` on each scenario; "
      << "aggregation " << AggregationName(c.cost.aggregation)
      << (c.cost.aggregation == Aggregation::kCvar ? " at alpha " + F(c.cost.cvar_alpha) : "") << "\n";
@@ -312,7 +392,7 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
   md << "## Gains\n\n| parameter | lower | upper | start | tuned | at a bound |\n|---|---:|---:|---:|---:|---|\n";
   const auto& space = *t.space;
   const auto start_v = space.ValuesOf(t.start);
-  const auto tuned_v = space.ToValues(t.search.best_u);
+  const auto tuned_v = space.ValuesOf(t.tuned);
   for (int i = 0; i < space.size(); ++i) {
     const auto& p = space.parameters()[i];
     const bool at_bound = std::fabs(std::log(tuned_v[i] / p.lower)) < 1e-3 || std::fabs(std::log(tuned_v[i] / p.upper)) < 1e-3;
@@ -359,20 +439,54 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
     }
   }
 
-  md << "\n## SMC tuned vs PD+PD tuned\n\n";
-  if (o.pd) {
-    const auto& p = *o.pd;
-    md << "Both tuned with the same cost, constraints and scenarios (PD: " << p.search.evaluations << " evaluations).\n\n";
-    md << "| set | SMC start | SMC tuned | PD start | PD tuned |\n|---|---:|---:|---:|---:|\n";
-    md << "| training (penalised) | " << F(t.train_start.penalised) << " | " << F(t.train_tuned.penalised) << " | "
-       << F(p.train_start.penalised) << " | " << F(p.train_tuned.penalised) << " |\n";
-    if (o.has_validation) {
-      md << "| held-out (penalised) | " << F(t.valid_start->penalised) << " | " << F(t.valid_tuned->penalised) << " | "
-         << F(p.valid_start->penalised) << " | " << F(p.valid_tuned->penalised) << " |\n";
+  md << "\n## The comparison\n\n";
+  if (c.compare.enabled) {
+    const std::string set = o.has_validation ? "held-out" : "training";
+    md << "Every controller tuned with the same cost, constraints, scenarios and search settings (the same evaluation "
+          "budget per search), by "
+       << c.compare.searches << " independent searches each (seeds " << c.search.seed << " to "
+       << c.search.seed + static_cast<std::uint64_t>(c.compare.searches) - 1 << "). Costs are penalised " << set
+       << " costs. A verdict needs every search of one controller to end below every search of the other.\n\n";
+    for (const ComparisonVerdict& v : o.comparison) md << "- **" << v.text << "**\n";
+    md << "\n| controller | start | best | median | worst | returned | evaluations | converged |\n"
+          "|---|---:|---:|---:|---:|---:|---:|---|\n";
+    std::vector<const ControllerTuning*> all{&t};
+    for (const ControllerTuning& k : o.contenders) all.push_back(&k);
+    for (const ControllerTuning* k : all) {
+      const double start = o.has_validation ? k->valid_start->penalised : k->train_start.penalised;
+      const double ret = o.has_validation ? k->valid_tuned->penalised : k->train_tuned.penalised;
+      md << "| " << Upper(k->controller) << " (`" << k->start_name << "`) | " << F(start) << " | " << F(k->best) << " | "
+         << F(k->median) << " | " << F(k->worst) << " | " << F(ret) << (k->chosen < 0 ? " (start)" : "") << " | "
+         << k->evaluations << " | " << (k->converged ? "yes" : "no") << " |\n";
     }
-    md << "\nPD tuned gains: " << GainsLine(*p.space, p.tuned) << "\n";
+    md << "\nPer search (" << set << " cost of each search's own result; the returned gains are the lowest training "
+          "cost among the searches not worse than the start on the held-out set):\n\n"
+          "| controller | seed | training | " << set << " | evaluations | converged | note |\n"
+          "|---|---:|---:|---:|---:|---|---|\n";
+    for (const ControllerTuning* k : all) {
+      for (std::size_t r = 0; r < k->runs.size(); ++r) {
+        const SearchRun& run = k->runs[r];
+        md << "| " << Upper(k->controller) << " | " << run.seed << " | " << F(run.train_tuned.penalised) << " | "
+           << F(run.valid_tuned ? run.valid_tuned->penalised : run.train_tuned.penalised) << " | "
+           << run.search.evaluations << " | " << (run.search.converged ? "yes" : "no") << " | "
+           << (run.worse_than_start ? "WORSE than the start on the held-out set: " + run.why
+                                    : static_cast<int>(r) == k->chosen ? "returned" : "")
+           << " |\n";
+      }
+    }
+    for (const ControllerTuning* k : all) {
+      if (k->chosen < 0 && !k->runs.empty()) {
+        md << "\nEvery " << Upper(k->controller) << " search scored worse than its start on the held-out set, so its "
+           << "start gains `" << k->start_name << "` are returned: a tuned set that is worse where it was not trained "
+           << "is not worth having.\n";
+      }
+    }
+    for (const ControllerTuning& k : o.contenders) {
+      md << "\n" << Upper(k.controller) << " returned gains: " << GainsLine(*k.space, k.tuned) << "\n";
+    }
   } else {
-    md << "Not run: enable `compare_pd` in the config to tune PD+PD with the same machinery (docs/tuning.md).\n";
+    md << "Not run: enable `compare` in the config to tune other controllers with the same machinery "
+          "(docs/tuning.md).\n";
   }
 
   md << "\n## Every metric, start vs tuned\n\n### Training scenarios\n";

@@ -42,6 +42,10 @@ struct Context {
   PointValue last_value;
   bool have_last{false};
   bool have_best{false};
+  // While probing (convergence check) the best point is not moved behind the check's back.
+  bool probing{false};
+  // Every point evaluated, in order, for the restarts' choice of distinct candidates.
+  std::vector<HistoryEntry> seen;
 };
 
 double Penalised(const PointValue& v, double w) { return v.objective + w * v.Violation(); }
@@ -85,7 +89,8 @@ const PointValue& EvaluateAt(Context& c, const double* x, unsigned n) {
   SearchResult& r = *c.result;
   ++r.evaluations;
   const double pen = Penalised(v, c.settings->penalty_weight);
-  if (!c.have_best || Better(v, r.best)) {
+  c.seen.push_back(HistoryEntry{u, v});
+  if (!c.probing && (!c.have_best || Better(v, r.best))) {
     r.best = v;
     r.best_u = u;
     r.best_penalised = pen;
@@ -137,6 +142,173 @@ std::string ResultName(nlopt_result r) {
   }
 }
 
+
+double Elapsed(const Context& c) { return std::chrono::duration<double>(Clock::now() - c.t0).count(); }
+
+// One NLopt run of a stage from x0 (nudged into the interior).
+StageReport RunStage(Context& c, const StageSettings& st, std::uint64_t seed, std::vector<double> x) {
+  const SearchProblem& p = *c.problem;
+  const SearchSettings& s = *c.settings;
+  SearchResult& result = *c.result;
+  const std::size_t n = p.start.size();
+  StageReport rep;
+  rep.algorithm = st.algorithm;
+  double time_left = 0.0;
+  if (s.max_time_s > 0.0) {
+    time_left = s.max_time_s - Elapsed(c);
+    if (time_left <= 0.0) {
+      rep.stop_reason = "skipped: search time limit reached";
+      rep.best_after = result.best_penalised;
+      result.time_limited = true;
+      return rep;
+    }
+  }
+  const double stage_time = st.max_time_s > 0.0 ? (time_left > 0.0 ? std::min(time_left, st.max_time_s) : st.max_time_s)
+                                                  : time_left;
+  nlopt_opt opt = nlopt_create(nlopt_algorithm_from_string(st.algorithm.c_str()), static_cast<unsigned>(n));
+  c.opt = opt;
+  c.constrained = s.use_nlopt_constraints && p.num_constraints > 0 && AlgorithmSupportsConstraints(st.algorithm);
+  rep.constrained = c.constrained;
+  nlopt_set_lower_bounds(opt, p.lower.data());
+  nlopt_set_upper_bounds(opt, p.upper.data());
+  nlopt_set_min_objective(opt, Objective, &c);
+  std::vector<ConstraintData> cdata;
+  if (c.constrained) {
+    cdata.reserve(static_cast<std::size_t>(p.num_constraints));
+    for (int j = 0; j < p.num_constraints; ++j) cdata.push_back({&c, j});
+    // 1e-6 relative: constraints are g = value / limit - 1.
+    for (auto& d : cdata) nlopt_add_inequality_constraint(opt, Constraint, &d, 1e-6);
+  }
+  nlopt_set_maxeval(opt, st.max_evaluations);
+  if (stage_time > 0.0) nlopt_set_maxtime(opt, stage_time);
+  if (st.xtol_rel > 0.0) nlopt_set_xtol_rel(opt, st.xtol_rel);
+  if (st.ftol_rel > 0.0) nlopt_set_ftol_rel(opt, st.ftol_rel);
+  if (st.population > 0) nlopt_set_population(opt, static_cast<unsigned>(st.population));
+  if (st.initial_step > 0.0) {
+    std::vector<double> dx(n);
+    for (std::size_t i = 0; i < n; ++i) dx[i] = st.initial_step * (p.upper[i] - p.lower[i]);
+    nlopt_set_initial_step(opt, dx.data());
+  }
+  // Each stage reseeds NLopt's global generator: the search is a function of the seed.
+  nlopt_srand(static_cast<unsigned long>(seed));
+  // Local methods need an interior start; nudge points on a bound inwards.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double margin = 1e-9 * (p.upper[i] - p.lower[i]);
+    x[i] = std::clamp(x[i], p.lower[i] + margin, p.upper[i] - margin);
+  }
+  double f = 0.0;
+  const int before = result.evaluations;
+  const nlopt_result code = nlopt_optimize(opt, x.data(), &f);
+  nlopt_destroy(opt);
+  c.opt = nullptr;
+  c.have_last = false;
+  rep.evaluations = result.evaluations - before;
+  rep.stop_reason = result.interrupted ? "interrupted (Ctrl-C)" : ResultName(code);
+  if (code == NLOPT_MAXTIME_REACHED) result.time_limited = true;
+  rep.best_after = result.best_penalised;
+  return rep;
+}
+
+// Max-norm distance as a share of the box.
+double BoxDistance(const SearchProblem& p, const std::vector<double>& a, const std::vector<double>& b) {
+  double d = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::fabs(a[i] - b[i]) / (p.upper[i] - p.lower[i]));
+  return d;
+}
+
+// The best evaluated point (feasibility first) at least restart_distance from every point in `taken`.
+const std::vector<double>* NextDistinctCandidate(const Context& c, const std::vector<std::vector<double>>& taken) {
+  const HistoryEntry* pick = nullptr;
+  for (const HistoryEntry& e : c.seen) {
+    if (pick && !Better(e.value, pick->value)) continue;
+    bool far = true;
+    for (const auto& t : taken) far = far && BoxDistance(*c.problem, e.u, t) >= c.settings->restart_distance;
+    if (far) pick = &e;
+  }
+  return pick ? &pick->u : nullptr;
+}
+
+// Probes every coordinate step at the best point. Returns the best improving
+// neighbour (Better and cheaper by more than the tolerance), if any.
+std::optional<HistoryEntry> Probe(Context& c) {
+  const SearchProblem& p = *c.problem;
+  SearchResult& r = *c.result;
+  const double w = c.settings->penalty_weight;
+  const std::vector<double> x = r.best_u;
+  const double base = r.best_penalised;
+  r.probes.assign(x.size(), CoordinateProbe{});
+  r.improving_coordinate = -1;
+  r.improving_sign = 0;
+  r.improving_share = 0.0;
+  std::optional<HistoryEntry> found;
+  c.probing = true;
+  for (std::size_t i = 0; i < x.size() && !r.interrupted; ++i) {
+    for (int sign : {-1, 1}) {
+      CoordinateProbe& pr = r.probes[i];
+      const auto u = p.neighbour(x, static_cast<int>(i), sign);
+      bool& in_box = sign < 0 ? pr.in_box_minus : pr.in_box_plus;
+      double& pen = sign < 0 ? pr.penalised_minus : pr.penalised_plus;
+      in_box = u.has_value();
+      pen = std::numeric_limits<double>::quiet_NaN();
+      if (!u) continue;
+      const PointValue v = EvaluateAt(c, u->data(), static_cast<unsigned>(u->size()));
+      if (r.interrupted) break;
+      pen = Penalised(v, w);
+      const double share = (base - pen) / std::max(std::fabs(base), 1e-300);
+      if (Better(v, r.best) && share > c.settings->convergence_tolerance && share > r.improving_share) {
+        r.improving_coordinate = static_cast<int>(i);
+        r.improving_sign = sign;
+        r.improving_share = share;
+        found = HistoryEntry{*u, v};
+      }
+    }
+  }
+  c.probing = false;
+  c.have_last = false;
+  return found;
+}
+
+// The convergence check: probe; while a step improves, move there and rerun the
+// last stage (at most convergence_rounds times); converged when a probe finds none.
+void CheckConvergence(Context& c, const StageSettings& last) {
+  const SearchSettings& s = *c.settings;
+  SearchResult& r = *c.result;
+  r.convergence_checked = true;
+  for (int round = 0;; ++round) {
+    if (s.max_time_s > 0.0 && Elapsed(c) >= s.max_time_s) {
+      r.time_limited = true;
+      r.converged = false;
+      return;
+    }
+    const std::optional<HistoryEntry> step = Probe(c);
+    if (r.interrupted) {
+      r.converged = false;
+      return;
+    }
+    if (!step) {
+      r.converged = true;
+      return;
+    }
+    // Move to the improving neighbour (a better point is never thrown away).
+    r.best = step->value;
+    r.best_u = step->u;
+    r.best_penalised = Penalised(step->value, s.penalty_weight);
+    if (round >= s.convergence_rounds) {
+      // Out of rounds: the probes described the point before this step, so drop
+      // them; improving_* says which step still helped.
+      r.converged = false;
+      r.probes.clear();
+      return;
+    }
+    // Polish from there.
+    StageReport rep =
+        RunStage(c, last, s.seed + 1000 + static_cast<std::uint64_t>(round), r.best_u);
+    rep.algorithm += " (polish " + std::to_string(round + 1) + ")";
+    r.stages.push_back(rep);
+    ++r.polish_rounds;
+  }
+}
+
 }  // namespace
 
 SearchResult Search(const SearchProblem& p, const SearchSettings& s, const SearchHooks& hooks) {
@@ -145,6 +317,7 @@ SearchResult Search(const SearchProblem& p, const SearchSettings& s, const Searc
   for (std::size_t i = 0; i < n; ++i) {
     if (!(p.lower[i] < p.upper[i])) throw std::invalid_argument("Search: lower bound not below upper bound");
   }
+  if (s.stages.empty()) throw std::invalid_argument("Search: no stages");
   for (const StageSettings& st : s.stages) {
     if (!IsKnownAlgorithm(st.algorithm)) throw std::invalid_argument("unknown NLopt algorithm '" + st.algorithm + "'");
     if (NeedsGradient(st.algorithm)) throw std::invalid_argument(st.algorithm + " needs gradients; use an LN_ or GN_ algorithm");
@@ -166,65 +339,22 @@ SearchResult Search(const SearchProblem& p, const SearchSettings& s, const Searc
   EvaluateAt(c, x.data(), static_cast<unsigned>(n));
 
   for (std::size_t k = 0; k < s.stages.size() && !result.interrupted; ++k) {
-    const StageSettings& st = s.stages[k];
-    StageReport rep;
-    rep.algorithm = st.algorithm;
-    const double elapsed = std::chrono::duration<double>(Clock::now() - c.t0).count();
-    double time_left = 0.0;
-    if (s.max_time_s > 0.0) {
-      time_left = s.max_time_s - elapsed;
-      if (time_left <= 0.0) {
-        rep.stop_reason = "skipped: search time limit reached";
-        rep.best_after = result.best_penalised;
-        result.stages.push_back(rep);
-        continue;
-      }
-    }
-    const double stage_time = st.max_time_s > 0.0 ? (time_left > 0.0 ? std::min(time_left, st.max_time_s) : st.max_time_s)
-                                                    : time_left;
-    nlopt_opt opt = nlopt_create(nlopt_algorithm_from_string(st.algorithm.c_str()), static_cast<unsigned>(n));
-    c.opt = opt;
-    c.constrained = s.use_nlopt_constraints && p.num_constraints > 0 && AlgorithmSupportsConstraints(st.algorithm);
-    rep.constrained = c.constrained;
-    nlopt_set_lower_bounds(opt, p.lower.data());
-    nlopt_set_upper_bounds(opt, p.upper.data());
-    nlopt_set_min_objective(opt, Objective, &c);
-    std::vector<ConstraintData> cdata;
-    if (c.constrained) {
-      cdata.reserve(static_cast<std::size_t>(p.num_constraints));
-      for (int j = 0; j < p.num_constraints; ++j) cdata.push_back({&c, j});
-      // 1e-6 relative: constraints are g = value / limit - 1.
-      for (auto& d : cdata) nlopt_add_inequality_constraint(opt, Constraint, &d, 1e-6);
-    }
-    nlopt_set_maxeval(opt, st.max_evaluations);
-    if (stage_time > 0.0) nlopt_set_maxtime(opt, stage_time);
-    if (st.xtol_rel > 0.0) nlopt_set_xtol_rel(opt, st.xtol_rel);
-    if (st.ftol_rel > 0.0) nlopt_set_ftol_rel(opt, st.ftol_rel);
-    if (st.population > 0) nlopt_set_population(opt, static_cast<unsigned>(st.population));
-    if (st.initial_step > 0.0) {
-      std::vector<double> dx(n);
-      for (std::size_t i = 0; i < n; ++i) dx[i] = st.initial_step * (p.upper[i] - p.lower[i]);
-      nlopt_set_initial_step(opt, dx.data());
-    }
-    // Each stage reseeds NLopt's global generator: the search is a function of the seed.
-    nlopt_srand(static_cast<unsigned long>(s.seed + k));
-    x = result.best_u;
-    // Local methods need an interior start; nudge points on a bound inwards.
-    for (std::size_t i = 0; i < n; ++i) {
-      const double margin = 1e-9 * (p.upper[i] - p.lower[i]);
-      x[i] = std::clamp(x[i], p.lower[i] + margin, p.upper[i] - margin);
-    }
-    double f = 0.0;
-    const int before = result.evaluations;
-    const nlopt_result code = nlopt_optimize(opt, x.data(), &f);
-    nlopt_destroy(opt);
-    c.opt = nullptr;
-    c.have_last = false;
-    rep.evaluations = result.evaluations - before;
-    rep.stop_reason = result.interrupted ? "interrupted (Ctrl-C)" : ResultName(code);
-    rep.best_after = result.best_penalised;
-    result.stages.push_back(rep);
+    result.stages.push_back(RunStage(c, s.stages[k], s.seed + k, result.best_u));
   }
+  // Restarts of the last stage from the best distinct candidates.
+  const StageSettings& last = s.stages.back();
+  std::vector<std::vector<double>> polished{result.best_u};
+  for (int r = 0; r < s.restarts && !result.interrupted; ++r) {
+    const std::vector<double>* from = NextDistinctCandidate(c, polished);
+    if (!from) break;
+    polished.push_back(*from);
+    const std::vector<double> x0 = *from;  // c.seen grows during the stage
+    StageReport rep = RunStage(c, last, s.seed + s.stages.size() + static_cast<std::uint64_t>(r), x0);
+    rep.algorithm += " (restart " + std::to_string(r + 1) + ")";
+    result.stages.push_back(rep);
+    ++result.restarts;
+  }
+  if (p.neighbour && !result.interrupted) CheckConvergence(c, last);
   result.wall_time_s = std::chrono::duration<double>(Clock::now() - c.t0).count();
   return result;
 }

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,12 +37,33 @@ struct SearchSettings {
   double max_time_s{0.0};                ///< whole search; 0: none. A time limit makes results timing-dependent.
   bool use_nlopt_constraints{true};      ///< false: penalties only
   double penalty_weight{10.0};
+  /// After the stages: this many reruns of the last (local) stage, each from the
+  /// next-best evaluated point that lies at least restart_distance (a fraction of
+  /// the box, in the max norm) from the best and from the earlier restart points.
+  int restarts{0};
+  double restart_distance{0.1};
+  /// The convergence check (needs SearchProblem::neighbour): a coordinate step that
+  /// lowers the penalised cost by more than this share means "not converged".
+  double convergence_tolerance{1e-3};
+  /// How often the last stage is rerun from an improving neighbour before the
+  /// search gives up and reports "not converged".
+  int convergence_rounds{2};
 };
 
 struct SearchProblem {
   std::vector<double> lower, upper, start;
   int num_constraints{0};
   std::function<PointValue(const std::vector<double>&)> function;
+  /// The coordinate step of the convergence check: the point u with coordinate i
+  /// moved by one step down (sign -1) or up (+1), or nullopt when that leaves the
+  /// box. Empty: no convergence check.
+  std::function<std::optional<std::vector<double>>(const std::vector<double>& u, int i, int sign)> neighbour;
+};
+
+/// The convergence check at one point: penalised cost one step down and up each coordinate.
+struct CoordinateProbe {
+  bool in_box_minus{false}, in_box_plus{false};
+  double penalised_minus{0.0}, penalised_plus{0.0};  ///< NaN when out of the box
 };
 
 /// One evaluated point, as kept in the history.
@@ -80,6 +102,18 @@ struct SearchResult {
   std::vector<double> best_trace;  ///< best-so-far after each evaluation
   std::vector<StageReport> stages;
   bool interrupted{false};
+  /// A wall-clock limit ended a stage or skipped one: the result depends on the machine's speed and load.
+  bool time_limited{false};
+  bool convergence_checked{false};
+  /// No coordinate step improves the penalised cost at best_u by more than the tolerance.
+  bool converged{false};
+  std::vector<CoordinateProbe> probes;  ///< at best_u, one per coordinate (when checked)
+  /// Not converged: the best improving step at the last check (coordinate, sign, relative gain).
+  int improving_coordinate{-1};
+  int improving_sign{0};
+  double improving_share{0.0};
+  int polish_rounds{0};  ///< reruns of the last stage from an improving neighbour
+  int restarts{0};       ///< restarts actually run (distinct candidates found)
   double wall_time_s{0.0};
 };
 
@@ -88,9 +122,13 @@ bool IsKnownAlgorithm(const std::string& name);
 /// True for algorithms that need gradients (the tuner has none).
 bool NeedsGradient(const std::string& name);
 
-/// Runs the stages in order; each starts from the best point so far. The
-/// best point is ranked feasibility first (lowest violation, then lowest
+/// Runs the stages in order; each starts from the best point so far. Then the
+/// restarts of the last stage, then the convergence check (with up to
+/// convergence_rounds reruns of the last stage from an improving neighbour).
+/// The best point is ranked feasibility first (lowest violation, then lowest
 /// objective), so a penalty weight never trades a violation for cost.
+/// Everything is decided by evaluation counts and tolerances; only an explicit
+/// max_time_s brings the clock in (and sets time_limited when it fires).
 /// Throws std::invalid_argument for an unknown algorithm or bad box.
 SearchResult Search(const SearchProblem& problem, const SearchSettings& settings, const SearchHooks& hooks = {});
 

@@ -1,9 +1,13 @@
 #include "quadsmc/tuning/tuner.h"
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
-#include <filesystem>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 
+#include "quadsmc/io/gains_io.h"
 #include "quadsmc/tuning/history.h"
 #include "quadsmc/tuning/scenario_set.h"
 
@@ -18,14 +22,57 @@ struct SearchStats {
   std::vector<int> diverged_per_scenario;
 };
 
-ControllerTuning TuneOne(const std::string& controller, const ControllerGains& start,
-                         const std::vector<GainParameter>& params, const SearchSettings& search,
-                         const Evaluator& train, const Evaluator* valid, const TuningRunOptions& opt,
-                         std::uint64_t hash, const std::string& history_path, SearchStats* stats) {
+std::string Fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+// Feasibility first, then penalised cost: the order of the search's best point.
+bool TrainingBetter(const Evaluation& a, const Evaluation& b) {
+  if (a.violation != b.violation) return a.violation < b.violation;
+  return a.penalised < b.penalised;
+}
+
+// Why a tuned set lost to the start on the held-out set: the scenarios where it lost most.
+std::string WhyWorse(const Evaluation& tuned, const Evaluation& start, const std::vector<std::string>& names) {
+  std::vector<std::pair<double, std::size_t>> loss;
+  for (std::size_t i = 0; i < tuned.runs.size(); ++i) loss.push_back({tuned.runs[i].cost - start.runs[i].cost, i});
+  std::sort(loss.begin(), loss.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
+  std::string s = "it fits the training set but loses on held-out";
+  for (std::size_t k = 0; k < std::min<std::size_t>(2, loss.size()) && loss[k].first > 0.0; ++k) {
+    const std::size_t i = loss[k].second;
+    s += (k ? ", " : " ") + names[i] + " (run cost " + Fmt(tuned.runs[i].cost) + " vs " + Fmt(start.runs[i].cost) +
+         (tuned.runs[i].diverged ? ", diverged" : "") + ")";
+  }
+  if (tuned.violation > start.violation) {
+    s += "; constraint violation " + Fmt(tuned.violation) + " vs " + Fmt(start.violation);
+  }
+  return s;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct ControllerJob {
+  std::string controller, start_name;
+  ControllerGains start;
+  std::vector<GainParameter> parameters;
+  std::uint64_t hash{0};
+  std::string history_path;
+};
+
+ControllerTuning TuneController(const ControllerJob& job, const TuningConfig& config, const Evaluator& train,
+                                const Evaluator* valid, const std::vector<std::string>& valid_names,
+                                const TuningRunOptions& opt, SearchStats* stats) {
   ControllerTuning t;
-  t.controller = controller;
-  t.space = std::make_unique<ParameterSpace>(start, params);
-  t.start = start;
+  t.controller = job.controller;
+  t.start_name = job.start_name;
+  t.space = std::make_unique<ParameterSpace>(job.start, job.parameters);
+  t.start = job.start;
   const ParameterSpace& space = *t.space;
   stats->diverged_per_scenario.assign(train.scenarios().size(), 0);
 
@@ -40,25 +87,83 @@ ControllerTuning TuneOne(const std::string& controller, const ControllerGains& s
     for (std::size_t i = 0; i < e.runs.size(); ++i) stats->diverged_per_scenario[i] += e.runs[i].diverged ? 1 : 0;
     return ToPointValue(e);
   };
+  // The convergence check steps each gain by the report's sensitivity step, inside the box only.
+  const double step = config.sensitivity_step;
+  problem.neighbour = [&space, step](const std::vector<double>& u, int i, int sign) -> std::optional<std::vector<double>> {
+    const double v = space.ToValue(i, u[i]) * (1.0 + sign * step);
+    const GainParameter& p = space.parameters()[i];
+    if (v < p.lower || v > p.upper) return std::nullopt;
+    std::vector<double> w = u;
+    w[i] = space.ToCoordinate(i, v);
+    return w;
+  };
+
+  // One cache for every search of this controller: the cost is a function of the
+  // point alone, so a point met again (the start, a neighbour) is not re-simulated,
+  // and a history file replays all of them.
   EvaluationCache cache;
   std::unique_ptr<HistoryWriter> writer;
   SearchHooks hooks;
   hooks.stop = opt.stop;
   hooks.progress = opt.progress;
-  if (!history_path.empty()) {
-    const bool resume = opt.resume && std::filesystem::exists(history_path);
-    if (resume) cache = ReadHistory(history_path, hash);
-    writer = std::make_unique<HistoryWriter>(history_path, hash, resume);
-    hooks.cache = &cache;
-    hooks.record = [&](const HistoryEntry& e) { writer->Append(e); };
+  hooks.cache = &cache;
+  if (!job.history_path.empty()) {
+    const bool resume = opt.resume && std::filesystem::exists(job.history_path);
+    if (resume) cache = ReadHistory(job.history_path, job.hash);
+    writer = std::make_unique<HistoryWriter>(job.history_path, job.hash, resume);
   }
-  t.search = Search(problem, search, hooks);
-  t.tuned = space.ToGains(t.search.best_u);
-  t.train_start = train.Evaluate(start);
-  t.train_tuned = train.Evaluate(t.tuned);
-  if (valid) {
-    t.valid_start = valid->Evaluate(start);
-    t.valid_tuned = valid->Evaluate(t.tuned);
+  hooks.record = [&](const HistoryEntry& e) {
+    cache.emplace(e.u, e.value);
+    if (writer) writer->Append(e);
+  };
+
+  t.train_start = train.Evaluate(job.start);
+  if (valid) t.valid_start = valid->Evaluate(job.start);
+  for (int k = 0; k < config.Searches(); ++k) {
+    if (opt.stop && opt.stop->load()) break;
+    SearchRun run;
+    SearchSettings s = config.search;
+    s.seed = config.search.seed + static_cast<std::uint64_t>(k);
+    run.seed = s.seed;
+    run.search = Search(problem, s, hooks);
+    run.tuned = space.ToGains(run.search.best_u);
+    run.train_tuned = train.Evaluate(run.tuned);
+    if (valid) {
+      run.valid_tuned = valid->Evaluate(run.tuned);
+      run.worse_than_start = run.valid_tuned->penalised > t.valid_start->penalised;
+      if (run.worse_than_start) run.why = WhyWorse(*run.valid_tuned, *t.valid_start, valid_names);
+    }
+    t.evaluations += run.search.evaluations;
+    t.time_limited = t.time_limited || run.search.time_limited;
+    const bool interrupted = run.search.interrupted;
+    t.runs.push_back(std::move(run));
+    if (interrupted) break;
+  }
+  for (std::size_t k = 0; k < t.runs.size(); ++k) {
+    const SearchRun& r = t.runs[k];
+    if (r.worse_than_start) continue;
+    if (t.chosen < 0 || TrainingBetter(r.train_tuned, t.runs[static_cast<std::size_t>(t.chosen)].train_tuned)) {
+      t.chosen = static_cast<int>(k);
+    }
+  }
+  if (!t.runs.empty()) t.search = t.runs[static_cast<std::size_t>(std::max(t.chosen, 0))].search;
+  if (t.chosen >= 0) {
+    const SearchRun& r = t.runs[static_cast<std::size_t>(t.chosen)];
+    t.tuned = r.tuned;
+    t.train_tuned = r.train_tuned;
+    t.valid_tuned = r.valid_tuned;
+    t.converged = r.search.converged;
+  } else {
+    t.tuned = t.start;
+    t.train_tuned = t.train_start;
+    t.valid_tuned = t.valid_start;
+  }
+  std::vector<double> scores;
+  for (const SearchRun& r : t.runs) scores.push_back(r.valid_tuned ? r.valid_tuned->penalised : r.train_tuned.penalised);
+  if (!scores.empty()) {
+    t.best = *std::min_element(scores.begin(), scores.end());
+    t.worst = *std::max_element(scores.begin(), scores.end());
+    t.median = Median(scores);
   }
   return t;
 }
@@ -66,6 +171,43 @@ ControllerTuning TuneOne(const std::string& controller, const ControllerGains& s
 bool Beats(const Evaluation& tuned, const Evaluation& start) {
   // Feasibility first: no more violation than the start, then a lower penalised cost.
   return tuned.violation <= start.violation + 1e-12 && tuned.penalised < start.penalised;
+}
+
+// "Beyond the spread": every search of one controller ends below every search of the other.
+ComparisonVerdict Compare(const ControllerTuning& a, const ControllerTuning& b, bool held_out) {
+  ComparisonVerdict v;
+  v.a = a.controller;
+  v.b = b.controller;
+  v.median_gap = b.median - a.median;
+  const std::string set = held_out ? "held-out" : "training";
+  auto upper = [](std::string s) {
+    for (char& ch : s) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+    return s;
+  };
+  const std::string A = upper(a.controller), B = upper(b.controller);
+  const std::string counts = " over " + std::to_string(a.runs.size()) + " and " + std::to_string(b.runs.size()) +
+                             " searches; " + set + " penalised cost, median " + Fmt(a.median) + " vs " +
+                             Fmt(b.median) + ")";
+  if (a.worst < b.best) {
+    v.significant = true;
+    v.winner = a.controller;
+    v.text = A + " better than " + B + " by " + Fmt(b.median - a.median) + ", beyond the spread (" + A + " worst " +
+             Fmt(a.worst) + " < " + B + " best " + Fmt(b.best) + counts;
+  } else if (b.worst < a.best) {
+    v.significant = true;
+    v.winner = b.controller;
+    v.text = B + " better than " + A + " by " + Fmt(a.median - b.median) + ", beyond the spread (" + B + " worst " +
+             Fmt(b.worst) + " < " + A + " best " + Fmt(a.best) + counts;
+  } else {
+    v.text = "no significant difference between " + A + " and " + B + " (their ranges [" + Fmt(a.best) + ", " +
+             Fmt(a.worst) + "] and [" + Fmt(b.best) + ", " + Fmt(b.worst) + "] overlap" + counts;
+  }
+  return v;
+}
+
+std::string HistoryPath(const std::string& main_path, const std::string& controller) {
+  if (main_path.empty()) return "";
+  return (std::filesystem::path(main_path).parent_path() / ("history_" + controller + ".txt")).string();
 }
 
 }  // namespace
@@ -89,11 +231,13 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   }
 
   SearchStats stats;
-  out.smc = TuneOne(std::holds_alternative<SmcGains>(config.start) ? "smc" : "pd", config.start, config.parameters,
-                    config.search, train, valid.get(), opt, config.hash, opt.history_path, &stats);
+  ControllerJob main_job{io::ControllerName(config.start), config.start_name, config.start, config.parameters,
+                         config.hash, opt.history_path};
+  out.smc = TuneController(main_job, config, train, valid.get(), out.validation_names, opt, &stats);
   out.diverged_candidates = stats.diverged_candidates;
   out.diverged_per_scenario = stats.diverged_per_scenario;
   const bool interrupted = out.smc.search.interrupted;
+  out.time_limited = out.smc.time_limited;
 
   const Evaluation& s0 = out.has_validation ? *out.smc.valid_start : out.smc.train_start;
   const Evaluation& s1 = out.has_validation ? *out.smc.valid_tuned : out.smc.train_tuned;
@@ -111,36 +255,56 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
       }
     }
   }
-  char buf[320];
-  std::snprintf(buf, sizeof buf, ": tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",
-                s1.penalised, s0.penalised, s1.violation, s0.violation);
-  out.verdict = std::string(out.beats_start ? "the tuned gains BEAT the start gains" : "the tuned gains do NOT beat the start gains") +
-                (out.has_validation ? " on the held-out set" : " on the training set (no held-out set configured)") + buf;
 
-  if (config.sensitivity && !interrupted) {
+  if (config.sensitivity && !interrupted && out.smc.chosen >= 0) {
+    // The chosen search's convergence probes are the sensitivity rows inside the box;
+    // steps beyond a bound (and every step when the probes are stale) are evaluated here.
     const ParameterSpace& space = *out.smc.space;
-    const std::vector<double> values = space.ToValues(out.smc.search.best_u);
+    const std::vector<double> values = space.ValuesOf(out.smc.tuned);
+    const std::vector<CoordinateProbe>& probes = out.smc.search.probes;
     for (int i = 0; i < space.size(); ++i) {
       SensitivityRow row;
       row.label = space.parameters()[i].Label();
       row.value = values[i];
       for (int sign : {-1, 1}) {
+        double& cost = sign < 0 ? row.cost_minus : row.cost_plus;
+        const bool probed = !probes.empty() && (sign < 0 ? probes[i].in_box_minus : probes[i].in_box_plus);
+        if (probed) {
+          cost = sign < 0 ? probes[i].penalised_minus : probes[i].penalised_plus;
+          continue;
+        }
         std::vector<double> v = values;
         v[i] *= 1.0 + sign * config.sensitivity_step;
         if (v[i] < space.parameters()[i].lower || v[i] > space.parameters()[i].upper) row.outside_bounds = true;
-        ControllerGains g = space.ToGains(space.ToCoordinates(v));
-        (sign < 0 ? row.cost_minus : row.cost_plus) = train.Evaluate(g).penalised;
+        cost = train.Evaluate(space.ToGains(space.ToCoordinates(v))).penalised;
       }
       out.sensitivity.push_back(row);
     }
   }
-  if (config.pd.enabled && !interrupted) {
-    SearchStats pd_stats;
-    const std::string pd_history =
-        opt.history_path.empty() ? "" : (std::filesystem::path(opt.history_path).parent_path() / "history_pd.txt").string();
-    out.pd = TuneOne("pd", config.pd.start, config.pd.parameters, config.pd.search, train, valid.get(), opt,
-                     config.hash ^ 0x9e3779b97f4a7c15ull, pd_history, &pd_stats);
+  if (config.compare.enabled && !interrupted) {
+    for (const ContenderConfig& k : config.compare.contenders) {
+      if (opt.stop && opt.stop->load()) break;
+      SearchStats k_stats;
+      ControllerJob job{k.controller, k.start_name, k.start, k.parameters, config.hash ^ Fnv1a64(k.controller),
+                        HistoryPath(opt.history_path, k.controller)};
+      out.contenders.push_back(TuneController(job, config, train, valid.get(), out.validation_names, opt, &k_stats));
+      out.time_limited = out.time_limited || out.contenders.back().time_limited;
+    }
+    for (const ControllerTuning& k : out.contenders) out.comparison.push_back(Compare(out.smc, k, out.has_validation));
   }
+
+  char buf[320];
+  std::snprintf(buf, sizeof buf, ": tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",
+                s1.penalised, s0.penalised, s1.violation, s0.violation);
+  out.verdict = std::string(out.beats_start ? "the tuned gains BEAT the start gains"
+                                            : "the tuned gains do NOT beat the start gains") +
+                (out.has_validation ? " on the held-out set" : " on the training set (no held-out set configured)") +
+                buf;
+  if (out.smc.chosen < 0 && !out.smc.runs.empty()) {
+    out.verdict += "; every search was worse than the start on the held-out set, so the start gains are returned";
+  }
+  if (out.time_limited) out.verdict += " [a wall-clock limit fired: this result depends on the machine's speed and load]";
+
   // The tracking figure: the first held-out scenario, else the first training one.
   const Evaluator& shown = valid ? *valid : train;
   out.tracking_scenario = shown.scenarios().front().name;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -32,14 +33,46 @@ struct SensitivityRow {
   bool outside_bounds{false};
 };
 
+/// One independent search of a controller and its result on both sets.
+struct SearchRun {
+  std::uint64_t seed{0};
+  SearchResult search;
+  ControllerGains tuned;
+  Evaluation train_tuned;
+  std::optional<Evaluation> valid_tuned;
+  /// Held-out penalised cost above the start's: the search fitted the training set only.
+  bool worse_than_start{false};
+  std::string why;  ///< worse_than_start: the held-out scenarios where it lost most
+};
+
 /// Start and tuned gains of one controller on the training and held-out sets.
+/// The returned gains (`tuned`) are those of the search with the lowest training
+/// cost (feasibility first) among the searches that are not worse than the start
+/// on the held-out set; the start gains when every search is.
 struct ControllerTuning {
   std::string controller;
+  std::string start_name;
   std::unique_ptr<ParameterSpace> space;
-  SearchResult search;
+  std::vector<SearchRun> runs;
+  int chosen{-1};  ///< index into runs; -1: the start gains were returned
+  SearchResult search;  ///< of the chosen run (else of the first)
   ControllerGains start, tuned;
   Evaluation train_start, train_tuned;
   std::optional<Evaluation> valid_start, valid_tuned;
+  bool converged{false};  ///< the chosen run passed the convergence check
+  bool time_limited{false};  ///< a wall-clock limit fired in any of its searches
+  int evaluations{0};        ///< over all its searches
+  /// Held-out (else training) penalised cost of each search's result: best, median, worst.
+  double best{0.0}, median{0.0}, worst{0.0};
+};
+
+/// The main controller against one contender, across their searches.
+struct ComparisonVerdict {
+  std::string a, b;            ///< controller kinds; a is the main one
+  bool significant{false};     ///< the ranges of the searches do not overlap
+  std::string winner;          ///< "" when not significant
+  double median_gap{0.0};      ///< median(b) - median(a), penalised cost
+  std::string text;
 };
 
 struct TuningOutcome {
@@ -52,7 +85,9 @@ struct TuningOutcome {
   /// ("scenario: problem"); empty when all hold (or without a held-out set).
   std::vector<std::string> limit_failures;
   ControllerTuning smc;  ///< the main tuning (whatever its controller)
-  std::optional<ControllerTuning> pd;
+  std::vector<ControllerTuning> contenders;     ///< the comparison's other controllers
+  std::vector<ComparisonVerdict> comparison;    ///< main vs each contender
+  bool time_limited{false};  ///< some wall-clock limit fired: results depend on machine load
   bool has_validation{false};
   bool beats_start{false};  ///< on the held-out set (training if none)
   std::string verdict;

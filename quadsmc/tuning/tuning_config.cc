@@ -33,11 +33,11 @@ ControllerGains ReadGains(io::YamlMap& m, const std::string& key, const std::str
   }
 }
 
-std::vector<GainParameter> ParseParameters(io::YamlMap& root, const std::string& key, bool smc) {
+std::vector<GainParameter> ParseParameters(io::YamlMap& root, const std::string& key, const std::string& kind) {
   const YAML::Node seq = root.GetSequence(key);
   if (!seq.IsSequence() || seq.size() == 0) root.Fail(key, "expected a non-empty list of gains to tune");
   std::vector<GainParameter> out;
-  const std::vector<std::string> names = GainNames(smc);
+  const std::vector<std::string> names = GainNames(kind);
   for (std::size_t i = 0; i < seq.size(); ++i) {
     io::YamlMap m(seq[i], root.file(), Indexed(root.FieldPath(key), i));
     GainParameter p;
@@ -46,7 +46,7 @@ std::vector<GainParameter> ParseParameters(io::YamlMap& root, const std::string&
       std::string list;
       for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
       m.Fail("gain",
-             "unknown gain '" + p.gain + "' for the " + (smc ? "smc" : "pd") + " controller (known: " + list + ")");
+             "unknown gain '" + p.gain + "' for the " + kind + " controller (known: " + list + ")");
     }
     const std::string axes = m.GetString("axes", "all");
     if (!ParseAxisSet(axes, &p.axes)) m.Fail("axes", "expected all, xy (roll_pitch), x, y or z, got '" + axes + "'");
@@ -105,6 +105,14 @@ SearchSettings ParseSearch(io::YamlMap& m, int* threads) {
     *threads = m.GetInt("threads", 0);
     if (*threads < 0) m.Fail("threads", "must be >= 0 (0: all cores)");
   }
+  s.restarts = m.GetInt("restarts", s.restarts);
+  if (s.restarts < 0) m.Fail("restarts", "must be >= 0");
+  s.restart_distance = m.GetNonNegative("restart_distance", s.restart_distance);
+  if (s.restart_distance > 1.0) m.Fail("restart_distance", "is a fraction of the box; must be <= 1");
+  s.convergence_tolerance = m.GetPositive("convergence_tolerance", s.convergence_tolerance);
+  if (s.convergence_tolerance >= 1.0) m.Fail("convergence_tolerance", "is a share of the cost; must be < 1");
+  s.convergence_rounds = m.GetInt("convergence_rounds", s.convergence_rounds);
+  if (s.convergence_rounds < 0) m.Fail("convergence_rounds", "must be >= 0");
   const YAML::Node seq = m.GetSequence("stages");
   if (!seq.IsSequence() || seq.size() == 0)
     m.Fail("stages", "expected a non-empty list of {algorithm, max_evaluations}");
@@ -217,7 +225,7 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
     root.Fail("schema", "unsupported schema '" + schema + "' (this version reads " + kTuningSchema + ")");
   c.name = root.GetString("name", fs::path(file).stem().string());
   c.start = ReadGains(root, "start_gains", "paper_smc", base, &c.start_name);
-  const bool smc = std::holds_alternative<SmcGains>(c.start);
+  const std::string controller = io::ControllerName(c.start);
   if (root.Has("normalise_by")) {
     c.reference = ReadGains(root, "normalise_by", "", base, &c.reference_name);
   } else {
@@ -246,7 +254,7 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
         d->GetPositive("max_angular_rate_radps", base_spec.divergence.max_angular_rate_radps);
     d->Finish();
   }
-  c.parameters = ParseParameters(root, "parameters", smc);
+  c.parameters = ParseParameters(root, "parameters", controller);
   {
     io::YamlMap t = root.GetMap("training");
     c.training = ParseSet(t, base_spec, base);
@@ -318,16 +326,25 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
     c.plots = r->GetBool("plots", true);
     r->Finish();
   }
-  if (auto p = root.GetOptionalMap("compare_pd")) {
-    c.pd.enabled = p->GetBool("enabled", true);
-    c.pd.start = ReadGains(*p, "start_gains", "paper_pd", base, &c.pd.start_name);
-    if (!std::holds_alternative<PdGains>(c.pd.start)) p->Fail("start_gains", "must be PD gains");
-    if (!smc) p->Fail("enabled", "the PD comparison needs SMC start_gains in the main tuning");
-    c.pd.parameters = ParseParameters(*p, "parameters", false);
-    io::YamlMap s = p->GetMap("search");
-    c.pd.search = ParseSearch(s, nullptr);
-    c.pd.search.penalty_weight = c.search.penalty_weight;
-    c.pd.search.use_nlopt_constraints = c.search.use_nlopt_constraints;
+  if (auto p = root.GetOptionalMap("compare")) {
+    c.compare.enabled = p->GetBool("enabled", true);
+    c.compare.searches = p->GetInt("searches", c.compare.searches);
+    if (c.compare.searches < 1) p->Fail("searches", "must be >= 1");
+    const YAML::Node seq = p->GetSequence("contenders");
+    if (!seq.IsSequence()) p->Fail("contenders", "expected a list of {start_gains, parameters}");
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      io::YamlMap m(seq[i], p->file(), Indexed(p->FieldPath("contenders"), i));
+      ContenderConfig k;
+      k.start = ReadGains(m, "start_gains", "", base, &k.start_name);
+      k.controller = io::ControllerName(k.start);
+      if (k.controller == controller) m.Fail("start_gains", "are " + controller + " gains, the main tuning's controller; a contender is another controller");
+      for (const ContenderConfig& q : c.compare.contenders) {
+        if (q.controller == k.controller) m.Fail("start_gains", "a second " + k.controller + " contender");
+      }
+      k.parameters = ParseParameters(m, "parameters", k.controller);
+      m.Finish();
+      c.compare.contenders.push_back(std::move(k));
+    }
     p->Finish();
   }
   root.Finish();

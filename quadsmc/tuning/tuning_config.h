@@ -18,13 +18,21 @@ namespace quadsmc::tuning {
 
 inline constexpr const char* kTuningSchema = "quadsmc.tuning/1";
 
-/// A second, PD+PD tuning on the same scenarios, cost and constraints.
-struct PdComparisonConfig {
-  bool enabled{false};
+/// Another controller tuned beside the main one, with the same cost,
+/// constraints, scenarios and search settings (the same evaluation budget).
+struct ContenderConfig {
+  std::string controller;  ///< "pd", ... (from the start gains)
   ControllerGains start{PdGains{}};
-  std::string start_name{"paper_pd"};
+  std::string start_name;
   std::vector<GainParameter> parameters;
-  SearchSettings search;
+};
+
+/// The fair comparison: every controller (the main one and each contender)
+/// tuned by `searches` independent searches (seeds seed, seed + 1, ...).
+struct ComparisonConfig {
+  bool enabled{false};
+  int searches{3};
+  std::vector<ContenderConfig> contenders;
 };
 
 struct TuningConfig {
@@ -48,7 +56,9 @@ struct TuningConfig {
   bool sensitivity{true};
   double sensitivity_step{0.1};
   bool plots{true};
-  PdComparisonConfig pd;
+  ComparisonConfig compare;
+  /// Independent searches per controller: compare.searches when the comparison is on, else 1.
+  int Searches() const { return compare.enabled ? compare.searches : 1; }
 };
 
 /// Reads a config file or a built-in name (data/tuning/<name>.yaml: default, smc_vs_pd);

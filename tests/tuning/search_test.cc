@@ -1,6 +1,8 @@
 #include "quadsmc/tuning/search.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -124,6 +126,94 @@ TEST(Search, RejectsUnknownAndGradientAlgorithms) {
   EXPECT_THROW(Search(BowlProblem(), s), std::invalid_argument);
   EXPECT_TRUE(IsKnownAlgorithm("LN_BOBYQA"));
   EXPECT_FALSE(IsKnownAlgorithm("LN_BOBYQAX"));
+}
+
+
+// The convergence check's coordinate step: +-10 % of the box width here.
+std::optional<std::vector<double>> BoxStep(const std::vector<double>& u, int i, int sign) {
+  std::vector<double> w = u;
+  w[static_cast<std::size_t>(i)] += sign * 0.6;
+  if (w[static_cast<std::size_t>(i)] < -3 || w[static_cast<std::size_t>(i)] > 3) return std::nullopt;
+  return w;
+}
+
+TEST(Search, ConvergenceCheckPassesAtAMinimumAndFailsWhereAStepStillHelps) {
+  // GIVEN the bowl and a local stage that ends on its tolerance
+  SearchProblem p = BowlProblem();
+  p.neighbour = BoxStep;
+  SearchSettings s;
+  s.stages = {{"LN_BOBYQA", 300, 0, 1e-8, 0, 0, 0.05}};
+  const SearchResult done = Search(p, s);
+  // THEN no step improves, every probe is at least the optimum's cost, and the point is the minimum
+  EXPECT_TRUE(done.convergence_checked);
+  EXPECT_TRUE(done.converged);
+  ASSERT_EQ(done.probes.size(), 3u);
+  for (const CoordinateProbe& pr : done.probes) {
+    EXPECT_TRUE(pr.in_box_minus && pr.in_box_plus);
+    EXPECT_GE(pr.penalised_minus, done.best_penalised);
+    EXPECT_GE(pr.penalised_plus, done.best_penalised);
+  }
+  EXPECT_EQ(done.polish_rounds, 0);
+
+  // GIVEN a local stage cut off after 4 evaluations from the far corner, and no polish rounds
+  SearchSettings cut = s;
+  cut.stages = {{"LN_BOBYQA", 4, 0, 1e-8, 0, 0, 0.01}};
+  cut.convergence_rounds = 0;
+  const SearchResult early = Search(p, cut);
+  // THEN the check says "not converged" and names an improving step of more than 0.1 %
+  EXPECT_TRUE(early.convergence_checked);
+  EXPECT_FALSE(early.converged);
+  EXPECT_GE(early.improving_coordinate, 0);
+  EXPECT_NE(early.improving_sign, 0);
+  EXPECT_GT(early.improving_share, s.convergence_tolerance);
+
+  // GIVEN the same cut-off stage with polish rounds allowed: the polish reruns from the
+  // improving step until the check passes, and ends lower than without.
+  SearchSettings polished = cut;
+  polished.convergence_rounds = 20;
+  const SearchResult later = Search(p, polished);
+  EXPECT_TRUE(later.converged);
+  EXPECT_GT(later.polish_rounds, 0);
+  EXPECT_LT(later.best_penalised, early.best_penalised);
+}
+
+TEST(Search, RestartsStartFromDistinctCandidatesAndNeverLoseTheBest) {
+  // Two basins: a deep one at x = 2 and a shallow one at x = -2 (a 1-D double well).
+  SearchProblem p;
+  p.lower = {-3};
+  p.upper = {3};
+  p.start = {-2.5};
+  p.function = [](const std::vector<double>& x) {
+    const double a = x[0] - 2.0, b = x[0] + 2.0;
+    return PointValue{std::min(a * a, b * b + 0.5), {}};
+  };
+  SearchSettings s;
+  s.seed = 11;
+  // A local stage from -2.5 finds the shallow well; the global stage samples both.
+  s.stages = {{"GN_CRS2_LM", 30, 0, 1e-6, 0, 0, 0}, {"LN_BOBYQA", 100, 0, 1e-10, 0, 0, 0.01}};
+  s.restarts = 2;
+  s.restart_distance = 0.2;
+  const SearchResult r = Search(p, s);
+  EXPECT_EQ(r.restarts, 2);
+  ASSERT_EQ(r.stages.size(), 4u);
+  EXPECT_NE(r.stages[2].algorithm.find("restart 1"), std::string::npos);
+  // The deep well wins, to the local stage's tolerance (f quadratic: |dx| ~ sqrt(df)).
+  EXPECT_NEAR(r.best_u[0], 2.0, 1e-4);
+  for (std::size_t i = 1; i < r.best_trace.size(); ++i) EXPECT_LE(r.best_trace[i], r.best_trace[i - 1]);
+}
+
+TEST(Search, AWallClockLimitThatFiresIsReported) {
+  // A limit every search exceeds (1 ns: the start evaluation alone takes longer), so
+  // the outcome is certain on any machine: the stage is skipped and the flag is set.
+  SearchSettings s;
+  s.max_time_s = 1e-9;
+  s.stages = {{"LN_BOBYQA", 100, 0, 1e-8, 0, 0, 0.05}};
+  const SearchResult r = Search(BowlProblem(), s);
+  EXPECT_TRUE(r.time_limited);
+  EXPECT_NE(r.stages[0].stop_reason.find("time limit"), std::string::npos);
+  SearchSettings none = s;
+  none.max_time_s = 0.0;
+  EXPECT_FALSE(Search(BowlProblem(), none).time_limited);
 }
 
 }  // namespace

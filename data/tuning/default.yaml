@@ -82,12 +82,12 @@ search:
   # if it ever fires, the verdict and report say the result is load-dependent.
   max_time_s: 900
   # After the stages: one rerun of the local stage from the best distinct candidate,
-  # then the convergence check (no +-10 % step of one gain may lower the penalised
-  # cost by more than 0.1 %), with one more polish from an improving step.
+  # then the convergence check: no +-10 % step of one gain may lower the penalised
+  # cost by more than 0.1 %; while one does, it is taken (at most 8 such steps).
   restarts: 1
   restart_distance: 0.1
   convergence_tolerance: 0.001
-  convergence_rounds: 1
+  convergence_rounds: 8
   stages:
     - {algorithm: GN_ISRES, max_evaluations: 120, population: 20}
     - {algorithm: LN_COBYLA, max_evaluations: 60, initial_step: 0.05, xtol_rel: 1e-3}

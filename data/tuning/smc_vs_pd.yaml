@@ -86,7 +86,7 @@ search:
   restarts: 2
   restart_distance: 0.1
   convergence_tolerance: 0.001
-  convergence_rounds: 2
+  convergence_rounds: 12
   stages:
     - {algorithm: GN_ISRES, max_evaluations: 250, population: 30}
     - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}

@@ -268,10 +268,14 @@ std::optional<HistoryEntry> Probe(Context& c) {
   return found;
 }
 
-// The convergence check: probe; while a step improves, move there and rerun the
-// last stage (at most convergence_rounds times); converged when a probe finds none.
-void CheckConvergence(Context& c, const StageSettings& last) {
+// The convergence check, which is also the last polish: probe every coordinate
+// step; while one improves by more than the tolerance, take it (and keep going
+// along it while that still improves), then probe again: a compass search on the
+// check's own step, at most convergence_rounds moves. Converged when a probe
+// finds no improving step.
+void CheckConvergence(Context& c) {
   const SearchSettings& s = *c.settings;
+  const SearchProblem& p = *c.problem;
   SearchResult& r = *c.result;
   r.convergence_checked = true;
   for (int round = 0;; ++round) {
@@ -289,26 +293,28 @@ void CheckConvergence(Context& c, const StageSettings& last) {
       r.converged = true;
       return;
     }
-    // Move to the improving neighbour (a better point is never thrown away).
+    // Take the improving step (a better point is never thrown away).
     r.best = step->value;
     r.best_u = step->u;
     r.best_penalised = Penalised(step->value, s.penalty_weight);
     if (round >= s.convergence_rounds) {
-      // Out of rounds: the probes described the point before this step, so drop
+      // Out of moves: the probes described the point before this step, so drop
       // them; improving_* says which step still helped.
       r.converged = false;
       r.probes.clear();
       return;
     }
-    // Polish from there.
-    StageReport rep =
-        RunStage(c, last, s.seed + 1000 + static_cast<std::uint64_t>(round), r.best_u);
-    rep.algorithm += " (polish " + std::to_string(round + 1) + ")";
-    r.stages.push_back(rep);
     ++r.polish_rounds;
+    // Further along the same step while it keeps improving by more than the tolerance.
+    for (;;) {
+      const auto u = p.neighbour(r.best_u, r.improving_coordinate, r.improving_sign);
+      if (!u || r.interrupted) break;
+      const double before = r.best_penalised;
+      EvaluateAt(c, u->data(), static_cast<unsigned>(u->size()));
+      if (r.best_u != *u || (before - r.best_penalised) <= s.convergence_tolerance * std::fabs(before)) break;
+    }
   }
 }
-
 }  // namespace
 
 SearchResult Search(const SearchProblem& p, const SearchSettings& s, const SearchHooks& hooks) {
@@ -354,7 +360,7 @@ SearchResult Search(const SearchProblem& p, const SearchSettings& s, const Searc
     result.stages.push_back(rep);
     ++result.restarts;
   }
-  if (p.neighbour && !result.interrupted) CheckConvergence(c, last);
+  if (p.neighbour && !result.interrupted) CheckConvergence(c);
   result.wall_time_s = std::chrono::duration<double>(Clock::now() - c.t0).count();
   return result;
 }

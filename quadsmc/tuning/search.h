@@ -45,9 +45,10 @@ struct SearchSettings {
   /// The convergence check (needs SearchProblem::neighbour): a coordinate step that
   /// lowers the penalised cost by more than this share means "not converged".
   double convergence_tolerance{1e-3};
-  /// How often the last stage is rerun from an improving neighbour before the
-  /// search gives up and reports "not converged".
-  int convergence_rounds{2};
+  /// The check is also the final polish, a compass search on its own step: at
+  /// most this many improving steps are taken before the search gives up and
+  /// reports "not converged".
+  int convergence_rounds{8};
 };
 
 struct SearchProblem {
@@ -112,7 +113,7 @@ struct SearchResult {
   int improving_coordinate{-1};
   int improving_sign{0};
   double improving_share{0.0};
-  int polish_rounds{0};  ///< reruns of the last stage from an improving neighbour
+  int polish_rounds{0};  ///< improving steps the convergence check took
   int restarts{0};       ///< restarts actually run (distinct candidates found)
   double wall_time_s{0.0};
 };
@@ -123,8 +124,8 @@ bool IsKnownAlgorithm(const std::string& name);
 bool NeedsGradient(const std::string& name);
 
 /// Runs the stages in order; each starts from the best point so far. Then the
-/// restarts of the last stage, then the convergence check (with up to
-/// convergence_rounds reruns of the last stage from an improving neighbour).
+/// restarts of the last stage, then the convergence check (a compass search of
+/// at most convergence_rounds improving steps).
 /// The best point is ranked feasibility first (lowest violation, then lowest
 /// objective), so a penalty weight never trades a violation for cost.
 /// Everything is decided by evaluation counts and tolerances; only an explicit

@@ -9,6 +9,8 @@
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/tuning/report.h"
 
+#include <yaml-cpp/yaml.h>
+
 namespace quadsmc::tuning {
 namespace {
 
@@ -87,6 +89,102 @@ TEST(Tuner, CandidatesThatDivergeAreRankedAndReported) {
   const std::string md = ReportMarkdown(o, "");
   EXPECT_NE(md.find("diverged run during the search: " + std::to_string(o.diverged_candidates)), std::string::npos);
   EXPECT_NE(md.find("DIVERGED at"), std::string::npos);
+}
+
+
+// The small problem with a held-out set and the comparison on: SMC and PD, two
+// searches each, the same budget.
+std::string ComparedProblem() {
+  return SmallProblem(
+      "validation:\n"
+      "  trajectories:\n"
+      "    - {scenario: circle, duration_s: 6}\n"
+      "compare:\n"
+      "  searches: 2\n"
+      "  contenders:\n"
+      "    - start_gains: paper_pd\n"
+      "      parameters:\n"
+      "        - {gain: outer.kp, lower: 1, upper: 100}\n"
+      "        - {gain: outer.kd, lower: 0.5, upper: 40}\n"
+      "        - {gain: inner.kR, lower: 2, upper: 500}\n");
+}
+
+// gains.yaml without the lines that say how the run went rather than what it found.
+std::string WithoutWallTime(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    if (line.find("wall_time_s:") == std::string::npos) out += line + "\n";
+  }
+  return out;
+}
+
+TEST(Tuner, ComparisonIsFairDeterministicAndNeverReturnsWorseThanTheStart) {
+  // GIVEN the compared problem run with 1 and with 2 threads
+  const TuningOutcome one = RunConfig(ComparedProblem(), 1);
+  const TuningOutcome two = RunConfig(ComparedProblem(), 2);
+  // THEN gains.yaml is the same text bit for bit, apart from the wall time
+  const std::string g1 = GainsFileText(one), g2 = GainsFileText(two);
+  EXPECT_NE(g1, WithoutWallTime(g1));  // the filter removes something, so the check below means something
+  EXPECT_EQ(WithoutWallTime(g1), WithoutWallTime(g2));
+  EXPECT_EQ(SummaryJson(one)["comparison"], SummaryJson(two)["comparison"]);
+
+  // AND every controller ran its 2 searches (seeds 5, 6) with the same stages
+  ASSERT_EQ(one.contenders.size(), 1u);
+  ASSERT_EQ(one.smc.runs.size(), 2u);
+  ASSERT_EQ(one.contenders[0].runs.size(), 2u);
+  EXPECT_EQ(one.smc.runs[1].seed, 6u);
+  EXPECT_EQ(one.contenders[0].controller, "pd");
+  for (const ControllerTuning* t : {&one.smc, &one.contenders[0]}) {
+    // best <= median <= worst over the searches, and the returned gains are never worse
+    // than the start on the held-out set (the guard), and each search was checked.
+    EXPECT_LE(t->best, t->median);
+    EXPECT_LE(t->median, t->worst);
+    EXPECT_LE(t->valid_tuned->penalised, t->valid_start->penalised) << t->controller;
+    for (const SearchRun& r : t->runs) {
+      EXPECT_TRUE(r.search.convergence_checked);
+      EXPECT_EQ(r.worse_than_start, r.valid_tuned->penalised > t->valid_start->penalised);
+      EXPECT_EQ(r.worse_than_start, !r.why.empty());
+    }
+  }
+  // AND the verdict follows the rule: significant exactly when the ranges do not overlap
+  ASSERT_EQ(one.comparison.size(), 1u);
+  const ComparisonVerdict& v = one.comparison[0];
+  const bool apart = one.smc.worst < one.contenders[0].best || one.contenders[0].worst < one.smc.best;
+  EXPECT_EQ(v.significant, apart);
+  EXPECT_NE(v.text.find(apart ? "beyond the spread" : "no significant difference"), std::string::npos);
+  // AND report.md and summary.json carry it
+  const std::string md = ReportMarkdown(one, "");
+  EXPECT_NE(md.find(v.text), std::string::npos);
+  EXPECT_NE(md.find("converged: **"), std::string::npos);
+  const nlohmann::json j = SummaryJson(one);
+  EXPECT_EQ(j["comparison"]["controllers"].size(), 2u);
+  EXPECT_EQ(j["comparison"]["verdicts"][0]["text"], v.text);
+  EXPECT_EQ(j["comparison"]["controllers"][1]["median"].get<double>(), one.contenders[0].median);
+  // AND gains.yaml says whether the returned gains passed the convergence check
+  const YAML::Node g = YAML::Load(g1);
+  const std::string conv = g["provenance"]["converged"].as<std::string>();
+  EXPECT_EQ(conv, one.smc.converged ? "yes" : "no");
+  EXPECT_FALSE(one.time_limited);
+}
+
+TEST(Tuner, ConvergedMeansNoSensitivityStepImprovesByMoreThanTheTolerance) {
+  // GIVEN the small problem with the sensitivity table on
+  const TuningOutcome o = RunConfig(SmallProblem("", "lower: 0.3, upper: 8").replace(
+                                        SmallProblem().find("report: {sensitivity: false"), 28,
+                                        "report: {sensitivity: true, "),
+                                    2);
+  ASSERT_EQ(o.sensitivity.size(), 3u);
+  // THEN the report's sensitivity table agrees with the verdict: when converged, no
+  // in-box +-10 % step lowers the penalised cost by more than 0.1 %.
+  const double base = o.smc.train_tuned.penalised;
+  const double tol = o.config.search.convergence_tolerance;
+  bool improving = false;
+  for (const SensitivityRow& r : o.sensitivity) {
+    if (r.outside_bounds) continue;
+    improving = improving || r.cost_minus < base * (1 - tol) || r.cost_plus < base * (1 - tol);
+  }
+  EXPECT_EQ(o.smc.converged, !improving);
 }
 
 }  // namespace

@@ -63,8 +63,9 @@ search:
   seed: 1
   threads: 0
   # One evaluation flies 6 estimated-state runs (~0.4 s on one core): ~250 evaluations.
-  max_time_s: 150
+  # Evaluation budgets decide the result; the time limit is only a safety net.
+  max_time_s: 1800
   stages:
-    - {algorithm: GN_ISRES, max_evaluations: 150, population: 20, max_time_s: 100}
+    - {algorithm: GN_ISRES, max_evaluations: 150, population: 20}
     - {algorithm: LN_COBYLA, max_evaluations: 100, initial_step: 0.05, xtol_rel: 1e-4}
 report: {sensitivity: false}

@@ -362,7 +362,7 @@ TuningConfig ReadTuningConfig(const std::string& path) {
       return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "");
   }
   std::ifstream in(path);
-  if (!in) throw io::InputError(path, 0, "", "cannot open file (and not a built-in tuning config: default, smc_vs_pd)");
+  if (!in) throw io::InputError(path, 0, "", "cannot open file (and not a built-in tuning config: default, smc_vs_pd, realistic, estimated_state)");
   std::stringstream ss;
   ss << in.rdbuf();
   return ParseTuningConfig(ss.str(), path, fs::path(path).parent_path().string());

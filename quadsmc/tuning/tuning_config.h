@@ -61,7 +61,7 @@ struct TuningConfig {
   int Searches() const { return compare.enabled ? compare.searches : 1; }
 };
 
-/// Reads a config file or a built-in name (data/tuning/<name>.yaml: default, smc_vs_pd);
+/// Reads a config file or a built-in name (data/tuning/<name>.yaml: default, smc_vs_pd, realistic, estimated_state);
 /// an empty path reads the embedded default.
 TuningConfig ReadTuningConfig(const std::string& path);
 /// Parses config text; `file` names it in messages, relative paths resolve against base_dir.

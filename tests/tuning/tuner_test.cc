@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/tuning/scenario_set.h"
 #include "quadsmc/tuning/report.h"
 
 #include <yaml-cpp/yaml.h>
@@ -185,6 +187,80 @@ TEST(Tuner, ConvergedMeansNoSensitivityStepImprovesByMoreThanTheTolerance) {
     improving = improving || r.cost_minus < base * (1 - tol) || r.cost_plus < base * (1 - tol);
   }
   EXPECT_EQ(o.smc.converged, !improving);
+}
+
+
+TEST(Tuner, TunedGainsGeneraliseToScenariosTheTunerNeverSees) {
+  // GIVEN gains tuned on a 6 s helix (held-out: a 6 s circle)
+  const TuningOutcome o = RunConfig(ComparedProblem(), 2);
+  // AND scenarios neither set has: the rectangle (velocity corners), a waypoint path,
+  // and the helix with a 0.3 kg payload step on a vehicle sample 8 % heavier
+  ScenarioSetSpec unseen = o.config.training;
+  unseen.trajectories.clear();
+  for (const char* name : {"rectangle", "helix"}) {
+    TrajectoryCase tc;
+    const Scenario s = io::ReadScenario(name);
+    tc.name = name;
+    tc.trajectory = s.trajectory;
+    tc.initial_state = s.initial_state;
+    tc.duration_s = 8.0;
+    unseen.trajectories.push_back(tc);
+  }
+  DisturbanceCase payload;
+  payload.name = "payload";
+  ModelStep step;
+  step.t_s = 3.0;
+  step.mass_delta_kg = 0.3;
+  payload.disturbances.model_steps.push_back(step);
+  unseen.cases = {DisturbanceCase{"nominal", {}}, payload};
+  unseen.monte_carlo.samples = 1;
+  unseen.monte_carlo.seed = 77;
+  unseen.monte_carlo.mass_pct = 8;
+  const Evaluator check(BuildScenarioSet(unseen), o.config.cost, o.config.constraints, o.config.reference, 2);
+  // THEN for every controller the returned gains are no worse than its start there: a
+  // tuning that only fitted its training helix would lose on the rectangle's corners.
+  for (const ControllerTuning* t : {&o.smc, &o.contenders[0]}) {
+    const Evaluation start = check.Evaluate(t->start);
+    const Evaluation tuned = check.Evaluate(t->tuned);
+    EXPECT_EQ(tuned.diverged_runs, 0) << t->controller;
+    EXPECT_LE(tuned.penalised, start.penalised) << t->controller;
+    // A returned search result (not the start) must beat the start there strictly.
+    if (t->chosen >= 0) EXPECT_LT(tuned.penalised, start.penalised) << t->controller;
+  }
+  EXPECT_GE(o.smc.chosen, 0);  // the SMC tuning found gains that beat paper_smc on the held-out circle
+}
+
+TEST(Tuner, RealisticConfigTunesTheTwoKilogramVehicleWithMotorLimits) {
+  // GIVEN the built-in realistic config at reduced size: one trajectory of 10 s, two
+  // cases, one held-out trajectory with one vehicle sample, a short search
+  TuningConfig c = ReadTuningConfig("realistic");
+  EXPECT_EQ(c.training.vehicle.name, "quad_2kg_realistic");
+  EXPECT_TRUE(c.training.vehicle.motor_limits_enabled);
+  EXPECT_TRUE(c.compare.enabled);
+  c.training.trajectories.resize(1);
+  c.training.trajectories[0].duration_s = 10.0;
+  c.training.cases.resize(2);
+  c.validation.trajectories.resize(1);
+  c.validation.trajectories[0].duration_s = 10.0;
+  c.validation.monte_carlo.samples = 1;
+  c.search.stages = {{"GN_ISRES", 30, 0, 1e-4, 0, 20, 0}, {"LN_COBYLA", 20, 0, 1e-3, 0, 0, 0.05}};
+  c.search.restarts = 0;
+  c.compare.searches = 1;
+  TuningRunOptions opt;
+  opt.threads = 2;
+  const TuningOutcome o = RunTuning(c, opt);
+  // THEN SMC and PD are tuned on it, neither returned worse than its start on the held-out
+  // set, and the motors bound every command: thrust at most 4 x 9.8 N = 2.0 m g.
+  ASSERT_EQ(o.contenders.size(), 1u);
+  EXPECT_LT(o.smc.train_tuned.penalised, o.smc.train_start.penalised);
+  for (const ControllerTuning* t : {&o.smc, &o.contenders[0]}) {
+    EXPECT_LE(t->valid_tuned->penalised, t->valid_start->penalised) << t->controller;
+    for (const RunOutcome& r : t->valid_tuned->runs) {
+      // 1e-9: the motor clamp is exact; the sum of four clamped thrusts rounds at ~1e-15 N.
+      EXPECT_LE(r.metrics.inputs[0].max_abs, 4.0 * 9.8 * 1.1 + 1e-9) << t->controller;
+    }
+  }
+  EXPECT_NE(ReportMarkdown(o, "").find("## The comparison"), std::string::npos);
 }
 
 }  // namespace

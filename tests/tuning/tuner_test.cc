@@ -225,7 +225,9 @@ TEST(Tuner, TunedGainsGeneraliseToScenariosTheTunerNeverSees) {
     EXPECT_EQ(tuned.diverged_runs, 0) << t->controller;
     EXPECT_LE(tuned.penalised, start.penalised) << t->controller;
     // A returned search result (not the start) must beat the start there strictly.
-    if (t->chosen >= 0) EXPECT_LT(tuned.penalised, start.penalised) << t->controller;
+    if (t->chosen >= 0) {
+      EXPECT_LT(tuned.penalised, start.penalised) << t->controller;
+    }
   }
   EXPECT_GE(o.smc.chosen, 0);  // the SMC tuning found gains that beat paper_smc on the held-out circle
 }

@@ -191,8 +191,14 @@ TEST(Tuner, ConvergedMeansNoSensitivityStepImprovesByMoreThanTheTolerance) {
 
 
 TEST(Tuner, TunedGainsGeneraliseToScenariosTheTunerNeverSees) {
-  // GIVEN gains tuned on a 6 s helix (held-out: a 6 s circle)
-  const TuningOutcome o = RunConfig(ComparedProblem(), 2);
+  // GIVEN gains tuned on a 6 s helix and a 6 s circle (held-out: the circle with a payload)
+  std::string text = ComparedProblem();
+  text.replace(text.find("    - {scenario: helix, duration_s: 6}\n"), 0, "    - {scenario: circle, duration_s: 6}\n");
+  text.replace(text.find("    - {scenario: circle, duration_s: 6}\ncompare"), 47,
+               "    - {scenario: circle, duration_s: 6}\n"
+               "  cases: [{name: payload, disturbances: [{type: mass_step, t_s: 2, delta_kg: 0.3}]}]\n"
+               "compare");
+  const TuningOutcome o = RunConfig(text, 2);
   // AND scenarios neither set has: the rectangle (velocity corners), a waypoint path,
   // and the helix with a 0.3 kg payload step on a vehicle sample 8 % heavier
   ScenarioSetSpec unseen = o.config.training;

@@ -6,6 +6,7 @@ add_library(quadsmc_core
   desired_attitude.cc
   smc_controller.cc
   pd_controller.cc
+  pid_controller.cc
   disturbance.cc
   metrics.cc
   simulator.cc

@@ -1,7 +1,7 @@
 // The multi-rate cascade as the flight computer runs it (Section 5 of Xia et al.
 // 2017): the position law at the outer rate, the attitude law at the inner rate,
 // zero-order hold between them, and the desired angular rates for the inner loop.
-// All memory lives in CascadeMemory, owned by the caller.
+// All memory lives in CascadeMemory (with the law's own, if any), owned by the caller.
 #pragma once
 
 #include "quadsmc/core/controller_types.h"
@@ -32,6 +32,28 @@ struct CascadeMemory {
   bool started{false};
 };
 
+/// A law with memory of its own (the integrals of PidController): it names
+/// its memory `Law::State`, reads it in ComputeOuter / ComputeInner and
+/// advances it with Integrate once per outer period.
+template <class Law>
+concept LawWithState = requires { typename Law::State; };
+
+/// CascadeMemory plus the memory of a law with state.
+template <class LawState>
+struct CascadeMemoryWithLaw : CascadeMemory {
+  LawState law{};
+};
+
+/// The cascade memory for a law: CascadeMemory, plus Law::State for a LawWithState.
+template <class Law>
+struct CascadeMemoryOf {
+  using type = CascadeMemory;
+};
+template <LawWithState Law>
+struct CascadeMemoryOf<Law> {
+  using type = CascadeMemoryWithLaw<typename Law::State>;
+};
+
 /// What the inner step commands, with the signals the log and metrics need.
 struct CascadeCommand {
   Vec4d u{Vec4d::Zero()};  ///< (T [N], M_B [N m])
@@ -41,11 +63,12 @@ struct CascadeCommand {
   Vec3d s_outer{Vec3d::Zero()};
 };
 
-/// Law is SmcController or PdController (ComputeOuter / ComputeInner).
+/// Law is SmcController, PdController (ComputeOuter / ComputeInner) or a
+/// LawWithState such as PidController, whose memory lives in Memory::law.
 template <class Law>
 class CascadeController {
  public:
-  using Memory = CascadeMemory;
+  using Memory = typename CascadeMemoryOf<Law>::type;
 
   CascadeController(const Law& law, const CascadeSettings& settings)
       : law_(law), settings_(settings), differentiator_(settings.outer_period_s, settings.rate_filter_time_constant_s) {}
@@ -54,7 +77,13 @@ class CascadeController {
   void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const {
     // Numerical rates need the feedforward ones only to seed the differentiator.
     const bool numerical = settings_.rate_source == AttitudeRateSource::kNumerical;
-    const OuterLoopOutput out = law_.ComputeOuter(x, ref, !numerical || !mem->started);
+    const bool with_rates = !numerical || !mem->started;
+    OuterLoopOutput out;
+    if constexpr (LawWithState<Law>) {
+      out = law_.ComputeOuter(x, ref, mem->law, with_rates);
+    } else {
+      out = law_.ComputeOuter(x, ref, with_rates);
+    }
     mem->force_W_N = out.force_W_N;
     mem->s_outer = out.s;
     if (numerical) {
@@ -65,11 +94,17 @@ class CascadeController {
     } else {
       mem->attitude_held = out.attitude;
     }
+    // The integrals advance after the law has used them (forward Euler), the
+    // attitude error sampled against the R_WD just held.
+    if constexpr (LawWithState<Law>) {
+      mem->law = law_.Integrate(x, ref, mem->attitude_held, settings_.outer_period_s, mem->law);
+    }
     mem->t_outer_s = t;
     mem->started = true;
   }
 
-  /// Attitude-only experiments (eq. 35): no position loop, no thrust.
+  /// Attitude-only experiments (eq. 35): no position loop, no thrust. A law's
+  /// integrals hold their values (this step sees no state to integrate).
   void AttitudeOnlyStep(double t, const AttitudeReference& att, Memory* mem) const {
     mem->force_W_N.setZero();
     mem->s_outer.setZero();
@@ -87,7 +122,12 @@ class CascadeController {
       att.R_WD = att.R_WD * ExpSO3<double>(att.w_WD_D * tau + 0.5 * att.dw_WD_D * tau * tau);
       att.w_WD_D += att.dw_WD_D * tau;
     }
-    const InnerLoopOutput inner = law_.ComputeInner(x, att);
+    InnerLoopOutput inner;
+    if constexpr (LawWithState<Law>) {
+      inner = law_.ComputeInner(x, att, mem.law);
+    } else {
+      inner = law_.ComputeInner(x, att);
+    }
     CascadeCommand c;
     c.u << ThrustAlongBodyZ(mem.force_W_N, x.R_WB), inner.moment_B_Nm;
     c.e_R = inner.e_R;

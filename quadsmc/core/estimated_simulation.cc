@@ -36,6 +36,10 @@ SimulationResult SimulateEstimated(const Scenario& sc, const SimulationOptions& 
     const CascadeController inner(SmcController(*smc, model), settings);
     result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),
                                 options);
+  } else if (const auto* pid = std::get_if<PidGains>(&sc.gains)) {
+    const CascadeController inner(PidController(*pid, model), settings);
+    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),
+                                options);
   } else {
     const CascadeController inner(PdController(std::get<PdGains>(sc.gains), model), settings);
     result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),

@@ -10,6 +10,7 @@
 #include "quadsmc/core/estimation_spec.h"
 #include "quadsmc/core/metrics.h"
 #include "quadsmc/core/pd_controller.h"
+#include "quadsmc/core/pid_controller.h"
 #include "quadsmc/core/quadrotor_plant.h"
 #include "quadsmc/core/smc_controller.h"
 #include "quadsmc/core/trajectory.h"
@@ -19,7 +20,7 @@ namespace quadsmc {
 
 enum class IntegratorKind { kRk4, kDopri5 };
 
-using ControllerGains = std::variant<SmcGains, PdGains>;
+using ControllerGains = std::variant<SmcGains, PdGains, PidGains>;
 
 struct LoopRates {
   double outer_hz{100.0};  ///< position loop (the UWB rate in Section 5)

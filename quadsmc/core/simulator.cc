@@ -60,6 +60,8 @@ std::string ValidateScenario(const Scenario& s) {
       if (!(e = check_gain(g, n)).empty()) return e;
     }
     if (!(smc->inner.epsilon > 0.0)) return "gains.inner.epsilon: must be > 0";
+  } else if (const auto* pid = std::get_if<PidGains>(&s.gains)) {
+    if (!(e = ValidatePidGains(*pid)).empty()) return e;
   } else {
     const auto& pd = std::get<PdGains>(s.gains);
     for (const auto& [g, n] : {std::pair{pd.kp, "outer.kp"}, {pd.kd, "outer.kd"}, {pd.kR, "inner.kR"},
@@ -83,6 +85,9 @@ SimulationResult Simulate(const Scenario& scenario, const SimulationOptions& opt
   const CascadeSettings settings = CascadeSettingsOf(scenario);
   if (const auto* smc = std::get_if<SmcGains>(&scenario.gains)) {
     return SimulateClosedLoop(scenario, CascadeController(SmcController(*smc, model), settings), options);
+  }
+  if (const auto* pid = std::get_if<PidGains>(&scenario.gains)) {
+    return SimulateClosedLoop(scenario, CascadeController(PidController(*pid, model), settings), options);
   }
   return SimulateClosedLoop(scenario, CascadeController(PdController(std::get<PdGains>(scenario.gains), model), settings),
                             options);

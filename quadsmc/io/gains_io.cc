@@ -12,7 +12,7 @@ GainsFile ParseGains(const YAML::Node& node, const std::string& file, const std:
   GainsFile out;
   const std::string schema = root.GetString("schema", kGainsSchema);
   if (schema != kGainsSchema) root.Fail("schema", "unsupported schema '" + schema + "' (this version reads " + kGainsSchema + ")");
-  const std::string controller = root.GetChoice("controller", {"smc", "pd"}, "smc");
+  const std::string controller = root.GetChoice("controller", {"smc", "pd", "pid"}, "smc");
   YamlMap outer = root.GetMap("outer");
   YamlMap inner = root.GetMap("inner");
   if (controller == "smc") {
@@ -26,6 +26,17 @@ GainsFile ParseGains(const YAML::Node& node, const std::string& file, const std:
     g.inner.gamma = inner.GetPositiveVec3OrScalar("gamma", g.inner.gamma);
     g.inner.phi = inner.GetPositiveVec3OrScalar("phi", g.inner.phi);
     g.inner.epsilon = inner.GetPositive("epsilon", g.inner.epsilon);
+    out.gains = g;
+  } else if (controller == "pid") {
+    PidGains g;
+    g.kp = outer.GetPositiveVec3OrScalar("kp", g.kp);
+    g.kd = outer.GetPositiveVec3OrScalar("kd", g.kd);
+    g.ki = outer.GetNonNegativeVec3OrScalar("ki", g.ki);
+    g.integral_limit_mps2 = outer.GetPositiveVec3OrScalar("integral_limit_mps2", g.integral_limit_mps2);
+    g.kR = inner.GetPositiveVec3OrScalar("kR", g.kR);
+    g.kw = inner.GetPositiveVec3OrScalar("kw", g.kw);
+    g.kI_R = inner.GetNonNegativeVec3OrScalar("kI", g.kI_R);
+    g.integral_limit_R_radps2 = inner.GetPositiveVec3OrScalar("integral_limit_radps2", g.integral_limit_R_radps2);
     out.gains = g;
   } else {
     PdGains g;
@@ -55,10 +66,13 @@ GainsFile ReadGainsFile(const std::string& path_or_name) {
     const std::string name = "<built-in gains " + path_or_name + ">";
     return ParseGains(LoadYamlString(*text, name), name, "");
   }
-  throw InputError(path_or_name, 0, "", "no such file, and not a built-in gains name (paper_smc, paper_pd)");
+  throw InputError(path_or_name, 0, "", "no such file, and not a built-in gains name (paper_smc, paper_pd, paper_pid)");
 }
 
-std::string ControllerName(const ControllerGains& g) { return std::holds_alternative<SmcGains>(g) ? "smc" : "pd"; }
+std::string ControllerName(const ControllerGains& g) {
+  if (std::holds_alternative<SmcGains>(g)) return "smc";
+  return std::holds_alternative<PidGains>(g) ? "pid" : "pd";
+}
 
 namespace {
 void EmitVec(YAML::Emitter& out, const char* key, const Vec3d& v) {
@@ -83,6 +97,18 @@ void EmitGains(YAML::Emitter& out, const ControllerGains& gains) {
     EmitVec(out, "gamma", g->inner.gamma);
     EmitVec(out, "phi", g->inner.phi);
     out << YAML::Key << "epsilon" << YAML::Value << g->inner.epsilon;
+    out << YAML::EndMap;
+  } else if (const auto* pid = std::get_if<PidGains>(&gains)) {
+    out << YAML::Key << "outer" << YAML::Value << YAML::BeginMap;
+    EmitVec(out, "kp", pid->kp);
+    EmitVec(out, "kd", pid->kd);
+    EmitVec(out, "ki", pid->ki);
+    EmitVec(out, "integral_limit_mps2", pid->integral_limit_mps2);
+    out << YAML::EndMap << YAML::Key << "inner" << YAML::Value << YAML::BeginMap;
+    EmitVec(out, "kR", pid->kR);
+    EmitVec(out, "kw", pid->kw);
+    EmitVec(out, "kI", pid->kI_R);
+    EmitVec(out, "integral_limit_radps2", pid->integral_limit_R_radps2);
     out << YAML::EndMap;
   } else {
     const auto& p = std::get<PdGains>(gains);

@@ -19,12 +19,12 @@ struct GainsFile {
   YAML::Node cost;        ///< cost breakdown (null when absent)
 };
 
-/// Reads a gains file or a built-in name (data/gains/<name>.yaml, e.g. "paper_smc").
+/// Reads a gains file or a built-in name (data/gains/<name>.yaml: paper_smc, paper_pd, paper_pid, ...).
 GainsFile ReadGainsFile(const std::string& path_or_name);
 /// Parses gains from a YAML mapping (a file's root or an inline `gains:` map).
 GainsFile ParseGains(const YAML::Node& node, const std::string& file, const std::string& path);
 
-/// Controller name as in files: "smc" or "pd".
+/// Controller name as in files: "smc", "pd" or "pid".
 std::string ControllerName(const ControllerGains& g);
 
 /// Emits the gains section (schema, controller, outer, inner) into an emitter map.

@@ -426,7 +426,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
       throw;
     }
   }
-  const std::string controller = m.GetChoice("controller", {"smc", "pd"}, "smc");
+  const std::string controller = m.GetChoice("controller", {"smc", "pd", "pid"}, "smc");
   if (m.Has("gains")) {
     const YAML::Node g = m.node()["gains"];
     GainsFile gf;
@@ -447,7 +447,9 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
     }
     s.gains = gf.gains;
   } else {
-    s.gains = controller == "smc" ? ControllerGains{SmcGains{}} : ControllerGains{PdGains{}};
+    s.gains = controller == "smc"   ? ControllerGains{SmcGains{}}
+              : controller == "pid" ? ControllerGains{PidGains{}}
+                                    : ControllerGains{PdGains{}};
   }
   s.duration_s = m.GetPositive("duration_s", 20.0);
   if (auto r = m.GetOptionalMap("rates")) {

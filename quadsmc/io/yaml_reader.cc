@@ -179,6 +179,18 @@ Eigen::Vector3d YamlMap::GetPositiveVec3OrScalar(const std::string& key, const E
   return v;
 }
 
+Eigen::Vector3d YamlMap::GetNonNegativeVec3OrScalar(const std::string& key, const Eigen::Vector3d& fallback) {
+  if (!Has(key)) {
+    read_.insert(key);
+    return fallback;
+  }
+  const Eigen::Vector3d v = node_[key].IsScalar() ? Eigen::Vector3d::Constant(GetDouble(key)) : GetVec3(key);
+  for (int i = 0; i < 3; ++i) {
+    if (!(v[i] >= 0.0) || !std::isfinite(v[i])) Fail(key, "every entry must be finite and >= 0");
+  }
+  return v;
+}
+
 Eigen::Matrix3d YamlMap::GetMat3(const std::string& key) {
   const YAML::Node n = Required(key);
   if (!n.IsSequence() || n.size() != 3) Fail(key, "expected a 3x3 matrix as a list of 3 rows");

@@ -57,6 +57,8 @@ class YamlMap {
   Eigen::Vector3d GetVec3(const std::string& key, const Eigen::Vector3d& fallback);
   /// A scalar (broadcast to all three axes) or a 3-list; every entry > 0.
   Eigen::Vector3d GetPositiveVec3OrScalar(const std::string& key, const Eigen::Vector3d& fallback);
+  /// A scalar (broadcast to all three axes) or a 3-list; every entry finite and >= 0.
+  Eigen::Vector3d GetNonNegativeVec3OrScalar(const std::string& key, const Eigen::Vector3d& fallback);
   Eigen::Matrix3d GetMat3(const std::string& key);
   std::vector<double> GetDoubleList(const std::string& key);
   YamlMap GetMap(const std::string& key);

@@ -5,3 +5,4 @@ quadsmc_add_test(desired_attitude_test SOURCES desired_attitude_test.cc LIBS qua
 quadsmc_add_test(trajectory_test SOURCES trajectory_test.cc LIBS quadsmc::core)
 quadsmc_add_test(smc_controller_test SOURCES smc_controller_test.cc LIBS quadsmc::core)
 quadsmc_add_test(simulator_test SOURCES simulator_test.cc LIBS quadsmc::core)
+quadsmc_add_test(pid_controller_test SOURCES pid_controller_test.cc LIBS quadsmc::core)

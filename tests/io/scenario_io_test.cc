@@ -131,6 +131,36 @@ TEST(ScenarioIo, TrajectoryCsvErrorsNameTheLine) {
   EXPECT_THROW(ReadTrajectoryCsv(back), InputError);
 }
 
+TEST(GainsIo, PidRoundTripsAndRejectsANegativeIntegralGain) {
+  PidGains pid;
+  pid.ki = Vec3d(4, 5, 0);  // 0: that axis without integral, allowed
+  pid.kI_R = Vec3d(1, 2, 3);
+  pid.integral_limit_mps2 = Vec3d(1.5, 2.5, 3.5);
+  const std::string path = WriteTemp("pid.yaml", GainsToYaml(pid));
+  const GainsFile back = ReadGainsFile(path);
+  ASSERT_EQ(ControllerName(back.gains), "pid");
+  EXPECT_EQ(GainsToYaml(back.gains), GainsToYaml(pid));  // 17 digits: exact
+  EXPECT_EQ(std::get<PidGains>(back.gains).kI_R, pid.kI_R);
+  // The built-in default parses, with its attitude integral off.
+  const PidGains builtin = std::get<PidGains>(ReadGainsFile("paper_pid").gains);
+  EXPECT_EQ(builtin.ki, Vec3d::Constant(10.0));
+  EXPECT_EQ(builtin.kI_R, Vec3d::Zero());
+  // A negative integral gain names the file, the line and the field.
+  const std::string bad =
+      WriteTemp("bad_pid.yaml", "schema: quadsmc.gains/1\ncontroller: pid\nouter:\n  ki: [1, -1, 1]\ninner: {}\n");
+  try {
+    ReadGainsFile(bad);
+    FAIL() << "a negative ki was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_pid.yaml:4"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("outer.ki"), std::string::npos) << e.what();
+  }
+  // A scenario selects the PID law by name.
+  const std::string sc =
+      WriteTemp("pid_sc.yaml", "name: p\ncontroller: pid\ntrajectory: {type: hover, position_m: [0, 0, 1]}\n");
+  EXPECT_TRUE(std::holds_alternative<PidGains>(ReadScenario(sc).gains));
+}
+
 TEST(GainsIo, RoundTripsBothControllers) {
   SmcGains smc;
   smc.outer.c = Vec3d(1.1, 1.2, 1.3);

@@ -1,0 +1,94 @@
+#include "quadsmc/core/pid_controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "quadsmc/core/desired_attitude.h"
+
+namespace quadsmc {
+namespace {
+
+// i + dt e, clamped per axis to |k i| <= limit; i = 0 where k = 0.
+Vec3d BoundedIntegralStep(const Vec3d& i, const Vec3d& e, double dt, const Vec3d& k, const Vec3d& limit) {
+  Vec3d out;
+  for (int a = 0; a < 3; ++a) {
+    if (!(k[a] > 0.0)) {
+      out[a] = 0.0;
+      continue;
+    }
+    const double bound = limit[a] / k[a];
+    out[a] = std::clamp(i[a] + dt * e[a], -bound, bound);
+  }
+  return out;
+}
+
+// Lee's e_R = (R_d^T R - R^T R_d)^vee / 2 for R_e = R_d^T R.
+Vec3d AttitudeError(const Mat3d& R_e) { return 0.5 * VeeOfAntisymmetrised(R_e); }
+
+}  // namespace
+
+std::string ValidatePidGains(const PidGains& g) {
+  for (const auto& [v, n] : {std::pair{g.kp, "outer.kp"},
+                             {g.kd, "outer.kd"},
+                             {g.kR, "inner.kR"},
+                             {g.kw, "inner.kw"},
+                             {g.integral_limit_mps2, "outer.integral_limit_mps2"},
+                             {g.integral_limit_R_radps2, "inner.integral_limit_radps2"}}) {
+    if (!v.allFinite() || (v.array() <= 0.0).any()) return std::string("gains.") + n + ": every entry must be > 0";
+  }
+  for (const auto& [v, n] : {std::pair{g.ki, "outer.ki"}, {g.kI_R, "inner.kI"}}) {
+    if (!v.allFinite() || (v.array() < 0.0).any()) return std::string("gains.") + n + ": every entry must be >= 0";
+  }
+  return "";
+}
+
+PidController::PidController(const PidGains& gains, const NominalModel& model) : gains_(gains), model_(model) {}
+
+OuterLoopOutput PidController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref, const State& integral,
+                                            bool with_rates) const {
+  const double m = model_.mass_kg;
+  const Vec3d K_over_m = model_.drag_Ns_per_m / m;
+  const Vec3d e_x = x.p_WB - ref.p_W;
+  const Vec3d e_v = x.v_WB_W - ref.v_W;
+  Vec3d A = -gains_.kp.cwiseProduct(e_x) - gains_.kd.cwiseProduct(e_v) - gains_.ki.cwiseProduct(integral.i_x_W_ms) +
+            ref.a_W + K_over_m.cwiseProduct(x.v_WB_W);
+  A.z() += model_.gravity_mps2;
+  OuterLoopOutput out;
+  out.force_W_N = m * A;
+  out.s = -e_x;  // reported with the SMC's sign, e_p = p_d - p
+  const Mat3d R_WD = DesiredRotation(A, ref.yaw, x.R_WB.col(2));
+  out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
+                            : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
+  return out;
+}
+
+InnerLoopOutput PidController::ComputeInner(const RigidBodyState& x, const AttitudeReference& ref,
+                                            const State& integral) const {
+  const Mat3d& J = model_.inertia_B_kgm2;
+  const Vec3d& W = x.w_WB_B;
+  const Mat3d R_e = ref.R_WD.transpose() * x.R_WB;
+  const Mat3d Rt_Rd = R_e.transpose();
+  const Vec3d e_R = AttitudeError(R_e);
+  const Vec3d W_d_in_B = Rt_Rd * ref.w_WD_D;
+  const Vec3d e_W = W - W_d_in_B;
+  InnerLoopOutput out;
+  out.moment_B_Nm =
+      J * (-gains_.kR.cwiseProduct(e_R) - gains_.kw.cwiseProduct(e_W) - gains_.kI_R.cwiseProduct(integral.i_R_s)) +
+      W.cross(J * W) - J * (W.cross(W_d_in_B) - Rt_Rd * ref.dw_WD_D);
+  out.e_R = e_R;
+  out.e_w = e_W;
+  out.s = e_W;
+  return out;
+}
+
+PidController::State PidController::Integrate(const RigidBodyState& x, const FlatReference& ref,
+                                              const AttitudeReference& att, double dt_s, const State& integral) const {
+  State next;
+  next.i_x_W_ms = BoundedIntegralStep(integral.i_x_W_ms, x.p_WB - ref.p_W, dt_s, gains_.ki, gains_.integral_limit_mps2);
+  next.i_R_s = BoundedIntegralStep(integral.i_R_s, AttitudeError(att.R_WD.transpose() * x.R_WB), dt_s, gains_.kI_R,
+                                   gains_.integral_limit_R_radps2);
+  return next;
+}
+
+}  // namespace quadsmc

@@ -90,7 +90,8 @@ search:
   stages:
     - {algorithm: GN_ISRES, max_evaluations: 250, population: 30}
     - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
-# The fair comparison: every contender tuned with the same cost, scenarios,
+# The fair comparison: SMC, PD+PD and geometric PID (integral of the position
+# error) tuned with the same cost, scenarios,
 # constraints and search settings above (the same evaluation budget), by 3
 # independent searches each (seeds 1 to 5); a winner only beyond the spread.
 compare:
@@ -103,6 +104,15 @@ compare:
         - {gain: outer.kp, axes: z, lower: 1, upper: 100}
         - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
         - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
+        - {gain: inner.kR, axes: all, lower: 2, upper: 500}
+        - {gain: inner.kw, axes: all, lower: 1, upper: 100}
+    - start_gains: paper_pid
+      parameters:
+        - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
+        - {gain: outer.kp, axes: z, lower: 1, upper: 100}
+        - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
+        - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
+        - {gain: outer.ki, axes: all, lower: 0.2, upper: 50}
         - {gain: inner.kR, axes: all, lower: 2, upper: 500}
         - {gain: inner.kw, axes: all, lower: 1, upper: 100}
 report: {sensitivity: true, sensitivity_step: 0.1}

@@ -35,6 +35,17 @@ Vec3d* VectorGain(ControllerGains& g, const std::string& name) {
     if (name == "inner.phi") return &s->inner.phi;
     return nullptr;
   }
+  if (auto* q = std::get_if<PidGains>(&g)) {
+    if (name == "outer.kp") return &q->kp;
+    if (name == "outer.kd") return &q->kd;
+    if (name == "outer.ki") return &q->ki;
+    if (name == "outer.integral_limit_mps2") return &q->integral_limit_mps2;
+    if (name == "inner.kR") return &q->kR;
+    if (name == "inner.kw") return &q->kw;
+    if (name == "inner.kI") return &q->kI_R;
+    if (name == "inner.integral_limit_radps2") return &q->integral_limit_R_radps2;
+    return nullptr;
+  }
   auto& p = std::get<PdGains>(g);
   if (name == "outer.kp") return &p.kp;
   if (name == "outer.kd") return &p.kd;
@@ -96,6 +107,10 @@ std::vector<std::string> GainNames(const std::string& controller) {
             "inner.epsilon"};
   }
   if (controller == "pd") return {"outer.kp", "outer.kd", "inner.kR", "inner.kw"};
+  if (controller == "pid") {
+    return {"outer.kp", "outer.kd", "outer.ki", "outer.integral_limit_mps2", "inner.kR", "inner.kw", "inner.kI",
+            "inner.integral_limit_radps2"};
+  }
   return {};
 }
 

@@ -25,7 +25,7 @@ struct GainParameter {
   std::string Label() const;
 };
 
-/// Gain names of a controller kind ("smc", "pd") as the config spells them; empty for an unknown kind.
+/// Gain names of a controller kind ("smc", "pd", "pid") as the config spells them; empty for an unknown kind.
 std::vector<std::string> GainNames(const std::string& controller);
 /// True for the scalar gain inner.epsilon (only AxisSet::kAll is allowed).
 bool IsScalarGain(const std::string& name);

@@ -42,7 +42,7 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   const int budget = [&] {
     int n = 0;
     for (const auto& s : config.search.stages) n += s.max_evaluations;
-    return n;
+    return n;  // of one search's stages (restarts and the convergence check come on top)
   }();
   double last_print = -1.0;
   if (tty) {
@@ -68,6 +68,8 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
       << (t.search.interrupted ? " (interrupted: best so far kept)" : "") << "\n";
   out << "training cost " << t.train_start.penalised << " -> " << t.train_tuned.penalised << "\n";
   out << "verdict: " << outcome.verdict << "\n";
+  out << "converged: " << (t.converged ? "yes" : "no") << "\n";
+  for (const auto& v : outcome.comparison) out << "comparison: " << v.text << "\n";
   out << "wrote " << (fs::path(o.out_dir) / "gains.yaml").string() << ", report.md, summary.json, history.txt\n";
   if (!note.empty()) out << "note: " << note << "\n";
   return 0;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <random>
 
+#include <iterator>
+
 #include <gtest/gtest.h>
 
 namespace quadsmc::tuning {
@@ -58,6 +60,30 @@ TEST(ParameterSpace, RejectsUnknownGainsOverlapsAndBadBounds) {
   EXPECT_THROW(ParameterSpace(SmcGains{}, {{"outer.c", AxisSet::kAll, 0, 2, true}}), std::invalid_argument);
   EXPECT_THROW(ParameterSpace(SmcGains{}, {{"inner.epsilon", AxisSet::kZ, 0.1, 2, true}}), std::invalid_argument);
   EXPECT_NO_THROW(ParameterSpace(PdGains{}, {{"outer.kp", AxisSet::kXY, 1, 40, true}, {"outer.kp", AxisSet::kZ, 1, 40, true}}));
+}
+
+
+TEST(ParameterSpace, PidGainsMapOntoTheirOwnFieldsOnly) {
+  // GIVEN the PID defaults and one parameter per PID gain the tuner may move
+  const PidGains start;
+  const std::vector<std::string> names = GainNames("pid");
+  std::vector<GainParameter> params;
+  for (const std::string& n : names) params.push_back({n, AxisSet::kAll, 0.01, 1000.0, false});
+  // inner.kI starts at 0: on a log scale that would be -inf, so it is linear here
+  const ParameterSpace space(start, params);
+  // WHEN coordinate i is set to 100 + i
+  std::vector<double> u(names.size());
+  for (std::size_t i = 0; i < u.size(); ++i) u[i] = 100.0 + static_cast<double>(i);
+  const PidGains g = std::get<PidGains>(space.ToGains(u));
+  // THEN each lands in its own field, on all three axes
+  const Vec3d* fields[] = {&g.kp, &g.kd, &g.ki, &g.integral_limit_mps2, &g.kR, &g.kw, &g.kI_R, &g.integral_limit_R_radps2};
+  ASSERT_EQ(names.size(), std::size(fields));
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    EXPECT_EQ(*fields[i], Vec3d::Constant(100.0 + static_cast<double>(i))) << names[i];
+  }
+  // AND a PD gain name that PID lacks is refused, as is an SMC one
+  EXPECT_THROW(ParameterSpace(PidGains{}, {{"outer.c", AxisSet::kAll, 1, 2, true}}), std::invalid_argument);
+  EXPECT_TRUE(GainNames("nope").empty());
 }
 
 }  // namespace

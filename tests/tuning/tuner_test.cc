@@ -257,11 +257,14 @@ TEST(Tuner, RealisticConfigTunesTheTwoKilogramVehicleWithMotorLimits) {
   TuningRunOptions opt;
   opt.threads = 2;
   const TuningOutcome o = RunTuning(c, opt);
-  // THEN SMC and PD are tuned on it, neither returned worse than its start on the held-out
-  // set, and the motors bound every command: thrust at most 4 x 9.8 N = 2.0 m g.
-  ASSERT_EQ(o.contenders.size(), 1u);
+  // THEN SMC, PD and PID are tuned on it, none returned worse than its start on the
+  // held-out set, and the motors bound every command: thrust at most 4 x 9.8 N (+10 %
+  // on the strongest held-out motor sample).
+  ASSERT_EQ(o.contenders.size(), 2u);
+  EXPECT_EQ(o.contenders[0].controller, "pd");
+  EXPECT_EQ(o.contenders[1].controller, "pid");
   EXPECT_LT(o.smc.train_tuned.penalised, o.smc.train_start.penalised);
-  for (const ControllerTuning* t : {&o.smc, &o.contenders[0]}) {
+  for (const ControllerTuning* t : {&o.smc, &o.contenders[0], &o.contenders[1]}) {
     EXPECT_LE(t->valid_tuned->penalised, t->valid_start->penalised) << t->controller;
     for (const RunOutcome& r : t->valid_tuned->runs) {
       // 1e-9: the motor clamp is exact; the sum of four clamped thrusts rounds at ~1e-15 N.

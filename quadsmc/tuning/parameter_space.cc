@@ -108,8 +108,8 @@ std::vector<std::string> GainNames(const std::string& controller) {
   }
   if (controller == "pd") return {"outer.kp", "outer.kd", "inner.kR", "inner.kw"};
   if (controller == "pid") {
-    return {"outer.kp", "outer.kd", "outer.ki", "outer.integral_limit_mps2", "inner.kR", "inner.kw", "inner.kI",
-            "inner.integral_limit_radps2"};
+    return {"outer.kp", "outer.kd", "outer.ki", "outer.integral_limit_mps2",
+            "inner.kR", "inner.kw", "inner.kI", "inner.integral_limit_radps2"};
   }
   return {};
 }

@@ -161,14 +161,15 @@ std::string ConvergenceText(const TuningOutcome& o, const ControllerTuning& t) {
   if (s.interrupted) return "not checked: interrupted";
   if (!s.convergence_checked) return "not checked";
   if (s.converged) {
-    return "yes: no coordinate step of " + step + " lowers the penalised training cost by more than " +
-           F(100 * tol) + " % (after " + std::to_string(s.polish_rounds) + " polish round(s) from improving steps)";
+    return "yes: no coordinate step of " + step + " lowers the penalised training cost by more than " + F(100 * tol) +
+           " % (after " + std::to_string(s.polish_rounds) + " polish round(s) from improving steps)";
   }
   std::string what = "no";
   if (s.improving_coordinate >= 0) {
     what += ": " + t.space->parameters()[static_cast<std::size_t>(s.improving_coordinate)].Label() + " at " +
             (s.improving_sign < 0 ? "-" : "+") + step + " lowered the penalised training cost by " +
-            F(100 * s.improving_share, "%.3g") + " % (limit " + F(100 * tol) + " %); the returned gains include that step";
+            F(100 * s.improving_share, "%.3g") + " % (limit " + F(100 * tol) +
+            " %); the returned gains include that step";
   }
   if (s.time_limited) what += " (a wall-clock limit fired)";
   return what;
@@ -330,8 +331,12 @@ nlohmann::json SummaryJson(const TuningOutcome& o) {
     j["comparison"]["controllers"].push_back(controller(o.smc));
     for (const ControllerTuning& t : o.contenders) j["comparison"]["controllers"].push_back(controller(t));
     for (const ComparisonVerdict& v : o.comparison) {
-      j["comparison"]["verdicts"].push_back({{"a", v.a}, {"b", v.b}, {"significant", v.significant},
-                                             {"winner", v.winner}, {"median_gap", v.median_gap}, {"text", v.text}});
+      j["comparison"]["verdicts"].push_back({{"a", v.a},
+                                             {"b", v.b},
+                                             {"significant", v.significant},
+                                             {"winner", v.winner},
+                                             {"median_gap", v.median_gap},
+                                             {"text", v.text}});
     }
   }
   return j;
@@ -358,13 +363,18 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
   md << "- config: `" << c.source << "` (FNV-1a 64 hash " << HashHex(c.hash) << "), seed " << c.search.seed << ", "
      << o.threads << " thread(s), quadsmc " << QUADSMC_VERSION << "\n";
   md << "- wall time " << F(o.wall_time_s, "%.1f") << " s (the returned search " << F(t.search.wall_time_s, "%.1f")
-     << " s), " << t.search.evaluations << " evaluations of " << o.training_names.size() << " training scenarios in the "
+     << " s), " << t.search.evaluations << " evaluations of " << o.training_names.size()
+     << " training scenarios in the "
      << "returned search, " << t.evaluations << " in its " << t.runs.size() << " search(es)"
-     << (t.search.replayed ? " (" + std::to_string(t.search.replayed) + " replayed from the history file)" : "") << "\n";
-  if (t.search.interrupted) md << "- **interrupted (Ctrl-C)**: these are the best gains found before the stop; sensitivity and the comparison were skipped\n";
+     << (t.search.replayed ? " (" + std::to_string(t.search.replayed) + " replayed from the history file)" : "")
+     << "\n";
+  if (t.search.interrupted)
+    md << "- **interrupted (Ctrl-C)**: these are the best gains found before the stop; sensitivity and the comparison "
+          "were skipped\n";
   md << "- converged: **" << (t.converged ? "yes" : "no") << "** (" << ConvergenceText(o, t) << ")\n";
   if (o.time_limited) {
-    md << "- **a wall-clock limit fired**: a stage stopped on time, not on its evaluation budget or tolerance, so these "
+    md << "- **a wall-clock limit fired**: a stage stopped on time, not on its evaluation budget or tolerance, so "
+          "these "
           "results depend on the machine's speed and load; raise or remove `max_time_s` for a reproducible result\n";
   }
   md << "- start gains `" << c.start_name << "`; cost terms normalised by `" << c.reference_name << "` on each scenario; "
@@ -455,13 +465,16 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
     for (const ControllerTuning* k : all) {
       const double start = o.has_validation ? k->valid_start->penalised : k->train_start.penalised;
       const double ret = o.has_validation ? k->valid_tuned->penalised : k->train_tuned.penalised;
-      md << "| " << Upper(k->controller) << " (`" << k->start_name << "`) | " << F(start) << " | " << F(k->best) << " | "
-         << F(k->median) << " | " << F(k->worst) << " | " << F(ret) << (k->chosen < 0 ? " (start)" : "") << " | "
-         << k->evaluations << " | " << (k->converged ? "yes" : "no") << " |\n";
+      md << "| " << Upper(k->controller) << " (`" << k->start_name << "`) | " << F(start) << " | " << F(k->best)
+         << " | " << F(k->median) << " | " << F(k->worst) << " | " << F(ret) << (k->chosen < 0 ? " (start)" : "")
+         << " | " << k->evaluations << " | " << (k->converged ? "yes" : "no") << " |\n";
     }
-    md << "\nPer search (" << set << " cost of each search's own result; the returned gains are the lowest training "
+    md << "\nPer search (" << set
+       << " cost of each search's own result; the returned gains are the lowest training "
           "cost among the searches not worse than the start on the held-out set):\n\n"
-          "| controller | seed | training | " << set << " | evaluations | converged | note |\n"
+          "| controller | seed | training | "
+       << set
+       << " | evaluations | converged | note |\n"
           "|---|---:|---:|---:|---:|---|---|\n";
     for (const ControllerTuning* k : all) {
       for (std::size_t r = 0; r < k->runs.size(); ++r) {
@@ -469,8 +482,9 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
         md << "| " << Upper(k->controller) << " | " << run.seed << " | " << F(run.train_tuned.penalised) << " | "
            << F(run.valid_tuned ? run.valid_tuned->penalised : run.train_tuned.penalised) << " | "
            << run.search.evaluations << " | " << (run.search.converged ? "yes" : "no") << " | "
-           << (run.worse_than_start ? "WORSE than the start on the held-out set: " + run.why
-                                    : static_cast<int>(r) == k->chosen ? "returned" : "")
+           << (run.worse_than_start               ? "WORSE than the start on the held-out set: " + run.why
+               : static_cast<int>(r) == k->chosen ? "returned"
+                                                  : "")
            << " |\n";
       }
     }

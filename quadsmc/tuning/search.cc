@@ -142,7 +142,6 @@ std::string ResultName(nlopt_result r) {
   }
 }
 
-
 double Elapsed(const Context& c) { return std::chrono::duration<double>(Clock::now() - c.t0).count(); }
 
 // One NLopt run of a stage from x0 (nudged into the interior).
@@ -163,8 +162,8 @@ StageReport RunStage(Context& c, const StageSettings& st, std::uint64_t seed, st
       return rep;
     }
   }
-  const double stage_time = st.max_time_s > 0.0 ? (time_left > 0.0 ? std::min(time_left, st.max_time_s) : st.max_time_s)
-                                                  : time_left;
+  const double stage_time =
+      st.max_time_s > 0.0 ? (time_left > 0.0 ? std::min(time_left, st.max_time_s) : st.max_time_s) : time_left;
   nlopt_opt opt = nlopt_create(nlopt_algorithm_from_string(st.algorithm.c_str()), static_cast<unsigned>(n));
   c.opt = opt;
   c.constrained = s.use_nlopt_constraints && p.num_constraints > 0 && AlgorithmSupportsConstraints(st.algorithm);

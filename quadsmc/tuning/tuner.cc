@@ -89,7 +89,8 @@ ControllerTuning TuneController(const ControllerJob& job, const TuningConfig& co
   };
   // The convergence check steps each gain by the report's sensitivity step, inside the box only.
   const double step = config.sensitivity_step;
-  problem.neighbour = [&space, step](const std::vector<double>& u, int i, int sign) -> std::optional<std::vector<double>> {
+  problem.neighbour = [&space, step](const std::vector<double>& u, int i,
+                                     int sign) -> std::optional<std::vector<double>> {
     const double v = space.ToValue(i, u[i]) * (1.0 + sign * step);
     const GainParameter& p = space.parameters()[i];
     if (v < p.lower || v > p.upper) return std::nullopt;
@@ -159,7 +160,8 @@ ControllerTuning TuneController(const ControllerJob& job, const TuningConfig& co
     t.valid_tuned = t.valid_start;
   }
   std::vector<double> scores;
-  for (const SearchRun& r : t.runs) scores.push_back(r.valid_tuned ? r.valid_tuned->penalised : r.train_tuned.penalised);
+  for (const SearchRun& r : t.runs)
+    scores.push_back(r.valid_tuned ? r.valid_tuned->penalised : r.train_tuned.penalised);
   if (!scores.empty()) {
     t.best = *std::min_element(scores.begin(), scores.end());
     t.worst = *std::max_element(scores.begin(), scores.end());
@@ -186,8 +188,8 @@ ComparisonVerdict Compare(const ControllerTuning& a, const ControllerTuning& b, 
   };
   const std::string A = upper(a.controller), B = upper(b.controller);
   const std::string counts = " over " + std::to_string(a.runs.size()) + " and " + std::to_string(b.runs.size()) +
-                             " searches; " + set + " penalised cost, median " + Fmt(a.median) + " vs " +
-                             Fmt(b.median) + ")";
+                             " searches; " + set + " penalised cost, median " + Fmt(a.median) + " vs " + Fmt(b.median) +
+                             ")";
   if (a.worst < b.best) {
     v.significant = true;
     v.winner = a.controller;
@@ -231,8 +233,12 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   }
 
   SearchStats stats;
-  ControllerJob main_job{io::ControllerName(config.start), config.start_name, config.start, config.parameters,
-                         config.hash, opt.history_path};
+  ControllerJob main_job{io::ControllerName(config.start),
+                         config.start_name,
+                         config.start,
+                         config.parameters,
+                         config.hash,
+                         opt.history_path};
   out.smc = TuneController(main_job, config, train, valid.get(), out.validation_names, opt, &stats);
   out.diverged_candidates = stats.diverged_candidates;
   out.diverged_per_scenario = stats.diverged_per_scenario;
@@ -285,7 +291,11 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
     for (const ContenderConfig& k : config.compare.contenders) {
       if (opt.stop && opt.stop->load()) break;
       SearchStats k_stats;
-      ControllerJob job{k.controller, k.start_name, k.start, k.parameters, config.hash ^ Fnv1a64(k.controller),
+      ControllerJob job{k.controller,
+                        k.start_name,
+                        k.start,
+                        k.parameters,
+                        config.hash ^ Fnv1a64(k.controller),
                         HistoryPath(opt.history_path, k.controller)};
       out.contenders.push_back(TuneController(job, config, train, valid.get(), out.validation_names, opt, &k_stats));
       out.time_limited = out.time_limited || out.contenders.back().time_limited;
@@ -303,7 +313,8 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   if (out.smc.chosen < 0 && !out.smc.runs.empty()) {
     out.verdict += "; every search was worse than the start on the held-out set, so the start gains are returned";
   }
-  if (out.time_limited) out.verdict += " [a wall-clock limit fired: this result depends on the machine's speed and load]";
+  if (out.time_limited)
+    out.verdict += " [a wall-clock limit fired: this result depends on the machine's speed and load]";
 
   // The tracking figure: the first held-out scenario, else the first training one.
   const Evaluator& shown = valid ? *valid : train;

@@ -54,12 +54,12 @@ struct ControllerTuning {
   std::string start_name;
   std::unique_ptr<ParameterSpace> space;
   std::vector<SearchRun> runs;
-  int chosen{-1};  ///< index into runs; -1: the start gains were returned
+  int chosen{-1};       ///< index into runs; -1: the start gains were returned
   SearchResult search;  ///< of the chosen run (else of the first)
   ControllerGains start, tuned;
   Evaluation train_start, train_tuned;
   std::optional<Evaluation> valid_start, valid_tuned;
-  bool converged{false};  ///< the chosen run passed the convergence check
+  bool converged{false};     ///< the chosen run passed the convergence check
   bool time_limited{false};  ///< a wall-clock limit fired in any of its searches
   int evaluations{0};        ///< over all its searches
   /// Held-out (else training) penalised cost of each search's result: best, median, worst.
@@ -68,10 +68,10 @@ struct ControllerTuning {
 
 /// The main controller against one contender, across their searches.
 struct ComparisonVerdict {
-  std::string a, b;            ///< controller kinds; a is the main one
-  bool significant{false};     ///< the ranges of the searches do not overlap
-  std::string winner;          ///< "" when not significant
-  double median_gap{0.0};      ///< median(b) - median(a), penalised cost
+  std::string a, b;         ///< controller kinds; a is the main one
+  bool significant{false};  ///< the ranges of the searches do not overlap
+  std::string winner;       ///< "" when not significant
+  double median_gap{0.0};   ///< median(b) - median(a), penalised cost
   std::string text;
 };
 
@@ -85,9 +85,9 @@ struct TuningOutcome {
   /// ("scenario: problem"); empty when all hold (or without a held-out set).
   std::vector<std::string> limit_failures;
   ControllerTuning smc;  ///< the main tuning (whatever its controller)
-  std::vector<ControllerTuning> contenders;     ///< the comparison's other controllers
-  std::vector<ComparisonVerdict> comparison;    ///< main vs each contender
-  bool time_limited{false};  ///< some wall-clock limit fired: results depend on machine load
+  std::vector<ControllerTuning> contenders;   ///< the comparison's other controllers
+  std::vector<ComparisonVerdict> comparison;  ///< main vs each contender
+  bool time_limited{false};                   ///< some wall-clock limit fired: results depend on machine load
   bool has_validation{false};
   bool beats_start{false};  ///< on the held-out set (training if none)
   std::string verdict;

@@ -45,8 +45,7 @@ std::vector<GainParameter> ParseParameters(io::YamlMap& root, const std::string&
     if (std::find(names.begin(), names.end(), p.gain) == names.end()) {
       std::string list;
       for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-      m.Fail("gain",
-             "unknown gain '" + p.gain + "' for the " + kind + " controller (known: " + list + ")");
+      m.Fail("gain", "unknown gain '" + p.gain + "' for the " + kind + " controller (known: " + list + ")");
     }
     const std::string axes = m.GetString("axes", "all");
     if (!ParseAxisSet(axes, &p.axes)) m.Fail("axes", "expected all, xy (roll_pitch), x, y or z, got '" + axes + "'");
@@ -337,7 +336,9 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
       ContenderConfig k;
       k.start = ReadGains(m, "start_gains", "", base, &k.start_name);
       k.controller = io::ControllerName(k.start);
-      if (k.controller == controller) m.Fail("start_gains", "are " + controller + " gains, the main tuning's controller; a contender is another controller");
+      if (k.controller == controller)
+        m.Fail("start_gains",
+               "are " + controller + " gains, the main tuning's controller; a contender is another controller");
       for (const ContenderConfig& q : c.compare.contenders) {
         if (q.controller == k.controller) m.Fail("start_gains", "a second " + k.controller + " contender");
       }
@@ -362,7 +363,10 @@ TuningConfig ReadTuningConfig(const std::string& path) {
       return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "");
   }
   std::ifstream in(path);
-  if (!in) throw io::InputError(path, 0, "", "cannot open file (and not a built-in tuning config: default, smc_vs_pd, realistic, estimated_state)");
+  if (!in)
+    throw io::InputError(
+        path, 0, "",
+        "cannot open file (and not a built-in tuning config: default, smc_vs_pd, realistic, estimated_state)");
   std::stringstream ss;
   ss << in.rdbuf();
   return ParseTuningConfig(ss.str(), path, fs::path(path).parent_path().string());

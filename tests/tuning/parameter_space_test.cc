@@ -62,7 +62,6 @@ TEST(ParameterSpace, RejectsUnknownGainsOverlapsAndBadBounds) {
   EXPECT_NO_THROW(ParameterSpace(PdGains{}, {{"outer.kp", AxisSet::kXY, 1, 40, true}, {"outer.kp", AxisSet::kZ, 1, 40, true}}));
 }
 
-
 TEST(ParameterSpace, PidGainsMapOntoTheirOwnFieldsOnly) {
   // GIVEN the PID defaults and one parameter per PID gain the tuner may move
   const PidGains start;
@@ -76,7 +75,8 @@ TEST(ParameterSpace, PidGainsMapOntoTheirOwnFieldsOnly) {
   for (std::size_t i = 0; i < u.size(); ++i) u[i] = 100.0 + static_cast<double>(i);
   const PidGains g = std::get<PidGains>(space.ToGains(u));
   // THEN each lands in its own field, on all three axes
-  const Vec3d* fields[] = {&g.kp, &g.kd, &g.ki, &g.integral_limit_mps2, &g.kR, &g.kw, &g.kI_R, &g.integral_limit_R_radps2};
+  const Vec3d* fields[] = {&g.kp, &g.kd, &g.ki,   &g.integral_limit_mps2,
+                           &g.kR, &g.kw, &g.kI_R, &g.integral_limit_R_radps2};
   ASSERT_EQ(names.size(), std::size(fields));
   for (std::size_t i = 0; i < names.size(); ++i) {
     EXPECT_EQ(*fields[i], Vec3d::Constant(100.0 + static_cast<double>(i))) << names[i];

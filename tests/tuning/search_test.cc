@@ -128,7 +128,6 @@ TEST(Search, RejectsUnknownAndGradientAlgorithms) {
   EXPECT_FALSE(IsKnownAlgorithm("LN_BOBYQAX"));
 }
 
-
 // The convergence check's coordinate step: +-10 % of the box width here.
 std::optional<std::vector<double>> BoxStep(const std::vector<double>& u, int i, int sign) {
   std::vector<double> w = u;

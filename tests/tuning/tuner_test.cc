@@ -8,8 +8,8 @@
 
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/scenario_io.h"
-#include "quadsmc/tuning/scenario_set.h"
 #include "quadsmc/tuning/report.h"
+#include "quadsmc/tuning/scenario_set.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -93,7 +93,6 @@ TEST(Tuner, CandidatesThatDivergeAreRankedAndReported) {
   EXPECT_NE(md.find("DIVERGED at"), std::string::npos);
 }
 
-
 // The small problem with a held-out set and the comparison on: SMC and PD, two
 // searches each, the same budget.
 std::string ComparedProblem() {
@@ -172,10 +171,10 @@ TEST(Tuner, ComparisonIsFairDeterministicAndNeverReturnsWorseThanTheStart) {
 
 TEST(Tuner, ConvergedMeansNoSensitivityStepImprovesByMoreThanTheTolerance) {
   // GIVEN the small problem with the sensitivity table on
-  const TuningOutcome o = RunConfig(SmallProblem("", "lower: 0.3, upper: 8").replace(
-                                        SmallProblem().find("report: {sensitivity: false"), 28,
-                                        "report: {sensitivity: true, "),
-                                    2);
+  const TuningOutcome o =
+      RunConfig(SmallProblem("", "lower: 0.3, upper: 8")
+                    .replace(SmallProblem().find("report: {sensitivity: false"), 28, "report: {sensitivity: true, "),
+                2);
   ASSERT_EQ(o.sensitivity.size(), 3u);
   // THEN the report's sensitivity table agrees with the verdict: when converged, no
   // in-box +-10 % step lowers the penalised cost by more than 0.1 %.
@@ -188,7 +187,6 @@ TEST(Tuner, ConvergedMeansNoSensitivityStepImprovesByMoreThanTheTolerance) {
   }
   EXPECT_EQ(o.smc.converged, !improving);
 }
-
 
 TEST(Tuner, TunedGainsGeneraliseToScenariosTheTunerNeverSees) {
   // GIVEN gains tuned on a 6 s helix and a 6 s circle (held-out: the circle with a payload)

@@ -5,6 +5,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "quadsmc/io/gains_io.h"
+
 namespace quadsmc::tuning {
 
 namespace {
@@ -31,6 +33,17 @@ Vec3d* VectorGain(ControllerGains& g, const std::string& name) {
     if (name == "inner.lambda") return &s->inner.lambda;
     if (name == "inner.gamma") return &s->inner.gamma;
     if (name == "inner.phi") return &s->inner.phi;
+    return nullptr;
+  }
+  if (auto* q = std::get_if<PidGains>(&g)) {
+    if (name == "outer.kp") return &q->kp;
+    if (name == "outer.kd") return &q->kd;
+    if (name == "outer.ki") return &q->ki;
+    if (name == "outer.integral_limit_mps2") return &q->integral_limit_mps2;
+    if (name == "inner.kR") return &q->kR;
+    if (name == "inner.kw") return &q->kw;
+    if (name == "inner.kI") return &q->kI_R;
+    if (name == "inner.integral_limit_radps2") return &q->integral_limit_R_radps2;
     return nullptr;
   }
   auto& p = std::get<PdGains>(g);
@@ -88,24 +101,29 @@ std::string GainParameter::Label() const {
   return IsScalarGain(gain) ? gain : gain + "[" + AxisSetName(axes) + "]";
 }
 
-std::vector<std::string> GainNames(bool smc) {
-  if (smc) {
+std::vector<std::string> GainNames(const std::string& controller) {
+  if (controller == "smc") {
     return {"outer.c", "outer.k", "outer.eta", "outer.phi", "inner.beta", "inner.lambda", "inner.gamma", "inner.phi",
             "inner.epsilon"};
   }
-  return {"outer.kp", "outer.kd", "inner.kR", "inner.kw"};
+  if (controller == "pd") return {"outer.kp", "outer.kd", "inner.kR", "inner.kw"};
+  if (controller == "pid") {
+    return {"outer.kp", "outer.kd", "outer.ki", "outer.integral_limit_mps2",
+            "inner.kR", "inner.kw", "inner.kI", "inner.integral_limit_radps2"};
+  }
+  return {};
 }
 
 bool IsScalarGain(const std::string& name) { return name == "inner.epsilon"; }
 
 ParameterSpace::ParameterSpace(ControllerGains start, std::vector<GainParameter> parameters)
     : start_(std::move(start)), parameters_(std::move(parameters)) {
-  const bool smc = std::holds_alternative<SmcGains>(start_);
-  const std::vector<std::string> names = GainNames(smc);
+  const std::string kind = io::ControllerName(start_);
+  const std::vector<std::string> names = GainNames(kind);
   std::set<std::pair<std::string, int>> used;
   for (const GainParameter& p : parameters_) {
     if (std::find(names.begin(), names.end(), p.gain) == names.end()) {
-      throw std::invalid_argument("unknown gain '" + p.gain + "' for the " + (smc ? "smc" : "pd") + " controller");
+      throw std::invalid_argument("unknown gain '" + p.gain + "' for the " + kind + " controller");
     }
     if (IsScalarGain(p.gain) && p.axes != AxisSet::kAll) {
       throw std::invalid_argument(p.gain + " is a scalar: axes must be 'all'");

@@ -83,6 +83,81 @@ double AngleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
+
+// Grows the initial rest while the variance level stays below this multiple
+// of its first seconds' median (a chi-square spread of a 1 s window is far
+// below 3x; the start of a motion is far above).
+constexpr double kRestExtendFactor = 3.0;
+
+std::string Fmt(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+Eigen::Vector3d AccelStd(const std::vector<io::ImuSample>& imu, int begin, int end) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), var = Eigen::Vector3d::Zero();
+  for (int i = begin; i < end; ++i) mean += imu[i].a_m_B;
+  mean /= (end - begin);
+  for (int i = begin; i < end; ++i) var += (imu[i].a_m_B - mean).cwiseAbs2();
+  return (var / std::max(1, end - begin - 1)).cwiseSqrt();
+}
+
+// First sample of a run of >= min_samples whose windowed accelerometer spread
+// is below kMaxRestAccelStd; -1 if none.
+int FirstStillStretch(const std::vector<double>& level, int min_samples) {
+  const double max_level = std::sqrt(3.0) * kMaxRestAccelStd * kMaxRestAccelStd;
+  int run = 0;
+  for (int i = 0; i < static_cast<int>(level.size()); ++i) {
+    run = level[i] < max_level ? run + 1 : 0;
+    if (run >= min_samples) return i - run + 1;
+  }
+  return -1;
+}
+
+struct GyroBias {
+  Eigen::Vector3d mean{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d sigma{Eigen::Vector3d::Zero()};
+  int samples{};
+};
+
+// At rest the gyro reads its bias whatever its scale matrix, so every static
+// interval measures it. Each interval is trimmed by half a variance window at
+// both ends (where the detector's window still overlapped the motion). The
+// sigma is the larger of the white-noise standard error and the cluster
+// (between-interval) standard error, which also holds bias drift and the
+// Earth rate's changing projection.
+GyroBias GyroBiasFromIntervals(const std::vector<io::ImuSample>& imu, const std::vector<StaticInterval>& intervals,
+                               int trim) {
+  GyroBias gb;
+  std::vector<std::pair<int, int>> spans;
+  for (const auto& s : intervals) {
+    const int t = (s.end - s.begin) > 4 * trim ? trim : 0;
+    spans.emplace_back(s.begin + t, s.end - t);
+  }
+  std::vector<Eigen::Vector3d> means;
+  for (const auto& [b, e] : spans) {
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    for (int i = b; i < e; ++i) m += imu[i].w_m_B;
+    gb.mean += m;
+    gb.samples += e - b;
+    means.push_back(m / (e - b));
+  }
+  gb.mean /= gb.samples;
+  Eigen::Vector3d within = Eigen::Vector3d::Zero(), cluster = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    for (int i = spans[k].first; i < spans[k].second; ++i) within += (imu[i].w_m_B - means[k]).cwiseAbs2();
+    const double w = spans[k].second - spans[k].first;
+    cluster += (w * (means[k] - gb.mean)).cwiseAbs2();
+  }
+  const double n_s = gb.samples, n_c = static_cast<double>(spans.size());
+  const Eigen::Vector3d se_white = (within / std::max(1.0, n_s - n_c) / n_s).cwiseSqrt();
+  const Eigen::Vector3d se_cluster =
+      n_c > 1 ? Eigen::Vector3d((cluster * (n_c / (n_c - 1))).cwiseSqrt() / n_s) : Eigen::Vector3d::Zero();
+  gb.sigma = se_white.cwiseMax(se_cluster);
+  return gb;
+}
+
 }  // namespace
 
 std::vector<double> AccelVarianceLevel(const std::vector<io::ImuSample>& imu, int half_window) {
@@ -149,40 +224,40 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   const double dt = Median(dts);
   if (!(dt > 0.0)) throw io::InputError(file, 0, "t", "IMU time stamps do not advance");
 
-  // Initial rest: gyro bias (sample mean; its sigma is the standard error of
-  // the mean under white noise) and the variance reference.
-  int n_init = 0;
-  while (n_init < static_cast<int>(imu.size()) && imu[n_init].t - imu.front().t < opt.initial_static_duration) ++n_init;
-  if (n_init < 20) throw io::InputError(file, 0, "t", "initial rest shorter than 20 samples");
-  Eigen::Vector3d w_mean = Eigen::Vector3d::Zero(), a_mean = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n_init; ++i) {
-    w_mean += imu[i].w_m_B;
-    a_mean += imu[i].a_m_B;
+  // Initial rest. Its first min_initial_rest seconds must be still (an
+  // absolute test: the variance reference comes from them); it then extends
+  // while the variance level stays near that reference.
+  const int n = static_cast<int>(imu.size());
+  int n_min = 0;
+  while (n_min < n && imu[n_min].t - imu.front().t < opt.min_initial_rest) ++n_min;
+  if (n_min < 20) {
+    throw io::InputError(file, 0, "t",
+                         "min_initial_rest " + Fmt(opt.min_initial_rest) + " s holds fewer than 20 samples");
   }
-  w_mean /= n_init;
-  a_mean /= n_init;
-  Eigen::Vector3d w_var = Eigen::Vector3d::Zero(), a_var = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n_init; ++i) {
-    w_var += (imu[i].w_m_B - w_mean).cwiseAbs2();
-    a_var += (imu[i].a_m_B - a_mean).cwiseAbs2();
-  }
-  w_var /= (n_init - 1);
-  a_var /= (n_init - 1);
-  // A rest with an accelerometer spread above 0.2 m/s^2 (tens of times the
-  // noise of any MEMS part) means the device moved.
-  if (a_var.cwiseSqrt().maxCoeff() > 0.2) {
-    std::ostringstream s;
-    s << "the first " << opt.initial_static_duration << " s are not at rest (accelerometer std "
-      << a_var.cwiseSqrt().maxCoeff() << " m/s^2 > 0.2): start the session with the IMU still, or pass a shorter initial rest";
-    throw io::InputError(file, 0, "ax", s.str());
-  }
-  ImuEstimate est;
-  est.gyro_bias = w_mean;
-  est.gyro_bias_sigma = (w_var / n_init).cwiseSqrt();
-
   const int half = std::max(1, static_cast<int>(std::lround(0.5 * opt.window / dt)));
   const std::vector<double> level = AccelVarianceLevel(imu, half);
-  const double ref = Median(std::vector<double>(level.begin(), level.begin() + n_init));
+  const double a_std_start = AccelStd(imu, 0, n_min).maxCoeff();
+  if (a_std_start > kMaxRestAccelStd) {
+    std::ostringstream s;
+    s << std::setprecision(3) << "no initial rest: the first " << opt.min_initial_rest
+      << " s have an accelerometer std of " << a_std_start << " m/s^2 (> " << kMaxRestAccelStd << ")";
+    const int first = FirstStillStretch(level, n_min);
+    if (first >= 0) {
+      s << "; the first still stretch of >= " << opt.min_initial_rest << " s begins at t = " << imu[first].t
+        << " s (" << imu[first].t - imu.front().t << " s in): trim the log to start there";
+    } else {
+      s << "; no still stretch of >= " << opt.min_initial_rest << " s anywhere in the session";
+    }
+    s << ". Start the session with the IMU still.";
+    throw io::InputError(file, 0, "ax", s.str());
+  }
+  const int n_ref = std::max(1, n_min - half);  // windows entirely inside the minimal rest
+  const double ref0 = Median(std::vector<double>(level.begin(), level.begin() + n_ref));
+  int n_still = n_ref;  // the level crosses half a window before the motion itself
+  while (n_still < n && level[n_still] < kRestExtendFactor * ref0) ++n_still;
+  const int n_init = std::max(n_min, std::min(n, n_still + half));
+  diag.initial_rest_s = imu[n_init - 1].t - imu.front().t + dt;
+  const double ref = Median(std::vector<double>(level.begin(), level.begin() + n_still));
   const int min_samples = std::max(2, static_cast<int>(std::lround(opt.min_static_duration / dt)));
 
   AccelFit best;
@@ -205,6 +280,12 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
                                           std::to_string(opt.min_poses) +
                                           " (hold the IMU still for a few seconds in many orientations)");
   }
+  ImuEstimate est;
+  const GyroBias gb = GyroBiasFromIntervals(imu, diag.intervals, half);
+  const Eigen::Vector3d w_mean = gb.mean;
+  est.gyro_bias = gb.mean;
+  est.gyro_bias_sigma = gb.sigma;
+  diag.gyro_bias_samples = gb.samples;
   best = FitAccel(diag.intervals, g, opt, true);
   diag.accel_summary = best.summary;
   double ss0 = 0.0;
@@ -284,7 +365,8 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   m << "Model: calibrated = M (measured - b); accel M upper triangular (scale + non-orthogonality), gyro M general "
        "3x3 (scale + misalignment to the accel frame). Gravity g = "
     << g << " m/s^2.\n\n";
-  m << "- initial rest: " << n_init << " samples (" << opt.initial_static_duration << " s)\n";
+  m << "- initial rest: detected " << diag.initial_rest_s << " s (" << n_init << " samples; at least "
+    << opt.min_initial_rest << " s required)\n";
   m << "- static poses: " << diag.intervals.size() << " (threshold " << diag.threshold_factor
     << " x the rest's variance level, window " << opt.window << " s, min " << opt.min_static_duration << " s)\n";
   m << "- accel residual g - |M (a - b)| RMS: before (raw) " << diag.accel_rms_before << " m/s^2, after "
@@ -294,7 +376,8 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
     << " deg\n\n";
   m << "## Estimates (1-sigma)\n\n";
   m << "- gyro bias [rad/s]: " << est.gyro_bias->transpose() << " +- " << est.gyro_bias_sigma.transpose()
-    << " (mean of the initial rest; sigma = standard error of the mean)\n";
+    << " (mean over the " << diag.intervals.size() << " static intervals, " << diag.gyro_bias_samples
+    << " samples; sigma = the larger of the white-noise and the between-interval standard errors)\n";
   m << "- accel bias [m/s^2]: " << est.accel_bias->transpose() << " +- " << est.accel_bias_sigma.transpose()
     << " (ceres::Covariance scaled by the residual variance)\n";
   if (est.accel_matrix) {

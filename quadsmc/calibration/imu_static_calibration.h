@@ -1,6 +1,7 @@
 // IMU multi-position static calibration (after Tedaldi et al., ICRA 2014):
-// static intervals found from the accelerometer variance, gyro bias from the
-// initial rest, accelerometer bias/scale/misalignment from |M (a - b)| = g,
+// the initial rest detected (any length from min_initial_rest up), static
+// intervals found from the accelerometer variance, gyro bias from every
+// static interval, accelerometer bias/scale/misalignment from |M (a - b)| = g,
 // gyro scale/misalignment from the gravity direction carried across the
 // motions between poses. See docs/calibration.md, "IMU static".
 #pragma once
@@ -14,8 +15,10 @@
 namespace quadsmc::calibration {
 
 struct ImuStaticOptions {
-  /// Initial rest used for the gyro bias and as the variance reference [s].
-  double initial_static_duration{10.0};
+  /// Shortest initial rest accepted [s]. The rest's length is detected: its
+  /// first min_initial_rest seconds give the variance reference, and it ends
+  /// where the first static interval ends.
+  double min_initial_rest{1.0};
   /// Window of the accelerometer variance [s].
   double window{1.0};
   /// Static threshold = k * (variance level of the initial rest); every k
@@ -31,6 +34,10 @@ struct ImuStaticOptions {
   int num_threads{2};
 };
 
+/// Accelerometer standard deviation above which a "rest" has moved [m/s^2]:
+/// tens of times the noise of any MEMS part.
+inline constexpr double kMaxRestAccelStd = 0.2;
+
 /// [begin, end) sample indices of one static interval.
 struct StaticInterval {
   int begin{};
@@ -39,7 +46,9 @@ struct StaticInterval {
 };
 
 struct ImuStaticDiagnostics {
-  std::vector<StaticInterval> intervals;
+  std::vector<StaticInterval> intervals;  ///< intervals[0] is the initial rest
+  double initial_rest_s{};                ///< detected length of the initial rest [s]
+  int gyro_bias_samples{};                ///< samples of all static intervals behind the gyro bias
   double threshold_factor{};
   double accel_rms_before{};  ///< RMS of g - |a_mean| at the raw readings [m/s^2]
   double accel_rms_after{};   ///< RMS of g - |M (a_mean - b)| [m/s^2]
@@ -63,8 +72,9 @@ std::vector<StaticInterval> DetectStaticIntervals(const std::vector<io::ImuSampl
                                                   const std::vector<double>& level, double threshold,
                                                   int min_samples);
 
-/// @throws io::InputError (imu.csv) when there is no IMU, the initial rest is
-///   not static, or too few static poses are found.
+/// @throws io::InputError (imu.csv) when there is no IMU, the session does not
+///   start with a rest of at least min_initial_rest (the message says what the
+///   first seconds hold), or too few static poses are found.
 ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStaticOptions& options);
 
 }  // namespace quadsmc::calibration

@@ -49,10 +49,17 @@ TEST(ImuStaticCalibration, RecoversSyntheticDefects) {
   const ImuEstimate& e = *out.result.imu;
   ASSERT_TRUE(e.accel_matrix && e.gyro_matrix && e.accel_bias && e.gyro_bias);
   // THEN biases are within 4 sigma of the truth, and the sigmas are what the
-  // noise allows: gyro bias = mean of the 10 s default rest, 1000 samples (0.002/sqrt(1000) = 6.3e-5 rad/s).
+  // noise allows: gyro bias = mean over every static sample, white noise only
+  // here, so sigma = gyro_noise / sqrt(samples) within the 20 % spread of a
+  // 31-cluster standard error (the larger of the two estimates is reported).
+  const double white_se = o.gyro_noise / std::sqrt(static_cast<double>(out.diagnostics.gyro_bias_samples));
+  // 30 s rest + 30 poses x 4 s = 15000 samples, less up to 4 half windows
+  // (detector + trim, 200 samples) per interval: > 8500, 3.5x the 10 s rest alone.
+  EXPECT_GT(out.diagnostics.gyro_bias_samples, 8500);
   for (int k = 0; k < 3; ++k) {
     EXPECT_NEAR((*e.gyro_bias)[k], o.gyro_bias[k], kSigmas * e.gyro_bias_sigma[k]);
-    EXPECT_NEAR(e.gyro_bias_sigma[k], o.gyro_noise / std::sqrt(1000.0), 0.1 * o.gyro_noise / std::sqrt(1000.0));
+    EXPECT_GE(e.gyro_bias_sigma[k], 0.95 * white_se);
+    EXPECT_LT(e.gyro_bias_sigma[k], 1.5 * white_se);
     EXPECT_NEAR((*e.accel_bias)[k], o.accel_bias[k], kSigmas * e.accel_bias_sigma[k]);
     EXPECT_LT(e.accel_bias_sigma[k], 5e-3);
   }
@@ -91,10 +98,39 @@ TEST(ImuStaticCalibration, RefusesTooFewPoses) {
   }
 }
 
-TEST(ImuStaticCalibration, RefusesAMovingInitialRest) {
-  SyntheticStaticImuOptions o = DefectiveImu();
-  o.initial_static = 2.0;  // the "rest" window of 10 s then contains turns
-  EXPECT_THROW(RunImuStaticCalibration(MakeStaticImuLog(o), ImuStaticOptions{}), io::InputError);
+TEST(ImuStaticCalibration, DetectsShortAndLongInitialRests) {
+  // GIVEN sessions whose initial rest lasts 1.5 s to 40 s
+  for (double rest : {1.5, 4.0, 12.0, 40.0}) {
+    SyntheticStaticImuOptions o = DefectiveImu();
+    o.initial_static = rest;
+    // WHEN calibrated with the defaults (no rest length given)
+    const ImuStaticOutput out = RunImuStaticCalibration(MakeStaticImuLog(o), ImuStaticOptions{});
+    // THEN the detected rest is the true one within one variance window (1 s:
+    // the detector cannot place the start of a motion better than that) and
+    // every pose is still found.
+    EXPECT_NEAR(out.diagnostics.initial_rest_s, rest, 1.0) << rest;
+    EXPECT_EQ(static_cast<int>(out.diagnostics.intervals.size()), o.n_poses + 1) << rest;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR((*out.result.imu->gyro_bias)[k], o.gyro_bias[k], kSigmas * out.result.imu->gyro_bias_sigma[k]);
+    }
+  }
+}
+
+TEST(ImuStaticCalibration, RefusesASessionWithoutInitialRestAndSaysWhatItFound) {
+  // GIVEN a session that starts in motion: drop the 30 s rest and the first 1 s of the first turn
+  const SyntheticStaticImuOptions o = DefectiveImu();
+  io::FlightLog log = MakeStaticImuLog(o);
+  const double t_cut = o.initial_static + 0.5 * o.motion_duration;
+  std::erase_if(log.imu, [&](const io::ImuSample& s) { return s.t < t_cut; });
+  try {
+    RunImuStaticCalibration(log, ImuStaticOptions{});
+    FAIL() << "a session starting in motion was accepted";
+  } catch (const io::InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("no initial rest"), std::string::npos) << msg;
+    // The first pose starts 1 s after the cut, once the turn ends.
+    EXPECT_NE(msg.find("first still stretch"), std::string::npos) << msg;
+  }
 }
 
 // Real Xsens data (BSD, imu_tk test data; excerpt in tests/calibration/data).
@@ -131,8 +167,7 @@ TEST(ImuStaticCalibration, XsensExcerptReachesReferenceResidual) {
 TEST(ImuStaticCalibration, XsensFullSessionMatchesTheExcerpt) {
   const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/imu-tk-xsens";
   if (!fs::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
-  ImuStaticOptions opt;
-  opt.initial_static_duration = 40.0;
+  const ImuStaticOptions opt;  // the 40 s initial rest is detected
   const ImuStaticOutput full = RunImuStaticCalibration(io::ReadFlightLog(dir), opt);
   EXPECT_LT(full.diagnostics.accel_rms_after, 0.0017);
   ImuStaticOptions bias_only = opt;

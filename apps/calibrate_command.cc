@@ -6,15 +6,20 @@
 #include <CLI/CLI.hpp>
 
 #include "quadsmc/calibration/calibrate_command.h"
+#include "quadsmc/calibration/calibrate_options_file.h"
 
 namespace quadsmc::apps {
 
 Command AddCalibrateCommand(CLI::App& app) {
   struct Flags {
     calibration::CalibrateOptions options;
-    std::string bias{"shared"};
-    std::string loss{"huber"};
+    std::string options_file;
+    std::string bias;
+    std::string loss;
     bool no_tag_offset{false};
+    bool range_scale{false};
+    double anchor_prior_scale{1.0};
+    double min_initial_rest{1.0};
   };
   auto f = std::make_shared<Flags>();
   CLI::App* cmd = app.add_subcommand(
@@ -22,21 +27,39 @@ Command AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--log", f->options.log_dir, "Flight-log folder (imu.csv, uwb.csv, anchors.yaml, truth.csv, ...)")
       ->required();
   cmd->add_option("--out", f->options.out_path, "Calibration YAML to write")->required();
-  cmd->add_option("--method", f->options.method, "auto (default: from the folder's files), survey, imu-static, flight")
+  CLI::Option* method_opt = cmd->add_option("--method", f->options.method, "auto (default: from the folder's files), survey, imu-static, flight")
       ->check(CLI::IsMember({"", "auto", "survey", "imu-static", "flight"}));
   cmd->add_option("--report", f->options.report_path, "Markdown report (default: next to --out)");
-  cmd->add_option("--bias", f->bias, "Range-bias model: none, shared (default), per-anchor");
-  cmd->add_option("--loss", f->loss, "Robust loss: huber (default), cauchy, none");
-  cmd->add_flag("--range-scale", f->options.survey.estimate_scale, "Also estimate a range scale shared by all anchors");
-  cmd->add_flag("--no-tag-offset", f->no_tag_offset, "Do not estimate a correction to the tag lever arm");
-  cmd->add_option("--anchor-prior-scale", f->options.survey.anchor_prior_sigma_scale,
-                  "Multiply anchors.yaml sigmas (smaller holds the priors tighter; 0 frees the anchors)")
-      ->check(CLI::NonNegativeNumber);
-  return Command{cmd, [f]() {
+  CLI::Option* options_opt = cmd->add_option(
+      "--options", f->options_file,
+      "YAML file setting any option of any method (sections survey, imu_static, flight; see docs/calibration.md); "
+      "the flags below override it");
+  CLI::Option* bias_opt =
+      cmd->add_option("--bias", f->bias, "Range-bias model (survey and flight): none, shared (default), per-anchor");
+  CLI::Option* loss_opt = cmd->add_option("--loss", f->loss, "Robust loss (survey and flight): huber (default), cauchy, none");
+  CLI::Option* scale_opt =
+      cmd->add_flag("--range-scale", f->range_scale, "Survey: also estimate a range scale shared by all anchors");
+  CLI::Option* tag_opt =
+      cmd->add_flag("--no-tag-offset", f->no_tag_offset, "Survey: do not estimate a correction to the tag lever arm");
+  CLI::Option* prior_opt =
+      cmd->add_option("--anchor-prior-scale", f->anchor_prior_scale,
+                      "Multiply anchors.yaml sigmas (survey and flight; smaller holds the priors tighter; 0 frees the anchors)")
+          ->check(CLI::NonNegativeNumber);
+  CLI::Option* rest_opt = cmd->add_option("--min-initial-rest", f->min_initial_rest,
+                                          "imu-static: shortest initial rest accepted [s] (its length is detected; default 1)")
+                              ->check(CLI::PositiveNumber);
+  return Command{cmd, [=]() {
                    calibration::CalibrateOptions o = f->options;
-                   o.survey.bias = calibration::ParseBiasModel(f->bias);
-                   o.survey.loss = calibration::ParseRobustLoss(f->loss);
-                   o.survey.estimate_tag_offset = !f->no_tag_offset;
+                   if (options_opt->count() > 0) calibration::ApplyOptionsFile(f->options_file, o);
+                   if (method_opt->count() > 0) o.method = f->options.method;
+                   if (bias_opt->count() > 0) o.survey.bias = o.flight.bias = calibration::ParseBiasModel(f->bias);
+                   if (loss_opt->count() > 0) o.survey.loss = o.flight.loss = calibration::ParseRobustLoss(f->loss);
+                   if (scale_opt->count() > 0) o.survey.estimate_scale = f->range_scale;
+                   if (tag_opt->count() > 0) o.survey.estimate_tag_offset = !f->no_tag_offset;
+                   if (prior_opt->count() > 0) {
+                     o.survey.anchor_prior_sigma_scale = o.flight.anchor_prior_sigma_scale = f->anchor_prior_scale;
+                   }
+                   if (rest_opt->count() > 0) o.imu_static.min_initial_rest = f->min_initial_rest;
                    const calibration::CalibrateSummary s = calibration::RunCalibrate(o);
                    std::cout << "calibrate (" << s.method << "): wrote " << s.out_path << " and " << s.report_path
                              << "\n";

@@ -4,6 +4,7 @@ add_library(quadsmc_calibration
   survey_calibration.cc
   imu_static_calibration.cc
   calibrate_command.cc
+  calibrate_options_file.cc
   flight_calibration.cc
   synthetic_log.cc
 )

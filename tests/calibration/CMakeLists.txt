@@ -5,3 +5,4 @@ quadsmc_add_test(imu_static_calibration_test SOURCES imu_static_calibration_test
 quadsmc_add_test(calibrate_command_test SOURCES calibrate_command_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(flight_calibration_test SOURCES flight_calibration_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(simulated_flight_log_test SOURCES simulated_flight_log_test.cc LIBS quadsmc::calibration)
+quadsmc_add_test(calibrate_options_file_test SOURCES calibrate_options_file_test.cc LIBS quadsmc::calibration)

@@ -1,0 +1,88 @@
+#include "quadsmc/calibration/calibrate_options_file.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "quadsmc/io/input_error.h"
+
+namespace quadsmc::calibration {
+namespace {
+
+namespace fs = std::filesystem;
+
+class OptionsFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::temp_directory_path() /
+            ("quadsmc_options_" + std::string(info->name()) + std::to_string(::getpid()) + ".yaml");
+  }
+  void TearDown() override { fs::remove(path_); }
+  void Write(const std::string& text) const { std::ofstream(path_) << text; }
+  std::string Error(CalibrateOptions& o) const {
+    try {
+      ApplyOptionsFile(path_.string(), o);
+    } catch (const io::InputError& e) {
+      return e.what();
+    }
+    return "";
+  }
+  fs::path path_;
+};
+
+TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
+  // GIVEN a file naming some option of each method
+  Write(
+      "method: imu-static\n"
+      "survey:\n  bias: per-anchor\n  range_sigma: 0.07\n  estimate_tag_offset: false\n"
+      "imu_static:\n  min_initial_rest: 2.5\n  threshold_factors: [3, 5]\n  estimate_gyro_matrix: false\n"
+      "flight:\n  keyframe_dt: 0.2\n  loss: cauchy\n");
+  CalibrateOptions o;
+  const CalibrateOptions defaults;
+  // WHEN applied
+  ASSERT_EQ(Error(o), "");
+  // THEN the named options change and the others keep their defaults
+  EXPECT_EQ(o.method, "imu-static");
+  EXPECT_EQ(o.survey.bias, BiasModel::kPerAnchor);
+  EXPECT_EQ(o.survey.range_sigma, 0.07);
+  EXPECT_FALSE(o.survey.estimate_tag_offset);
+  EXPECT_EQ(o.survey.loss, defaults.survey.loss);
+  EXPECT_EQ(o.imu_static.min_initial_rest, 2.5);
+  EXPECT_EQ(o.imu_static.threshold_factors, (std::vector<double>{3, 5}));
+  EXPECT_FALSE(o.imu_static.estimate_gyro_matrix);
+  EXPECT_EQ(o.imu_static.window, defaults.imu_static.window);
+  EXPECT_EQ(o.flight.keyframe_dt, 0.2);
+  EXPECT_EQ(o.flight.loss, RobustLoss::kCauchy);
+  EXPECT_EQ(o.flight.bias, defaults.flight.bias);
+}
+
+TEST_F(OptionsFileTest, RefusesUnknownKeysWithFileLineAndField) {
+  Write("survey:\n  bias: shared\n  bias_prior: 0.1\n");
+  CalibrateOptions o;
+  const std::string e = Error(o);
+  EXPECT_NE(e.find(":3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("survey.bias_prior"), std::string::npos) << e;
+}
+
+TEST_F(OptionsFileTest, RefusesOutOfRangeAndUnknownValues) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"imu_static:\n  min_initial_rest: 0\n", "min_initial_rest"},
+      {"imu_static:\n  threshold_factors: [0.5]\n", "threshold_factors"},
+      {"imu_static:\n  min_poses: 3\n", "min_poses"},
+      {"flight:\n  bias: maybe\n", "bias"},
+      {"survey:\n  loss: l1\n", "loss"},
+      {"method: magic\n", "method"},
+  };
+  for (const auto& [text, field] : cases) {
+    Write(text);
+    CalibrateOptions o;
+    const std::string e = Error(o);
+    EXPECT_NE(e.find(field), std::string::npos) << text << " -> " << e;
+  }
+}
+
+}  // namespace
+}  // namespace quadsmc::calibration

@@ -1,4 +1,6 @@
-// The calibration result of INTERFACES.md section 2 and its atomic writer.
+// What a calibration run found: the estimates with their sigmas, warnings
+// and report. The file schema is owned by quadsmc/io/calibration_file.h;
+// ToCalibrationFile maps a result onto it.
 #pragma once
 
 #include <optional>
@@ -7,6 +9,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "quadsmc/io/calibration_file.h"
 
 namespace quadsmc::calibration {
 
@@ -44,7 +48,7 @@ struct ImuEstimate {
 };
 
 struct CalibrationResult {
-  std::string method;  ///< "survey", "imu-static", "flight"
+  std::string method;                   ///< "survey", "imu-static", "flight"
   std::vector<AnchorEstimate> anchors;  ///< empty when anchors were not estimated
   RangeModelEstimate range_model;
   std::optional<ImuEstimate> imu;
@@ -52,7 +56,10 @@ struct CalibrationResult {
   std::string report_markdown;        ///< human-readable report
 };
 
-/// YAML text of INTERFACES.md section 2 (sections not estimated are left out).
+/// The file's view of a result: sections and values not estimated are absent.
+io::CalibrationFile ToCalibrationFile(const CalibrationResult& result);
+
+/// io::CalibrationYaml(ToCalibrationFile(result)).
 std::string CalibrationYaml(const CalibrationResult& result);
 
 /// Writes `text` to `path` atomically: a temporary file in the same folder,

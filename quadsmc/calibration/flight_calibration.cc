@@ -15,6 +15,7 @@
 
 #include "quadsmc/calibration/flight_residuals.h"
 #include "quadsmc/calibration/range_residuals.h"
+#include "quadsmc/core/estimation/multilateration.h"
 #include "quadsmc/core/so3.h"
 
 namespace quadsmc::calibration {
@@ -24,7 +25,7 @@ struct RangeObs {
   int keyframe{};
   int anchor{};  // index into log.anchors
   double range{};
-  std::vector<ImuStep> steps;  // from the keyframe to the range time
+  std::vector<ImuStep> steps;                             // from the keyframe to the range time
   Eigen::Quaterniond dq{Eigen::Quaterniond::Identity()};  // increments at the current bias
   Eigen::Vector3d dp{Eigen::Vector3d::Zero()};
   double tau{};
@@ -43,31 +44,39 @@ std::vector<ImuStep> Steps(const std::vector<io::ImuSample>& imu, int from, int 
   std::vector<ImuStep> s;
   s.reserve(std::max(0, to - from));
   for (int k = from; k < to; ++k) {
-    s.push_back({0.5 * (imu[k].w_m_B + imu[k + 1].w_m_B), 0.5 * (imu[k].a_m_B + imu[k + 1].a_m_B),
-                 imu[k + 1].t - imu[k].t});
+    s.push_back(
+        {0.5 * (imu[k].w_m_B + imu[k + 1].w_m_B), 0.5 * (imu[k].a_m_B + imu[k + 1].a_m_B), imu[k + 1].t - imu[k].t});
   }
   return s;
 }
 
-// Robust multilateration of the tag from ranges near one time (prior anchors).
-Eigen::Vector3d Multilaterate(const std::vector<std::pair<Eigen::Vector3d, double>>& rs, Eigen::Vector3d p) {
-  for (int it = 0; it < 15; ++it) {
-    Eigen::Matrix3d H = Eigen::Matrix3d::Identity() * 1e-6;
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    for (const auto& [a, rho] : rs) {
-      const Eigen::Vector3d d = p - a;
-      const double n = std::max(d.norm(), 1e-6);
-      const double e = rho - n;
-      const double w = std::abs(e) < 0.3 ? 1.0 : 0.3 / std::abs(e);  // Huber weights at 0.3 m
-      const Eigen::Vector3d J = d / n;
-      H += w * J * J.transpose();
-      g += w * J * e;
-    }
-    const Eigen::Vector3d dp = H.ldlt().solve(g);
-    p += dp;
-    if (dp.norm() < 1e-5) break;
+// Tag position from the ranges near one time: the median range per anchor
+// (robust to single NLOS ranges, and one range per anchor as the solver
+// expects), solved by the estimator's multilateration with the previous
+// position as prior (it picks the side of coplanar anchors). Keeps `p` when
+// the solve fails.
+Eigen::Vector3d MultilaterateNear(const std::vector<std::vector<double>>& ranges_per_anchor,
+                                  const std::vector<Eigen::Vector3d>& p_WA, const Eigen::Vector3d& p) {
+  std::vector<Eigen::Vector3d> anchors;
+  std::vector<double> ranges;
+  for (std::size_t a = 0; a < ranges_per_anchor.size() && anchors.size() < estimation::kMaxAnchors; ++a) {
+    if (ranges_per_anchor[a].empty()) continue;
+    anchors.push_back(p_WA[a]);
+    ranges.push_back(Median(ranges_per_anchor[a]));
   }
-  return p;
+  estimation::MultilaterationOptions mo;
+  // Prior anchors are off by up to ~0.3 m: a range "sigma" of that size keeps
+  // the consistency test from rejecting every fit.
+  mo.range_sigma = 0.3;
+  mo.has_prior = true;
+  mo.prior_p_W = p;
+  const estimation::MultilaterationResult r = estimation::Multilaterate(anchors, ranges, mo);
+  // Coplanar anchors and a prior on their plane (the first keyframe starts at
+  // the anchors' centroid): either mirror is a start; later keyframes then
+  // keep to the side this one took.
+  const bool usable =
+      estimation::Succeeded(r.status) || r.status == estimation::MultilaterationStatus::kCoplanarAmbiguous;
+  return usable ? Eigen::Vector3d(r.p_W) : p;
 }
 
 }  // namespace
@@ -110,8 +119,9 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   if (n_g <= 0.0) n_g = rest_is_still ? std::max(5e-4, std::sqrt(w_var.mean() * dt)) : opt.fallback_gyro_noise_density;
   if (n_a <= 0.0) n_a = rest_is_still ? std::max(5e-3, std::sqrt(a_var.mean() * dt)) : opt.fallback_accel_noise_density;
   if (!rest_is_still && (opt.gyro_noise_density <= 0.0 || opt.accel_noise_density <= 0.0)) {
-    res.warnings.push_back("the log does not start at rest: IMU noise densities are the fallback values and the gyro "
-                           "bias starts at 0");
+    res.warnings.push_back(
+        "the log does not start at rest: IMU noise densities are the fallback values and the gyro "
+        "bias starts at 0");
   }
   diag.gyro_noise_density = n_g;
   diag.accel_noise_density = n_a;
@@ -161,16 +171,18 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   // --- Initial guess -------------------------------------------------------
   // Positions by multilateration of the ranges within 0.15 s of each keyframe.
   {
+    std::vector<Eigen::Vector3d> prior_p_WA;
+    for (const auto& a : log.anchors) prior_p_WA.push_back(a.p_WA);
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     for (const auto& a : log.anchors) p += a.p_WA / static_cast<double>(log.anchors.size());
     std::size_t lo = 0;
     for (int k = 0; k < n_kf; ++k) {
-      std::vector<std::pair<Eigen::Vector3d, double>> rs;
+      std::vector<std::vector<double>> rs(log.anchors.size());
       while (lo < log.uwb.size() && log.uwb[lo].t < kf[k].t - 0.15) ++lo;
       for (std::size_t i = lo; i < log.uwb.size() && log.uwb[i].t <= kf[k].t + 0.15; ++i) {
-        rs.emplace_back(log.anchors[log.AnchorIndex(log.uwb[i].anchor)].p_WA, log.uwb[i].range);
+        rs[log.AnchorIndex(log.uwb[i].anchor)].push_back(log.uwb[i].range);
       }
-      if (rs.size() >= 4) p = Multilaterate(rs, p);
+      p = MultilaterateNear(rs, prior_p_WA, p);
       kf[k].p_WB = p;
     }
   }
@@ -246,8 +258,8 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
       const Keyframe& k = kf[o.keyframe];
       double r = 0.0;
       FlightRangeFactor f(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, 1.0);
-      f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor),
-        dtag_B.data(), &r);
+      f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor), dtag_B.data(),
+        &r);
       e[i] = r;
     }
     return e;
@@ -279,10 +291,9 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     for (int k = 0; k < n_kf; ++k) problem->SetManifold(kf[k].q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
     for (const auto& o : obs) {
       Keyframe& k = kf[o.keyframe];
-      problem->AddResidualBlock(
-          FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, sigma), loss,
-          k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor),
-          dtag_B.data());
+      problem->AddResidualBlock(FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, sigma),
+                                loss, k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(),
+                                bias_of(o.anchor), dtag_B.data());
     }
     if (log.anchor_ranges) {
       for (const auto& r : *log.anchor_ranges) {
@@ -323,7 +334,8 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   diag.solver_summary = summary.BriefReport();
   diag.range_sigma_used = sigma;
-  if (!summary.IsSolutionUsable()) throw std::runtime_error("flight calibration: solver failed: " + diag.solver_summary);
+  if (!summary.IsSolutionUsable())
+    throw std::runtime_error("flight calibration: solver failed: " + diag.solver_summary);
 
   // Covariance of the calibration unknowns (trajectory marginalised).
   std::vector<const double*> blocks;
@@ -401,7 +413,10 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   m << std::setprecision(4);
   m << "# quadsmc calibration report: flight (self-calibration, no truth)\n\nLog: `" << log.folder << "`\n\n";
   m << "Unknowns: " << n_kf << " keyframes (every " << stride * dt << " s: position, velocity, attitude), anchor "
-    << "positions, range bias (" << (opt.bias == BiasModel::kNone ? "none" : opt.bias == BiasModel::kShared ? "shared" : "per anchor")
+    << "positions, range bias ("
+    << (opt.bias == BiasModel::kNone     ? "none"
+        : opt.bias == BiasModel::kShared ? "shared"
+                                         : "per anchor")
     << "), constant gyro and accel biases. Gauge: the centroid and mean heading of the estimated anchors equal those "
        "of anchors.yaml; gravity fixes tilt.\n\n";
   m << "- IMU noise densities used: gyro " << n_g << " rad/s/sqrt(Hz), accel " << n_a << " m/s^2/sqrt(Hz)"
@@ -420,12 +435,14 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     const auto& p = log.anchors[a].p_WA;
     m << std::setprecision(3) << "| " << e.id << " | " << p.x() << ", " << p.y() << ", " << p.z() << " | " << e.p_WA.x()
       << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << std::setprecision(1) << 100 * e.position_sigma.x() << ", "
-      << 100 * e.position_sigma.y() << ", " << 100 * e.position_sigma.z() << " | " << 100 * (e.p_WA - p).norm()
-      << " | " << diag.outliers_per_anchor[a] << " |\n";
+      << 100 * e.position_sigma.y() << ", " << 100 * e.position_sigma.z() << " | " << 100 * (e.p_WA - p).norm() << " | "
+      << diag.outliers_per_anchor[a] << " |\n";
   }
   m.unsetf(std::ios::floatfield);
   m << std::setprecision(5);
-  if (b_block) m << "\nRange bias (anchor " << res.anchors[0].id << "): " << *res.anchors[0].range_bias << " +- " << res.anchors[0].range_bias_sigma << " m\n";
+  if (b_block)
+    m << "\nRange bias (anchor " << res.anchors[0].id << "): " << *res.anchors[0].range_bias << " +- "
+      << res.anchors[0].range_bias_sigma << " m\n";
   m << "\nGyro bias " << b_g.transpose() << " +- " << ie.gyro_bias_sigma.transpose() << " rad/s\n\nAccel bias "
     << b_a.transpose() << " +- " << ie.accel_bias_sigma.transpose() << " m/s^2\n";
   m << "\n## Solver\n\n" << diag.solver_summary << "\n\nSolve time " << diag.solve_seconds << " s.\n";

@@ -26,7 +26,6 @@ endforeach()
 add_library(quadsmc_firmware
   sil_controller.cc
   trajectory_compare.cc
-  calibration_file.cc
   checksums.cc
   verification.cc
   exporter.cc

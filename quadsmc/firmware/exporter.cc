@@ -13,9 +13,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "quadsmc/firmware/calibration_file.h"
 #include "quadsmc/firmware/checksums.h"
 #include "quadsmc/firmware/sil_controller.h"
+#include "quadsmc/io/calibration_file.h"
 #include "quadsmc/io/embedded_data.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
@@ -44,6 +44,11 @@ const std::string& ControlCSource() {
 namespace {
 
 namespace fs = std::filesystem;
+using io::CalibratedAnchor;
+using io::CalibratedImu;
+using io::CalibratedRangeModel;
+using io::CalibrationFile;
+using io::ReadCalibrationFile;
 
 // A float32 as a C literal that parses back to the same float ("1.35f", "1.0f", "1e-05f").
 std::string FloatLiteral(float f) {

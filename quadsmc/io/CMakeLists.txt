@@ -18,6 +18,7 @@ add_library(quadsmc_io
   gains_io.cc
   results_io.cc
   atomic_file.cc
+  calibration_file.cc
   plots.cc
   flight_log.cc
   sim_flight_log.cc

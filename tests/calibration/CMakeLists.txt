@@ -6,3 +6,4 @@ quadsmc_add_test(calibrate_command_test SOURCES calibrate_command_test.cc LIBS q
 quadsmc_add_test(flight_calibration_test SOURCES flight_calibration_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(simulated_flight_log_test SOURCES simulated_flight_log_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(calibrate_options_file_test SOURCES calibrate_options_file_test.cc LIBS quadsmc::calibration)
+quadsmc_add_test(calibrate_to_export_test SOURCES calibrate_to_export_test.cc LIBS quadsmc::calibration quadsmc::firmware)

@@ -1,0 +1,151 @@
+#include "quadsmc/io/calibration_file.h"
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include <Eigen/LU>
+
+#include "quadsmc/io/input_error.h"
+#include "quadsmc/io/yaml_reader.h"
+
+namespace quadsmc::io {
+namespace {
+
+std::optional<Eigen::Vector3d> OptionalNonNegativeVec3(YamlMap& m, const std::string& key) {
+  if (!m.Has(key)) return std::nullopt;
+  const Eigen::Vector3d v = m.GetVec3(key);
+  if ((v.array() < 0.0).any()) m.Fail(key, "every entry must be >= 0 (a 1-sigma)");
+  return v;
+}
+
+std::optional<Eigen::Vector3d> OptionalVec3(YamlMap& m, const std::string& key) {
+  if (!m.Has(key)) return std::nullopt;
+  return m.GetVec3(key);
+}
+
+std::optional<Eigen::Matrix3d> OptionalMatrix(YamlMap& m, const std::string& key) {
+  if (!m.Has(key)) return std::nullopt;
+  const Eigen::Matrix3d a = m.GetMat3(key);
+  if (!(std::abs(a.determinant()) > 1e-6)) m.Fail(key, "matrix is singular (|det| <= 1e-6)");
+  return a;
+}
+
+std::string Num(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+// ostringstream rather than operator+: GCC 12 -O2 reports a false
+// -Wrestrict on chained std::string concatenation.
+std::string Vec(const Eigen::Vector3d& v) {
+  std::ostringstream s;
+  s << '[' << Num(v.x()) << ", " << Num(v.y()) << ", " << Num(v.z()) << ']';
+  return s.str();
+}
+
+std::string Mat(const Eigen::Matrix3d& m) {
+  std::ostringstream s;
+  s << '[';
+  for (int r = 0; r < 3; ++r) s << (r ? ", " : "") << Vec(m.row(r).transpose());
+  s << ']';
+  return s.str();
+}
+
+}  // namespace
+
+std::string CalibrationYaml(const CalibrationFile& f) {
+  std::ostringstream y;
+  y << "# quadsmc calibration result, method: " << (f.method.empty() ? "unknown" : f.method) << "\n";
+  y << "# sigmas are 1-sigma; a value or section that is absent was not estimated\n";
+  if (!f.method.empty()) y << "method: " << f.method << "\n";
+  if (!f.anchors.empty()) {
+    y << "anchors:\n";
+    for (const auto& a : f.anchors) {
+      y << "  - id: " << a.id << "\n";
+      y << "    position: " << Vec(a.p_WA_m) << "\n";
+      if (a.range_bias_m) y << "    range_bias: " << Num(*a.range_bias_m) << "\n";
+      if (a.range_bias_sigma_m) y << "    range_bias_sigma: " << Num(*a.range_bias_sigma_m) << "\n";
+      if (a.position_sigma_m) y << "    position_sigma: " << Vec(*a.position_sigma_m) << "\n";
+    }
+  }
+  if (f.range_model) {
+    const auto& rm = *f.range_model;
+    y << "range_model:   # rho = (1 + scale) * |p_WA - p_WT| + range_bias\n";
+    if (rm.residual_sigma_m) {
+      y << "  residual_sigma_m: " << Num(*rm.residual_sigma_m)
+        << "   # robust 1-sigma of the range residuals after calibration: the range noise to assume\n";
+    }
+    if (rm.scale) y << "  scale: " << Num(*rm.scale) << "\n";
+    if (rm.scale_sigma) y << "  scale_sigma: " << Num(*rm.scale_sigma) << "\n";
+    if (rm.tag_offset_B_m) y << "  tag_offset_B: " << Vec(*rm.tag_offset_B_m) << "\n";
+    if (rm.tag_offset_sigma_m) y << "  tag_offset_sigma: " << Vec(*rm.tag_offset_sigma_m) << "\n";
+  }
+  if (f.imu) {
+    const auto& m = *f.imu;
+    y << "imu:\n";
+    if (m.gyro_bias_B_radps) y << "  gyro_bias: " << Vec(*m.gyro_bias_B_radps) << "\n";
+    if (m.gyro_bias_sigma_radps) y << "  gyro_bias_sigma: " << Vec(*m.gyro_bias_sigma_radps) << "\n";
+    if (m.accel_bias_B_mps2) y << "  accel_bias: " << Vec(*m.accel_bias_B_mps2) << "\n";
+    if (m.accel_bias_sigma_mps2) y << "  accel_bias_sigma: " << Vec(*m.accel_bias_sigma_mps2) << "\n";
+    if (m.accel_matrix) y << "  accel_matrix: " << Mat(*m.accel_matrix) << "\n";
+    if (m.gyro_matrix) y << "  gyro_matrix: " << Mat(*m.gyro_matrix) << "\n";
+  }
+  return y.str();
+}
+
+CalibrationFile ReadCalibrationFile(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path, 0, "", "no such calibration file");
+  YamlMap root(LoadYamlFile(path), path, "");
+  CalibrationFile out;
+  out.method = root.GetString("method", "");
+  if (root.Has("anchors")) {
+    const YAML::Node seq = root.GetSequence("anchors");
+    if (!seq.IsSequence() || seq.size() == 0) root.Fail("anchors", "expected a non-empty list of anchors");
+    std::set<int> ids;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      YamlMap a(seq[i], path, "anchors[" + std::to_string(i) + "]");
+      CalibratedAnchor an;
+      an.id = a.GetInt("id");
+      if (an.id < 0) a.Fail("id", "must be >= 0");
+      if (!ids.insert(an.id).second) a.Fail("id", "duplicate anchor id " + std::to_string(an.id));
+      an.p_WA_m = a.GetVec3("position");
+      if (a.Has("range_bias")) an.range_bias_m = a.GetDouble("range_bias");
+      if (a.Has("range_bias_sigma")) an.range_bias_sigma_m = a.GetNonNegative("range_bias_sigma", 0.0);
+      an.position_sigma_m = OptionalNonNegativeVec3(a, "position_sigma");
+      a.Finish();
+      out.anchors.push_back(an);
+    }
+  }
+  if (auto rm = root.GetOptionalMap("range_model")) {
+    CalibratedRangeModel r;
+    if (rm->Has("scale")) r.scale = rm->GetDouble("scale");
+    if (rm->Has("scale_sigma")) r.scale_sigma = rm->GetNonNegative("scale_sigma", 0.0);
+    r.tag_offset_B_m = OptionalVec3(*rm, "tag_offset_B");
+    r.tag_offset_sigma_m = OptionalNonNegativeVec3(*rm, "tag_offset_sigma");
+    if (rm->Has("residual_sigma_m")) r.residual_sigma_m = rm->GetPositive("residual_sigma_m");
+    rm->Finish();
+    out.range_model = r;
+  }
+  if (auto im = root.GetOptionalMap("imu")) {
+    CalibratedImu m;
+    m.gyro_bias_B_radps = OptionalVec3(*im, "gyro_bias");
+    m.gyro_bias_sigma_radps = OptionalNonNegativeVec3(*im, "gyro_bias_sigma");
+    m.accel_bias_B_mps2 = OptionalVec3(*im, "accel_bias");
+    m.accel_bias_sigma_mps2 = OptionalNonNegativeVec3(*im, "accel_bias_sigma");
+    m.accel_matrix = OptionalMatrix(*im, "accel_matrix");
+    m.gyro_matrix = OptionalMatrix(*im, "gyro_matrix");
+    im->Finish();
+    out.imu = m;
+  }
+  root.Finish();
+  if (out.anchors.empty() && !out.imu && !out.range_model) {
+    throw InputError(path, 1, "", "no anchors, range_model or imu section: nothing to export");
+  }
+  return out;
+}
+
+}  // namespace quadsmc::io

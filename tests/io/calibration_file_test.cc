@@ -1,0 +1,109 @@
+#include "quadsmc/io/calibration_file.h"
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "quadsmc/io/input_error.h"
+
+namespace quadsmc::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempFile(const std::string& name) {
+  return fs::temp_directory_path() / ("quadsmc_calfile_" + name + std::to_string(::getpid()) + ".yaml");
+}
+
+CalibrationFile RoundTrip(const CalibrationFile& f, const std::string& name) {
+  const fs::path p = TempFile(name);
+  std::ofstream(p) << CalibrationYaml(f);
+  CalibrationFile back = ReadCalibrationFile(p.string());
+  fs::remove(p);
+  return back;
+}
+
+TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
+  // GIVEN files with random values, and every optional value present or absent
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-3.0, 3.0), pos(1e-4, 0.5);
+  const auto vec = [&] { return Eigen::Vector3d(u(rng), u(rng), u(rng)); };
+  const auto svec = [&] { return Eigen::Vector3d(pos(rng), pos(rng), pos(rng)); };
+  for (int trial = 0; trial < 8; ++trial) {
+    const bool on = trial % 2 == 0;
+    CalibrationFile f;
+    f.method = "survey";
+    for (int a = 0; a < 3; ++a) {
+      CalibratedAnchor c;
+      c.id = 10 * a + trial;
+      c.p_WA_m = vec();
+      if (on || a == 1) c.range_bias_m = u(rng);
+      if (on) c.range_bias_sigma_m = pos(rng);
+      if (a != 2) c.position_sigma_m = svec();
+      f.anchors.push_back(c);
+    }
+    CalibratedRangeModel r;
+    r.residual_sigma_m = pos(rng);
+    if (on) {
+      r.scale = 1e-3 * u(rng);
+      r.scale_sigma = 1e-4;
+      r.tag_offset_B_m = vec();
+    }
+    f.range_model = r;
+    if (trial % 4 < 2) {
+      CalibratedImu m;
+      m.gyro_bias_B_radps = 1e-2 * vec();
+      if (on) m.accel_bias_sigma_mps2 = svec();
+      m.accel_bias_B_mps2 = 0.1 * vec();
+      m.accel_matrix = Eigen::Matrix3d::Identity() + 0.01 * Eigen::Matrix3d::Random();
+      f.imu = m;
+    }
+    // WHEN written and read back
+    const CalibrationFile b = RoundTrip(f, std::to_string(trial));
+    // THEN every value is the same double and every absent value is absent
+    EXPECT_EQ(b.method, f.method);
+    ASSERT_EQ(b.anchors.size(), f.anchors.size());
+    for (std::size_t a = 0; a < f.anchors.size(); ++a) {
+      EXPECT_EQ(b.anchors[a].id, f.anchors[a].id);
+      EXPECT_EQ(b.anchors[a].p_WA_m, f.anchors[a].p_WA_m);
+      EXPECT_EQ(b.anchors[a].range_bias_m, f.anchors[a].range_bias_m);
+      EXPECT_EQ(b.anchors[a].range_bias_sigma_m, f.anchors[a].range_bias_sigma_m);
+      EXPECT_EQ(b.anchors[a].position_sigma_m, f.anchors[a].position_sigma_m);
+    }
+    ASSERT_TRUE(b.range_model);
+    EXPECT_EQ(b.range_model->residual_sigma_m, r.residual_sigma_m);
+    EXPECT_EQ(b.range_model->scale, r.scale);
+    EXPECT_EQ(b.range_model->scale_sigma, r.scale_sigma);
+    EXPECT_EQ(b.range_model->tag_offset_B_m, r.tag_offset_B_m);
+    EXPECT_FALSE(b.range_model->tag_offset_sigma_m);
+    ASSERT_EQ(b.imu.has_value(), f.imu.has_value());
+    if (f.imu) {
+      EXPECT_EQ(b.imu->gyro_bias_B_radps, f.imu->gyro_bias_B_radps);
+      EXPECT_FALSE(b.imu->gyro_bias_sigma_radps);
+      EXPECT_EQ(b.imu->accel_bias_B_mps2, f.imu->accel_bias_B_mps2);
+      EXPECT_EQ(b.imu->accel_bias_sigma_mps2, f.imu->accel_bias_sigma_mps2);
+      EXPECT_EQ(b.imu->accel_matrix, f.imu->accel_matrix);
+      EXPECT_FALSE(b.imu->gyro_matrix);  // absent: identity assumed, never written as one
+    }
+  }
+}
+
+TEST(CalibrationFile, RefusesBadFilesWithFileLineAndField) {
+  const fs::path p = TempFile("bad");
+  std::ofstream(p) << "anchors:\n  - id: 1\n    position: [0, 0, 0]\n  - id: 1\n    position: [1, 0, 0]\n";
+  try {
+    ReadCalibrationFile(p.string());
+    FAIL() << "duplicate id accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(p.string() + ":4"), std::string::npos) << m;
+    EXPECT_NE(m.find("id"), std::string::npos) << m;
+  }
+  fs::remove(p);
+}
+
+}  // namespace
+}  // namespace quadsmc::io

@@ -1,5 +1,6 @@
 add_library(quadsmc_calibration
   calibration_result.cc
+  jacobian_covariance.cc
   truth_interpolation.cc
   survey_calibration.cc
   imu_static_calibration.cc

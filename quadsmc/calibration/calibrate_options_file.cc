@@ -37,6 +37,7 @@ void ReadSurvey(io::YamlMap& m, SurveyOptions& o) {
   o.range_sigma = m.GetDouble("range_sigma", o.range_sigma);
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
   o.max_truth_gap = m.GetPositive("max_truth_gap", o.max_truth_gap);
+  o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);
   o.num_threads = ReadCount(m, "num_threads", o.num_threads, 1);
   m.Finish();

@@ -7,9 +7,9 @@
 #include <sstream>
 
 #include <ceres/ceres.h>
-#include <ceres/covariance.h>
 
 #include "quadsmc/calibration/imu_residuals.h"
+#include "quadsmc/calibration/jacobian_covariance.h"
 #include "quadsmc/calibration/robust_stats.h"
 
 namespace quadsmc::calibration {
@@ -56,24 +56,13 @@ AccelFit FitAccel(const std::vector<StaticInterval>& poses, double gravity, cons
     // variance per degree of freedom (the noise level of a pose's mean).
     const int n_par = opt.estimate_accel_matrix ? 9 : 3;
     const double s2 = ss / std::max(1, n - n_par);
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    ceres::Covariance cov(co);
-    std::vector<std::pair<const double*, const double*>> pairs = {{f.b_a.data(), f.b_a.data()}};
-    if (opt.estimate_accel_matrix) {
-      pairs.push_back({f.m, f.m});
-      pairs.push_back({f.m, f.b_a.data()});
-    }
-    if (cov.Compute(pairs, &problem)) {
+    std::vector<double*> blocks = {f.b_a.data()};
+    if (opt.estimate_accel_matrix) blocks.push_back(f.m);
+    const JacobianCovariance jc = ComputeJacobianCovariance(problem, blocks);
+    if (jc.ok) {
       f.cov_ok = true;
-      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> cb;
-      cov.GetCovarianceBlock(f.b_a.data(), f.b_a.data(), cb.data());
-      f.cov.block<3, 3>(6, 6) = cb * s2;
-      if (opt.estimate_accel_matrix) {
-        Eigen::Matrix<double, 6, 6, Eigen::RowMajor> cm;
-        cov.GetCovarianceBlock(f.m, f.m, cm.data());
-        f.cov.block<6, 6>(0, 0) = cm * s2;
-      }
+      f.cov.block<3, 3>(6, 6) = jc.C.block<3, 3>(0, 0) * s2;
+      if (opt.estimate_accel_matrix) f.cov.block<6, 6>(0, 0) = jc.C.block<6, 6>(3, 3) * s2;
     }
   }
   return f;
@@ -379,7 +368,7 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
     << " (mean over the " << diag.intervals.size() << " static intervals, " << diag.gyro_bias_samples
     << " samples; sigma = the larger of the white-noise and the between-interval standard errors)\n";
   m << "- accel bias [m/s^2]: " << est.accel_bias->transpose() << " +- " << est.accel_bias_sigma.transpose()
-    << " (ceres::Covariance scaled by the residual variance)\n";
+    << " (Jacobian covariance scaled by the residual variance)\n";
   if (est.accel_matrix) {
     m << "- accel matrix:\n\n```\n" << *est.accel_matrix << "\n```\n";
     m << "  sigma of [sx sy sz mxy mxz myz]: " << best.cov.block<6, 6>(0, 0).diagonal().cwiseSqrt().transpose()

@@ -6,13 +6,14 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 
 #include <ceres/ceres.h>
-#include <ceres/covariance.h>
 
 #include <Eigen/SVD>
 
+#include "quadsmc/calibration/jacobian_covariance.h"
 #include "quadsmc/calibration/range_residuals.h"
 #include "quadsmc/calibration/truth_interpolation.h"
 
@@ -70,16 +71,19 @@ struct SolveOutcome {
 
 SolveOutcome Solve(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
                    double sigma, Parameters& x, ceres::Problem* problem_out_owner,
-                   std::vector<std::pair<const double*, int>>* free_blocks) {
+                   std::vector<std::pair<const double*, int>>* free_blocks,
+                   std::vector<ceres::ResidualBlockId>* range_ids) {
   ceres::Problem& problem = *problem_out_owner;
   const int n_anchors = static_cast<int>(log.anchors.size());
   ceres::LossFunction* loss = nullptr;
   const double k = opt.loss_scale_sigmas;
   if (opt.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(k);
   if (opt.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(k);
+  range_ids->clear();
   for (const auto& o : obs) {
-    problem.AddResidualBlock(RangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, o.range, sigma), loss,
-                             x.p_WA[o.anchor].data(), BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data());
+    range_ids->push_back(problem.AddResidualBlock(
+        RangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, o.range, sigma), loss, x.p_WA[o.anchor].data(),
+        BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data()));
   }
   for (int a = 0; a < n_anchors; ++a) {
     const double* p = x.p_WA[a].data();
@@ -217,6 +221,7 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma;
   std::unique_ptr<ceres::Problem> problem;
   std::vector<std::pair<const double*, int>> free_blocks;
+  std::vector<ceres::ResidualBlockId> range_ids;
   SolveOutcome so;
   for (int pass = 0; pass < (auto_sigma ? 2 : 1); ++pass) {
     if (pass == 1) {
@@ -224,46 +229,51 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
       sigma = std::max(s.robust_sigma, 1e-3);
     }
     problem = std::make_unique<ceres::Problem>();
-    so = Solve(log, opt, obs, sigma, x, problem.get(), &free_blocks);
+    so = Solve(log, opt, obs, sigma, x, problem.get(), &free_blocks, &range_ids);
   }
   diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   diag.range_sigma_used = sigma;
   diag.solver_summary = so.summary;
   if (!so.usable) throw std::runtime_error("survey calibration: solver failed: " + so.summary);
 
-  // Covariance of every free block, jointly (for correlations).
-  std::vector<const double*> blocks;
-  std::vector<std::pair<const double*, const double*>> pairs;
-  int dim = 0;
-  std::map<const double*, int> offset;
-  for (const auto& [b, n] : free_blocks) {
-    offset[b] = dim;
-    dim += n;
-    blocks.push_back(b);
+  // Covariance of every free block, jointly (for correlations), from the
+  // Jacobian. Each anchor's ranges count with weight 1 / tau_a, tau_a the
+  // integrated autocorrelation time of its residual series: residuals that
+  // stay correlated over many ranges (unmodelled antenna and multipath
+  // errors that vary slowly along the path) carry n / tau_a independent
+  // samples' worth of information, not n.
+  const std::vector<double> e_solved = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
+  std::vector<ResidualGroup> groups(n_anchors + 1);
+  {
+    std::vector<std::vector<double>> series(n_anchors);
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      series[obs[i].anchor].push_back(e_solved[i]);
+      groups[obs[i].anchor].ids.push_back(range_ids[i]);
+    }
+    diag.autocorrelation_time.assign(n_anchors, 1.0);
+    for (int a = 0; a < n_anchors; ++a) {
+      if (opt.correlated_residuals) diag.autocorrelation_time[a] = IntegratedAutocorrelationTime(series[a]);
+      groups[a].weight = 1.0 / diag.autocorrelation_time[a];
+    }
+    std::vector<ceres::ResidualBlockId> all;
+    problem->GetResidualBlocks(&all);
+    const std::set<ceres::ResidualBlockId> ranges(range_ids.begin(), range_ids.end());
+    for (auto id : all) {
+      if (!ranges.count(id)) groups[n_anchors].ids.push_back(id);  // the priors
+    }
   }
-  for (std::size_t i = 0; i < blocks.size(); ++i) {
-    for (std::size_t j = i; j < blocks.size(); ++j) pairs.emplace_back(blocks[i], blocks[j]);
-  }
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.num_threads = opt.num_threads;
-  ceres::Covariance cov(co);
-  Eigen::MatrixXd C = Eigen::MatrixXd::Constant(dim, dim, std::numeric_limits<double>::quiet_NaN());
-  bool cov_ok = cov.Compute(pairs, problem.get());
-  if (cov_ok) {
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Cr(dim, dim);
-    cov_ok = cov.GetCovarianceMatrix(blocks, Cr.data());
-    C = Cr;
-  }
+  std::vector<double*> blocks;
+  for (const auto& [b, n] : free_blocks) blocks.push_back(const_cast<double*>(b));
+  const JacobianCovariance jc = ComputeJacobianCovariance(*problem, blocks, groups);
+  const bool cov_ok = jc.ok;
+  const Eigen::MatrixXd& C = jc.C;
+  const std::map<const double*, int>& offset = jc.offset;
   if (!cov_ok) {
     res.warnings.push_back(
         "covariance could not be computed (the problem is rank deficient): some parameters are not determined by "
         "these data; sigmas are reported as NaN");
   }
-  const auto sigma_of = [&](const double* b, int k) {
-    const auto it = offset.find(b);
-    return it == offset.end() ? 0.0 : std::sqrt(C(it->second + k, it->second + k));
-  };
+  const auto sigma_of = [&](const double* b, int k) { return jc.Sigma(b, k); };
 
   // Estimates.
   const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
@@ -412,7 +422,12 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
   m << "## Warnings\n\n";
   if (r.warnings.empty()) m << "none\n";
   for (const auto& w : r.warnings) m << "- " << w << "\n";
-  m << "\n## Anchors: prior vs estimate (1-sigma from ceres::Covariance)\n\n";
+  m << "\n## Anchors: prior vs estimate\n\n1-sigma from the Jacobian at the solution, each anchor's ranges weighted by "
+       "1 / tau (tau = integrated autocorrelation time of its residuals, in ranges):";
+  for (std::size_t a = 0; a < d.autocorrelation_time.size(); ++a) {
+    m << (a ? ", " : " ") << r.anchors[a].id << ": " << std::setprecision(3) << d.autocorrelation_time[a];
+  }
+  m << (opt.correlated_residuals ? "" : " (correlation ignored: white residuals assumed)") << "\n\n";
   m << "| id | prior [m] | prior sigma [m] | estimate [m] | sigma [cm] | moved [cm] | bias [cm] | bias-LOS corr |\n";
   m << "|---|---|---|---|---|---|---|---|\n";
   for (std::size_t a = 0; a < r.anchors.size(); ++a) {

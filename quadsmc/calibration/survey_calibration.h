@@ -43,6 +43,10 @@ struct SurveyOptions {
   /// |e| > outlier_sigmas * robust sigma after calibration marks an outlier.
   double outlier_sigmas{3.0};
   double max_truth_gap{0.05};  ///< [s]
+  /// Account for time-correlated range residuals in the sigmas (each
+  /// anchor's ranges weighted by 1 / their integrated autocorrelation time);
+  /// false: white residuals assumed (sigmas then shrink as 1/sqrt(n)).
+  bool correlated_residuals{true};
   int max_iterations{100};
   int num_threads{2};
 };
@@ -64,6 +68,9 @@ struct SurveyDiagnostics {
   int n_ranges_used{};
   int n_ranges_dropped_truth_gap{};  ///< no truth within max_truth_gap (or outside truth)
   double range_sigma_used{};        ///< [m]
+  /// Integrated autocorrelation time of each anchor's residuals [ranges]
+  /// (1 when correlated_residuals is off).
+  std::vector<double> autocorrelation_time;
   ResidualStats before, after;      ///< all anchors
   std::vector<AnchorDiagnostics> anchors;
   std::string solver_summary;

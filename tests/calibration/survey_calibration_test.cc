@@ -1,6 +1,7 @@
 #include "quadsmc/calibration/survey_calibration.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -235,6 +236,20 @@ TEST_P(SurveyRealData, MeetsIssueTargets) {
   double prior_sum = 0.0;
   for (std::size_t a = 0; a < surveyed.size(); ++a) prior_sum += (log.anchors[a].p_WA - surveyed[a].p_WA).norm();
   EXPECT_LT(mean, 0.5 * prior_sum / static_cast<double>(surveyed.size()));
+  // Coverage of the reported sigmas: share of anchor axes whose error against
+  // the survey is within 1 and 2 sigma (printed for docs/calibration.md).
+  int in1 = 0, in2 = 0, n = 0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    for (int k = 0; k < 3; ++k, ++n) {
+      const double z = std::abs(out.result.anchors[a].p_WA[k] - surveyed[a].p_WA[k]) /
+                       out.result.anchors[a].position_sigma[k];
+      in1 += z <= 1.0;
+      in2 += z <= 2.0;
+    }
+  }
+  std::printf("coverage %s: %d/%d within 1 sigma, %d/%d within 2 sigma\n", GetParam(), in1, n, in2, n);
+  RecordProperty("coverage_1sigma", std::to_string(static_cast<double>(in1) / n));
+  RecordProperty("coverage_2sigma", std::to_string(static_cast<double>(in2) / n));
 }
 
 INSTANTIATE_TEST_SUITE_P(Inrol, SurveyRealData, ::testing::Values("filtering2", "model_test"));

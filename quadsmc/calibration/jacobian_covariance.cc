@@ -92,7 +92,10 @@ double IntegratedAutocorrelationTime(const std::vector<double>& series) {
   }
   if (!(c0 > 0.0)) return 1.0;
   double tau = 1.0;
-  for (int k = 1; k < n / 2; ++k) {
+  // Lags up to n / 2, and at most kMaxLag (bounds the cost on long series;
+  // a correlation still positive that far would already make n / tau small).
+  constexpr int kMaxLag = 4096;
+  for (int k = 1; k < std::min(n / 2, kMaxLag); ++k) {
     double ck = 0.0;
     for (int i = 0; i + k < n; ++i) ck += x[i] * x[i + k];
     const double rho = ck / c0;

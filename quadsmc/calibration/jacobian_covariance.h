@@ -38,7 +38,7 @@ JacobianCovariance ComputeJacobianCovariance(ceres::Problem& problem, const std:
 
 /// Integrated autocorrelation time tau = 1 + 2 sum_k rho_k of a residual
 /// series in time order (rho_k summed up to the first lag where it drops to
-/// or below 0; residuals clipped at 3 robust sigmas so single outliers do not
+/// or below 0, at most 4096 lags; residuals clipped at 3 robust sigmas so single outliers do not
 /// dominate). tau >= 1; n / tau is the effective number of independent samples.
 double IntegratedAutocorrelationTime(const std::vector<double>& series);
 

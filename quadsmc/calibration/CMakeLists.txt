@@ -1,9 +1,11 @@
 add_library(quadsmc_calibration
   calibration_result.cc
+  jacobian_covariance.cc
   truth_interpolation.cc
   survey_calibration.cc
   imu_static_calibration.cc
   calibrate_command.cc
+  calibrate_options_file.cc
   flight_calibration.cc
   synthetic_log.cc
 )

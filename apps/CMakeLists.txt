@@ -4,6 +4,8 @@ add_library(quadsmc_commands
   reproduce_command.cc
   export_command.cc
   calibrate_command.cc
+  calibrate_run.cc
+  command.cc
   tune_command.cc
 )
 add_library(quadsmc::commands ALIAS quadsmc_commands)

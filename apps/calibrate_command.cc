@@ -5,13 +5,13 @@
 
 #include <CLI/CLI.hpp>
 
-#include "quadsmc/calibration/calibrate_command.h"
+#include "apps/calibrate_run.h"
 
 namespace quadsmc::apps {
 
 Command AddCalibrateCommand(CLI::App& app) {
   struct Flags {
-    calibration::CalibrateOptions options;
+    CalibrateOptions options;
     std::string bias{"shared"};
     std::string loss{"huber"};
     bool no_tag_offset{false};
@@ -33,15 +33,15 @@ Command AddCalibrateCommand(CLI::App& app) {
                   "Multiply anchors.yaml sigmas (smaller holds the priors tighter; 0 frees the anchors)")
       ->check(CLI::NonNegativeNumber);
   return Command{cmd, [f]() {
-                   calibration::CalibrateOptions o = f->options;
-                   o.survey.bias = calibration::ParseBiasModel(f->bias);
-                   o.survey.loss = calibration::ParseRobustLoss(f->loss);
+                   CalibrateOptions o = f->options;
+                   o.survey.bias = ParseBiasModel(f->bias);
+                   o.survey.loss = ParseRobustLoss(f->loss);
                    o.survey.estimate_tag_offset = !f->no_tag_offset;
-                   const calibration::CalibrateSummary s = calibration::RunCalibrate(o);
+                   const CalibrateSummary s = RunCalibrate(o);
                    std::cout << "calibrate (" << s.method << "): wrote " << s.out_path << " and " << s.report_path
                              << "\n";
                    for (const auto& w : s.warnings) std::cout << "warning: " << w << "\n";
-                   return 0;
+                   return kExitSuccess;
                  }};
 }
 

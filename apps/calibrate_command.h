@@ -5,7 +5,7 @@
 
 namespace quadsmc::apps {
 
-/// Adds `calibrate` to the program's parser. Errors reach main() as exceptions.
+/// Adds `calibrate` to the program's parser. Errors reach Main() as exceptions.
 Command AddCalibrateCommand(CLI::App& app);
 
 }  // namespace quadsmc::apps

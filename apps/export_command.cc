@@ -7,10 +7,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include "quadsmc/io/atomic_file.h"
+
 namespace quadsmc::apps {
 
 int RunExport(const firmware::ExportOptions& o, std::ostream& out) {
-  const firmware::ExportResult r = firmware::RunExport(o);
+  // Verified and rendered in memory first; then the folder is written through
+  // a staging folder and renamed into place (nothing is written when
+  // verification refuses the export).
+  const firmware::ExportResult r = firmware::BuildExport(o);
+  io::WriteFolderAtomic(o.out_dir, r.files);
   out << "scenario                 late pos RMS [m]  late |e_R| RMS  max tilt [deg]  SIL dp [m] (tol)      SIL dR "
          "[rad] (tol)    verdict\n";
   for (const auto& s : r.report.scenarios) {
@@ -27,7 +33,7 @@ int RunExport(const firmware::ExportOptions& o, std::ostream& out) {
       << r.report.Summary() << "\n";
   out << "wrote " << o.out_dir << "/{quadsmc_config.h, quadsmc_control.h, quadsmc_control.c, quadsmc_manifest.json}, values crc32 "
       << crc << "\n";
-  return 0;
+  return r.report.passed() ? kExitSuccess : kExitCheckFailed;
 }
 
 Command AddExportCommand(CLI::App& app) {
@@ -42,7 +48,7 @@ Command AddExportCommand(CLI::App& app) {
                   "estimator values; default: the gains file's first state: estimated validation scenario, else the "
                   "EstimationSpec defaults");
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically)")->required();
-  cmd->add_flag("--force", opts->force, "Export even when verification fails (the header records it)");
+  cmd->add_flag("--force", opts->force, "Export even when verification fails (the header records it; the exit code is still 3)");
   return Command{cmd, [opts]() { return RunExport(*opts, std::cout); }};
 }
 

@@ -10,7 +10,8 @@ namespace quadsmc::apps {
 
 /// Runs the export; prints the verification table to `out`. Throws
 /// io::InputError on bad input and firmware::ExportRefused when verification
-/// fails without --force; nothing is written then.
+/// fails without --force; nothing is written then. Returns kExitSuccess, or
+/// kExitCheckFailed when --force wrote an export that failed verification.
 int RunExport(const firmware::ExportOptions& options, std::ostream& out);
 
 /// Adds `export` to the program's parser.

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
@@ -57,6 +58,7 @@ std::string G(double v) {
   return b;
 }
 
+// `o.out_dir` here is the staging folder (RunReproduce), or "" for no files.
 SimulationResult RunAndKeep(const Scenario& sc, const ReproduceOptions& o, const std::string& folder) {
   SimulationOptions so;
   so.record_log = !o.out_dir.empty();
@@ -201,7 +203,15 @@ void Figures(const ReproduceOptions& o, std::ostream& md) {
 
 }  // namespace
 
-int RunReproduce(const ReproduceOptions& o, std::ostream& out) {
+int RunReproduce(const ReproduceOptions& options, std::ostream& out) {
+  // With --out, every run is written into a staging folder beside it, renamed
+  // into place once reproduce.md is written.
+  std::optional<io::StagedFolder> staged;
+  ReproduceOptions o = options;
+  if (!options.out_dir.empty()) {
+    staged.emplace(options.out_dir);
+    o.out_dir = staged->path().string();
+  }
   std::ostringstream md;
   md << "## Sections 4 and 5.2 of Xia, Cheng, Yao (Sensors 2017), reproduced by quadsmc\n\n"
      << "Gains: data/gains/paper_smc.yaml (Table 2 Case 2 inner loop; the paper gives no outer gains) and\n"
@@ -211,17 +221,18 @@ int RunReproduce(const ReproduceOptions& o, std::ostream& out) {
   Table4(o, md);
   Figures(o, md);
   Table7(o, md);
-  out << md.str();
-  if (!o.out_dir.empty()) {
-    io::WriteFileAtomic((std::filesystem::path(o.out_dir) / "reproduce.md").string(), md.str());
+  if (staged) {
+    io::WriteFileAtomic(staged->File("reproduce.md"), md.str());
+    staged->Commit();
   }
-  return 0;
+  out << md.str();
+  return kExitSuccess;
 }
 
 Command AddReproduceCommand(CLI::App& app) {
   auto opts = std::make_shared<ReproduceOptions>();
   CLI::App* cmd = app.add_subcommand("reproduce", "Run every Section 4 simulation and the Section 5.2 experiment on estimated state; print Tables 3, 4 and 7 beside the paper's");
-  cmd->add_option("--out", opts->out_dir, "Optional folder for reproduce.md and one sub-folder per run");
+  cmd->add_option("--out", opts->out_dir, "Optional folder for reproduce.md and one sub-folder per run (replaced whole, atomically)");
   cmd->add_flag("--printed-eq35", opts->printed_eq35, "Also run Table 3 with the printed, improper eq. (35) matrix");
   cmd->add_flag("--plots", opts->plots, "With --out, also draw the plots of every run");
   return Command{cmd, [opts]() { return RunReproduce(*opts, std::cout); }};

@@ -49,20 +49,25 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   const nlohmann::json metrics = io::MetricsToJson(r);
 
   namespace fs = std::filesystem;
+  // Everything is written into a staging folder beside --out and renamed into
+  // place at the end: the folder is complete or absent, also after a kill.
+  io::StagedFolder staged(o.out_dir);
   if (with_sensors) {
     io::WriteFlightLog(io::MakeFlightLog(record, sc.estimation, sc.vehicle.gravity_mps2, sc.name),
-                       (fs::path(o.out_dir) / "flight_log").string());
+                       staged.File("flight_log"));
   }
-  io::WriteFileAtomic((fs::path(o.out_dir) / "metrics.json").string(), metrics.dump(2) + "\n");
-  io::WriteFileAtomic((fs::path(o.out_dir) / "log.csv").string(), io::LogToCsv(r.log));
+  io::WriteFileAtomic(staged.File("metrics.json"), metrics.dump(2) + "\n");
+  io::WriteFileAtomic(staged.File("log.csv"), io::LogToCsv(r.log));
   std::string plot_note;
   if (o.plots)
-    plot_note = io::WriteSimulationPlots(o.out_dir, sc.name + " (" + io::ControllerName(sc.gains) + ")",
+    plot_note = io::WriteSimulationPlots(staged.path().string(), sc.name + " (" + io::ControllerName(sc.gains) + ")",
                                          sc.trajectory.attitude_only());
+  staged.Commit();
+  if (!plot_note.empty()) std::cerr << "warning: " << plot_note << "\n";
 
   if (o.json) {
     out << metrics.dump(2) << "\n";
-    return 0;
+    return kExitSuccess;
   }
   out << "scenario " << sc.name << ", controller " << io::ControllerName(sc.gains) << ", " << sc.duration_s << " s: "
       << (r.diverged ? "DIVERGED at " + Fmt("%.3f", r.diverged_at_s) + " s (" + r.divergence_reason + ")" : "completed")
@@ -100,8 +105,7 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   }
   out << "wrote " << (fs::path(o.out_dir) / "metrics.json").string() << ", log.csv"
       << (o.plots && plot_note.empty() ? ", plots (*.png)" : "") << (with_sensors ? ", flight_log/" : "") << "\n";
-  if (!plot_note.empty()) out << "note: " << plot_note << "\n";
-  return 0;
+  return kExitSuccess;
 }
 
 Command AddSimulateCommand(CLI::App& app) {
@@ -111,7 +115,7 @@ Command AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--scenario", opts->scenario, "Scenario YAML file or built-in name (helix, circle, rectangle, ...)")
       ->required();
   cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune); overrides the scenario's gains");
-  cmd->add_option("--out", opts->out_dir, "Output folder")->required();
+  cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically)")->required();
   cmd->add_option("--log-rate-hz", opts->log_rate_hz, "Rate of log.csv rows [Hz]")->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-plots", opts->plots, "Do not run gnuplot");
   cmd->add_flag("--flight-log", opts->flight_log,

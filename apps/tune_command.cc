@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <ostream>
 
 #include <CLI/CLI.hpp>
 
+#include "quadsmc/io/atomic_file.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/tuning/report.h"
 #include "quadsmc/tuning/tuner.h"
@@ -37,7 +39,19 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   run.threads = o.threads;
   run.stop = stop;
   run.resume = o.resume;
-  run.history_path = (fs::path(o.out_dir) / "history.txt").string();
+  // Outputs (history included) grow in a staging folder beside --out, renamed
+  // into place at the end. A resumed run starts from the histories of the
+  // finished (or Ctrl-C interrupted) run in --out.
+  io::StagedFolder staged(o.out_dir);
+  if (o.resume) {
+    for (const char* name : {"history.txt", "history_pd.txt"}) {
+      const fs::path previous = fs::path(o.out_dir) / name;
+      std::error_code ec;
+      if (fs::is_regular_file(previous, ec)) fs::copy_file(previous, staged.path() / name, ec);
+      if (ec) throw std::runtime_error(previous.string() + ": cannot read for --resume: " + ec.message());
+    }
+  }
+  run.history_path = staged.File("history.txt");
   const bool tty = o.progress && isatty(fileno(stderr));
   const int budget = [&] {
     int n = 0;
@@ -57,10 +71,15 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   }
   const tuning::TuningOutcome outcome = tuning::RunTuning(config, run);
   if (tty) std::fprintf(stderr, "\n");
-  const std::string note = tuning::WriteTuningOutputs(outcome, o.out_dir);
+  const std::string note = tuning::WriteTuningOutputs(outcome, staged.path().string());
+  staged.Commit();
+  if (!note.empty()) std::cerr << "warning: " << note << "\n";
+  const bool interrupted = outcome.smc.search.interrupted || (outcome.pd && outcome.pd->search.interrupted);
+  // The verdict written into gains.yaml: pass when the tuned gains beat the start gains.
+  const int code = interrupted ? kExitFailure : outcome.beats_start ? kExitSuccess : kExitCheckFailed;
   if (o.json) {
     out << tuning::SummaryJson(outcome).dump(2) << "\n";
-    return 0;
+    return code;
   }
   const auto& t = outcome.smc;
   out << "tune " << config.name << ": " << t.search.evaluations << " evaluations on " << outcome.training_names.size()
@@ -69,18 +88,19 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   out << "training cost " << t.train_start.penalised << " -> " << t.train_tuned.penalised << "\n";
   out << "verdict: " << outcome.verdict << "\n";
   out << "wrote " << (fs::path(o.out_dir) / "gains.yaml").string() << ", report.md, summary.json, history.txt\n";
-  if (!note.empty()) out << "note: " << note << "\n";
-  return 0;
+  if (interrupted) out << "interrupted: run again with --resume to continue from history.txt\n";
+  return code;
 }
 
 Command AddTuneCommand(CLI::App& app) {
   auto opts = std::make_shared<TuneOptions>();
   CLI::App* cmd = app.add_subcommand("tune", "Tune controller gains on a scenario set; writes gains.yaml and report.md");
   cmd->add_option("--config", opts->config, "Tuning config YAML (default: the embedded default, docs/tuning.md)");
-  cmd->add_option("--out", opts->out_dir, "Output folder")->required();
+  cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically, at the end)")->required();
   cmd->add_option("--threads", opts->threads, "Threads (0: all cores; default: as the config says)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the summary lines");
-  cmd->add_flag("--resume", opts->resume, "Resume from OUT/history.txt (same config): replays it, then continues");
+  cmd->add_flag("--resume", opts->resume, "Resume from OUT/history.txt of an earlier (e.g. Ctrl-C interrupted) run with the same config: replays it, "
+                "then continues");
   cmd->add_flag("!--no-progress", opts->progress, "No progress line on the terminal");
   return Command{cmd, [opts]() {
                    g_stop.store(false);

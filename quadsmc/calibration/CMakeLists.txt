@@ -3,7 +3,6 @@ add_library(quadsmc_calibration
   truth_interpolation.cc
   survey_calibration.cc
   imu_static_calibration.cc
-  calibrate_command.cc
   flight_calibration.cc
   synthetic_log.cc
 )

@@ -7,7 +7,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <unistd.h>
 
 namespace quadsmc::calibration {
 namespace {
@@ -78,45 +77,6 @@ std::string CalibrationYaml(const CalibrationResult& res) {
     if (m.gyro_matrix) y << "  gyro_matrix: " << Mat(*m.gyro_matrix) << "\n";
   }
   return y.str();
-}
-
-void WriteFileAtomic(const std::string& path, const std::string& text) { WriteFilesAtomic({{path, text}}); }
-
-void WriteFilesAtomic(const std::vector<std::pair<std::string, std::string>>& files) {
-  std::vector<std::filesystem::path> tmps;
-  const auto cleanup = [&] {
-    for (const auto& t : tmps) {
-      std::error_code ec;
-      std::filesystem::remove(t, ec);
-    }
-  };
-  for (const auto& [path, text] : files) {
-    const std::filesystem::path target(path);
-    const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
-    if (!std::filesystem::is_directory(dir)) {
-      cleanup();
-      throw std::runtime_error("cannot write " + path + ": folder " + dir.string() + " does not exist");
-    }
-    std::ostringstream name;
-    name << '.' << target.filename().string() << ".tmp." << ::getpid();
-    const std::filesystem::path tmp = dir / name.str();
-    tmps.push_back(tmp);
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) {
-      cleanup();
-      throw std::runtime_error("cannot write " + tmp.string());
-    }
-  }
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    std::error_code ec;
-    std::filesystem::rename(tmps[i], files[i].first, ec);
-    if (ec) {
-      cleanup();
-      throw std::runtime_error("cannot rename " + tmps[i].string() + " to " + files[i].first + ": " + ec.message());
-    }
-  }
 }
 
 }  // namespace quadsmc::calibration

@@ -55,15 +55,6 @@ struct CalibrationResult {
 /// YAML text of INTERFACES.md section 2 (sections not estimated are left out).
 std::string CalibrationYaml(const CalibrationResult& result);
 
-/// Writes `text` to `path` atomically: a temporary file in the same folder,
-/// flushed, then renamed over `path`. On any failure nothing is left behind.
-/// @throws std::runtime_error
-void WriteFileAtomic(const std::string& path, const std::string& text);
-
-/// Writes every (path, text) pair through temporary files in the targets'
-/// folders, then renames them; on a failure before the renames, no target
-/// is touched and the temporaries are removed.
-/// @throws std::runtime_error
-void WriteFilesAtomic(const std::vector<std::pair<std::string, std::string>>& files);
+// Files are written by the one atomic writer, io::WriteFilesAtomic (quadsmc/io/atomic_file.h).
 
 }  // namespace quadsmc::calibration

@@ -16,6 +16,7 @@
 #include "quadsmc/firmware/calibration_file.h"
 #include "quadsmc/firmware/checksums.h"
 #include "quadsmc/firmware/sil_controller.h"
+#include "quadsmc/io/atomic_file.h"
 #include "quadsmc/io/embedded_data.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
@@ -655,33 +656,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
 }
 
 void WriteFolderAtomically(const std::string& out_dir, const std::map<std::string, std::string>& files) {
-  const fs::path target = fs::absolute(fs::path(out_dir)).lexically_normal();
-  const fs::path parent = target.parent_path();
-  const std::string tag = "." + target.filename().string() + ".tmp." + std::to_string(::getpid());
-  const fs::path tmp = parent / tag;
-  const fs::path old = parent / ("." + target.filename().string() + ".old." + std::to_string(::getpid()));
-  std::error_code ec;
-  if (fs::exists(target) && !fs::is_directory(target)) {
-    throw std::runtime_error(out_dir + ": exists and is not a folder");
-  }
-  try {
-    fs::create_directories(parent);
-    fs::remove_all(tmp, ec);
-    fs::create_directory(tmp);
-    for (const auto& [name, text] : files) {
-      std::ofstream o(tmp / name, std::ios::binary);
-      o << text;
-      o.flush();
-      if (!o) throw std::runtime_error((tmp / name).string() + ": write failed");
-    }
-    if (fs::exists(target)) fs::rename(target, old);
-    fs::rename(tmp, target);
-  } catch (const std::exception& e) {
-    fs::remove_all(tmp, ec);
-    if (fs::exists(old) && !fs::exists(target)) fs::rename(old, target, ec);
-    throw std::runtime_error(out_dir + ": cannot write the export (" + e.what() + ")");
-  }
-  fs::remove_all(old, ec);
+  io::WriteFolderAtomic(out_dir, files);
 }
 
 ExportResult RunExport(const ExportOptions& options) {

@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "quadsmc/io/atomic_file.h"
+#include "quadsmc/io/plots.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/scenario_writer.h"
 #include "quadsmc/io/validation_limits.h"
@@ -133,17 +134,6 @@ std::string GainsLine(const ParameterSpace& space, const ControllerGains& g) {
   const auto v = space.ValuesOf(g);
   for (int i = 0; i < space.size(); ++i) s += (i ? ", " : "") + space.parameters()[i].Label() + " = " + F(v[i]);
   return s;
-}
-
-std::string RunGnuplot(const std::string& dir, const std::string& script) {
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found; no figures drawn";
-  try {
-    io::WriteFileAtomic((fs::path(dir) / "tuning_plots.gp").string(), script);
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  const std::string cmd = "cd '" + dir + "' && gnuplot tuning_plots.gp >/dev/null 2>gnuplot_tuning.err && rm -f gnuplot_tuning.err";
-  return std::system(cmd.c_str()) == 0 ? "" : "gnuplot failed (see gnuplot_tuning.err); figures may be missing";
 }
 
 }  // namespace
@@ -419,7 +409,7 @@ set xlabel 't [s]'; set ylabel '|e_R|'
 plot 'tracking.csv' using 1:4 with lines title 'start', '' using 1:5 with lines lw 2 title 'tuned'
 unset multiplot
 )";
-    note = RunGnuplot(dir, gp);
+    note = io::RunGnuplot(dir, "tuning_plots.gp", gp);
   } else {
     note = "figures disabled in the config (report.plots: false)";
   }

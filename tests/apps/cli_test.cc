@@ -1,14 +1,29 @@
-// End-to-end tests of the `quadsmc` program: exit codes, files written, and
-// the one-line errors of INTERFACES.md section 4.
+// End-to-end tests of the `quadsmc` program through the real binary: the exit
+// codes of docs/cli.md for every sub-command, the one-line errors, and outputs
+// that are all there or absent, also when the program is killed.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
+#include <functional>
+#include <cerrno>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+extern "C" char** environ;
 
 namespace {
 
@@ -45,12 +60,117 @@ CommandResult Quadsmc(const std::string& args) {
   return CommandResult{WEXITSTATUS(status), Slurp(dir / "out"), Slurp(dir / "err")};
 }
 
-TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* sub : {"simulate", "reproduce", "calibrate", "export"}) {
+TEST(Cli, EverySubcommandHasHelpWithTheExitCodes) {
+  for (const char* sub : {"simulate", "reproduce", "tune", "calibrate", "export"}) {
     const CommandResult r = Quadsmc(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
-    EXPECT_NE(r.out.find("--"), std::string::npos) << sub;
+    EXPECT_NE(r.out.find("--out"), std::string::npos) << sub;
+    EXPECT_NE(r.out.find("Exit codes: 0 success; 1 anything else"), std::string::npos) << sub << r.out;
+    EXPECT_NE(r.out.find("3 a result that fails its own check"), std::string::npos) << sub;
   }
+}
+
+TEST(Cli, CommandLineMistakesAreBadInputOnOneLine) {
+  // GIVEN a missing required flag, an unknown flag, a bad value, no sub-command
+  for (const char* args : {"simulate --out x", "simulate --scenario helix --out x --frobnicate",
+                           "simulate --scenario helix --out x --log-rate-hz -3", "", "tune --out x --threads many",
+                           "calibrate --out c.yaml", "export --out fw", "calibrate --log l --out c --method magic"}) {
+    const CommandResult r = Quadsmc(args);
+    // THEN exit 2 with one line on stderr
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("command line: ", 0), 0u) << r.err;
+  }
+}
+
+TEST(Cli, BadInputOfEveryCommandExitsTwo) {
+  const fs::path dir = TempDir("bad_every");
+  std::ofstream(dir / "t.yaml") << "schema: quadsmc.tuning/1\nsearch:\n  stages: [{algorithm: LN_NOPE}]\n";
+  std::ofstream(dir / "g.yaml") << "controller: smc\nouter: {c: [1, 1]}\n";
+  fs::create_directories(dir / "log");
+  std::ofstream(dir / "log" / "imu.csv") << "t,gyro_x\n0,abc\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"tune --no-progress --config " + (dir / "t.yaml").string() + " --out " + (dir / "o1").string(), "t.yaml:"},
+      {"export --gains " + (dir / "g.yaml").string() + " --out " + (dir / "o2").string(), "g.yaml:"},
+      {"calibrate --log " + (dir / "log").string() + " --out " + (dir / "o3" / "c.yaml").string(), "imu.csv"},
+      {"simulate --scenario " + (dir / "nope.yaml").string() + " --out " + (dir / "o4").string(), "nope.yaml"},
+      {"reproduce --out " + (dir / "t.yaml").string(), "t.yaml: exists and is not a folder"},
+  };
+  for (const auto& [args, needle] : cases) {
+    const CommandResult r = Quadsmc(args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+  }
+  for (const char* o : {"o1", "o2", "o3", "o4"}) EXPECT_FALSE(fs::exists(dir / o)) << o;
+}
+
+TEST(Cli, AnOutputThatCannotBeWrittenExitsOne) {
+  // GIVEN --out below a regular file: no folder can be made there
+  const fs::path dir = TempDir("unwritable");
+  std::ofstream(dir / "file") << "x";
+  const CommandResult r =
+      Quadsmc("simulate --scenario circle --no-plots --out " + (dir / "file" / "sub").string());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST(Cli, ExportWhoseVerificationFailsExitsThree) {
+  // GIVEN gains that tip the vehicle over on the helix (far too weak attitude loop)
+  const fs::path dir = TempDir("export_fail");
+  std::ofstream(dir / "bad.yaml") << "schema: quadsmc.gains/1\ncontroller: smc\n"
+                                     "outer: {c: 8, k: 8, eta: 60, phi: 0.01}\n"
+                                     "inner: {beta: 0.05, lambda: 0.05, gamma: 0.001, phi: 1.0, epsilon: 0.5}\n"
+                                     "validation: {scenarios: [helix]}\n";
+  // WHEN exported: refused, exit 3, nothing written
+  CommandResult r = Quadsmc("export --gains " + (dir / "bad.yaml").string() + " --out " + (dir / "fw").string());
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "fw"));
+  // WHEN forced: written (the header says so), and the exit code still says the check failed
+  r = Quadsmc("export --force --gains " + (dir / "bad.yaml").string() + " --out " + (dir / "fw").string());
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "fw" / "quadsmc_config.h"));
+  // AND good gains export with exit 0
+  r = Quadsmc("export --gains paper_smc --out " + (dir / "fw_ok").string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"quadsmc_config.h", "quadsmc_control.h", "quadsmc_control.c", "quadsmc_manifest.json"}) {
+    EXPECT_TRUE(fs::exists(dir / "fw_ok" / f)) << f;
+  }
+}
+
+// A tuning config small enough for a test: 5 s scenarios, a few evaluations.
+std::string SmallTuneConfig(int evaluations, const std::string& extra_parameters = "") {
+  return "schema: quadsmc.tuning/1\n"
+         "parameters:\n"
+         "  - {gain: outer.k, lower: 0.3, upper: 5}\n"
+         "  - {gain: outer.c, lower: 0.3, upper: 5}\n" +
+         extra_parameters +
+         "training:\n"
+         "  trajectories: [{scenario: circle, duration_s: 5}]\n"
+         "validation:\n"
+         "  trajectories: [{scenario: helix, duration_s: 5}]\n"
+         "search:\n"
+         "  stages: [{algorithm: LN_SBPLX, max_evaluations: " +
+         std::to_string(evaluations) +
+         "}]\n"
+         "report: {sensitivity: false, plots: false}\n";
+}
+
+TEST(Cli, TuneExitsThreeWhenItsVerdictIsFail) {
+  // GIVEN a search of one evaluation: the start point itself, which cannot
+  // beat the start gains (the verdict asks for strictly better)
+  const fs::path dir = TempDir("tune_fail");
+  std::ofstream(dir / "t.yaml") << SmallTuneConfig(1);
+  const CommandResult r =
+      Quadsmc("tune --no-progress --config " + (dir / "t.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 3) << r.out << r.err;
+  EXPECT_NE(Slurp(dir / "out" / "gains.yaml").find("verdict: fail"), std::string::npos);
+  // AND a search that improves passes with exit 0
+  std::ofstream(dir / "t2.yaml") << SmallTuneConfig(12);
+  const CommandResult ok =
+      Quadsmc("tune --no-progress --config " + (dir / "t2.yaml").string() + " --out " + (dir / "out2").string());
+  EXPECT_EQ(ok.exit_code, 0) << ok.out << ok.err;
+  EXPECT_NE(Slurp(dir / "out2" / "gains.yaml").find("verdict: pass"), std::string::npos);
 }
 
 TEST(Cli, SimulateWritesMetricsLogAndPlots) {
@@ -121,6 +241,172 @@ TEST(Cli, ReproducePrintsThePaperTablesBesideOurs) {
   EXPECT_NE(r.out.find("Table 3"), std::string::npos);
   EXPECT_NE(r.out.find("Table 4"), std::string::npos);
   EXPECT_NE(r.out.find("| 1 | SMC + SMC | paper | 1.0000 | 1.0367"), std::string::npos);
+}
+
+
+// ---- all-or-nothing outputs under kill -9, and Ctrl-C for tune ----------
+
+// Starts the program with `args` (no shell), stdout and stderr to files in `log_dir`.
+pid_t Spawn(const std::vector<std::string>& args, const fs::path& log_dir) {
+  std::vector<std::string> all = {QUADSMC_BIN};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, (log_dir / "out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, (log_dir / "err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, QUADSMC_BIN, &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+int Wait(pid_t pid) {
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return status;
+}
+
+// What a complete output of each command is.
+using Check = std::function<::testing::AssertionResult(const fs::path&)>;
+
+::testing::AssertionResult HasFiles(const fs::path& dir, const std::vector<std::string>& files) {
+  for (const auto& f : files) {
+    if (!fs::is_regular_file(dir / f) || fs::file_size(dir / f) == 0) {
+      return ::testing::AssertionFailure() << dir << " exists but lacks " << f;
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+::testing::AssertionResult JsonParses(const fs::path& p) {
+  if (!nlohmann::json::accept(Slurp(p))) return ::testing::AssertionFailure() << p << " is not whole JSON";
+  return ::testing::AssertionSuccess();
+}
+
+// GIVEN a command, WHEN it is killed with SIGKILL after a seeded random delay
+// (`kills` times), THEN its target is absent or complete, every time; and a
+// final run to the end leaves a complete target and no staging folder. The
+// delays only choose where the kill lands: whatever the machine's speed,
+// both outcomes are checked the same way.
+void KillAtRandomPoints(const std::string& name, const std::vector<std::string>& args, const fs::path& target,
+                        const Check& complete, int kills, double max_delay_s, unsigned seed) {
+  const fs::path logs = TempDir("kill_logs_" + name);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> delay(0.0, max_delay_s);
+  for (int i = 0; i < kills; ++i) {
+    const pid_t pid = Spawn(args, logs);
+    ASSERT_GT(pid, 0);
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay(rng)));
+    kill(pid, SIGKILL);
+    Wait(pid);
+    if (fs::exists(target)) {
+      EXPECT_TRUE(complete(target)) << name << " kill " << i;
+    }
+  }
+  const pid_t pid = Spawn(args, logs);
+  ASSERT_GT(pid, 0);
+  const int status = Wait(pid);
+  ASSERT_TRUE(WIFEXITED(status)) << name;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << name << ": " << Slurp(logs / "err");
+  EXPECT_TRUE(complete(target)) << name;
+  for (const auto& e : fs::directory_iterator(target.parent_path())) {
+    EXPECT_EQ(e.path().filename().string().find(".staging-"), std::string::npos) << e.path();
+  }
+}
+
+TEST(Cli, OutputsAreAllThereOrAbsentAfterKillNine) {
+  const fs::path dir = TempDir("kill");
+  // simulate (with a flight log: many files in sub-folders)
+  KillAtRandomPoints(
+      "simulate",
+      {"simulate", "--scenario", "experiment_helix_smc", "--no-plots", "--out", (dir / "sim").string()}, dir / "sim",
+      [](const fs::path& d) {
+        auto r = HasFiles(d, {"metrics.json", "log.csv", "flight_log/imu.csv", "flight_log/uwb.csv",
+                              "flight_log/anchors.yaml", "flight_log/truth.csv"});
+        return r ? JsonParses(d / "metrics.json") : r;
+      },
+      4, 1.5, 13);
+  // calibrate, on the flight log just written (single-file output)
+  KillAtRandomPoints(
+      "calibrate",
+      {"calibrate", "--log", (dir / "sim" / "flight_log").string(), "--out", (dir / "cal" / "c.yaml").string()},
+      dir / "cal" / "c.yaml",
+      [](const fs::path& f) {
+        if (!fs::exists(fs::path(f).replace_filename("c.report.md")))
+          return ::testing::AssertionFailure() << "c.yaml without its report";
+        const std::string y = Slurp(f);
+        if (y.find("anchors:") == std::string::npos) return ::testing::AssertionFailure() << "partial c.yaml";
+        return ::testing::AssertionSuccess();
+      },
+      4, 1.5, 14);
+  // export
+  KillAtRandomPoints(
+      "export", {"export", "--gains", "paper_smc", "--out", (dir / "fw").string()}, dir / "fw",
+      [](const fs::path& d) {
+        auto r = HasFiles(d, {"quadsmc_config.h", "quadsmc_control.h", "quadsmc_control.c", "quadsmc_manifest.json"});
+        return r ? JsonParses(d / "quadsmc_manifest.json") : r;
+      },
+      4, 1.5, 15);
+  // tune
+  std::ofstream(dir / "t.yaml") << SmallTuneConfig(12);
+  KillAtRandomPoints(
+      "tune", {"tune", "--no-progress", "--config", (dir / "t.yaml").string(), "--out", (dir / "tune").string()},
+      dir / "tune",
+      [](const fs::path& d) {
+        auto r = HasFiles(d, {"gains.yaml", "report.md", "summary.json", "history.txt", "convergence.csv"});
+        return r ? JsonParses(d / "summary.json") : r;
+      },
+      4, 1.5, 16);
+}
+
+int HistoryPoints(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) n += !line.empty() && line[0] != '#';
+  return n;
+}
+
+TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
+  const fs::path dir = TempDir("sigint");
+  // Many more evaluations than it will reach before the Ctrl-C.
+  std::ofstream(dir / "t.yaml") << SmallTuneConfig(400);
+  const std::vector<std::string> args = {"tune",  "--no-progress", "--threads", "1", "--config",
+                                         (dir / "t.yaml").string(), "--out", (dir / "out").string()};
+  const pid_t pid = Spawn(args, dir);
+  ASSERT_GT(pid, 0);
+  // Wait (polling, no deadline on the machine's speed) until a few points are in the staging history.
+  const fs::path staging_history = dir / (".out.staging-" + std::to_string(pid)) / "history.txt";
+  while (HistoryPoints(staging_history) < 3) {
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "tune ended before the Ctrl-C: " << Slurp(dir / "err");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGINT);
+  const int status = Wait(pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  // THEN it stops at the next evaluation, exit 1 (not finished), and writes a complete folder with the history
+  EXPECT_EQ(WEXITSTATUS(status), 1) << Slurp(dir / "err");
+  EXPECT_NE(Slurp(dir / "out").find("interrupted"), std::string::npos) << Slurp(dir / "out");
+  EXPECT_TRUE(HasFiles(dir / "out", {"gains.yaml", "report.md", "summary.json", "history.txt"}));
+  const std::string first_history = Slurp(dir / "out" / "history.txt");
+  const int first_points = HistoryPoints(dir / "out" / "history.txt");
+  EXPECT_GE(first_points, 3);
+  EXPECT_LT(first_points, 400);
+  // WHEN resumed: the history is replayed (kept as its first lines) and the search goes on to its budget
+  std::vector<std::string> resume = args;
+  resume.push_back("--resume");
+  const pid_t pid2 = Spawn(resume, dir);
+  const int status2 = Wait(pid2);
+  ASSERT_TRUE(WIFEXITED(status2));
+  EXPECT_NE(WEXITSTATUS(status2), 1) << Slurp(dir / "err");
+  const std::string second_history = Slurp(dir / "out" / "history.txt");
+  EXPECT_EQ(second_history.substr(0, first_history.size()), first_history);
+  EXPECT_GT(HistoryPoints(dir / "out" / "history.txt"), first_points);
 }
 
 }  // namespace

@@ -2,6 +2,6 @@ quadsmc_add_test(survey_calibration_test SOURCES survey_calibration_test.cc LIBS
 quadsmc_add_test(truth_interpolation_test SOURCES truth_interpolation_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(calibration_result_test SOURCES calibration_result_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(imu_static_calibration_test SOURCES imu_static_calibration_test.cc LIBS quadsmc::calibration)
-quadsmc_add_test(calibrate_command_test SOURCES calibrate_command_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(flight_calibration_test SOURCES flight_calibration_test.cc LIBS quadsmc::calibration)
-quadsmc_add_test(simulated_flight_log_test SOURCES simulated_flight_log_test.cc LIBS quadsmc::calibration)
+# Reaches the `calibrate` command (apps/calibrate_run.h) on a simulated flight log.
+quadsmc_add_test(simulated_flight_log_test SOURCES simulated_flight_log_test.cc LIBS quadsmc::commands)

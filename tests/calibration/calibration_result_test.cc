@@ -42,25 +42,5 @@ TEST(CalibrationResult, LeavesOutWhatWasNotEstimated) {
   EXPECT_EQ(y2["imu"]["accel_bias"][2].as<double>(), 0.3);
 }
 
-TEST(CalibrationResult, AtomicWriteReplacesAndLeavesNoTemporaryFiles) {
-  const fs::path dir = fs::temp_directory_path() / ("quadsmc_result_test_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const std::string path = (dir / "c.yaml").string();
-  WriteFileAtomic(path, "first\n");
-  WriteFileAtomic(path, "second\n");
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  EXPECT_EQ(s.str(), "second\n");
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(dir)) n += e.is_regular_file() ? 1 : 0;
-  EXPECT_EQ(n, 1);
-  // A missing folder fails and creates nothing.
-  EXPECT_THROW(WriteFileAtomic((dir / "missing" / "c.yaml").string(), "x"), std::runtime_error);
-  EXPECT_FALSE(fs::exists(dir / "missing"));
-  fs::remove_all(dir);
-}
-
 }  // namespace
 }  // namespace quadsmc::calibration

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
-#include "quadsmc/calibration/calibrate_command.h"
+#include "apps/calibrate_run.h"
 #include "quadsmc/core/estimated_simulation.h"
 #include "quadsmc/io/flight_log.h"
 #include "quadsmc/io/scenario_io.h"
@@ -82,11 +82,11 @@ TEST(SimulatedFlightLog, ReadsBackToTheSameNumbers) {
 TEST(SimulatedFlightLog, CalibrationRecoversTheSimulatedAnchors) {
   // GIVEN the log of a 20 s helix with known truth (survey calibration)
   const Flight f = Fly("quadsmc_sim_log_calibrate");
-  calibration::CalibrateOptions o;
+  apps::CalibrateOptions o;
   o.log_dir = f.folder;
   o.out_path = (fs::path(f.folder).parent_path() / "quadsmc_sim_log_calibration.yaml").string();
   // WHEN quadsmc calibrate runs on it
-  const calibration::CalibrateSummary s = calibration::RunCalibrate(o);
+  const apps::CalibrateSummary s = apps::RunCalibrate(o);
   EXPECT_EQ(s.method, "survey");
   const YAML::Node out = YAML::LoadFile(o.out_path);
   ASSERT_EQ(out["anchors"].size(), f.scenario.estimation.anchors.size());

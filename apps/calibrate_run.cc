@@ -1,10 +1,11 @@
-#include "quadsmc/calibration/calibrate_command.h"
+#include "apps/calibrate_run.h"
 
 #include <filesystem>
-#include <ostream>
-#include <sstream>
 
-namespace quadsmc::calibration {
+#include "quadsmc/io/atomic_file.h"
+#include "quadsmc/io/input_error.h"
+
+namespace quadsmc::apps {
 namespace {
 
 namespace fs = std::filesystem;
@@ -53,36 +54,21 @@ CalibrateSummary RunCalibrate(const CalibrateOptions& o) {
   if (o.out_path.empty()) throw io::InputError("--out", 0, "out", "an output path is required");
   const std::string method = PickMethod(o);
   const io::FlightLog log = io::ReadFlightLog(o.log_dir);
-  CalibrationResult result;
+  calibration::CalibrationResult result;
   if (method == "survey") {
-    result = RunSurveyCalibration(log, o.survey).result;
+    result = calibration::RunSurveyCalibration(log, o.survey).result;
   } else if (method == "flight") {
-    result = RunFlightCalibration(log, o.flight).result;
+    result = calibration::RunFlightCalibration(log, o.flight).result;
   } else {
-    result = RunImuStaticCalibration(log, o.imu_static).result;
+    result = calibration::RunImuStaticCalibration(log, o.imu_static).result;
   }
   CalibrateSummary s;
   s.method = method;
   s.out_path = o.out_path;
   s.report_path = o.report_path.empty() ? DefaultReportPath(o.out_path) : o.report_path;
   s.warnings = result.warnings;
-  WriteFilesAtomic({{s.out_path, CalibrationYaml(result)}, {s.report_path, result.report_markdown}});
+  io::WriteFilesAtomic({{s.report_path, result.report_markdown}, {s.out_path, calibration::CalibrationYaml(result)}});
   return s;
 }
 
-int RunCalibrateCommand(const CalibrateOptions& o, std::ostream& out, std::ostream& err) {
-  try {
-    const CalibrateSummary s = RunCalibrate(o);
-    out << "calibrate (" << s.method << "): wrote " << s.out_path << " and " << s.report_path << "\n";
-    for (const auto& w : s.warnings) out << "warning: " << w << "\n";
-    return 0;
-  } catch (const io::InputError& e) {
-    err << "error: " << e.what() << "\n";
-    return 1;
-  } catch (const std::exception& e) {
-    err << "error: " << e.what() << "\n";
-    return 2;
-  }
-}
-
-}  // namespace quadsmc::calibration
+}  // namespace quadsmc::apps

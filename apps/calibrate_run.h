@@ -1,5 +1,6 @@
-// `quadsmc calibrate`: the command-line-independent logic. apps/ maps its
-// flags onto CalibrateOptions and calls RunCalibrateCommand.
+// `quadsmc calibrate`: what the command does, apart from its flags
+// (apps/calibrate_command.cc maps them onto CalibrateOptions; main() turns
+// exceptions into exit codes).
 #pragma once
 
 #include <iosfwd>
@@ -10,20 +11,23 @@
 #include "quadsmc/calibration/imu_static_calibration.h"
 #include "quadsmc/calibration/survey_calibration.h"
 
-namespace quadsmc::calibration {
+namespace quadsmc::apps {
+
+using calibration::BiasModel;
+using calibration::RobustLoss;
 
 struct CalibrateOptions {
-  std::string log_dir;   ///< flight-log folder (INTERFACES.md section 1)
-  std::string out_path;  ///< calibration YAML (INTERFACES.md section 2)
+  std::string log_dir;   ///< flight-log folder (docs/calibration.md)
+  std::string out_path;  ///< calibration YAML (docs/calibration.md)
   /// "" or "auto": survey when the folder has uwb.csv and truth.csv, flight
   /// when it has uwb.csv and imu.csv but no truth.csv, imu-static when it has
   /// imu.csv but no uwb.csv; or "survey", "imu-static", "flight".
   std::string method;
   /// Markdown report; "" = next to the output: <out without .yaml>.report.md
   std::string report_path;
-  SurveyOptions survey;
-  ImuStaticOptions imu_static;
-  FlightOptions flight;
+  calibration::SurveyOptions survey;
+  calibration::ImuStaticOptions imu_static;
+  calibration::FlightOptions flight;
 };
 
 struct CalibrateSummary {
@@ -33,15 +37,12 @@ struct CalibrateSummary {
   std::vector<std::string> warnings;
 };
 
-/// Reads the log, runs the selected problem, writes the YAML and the report
-/// atomically (both or neither).
+/// Reads the log, runs the selected problem, writes the report and then the
+/// YAML, each by write-then-rename (the YAML, the main output, appears last:
+/// when it is there, the report is too). Missing parent folders are created.
 /// @throws io::InputError on bad input (one line naming file, line, field);
 ///   std::runtime_error on other failures. Nothing is written on failure.
 CalibrateSummary RunCalibrate(const CalibrateOptions& options);
-
-/// RunCalibrate with the errors turned into exit codes: 0 success (summary
-/// and warnings on `out`), 1 bad input, 2 other failure (one line on `err`).
-int RunCalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::ostream& err);
 
 /// "none" | "shared" | "per-anchor" (for a --bias flag).
 /// @throws io::InputError naming `flag`.
@@ -49,4 +50,4 @@ BiasModel ParseBiasModel(const std::string& text, const std::string& flag = "--b
 /// "none" | "huber" | "cauchy".
 RobustLoss ParseRobustLoss(const std::string& text, const std::string& flag = "--loss");
 
-}  // namespace quadsmc::calibration
+}  // namespace quadsmc::apps

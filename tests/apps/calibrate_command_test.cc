@@ -1,4 +1,4 @@
-#include "quadsmc/calibration/calibrate_command.h"
+#include "apps/calibrate_run.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -9,10 +9,16 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include "apps/command.h"
 #include "quadsmc/calibration/synthetic_log.h"
 
-namespace quadsmc::calibration {
+namespace quadsmc::apps {
 namespace {
+
+using calibration::MakeStaticImuLog;
+using calibration::MakeSurveyLog;
+using calibration::SyntheticStaticImuOptions;
+using calibration::SyntheticSurveyOptions;
 
 namespace fs = std::filesystem;
 
@@ -32,10 +38,18 @@ class CalibrateCommandTest : public ::testing::Test {
     o.out_path = (dir_ / "out" / "calibration.yaml").string();
     return o;
   }
+  // RunCalibrate's outcome as main() reports it: the exit code, with the
+  // one-line error in err_ (the same mapping as the program's, apps/command.cc).
   int Run(const CalibrateOptions& o) {
     out_.str("");
     err_.str("");
-    return RunCalibrateCommand(o, out_, err_);
+    return RunWithExitCodes(
+        [&] {
+          const CalibrateSummary s = RunCalibrate(o);
+          out_ << s.method << "\n";
+          return kExitSuccess;
+        },
+        err_);
   }
   int FilesInOut() const {
     int n = 0;
@@ -80,13 +94,13 @@ TEST_F(CalibrateCommandTest, ImuStaticFolderGivesOnlyAnImuSection) {
   EXPECT_TRUE(fs::exists(o.report_path));
 }
 
-TEST_F(CalibrateCommandTest, BadInputExitsOneAndWritesNothing) {
+TEST_F(CalibrateCommandTest, BadInputExitsTwoAndWritesNothing) {
   WriteSurvey("log");
   {
     std::ofstream f(dir_ / "log" / "uwb.csv", std::ios::app);
     f << "1000,10,-1.5\n";
   }
-  EXPECT_EQ(Run(Options("log")), 1);
+  EXPECT_EQ(Run(Options("log")), kExitBadInput);
   EXPECT_NE(err_.str().find("uwb.csv:"), std::string::npos) << err_.str();
   EXPECT_NE(err_.str().find("range"), std::string::npos) << err_.str();
   const std::string msg = err_.str();
@@ -99,7 +113,7 @@ TEST_F(CalibrateCommandTest, CollinearAnchorsAreRefusedAndNothingIsWritten) {
   so.collinear_anchors = true;
   so.prior_error = 0.0;
   WriteSurvey("log", so);
-  EXPECT_EQ(Run(Options("log")), 1);
+  EXPECT_EQ(Run(Options("log")), kExitBadInput);
   EXPECT_NE(err_.str().find("collinear"), std::string::npos) << err_.str();
   EXPECT_EQ(FilesInOut(), 0);
 }
@@ -127,7 +141,7 @@ TEST_F(CalibrateCommandTest, UwbWithoutTruthOrImuIsRefused) {
   io::FlightLog log = MakeSurveyLog(so).log;
   log.truth.reset();
   io::WriteFlightLog(log, (dir_ / "bare").string());
-  EXPECT_EQ(Run(Options("bare")), 1);
+  EXPECT_EQ(Run(Options("bare")), kExitBadInput);
   EXPECT_NE(err_.str().find("truth.csv"), std::string::npos) << err_.str();
   EXPECT_EQ(FilesInOut(), 0);
 }
@@ -136,12 +150,21 @@ TEST_F(CalibrateCommandTest, UnknownMethodAndMissingOutputFolder) {
   WriteSurvey("log");
   CalibrateOptions o = Options("log");
   o.method = "magic";
-  EXPECT_EQ(Run(o), 1);
+  EXPECT_EQ(Run(o), kExitBadInput);
+  EXPECT_EQ(FilesInOut(), 0);
+  // A missing output folder is created, as for every command's --out.
   o.method = "survey";
   o.out_path = (dir_ / "nowhere" / "c.yaml").string();
-  EXPECT_EQ(Run(o), 2);
-  EXPECT_FALSE(fs::exists(dir_ / "nowhere"));
+  EXPECT_EQ(Run(o), kExitSuccess) << err_.str();
+  EXPECT_TRUE(fs::exists(dir_ / "nowhere" / "c.yaml"));
+  EXPECT_TRUE(fs::exists(dir_ / "nowhere" / "c.report.md"));
+  // An output path that names a folder is refused before anything (the
+  // report beside it included) is written.
+  o.out_path = (dir_ / "out").string();
+  EXPECT_EQ(Run(o), kExitBadInput);
+  EXPECT_NE(err_.str().find("is a folder"), std::string::npos) << err_.str();
   EXPECT_EQ(FilesInOut(), 0);
+  EXPECT_FALSE(fs::exists(dir_ / "out.report.md"));
 }
 
 TEST_F(CalibrateCommandTest, ParsesModelFlags) {
@@ -152,4 +175,4 @@ TEST_F(CalibrateCommandTest, ParsesModelFlags) {
 }
 
 }  // namespace
-}  // namespace quadsmc::calibration
+}  // namespace quadsmc::apps

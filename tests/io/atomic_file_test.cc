@@ -1,0 +1,113 @@
+// The one atomic writer: files and folders appear whole or not at all.
+#include "quadsmc/io/atomic_file.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "quadsmc/io/input_error.h"
+
+namespace quadsmc::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path d = fs::path(testing::TempDir()) / ("quadsmc_atomic_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int Entries(const fs::path& d) {
+  int n = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++n;
+  return n;
+}
+
+TEST(AtomicFile, ReplacesAndLeavesNoTemporary) {
+  const fs::path d = FreshDir("file");
+  WriteFileAtomic((d / "c.yaml").string(), "first\n");
+  WriteFileAtomic((d / "c.yaml").string(), "second\n");
+  EXPECT_EQ(Slurp(d / "c.yaml"), "second\n");
+  EXPECT_EQ(Entries(d), 1);
+  // Missing parent folders are created, as for every command's --out.
+  WriteFileAtomic((d / "a" / "b" / "c.txt").string(), "x");
+  EXPECT_EQ(Slurp(d / "a" / "b" / "c.txt"), "x");
+}
+
+TEST(AtomicFile, AFolderInTheWayIsBadInputAndNothingIsWritten) {
+  const fs::path d = FreshDir("folder_in_way");
+  fs::create_directories(d / "taken");
+  EXPECT_THROW(WriteFilesAtomic({{(d / "first.md").string(), "r"}, {(d / "taken").string(), "y"}}), InputError);
+  EXPECT_FALSE(fs::exists(d / "first.md"));
+  EXPECT_EQ(Entries(d), 1);
+}
+
+TEST(AtomicFile, StagedFolderAppearsOnlyOnCommitAndReplacesTheOldOneWhole) {
+  const fs::path d = FreshDir("staged");
+  const fs::path target = d / "out";
+  {
+    StagedFolder s(target.string());
+    WriteFileAtomic(s.File("a.txt"), "1");
+    EXPECT_FALSE(fs::exists(target));
+    s.Commit();
+  }
+  EXPECT_EQ(Slurp(target / "a.txt"), "1");
+  {
+    StagedFolder s(target.string() + "/");  // a trailing slash names the same folder
+    WriteFileAtomic(s.File("b.txt"), "2");
+    EXPECT_EQ(Slurp(target / "a.txt"), "1");  // the old folder is intact until Commit
+    s.Commit();
+  }
+  EXPECT_FALSE(fs::exists(target / "a.txt"));  // replaced whole, not merged
+  EXPECT_EQ(Slurp(target / "b.txt"), "2");
+  {
+    StagedFolder s(target.string());
+    WriteFileAtomic(s.File("c.txt"), "3");
+    // Destroyed without Commit (an exception in the command): target untouched.
+  }
+  EXPECT_EQ(Slurp(target / "b.txt"), "2");
+  EXPECT_EQ(Entries(d), 1);  // no staging or old folder left behind
+}
+
+TEST(AtomicFile, StaleStagingOfAKilledProcessIsRemoved) {
+  const fs::path d = FreshDir("stale");
+  // PID 2^22 + 1 is above Linux's pid_max limit (2^22): no such process runs.
+  const fs::path stale = d / ".out.staging-4194305";
+  fs::create_directories(stale);
+  const fs::path live = d / (".out.staging-" + std::to_string(::getppid()));  // a running process: kept
+  fs::create_directories(live);
+  StagedFolder s((d / "out").string());
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(live));
+}
+
+TEST(AtomicFile, AFileInPlaceOfTheTargetFolderIsBadInput) {
+  const fs::path d = FreshDir("file_target");
+  std::ofstream(d / "out") << "x";
+  EXPECT_THROW(StagedFolder((d / "out").string()), InputError);
+  EXPECT_EQ(Entries(d), 1);
+}
+
+TEST(AtomicFile, WriteFolderAtomic) {
+  const fs::path d = FreshDir("folder");
+  WriteFolderAtomic((d / "fw").string(), {{"a.h", "A"}, {"b.c", "B"}});
+  EXPECT_EQ(Slurp(d / "fw" / "a.h"), "A");
+  EXPECT_EQ(Slurp(d / "fw" / "b.c"), "B");
+  EXPECT_EQ(Entries(d), 1);
+}
+
+}  // namespace
+}  // namespace quadsmc::io

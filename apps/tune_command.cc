@@ -47,7 +47,8 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
     for (const char* name : {"history.txt", "history_pd.txt"}) {
       const fs::path previous = fs::path(o.out_dir) / name;
       std::error_code ec;
-      if (fs::is_regular_file(previous, ec)) fs::copy_file(previous, staged.path() / name, ec);
+      if (!fs::is_regular_file(previous, ec)) continue;
+      fs::copy_file(previous, staged.path() / name, ec);
       if (ec) throw std::runtime_error(previous.string() + ": cannot read for --resume: " + ec.message());
     }
   }

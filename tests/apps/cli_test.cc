@@ -376,37 +376,38 @@ TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
   // Many more evaluations than it will reach before the Ctrl-C.
   std::ofstream(dir / "t.yaml") << SmallTuneConfig(400);
   const std::vector<std::string> args = {"tune",  "--no-progress", "--threads", "1", "--config",
-                                         (dir / "t.yaml").string(), "--out", (dir / "out").string()};
-  const pid_t pid = Spawn(args, dir);
+                                         (dir / "t.yaml").string(), "--out", (dir / "tune").string()};
+  const fs::path logs = TempDir("sigint_logs");
+  const pid_t pid = Spawn(args, logs);
   ASSERT_GT(pid, 0);
   // Wait (polling, no deadline on the machine's speed) until a few points are in the staging history.
-  const fs::path staging_history = dir / (".out.staging-" + std::to_string(pid)) / "history.txt";
+  const fs::path staging_history = dir / (".tune.staging-" + std::to_string(pid)) / "history.txt";
   while (HistoryPoints(staging_history) < 3) {
     int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "tune ended before the Ctrl-C: " << Slurp(dir / "err");
+    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "tune ended before the Ctrl-C: " << Slurp(logs / "err");
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   kill(pid, SIGINT);
   const int status = Wait(pid);
   ASSERT_TRUE(WIFEXITED(status));
   // THEN it stops at the next evaluation, exit 1 (not finished), and writes a complete folder with the history
-  EXPECT_EQ(WEXITSTATUS(status), 1) << Slurp(dir / "err");
-  EXPECT_NE(Slurp(dir / "out").find("interrupted"), std::string::npos) << Slurp(dir / "out");
-  EXPECT_TRUE(HasFiles(dir / "out", {"gains.yaml", "report.md", "summary.json", "history.txt"}));
-  const std::string first_history = Slurp(dir / "out" / "history.txt");
-  const int first_points = HistoryPoints(dir / "out" / "history.txt");
+  EXPECT_EQ(WEXITSTATUS(status), 1) << Slurp(logs / "err");
+  EXPECT_NE(Slurp(logs / "out").find("interrupted"), std::string::npos) << Slurp(logs / "out");
+  EXPECT_TRUE(HasFiles(dir / "tune", {"gains.yaml", "report.md", "summary.json", "history.txt"}));
+  const std::string first_history = Slurp(dir / "tune" / "history.txt");
+  const int first_points = HistoryPoints(dir / "tune" / "history.txt");
   EXPECT_GE(first_points, 3);
   EXPECT_LT(first_points, 400);
   // WHEN resumed: the history is replayed (kept as its first lines) and the search goes on to its budget
   std::vector<std::string> resume = args;
   resume.push_back("--resume");
-  const pid_t pid2 = Spawn(resume, dir);
+  const pid_t pid2 = Spawn(resume, logs);
   const int status2 = Wait(pid2);
   ASSERT_TRUE(WIFEXITED(status2));
-  EXPECT_NE(WEXITSTATUS(status2), 1) << Slurp(dir / "err");
-  const std::string second_history = Slurp(dir / "out" / "history.txt");
+  EXPECT_NE(WEXITSTATUS(status2), 1) << Slurp(logs / "err");
+  const std::string second_history = Slurp(dir / "tune" / "history.txt");
   EXPECT_EQ(second_history.substr(0, first_history.size()), first_history);
-  EXPECT_GT(HistoryPoints(dir / "out" / "history.txt"), first_points);
+  EXPECT_GT(HistoryPoints(dir / "tune" / "history.txt"), first_points);
 }
 
 }  // namespace

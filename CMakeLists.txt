@@ -13,6 +13,7 @@ option(QUADSMC_WERROR "Treat compiler warnings as errors" ON)
 option(QUADSMC_SANITIZERS "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADSMC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(QUADSMC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(QUADSMC_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; use with QUADSMC_SANITIZERS)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
@@ -42,6 +43,10 @@ if(QUADSMC_SANITIZERS)
   # ASan it fires inside <regex> and <functional>. The Release build keeps it.
   target_compile_options(quadsmc_build_flags INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
+if(QUADSMC_FUZZ)
+  # Coverage feedback for libFuzzer in every library; the fuzz targets add -fsanitize=fuzzer.
+  target_compile_options(quadsmc_build_flags INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 target_include_directories(quadsmc_build_flags INTERFACE ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 
 # Modules, in dependency order: apps -> {tuning, calibration, firmware} -> io -> core.
@@ -51,6 +56,9 @@ foreach(module core io tuning calibration firmware)
   add_subdirectory(quadsmc/${module})
 endforeach()
 add_subdirectory(apps)
+if(QUADSMC_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(QUADSMC_BUILD_TESTS)
   find_package(GTest REQUIRED)

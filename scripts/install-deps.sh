@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libnlopt-cxx-dev libceres-dev libtbb-dev
   gnuplot-nox clang-tidy
+  clang-14 libfuzzer-14-dev libclang-rt-14-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi
 )
 

@@ -1,0 +1,29 @@
+# Section 5.2 of Xia et al. 2017, experiment mode: the helix flown on ESTIMATED state
+# (UWB ranges -> range KF (eq. 38) -> multilateration -> EKF (eqs. 40-47), attitude from
+# the complementary filter), outer loop at the UWB rate 100 Hz, inner at the IMU rate 1 kHz.
+# Case 2: disturbed. The paper does not say which disturbance it applied; these are the
+# Section 4.2.2 Case 2 ones (data/scenarios/helix_case2.yaml). Table 7, Case 2 rows.
+name: experiment_helix_smc_case2
+vehicle: paper_table1
+controller: smc
+gains: paper_smc
+duration_s: 20
+trajectory: {type: helix, yaw_rate_radps: 3.14159265358979}
+disturbances:
+  - {type: torque_B, shape: sin, amplitude_Nm: [0.1, 0.1, 0.1], omega_radps: 1.0, t_start_s: 8}
+  - {type: force_W, shape: cos, amplitude_N: [0.1, 0.1, 0.1], omega_radps: 1.0, t_start_s: 16}
+# Table 7's indices: the share within +-0.2 m, and the settling time to the same band.
+metrics: {settle_band_m: 0.2, within_band_m: 0.2}
+state: estimated
+estimation:
+  seed: 1
+  estimator: ekf_position      # the paper's chain; ekf_ranges = tightly coupled
+  attitude: complementary
+  sensors:
+    imu: {rate_hz: 1000}       # Table 5 MPU6000 defaults (docs/estimation.md)
+    uwb:
+      rate_hz: 100
+      noise_variance_m2: 0.018   # eq. (38)
+      # eq. (37)'s rectangle, 6 m x 6 m around the helix, anchors on the floor
+      anchors: {rectangle: {x0_m: 6, y0_m: 6, z0_m: 0, origin_m: [-3, -3]}}
+    magnetometer: {enabled: true}

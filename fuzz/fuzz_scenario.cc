@@ -1,0 +1,14 @@
+// libFuzzer target: a scenario YAML file (io::ReadScenario, validated).
+#include <cstddef>
+#include <cstdint>
+
+#include "fuzz/fuzz_input.h"
+#include "quadsmc/io/scenario_io.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace quadsmc;
+  const auto dir = fuzz::FreshFolder();
+  const std::string path = fuzz::WriteInput(dir, "input.yaml", fuzz::AsString(data, size));
+  fuzz::ExpectValueOrInputError([&] { (void)io::ReadScenario(path); });
+  return 0;
+}

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang-14, ASan + UBSan) in build-fuzz/ and runs each for a bounded
+# time from its committed seed corpus (fuzz/corpus/<target>/). Fails on any crash, leak, timeout,
+# out-of-memory or undefined behaviour; the input that triggered it is left in build-fuzz/findings/.
+#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]      (default 20 s, every target)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-20}
+shift || true
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=(scenario gains vehicle tuning_config calibration trajectory_csv flight_log)
+fi
+
+cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 \
+  -DQUADSMC_SANITIZERS=ON -DQUADSMC_FUZZ=ON -DQUADSMC_BUILD_TESTS=OFF -DQUADSMC_BUILD_BENCH=OFF >/dev/null
+cmake --build build-fuzz -j"$(nproc)" --target fuzzers
+
+mkdir -p build-fuzz/findings
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+for t in "${targets[@]}"; do
+  # libFuzzer adds what it finds to the first corpus folder: work on a copy, keep the committed seeds.
+  work=$(mktemp -d)
+  cp -r "fuzz/corpus/$t/." "$work/"
+  echo "== fuzz_$t: ${seconds} s"
+  # -timeout: one input taking > 10 s is a finding (a parser must be fast on any input);
+  # -rss_limit_mb: an input that needs > 2 GB is a finding; -max_len: files of up to 64 kB.
+  if ! "build-fuzz/fuzz/fuzz_$t" "$work" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+      -max_len=65536 -print_final_stats=1 -artifact_prefix="build-fuzz/findings/${t}-" \
+      >"build-fuzz/findings/fuzz_$t.log" 2>&1; then
+    tail -n 60 "build-fuzz/findings/fuzz_$t.log"
+    echo "fuzz_$t: FAILED; input(s) in build-fuzz/findings/${t}-*" >&2
+    rm -rf "$work"
+    exit 1
+  fi
+  grep -E "stat::number_of_executed_units|cov:" "build-fuzz/findings/fuzz_$t.log" | tail -n 2
+  rm -rf "$work"
+done
+echo "fuzz: ${#targets[@]} target(s) clean"

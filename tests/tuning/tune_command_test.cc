@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "apps/command.h"
 #include "apps/simulate_command.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
@@ -68,7 +69,10 @@ TEST(TuneCommand, WritesGainsThatSimulateAccepts) {
   o.progress = false;
   o.json = true;
   std::ostringstream out;
-  ASSERT_EQ(RunTune(o, out, nullptr), 0);
+  // 15 evaluations may or may not beat the start gains on the held-out helix: exit 0 (verdict
+  // pass) or 3 (fail, docs/cli.md); the outputs are complete either way, which is what this checks.
+  const int code = RunTune(o, out, nullptr);
+  ASSERT_TRUE(code == kExitSuccess || code == kExitCheckFailed) << code;
   EXPECT_NE(out.str().find("\"beats_start\""), std::string::npos);
   for (const char* f : {"gains.yaml", "report.md", "summary.json", "history.txt", "convergence.csv", "tracking.csv"}) {
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;

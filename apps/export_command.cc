@@ -48,7 +48,8 @@ Command AddExportCommand(CLI::App& app) {
                   "estimator values; default: the gains file's first state: estimated validation scenario, else the "
                   "EstimationSpec defaults");
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically)")->required();
-  cmd->add_flag("--force", opts->force, "Export even when verification fails (the header records it; the exit code is still 3)");
+  cmd->add_flag("--force", opts->force,
+                "Export even when verification fails (the header records it; the exit code is still 3)");
   return Command{cmd, [opts]() { return RunExport(*opts, std::cout); }};
 }
 

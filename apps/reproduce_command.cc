@@ -232,7 +232,8 @@ int RunReproduce(const ReproduceOptions& options, std::ostream& out) {
 Command AddReproduceCommand(CLI::App& app) {
   auto opts = std::make_shared<ReproduceOptions>();
   CLI::App* cmd = app.add_subcommand("reproduce", "Run every Section 4 simulation and the Section 5.2 experiment on estimated state; print Tables 3, 4 and 7 beside the paper's");
-  cmd->add_option("--out", opts->out_dir, "Optional folder for reproduce.md and one sub-folder per run (replaced whole, atomically)");
+  cmd->add_option("--out", opts->out_dir,
+                  "Optional folder for reproduce.md and one sub-folder per run (replaced whole, atomically)");
   cmd->add_flag("--printed-eq35", opts->printed_eq35, "Also run Table 3 with the printed, improper eq. (35) matrix");
   cmd->add_flag("--plots", opts->plots, "With --out, also draw the plots of every run");
   return Command{cmd, [opts]() { return RunReproduce(*opts, std::cout); }};

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <stdexcept>
 #include <ostream>
+#include <stdexcept>
 
 #include <CLI/CLI.hpp>
 
@@ -100,8 +100,10 @@ Command AddTuneCommand(CLI::App& app) {
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically, at the end)")->required();
   cmd->add_option("--threads", opts->threads, "Threads (0: all cores; default: as the config says)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the summary lines");
-  cmd->add_flag("--resume", opts->resume, "Resume from OUT/history.txt of an earlier (e.g. Ctrl-C interrupted) run with the same config: replays it, "
-                "then continues");
+  cmd->add_flag(
+      "--resume", opts->resume,
+      "Resume from OUT/history.txt of an earlier (e.g. Ctrl-C interrupted) run with the same config: replays it, "
+      "then continues");
   cmd->add_flag("!--no-progress", opts->progress, "No progress line on the terminal");
   return Command{cmd, [opts]() {
                    g_stop.store(false);

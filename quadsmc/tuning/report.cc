@@ -9,8 +9,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include "quadsmc/io/atomic_file.h"
-#include "quadsmc/io/plots.h"
 #include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/plots.h"
 #include "quadsmc/io/scenario_writer.h"
 #include "quadsmc/io/validation_limits.h"
 #include "quadsmc/tuning/history.h"

@@ -8,17 +8,17 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
-#include <functional>
-#include <cerrno>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -109,8 +109,7 @@ TEST(Cli, AnOutputThatCannotBeWrittenExitsOne) {
   // GIVEN --out below a regular file: no folder can be made there
   const fs::path dir = TempDir("unwritable");
   std::ofstream(dir / "file") << "x";
-  const CommandResult r =
-      Quadsmc("simulate --scenario circle --no-plots --out " + (dir / "file" / "sub").string());
+  const CommandResult r = Quadsmc("simulate --scenario circle --no-plots --out " + (dir / "file" / "sub").string());
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
@@ -243,7 +242,6 @@ TEST(Cli, ReproducePrintsThePaperTablesBesideOurs) {
   EXPECT_NE(r.out.find("| 1 | SMC + SMC | paper | 1.0000 | 1.0367"), std::string::npos);
 }
 
-
 // ---- all-or-nothing outputs under kill -9, and Ctrl-C for tune ----------
 
 // Starts the program with `args` (no shell), stdout and stderr to files in `log_dir`.
@@ -322,8 +320,8 @@ TEST(Cli, OutputsAreAllThereOrAbsentAfterKillNine) {
   const fs::path dir = TempDir("kill");
   // simulate (with a flight log: many files in sub-folders)
   KillAtRandomPoints(
-      "simulate",
-      {"simulate", "--scenario", "experiment_helix_smc", "--no-plots", "--out", (dir / "sim").string()}, dir / "sim",
+      "simulate", {"simulate", "--scenario", "experiment_helix_smc", "--no-plots", "--out", (dir / "sim").string()},
+      dir / "sim",
       [](const fs::path& d) {
         auto r = HasFiles(d, {"metrics.json", "log.csv", "flight_log/imu.csv", "flight_log/uwb.csv",
                               "flight_log/anchors.yaml", "flight_log/truth.csv"});
@@ -375,8 +373,8 @@ TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
   const fs::path dir = TempDir("sigint");
   // Many more evaluations than it will reach before the Ctrl-C.
   std::ofstream(dir / "t.yaml") << SmallTuneConfig(400);
-  const std::vector<std::string> args = {"tune",  "--no-progress", "--threads", "1", "--config",
-                                         (dir / "t.yaml").string(), "--out", (dir / "tune").string()};
+  const std::vector<std::string> args = {"tune",     "--no-progress",           "--threads", "1",
+                                         "--config", (dir / "t.yaml").string(), "--out",     (dir / "tune").string()};
   const fs::path logs = TempDir("sigint_logs");
   const pid_t pid = Spawn(args, logs);
   ASSERT_GT(pid, 0);

@@ -372,7 +372,7 @@ int HistoryPoints(const fs::path& p) {
 TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
   const fs::path dir = TempDir("sigint");
   // Many more evaluations than it will reach before the Ctrl-C.
-  std::ofstream(dir / "t.yaml") << SmallTuneConfig(400);
+  std::ofstream(dir / "t.yaml") << SmallTuneConfig(120);
   const std::vector<std::string> args = {"tune",     "--no-progress",           "--threads", "1",
                                          "--config", (dir / "t.yaml").string(), "--out",     (dir / "tune").string()};
   const fs::path logs = TempDir("sigint_logs");
@@ -395,7 +395,7 @@ TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
   const std::string first_history = Slurp(dir / "tune" / "history.txt");
   const int first_points = HistoryPoints(dir / "tune" / "history.txt");
   EXPECT_GE(first_points, 3);
-  EXPECT_LT(first_points, 400);
+  EXPECT_LT(first_points, 120);
   // WHEN resumed: the history is replayed (kept as its first lines) and the search goes on to its budget
   std::vector<std::string> resume = args;
   resume.push_back("--resume");

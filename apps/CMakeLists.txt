@@ -5,6 +5,9 @@ add_library(quadsmc_commands
   paper_tables.cc
   export_command.cc
   calibrate_command.cc
+  calibrate_options_file.cc
+  calibrate_run.cc
+  command.cc
   tune_command.cc
 )
 add_library(quadsmc::commands ALIAS quadsmc_commands)

@@ -5,14 +5,14 @@
 
 #include <CLI/CLI.hpp>
 
-#include "quadsmc/calibration/calibrate_command.h"
-#include "quadsmc/calibration/calibrate_options_file.h"
+#include "apps/calibrate_options_file.h"
+#include "apps/calibrate_run.h"
 
 namespace quadsmc::apps {
 
 Command AddCalibrateCommand(CLI::App& app) {
   struct Flags {
-    calibration::CalibrateOptions options;
+    CalibrateOptions options;
     std::string options_file;
     std::string bias;
     std::string loss;
@@ -49,22 +49,22 @@ Command AddCalibrateCommand(CLI::App& app) {
                                           "imu-static: shortest initial rest accepted [s] (its length is detected; default 1)")
                               ->check(CLI::PositiveNumber);
   return Command{cmd, [=]() {
-                   calibration::CalibrateOptions o = f->options;
-                   if (options_opt->count() > 0) calibration::ApplyOptionsFile(f->options_file, o);
+                   CalibrateOptions o = f->options;
+                   if (options_opt->count() > 0) ApplyOptionsFile(f->options_file, o);
                    if (method_opt->count() > 0) o.method = f->options.method;
-                   if (bias_opt->count() > 0) o.survey.bias = o.flight.bias = calibration::ParseBiasModel(f->bias);
-                   if (loss_opt->count() > 0) o.survey.loss = o.flight.loss = calibration::ParseRobustLoss(f->loss);
+                   if (bias_opt->count() > 0) o.survey.bias = o.flight.bias = ParseBiasModel(f->bias);
+                   if (loss_opt->count() > 0) o.survey.loss = o.flight.loss = ParseRobustLoss(f->loss);
                    if (scale_opt->count() > 0) o.survey.estimate_scale = f->range_scale;
                    if (tag_opt->count() > 0) o.survey.estimate_tag_offset = !f->no_tag_offset;
                    if (prior_opt->count() > 0) {
                      o.survey.anchor_prior_sigma_scale = o.flight.anchor_prior_sigma_scale = f->anchor_prior_scale;
                    }
                    if (rest_opt->count() > 0) o.imu_static.min_initial_rest = f->min_initial_rest;
-                   const calibration::CalibrateSummary s = calibration::RunCalibrate(o);
+                   const CalibrateSummary s = RunCalibrate(o);
                    std::cout << "calibrate (" << s.method << "): wrote " << s.out_path << " and " << s.report_path
                              << "\n";
                    for (const auto& w : s.warnings) std::cout << "warning: " << w << "\n";
-                   return 0;
+                   return kExitSuccess;
                  }};
 }
 

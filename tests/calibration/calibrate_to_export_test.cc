@@ -6,7 +6,7 @@
 #include <unistd.h>
 #include <nlohmann/json.hpp>
 
-#include "quadsmc/calibration/calibrate_command.h"
+#include "apps/calibrate_run.h"
 #include "quadsmc/calibration/synthetic_log.h"
 #include "quadsmc/firmware/exporter.h"
 #include "quadsmc/io/calibration_file.h"
@@ -35,16 +35,16 @@ TEST(CalibrateToExport, SurveyAndImuResultsReachTheFirmwareHeader) {
   SyntheticSurveyOptions so;
   so.duration = 30.0;
   io::WriteFlightLog(MakeSurveyLog(so).log, (dir / "survey").string());
-  CalibrateOptions co;
+  apps::CalibrateOptions co;
   co.log_dir = (dir / "survey").string();
   co.out_path = (dir / "survey.yaml").string();
-  RunCalibrate(co);
+  apps::RunCalibrate(co);
   SyntheticStaticImuOptions io_opt;
   io_opt.n_poses = 14;
   io::WriteFlightLog(MakeStaticImuLog(io_opt), (dir / "imu").string());
   co.log_dir = (dir / "imu").string();
   co.out_path = (dir / "imu.yaml").string();
-  RunCalibrate(co);
+  apps::RunCalibrate(co);
 
   // WHEN exported with each file
   const io::CalibrationFile survey = io::ReadCalibrationFile((dir / "survey.yaml").string());

@@ -1,11 +1,11 @@
-#include "quadsmc/calibration/calibrate_options_file.h"
+#include "apps/calibrate_options_file.h"
 
 #include <filesystem>
 
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/yaml_reader.h"
 
-namespace quadsmc::calibration {
+namespace quadsmc::apps {
 namespace {
 
 BiasModel ReadBias(io::YamlMap& m, BiasModel current) {
@@ -24,7 +24,7 @@ int ReadCount(io::YamlMap& m, const std::string& key, int current, int min) {
   return v;
 }
 
-void ReadSurvey(io::YamlMap& m, SurveyOptions& o) {
+void ReadSurvey(io::YamlMap& m, calibration::SurveyOptions& o) {
   o.bias = ReadBias(m, o.bias);
   o.bias_prior_sigma = m.GetDouble("bias_prior_sigma", o.bias_prior_sigma);
   o.estimate_scale = m.GetBool("estimate_scale", o.estimate_scale);
@@ -43,7 +43,7 @@ void ReadSurvey(io::YamlMap& m, SurveyOptions& o) {
   m.Finish();
 }
 
-void ReadImuStatic(io::YamlMap& m, ImuStaticOptions& o) {
+void ReadImuStatic(io::YamlMap& m, calibration::ImuStaticOptions& o) {
   o.min_initial_rest = m.GetPositive("min_initial_rest", o.min_initial_rest);
   o.window = m.GetPositive("window", o.window);
   if (m.Has("threshold_factors")) {
@@ -63,7 +63,7 @@ void ReadImuStatic(io::YamlMap& m, ImuStaticOptions& o) {
   m.Finish();
 }
 
-void ReadFlight(io::YamlMap& m, FlightOptions& o) {
+void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
   o.keyframe_dt = m.GetPositive("keyframe_dt", o.keyframe_dt);
   o.gyro_noise_density = m.GetDouble("gyro_noise_density", o.gyro_noise_density);
   o.accel_noise_density = m.GetDouble("accel_noise_density", o.accel_noise_density);
@@ -95,4 +95,4 @@ void ApplyOptionsFile(const std::string& path, CalibrateOptions& o) {
   root.Finish();
 }
 
-}  // namespace quadsmc::calibration
+}  // namespace quadsmc::apps

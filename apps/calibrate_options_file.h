@@ -5,9 +5,9 @@
 
 #include <string>
 
-#include "quadsmc/calibration/calibrate_command.h"
+#include "apps/calibrate_run.h"
 
-namespace quadsmc::calibration {
+namespace quadsmc::apps {
 
 /// Overwrites the options that `path` names, leaves the others as they are.
 /// Sections: `survey`, `imu_static`, `flight` (keys = the field names of
@@ -16,4 +16,4 @@ namespace quadsmc::calibration {
 /// @throws io::InputError (file:line: field 'name': reason)
 void ApplyOptionsFile(const std::string& path, CalibrateOptions& options);
 
-}  // namespace quadsmc::calibration
+}  // namespace quadsmc::apps

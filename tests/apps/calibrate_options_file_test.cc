@@ -1,4 +1,4 @@
-#include "quadsmc/calibration/calibrate_options_file.h"
+#include "apps/calibrate_options_file.h"
 
 #include <filesystem>
 #include <fstream>
@@ -8,7 +8,7 @@
 
 #include "quadsmc/io/input_error.h"
 
-namespace quadsmc::calibration {
+namespace quadsmc::apps {
 namespace {
 
 namespace fs = std::filesystem;
@@ -85,4 +85,4 @@ TEST_F(OptionsFileTest, RefusesOutOfRangeAndUnknownValues) {
 }
 
 }  // namespace
-}  // namespace quadsmc::calibration
+}  // namespace quadsmc::apps

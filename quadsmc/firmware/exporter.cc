@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -144,17 +145,6 @@ std::string GainsBytes(const std::string& path_or_name) {
   return "";
 }
 
-int KeyLine(const std::string& path_or_name, const std::string& key) {
-  try {
-    const YAML::Node root = fs::is_regular_file(path_or_name)
-                                ? io::LoadYamlFile(path_or_name)
-                                : io::LoadYamlString(GainsBytes(path_or_name), path_or_name);
-    if (root.IsMap() && root[key]) return root[key].Mark().line + 1;
-  } catch (const std::exception&) {
-  }
-  return 0;
-}
-
 std::string Hex32(std::uint32_t v) {
   char b[16];
   std::snprintf(b, sizeof b, "0x%08XU", v);
@@ -261,11 +251,7 @@ EstimatorSource ResolveEstimator(const ExportOptions& opt, const io::GainsFile& 
 ExportResult BuildExport(const ExportOptions& opt) {
   // --- inputs -----------------------------------------------------------------
   const io::GainsFile gf = io::ReadGainsFile(opt.gains);
-  const auto* smc = std::get_if<SmcGains>(&gf.gains);
-  if (smc == nullptr) {
-    throw io::InputError(opt.gains, KeyLine(opt.gains, "controller"), "controller",
-                         "PD gains cannot be exported: the firmware controller (quadsmc_control.c) is SMC+SMC");
-  }
+  const ControllerGains& gains = gf.gains;
   std::optional<VehicleParams> vehicle_override;
   if (!opt.vehicle.empty()) vehicle_override = io::ReadVehicle(opt.vehicle);
   std::optional<CalibrationFile> cal;
@@ -273,16 +259,16 @@ ExportResult BuildExport(const ExportOptions& opt) {
 
   // The exported timing and vehicle are those every validation scenario flew
   // (ValidationScenarios has checked that they share one timing).
-  const ValidationSet set = ValidationScenarios(*smc, gf.validation, opt.gains, vehicle_override);
+  const ValidationSet set = ValidationScenarios(gains, gf.validation, opt.gains, vehicle_override);
   const Scenario& ref = set.scenarios.front();
   const VehicleParams& veh = set.controller_vehicle;
-  const quadsmc_controller_params p = MakeControllerParams(*smc, veh, ref.rates, CascadeSettingsOf(ref));
+  const quadsmc_controller_params p = MakeControllerParams(gains, veh, ref.rates, CascadeSettingsOf(ref));
   const CascadeSettings cs = CascadeSettingsOf(ref);
   const EstimatorSource est = ResolveEstimator(opt, gf, set);
 
   // --- verification -------------------------------------------------------------
   ExportResult res;
-  res.report = VerifyGains(*smc, gf.validation, opt.gains, vehicle_override);
+  res.report = VerifyGains(gains, gf.validation, opt.gains, vehicle_override);
   const bool passed = res.report.passed();
   if (!passed && !opt.force) {
     throw ExportRefused("export refused (" + opt.gains + "): " + res.report.Summary() +
@@ -292,19 +278,44 @@ ExportResult BuildExport(const ExportOptions& opt) {
   // --- values -------------------------------------------------------------------
   Writer w;
   w.Line("static const quadsmc_controller_params quadsmc_config_controller = {");
-  w.Line("  .outer = {");
-  w.Floats(4, ".c_1ps = ", "controller.outer.c_1ps", F3(smc->outer.c), "1/s");
-  w.Floats(4, ".k_1ps = ", "controller.outer.k_1ps", F3(smc->outer.k), "1/s");
-  w.Floats(4, ".eta_mps2 = ", "controller.outer.eta_mps2", F3(smc->outer.eta), "m/s^2");
-  w.Floats(4, ".phi_mps = ", "controller.outer.phi_mps", F3(smc->outer.phi), "m/s");
-  w.Line("  },");
-  w.Line("  .inner = {");
-  w.Floats(4, ".beta_1ps = ", "controller.inner.beta_1ps", F3(smc->inner.beta), "1/s");
-  w.Floats(4, ".lambda_1ps = ", "controller.inner.lambda_1ps", F3(smc->inner.lambda), "1/s");
-  w.Floats(4, ".gamma_radps2 = ", "controller.inner.gamma_radps2", F3(smc->inner.gamma), "rad/s^2");
-  w.Floats(4, ".phi_radps = ", "controller.inner.phi_radps", F3(smc->inner.phi), "rad/s");
-  w.Float(4, ".epsilon = ", "controller.inner.epsilon", smc->inner.epsilon, "-");
-  w.Line("  },");
+  // One schema for every kind: controller_kind says which gain struct the C code reads;
+  // the other is left out (zero) of the initialiser.
+  w.Int(2, ".controller_kind = ", "controller.controller_kind", p.controller_kind, "0 smc, 1 pd, 2 pid");
+  if (const auto* smc = std::get_if<SmcGains>(&gains)) {
+    w.Line("  .outer = {");
+    w.Floats(4, ".c_1ps = ", "controller.outer.c_1ps", F3(smc->outer.c), "1/s");
+    w.Floats(4, ".k_1ps = ", "controller.outer.k_1ps", F3(smc->outer.k), "1/s");
+    w.Floats(4, ".eta_mps2 = ", "controller.outer.eta_mps2", F3(smc->outer.eta), "m/s^2");
+    w.Floats(4, ".phi_mps = ", "controller.outer.phi_mps", F3(smc->outer.phi), "m/s");
+    w.Line("  },");
+    w.Line("  .inner = {");
+    w.Floats(4, ".beta_1ps = ", "controller.inner.beta_1ps", F3(smc->inner.beta), "1/s");
+    w.Floats(4, ".lambda_1ps = ", "controller.inner.lambda_1ps", F3(smc->inner.lambda), "1/s");
+    w.Floats(4, ".gamma_radps2 = ", "controller.inner.gamma_radps2", F3(smc->inner.gamma), "rad/s^2");
+    w.Floats(4, ".phi_radps = ", "controller.inner.phi_radps", F3(smc->inner.phi), "rad/s");
+    w.Float(4, ".epsilon = ", "controller.inner.epsilon", smc->inner.epsilon, "-");
+    w.Line("  },");
+  } else {
+    const quadsmc_geometric_gains& g = p.geometric;
+    const auto f3 = [](const float v[3]) { return std::vector<float>{v[0], v[1], v[2]}; };
+    const bool pid = std::holds_alternative<PidGains>(gains);
+    w.Line("  .geometric = {");
+    w.Floats(4, ".kp_1ps2 = ", "controller.geometric.kp_1ps2", f3(g.kp_1ps2), "1/s^2");
+    w.Floats(4, ".kd_1ps = ", "controller.geometric.kd_1ps", f3(g.kd_1ps), "1/s");
+    if (pid) {
+      w.Floats(4, ".ki_1ps3 = ", "controller.geometric.ki_1ps3", f3(g.ki_1ps3), "1/s^3, 0: off");
+      w.Floats(4, ".integral_limit_mps2 = ", "controller.geometric.integral_limit_mps2", f3(g.integral_limit_mps2),
+               "m/s^2, |ki i_x| bound");
+    }
+    w.Floats(4, ".kR_1ps2 = ", "controller.geometric.kR_1ps2", f3(g.kR_1ps2), "1/s^2");
+    w.Floats(4, ".kw_1ps = ", "controller.geometric.kw_1ps", f3(g.kw_1ps), "1/s");
+    if (pid) {
+      w.Floats(4, ".kI_1ps3 = ", "controller.geometric.kI_1ps3", f3(g.kI_1ps3), "1/s^3, 0: off");
+      w.Floats(4, ".integral_limit_radps2 = ", "controller.geometric.integral_limit_radps2",
+               f3(g.integral_limit_radps2), "rad/s^2, |kI i_R| bound");
+    }
+    w.Line("  },");
+  }
   w.Line("  .vehicle = {");
   w.Float(4, ".mass_kg = ", "controller.vehicle.mass_kg", veh.mass_kg, "kg");
   w.Floats(4, ".inertia_B_kgm2 = ", "controller.vehicle.inertia_B_kgm2", F33(veh.inertia_B_kgm2), "kg m^2, row-major",
@@ -593,6 +604,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     << " * schema:        " << kConfigSchema << " (QUADSMC_CONFIG_SCHEMA_VERSION " << kConfigSchemaVersion << ")\n"
     << " * tool:          quadsmc " << QUADSMC_VERSION << "\n"
     << " * gains:         " << fs::path(opt.gains).filename().string() << " sha256 " << gains_sha << "\n"
+    << " * controller:    " << io::ControllerName(gains) << " (controller_kind " << p.controller_kind << ")\n"
     << " * calibration:   "
     << (cal ? fs::path(opt.calibration).filename().string() + " sha256 " + cal_sha : std::string("none")) << "\n"
     << " * vehicle:       " << vehicle_note << "\n"
@@ -603,6 +615,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     << " * Units are SI; each value's unit is in its comment. All floats are float32.\n */\n"
     << "#ifndef QUADSMC_CONFIG_H_\n#define QUADSMC_CONFIG_H_\n\n#include \"quadsmc_control.h\"\n\n"
     << "#define QUADSMC_CONFIG_SCHEMA_VERSION " << kConfigSchemaVersion << "\n"
+    << "#define QUADSMC_CONFIG_CONTROLLER_KIND " << p.controller_kind << "  /* QUADSMC_CONTROLLER_SMC 0, _PD 1, _PID 2 */\n"
     << "#define QUADSMC_CONFIG_VALUES_CRC32 " << Hex32(res.values_crc32) << "\n"
     << "#define QUADSMC_CONFIG_VERIFIED " << (passed ? 1 : 0) << "  /* 0: exported with --force */\n\n"
     << "/* Compile-time schema checks (C99 has no _Static_assert: a negative array size fails). */\n"
@@ -618,6 +631,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
   man["schema"] = kConfigSchema;
   man["schema_version"] = kConfigSchemaVersion;
   man["tool"] = std::string("quadsmc ") + QUADSMC_VERSION;
+  man["controller"] = io::ControllerName(gains);
   man["inputs"]["gains"] = {{"file", fs::path(opt.gains).filename().string()}, {"sha256", gains_sha}};
   if (cal)
     man["inputs"]["calibration"] = {{"file", fs::path(opt.calibration).filename().string()}, {"sha256", cal_sha}};

@@ -12,11 +12,11 @@
 namespace quadsmc::firmware {
 
 /// Version of the quadsmc_config.h layout; equals QUADSMC_CONTROL_SCHEMA_VERSION.
-inline constexpr int kConfigSchemaVersion = 1;
-inline constexpr const char* kConfigSchema = "quadsmc.firmware_config/1";
+inline constexpr int kConfigSchemaVersion = 2;
+inline constexpr const char* kConfigSchema = "quadsmc.firmware_config/2";
 
 struct ExportOptions {
-  std::string gains;        ///< gains file or built-in name (paper_smc)
+  std::string gains;        ///< gains file or built-in name (paper_smc, paper_pd, paper_pid): any kind
   std::string calibration;  ///< optional calibration YAML
   std::string vehicle;      ///< optional vehicle file or built-in name; default: the scenarios' vehicle
   /// Optional scenario YAML (or a file with only an `estimation:` section)

@@ -5,14 +5,15 @@
 #pragma once
 
 #include "quadsmc/core/cascade_controller.h"
-#include "quadsmc/core/smc_controller.h"
 
 namespace quadsmc::firmware {
 
+/// Cascade is a CascadeController<Law> (any law).
+template <class Cascade>
 class RoundedInputCascade {
  public:
-  using Memory = CascadeMemory;
-  explicit RoundedInputCascade(const CascadeController<SmcController>& c) : c_(c) {}
+  using Memory = typename Cascade::Memory;
+  explicit RoundedInputCascade(const Cascade& c) : c_(c) {}
   static RigidBodyState Round(const RigidBodyState& x) {
     RigidBodyState r = x;
     r.p_WB = x.p_WB.cast<float>().cast<double>();
@@ -30,7 +31,7 @@ class RoundedInputCascade {
   }
 
  private:
-  const CascadeController<SmcController> c_;
+  const Cascade c_;
 };
 
 }  // namespace quadsmc::firmware

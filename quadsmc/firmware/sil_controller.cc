@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <variant>
 
 #include "quadsmc/core/closed_loop.h"
 
@@ -41,20 +42,45 @@ quadsmc_reference ToC(const FlatReference& r) {
   return c;
 }
 
+void PutGains(const SmcGains& g, quadsmc_controller_params* p) {
+  p->controller_kind = QUADSMC_CONTROLLER_SMC;
+  Put3(p->outer.c_1ps, g.outer.c);
+  Put3(p->outer.k_1ps, g.outer.k);
+  Put3(p->outer.eta_mps2, g.outer.eta);
+  Put3(p->outer.phi_mps, g.outer.phi);
+  Put3(p->inner.beta_1ps, g.inner.beta);
+  Put3(p->inner.lambda_1ps, g.inner.lambda);
+  Put3(p->inner.gamma_radps2, g.inner.gamma);
+  Put3(p->inner.phi_radps, g.inner.phi);
+  p->inner.epsilon = static_cast<float>(g.inner.epsilon);
+}
+
+void PutGains(const PdGains& g, quadsmc_controller_params* p) {
+  p->controller_kind = QUADSMC_CONTROLLER_PD;
+  Put3(p->geometric.kp_1ps2, g.kp);
+  Put3(p->geometric.kd_1ps, g.kd);
+  Put3(p->geometric.kR_1ps2, g.kR);
+  Put3(p->geometric.kw_1ps, g.kw);
+}
+
+void PutGains(const PidGains& g, quadsmc_controller_params* p) {
+  p->controller_kind = QUADSMC_CONTROLLER_PID;
+  Put3(p->geometric.kp_1ps2, g.kp);
+  Put3(p->geometric.kd_1ps, g.kd);
+  Put3(p->geometric.ki_1ps3, g.ki);
+  Put3(p->geometric.integral_limit_mps2, g.integral_limit_mps2);
+  Put3(p->geometric.kR_1ps2, g.kR);
+  Put3(p->geometric.kw_1ps, g.kw);
+  Put3(p->geometric.kI_1ps3, g.kI_R);
+  Put3(p->geometric.integral_limit_radps2, g.integral_limit_R_radps2);
+}
+
 }  // namespace
 
-quadsmc_controller_params MakeControllerParams(const SmcGains& g, const VehicleParams& v, const LoopRates& rates,
-                                               const CascadeSettings& cascade) {
+quadsmc_controller_params MakeControllerParams(const ControllerGains& gains, const VehicleParams& v,
+                                               const LoopRates& rates, const CascadeSettings& cascade) {
   quadsmc_controller_params p{};
-  Put3(p.outer.c_1ps, g.outer.c);
-  Put3(p.outer.k_1ps, g.outer.k);
-  Put3(p.outer.eta_mps2, g.outer.eta);
-  Put3(p.outer.phi_mps, g.outer.phi);
-  Put3(p.inner.beta_1ps, g.inner.beta);
-  Put3(p.inner.lambda_1ps, g.inner.lambda);
-  Put3(p.inner.gamma_radps2, g.inner.gamma);
-  Put3(p.inner.phi_radps, g.inner.phi);
-  p.inner.epsilon = static_cast<float>(g.inner.epsilon);
+  std::visit([&p](const auto& g) { PutGains(g, &p); }, gains);
   p.vehicle.mass_kg = static_cast<float>(v.mass_kg);
   Put33(p.vehicle.inertia_B_kgm2, v.inertia_B_kgm2);
   Put3(p.vehicle.drag_Ns_per_m, v.drag_Ns_per_m);
@@ -119,9 +145,7 @@ CascadeCommand CFlightController::InnerStep(double t, const RigidBodyState& x, c
 SimulationResult SimulateWithCController(const Scenario& sc, const SimulationOptions& options) {
   const std::string problem = ValidateScenario(sc);
   if (!problem.empty()) throw std::invalid_argument(problem);
-  const auto* smc = std::get_if<SmcGains>(&sc.gains);
-  if (smc == nullptr) throw std::invalid_argument("gains: the C controller is SMC+SMC; PD gains cannot fly it");
-  const CFlightController fc(MakeControllerParams(*smc, sc.vehicle, sc.rates, CascadeSettingsOf(sc)));
+  const CFlightController fc(MakeControllerParams(sc.gains, sc.vehicle, sc.rates, CascadeSettingsOf(sc)));
   return SimulateClosedLoop(sc, fc, options);
 }
 

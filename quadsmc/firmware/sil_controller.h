@@ -9,10 +9,11 @@
 
 namespace quadsmc::firmware {
 
-/// The C parameter struct for SMC gains, a vehicle (the controller's nominal
-/// model and mixer) and the cascade timing of a scenario. Values are rounded
-/// to float32 here, once.
-quadsmc_controller_params MakeControllerParams(const SmcGains& gains, const VehicleParams& vehicle,
+/// The C parameter struct for gains of any kind (SMC, PD, PID: the
+/// controller_kind says which), a vehicle (the controller's nominal model and
+/// mixer) and the cascade timing of a scenario. Values are rounded to float32
+/// here, once; the gain struct of the other kind stays zero.
+quadsmc_controller_params MakeControllerParams(const ControllerGains& gains, const VehicleParams& vehicle,
                                                const LoopRates& rates, const CascadeSettings& cascade);
 
 /// FlightController wrapping the C controller. Inputs are rounded to float32
@@ -42,7 +43,7 @@ class CFlightController {
   const quadsmc_controller_params params_;
 };
 
-/// Flies scenario `sc` (its gains must be SmcGains) with the C controller.
+/// Flies scenario `sc` with the C controller of its gains' kind.
 SimulationResult SimulateWithCController(const Scenario& sc, const SimulationOptions& options = {});
 
 /// The C++ reference run of the same scenario (core's Simulate), for comparison.

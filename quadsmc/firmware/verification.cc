@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <sstream>
+#include <variant>
 
 #include "quadsmc/core/closed_loop.h"
 #include "quadsmc/core/estimated_state_controller.h"
@@ -84,9 +85,25 @@ SimulationResult Fly(const Scenario& sc, const FlightController& fc, const Simul
   return SimulateClosedLoop(sc, fc, o);
 }
 
+SmcController LawFor(const SmcGains& g, const NominalModel& m) { return SmcController(g, m); }
+PdController LawFor(const PdGains& g, const NominalModel& m) { return PdController(g, m); }
+PidController LawFor(const PidGains& g, const NominalModel& m) { return PidController(g, m); }
+
+struct CppRuns {
+  SimulationResult plain;    ///< the C++ cascade
+  SimulationResult rounded;  ///< the same on float32-rounded inputs
+};
+
+// The C++ reference runs of `law` on `sc`.
+template <class Law>
+CppRuns FlyCpp(const Scenario& sc, const Law& law, const SimulationOptions& o) {
+  const CascadeController<Law> cascade(law, CascadeSettingsOf(sc));
+  return CppRuns{Fly(sc, cascade, o), Fly(sc, RoundedInputCascade(cascade), o)};
+}
+
 }  // namespace
 
-ValidationSet ValidationScenarios(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
                                   const std::optional<VehicleParams>& vehicle_override) {
   ValidationSet set;
   const std::string base_dir = std::filesystem::path(gains_file).parent_path().string();
@@ -174,7 +191,7 @@ ValidationSet ValidationScenarios(const SmcGains& gains, const YAML::Node& valid
   return set;
 }
 
-VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+VerificationReport VerifyGains(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
                                const std::optional<VehicleParams>& vehicle_override, const SilTolerance& tol) {
   VerificationReport rep;
   if (validation && validation.IsMap()) {
@@ -203,9 +220,9 @@ VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validati
       continue;
     }
     // All three runs use the exported controller's model on the scenario's plant.
-    const CascadeController<SmcController> cascade(SmcController(gains, model), CascadeSettingsOf(sc));
-    const SimulationResult cpp = Fly(sc, cascade, o);
-    const SimulationResult rounded = Fly(sc, RoundedInputCascade(cascade), o);
+    const CppRuns runs = std::visit([&](const auto& g) { return FlyCpp(sc, LawFor(g, model), o); }, gains);
+    const SimulationResult& cpp = runs.plain;
+    const SimulationResult& rounded = runs.rounded;
     const SimulationResult c = Fly(
         sc, CFlightController(MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc))), o);
     sv.sil = CompareTrajectories(cpp, c);

@@ -1,6 +1,7 @@
 // What `quadsmc export` checks before it writes anything: the C controller
-// flies the gains file's validation scenarios in software-in-the-loop, tracks
-// the C++ cascade within a float32-derived tolerance, and meets the verdict.
+// (of the gains' kind: SMC, PD or PID) flies the gains file's validation
+// scenarios in software-in-the-loop, tracks the C++ cascade within a
+// float32-derived tolerance, and meets the verdict.
 #pragma once
 
 #include <optional>
@@ -76,12 +77,12 @@ struct ValidationSet {
 /// `validation.scenarios[i].scenario.<field>`). Without the key: the defaults.
 /// Throws io::InputError, also when the scenarios differ in loop timing or (with
 /// no declared vehicle) in vehicle: one export serves one controller.
-ValidationSet ValidationScenarios(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
                                   const std::optional<VehicleParams>& vehicle_override);
 
 /// Runs the verification. `validation` is the gains file's `validation:` node
 /// (null when absent). Throws io::InputError for a malformed validation section.
-VerificationReport VerifyGains(const SmcGains& gains, const YAML::Node& validation, const std::string& gains_file,
+VerificationReport VerifyGains(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
                                const std::optional<VehicleParams>& vehicle_override, const SilTolerance& tol = {});
 
 }  // namespace quadsmc::firmware

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Exports paper_smc with a calibration, then compiles the output as firmware
-# would: host gcc -std=c99 strict, the Arm Cortex-M4 cross compiler (skipped
-# with a message when absent), and two schema mismatches that must NOT compile.
+# Exports paper_smc, paper_pd and paper_pid (one header schema, the controller
+# kind in it) with a calibration, then compiles each output as firmware would:
+# host gcc -std=c99 strict (and runs it), the Arm Cortex-M4 cross compiler
+# (skipped with a message when absent), and two schema mismatches that must NOT compile.
 # Usage: compile_c_test.sh QUADSMC_BINARY HOST_CC
 set -euo pipefail
 quadsmc=$1
@@ -17,7 +18,9 @@ imu:
   accel_bias: [0.05, -0.03, 0.12]
   gyro_matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
 YAML
-"$quadsmc" export --gains paper_smc --calibration "$work/cal.yaml" --out "$work/fw" > /dev/null
+for kind in smc pd pid; do
+  "$quadsmc" export --gains paper_$kind --calibration "$work/cal.yaml" --out "$work/fw_$kind" > /dev/null
+done
 cat > "$work/main.c" <<'C'
 #include "quadsmc_config.h"
 /* A firmware-like use: one outer and ten inner steps at hover. */
@@ -37,25 +40,33 @@ int main(void) {
   if (out.motor_thrust_N[0] < 0.2499f * expect || out.motor_thrust_N[0] > 0.2501f * expect) return 2;
   /* the estimator section is there and holds the defaults (3-dof position gate, 1 kHz IMU) */
   if (quadsmc_config_estimator.ekf_gate_dof != 3 || quadsmc_config_estimator.imu_rate_hz != 1000.0f) return 3;
+  /* the header names its law, and it is the one exported */
+  if (quadsmc_config_controller.controller_kind != QUADSMC_CONFIG_CONTROLLER_KIND ||
+      QUADSMC_CONFIG_CONTROLLER_KIND != EXPECT_KIND) return 4;
   return (int)quadsmc_config_anchors[0].id + QUADSMC_CONFIG_HAS_IMU_ACCEL_MATRIX;
 }
 C
 flags="-std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wshadow"
 echo "host: $cc $flags"
-$cc $flags -O2 -I"$work/fw" -c "$work/fw/quadsmc_control.c" -o "$work/control.o"
-$cc $flags -O2 -I"$work/fw" "$work/main.c" "$work/control.o" -lm -o "$work/main"
-"$work/main"
-echo "host: compiled warning-free and ran (hover thrust = m g)"
+kind_id=0
+for kind in smc pd pid; do
+  $cc $flags -O2 -I"$work/fw_$kind" -c "$work/fw_$kind/quadsmc_control.c" -o "$work/control.o"
+  $cc $flags -O2 -DEXPECT_KIND=$kind_id -I"$work/fw_$kind" "$work/main.c" "$work/control.o" -lm -o "$work/main_$kind"
+  "$work/main_$kind"
+  echo "host: $kind compiled warning-free and ran (hover thrust = m g)"
+  kind_id=$((kind_id + 1))
+done
+cp -r "$work/fw_smc" "$work/fw"
 
 # Schema mismatches must fail to compile.
-if $cc $flags -DQUADSMC_EXPECTED_CONFIG_SCHEMA_VERSION=2 -I"$work/fw" -c "$work/main.c" -o /dev/null 2>/dev/null; then
-  echo "FAIL: firmware expecting schema 2 compiled against schema 1"; exit 1
+if $cc $flags -DEXPECT_KIND=0 -DQUADSMC_EXPECTED_CONFIG_SCHEMA_VERSION=3 -I"$work/fw" -c "$work/main.c" -o /dev/null 2>/dev/null; then
+  echo "FAIL: firmware expecting schema 3 compiled against schema 2"; exit 1
 fi
 mkdir "$work/other"
-sed 's/#define QUADSMC_CONTROL_SCHEMA_VERSION 1/#define QUADSMC_CONTROL_SCHEMA_VERSION 2/' "$work/fw/quadsmc_control.h" > "$work/other/quadsmc_control.h"
+sed 's/#define QUADSMC_CONTROL_SCHEMA_VERSION 2/#define QUADSMC_CONTROL_SCHEMA_VERSION 3/' "$work/fw/quadsmc_control.h" > "$work/other/quadsmc_control.h"
 cp "$work/fw/quadsmc_config.h" "$work/other/"
-if $cc $flags -I"$work/other" -c "$work/main.c" -o /dev/null 2>/dev/null; then
-  echo "FAIL: quadsmc_config.h compiled against a control header of schema 2"; exit 1
+if $cc $flags -DEXPECT_KIND=0 -I"$work/other" -c "$work/main.c" -o /dev/null 2>/dev/null; then
+  echo "FAIL: quadsmc_config.h compiled against a control header of schema 3"; exit 1
 fi
 echo "schema: mismatches fail to compile"
 
@@ -66,7 +77,9 @@ fi
 arm="-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard"
 echo "arm: arm-none-eabi-gcc $arm $flags -Os"
 arm-none-eabi-gcc $arm $flags -Os -I"$work/fw" -c "$work/fw/quadsmc_control.c" -o "$work/control_arm.o"
-arm-none-eabi-gcc $arm $flags -Os -I"$work/fw" -c "$work/main.c" -o "$work/main_arm.o"
+for kind in smc pd pid; do
+  arm-none-eabi-gcc $arm $flags -Os -DEXPECT_KIND=0 -I"$work/fw_$kind" -c "$work/main.c" -o "$work/main_arm_$kind.o"
+done
 arm-none-eabi-size "$work/control_arm.o"
 arm-none-eabi-gcc $arm $flags -O2 -I"$work/fw" -c "$work/fw/quadsmc_control.c" -o "$work/control_arm_o2.o"
 echo "-O2:"; arm-none-eabi-size "$work/control_arm_o2.o"

@@ -197,6 +197,40 @@ TEST(Export, PaperGainsRoundTripCrcAndManifest) {
   EXPECT_EQ(man["inputs"]["calibration"]["sha256"], Sha256Hex(kCalibration));
 }
 
+TEST(Export, PdAndPidGainsExportVerifiedWithTheirKindInTheHeader) {
+  // GIVEN the built-in PD and PID gains
+  for (const auto& [name, kind] : {std::pair{"paper_pd", 1}, {"paper_pid", 2}}) {
+    const fs::path d = TempDir(name);
+    ExportOptions o;
+    o.gains = name;
+    o.out_dir = (d / "out").string();
+    // WHEN exported
+    const ExportResult r = RunExport(o);
+    // THEN the C controller of that kind passed SIL verification on the default scenarios
+    EXPECT_TRUE(r.report.passed()) << name << ": " << r.report.Summary();
+    EXPECT_EQ(r.report.scenarios.size(), DefaultValidationScenarios().size());
+    const std::string header = Read(d / "out" / "quadsmc_config.h");
+    const std::vector<ParsedValue> vals = ParseHeader(header);
+    std::map<std::string, ParsedValue> by;
+    for (const auto& v : vals) by[v.path] = v;
+    // the header names its kind, as a value (in the CRC) and as a define
+    EXPECT_EQ(by.at("controller.controller_kind").i.at(0), kind);
+    EXPECT_NE(header.find("#define QUADSMC_CONFIG_CONTROLLER_KIND " + std::to_string(kind)), std::string::npos);
+    // its gains round-trip to float32, and the SMC struct is not written
+    const ControllerGains g = io::ReadGainsFile(name).gains;
+    const Vec3d kp = kind == 1 ? std::get<PdGains>(g).kp : std::get<PidGains>(g).kp;
+    EXPECT_EQ(by.at("controller.geometric.kp_1ps2").f.at(2), static_cast<float>(kp[2]));
+    EXPECT_EQ(by.count("controller.outer.c_1ps"), 0u);
+    EXPECT_EQ(by.count("controller.geometric.ki_1ps3"), kind == 2 ? 1u : 0u);
+    if (kind == 2) {
+      EXPECT_EQ(by.at("controller.geometric.ki_1ps3").f.at(0), static_cast<float>(std::get<PidGains>(g).ki[0]));
+    }
+    EXPECT_EQ(CrcOf(vals), HeaderCrcDefine(header));
+    const nlohmann::json man = nlohmann::json::parse(Read(d / "out" / "quadsmc_manifest.json"));
+    EXPECT_EQ(man["controller"], kind == 1 ? "pd" : "pid");
+  }
+}
+
 TEST(Export, CrcDetectsAChangedValue) {
   const fs::path d = TempDir("tamper");
   ExportOptions o;
@@ -293,8 +327,8 @@ TEST(Export, BadInputsFailClearlyWithNothingWritten) {
   o.out_dir = (d / "out").string();
   o.gains = (d / "missing.yaml").string();
   ExpectInputError(o, "missing.yaml", "no such file");
-  o.gains = "paper_pd";
-  ExpectInputError(o, "paper_pd", "field 'controller'");
+  o.gains = Write(d / "neg_ki.yaml", "schema: quadsmc.gains/1\ncontroller: pid\nouter: {ki: -1}\ninner: {}\n");
+  ExpectInputError(o, "neg_ki.yaml:3", "outer.ki");
   o.gains = Write(d / "nan.yaml", "schema: quadsmc.gains/1\ncontroller: smc\nouter: {c: [1, .nan, 1]}\ninner: {}\n");
   ExpectInputError(o, "nan.yaml:3", "outer.c");
   o.gains = "paper_smc";

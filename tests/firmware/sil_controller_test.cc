@@ -7,6 +7,8 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <type_traits>
+#include <variant>
 
 #include <gtest/gtest.h>
 
@@ -20,10 +22,18 @@
 namespace quadsmc::firmware {
 namespace {
 
+SmcController LawFor(const SmcGains& g, const NominalModel& m) { return SmcController(g, m); }
+PdController LawFor(const PdGains& g, const NominalModel& m) { return PdController(g, m); }
+PidController LawFor(const PidGains& g, const NominalModel& m) { return PidController(g, m); }
+
 SimulationResult RunRounded(const Scenario& sc, const SimulationOptions& o) {
-  const CascadeController<SmcController> cpp(SmcController(std::get<SmcGains>(sc.gains), NominalModelOf(sc.vehicle)),
-                                             CascadeSettingsOf(sc));
-  return SimulateClosedLoop(sc, RoundedInputCascade(cpp), o);
+  return std::visit(
+      [&](const auto& g) {
+        const auto law = LawFor(g, NominalModelOf(sc.vehicle));
+        const CascadeController<std::decay_t<decltype(law)>> cpp(law, CascadeSettingsOf(sc));
+        return SimulateClosedLoop(sc, RoundedInputCascade(cpp), o);
+      },
+      sc.gains);
 }
 
 class SilAgreement : public ::testing::TestWithParam<std::string> {};
@@ -66,8 +76,7 @@ TEST(SilAgreement, APortingErrorOfOnePerMilleIsCaught) {
   o.record_log = true;
   const SimulationResult cpp = SimulateWithCppController(sc, o);
   const SimulationResult rounded = RunRounded(sc, o);
-  quadsmc_controller_params p =
-      MakeControllerParams(std::get<SmcGains>(sc.gains), sc.vehicle, sc.rates, CascadeSettingsOf(sc));
+  quadsmc_controller_params p = MakeControllerParams(sc.gains, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
   p.outer.eta_mps2[0] *= 1.001f;
   const SimulationResult c = SimulateClosedLoop(sc, CFlightController(p), o);
   // THEN its deviation exceeds the tolerance: the tolerance is tight enough to matter
@@ -75,6 +84,67 @@ TEST(SilAgreement, APortingErrorOfOnePerMilleIsCaught) {
   const TrajectoryDeviation d_c = CompareTrajectories(cpp, c);
   const TrajectoryDeviation d_round = CompareTrajectories(cpp, rounded);
   EXPECT_GT(d_c.max_position_m, std::max(tol.factor * d_round.max_position_m, tol.floor_position_m));
+}
+
+// The PD and PID laws of the C controller, on the helix with a mass and inertia step (Case 1).
+class GeometricSil : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(GeometricSil, CControllerTracksTheCppTrajectoryAndCatchesAOnePerMilleSlip) {
+  // GIVEN helix Case 1 flown with the built-in PD or PID gains
+  Scenario sc = io::ReadScenario("helix_case1");
+  sc.gains = io::ReadGainsFile(GetParam()).gains;
+  SimulationOptions o;
+  o.record_log = true;
+  o.log_rate_hz = 100.0;
+  const SimulationResult cpp = SimulateWithCppController(sc, o);
+  const SimulationResult rounded = RunRounded(sc, o);
+  const SimulationResult c = SimulateWithCController(sc, o);
+  const TrajectoryDeviation d_round = CompareTrajectories(cpp, rounded);
+  const TrajectoryDeviation d_c = CompareTrajectories(cpp, c);
+  const SilTolerance tol;
+  const double tol_p = std::max(tol.factor * d_round.max_position_m, tol.floor_position_m);
+  const double tol_R = std::max(tol.factor * d_round.max_attitude_rad, tol.floor_attitude_rad);
+  std::printf("%s: rounding-only dp %.3g m dR %.3g rad | C dp %.3g m dR %.3g rad\n", GetParam().c_str(),
+              d_round.max_position_m, d_round.max_attitude_rad, d_c.max_position_m, d_c.max_attitude_rad);
+  // THEN the C run stays within the float32-derived tolerance (same rule as for SMC) and ran in float32
+  EXPECT_FALSE(c.diverged);
+  EXPECT_TRUE(d_c.same_length);
+  EXPECT_LE(d_c.max_position_m, tol_p);
+  EXPECT_LE(d_c.max_attitude_rad, tol_R);
+  EXPECT_GT(d_c.max_attitude_rad, 0.0);
+  // and a 0.1 % slip in one gain of this law is caught: kp (PD) and the integral gain ki (PID),
+  // each in x only.
+  quadsmc_controller_params p = MakeControllerParams(sc.gains, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
+  if (p.controller_kind == QUADSMC_CONTROLLER_PID) {
+    p.geometric.ki_1ps3[0] *= 1.001f;
+  } else {
+    p.geometric.kp_1ps2[0] *= 1.001f;
+  }
+  const TrajectoryDeviation d_slip = CompareTrajectories(cpp, SimulateClosedLoop(sc, CFlightController(p), o));
+  std::printf("%s: 0.1 %% slip dp %.3g m (tolerance %.3g m)\n", GetParam().c_str(), d_slip.max_position_m, tol_p);
+  EXPECT_GT(d_slip.max_position_m, tol_p);
+}
+
+INSTANTIATE_TEST_SUITE_P(PdAndPid, GeometricSil, ::testing::Values("paper_pd", "paper_pid"));
+
+TEST(CController, PdKindIgnoresTheIntegralFieldsAndPidWithZeroIntegralGainsIsPd) {
+  // GIVEN the same geometric gains as PD, and as PID with ki = kI = 0 but non-zero limits
+  const Scenario sc = io::ReadScenario("helix");
+  PidGains pid;
+  pid.ki.setZero();
+  PdGains pd{pid.kp, pid.kd, pid.kR, pid.kw};
+  quadsmc_controller_params p_pd = MakeControllerParams(pd, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
+  // stray values in the fields PD must not read
+  for (int i = 0; i < 3; ++i) p_pd.geometric.ki_1ps3[i] = p_pd.geometric.kI_1ps3[i] = 7.0f;
+  p_pd.geometric.integral_limit_mps2[0] = 1.0f;
+  const quadsmc_controller_params p_pid = MakeControllerParams(pid, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
+  Scenario with_pd = sc;
+  with_pd.gains = pd;
+  const SimulationResult a = SimulateClosedLoop(with_pd, CFlightController(p_pd), {});
+  const SimulationResult b = SimulateClosedLoop(with_pd, CFlightController(p_pid), {});
+  // THEN both fly the same float32 trajectory, bit for bit
+  EXPECT_EQ(a.final_state.p_WB, b.final_state.p_WB);
+  EXPECT_EQ(a.final_state.R_WB, b.final_state.R_WB);
 }
 
 TEST(CMixer, MatchesTheCppMixer) {

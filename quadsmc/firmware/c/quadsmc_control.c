@@ -1,7 +1,8 @@
 /*
- * quadsmc_control.c: SMC+SMC cascade in float32 C99. See quadsmc_control.h.
- * Mirrors quadsmc's quadsmc/core/smc_controller.cc, quadsmc/core/desired_attitude.cc and
- * quadsmc/core/cascade_controller.h step by step; equation numbers are those of
+ * quadsmc_control.c: SMC+SMC, PD+PD and PID cascades in float32 C99. See
+ * quadsmc_control.h. Mirrors quadsmc's quadsmc/core/smc_controller.cc,
+ * pd_controller.cc, pid_controller.cc, desired_attitude.cc and
+ * cascade_controller.h step by step; equation numbers are those of
  * Xia, Cheng, Yao, Sensors 2017, 17, 2147.
  */
 #include "quadsmc_control.h"
@@ -139,7 +140,7 @@ static void log_so3(qs_vec3 o, const float R[3][3]) {
 /* ---- desired attitude ---------------------------------------------------- */
 
 /* R_WD = [x_D, y_D, z_D], z_D = A/|A|, y_D = (z_D x x_f)/|z_D x x_f|,
- * x_D = y_D x z_D (eq. 13 corrected, ERRATA E1). */
+ * x_D = y_D x z_D (eq. 13 with the cross product in this order). */
 static void desired_rotation(qs_mat3 R, const qs_vec3 A, float yaw_rad, const qs_vec3 fallback_z_W) {
   qs_vec3 z, xf, y_raw, x, y;
   const float n = v_norm(A);
@@ -279,6 +280,8 @@ void quadsmc_controller_init(quadsmc_controller_state *s) {
     s->dw_WD_D_held_radps2[i] = 0.0f;
     s->force_W_N[i] = 0.0f;
     s->s_outer_mps[i] = 0.0f;
+    s->i_x_W_ms[i] = 0.0f;
+    s->i_R_s[i] = 0.0f;
   }
   s->inner_steps_since_outer = 0u;
   s->started = 0;
@@ -286,27 +289,79 @@ void quadsmc_controller_init(quadsmc_controller_state *s) {
 
 void quadsmc_inner_init(quadsmc_controller_state *s) { s->inner_steps_since_outer = 0u; }
 
-void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_state *s, const quadsmc_state *x,
-                        const quadsmc_reference *ref) {
+/* SMC position law: A = c e_v + k s + eta sat(s/phi) + a_d + g e3 + K v / m,
+ * from ds/dt = -k s - eta sat(s/phi) (eq. 8); also the sliding variable. */
+static void smc_outer_acceleration(const quadsmc_controller_params *p, const quadsmc_state *x,
+                                   const quadsmc_reference *ref, qs_vec3 A, qs_vec3 sv) {
   const quadsmc_outer_gains *g = &p->outer;
-  const quadsmc_vehicle_params *veh = &p->vehicle;
-  const float m = veh->mass_kg;
-  qs_vec3 e_p, e_v, sv, A, z_B;
-  qs_mat3 R_WD, R_WF, R_DF;
-  qs_vec3 w_F, dw_F, w_ff, dw_ff;
+  const float m = p->vehicle.mass_kg;
+  qs_vec3 e_p, e_v;
   int i;
   for (i = 0; i < 3; ++i) {
     e_p[i] = ref->p_W_m[i] - x->p_WB_W_m[i];    /* eq. (6) */
     e_v[i] = ref->v_W_mps[i] - x->v_WB_W_mps[i]; /* eq. (6) */
     sv[i] = g->c_1ps[i] * e_p[i] + e_v[i];       /* eq. (7) */
   }
-  /* ds/dt = -k s - eta sat(s/phi) (eq. 8) requires
-   * A = c e_v + k s + eta sat(s/phi) + a_d + g e3 + K v / m */
   for (i = 0; i < 3; ++i) {
     A[i] = g->c_1ps[i] * e_v[i] + g->k_1ps[i] * sv[i] + g->eta_mps2[i] * sat1(sv[i] / g->phi_mps[i]) +
-           ref->a_W_mps2[i] + (veh->drag_Ns_per_m[i] / m) * x->v_WB_W_mps[i];
+           ref->a_W_mps2[i] + (p->vehicle.drag_Ns_per_m[i] / m) * x->v_WB_W_mps[i];
   }
-  A[2] += veh->gravity_mps2;
+  A[2] += p->vehicle.gravity_mps2;
+}
+
+/* Geometric position law (PD, PID): e_x = p - p_d, e_v = v - v_d,
+ * A = -kp e_x - kd e_v - ki i_x + a_d + g e3 + K v / m (i_x = 0 for PD);
+ * reports p_d - p, the SMC's sign. */
+static void geometric_outer_acceleration(const quadsmc_controller_params *p, const quadsmc_controller_state *s,
+                                         const quadsmc_state *x, const quadsmc_reference *ref, qs_vec3 A,
+                                         qs_vec3 e_p_out) {
+  const quadsmc_geometric_gains *g = &p->geometric;
+  const float m = p->vehicle.mass_kg;
+  const int pid = p->controller_kind == QUADSMC_CONTROLLER_PID;
+  int i;
+  for (i = 0; i < 3; ++i) {
+    const float e_x = x->p_WB_W_m[i] - ref->p_W_m[i];
+    const float e_v = x->v_WB_W_mps[i] - ref->v_W_mps[i];
+    A[i] = -g->kp_1ps2[i] * e_x - g->kd_1ps[i] * e_v;
+    if (pid) A[i] -= g->ki_1ps3[i] * s->i_x_W_ms[i];
+    A[i] += ref->a_W_mps2[i] + (p->vehicle.drag_Ns_per_m[i] / m) * x->v_WB_W_mps[i];
+    e_p_out[i] = -e_x;
+  }
+  A[2] += p->vehicle.gravity_mps2;
+}
+
+/* i <- clamp(i + dt e, +-limit / k) per axis; 0 where k = 0 (forward Euler, bounded). */
+static void bounded_integral_step(float i_acc[3], const qs_vec3 e, float dt, const float k[3], const float limit[3]) {
+  int a;
+  for (a = 0; a < 3; ++a) {
+    if (!(k[a] > 0.0f)) {
+      i_acc[a] = 0.0f;
+    } else {
+      const float bound = limit[a] / k[a];
+      i_acc[a] = clampf(i_acc[a] + dt * e[a], -bound, bound);
+    }
+  }
+}
+
+/* Lee's attitude error e_R = (R_e - R_e^T)^vee / 2 for R_e = R_WD^T R_WB. */
+static void geometric_attitude_error(qs_vec3 e_R, const float R_e[3][3]) {
+  vee_antisym(e_R, R_e);
+  v_scale(e_R, e_R, 0.5f);
+}
+
+void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_state *s, const quadsmc_state *x,
+                        const quadsmc_reference *ref) {
+  const quadsmc_vehicle_params *veh = &p->vehicle;
+  const float m = veh->mass_kg;
+  qs_vec3 sv, A, z_B;
+  qs_mat3 R_WD, R_WF, R_DF;
+  qs_vec3 w_F, dw_F, w_ff, dw_ff;
+  int i;
+  if (p->controller_kind == QUADSMC_CONTROLLER_SMC) {
+    smc_outer_acceleration(p, x, ref, A, sv);
+  } else {
+    geometric_outer_acceleration(p, s, x, ref, A, sv);
+  }
   for (i = 0; i < 3; ++i) {
     s->force_W_N[i] = m * A[i]; /* eq. (10) */
     s->s_outer_mps[i] = sv[i];
@@ -333,7 +388,7 @@ void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_s
     v_copy(s->dw_WD_D_held_radps2, s->dw_WD_D_filtered_radps2);
   } else {
     /* feedforward rates, re-expressed in D: w_D = R_WD^T R_WF w_F. In numerical
-     * mode they only seed the differentiator at the first step (ERRATA, "Start-up"):
+     * mode they only seed the differentiator at the first step (a start from zero would spike dw_d):
      * that sample returns them instead of a difference against itself. */
     feedforward_attitude(veh, ref, R_WF, w_F, dw_F);
     m_tmul(R_DF, CM(R_WD), CM(R_WF));
@@ -346,6 +401,18 @@ void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_s
     v_copy(s->dw_WD_D_held_radps2, dw_ff);
   }
   m_copy(s->R_WD_held, CM(R_WD));
+  if (p->controller_kind == QUADSMC_CONTROLLER_PID) {
+    /* the integrals advance after use, e_R against the R_WD just held */
+    const float T = 1.0f / p->timing.outer_rate_hz;
+    const quadsmc_geometric_gains *g = &p->geometric;
+    qs_vec3 e_x, e_R;
+    qs_mat3 R_e;
+    for (i = 0; i < 3; ++i) e_x[i] = x->p_WB_W_m[i] - ref->p_W_m[i];
+    m_tmul(R_e, CM(R_WD), x->R_WB);
+    geometric_attitude_error(e_R, CM(R_e));
+    bounded_integral_step(s->i_x_W_ms, e_x, T, g->ki_1ps3, g->integral_limit_mps2);
+    bounded_integral_step(s->i_R_s, e_R, T, g->kI_1ps3, g->integral_limit_radps2);
+  }
   s->inner_steps_since_outer = 0u;
   s->started = 1;
 }
@@ -384,14 +451,78 @@ void quadsmc_motors_to_inputs(const quadsmc_vehicle_params *veh, const float T[4
   u[3] = veh->yaw_moment_per_thrust_m * (T[0] - T[1] + T[2] - T[3]);
 }
 
-void quadsmc_inner_step(const quadsmc_controller_params *p, quadsmc_controller_state *s, const quadsmc_state *x,
-                        quadsmc_inner_output *out) {
+/* SMC attitude law, eqs. (14)-(25). */
+static void smc_moment(const quadsmc_controller_params *p, const quadsmc_state *x, const float R_WD[3][3],
+                       const qs_vec3 w_d, const qs_vec3 dw_d, qs_vec3 u_mom, qs_vec3 e_R, qs_vec3 e_w, qs_vec3 sv) {
   const quadsmc_inner_gains *g = &p->inner;
   const quadsmc_vehicle_params *veh = &p->vehicle;
+  qs_mat3 R_e;
+  qs_vec3 w_d_B, de_R, tmp, dw_req, Jw;
+  float tr;
+  int i;
+  m_tmul(R_e, R_WD, x->R_WB);  /* eq. (14) */
+  m_tvec(w_d_B, CM(R_e), w_d);    /* R_e^T w_d */
+  vee_antisym(e_R, CM(R_e));
+  for (i = 0; i < 3; ++i) {
+    e_w[i] = x->w_WB_B_radps[i] - w_d_B[i]; /* eq. (15) */
+    e_R[i] *= g->epsilon;                   /* eq. (20) */
+    sv[i] = g->beta_1ps[i] * e_R[i] + e_w[i]; /* eq. (21) */
+  }
+  /* de_R = epsilon (tr(R_e) I - R_e^T) e_w (eq. 23) */
+  tr = R_e[0][0] + R_e[1][1] + R_e[2][2];
+  m_tvec(tmp, CM(R_e), e_w);
+  for (i = 0; i < 3; ++i) de_R[i] = g->epsilon * (tr * e_w[i] - tmp[i]);
+  /* M = w x J w + J (-beta de_R - e_w x (R_e^T w_d) + R_e^T dw_d - lambda s - gamma sat(s/phi))
+   * eq. (25) with J applied once */
+  m_tvec(dw_req, CM(R_e), dw_d);
+  v_cross(tmp, e_w, w_d_B);
+  for (i = 0; i < 3; ++i) {
+    dw_req[i] += -g->beta_1ps[i] * de_R[i] - tmp[i] - g->lambda_1ps[i] * sv[i] -
+                 g->gamma_radps2[i] * sat1(sv[i] / g->phi_radps[i]);
+  }
+  m_vec(Jw, veh->inertia_B_kgm2, x->w_WB_B_radps);
+  v_cross(u_mom, x->w_WB_B_radps, Jw);
+  m_vec(tmp, veh->inertia_B_kgm2, dw_req);
+  for (i = 0; i < 3; ++i) u_mom[i] += tmp[i];
+
+}
+
+/* Geometric attitude law (PD, PID): e_R = (R_e - R_e^T)^vee / 2, e_W = W - R_e^T W_d,
+ * M = J (-kR e_R - kw e_W - kI i_R) + W x J W - J (W x R_e^T W_d - R_e^T dW_d) (i_R = 0 for PD). */
+static void geometric_moment(const quadsmc_controller_params *p, const quadsmc_controller_state *s,
+                             const quadsmc_state *x, const float R_WD[3][3], const qs_vec3 w_d, const qs_vec3 dw_d,
+                             qs_vec3 u_mom, qs_vec3 e_R, qs_vec3 e_w) {
+  const quadsmc_geometric_gains *g = &p->geometric;
+  const quadsmc_vehicle_params *veh = &p->vehicle;
+  const int pid = p->controller_kind == QUADSMC_CONTROLLER_PID;
+  qs_mat3 R_e;
+  qs_vec3 w_d_B, dw_d_B, fb, Jfb, Jw, WxJW, cor, Jcor;
+  int i;
+  m_tmul(R_e, R_WD, x->R_WB);
+  geometric_attitude_error(e_R, CM(R_e));
+  m_tvec(w_d_B, CM(R_e), w_d);  /* R^T R_d W_d */
+  m_tvec(dw_d_B, CM(R_e), dw_d);
+  for (i = 0; i < 3; ++i) {
+    e_w[i] = x->w_WB_B_radps[i] - w_d_B[i];
+    fb[i] = -g->kR_1ps2[i] * e_R[i] - g->kw_1ps[i] * e_w[i];
+    if (pid) fb[i] -= g->kI_1ps3[i] * s->i_R_s[i];
+  }
+  m_vec(Jfb, veh->inertia_B_kgm2, fb);
+  m_vec(Jw, veh->inertia_B_kgm2, x->w_WB_B_radps);
+  v_cross(WxJW, x->w_WB_B_radps, Jw);
+  v_cross(cor, x->w_WB_B_radps, w_d_B);
+  for (i = 0; i < 3; ++i) cor[i] -= dw_d_B[i];
+  m_vec(Jcor, veh->inertia_B_kgm2, cor);
+  for (i = 0; i < 3; ++i) u_mom[i] = Jfb[i] + WxJW[i] - Jcor[i];
+}
+
+void quadsmc_inner_step(const quadsmc_controller_params *p, quadsmc_controller_state *s, const quadsmc_state *x,
+                        quadsmc_inner_output *out) {
+  const quadsmc_vehicle_params *veh = &p->vehicle;
   const float tau = (float)s->inner_steps_since_outer / p->timing.inner_rate_hz;
-  qs_mat3 R_WD, R_e;
-  qs_vec3 w_d, dw_d, w_d_B, e_w, e_R, sv, de_R, tmp, dw_req, Jw, u_mom;
-  float u[4], tr;
+  qs_mat3 R_WD;
+  qs_vec3 w_d, dw_d, e_w, e_R, sv, u_mom;
+  float u[4];
   int i;
 
   m_copy(R_WD, CM(s->R_WD_held));
@@ -407,30 +538,12 @@ void quadsmc_inner_step(const quadsmc_controller_params *p, quadsmc_controller_s
     for (i = 0; i < 3; ++i) w_d[i] += dw_d[i] * tau;
   }
 
-  m_tmul(R_e, CM(R_WD), x->R_WB);  /* eq. (14) */
-  m_tvec(w_d_B, CM(R_e), w_d);    /* R_e^T w_d */
-  vee_antisym(e_R, CM(R_e));
-  for (i = 0; i < 3; ++i) {
-    e_w[i] = x->w_WB_B_radps[i] - w_d_B[i]; /* eq. (15) */
-    e_R[i] *= g->epsilon;                   /* eq. (20) */
-    sv[i] = g->beta_1ps[i] * e_R[i] + e_w[i]; /* eq. (21) */
+  if (p->controller_kind == QUADSMC_CONTROLLER_SMC) {
+    smc_moment(p, x, CM(R_WD), w_d, dw_d, u_mom, e_R, e_w, sv);
+  } else {
+    geometric_moment(p, s, x, CM(R_WD), w_d, dw_d, u_mom, e_R, e_w);
+    v_copy(sv, e_w);
   }
-  /* de_R = epsilon (tr(R_e) I - R_e^T) e_w (eq. 23) */
-  tr = R_e[0][0] + R_e[1][1] + R_e[2][2];
-  m_tvec(tmp, CM(R_e), e_w);
-  for (i = 0; i < 3; ++i) de_R[i] = g->epsilon * (tr * e_w[i] - tmp[i]);
-  /* M = w x J w + J (-beta de_R - e_w x (R_e^T w_d) + R_e^T dw_d - lambda s - gamma sat(s/phi))
-   * eq. (25) as corrected in ERRATA E2 */
-  m_tvec(dw_req, CM(R_e), dw_d);
-  v_cross(tmp, e_w, w_d_B);
-  for (i = 0; i < 3; ++i) {
-    dw_req[i] += -g->beta_1ps[i] * de_R[i] - tmp[i] - g->lambda_1ps[i] * sv[i] -
-                 g->gamma_radps2[i] * sat1(sv[i] / g->phi_radps[i]);
-  }
-  m_vec(Jw, veh->inertia_B_kgm2, x->w_WB_B_radps);
-  v_cross(u_mom, x->w_WB_B_radps, Jw);
-  m_vec(tmp, veh->inertia_B_kgm2, dw_req);
-  for (i = 0; i < 3; ++i) u_mom[i] += tmp[i];
 
   /* T = F_d . R_WB e3 (eq. 10) */
   u[0] = s->force_W_N[0] * x->R_WB[0][2] + s->force_W_N[1] * x->R_WB[1][2] + s->force_W_N[2] * x->R_WB[2][2];

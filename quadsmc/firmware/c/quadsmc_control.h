@@ -1,6 +1,13 @@
 /*
- * quadsmc_control.h: the SMC+SMC cascade of Xia, Cheng, Yao (Sensors 2017,
- * with the corrections of quadsmc's ERRATA E1 and E2) for flight firmware.
+ * quadsmc_control.h: quadsmc's cascade controllers for flight firmware, one
+ * schema for the three laws the tuner tunes (params.controller_kind):
+ *  - QUADSMC_CONTROLLER_SMC: the SMC+SMC cascade of Xia, Cheng, Yao (Sensors
+ *    2017, with quadsmc's corrections of its eqs. 13 and 25);
+ *  - QUADSMC_CONTROLLER_PD: Lee, Leok, McClamroch's geometric PD+PD on SE(3);
+ *  - QUADSMC_CONTROLLER_PID: that law with bounded integrals of the position
+ *    and attitude errors (quadsmc docs/controllers.md, section 6a).
+ * The SMC gains live in params.outer / params.inner, the PD and PID gains in
+ * params.geometric; the struct of the other kind is not read.
  *
  * Portable C99, float32 only, no heap, no libc beyond <math.h>. All memory
  * lives in a caller-owned quadsmc_controller_state; the parameters live in a
@@ -20,9 +27,10 @@
  * R_WD(tau) = R_WD Exp(w_d tau + dw_d tau^2 / 2) with tau = n / inner_rate_hz,
  * n the number of inner steps since the last outer step.
  *
- * This is the exact behaviour of quadsmc's C++ CascadeController<SmcController>
- * (quadsmc/core/cascade_controller.h); quadsmc verifies it in software-in-the-loop
- * before it exports gains.
+ * This is the exact behaviour of quadsmc's C++ CascadeController<SmcController>,
+ * <PdController> and <PidController> (quadsmc/core/cascade_controller.h);
+ * quadsmc verifies it in software-in-the-loop before it exports gains. The PID
+ * integrals advance once per outer step, after the law has used them.
  */
 #ifndef QUADSMC_CONTROL_H_
 #define QUADSMC_CONTROL_H_
@@ -33,7 +41,12 @@ extern "C" {
 
 /* Layout version of the structs below. quadsmc_config.h refuses to compile
  * against a control header of another version. */
-#define QUADSMC_CONTROL_SCHEMA_VERSION 1
+#define QUADSMC_CONTROL_SCHEMA_VERSION 2
+
+/* Which law params describe (quadsmc_controller_params.controller_kind). */
+#define QUADSMC_CONTROLLER_SMC 0
+#define QUADSMC_CONTROLLER_PD 1
+#define QUADSMC_CONTROLLER_PID 2
 
 /* Where the inner loop's desired rates w_d, dw_d come from. */
 #define QUADSMC_RATES_NUMERICAL 0   /* filtered differences of R_WD at the outer rate */
@@ -55,6 +68,19 @@ typedef struct {
   float phi_radps[3];      /* boundary layer [rad/s] */
   float epsilon;           /* e_R scale of eq. (20) [-]; 0.5 gives Lee's e_R */
 } quadsmc_inner_gains;
+
+/* Geometric PD+PD / PID gains, normalised by the nominal mass and inertia.
+ * Outer per world axis, inner per body axis. PD reads kp, kd, kR, kw only. */
+typedef struct {
+  float kp_1ps2[3];                 /* position gain [1/s^2] */
+  float kd_1ps[3];                  /* velocity gain [1/s] */
+  float ki_1ps3[3];                 /* position integral gain [1/s^3]; 0: off (PID only) */
+  float integral_limit_mps2[3];     /* |ki i_x| bound [m/s^2] (PID only) */
+  float kR_1ps2[3];                 /* attitude gain [1/s^2] */
+  float kw_1ps[3];                  /* rate gain [1/s] */
+  float kI_1ps3[3];                 /* attitude integral gain [1/s^3]; 0: off (PID only) */
+  float integral_limit_radps2[3];   /* |kI i_R| bound [rad/s^2] (PID only) */
+} quadsmc_geometric_gains;
 
 /* The controller's nominal vehicle model and the motor mixing of eq. (5). */
 typedef struct {
@@ -78,8 +104,10 @@ typedef struct {
 } quadsmc_timing_params;
 
 typedef struct {
-  quadsmc_outer_gains outer;
-  quadsmc_inner_gains inner;
+  int controller_kind;              /* QUADSMC_CONTROLLER_SMC, _PD or _PID */
+  quadsmc_outer_gains outer;        /* SMC only */
+  quadsmc_inner_gains inner;        /* SMC only */
+  quadsmc_geometric_gains geometric; /* PD and PID only */
   quadsmc_vehicle_params vehicle;
   quadsmc_timing_params timing;
 } quadsmc_controller_params;
@@ -124,7 +152,10 @@ typedef struct {
   float w_WD_D_held_radps[3];
   float dw_WD_D_held_radps2[3];
   float force_W_N[3];          /* F_d = m A, eq. (10) */
-  float s_outer_mps[3];        /* outer sliding variable, eq. (7) */
+  float s_outer_mps[3];        /* SMC: outer sliding variable, eq. (7); PD, PID: p_d - p [m] */
+  /* PID integrals (zero for SMC and PD) */
+  float i_x_W_ms[3];           /* integral of e_x = p - p_d, in W [m s] */
+  float i_R_s[3];              /* integral of e_R, in B [s] */
   unsigned int inner_steps_since_outer;
   int started;                 /* an outer (or attitude) step has run */
 } quadsmc_controller_state;
@@ -132,13 +163,13 @@ typedef struct {
 /* What the inner step commands. */
 typedef struct {
   float thrust_N;              /* u1 = F_d . R_WB e3, eq. (10), as commanded */
-  float moment_B_Nm[3];        /* (u2, u3, u4), eq. (25) as corrected (ERRATA E2) */
+  float moment_B_Nm[3];        /* (u2, u3, u4): SMC eq. (25) as corrected, or the geometric law */
   float motor_thrust_N[4];     /* per motor after clipping; motors 1 +x, 2 +y, 3 -x, 4 -y */
   float u_applied[4];          /* (T [N], M_B [N m]) the clipped motors produce */
   int saturated;               /* 1 when any motor was clipped */
   float e_R[3];                /* attitude error, eq. (20) [-] */
   float e_w_radps[3];          /* angular velocity error, eq. (15) */
-  float s_inner_radps[3];      /* inner sliding variable, eq. (21) */
+  float s_inner_radps[3];      /* SMC: inner sliding variable, eq. (21); PD, PID: e_w */
 } quadsmc_inner_output;
 
 /* Outer loop: resets the state (the next outer step starts the differentiator
@@ -146,7 +177,8 @@ typedef struct {
 void quadsmc_controller_init(quadsmc_controller_state *state);
 
 /* Position loop, at timing.outer_rate_hz: computes F_d and R_WD (eq. 13 as
- * corrected, ERRATA E1) and the desired rates, and holds them. */
+ * corrected) and the desired rates, and holds them; PID then advances its
+ * integrals by one outer period. */
 void quadsmc_outer_step(const quadsmc_controller_params *params, quadsmc_controller_state *state,
                         const quadsmc_state *x, const quadsmc_reference *ref);
 

@@ -198,9 +198,27 @@ TEST(Export, PaperGainsRoundTripCrcAndManifest) {
 }
 
 TEST(Export, PdAndPidGainsExportVerifiedWithTheirKindInTheHeader) {
-  // GIVEN the built-in PD and PID gains
-  for (const auto& [name, kind] : {std::pair{"paper_pd", 1}, {"paper_pid", 2}}) {
-    const fs::path d = TempDir(name);
+  // PD has no integral action: under the default set's mass steps (helix_case1, helix_case2) it keeps
+  // the 13.6 cm offset kp e_z = g dm / m, past the 0.1 m late-RMS limit, and is refused for that alone.
+  {
+    ExportOptions o;
+    o.gains = "paper_pd";
+    o.out_dir = (TempDir("pd_refused") / "out").string();
+    try {
+      BuildExport(o);
+      FAIL() << "paper_pd passed the default scenarios";
+    } catch (const ExportRefused& e) {
+      const std::string w = e.what();
+      EXPECT_NE(w.find("helix_case1: late position RMS"), std::string::npos) << w;
+      EXPECT_EQ(w.find("SIL"), std::string::npos) << w;
+    }
+  }
+  // GIVEN the built-in PID gains (default scenarios), and the PD gains with scenarios without a mass step
+  const fs::path dpd = TempDir("pd_gains");
+  const std::string pd_file = Write(dpd / "pd.yaml", io::GainsToYaml(io::ReadGainsFile("paper_pd").gains) +
+                                                         "validation:\n  scenarios: [helix, circle, rectangle]\n");
+  for (const auto& [name, kind] : {std::pair{pd_file, 1}, {std::string("paper_pid"), 2}}) {
+    const fs::path d = TempDir(kind == 1 ? "pd" : "pid");
     ExportOptions o;
     o.gains = name;
     o.out_dir = (d / "out").string();
@@ -208,7 +226,7 @@ TEST(Export, PdAndPidGainsExportVerifiedWithTheirKindInTheHeader) {
     const ExportResult r = RunExport(o);
     // THEN the C controller of that kind passed SIL verification on the default scenarios
     EXPECT_TRUE(r.report.passed()) << name << ": " << r.report.Summary();
-    EXPECT_EQ(r.report.scenarios.size(), DefaultValidationScenarios().size());
+    EXPECT_EQ(r.report.scenarios.size(), kind == 1 ? 3u : DefaultValidationScenarios().size());
     const std::string header = Read(d / "out" / "quadsmc_config.h");
     const std::vector<ParsedValue> vals = ParseHeader(header);
     std::map<std::string, ParsedValue> by;

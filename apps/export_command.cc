@@ -33,8 +33,11 @@ int RunExport(const firmware::ExportOptions& o, std::ostream& out) {
 Command AddExportCommand(CLI::App& app) {
   auto opts = std::make_shared<firmware::ExportOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "export", "Verify SMC, PD or PID gains in software-in-the-loop and write C headers and the C controller for the firmware");
-  cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune) or built-in name (paper_smc, paper_pd, paper_pid)")->required();
+      "export",
+      "Verify SMC, PD or PID gains in software-in-the-loop and write C headers and the C controller for the firmware");
+  cmd->add_option("--gains", opts->gains,
+                  "Gains YAML (e.g. written by tune) or built-in name (paper_smc, paper_pd, paper_pid)")
+      ->required();
   cmd->add_option("--calibration", opts->calibration, "Calibration YAML written by calibrate (anchors, IMU biases)");
   cmd->add_option("--vehicle", opts->vehicle, "Vehicle YAML or built-in name; default: the validation scenarios' vehicle");
   cmd->add_option("--estimation", opts->estimation,

@@ -615,7 +615,8 @@ ExportResult BuildExport(const ExportOptions& opt) {
     << " * Units are SI; each value's unit is in its comment. All floats are float32.\n */\n"
     << "#ifndef QUADSMC_CONFIG_H_\n#define QUADSMC_CONFIG_H_\n\n#include \"quadsmc_control.h\"\n\n"
     << "#define QUADSMC_CONFIG_SCHEMA_VERSION " << kConfigSchemaVersion << "\n"
-    << "#define QUADSMC_CONFIG_CONTROLLER_KIND " << p.controller_kind << "  /* QUADSMC_CONTROLLER_SMC 0, _PD 1, _PID 2 */\n"
+    << "#define QUADSMC_CONFIG_CONTROLLER_KIND " << p.controller_kind
+    << "  /* QUADSMC_CONTROLLER_SMC 0, _PD 1, _PID 2 */\n"
     << "#define QUADSMC_CONFIG_VALUES_CRC32 " << Hex32(res.values_crc32) << "\n"
     << "#define QUADSMC_CONFIG_VERIFIED " << (passed ? 1 : 0) << "  /* 0: exported with --force */\n\n"
     << "/* Compile-time schema checks (C99 has no _Static_assert: a negative array size fails). */\n"

@@ -103,8 +103,8 @@ CppRuns FlyCpp(const Scenario& sc, const Law& law, const SimulationOptions& o) {
 
 }  // namespace
 
-ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
-                                  const std::optional<VehicleParams>& vehicle_override) {
+ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation,
+                                  const std::string& gains_file, const std::optional<VehicleParams>& vehicle_override) {
   ValidationSet set;
   const std::string base_dir = std::filesystem::path(gains_file).parent_path().string();
   std::vector<int> lines;  // of each entry, for the consistency errors below
@@ -191,8 +191,9 @@ ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node
   return set;
 }
 
-VerificationReport VerifyGains(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
-                               const std::optional<VehicleParams>& vehicle_override, const SilTolerance& tol) {
+VerificationReport VerifyGains(const ControllerGains& gains, const YAML::Node& validation,
+                               const std::string& gains_file, const std::optional<VehicleParams>& vehicle_override,
+                               const SilTolerance& tol) {
   VerificationReport rep;
   if (validation && validation.IsMap()) {
     io::YamlMap v(validation, gains_file, "validation");

@@ -77,12 +77,13 @@ struct ValidationSet {
 /// `validation.scenarios[i].scenario.<field>`). Without the key: the defaults.
 /// Throws io::InputError, also when the scenarios differ in loop timing or (with
 /// no declared vehicle) in vehicle: one export serves one controller.
-ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
-                                  const std::optional<VehicleParams>& vehicle_override);
+ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation,
+                                  const std::string& gains_file, const std::optional<VehicleParams>& vehicle_override);
 
 /// Runs the verification. `validation` is the gains file's `validation:` node
 /// (null when absent). Throws io::InputError for a malformed validation section.
-VerificationReport VerifyGains(const ControllerGains& gains, const YAML::Node& validation, const std::string& gains_file,
-                               const std::optional<VehicleParams>& vehicle_override, const SilTolerance& tol = {});
+VerificationReport VerifyGains(const ControllerGains& gains, const YAML::Node& validation,
+                               const std::string& gains_file, const std::optional<VehicleParams>& vehicle_override,
+                               const SilTolerance& tol = {});
 
 }  // namespace quadsmc::firmware

@@ -47,7 +47,7 @@ target_include_directories(quadsmc_build_flags INTERFACE ${PROJECT_SOURCE_DIR} $
 # Modules, in dependency order: apps -> {tuning, calibration, firmware} -> io -> core.
 # The libraries live under quadsmc/ so that every header is included as "quadsmc/<module>/<file>.h",
 # in this tree and in an installed prefix alike.
-foreach(module core io tuning calibration firmware)
+foreach(module core io tuning calibration firmware sweep)
   add_subdirectory(quadsmc/${module})
 endforeach()
 add_subdirectory(apps)

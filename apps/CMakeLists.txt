@@ -5,10 +5,11 @@ add_library(quadsmc_commands
   export_command.cc
   calibrate_command.cc
   tune_command.cc
+  sweep_command.cc
 )
 add_library(quadsmc::commands ALIAS quadsmc_commands)
 target_link_libraries(quadsmc_commands
-  PUBLIC quadsmc::io quadsmc::tuning quadsmc::calibration quadsmc::firmware CLI11::CLI11
+  PUBLIC quadsmc::io quadsmc::tuning quadsmc::calibration quadsmc::firmware quadsmc::sweep CLI11::CLI11
   PRIVATE quadsmc_build_flags)
 
 add_executable(quadsmc main.cc)

@@ -9,6 +9,7 @@
 #include "apps/export_command.h"
 #include "apps/reproduce_command.h"
 #include "apps/simulate_command.h"
+#include "apps/sweep_command.h"
 #include "apps/tune_command.h"
 #include "quadsmc/io/input_error.h"
 
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
   commands.push_back(quadsmc::apps::AddTuneCommand(app));
   commands.push_back(quadsmc::apps::AddCalibrateCommand(app));
   commands.push_back(quadsmc::apps::AddExportCommand(app));
+  commands.push_back(quadsmc::apps::AddSweepCommand(app));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,28 @@
+# Robustness sweeps (quadsmc sweep). MPI is optional: without it the sweep runs
+# in one process on threads, and the build says so.
+add_library(quadsmc_sweep
+  sweep_config.cc
+  sampler.cc
+  statistics.cc
+  sweep.cc
+  mpi_runner.cc
+)
+add_library(quadsmc::sweep ALIAS quadsmc_sweep)
+# The tuner's counter-based Monte-Carlo draw (tuning::SignedUnit) is reused for the samples.
+target_link_libraries(quadsmc_sweep PUBLIC quadsmc::core quadsmc::io quadsmc::tuning TBB::tbb PRIVATE quadsmc_build_flags)
+
+option(QUADSMC_WITH_MPI "Build quadsmc sweep with MPI (OpenMPI) when it is found" ON)
+if(QUADSMC_WITH_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+if(QUADSMC_WITH_MPI AND MPI_C_FOUND)
+  message(STATUS "quadsmc sweep: MPI found (version ${MPI_C_VERSION}); mpirun -np K quadsmc sweep splits samples across ranks")
+  target_link_libraries(quadsmc_sweep PRIVATE MPI::MPI_C)
+  # The C API only: keeps the deprecated MPI C++ bindings out of a C++ translation unit.
+  target_compile_definitions(quadsmc_sweep PRIVATE QUADSMC_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  set(QUADSMC_HAVE_MPI ON CACHE INTERNAL "")
+  set(QUADSMC_MPIEXEC "${MPIEXEC_EXECUTABLE}" CACHE INTERNAL "")
+else()
+  message(STATUS "quadsmc sweep: MPI not found (or QUADSMC_WITH_MPI=OFF): sweeps run in one process on threads only")
+  set(QUADSMC_HAVE_MPI OFF CACHE INTERNAL "")
+endif()

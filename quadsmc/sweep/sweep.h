@@ -1,0 +1,93 @@
+// Running a sweep: evaluating chunks of samples, streaming their results to
+// disk in sample order, and the summary, report and replay files.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/sweep/sweep_config.h"
+
+namespace quadsmc::sweep {
+
+/// What one sample gives: every metric, divergence and the verdict.
+struct SampleOutcome {
+  long index{0};
+  bool diverged{false};
+  double diverged_at_s{0.0};
+  bool pass{false};
+  /// Largest ratio of a metric to its limit (inf when diverged); > 1 fails.
+  double severity{0.0};
+  std::vector<double> metrics;  ///< in MetricNames() order
+};
+
+/// samples.csv names of the metric columns (unit in the name).
+const std::vector<std::string>& MetricNames();
+/// Column of the failure metric (late-half position RMS) in MetricNames().
+inline constexpr int kFailureMetric = 0;
+
+/// The outcome of one simulated scenario under the sweep's limits.
+SampleOutcome Assess(long index, const SimulationResult& r, const io::ValidationLimits& limits);
+
+/// Runs the scenario of sample `index` (true or estimated state).
+SampleOutcome RunSample(const SweepConfig& c, long index);
+
+/// Evaluates samples [first, first + count) into out[0..count). The one place
+/// a batched engine plugs in: it receives a contiguous chunk of samples.
+void EvaluateChunk(const SweepConfig& c, long first, long count, SampleOutcome* out);
+
+/// Flat form of outcomes for messages between processes (bit-exact doubles).
+std::vector<double> PackOutcomes(const std::vector<SampleOutcome>& v);
+std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat);
+
+struct SweepOptions {
+  std::string out_dir;
+  long samples{0};      ///< 0: the config's count
+  int threads{0};       ///< 0: all cores (one process), 1 per rank under MPI
+  bool plots{true};
+  bool progress{true};  ///< progress line on stderr (rank 0)
+  int worst{5};         ///< how many worst samples get a replay file
+  std::string gains_note;  ///< where the gains came from, for the report
+};
+
+struct SweepTotals {
+  long samples{0}, passed{0}, diverged{0};
+};
+
+/// Receives outcomes strictly in sample order and writes every output into
+/// `dir` (a folder that the caller renames into place when Finish() returns).
+class ResultSink {
+ public:
+  ResultSink(const SweepConfig& c, const SweepOptions& o, std::string dir, long total);
+  ~ResultSink();
+  ResultSink(const ResultSink&) = delete;
+  ResultSink& operator=(const ResultSink&) = delete;
+  void Consume(const SampleOutcome& r);
+  SweepTotals Finish();
+  long consumed() const;
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+/// One process: chunks of samples on `threads` threads, written in order
+/// through a bounded window of chunks.
+void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSink* sink);
+
+/// Chunk size and window shared by both engines (outputs do not depend on them).
+inline constexpr long kChunkSamples = 8;
+inline constexpr long kWindowChunks = 64;
+
+/// Whole sweep in one process: temporary folder, RunLocal, rename into place.
+SweepTotals RunSweep(const SweepConfig& c, const SweepOptions& o);
+
+/// Prepares the hidden work folder next to `out_dir` (".<name>.partial"),
+/// removing a stale one; and moves it into place (replacing an old `out_dir`).
+std::string BeginOutput(const std::string& out_dir);
+void CommitOutput(const std::string& work_dir, const std::string& out_dir);
+void AbandonOutput(const std::string& work_dir);
+
+}  // namespace quadsmc::sweep

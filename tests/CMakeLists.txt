@@ -11,6 +11,6 @@ function(quadsmc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(module core estimation io tuning calibration firmware apps)
+foreach(module core estimation io tuning calibration firmware apps sweep)
   add_subdirectory(${module})
 endforeach()

@@ -83,6 +83,7 @@ MPI_Status WaitForMessage() {
   for (;;) {
     MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
     if (flag) return st;
+    ThrowIfStopped();
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
 }
@@ -170,6 +171,7 @@ void Coordinator(const MpiSession& mpi, const SweepConfig& c, long total, Result
   // Rank 0 computes too, one chunk at a time, serving the queue in between.
   std::vector<SampleOutcome> own(static_cast<std::size_t>(kChunkSamples));
   while (next_write < chunks || stops_left > 0) {
+    ThrowIfStopped();
     serve(false);
     if (can_hand_out()) {
       const long k = next_chunk++;
@@ -200,6 +202,7 @@ SweepTotals RunSweepMpi(const MpiSession& mpi, const SweepConfig& c, const Sweep
     return {};
   }
   std::string work;
+  InstallStopHandlers();
   try {
     work = BeginOutput(o.out_dir);
     SweepTotals t;

@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <csignal>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -497,6 +499,24 @@ long ResultSink::consumed() const { return impl_->consumed; }
 
 // ---------------------------------------------------------------------------
 
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void OnStopSignal(int) { g_stop = 1; }
+}  // namespace
+
+void InstallStopHandlers() {
+  std::signal(SIGINT, OnStopSignal);
+  std::signal(SIGTERM, OnStopSignal);
+}
+
+bool StopRequested() { return g_stop != 0; }
+
+void ThrowIfStopped() {
+  if (StopRequested()) {
+    throw std::runtime_error("sweep stopped by a signal (interrupted, cancelled, or an MPI rank died); no output written");
+  }
+}
+
 void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSink* sink) {
   const int threads = o.threads > 0 ? o.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
@@ -509,10 +529,12 @@ void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSin
     const long chunks = (n + kChunkSamples - 1) / kChunkSamples;
     arena.execute([&] {
       tbb::parallel_for(0L, chunks, [&](long k) {
+        if (StopRequested()) return;
         const long first = k * kChunkSamples;
         EvaluateChunk(c, begin + first, std::min(kChunkSamples, n - first), buf.data() + first);
       });
     });
+    ThrowIfStopped();
     for (long i = 0; i < n; ++i) sink->Consume(buf[static_cast<std::size_t>(i)]);
   }
 }
@@ -545,6 +567,7 @@ void AbandonOutput(const std::string& work_dir) {
 
 SweepTotals RunSweep(const SweepConfig& c, const SweepOptions& o) {
   const long total = o.samples > 0 ? o.samples : c.samples;
+  InstallStopHandlers();
   const std::string work = BeginOutput(o.out_dir);
   try {
     SweepTotals t;

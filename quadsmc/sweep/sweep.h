@@ -81,6 +81,13 @@ void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSin
 inline constexpr long kChunkSamples = 8;
 inline constexpr long kWindowChunks = 64;
 
+/// SIGINT and SIGTERM (Ctrl-C, mpirun when a rank dies, scancel) stop the
+/// sweep between chunks: the work folder is removed and RunSweep throws.
+void InstallStopHandlers();
+bool StopRequested();
+/// Throws std::runtime_error when a stop was requested.
+void ThrowIfStopped();
+
 /// Whole sweep in one process: temporary folder, RunLocal, rename into place.
 SweepTotals RunSweep(const SweepConfig& c, const SweepOptions& o);
 

@@ -41,8 +41,9 @@ Prepared Prepare(const SweepCommandOptions& o, bool under_mpi) {
     Scenario s = p.config.scenarios[i];
     if (p.config.gains) s.gains = *p.config.gains;
     if (const std::string problem = ValidateScenario(s); !problem.empty()) {
-      throw io::InputError(o.gains.empty() ? p.config.source : o.gains, 0, problem.substr(0, problem.find(':')),
-                           "with scenario '" + p.config.scenario_names[i] + "': " + problem.substr(problem.find(':') + 2));
+      throw io::InputError(
+          o.gains.empty() ? p.config.source : o.gains, 0, problem.substr(0, problem.find(':')),
+          "with scenario '" + p.config.scenario_names[i] + "': " + problem.substr(problem.find(':') + 2));
     }
   }
   if (o.samples < 0) throw io::InputError("--samples", 0, "", "must be >= 1");
@@ -59,8 +60,8 @@ Prepared Prepare(const SweepCommandOptions& o, bool under_mpi) {
 void PrintSummary(const sweep::SweepTotals& t, const std::string& out_dir, std::ostream& out) {
   const sweep::Interval ci = sweep::WilsonInterval(t.passed, t.samples);
   char line[256];
-  std::snprintf(line, sizeof line, "%ld of %ld samples pass (%.2f %%, 95 %% CI %.2f-%.2f %%), %ld diverged\n",
-                t.passed, t.samples, 100.0 * t.passed / t.samples, 100.0 * ci.lo, 100.0 * ci.hi, t.diverged);
+  std::snprintf(line, sizeof line, "%ld of %ld samples pass (%.2f %%, 95 %% CI %.2f-%.2f %%), %ld diverged\n", t.passed,
+                t.samples, 100.0 * t.passed / t.samples, 100.0 * ci.lo, 100.0 * ci.hi, t.diverged);
   out << line << "wrote " << (fs::path(out_dir) / "samples.csv").string() << ", summary.json, report.md, worst/\n";
 }
 

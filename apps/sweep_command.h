@@ -13,8 +13,8 @@ struct SweepCommandOptions {
   std::string config;  ///< "" : the embedded default (data/sweeps/default.yaml)
   std::string gains;   ///< "" : the config's gains, else each scenario's own
   std::string out_dir;
-  long samples{0};     ///< 0: as the config says
-  int threads{0};      ///< 0: all cores (one process); 1 per rank under MPI
+  long samples{0};  ///< 0: as the config says
+  int threads{0};   ///< 0: all cores (one process); 1 per rank under MPI
   bool plots{true};
   bool progress{true};
 };

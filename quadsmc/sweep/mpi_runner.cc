@@ -111,8 +111,8 @@ void Worker(const SweepConfig& c, const SweepOptions& o, long total) {
 void Coordinator(const MpiSession& mpi, const SweepConfig& c, long total, ResultSink* sink) {
   const long chunks = (total + kChunkSamples - 1) / kChunkSamples;
   long next_chunk = 0, next_write = 0;
-  std::map<long, std::vector<SampleOutcome>> done;  // reorder buffer, at most kWindowChunks entries
-  std::vector<int> deferred;                        // ranks waiting for a chunk
+  std::map<long, std::vector<SampleOutcome> > done;  // reorder buffer, at most kWindowChunks entries
+  std::vector<int> deferred;                         // ranks waiting for a chunk
   std::vector<int> stops(static_cast<std::size_t>(mpi.size()), 0);
   int stops_left = (mpi.size() - 1) * kTokens;
 

@@ -37,9 +37,8 @@ SampleDraw DrawSample(const SweepConfig& c, long index) {
   const int stream = static_cast<int>(index);
   for (const VariedInput& in : c.inputs) {
     const double u0 = tuning::SignedUnit(c.seed, stream, in.slot);
-    const double u1 = in.deviation.dist.kind == Distribution::Kind::kNormal
-                          ? tuning::SignedUnit(c.seed, stream, in.slot + 1)
-                          : 0.0;
+    const double u1 =
+        in.deviation.dist.kind == Distribution::Kind::kNormal ? tuning::SignedUnit(c.seed, stream, in.slot + 1) : 0.0;
     d.values.push_back(DrawFrom(in.deviation.dist, u0, u1));
   }
   d.gust_seed = c.random_gust_seed ? SeedFrom(tuning::SignedUnit(c.seed, stream, kGustSeedSlot)) : c.seed;
@@ -86,8 +85,8 @@ Scenario BuildSampleScenario(const SweepConfig& c, const SampleDraw& d) {
         break;
       case Quantity::kMotorMax:
         if (s.vehicle.motor_limits_enabled) {
-          s.vehicle.motor_thrust_max_N = pct ? s.vehicle.motor_thrust_max_N * (1.0 + x / 100.0)
-                                             : s.vehicle.motor_thrust_max_N + x;
+          s.vehicle.motor_thrust_max_N =
+              pct ? s.vehicle.motor_thrust_max_N * (1.0 + x / 100.0) : s.vehicle.motor_thrust_max_N + x;
         }
         break;
       case Quantity::kPayloadTime:

@@ -16,10 +16,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <nlohmann/json.hpp>
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
+#include <nlohmann/json.hpp>
 
 #include "quadsmc/core/estimated_simulation.h"
 #include "quadsmc/io/atomic_file.h"
@@ -33,13 +33,27 @@ namespace quadsmc::sweep {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& MetricNames() {
-  static const std::vector<std::string> names = {
-      "pos_rms_last_half_m",   "pos_rms_last_half_x_m", "pos_rms_last_half_y_m", "pos_rms_last_half_z_m",
-      "pos_mae_x_m",           "pos_mae_y_m",           "pos_mae_z_m",           "pos_iae_x_ms",
-      "pos_iae_y_ms",          "pos_iae_z_ms",          "att_rms_last_half",     "max_tilt_deg",
-      "motor_saturation_share", "isci_u1_N2s",          "isci_u2_N2m2s",         "isci_u3_N2m2s",
-      "isci_u4_N2m2s",         "chattering_u1_Nps",     "chattering_u2_Nmps",    "chattering_u3_Nmps",
-      "chattering_u4_Nmps"};
+  static const std::vector<std::string> names = {"pos_rms_last_half_m",
+                                                 "pos_rms_last_half_x_m",
+                                                 "pos_rms_last_half_y_m",
+                                                 "pos_rms_last_half_z_m",
+                                                 "pos_mae_x_m",
+                                                 "pos_mae_y_m",
+                                                 "pos_mae_z_m",
+                                                 "pos_iae_x_ms",
+                                                 "pos_iae_y_ms",
+                                                 "pos_iae_z_ms",
+                                                 "att_rms_last_half",
+                                                 "max_tilt_deg",
+                                                 "motor_saturation_share",
+                                                 "isci_u1_N2s",
+                                                 "isci_u2_N2m2s",
+                                                 "isci_u3_N2m2s",
+                                                 "isci_u4_N2m2s",
+                                                 "chattering_u1_Nps",
+                                                 "chattering_u2_Nmps",
+                                                 "chattering_u3_Nmps",
+                                                 "chattering_u4_Nmps"};
   return names;
 }
 
@@ -92,8 +106,8 @@ SampleOutcome Assess(long index, const SimulationResult& r, const io::Validation
 SampleOutcome RunSample(const SweepConfig& c, long index) {
   const Scenario s = BuildSampleScenario(c, DrawSample(c, index));
   if (const std::string problem = ValidateScenario(s); !problem.empty()) {
-    throw std::runtime_error("sample " + std::to_string(index) + " (" + s.name + ") is not a valid scenario: " +
-                             problem);
+    throw std::runtime_error("sample " + std::to_string(index) + " (" + s.name +
+                             ") is not a valid scenario: " + problem);
   }
   const SimulationResult r = s.state == StateSource::kEstimated ? SimulateEstimated(s) : Simulate(s);
   return Assess(index, r, c.limits);
@@ -305,7 +319,8 @@ SweepTotals ResultSink::Impl::Finish() {
   std::vector<std::string> replay;
   for (const SampleOutcome& w : worst) {
     const std::string rel = "worst/sample_" + std::to_string(w.index) + ".yaml";
-    io::WriteFileAtomic((fs::path(dir) / rel).string(), io::ScenarioToYaml(BuildSampleScenario(c, DrawSample(c, w.index))));
+    io::WriteFileAtomic((fs::path(dir) / rel).string(),
+                        io::ScenarioToYaml(BuildSampleScenario(c, DrawSample(c, w.index))));
     replay.push_back(rel);
   }
 
@@ -332,12 +347,9 @@ SweepTotals ResultSink::Impl::Finish() {
   j["limits"] = {{"max_position_rms_last_half_m", c.limits.max_position_rms_last_half_m},
                  {"max_attitude_rms_last_half", c.limits.max_attitude_rms_last_half},
                  {"max_tilt_deg", c.limits.max_tilt_rad * 180.0 / M_PI}};
-  j["pass"] = {{"passed", passed},
-               {"failed", consumed - passed},
-               {"diverged", diverged},
-               {"rate", consumed > 0 ? static_cast<double>(passed) / consumed : 0.0},
-               {"ci95", {ci.lo, ci.hi}},
-               {"ci_method", "Wilson score"}};
+  j["pass"] = {{"passed", passed},       {"failed", consumed - passed},
+               {"diverged", diverged},   {"rate", consumed > 0 ? static_cast<double>(passed) / consumed : 0.0},
+               {"ci95", {ci.lo, ci.hi}}, {"ci_method", "Wilson score"}};
   nlohmann::ordered_json metrics;
   std::size_t q = 0;
   for (int m = 0; m < width; ++m) {
@@ -388,8 +400,7 @@ SweepTotals ResultSink::Impl::Finish() {
 
   // report.md: the same numbers for a reader.
   std::ostringstream r;
-  r << "# Robustness sweep\n\n"
-    << consumed << " samples (seed " << c.seed << ") over";
+  r << "# Robustness sweep\n\n" << consumed << " samples (seed " << c.seed << ") over";
   for (const std::string& n : c.scenario_names) r << " " << n;
   r << "; gains: " << o.gains_note << ".\n\n"
     << "## Pass rate\n\n"
@@ -461,16 +472,15 @@ void ResultSink::Impl::WritePlots(int main_driver) const {
   const char* key[3] = {"pos_rms_last_half_m", "att_rms_last_half", "max_tilt_deg"};
   const char* label[3] = {"late position RMS [m]", "late attitude RMS [-]", "max tilt [deg]"};
   for (int k = 0; k < 3; ++k) {
-    gp << "set xlabel '" << label[k] << "'\nplot 'samples.csv' every ::1 using (ok($" << col(key[k])
-       << ")):(1.0/" << consumed << ") smooth cumulative with lines lw 2\n";
+    gp << "set xlabel '" << label[k] << "'\nplot 'samples.csv' every ::1 using (ok($" << col(key[k]) << ")):(1.0/"
+       << consumed << ") smooth cumulative with lines lw 2\n";
   }
   gp << "unset multiplot\nset output 'histograms.png'\nset multiplot layout 1,3\nset ylabel 'samples'\n"
      << "set style fill solid 0.5\n";
   for (int k = 0; k < 3; ++k) {
     const double w = std::max(worst_value[col(key[k]) - first_metric], 1e-12) / 40.0;
-    gp << "set xlabel '" << label[k] << "'\nbw = " << Num(w)
-       << "\nplot 'samples.csv' every ::1 using (bw*floor(ok($" << col(key[k])
-       << ")/bw)+bw/2):(1.0) smooth freq with boxes\n";
+    gp << "set xlabel '" << label[k] << "'\nbw = " << Num(w) << "\nplot 'samples.csv' every ::1 using (bw*floor(ok($"
+       << col(key[k]) << ")/bw)+bw/2):(1.0) smooth freq with boxes\n";
   }
   gp << "unset multiplot\n";
   if (main_driver >= 0) {
@@ -513,7 +523,8 @@ bool StopRequested() { return g_stop != 0; }
 
 void ThrowIfStopped() {
   if (StopRequested()) {
-    throw std::runtime_error("sweep stopped by a signal (interrupted, cancelled, or an MPI rank died); no output written");
+    throw std::runtime_error(
+        "sweep stopped by a signal (interrupted, cancelled, or an MPI rank died); no output written");
   }
 }
 

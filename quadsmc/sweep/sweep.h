@@ -44,11 +44,11 @@ std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat);
 
 struct SweepOptions {
   std::string out_dir;
-  long samples{0};      ///< 0: the config's count
-  int threads{0};       ///< 0: all cores (one process), 1 per rank under MPI
+  long samples{0};  ///< 0: the config's count
+  int threads{0};   ///< 0: all cores (one process), 1 per rank under MPI
   bool plots{true};
-  bool progress{true};  ///< progress line on stderr (rank 0)
-  int worst{5};         ///< how many worst samples get a replay file
+  bool progress{true};     ///< progress line on stderr (rank 0)
+  int worst{5};            ///< how many worst samples get a replay file
   std::string gains_note;  ///< where the gains came from, for the report
 };
 

@@ -25,7 +25,8 @@ Deviation ParseDeviation(io::YamlMap m, bool unit_allowed, bool default_percent)
   Deviation d;
   d.percent = default_percent;
   const bool uni = m.Has("uniform"), nor = m.Has("normal");
-  if (uni == nor) m.Fail(uni ? "normal" : "uniform", "give exactly one of 'uniform: [min, max]' or 'normal: [mean, sigma]'");
+  if (uni == nor)
+    m.Fail(uni ? "normal" : "uniform", "give exactly one of 'uniform: [min, max]' or 'normal: [mean, sigma]'");
   const std::string key = uni ? "uniform" : "normal";
   const std::vector<double> v = m.GetDoubleList(key);
   if (v.size() != 2) m.Fail(key, "expected a list of two numbers");
@@ -65,7 +66,8 @@ void CheckBounds(const SweepConfig& c, io::YamlMap& vary) {
   }
   for (const Scenario& s : c.scenarios) {
     const double m0 = s.vehicle.mass_kg;
-    const double m_lo = m0 + (mass_pct ? mass_lo / 100.0 * m0 : mass_lo) + (payload_pct ? payload_lo / 100.0 * m0 : payload_lo);
+    const double m_lo =
+        m0 + (mass_pct ? mass_lo / 100.0 * m0 : mass_lo) + (payload_pct ? payload_lo / 100.0 * m0 : payload_lo);
     if (!(m_lo > 0.0)) vary.Fail("mass", "the lowest draw leaves scenario '" + s.name + "' without positive mass");
     for (const VariedInput& in : c.inputs) {
       const double lo = in.deviation.dist.Lowest();
@@ -104,15 +106,17 @@ void CheckBounds(const SweepConfig& c, io::YamlMap& vary) {
 void ParseVary(io::YamlMap vary, SweepConfig* c) {
   Reader r{c};
   if (vary.Has("com_offset") || vary.Has("centre_of_mass") || vary.Has("center_of_mass")) {
-    vary.Fail(vary.Has("com_offset") ? "com_offset" : (vary.Has("centre_of_mass") ? "centre_of_mass" : "center_of_mass"),
-              "the plant model has no centre-of-mass offset (the body frame is at the centre of mass), so it "
-              "cannot be varied");
+    vary.Fail(
+        vary.Has("com_offset") ? "com_offset" : (vary.Has("centre_of_mass") ? "centre_of_mass" : "center_of_mass"),
+        "the plant model has no centre-of-mass offset (the body frame is at the centre of mass), so it "
+        "cannot be varied");
   }
   if (auto m = vary.GetOptionalMap("mass")) {
     const Deviation d = ParseDeviation(*m, true, true);
     r.Add(Quantity::kMass, d, d.percent ? "mass_pct" : "mass_kg");
   }
-  if (auto m = vary.GetOptionalMap("inertia")) r.Add(Quantity::kInertia, ParseDeviation(*m, false, true), "inertia_pct");
+  if (auto m = vary.GetOptionalMap("inertia"))
+    r.Add(Quantity::kInertia, ParseDeviation(*m, false, true), "inertia_pct");
   if (auto m = vary.GetOptionalMap("drag")) {
     const Deviation d = ParseDeviation(*m, true, true);
     r.Add(Quantity::kDrag, d, d.percent ? "drag_pct" : "drag_Ns_per_m");
@@ -187,7 +191,8 @@ SweepConfig ParseSweepConfig(const YAML::Node& root, const std::string& file, co
   c.samples = m.GetInt("samples", 1000);
   if (c.samples < 1) m.Fail("samples", "must be >= 1");
   const YAML::Node list = m.GetSequence("scenarios");
-  if (!list.IsSequence() || list.size() == 0) m.Fail("scenarios", "expected a non-empty list of scenario names or files");
+  if (!list.IsSequence() || list.size() == 0)
+    m.Fail("scenarios", "expected a non-empty list of scenario names or files");
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string field = "scenarios[" + std::to_string(i) + "]";
     if (!list[i].IsScalar()) m.FailAt(list[i], field, "expected a built-in scenario name or a file");
@@ -204,7 +209,8 @@ SweepConfig ParseSweepConfig(const YAML::Node& root, const std::string& file, co
 
 SweepConfig ReadSweepConfig(const std::string& path_or_name) {
   if (fs::exists(path_or_name)) {
-    return ParseSweepConfig(io::LoadYamlFile(path_or_name), path_or_name, fs::path(path_or_name).parent_path().string());
+    return ParseSweepConfig(io::LoadYamlFile(path_or_name), path_or_name,
+                            fs::path(path_or_name).parent_path().string());
   }
   if (auto text = io::EmbeddedFile("sweeps", path_or_name)) {
     const std::string name = "<built-in sweep " + path_or_name + ">";

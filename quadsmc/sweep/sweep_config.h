@@ -35,16 +35,22 @@ struct Deviation {
 
 /// Which input a drawn column is; fixes how it is applied to the scenario.
 enum class Quantity {
-  kMass,             ///< true mass deviation from t = 0 (controller keeps its nominal model)
-  kInertia,          ///< true inertia scale from t = 0 (percent only)
-  kDrag,             ///< drag of vehicle and model (the controller's model includes drag)
-  kMotorMax,         ///< per-motor thrust ceiling (vehicles with motor limits only)
-  kPayloadTime,      ///< time of a payload mass step [s]
-  kPayloadMass,      ///< mass of the payload step (pct of nominal or kg)
-  kForceX, kForceY, kForceZ,     ///< constant force in W [N], whole run
-  kTorqueX, kTorqueY, kTorqueZ,  ///< constant torque in B [N m], whole run
-  kGustSigma,        ///< gust force sigma on every axis [N]
-  kInitX, kInitY, kInitZ,        ///< initial position offset in W [m]
+  kMass,         ///< true mass deviation from t = 0 (controller keeps its nominal model)
+  kInertia,      ///< true inertia scale from t = 0 (percent only)
+  kDrag,         ///< drag of vehicle and model (the controller's model includes drag)
+  kMotorMax,     ///< per-motor thrust ceiling (vehicles with motor limits only)
+  kPayloadTime,  ///< time of a payload mass step [s]
+  kPayloadMass,  ///< mass of the payload step (pct of nominal or kg)
+  kForceX,
+  kForceY,
+  kForceZ,  ///< constant force in W [N], whole run
+  kTorqueX,
+  kTorqueY,
+  kTorqueZ,    ///< constant torque in B [N m], whole run
+  kGustSigma,  ///< gust force sigma on every axis [N]
+  kInitX,
+  kInitY,
+  kInitZ,  ///< initial position offset in W [m]
 };
 
 /// A column of drawn values: its quantity, distribution and the draw slot of
@@ -57,7 +63,7 @@ struct VariedInput {
 };
 
 struct SweepConfig {
-  std::string source;           ///< file or "embedded:<name>", for messages and the report
+  std::string source;  ///< file or "embedded:<name>", for messages and the report
   std::uint64_t seed{1};
   long samples{1000};
   /// Base scenarios as read (built-in names or files); sample i runs base i mod B.

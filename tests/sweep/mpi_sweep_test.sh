@@ -7,6 +7,9 @@ quadsmc=$1 mpiexec=$2 config=$3 work=$4
 rm -rf "$work" && mkdir -p "$work"
 # CI runs as root; OpenMPI refuses root without the flag, and -np 2 may exceed the slots.
 flags="--allow-run-as-root --oversubscribe"
+# Under the sanitizer build, LeakSanitizer reports OpenMPI's own start-up
+# allocations (held until exit by design); leaks of our code are caught by sweep_test.
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 "$quadsmc" sweep --config "$config" --out "$work/t1" --threads 1 --no-plots --no-progress >/dev/null
 for np in 1 2; do
   "$mpiexec" $flags -np $np "$quadsmc" sweep --config "$config" --out "$work/np$np" --no-plots --no-progress >/dev/null

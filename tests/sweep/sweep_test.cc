@@ -91,7 +91,8 @@ TEST(SweepTest, SampleIDoesNotDependOnTheSampleCount) {
   for (std::size_t i = 0; i < la.size(); ++i) EXPECT_EQ(la[i], lb[i]);
   // Every varied input was drawn (none stays at a constant).
   const std::vector<std::string> header = Split(lb[0]);
-  for (std::size_t k = 0; k < c.inputs.size(); ++k) EXPECT_NE(Split(lb[1])[2 + k], Split(lb[2])[2 + k]) << header[2 + k];
+  for (std::size_t k = 0; k < c.inputs.size(); ++k)
+    EXPECT_NE(Split(lb[1])[2 + k], Split(lb[2])[2 + k]) << header[2 + k];
 }
 
 TEST(SweepTest, ReplayedWorstSampleGivesItsRow) {
@@ -131,7 +132,9 @@ TEST(SweepTest, PercentilesAndIntervalMatchTheClosedForm) {
   // transient is below e^-9.4 ~ 1e-4 of the step: 1e-3 relative is ample.
   const std::vector<std::string> lines = Lines(ReadAll(out / "samples.csv"));
   const std::vector<std::string> header = Split(lines[0]);
-  const auto col = [&](const std::string& name) { return std::find(header.begin(), header.end(), name) - header.begin(); };
+  const auto col = [&](const std::string& name) {
+    return std::find(header.begin(), header.end(), name) - header.begin();
+  };
   long expected_pass = 0;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const std::vector<std::string> row = Split(lines[i]);
@@ -254,7 +257,8 @@ class SweepConfigErrors : public ::testing::Test {
 TEST_F(SweepConfigErrors, NameFileLineAndField) {
   const std::string head = "schema: quadsmc.sweep/1\nscenarios: [helix]\n";
   EXPECT_EQ(Error(head + "sampels: 3\n"), ":3: field 'sampels': unknown field");
-  EXPECT_EQ(Error(head + "vary:\n  mass: {uniform: [20, -20]}\n"), ":4: field 'vary.mass.uniform': min must not exceed max");
+  EXPECT_EQ(Error(head + "vary:\n  mass: {uniform: [20, -20]}\n"),
+            ":4: field 'vary.mass.uniform': min must not exceed max");
   EXPECT_EQ(Error(head + "vary:\n  mass: {uniform: [-20, 20], unit: percent}\n").substr(0, 27),
             ":4: field 'vary.mass.unit':");
   EXPECT_NE(Error(head + "vary:\n  mass: {uniform: [-120, 20]}\n").find(":4: field 'vary.mass': the lowest draw"),

@@ -231,6 +231,43 @@ TEST(SamplerTest, NormalDrawsAreTruncatedAndCentred) {
   EXPECT_EQ(DrawFrom(u, 0.0, 0.0), 1.0);
 }
 
+TEST(SamplerTest, EachDrawLandsWhereTheDocsSay) {
+  const SweepConfig c = ReadSweepConfig(kData + "mixed.yaml");
+  const SampleDraw d = DrawSample(c, 0);  // base 0: hover_pd
+  const Scenario base = c.scenarios[0];
+  const Scenario s = BuildSampleScenario(c, d);
+  std::map<Quantity, double> v;
+  for (std::size_t k = 0; k < c.inputs.size(); ++k) v[c.inputs[k].quantity] = d.values[k];
+  const double m0 = base.vehicle.mass_kg;
+  // Mass (abs, kg) and inertia (pct) at t = 0, then the payload step (pct of the nominal mass).
+  ASSERT_EQ(s.disturbances.model_steps.size(), 3u);
+  EXPECT_EQ(s.disturbances.model_steps[0].t_s, 0.0);
+  EXPECT_EQ(s.disturbances.model_steps[0].mass_delta_kg, v[Quantity::kMass]);
+  EXPECT_EQ(s.disturbances.model_steps[1].inertia_delta_fraction, v[Quantity::kInertia] / 100.0);
+  EXPECT_EQ(s.disturbances.model_steps[2].t_s, v[Quantity::kPayloadTime]);
+  EXPECT_EQ(s.disturbances.model_steps[2].mass_delta_kg, v[Quantity::kPayloadMass] / 100.0 * m0);
+  // The controller keeps the nominal mass; drag (abs) moves vehicle and model alike.
+  EXPECT_EQ(s.vehicle.mass_kg, m0);
+  EXPECT_EQ(s.vehicle.drag_Ns_per_m.x(), base.vehicle.drag_Ns_per_m.x() + v[Quantity::kDrag]);
+  ASSERT_EQ(s.disturbances.forces_W.size(), 1u);
+  EXPECT_EQ(s.disturbances.forces_W[0].amplitude, Vec3d(v[Quantity::kForceX], 0.0, v[Quantity::kForceZ]));
+  ASSERT_EQ(s.disturbances.torques_B.size(), 1u);
+  EXPECT_EQ(s.disturbances.torques_B[0].amplitude, Vec3d(0.0, v[Quantity::kTorqueY], 0.0));
+  ASSERT_EQ(s.disturbances.gusts_W.size(), 1u);
+  EXPECT_EQ(s.disturbances.gusts_W[0].sigma_N, Vec3d::Constant(v[Quantity::kGustSigma]));
+  EXPECT_EQ(s.disturbances.gusts_W[0].seed, d.gust_seed);
+  EXPECT_NE(DrawSample(c, 1).gust_seed, d.gust_seed);  // random_seed defaults to true
+  EXPECT_EQ(s.initial_state.p_WB, base.initial_state.p_WB + Vec3d(v[Quantity::kInitX], 0.0, 0.0));
+  // Every draw stays inside its distribution's support.
+  for (long i = 0; i < 200; ++i) {
+    const SampleDraw di = DrawSample(c, i);
+    for (std::size_t k = 0; k < c.inputs.size(); ++k) {
+      EXPECT_GE(di.values[k], c.inputs[k].deviation.dist.Lowest());
+      EXPECT_LE(di.values[k], c.inputs[k].deviation.dist.Highest());
+    }
+  }
+}
+
 class SweepConfigErrors : public ::testing::Test {
  protected:
   std::string Error(const std::string& yaml) {

@@ -479,13 +479,13 @@ void ResultSink::Impl::WritePlots(int main_driver) const {
      << "set style fill solid 0.5\n";
   for (int k = 0; k < 3; ++k) {
     const double w = std::max(worst_value[col(key[k]) - first_metric], 1e-12) / 40.0;
-    gp << "set xlabel '" << label[k] << "'\nbw = " << Num(w) << "\nplot 'samples.csv' every ::1 using (bw*floor(ok($"
+    gp << "set xlabel '" << label[k] << "'\nbw = " << Num(w) << "\nset boxwidth bw\nplot 'samples.csv' every ::1 using (bw*floor(ok($"
        << col(key[k]) << ")/bw)+bw/2):(1.0) smooth freq with boxes\n";
   }
   gp << "unset multiplot\n";
   if (main_driver >= 0) {
     gp << "set terminal pngcairo size 800,600\nset output 'driver_scatter.png'\nset xlabel '"
-       << c.inputs[main_driver].column << "'\nset ylabel 'late position RMS [m]'\nset logscale y\n"
+       << c.inputs[main_driver].column << "' noenhanced\nset ylabel 'late position RMS [m]'\nset logscale y\n"
        << "plot 'samples.csv' every ::1 using " << 3 + main_driver << ":(ok($" << col(key[0])
        << ")) with points pt 7 ps 0.4\n";
   }

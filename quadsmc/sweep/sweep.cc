@@ -479,8 +479,9 @@ void ResultSink::Impl::WritePlots(int main_driver) const {
      << "set style fill solid 0.5\n";
   for (int k = 0; k < 3; ++k) {
     const double w = std::max(worst_value[col(key[k]) - first_metric], 1e-12) / 40.0;
-    gp << "set xlabel '" << label[k] << "'\nbw = " << Num(w) << "\nset boxwidth bw\nplot 'samples.csv' every ::1 using (bw*floor(ok($"
-       << col(key[k]) << ")/bw)+bw/2):(1.0) smooth freq with boxes\n";
+    gp << "set xlabel '" << label[k] << "'\nbw = " << Num(w)
+       << "\nset boxwidth bw\nplot 'samples.csv' every ::1 using (bw*floor(ok($" << col(key[k])
+       << ")/bw)+bw/2):(1.0) smooth freq with boxes\n";
   }
   gp << "unset multiplot\n";
   if (main_driver >= 0) {

@@ -11,6 +11,7 @@
 #include "apps/export_command.h"
 #include "apps/reproduce_command.h"
 #include "apps/simulate_command.h"
+#include "apps/sweep_command.h"
 #include "apps/tune_command.h"
 #include "quadsmc/firmware/exporter.h"
 #include "quadsmc/io/input_error.h"
@@ -54,6 +55,7 @@ int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err
   commands.push_back(AddTuneCommand(app));
   commands.push_back(AddCalibrateCommand(app));
   commands.push_back(AddExportCommand(app));
+  commands.push_back(AddSweepCommand(app));
   for (const Command& c : commands) c.parser->footer(kExitCodeHelp);
   try {
     app.parse(argc, argv);

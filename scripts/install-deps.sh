@@ -10,6 +10,7 @@ packages=(
   libnlopt-cxx-dev libceres-dev libtbb-dev
   gnuplot-nox clang-tidy
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
+  libopenmpi-dev openmpi-bin
   gcc-arm-none-eabi libnewlib-arm-none-eabi
 )
 

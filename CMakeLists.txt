@@ -1,18 +1,19 @@
 cmake_minimum_required(VERSION 3.25)
 project(quadsmc VERSION 0.1.0 LANGUAGES C CXX)
 
-set(CMAKE_CXX_STANDARD 20)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
+# The C++ standard is a usage requirement of each library (target_compile_features in
+# cmake/QuadsmcLibrary.cmake); the build type is the caller's choice (scripts/ pass Release).
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
-endif()
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+include(cmake/QuadsmcLibrary.cmake)
 
 option(QUADSMC_WERROR "Treat compiler warnings as errors" ON)
 option(QUADSMC_SANITIZERS "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(QUADSMC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(QUADSMC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(QUADSMC_BUILD_PYTHON "Build the Python module (pybind11)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
@@ -24,7 +25,9 @@ find_package(TBB REQUIRED)
 find_program(GNUPLOT_EXECUTABLE gnuplot)
 
 # Warning and sanitizer flags shared by every quadsmc target.
+# Linked privately, as $<BUILD_INTERFACE:quadsmc_build_flags>, so that none of it reaches the installed package.
 add_library(quadsmc_build_flags INTERFACE)
+target_compile_features(quadsmc_build_flags INTERFACE cxx_std_20)
 target_compile_options(quadsmc_build_flags INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor>
   $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Wpedantic>
@@ -51,6 +54,9 @@ foreach(module core io tuning calibration firmware)
   add_subdirectory(quadsmc/${module})
 endforeach()
 add_subdirectory(apps)
+if(QUADSMC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(QUADSMC_BUILD_TESTS)
   find_package(GTest REQUIRED)
@@ -61,3 +67,16 @@ if(QUADSMC_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# The installed package: headers, the exported library targets and their config/version files.
+install(DIRECTORY quadsmc/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/quadsmc FILES_MATCHING PATTERN "*.h")
+set(QUADSMC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadsmc)
+install(EXPORT quadsmcTargets NAMESPACE quadsmc:: DESTINATION ${QUADSMC_CMAKE_DIR})
+configure_package_config_file(cmake/quadsmcConfig.cmake.in ${PROJECT_BINARY_DIR}/quadsmcConfig.cmake
+                              INSTALL_DESTINATION ${QUADSMC_CMAKE_DIR})
+# 0.x: a minor version may break the API, so only the same major.minor is compatible.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/quadsmcConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/quadsmcConfig.cmake ${PROJECT_BINARY_DIR}/quadsmcConfigVersion.cmake
+        DESTINATION ${QUADSMC_CMAKE_DIR})
+
+include(cmake/QuadsmcPackaging.cmake)

@@ -13,3 +13,4 @@ target_link_libraries(quadsmc_commands
 
 add_executable(quadsmc main.cc)
 target_link_libraries(quadsmc PRIVATE quadsmc::commands quadsmc_build_flags)
+install(TARGETS quadsmc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -7,5 +7,6 @@ add_library(quadsmc_calibration
   flight_calibration.cc
   synthetic_log.cc
 )
-add_library(quadsmc::calibration ALIAS quadsmc_calibration)
-target_link_libraries(quadsmc_calibration PUBLIC quadsmc::io quadsmc::core Ceres::ceres PRIVATE quadsmc_build_flags)
+quadsmc_package_library(quadsmc_calibration calibration)
+target_link_libraries(quadsmc_calibration PUBLIC quadsmc::io quadsmc::core Ceres::ceres
+                      PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)

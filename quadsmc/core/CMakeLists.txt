@@ -12,9 +12,8 @@ add_library(quadsmc_core
   estimation_spec.cc
   estimated_simulation.cc
 )
-add_library(quadsmc::core ALIAS quadsmc_core)
-target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE quadsmc_build_flags)
-target_include_directories(quadsmc_core PUBLIC ${PROJECT_SOURCE_DIR})
+quadsmc_package_library(quadsmc_core core)
+target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)
 
 # Sensor models and estimators add their sources to the same target.
 add_subdirectory(estimation)

@@ -23,5 +23,6 @@ add_library(quadsmc_io
   sim_flight_log.cc
   ${QUADSMC_EMBEDDED_CC}
 )
-add_library(quadsmc::io ALIAS quadsmc_io)
-target_link_libraries(quadsmc_io PUBLIC quadsmc::core yaml-cpp nlohmann_json::nlohmann_json PRIVATE quadsmc_build_flags)
+quadsmc_package_library(quadsmc_io io)
+target_link_libraries(quadsmc_io PUBLIC quadsmc::core yaml-cpp nlohmann_json::nlohmann_json
+                      PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)

@@ -10,6 +10,6 @@ add_library(quadsmc_tuning
   tuner.cc
   report.cc
 )
-add_library(quadsmc::tuning ALIAS quadsmc_tuning)
-target_link_libraries(quadsmc_tuning PUBLIC quadsmc::io TBB::tbb PRIVATE NLopt::nlopt quadsmc_build_flags)
+quadsmc_package_library(quadsmc_tuning tuning)
+target_link_libraries(quadsmc_tuning PUBLIC quadsmc::io TBB::tbb PRIVATE NLopt::nlopt $<BUILD_INTERFACE:quadsmc_build_flags>)
 target_compile_definitions(quadsmc_tuning PRIVATE QUADSMC_VERSION="${PROJECT_VERSION}")

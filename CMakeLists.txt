@@ -62,6 +62,23 @@ if(QUADSMC_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(tests)
+  # The installed package, used by a separate project (tests/consumer): install into the build folder,
+  # configure, build and run. Not under the sanitizers: the consumer does not link their runtime.
+  if(NOT QUADSMC_SANITIZERS)
+    add_test(NAME InstalledPackage.ConsumerSimulatesHelix
+             COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                     -DPREFIX=${PROJECT_BINARY_DIR}/consumer/prefix -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer/build
+                     -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -DCXX=${CMAKE_CXX_COMPILER}
+                     -P ${PROJECT_SOURCE_DIR}/cmake/RunConsumerTest.cmake)
+    set_tests_properties(InstalledPackage.ConsumerSimulatesHelix PROPERTIES TIMEOUT 600 RESOURCE_LOCK install)
+  endif()
+  if(QUADSMC_BUILD_PYTHON)
+    # pytest on the module as built (build/python), not an installed copy.
+    add_test(NAME Python.pytest
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
+    set_tests_properties(Python.pytest PROPERTIES TIMEOUT 600
+                         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;QUADSMC_BIN=$<TARGET_FILE:quadsmc>")
+  endif()
 endif()
 if(QUADSMC_BUILD_BENCH)
   find_package(benchmark REQUIRED)

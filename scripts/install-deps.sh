@@ -9,6 +9,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libnlopt-cxx-dev libceres-dev libtbb-dev
   gnuplot-nox clang-tidy
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+  dpkg-dev file
   gcc-arm-none-eabi libnewlib-arm-none-eabi
 )
 

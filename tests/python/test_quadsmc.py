@@ -54,8 +54,10 @@ def test_simulate_builtin_helix_metrics_and_log():
         assert m["position"][axis]["rms_last_half"] < 1e-3
     log = r.log
     n = log["t"].shape[0]
-    # 20 s at the default 100 Hz log rate: one row per 10 ms, both ends included.
-    assert n == 2001
+    # 20 s at the default 100 Hz log rate: one row per 10 ms from t = 0 (the row at t = 20 s would be
+    # the state after the last step, which the log does not hold).
+    assert n == 2000
+    np.testing.assert_allclose(np.diff(log["t"]), 0.01, rtol=1e-9)
     assert log["p_WB"].shape == (n, 3) and log["q_WB"].shape == (n, 4) and log["u"].shape == (n, 4)
     assert log["saturated"].dtype == np.bool_
     # The log's own position error is the reference minus the position (e_p = p_d - p).

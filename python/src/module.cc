@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <unistd.h>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -17,7 +18,6 @@
 #include <optional>
 #include <string>
 #include <thread>
-#include <unistd.h>
 
 #include "convert.h"
 #include "quadsmc/calibration/calibrate_command.h"
@@ -329,8 +329,8 @@ class TempGainsFile {
   std::string path_;
 };
 
-py::dict Export(py::handle gains, py::object out_dir, py::object calibration, py::object vehicle,
-                py::object estimation, bool force) {
+py::dict Export(py::handle gains, py::object out_dir, py::object calibration, py::object vehicle, py::object estimation,
+                bool force) {
   firmware::ExportOptions o;
   std::optional<TempGainsFile> temp;
   if (IsDict(gains)) {
@@ -397,10 +397,12 @@ PYBIND11_MODULE(_quadsmc, m) {
         py::arg("report") = py::none());
   m.def("_export", &Export, py::arg("gains"), py::arg("out") = py::none(), py::arg("calibration") = py::none(),
         py::arg("vehicle") = py::none(), py::arg("estimation") = py::none(), py::arg("force") = false);
-  m.def("builtin_names", [](const std::string& kind) { return io::EmbeddedNames(kind); }, py::arg("kind"),
-        "Built-in names of one kind: 'scenarios', 'gains', 'vehicles' or 'tuning'.");
-  m.def("to_yaml", [](py::handle obj) { return YamlText(ToYaml(obj)); }, py::arg("obj"),
-        "The YAML text a dict stands for (what the strict readers parse).");
+  m.def(
+      "builtin_names", [](const std::string& kind) { return io::EmbeddedNames(kind); }, py::arg("kind"),
+      "Built-in names of one kind: 'scenarios', 'gains', 'vehicles' or 'tuning'.");
+  m.def(
+      "to_yaml", [](py::handle obj) { return YamlText(ToYaml(obj)); }, py::arg("obj"),
+      "The YAML text a dict stands for (what the strict readers parse).");
 }
 
 }  // namespace quadsmc::python

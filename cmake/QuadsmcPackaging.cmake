@@ -15,9 +15,10 @@ set(QUADSMC_DEB_DEPENDS
     libeigen3-dev libboost-dev libyaml-cpp-dev nlohmann-json3-dev libnlopt-cxx-dev libceres-dev libtbb-dev)
 if(QUADSMC_BUILD_PYTHON)
   # The extension module is built for this interpreter's minor version (its ABI tag is in the file name).
-  math(EXPR QUADSMC_PY_NEXT "${Python_VERSION_MINOR} + 1")
-  list(APPEND QUADSMC_DEB_DEPENDS "python3 (>= ${Python_VERSION_MAJOR}.${Python_VERSION_MINOR})"
-       "python3 (<< ${Python_VERSION_MAJOR}.${QUADSMC_PY_NEXT})" python3-numpy)
+  set(major ${QUADSMC_PYTHON_VERSION_MAJOR})
+  set(minor ${QUADSMC_PYTHON_VERSION_MINOR})
+  math(EXPR next "${minor} + 1")
+  list(APPEND QUADSMC_DEB_DEPENDS "python3 (>= ${major}.${minor})" "python3 (<< ${major}.${next})" python3-numpy)
 endif()
 list(JOIN QUADSMC_DEB_DEPENDS ", " CPACK_DEBIAN_PACKAGE_DEPENDS)
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "gnuplot-nox, python3-matplotlib")

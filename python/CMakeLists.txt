@@ -4,6 +4,9 @@
 # The bindings target Debian's interpreter: pass -DPython_EXECUTABLE=... to build for another one.
 set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter the module is built for")
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+# For the .deb's python3 dependency (cmake/QuadsmcPackaging.cmake, included from the top directory).
+set(QUADSMC_PYTHON_VERSION_MAJOR ${Python_VERSION_MAJOR} PARENT_SCOPE)
+set(QUADSMC_PYTHON_VERSION_MINOR ${Python_VERSION_MINOR} PARENT_SCOPE)
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 2.6 REQUIRED CONFIG)
 

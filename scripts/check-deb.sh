@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Checks a quadsmc .deb as a user on Debian 12 would use it: `apt-get install ./quadsmc_*.deb`, then
 # the program, the Python module and the CMake package (tests/consumer) from /usr, then removes it.
-# As root (CI) it installs for real; otherwise it only unpacks the package (dpkg -x) and checks the
-# program, the Python module and the consumer against the unpacked tree.
+# As root (CI) it installs for real; otherwise, or with QUADSMC_DEB_EXTRACT_ONLY=1 (a shared machine whose
+# /usr must stay as it is), it resolves the dependencies with apt-get's dry run, unpacks the package
+# (dpkg -x) and checks the program, the Python module and the consumer against the unpacked tree.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 deb="$(realpath "$1")"
@@ -19,6 +20,10 @@ if [ "$(id -u)" -eq 0 ] && [ "${QUADSMC_DEB_EXTRACT_ONLY:-0}" != 1 ]; then
   prefix=/usr
   pythonpath=""
 else
+  # Without installing: apt-get's dry run still checks that the dependencies resolve.
+  if command -v apt-get >/dev/null 2>&1; then
+    apt-get install -s "$deb" | grep -E "^(Inst|Conf) quadsmc" >/dev/null
+  fi
   dpkg -x "$deb" "$work/root"
   prefix="$work/root/usr"
   pythonpath="$prefix/lib/python3/dist-packages"

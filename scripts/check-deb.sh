@@ -30,10 +30,11 @@ else
 fi
 
 # The program.
-"$prefix/bin/quadsmc" simulate --scenario helix --no-plots --out "$work/helix" >/dev/null
-test -s "$work/helix/metrics.json"
+"$prefix/bin/quadsmc" simulate --scenario helix --no-plots --out "$work/sim_out" >/dev/null
+test -s "$work/sim_out/metrics.json"
+mkdir "$work/empty"
 # The Python module, from a folder where no build tree is in sight.
-(cd "$work" && PYTHONPATH="$pythonpath" /usr/bin/python3 -c \
+(cd "$work/empty" && PYTHONPATH="$pythonpath" /usr/bin/python3 -c \
   "import quadsmc; m = quadsmc.simulate('helix').metrics; assert not m['diverged']; print('check-deb: python', quadsmc.__file__)")
 # The CMake package, with the consumer project.
 cmake -S "$root/tests/consumer" -B "$work/consumer" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix" >/dev/null

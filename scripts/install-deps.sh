@@ -11,6 +11,8 @@ packages=(
   gnuplot-nox clang-tidy
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
   libopenmpi-dev openmpi-bin
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+  dpkg-dev file
   gcc-arm-none-eabi libnewlib-arm-none-eabi
 )
 

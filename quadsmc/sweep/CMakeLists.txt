@@ -7,9 +7,10 @@ add_library(quadsmc_sweep
   sweep.cc
   mpi_runner.cc
 )
-add_library(quadsmc::sweep ALIAS quadsmc_sweep)
+quadsmc_package_library(quadsmc_sweep sweep)
 # The tuner's counter-based Monte-Carlo draw (tuning::SignedUnit) is reused for the samples.
-target_link_libraries(quadsmc_sweep PUBLIC quadsmc::core quadsmc::io quadsmc::tuning TBB::tbb PRIVATE quadsmc_build_flags)
+target_link_libraries(quadsmc_sweep PUBLIC quadsmc::core quadsmc::io quadsmc::tuning TBB::tbb
+                      PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)
 
 option(QUADSMC_WITH_MPI "Build quadsmc sweep with MPI (OpenMPI) when it is found" ON)
 if(QUADSMC_WITH_MPI)

@@ -75,7 +75,8 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   const std::string note = tuning::WriteTuningOutputs(outcome, staged.path().string());
   staged.Commit();
   if (!note.empty()) std::cerr << "warning: " << note << "\n";
-  const bool interrupted = outcome.smc.search.interrupted || (outcome.pd && outcome.pd->search.interrupted);
+  bool interrupted = outcome.smc.search.interrupted;
+  for (const tuning::ControllerTuning& c : outcome.contenders) interrupted = interrupted || c.search.interrupted;
   // The verdict written into gains.yaml: pass when the tuned gains beat the start gains.
   const int code = interrupted ? kExitFailure : outcome.beats_start ? kExitSuccess : kExitCheckFailed;
   if (o.json) {

@@ -20,7 +20,7 @@
 #include <thread>
 
 #include "convert.h"
-#include "quadsmc/calibration/calibrate_command.h"
+#include "apps/calibrate_run.h"
 #include "quadsmc/core/estimated_simulation.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/firmware/exporter.h"
@@ -286,15 +286,15 @@ py::dict Tune(py::handle config_obj, py::object out_dir, int threads, py::object
 }
 
 py::dict Calibrate(py::handle log_dir, py::handle out_path, const std::string& method, py::object report) {
-  calibration::CalibrateOptions o;
+  apps::CalibrateOptions o;
   o.log_dir = PathOrName(log_dir, "log_dir");
   o.out_path = PathOrName(out_path, "out");
   o.method = method;
   if (!report.is_none()) o.report_path = PathOrName(report, "report");
-  calibration::CalibrateSummary s;
+  apps::CalibrateSummary s;
   {
     py::gil_scoped_release release;
-    s = calibration::RunCalibrate(o);
+    s = apps::RunCalibrate(o);
   }
   py::dict result;
   result["method"] = s.method;

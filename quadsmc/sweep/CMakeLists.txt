@@ -13,12 +13,15 @@ target_link_libraries(quadsmc_sweep PUBLIC quadsmc::core quadsmc::io quadsmc::tu
                       PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)
 
 option(QUADSMC_WITH_MPI "Build quadsmc sweep with MPI (OpenMPI) when it is found" ON)
+# Found for C++ (a consumer of the installed package is a C++ project), without the deprecated MPI C++
+# bindings: quadsmc uses the C API only.
+set(MPI_CXX_SKIP_MPICXX ON)
 if(QUADSMC_WITH_MPI)
-  find_package(MPI COMPONENTS C)
+  find_package(MPI COMPONENTS CXX)
 endif()
-if(QUADSMC_WITH_MPI AND MPI_C_FOUND)
-  message(STATUS "quadsmc sweep: MPI found (version ${MPI_C_VERSION}); mpirun -np K quadsmc sweep splits samples across ranks")
-  target_link_libraries(quadsmc_sweep PRIVATE MPI::MPI_C)
+if(QUADSMC_WITH_MPI AND MPI_CXX_FOUND)
+  message(STATUS "quadsmc sweep: MPI found (version ${MPI_CXX_VERSION}); mpirun -np K quadsmc sweep splits samples across ranks")
+  target_link_libraries(quadsmc_sweep PRIVATE MPI::MPI_CXX)
   # The C API only: keeps the deprecated MPI C++ bindings out of a C++ translation unit.
   target_compile_definitions(quadsmc_sweep PRIVATE QUADSMC_HAVE_MPI=1 OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
   set(QUADSMC_HAVE_MPI ON CACHE INTERNAL "")

@@ -138,7 +138,8 @@ TEST(Cli, ExportWhoseVerificationFailsExitsThree) {
 }
 
 // A tuning config small enough for a test: 5 s scenarios, a few evaluations.
-std::string SmallTuneConfig(int evaluations, const std::string& extra_parameters = "") {
+std::string SmallTuneConfig(int evaluations, const std::string& extra_parameters = "",
+                            const std::string& extra_search = "") {
   return "schema: quadsmc.tuning/1\n"
          "parameters:\n"
          "  - {gain: outer.k, lower: 0.3, upper: 5}\n"
@@ -150,16 +151,16 @@ std::string SmallTuneConfig(int evaluations, const std::string& extra_parameters
          "  trajectories: [{scenario: helix, duration_s: 5}]\n"
          "search:\n"
          "  stages: [{algorithm: LN_SBPLX, max_evaluations: " +
-         std::to_string(evaluations) +
-         "}]\n"
+         std::to_string(evaluations) + "}]\n" + extra_search +
          "report: {sensitivity: false, plots: false}\n";
 }
 
 TEST(Cli, TuneExitsThreeWhenItsVerdictIsFail) {
-  // GIVEN a search of one evaluation: the start point itself, which cannot
-  // beat the start gains (the verdict asks for strictly better)
+  // GIVEN a search of one evaluation whose convergence check may take no step (only a step that
+  // lowered the cost by 99 % would count): the start point itself, which cannot beat the start
+  // gains (the verdict asks for strictly better)
   const fs::path dir = TempDir("tune_fail");
-  std::ofstream(dir / "t.yaml") << SmallTuneConfig(1);
+  std::ofstream(dir / "t.yaml") << SmallTuneConfig(1, "", "  convergence_rounds: 0\n  convergence_tolerance: 0.99\n");
   const CommandResult r =
       Quadsmc("tune --no-progress --config " + (dir / "t.yaml").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 3) << r.out << r.err;

@@ -120,7 +120,9 @@ def test_unknown_builtin_name():
 def test_tune_dict_config_is_deterministic_and_feeds_simulate_and_export(tmp_path):
     a = quadsmc.tune(SMALL_TUNE, threads=1)
     b = quadsmc.tune(SMALL_TUNE, threads=2, out=tmp_path / "tune")
-    assert a.evaluations == 15 and not a.interrupted
+    # The stage budget is 15; the restarts and the convergence check come on top of it, and the
+    # count is decided by the search alone, so both runs spend the same number.
+    assert a.evaluations >= 15 and a.evaluations == b.evaluations and not a.interrupted
     # Same config and seed: the same gains whatever the thread count.
     assert a.gains["outer"] == b.gains["outer"]
     assert (tmp_path / "tune" / "gains.yaml").read_text() == b.gains_yaml

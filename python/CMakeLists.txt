@@ -13,7 +13,7 @@ find_package(pybind11 2.6 REQUIRED CONFIG)
 set(QUADSMC_PY_DIR ${PROJECT_BINARY_DIR}/python/quadsmc)
 pybind11_add_module(quadsmc_python src/module.cc src/convert.cc)
 set_target_properties(quadsmc_python PROPERTIES OUTPUT_NAME _quadsmc LIBRARY_OUTPUT_DIRECTORY ${QUADSMC_PY_DIR})
-target_link_libraries(quadsmc_python PRIVATE quadsmc::commands quadsmc::tuning quadsmc::calibration quadsmc::firmware quadsmc::io
+target_link_libraries(quadsmc_python PRIVATE quadsmc::commands quadsmc::sweep quadsmc::tuning quadsmc::calibration quadsmc::firmware quadsmc::io
                                              quadsmc_build_flags)
 target_compile_definitions(quadsmc_python PRIVATE QUADSMC_VERSION="${PROJECT_VERSION}")
 

@@ -18,8 +18,8 @@ from ._quadsmc import ExportRefused, InputError, __version__, builtin_names, to_
 from . import _quadsmc
 
 __all__ = [
-    "simulate", "tune", "calibrate", "export", "builtin_names", "to_yaml",
-    "SimulationResult", "TuneResult", "CalibrationResult", "ExportResult",
+    "simulate", "tune", "calibrate", "export", "sweep", "builtin_names", "to_yaml",
+    "SimulationResult", "TuneResult", "CalibrationResult", "ExportResult", "SweepResult",
     "InputError", "ExportRefused", "__version__",
 ]
 
@@ -73,6 +73,18 @@ class CalibrationResult:
 
 
 @dataclass
+class SweepResult:
+    """A robustness sweep: sample counts, the folder written (samples.csv, summary.json, report.md,
+    worst/) and summary.json as a dict (pass rate with its 95 % interval, percentiles of every metric)."""
+
+    samples: int
+    passed: int
+    diverged: int
+    out: str
+    summary: Dict[str, Any] = field(repr=False)
+
+
+@dataclass
 class ExportResult:
     """A firmware export: file name -> contents, the software-in-the-loop verdict and the folder written."""
 
@@ -116,3 +128,11 @@ def export(gains, *, out=None, calibration=None, vehicle=None, estimation=None, 
     firmware files; writes them to the folder ``out`` when given. Raises :class:`ExportRefused` when the
     verification fails (unless ``force``)."""
     return ExportResult(**_quadsmc._export(gains, out, calibration, vehicle, estimation, force))
+
+
+def sweep(config=None, *, gains=None, out, samples: int = 0, threads: int = 0, plots: bool = False) -> SweepResult:
+    """Robustness sweep (docs/sweep.md) in this process: ``config`` a sweep file, a built-in name or a
+    dict (None: the built-in default), ``gains`` overrides the config's gains, ``samples`` its sample
+    count (0: the config's). The outputs are the same bytes as ``quadsmc sweep`` writes, whatever
+    ``threads``; for several processes run the program under mpirun."""
+    return SweepResult(**_quadsmc._sweep(config, gains, out, samples, threads, plots))

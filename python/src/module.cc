@@ -29,6 +29,8 @@
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/results_io.h"
 #include "quadsmc/io/scenario_io.h"
+#include "quadsmc/sweep/sweep.h"
+#include "quadsmc/sweep/sweep_config.h"
 #include "quadsmc/tuning/report.h"
 #include "quadsmc/tuning/tuner.h"
 #include "quadsmc/tuning/tuning_config.h"
@@ -366,6 +368,48 @@ py::dict Export(py::handle gains, py::object out_dir, py::object calibration, py
   return result;
 }
 
+sweep::SweepConfig LoadSweepConfig(py::handle obj) {
+  if (obj.is_none()) return sweep::ReadSweepConfig("default");
+  if (IsDict(obj)) {
+    const YAML::Node node = ToYaml(obj);
+    return FromDict([&] { return sweep::ParseSweepConfig(node, kDictSource, fs::current_path().string()); });
+  }
+  return sweep::ReadSweepConfig(PathOrName(obj, "config"));
+}
+
+// A sweep in this process (threads; MPI runs go through the quadsmc program under mpirun).
+py::dict Sweep(py::handle config, py::handle gains, py::handle out, long samples, int threads, bool plots) {
+  sweep::SweepConfig c = LoadSweepConfig(config);
+  sweep::SweepOptions o;
+  if (!gains.is_none()) {
+    c.gains = LoadGains(gains);
+    o.gains_note = (IsDict(gains) ? std::string(kDictSource) : PathOrName(gains, "gains")) + " (" +
+                   io::ControllerName(*c.gains) + ")";
+  } else {
+    o.gains_note = c.gains ? "from the sweep config (" + io::ControllerName(*c.gains) + ")" : "each scenario's own";
+  }
+  if (samples < 0) throw py::value_error("samples must be >= 1 (0: the config's count)");
+  if (samples > 0) c.samples = samples;
+  if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
+  o.out_dir = PathOrName(out, "out");
+  o.samples = c.samples;
+  o.threads = threads;
+  o.plots = plots;
+  o.progress = false;
+  sweep::SweepTotals t;
+  {
+    py::gil_scoped_release release;
+    t = sweep::RunSweep(c, o);
+  }
+  py::dict result;
+  result["samples"] = t.samples;
+  result["passed"] = t.passed;
+  result["diverged"] = t.diverged;
+  result["out"] = o.out_dir;
+  result["summary"] = FromYaml(YAML::LoadFile((fs::path(o.out_dir) / "summary.json").string()));
+  return result;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_quadsmc, m) {
@@ -397,6 +441,8 @@ PYBIND11_MODULE(_quadsmc, m) {
         py::arg("report") = py::none());
   m.def("_export", &Export, py::arg("gains"), py::arg("out") = py::none(), py::arg("calibration") = py::none(),
         py::arg("vehicle") = py::none(), py::arg("estimation") = py::none(), py::arg("force") = false);
+  m.def("_sweep", &Sweep, py::arg("config") = py::none(), py::arg("gains") = py::none(), py::arg("out"),
+        py::arg("samples") = 0, py::arg("threads") = 0, py::arg("plots") = false);
   m.def(
       "builtin_names", [](const std::string& kind) { return io::EmbeddedNames(kind); }, py::arg("kind"),
       "Built-in names of one kind: 'scenarios', 'gains', 'vehicles' or 'tuning'.");

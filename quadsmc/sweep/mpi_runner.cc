@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "quadsmc/io/atomic_file.h"
+
 #ifdef QUADSMC_HAVE_MPI
 #include <mpi.h>
 #endif
@@ -201,20 +203,19 @@ SweepTotals RunSweepMpi(const MpiSession& mpi, const SweepConfig& c, const Sweep
     }
     return {};
   }
-  std::string work;
   InstallStopHandlers();
   try {
-    work = BeginOutput(o.out_dir);
+    // Rank 0 alone writes, through the project's one staging mechanism (removed if this throws).
+    io::StagedFolder staged(o.out_dir);
     SweepTotals t;
     {
-      ResultSink sink(c, o, work, total);
+      ResultSink sink(c, o, staged.path().string(), total);
       Coordinator(mpi, c, total, &sink);
       t = sink.Finish();
     }
-    CommitOutput(work, o.out_dir);
+    staged.Commit();
     return t;
   } catch (const std::exception& e) {
-    if (!work.empty()) AbandonOutput(work);
     std::cerr << "quadsmc: error: rank 0: " << e.what() << "\n";
     mpi.Abort(1);
   }

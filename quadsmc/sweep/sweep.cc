@@ -546,49 +546,20 @@ void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSin
   }
 }
 
-std::string BeginOutput(const std::string& out_dir) {
-  const fs::path out = fs::absolute(fs::path(out_dir)).lexically_normal();
-  const fs::path name = out.filename().empty() ? out.parent_path().filename() : out.filename();
-  const fs::path parent = out.filename().empty() ? out.parent_path().parent_path() : out.parent_path();
-  fs::create_directories(parent);
-  const fs::path work = parent / ("." + name.string() + ".partial");
-  fs::remove_all(work);
-  fs::create_directories(work);
-  return work.string();
-}
-
-void CommitOutput(const std::string& work_dir, const std::string& out_dir) {
-  fs::path out = fs::absolute(fs::path(out_dir)).lexically_normal();
-  if (out.filename().empty()) out = out.parent_path();
-  const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old");
-  fs::remove_all(old);
-  if (fs::exists(out)) fs::rename(out, old);
-  fs::rename(work_dir, out);
-  fs::remove_all(old);
-}
-
-void AbandonOutput(const std::string& work_dir) {
-  std::error_code ec;
-  fs::remove_all(work_dir, ec);
-}
-
 SweepTotals RunSweep(const SweepConfig& c, const SweepOptions& o) {
   const long total = o.samples > 0 ? o.samples : c.samples;
   InstallStopHandlers();
-  const std::string work = BeginOutput(o.out_dir);
-  try {
-    SweepTotals t;
-    {
-      ResultSink sink(c, o, work, total);
-      RunLocal(c, o, total, &sink);
-      t = sink.Finish();
-    }
-    CommitOutput(work, o.out_dir);
-    return t;
-  } catch (...) {
-    AbandonOutput(work);
-    throw;
+  // The project's one staging mechanism: the folder appears whole at Commit(), or not at all (the
+  // staging folder is removed when an exception leaves this scope).
+  io::StagedFolder staged(o.out_dir);
+  SweepTotals t;
+  {
+    ResultSink sink(c, o, staged.path().string(), total);
+    RunLocal(c, o, total, &sink);
+    t = sink.Finish();
   }
+  staged.Commit();
+  return t;
 }
 
 }  // namespace quadsmc::sweep

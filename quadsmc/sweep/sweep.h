@@ -91,10 +91,5 @@ void ThrowIfStopped();
 /// Whole sweep in one process: temporary folder, RunLocal, rename into place.
 SweepTotals RunSweep(const SweepConfig& c, const SweepOptions& o);
 
-/// Prepares the hidden work folder next to `out_dir` (".<name>.partial"),
-/// removing a stale one; and moves it into place (replacing an old `out_dir`).
-std::string BeginOutput(const std::string& out_dir);
-void CommitOutput(const std::string& work_dir, const std::string& out_dir);
-void AbandonOutput(const std::string& work_dir);
 
 }  // namespace quadsmc::sweep

@@ -188,3 +188,23 @@ def test_calibrate_a_simulated_survey_log(tmp_path):
     with pytest.raises(quadsmc.InputError):
         quadsmc.calibrate(tmp_path / "no_such_log", out=tmp_path / "x.yaml")
     assert not (tmp_path / "x.yaml").exists()
+
+
+def test_sweep_is_the_same_on_one_and_two_threads_and_counts_its_samples(tmp_path):
+    # Sample i is drawn from (seed, i) alone, so the thread count must not change a byte.
+    a = quadsmc.sweep(samples=6, threads=1, out=tmp_path / "a")
+    b = quadsmc.sweep(samples=6, threads=2, out=tmp_path / "b")
+    assert a.samples == 6 and b.samples == 6
+    assert (tmp_path / "a" / "samples.csv").read_bytes() == (tmp_path / "b" / "samples.csv").read_bytes()
+    assert a.summary["samples"] == 6
+    assert a.summary["pass"]["passed"] == a.passed
+    assert 0 <= a.passed <= 6 and 0 <= a.diverged <= 6 - a.passed
+    rows = (tmp_path / "a" / "samples.csv").read_text().splitlines()
+    assert len(rows) == 1 + 6  # header + one row per sample
+
+
+def test_sweep_bad_config_dict_names_the_field(tmp_path):
+    with pytest.raises(quadsmc.InputError) as e:
+        quadsmc.sweep({"schema": "quadsmc.sweep/1", "samples": -3, "scenarios": ["helix"]}, out=tmp_path / "s")
+    assert str(e.value).startswith("<dict>: field 'samples'")
+    assert not (tmp_path / "s").exists()

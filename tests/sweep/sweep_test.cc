@@ -76,7 +76,11 @@ TEST(SweepTest, OneAndTwoThreadsWriteTheSameBytes) {
     EXPECT_EQ(ReadAll(a / f), ReadAll(b / f)) << f;
   }
   EXPECT_EQ(Lines(ReadAll(a / "samples.csv")).size(), 13u);  // header + 12 samples
-  EXPECT_FALSE(fs::exists(a.parent_path() / ("." + a.filename().string() + ".partial")));
+  // Nothing of the staging folder is left beside the output once it is in place.
+  for (const auto& e : fs::directory_iterator(a.parent_path())) {
+    EXPECT_EQ(e.path().filename().string().find("." + a.filename().string() + ".staging"), std::string::npos)
+        << e.path();
+  }
 }
 
 TEST(SweepTest, SampleIDoesNotDependOnTheSampleCount) {

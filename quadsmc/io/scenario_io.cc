@@ -204,7 +204,7 @@ VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, cons
 }
 
 VehicleParams ReadVehicle(const std::string& path_or_name) {
-  if (fs::exists(path_or_name)) return ParseVehicle(LoadYamlFile(path_or_name), path_or_name, "");
+  if (fs::is_regular_file(path_or_name)) return ParseVehicle(LoadYamlFile(path_or_name), path_or_name, "");
   if (auto text = EmbeddedFile("vehicles", path_or_name)) {
     const std::string name = "<built-in vehicle " + path_or_name + ">";
     return ParseVehicle(LoadYamlString(*text, name), name, "");
@@ -530,7 +530,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
 }
 
 Scenario ReadScenario(const std::string& path_or_name) {
-  if (fs::exists(path_or_name)) {
+  if (fs::is_regular_file(path_or_name)) {
     return ParseScenario(LoadYamlFile(path_or_name), path_or_name, fs::path(path_or_name).parent_path().string());
   }
   if (auto text = EmbeddedFile("scenarios", path_or_name)) {

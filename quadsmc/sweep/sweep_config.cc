@@ -208,7 +208,7 @@ SweepConfig ParseSweepConfig(const YAML::Node& root, const std::string& file, co
 }
 
 SweepConfig ReadSweepConfig(const std::string& path_or_name) {
-  if (fs::exists(path_or_name)) {
+  if (fs::is_regular_file(path_or_name)) {
     return ParseSweepConfig(io::LoadYamlFile(path_or_name), path_or_name,
                             fs::path(path_or_name).parent_path().string());
   }

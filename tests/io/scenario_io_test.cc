@@ -49,6 +49,22 @@ TEST(ScenarioIo, EveryBuiltInScenarioLoadsAndValidates) {
   }
 }
 
+// A folder in the working directory that happens to bear a built-in name (a user's `helix/` output
+// folder, say) is not a file to read: the built-in is meant.
+TEST(ScenarioIo, AFolderNamedLikeABuiltInIsNotReadAsAFile) {
+  const fs::path dir = fs::path(testing::TempDir()) / "quadsmc_scenario_io_folder_name";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "helix");
+  fs::create_directories(dir / "paper_smc");
+  fs::create_directories(dir / "paper_table1");
+  const fs::path before = fs::current_path();
+  fs::current_path(dir);
+  EXPECT_NO_THROW(ReadScenario("helix"));
+  EXPECT_NO_THROW(ReadGainsFile("paper_smc"));
+  EXPECT_NO_THROW(ReadVehicle("paper_table1"));
+  fs::current_path(before);
+}
+
 TEST(ScenarioIo, ReadsEveryFieldItDocuments) {
   const std::string path = WriteTemp("full.yaml", R"(name: full
 vehicle: quad_2kg_realistic

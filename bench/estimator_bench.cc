@@ -1,4 +1,4 @@
-// Google Benchmark of the estimation hot paths (issue 4: "a predict step
+// Google Benchmark of the estimation hot paths ("a predict step
 // should cost well under 10 microseconds"). Inputs vary per iteration so that
 // the compiler cannot hoist the work.
 #include <array>
@@ -109,7 +109,7 @@ void BM_ImuSample(benchmark::State& state) {
 }
 BENCHMARK(BM_ImuSample);
 
-// A 20 s estimated-state closed loop (issue 4, "Speed"): the Section 5.2 helix
+// A 20 s estimated-state closed loop: the Section 5.2 helix
 // with SMC + SMC, IMU 1 kHz, UWB 100 Hz, through Simulate() as the tuner runs
 // it. Arg 0: the paper's chain (ekf_position, paper_smc gains); 1: tightly
 // coupled (ekf_ranges) with the gains tuned on estimated state (experiment_smc:

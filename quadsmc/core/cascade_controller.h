@@ -88,7 +88,7 @@ class CascadeController {
     mem->s_outer = out.s;
     if (numerical) {
       // Start from the reference's own rates: a start from zero turns the
-      // first difference into a dw_d spike (ERRATA, "Start-up").
+      // first difference into a dw_d spike (docs/errata.md, "Start-up").
       if (!mem->started) differentiator_.Initialize(out.attitude, &mem->differentiator);
       mem->attitude_held = differentiator_.Update(out.attitude.R_WD, &mem->differentiator);
     } else {

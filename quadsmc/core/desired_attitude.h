@@ -1,4 +1,4 @@
-// Desired attitude from a thrust direction and yaw (eq. 13 corrected, ERRATA E1),
+// Desired attitude from a thrust direction and yaw (eq. 13 corrected, docs/errata.md E1),
 // and the desired angular velocity and acceleration for the inner loop.
 #pragma once
 
@@ -10,7 +10,7 @@ namespace quadsmc {
 /// R_WD = [x_D, y_D, z_D] with z_D = A/|A|, y_D = (z_D x x_f)/|z_D x x_f|,
 /// x_D = y_D x z_D, x_f = (cos yaw, sin yaw, 0) (Lee, Leok, McClamroch 2010).
 /// The printed eq. (13) puts the cross product the other way round and yields
-/// this matrix times Rz(pi) (ERRATA E1). When z_D is within 1e-6 of x_f the
+/// this matrix times Rz(pi) (docs/errata.md E1). When z_D is within 1e-6 of x_f the
 /// heading is taken from y_f = (-sin yaw, cos yaw, 0) instead; when |A| is
 /// below 1e-9 (no thrust direction) `fallback_z_W` is used.
 Mat3d DesiredRotation(const Vec3d& thrust_vector_W, double yaw_rad, const Vec3d& fallback_z_W);
@@ -30,7 +30,7 @@ AttitudeReference FeedforwardAttitude(const FlatReference& ref, double gravity_m
 ///   w_raw = Log(R_prev^T R) / T,  w += alpha (w_raw - w),  dw += alpha ((w - w_prev)/T - dw),
 ///   alpha = T / (tau + T).
 /// Start it from the reference's own rates (Initialize), or the first sample
-/// sees a step from zero that the filter turns into a large dw spike (ERRATA, "Start-up").
+/// sees a step from zero that the filter turns into a large dw spike (docs/errata.md, "Start-up").
 struct RateDifferentiatorState {
   Mat3d R_prev{Mat3d::Identity()};
   Vec3d w_D{Vec3d::Zero()};

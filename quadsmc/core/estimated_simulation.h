@@ -1,5 +1,5 @@
-// Closed-loop runs whose controller reads estimated state (issue 4, "In the
-// loop"). Simulate() (quadsmc/core/simulator.h) calls this for `state: estimated`
+// Closed-loop runs whose controller reads estimated state.
+// Simulate() (quadsmc/core/simulator.h) calls this for `state: estimated`
 // scenarios; call it directly to also get the sensor data of the flight.
 #pragma once
 

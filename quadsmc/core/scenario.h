@@ -57,7 +57,7 @@ struct Scenario {
   MetricSettings metrics;
   /// Lets the printed, improper eq. (35) reference run (reproduces Table 3).
   bool allow_improper_reference{false};
-  /// What the controller reads (issue 4): the plant state or the estimator's.
+  /// What the controller reads: the plant state or the estimator's.
   StateSource state{StateSource::kTrue};
   /// Sensors and estimators; used when state == kEstimated (and for flight logs).
   EstimationSpec estimation;

@@ -31,7 +31,7 @@ std::string ValidateScenario(const Scenario& s) {
       if (!IsRotation(R, 1e-9)) {
         std::ostringstream os;
         os << "trajectory: reference R_d at t = " << t << " s is not a rotation (det = " << R.determinant()
-           << "); the printed eq. (35) is a reflection (ERRATA E3): set allow_improper_reference: true to reproduce "
+           << "); the printed eq. (35) is a reflection (docs/errata.md E3): set allow_improper_reference: true to reproduce "
               "the paper's Table 3 with it";
         return os.str();
       }

@@ -33,7 +33,7 @@ struct SimulationOptions {
   bool reorthonormalise{true};
 };
 
-/// What the estimators did in a `state: estimated` run (issue 4): sensor
+/// What the estimators did in a `state: estimated` run: sensor
 /// saturation, update bookkeeping and the estimate's error against the truth,
 /// sampled at every UWB step. A control engineer reads it to tell a control
 /// problem from an estimation problem.

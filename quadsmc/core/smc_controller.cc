@@ -50,7 +50,7 @@ InnerLoopOutput SmcController::ComputeInner(const RigidBodyState& x, const Attit
   const Vec3d dw_required =
       -g.beta.cwiseProduct(de_R) - e_w.cross(w_d_in_B) + R_e.transpose() * ref.dw_WD_D + reach;
   InnerLoopOutput out;
-  out.moment_B_Nm = w.cross(J * w) + J * dw_required;  // eq. (25), ERRATA E2
+  out.moment_B_Nm = w.cross(J * w) + J * dw_required;  // eq. (25), docs/errata.md E2
   out.e_R = e_R;
   out.e_w = e_w;
   out.s = s;

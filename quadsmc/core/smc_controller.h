@@ -45,7 +45,7 @@ class SmcController {
   /// Attitude loop. R_e = R_WD^T R_WB (eq. 14), e_w = w - R_e^T w_d (eq. 15),
   /// e_R = epsilon (R_e - R_e^T)^vee (eq. 20), s = beta e_R + e_w (eq. 21), and
   ///   M = w x J w + J (-beta de_R - e_w x (R_e^T w_d) + R_e^T dw_d - lambda s - gamma sat(s/phi))
-  /// with de_R = epsilon (tr(R_e) I - R_e^T) e_w (eq. 23): eq. (25) as corrected in ERRATA E2.
+  /// with de_R = epsilon (tr(R_e) I - R_e^T) e_w (eq. 23): eq. (25) as corrected in docs/errata.md E2.
   InnerLoopOutput ComputeInner(const RigidBodyState& x, const AttitudeReference& ref) const;
 
   const SmcGains& gains() const { return gains_; }

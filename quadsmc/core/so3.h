@@ -72,7 +72,7 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
 
 /// Principal logarithm: returns phi with |phi| in [0, pi] and exp(hat(phi)) = R.
 /// Three regimes: small angle (series), generic (eq. 19 of Xia et al. 2017 with
-/// theta in [0, pi]; ERRATA "Minor"), and near pi, where sin(theta) -> 0 and the
+/// theta in [0, pi]; docs/errata.md, "Minor corrections"), and near pi, where sin(theta) -> 0 and the
 /// axis is read from the symmetric part.
 Vec3d LogSO3(const Mat3d& R);
 

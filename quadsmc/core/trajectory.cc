@@ -213,7 +213,7 @@ AttitudeReference Trajectory::EvaluateAttitude(double t) const {
   const auto* att = std::get_if<AttitudeOnlyTrajectory>(&impl_);
   if (att == nullptr) return a;
   const double c = std::cos(M_PI * t), s = std::sin(M_PI * t);
-  // eq. (35) with entry (3,2) = +1 as printed (det -1), or -1 (proper, ERRATA E3).
+  // eq. (35) with entry (3,2) = +1 as printed (det -1), or -1 (proper, docs/errata.md E3).
   a.R_WD << c, 0.0, -s, s, 0.0, c, 0.0, att->printed_improper ? 1.0 : -1.0, 0.0;
   // R_WD = Rz(pi t) Rx(-pi/2): body rate R_WD^T dR_WD = pi hat(Rx(pi/2) e3) = hat((0, -pi, 0)).
   a.w_WD_D = Vec3d(0.0, -M_PI, 0.0);

@@ -50,7 +50,7 @@ struct VerticalCircleTrajectory {
 };
 
 /// Piecewise-linear path through corners at constant speed (the rectangle of
-/// eq. 36 as corrected in ERRATA E4). The velocity jumps at the corners.
+/// eq. 36 as corrected in docs/errata.md E4). The velocity jumps at the corners.
 struct PolylineTrajectory {
   std::vector<double> t_s;       ///< corner times, increasing, t_s[0] = start
   std::vector<Vec3d> corners_W;  ///< one per time
@@ -101,7 +101,7 @@ class SampledTrajectory {
 };
 
 /// Attitude-only reference of eq. (35). The printed matrix has det = -1
-/// (ERRATA E3); `printed_improper` reproduces it, otherwise the proper
+/// (docs/errata.md E3); `printed_improper` reproduces it, otherwise the proper
 /// R_d = Rz(pi t) Rx(-pi/2) is used.
 struct AttitudeOnlyTrajectory {
   bool printed_improper{false};
@@ -132,7 +132,7 @@ class Trajectory {
   std::string name_;
 };
 
-/// The paper's trajectories (Section 4.2.1, eq. 36 corrected by ERRATA E4).
+/// The paper's trajectories (Section 4.2.1, eq. 36 corrected by docs/errata.md E4).
 Trajectory PaperHelix();
 Trajectory PaperVerticalCircle();
 Trajectory PaperRectangle();

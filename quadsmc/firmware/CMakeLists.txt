@@ -1,4 +1,4 @@
-# Firmware export (issue 6): the portable C controller and the exporter.
+# Firmware export: the portable C controller and the exporter.
 
 # The C controller, compiled into the host build for software-in-the-loop.
 # It is the very file that `quadsmc export` copies into the output folder.

@@ -16,7 +16,7 @@ struct TrajectoryCase {
   RigidBodyState initial_state;
   double duration_s{20.0};
   /// From a referenced `state: estimated` scenario: the controller flies on
-  /// the estimate of its sensors and estimators (issue 4, "In the loop").
+  /// the estimate of its sensors and estimators.
   StateSource state{StateSource::kTrue};
   EstimationSpec estimation;
   /// Estimated state only: one scenario per sensor seed ("name/seedN"); empty:

@@ -117,7 +117,7 @@ TEST(RateDifferentiator, ConvergesToTheTrueRateWithTheFilterLag) {
 }
 
 TEST(RateDifferentiator, StartsFromTheGivenRatesWithoutASpike) {
-  // ERRATA, "Start-up": w_d = 0 at t = 0 with psi_d = pi t makes dw_d spike.
+  // docs/errata.md, "Start-up": w_d = 0 at t = 0 with psi_d = pi t makes dw_d spike.
   const double T = 0.01;
   const RateDifferentiator diff(T, 0.005);
   RateDifferentiatorState st;

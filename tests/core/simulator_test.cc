@@ -36,7 +36,7 @@ TEST(Simulator, HelixTracksWithinOneOuterSampleOfMotionAfterTheTransient) {
 
 TEST(Simulator, HelixCase1LandsNearTable4WithTheErrataOuterGains) {
   // GIVEN Case 1 (+0.5 kg at 8 s, +10 % inertia at 16 s) and the outer gains
-  // of ERRATA "Pitfalls" (c = 1.35, k = 1.29, eta = 4.79, phi = 0.1), inner Table 2 Case 2
+  // of docs/errata.md (c = 1.35, k = 1.29, eta = 4.79, phi = 0.1), inner Table 2 Case 2
   Scenario s = Helix();
   s.disturbances.model_steps = {{ModelStep::Kind::kMass, 8.0, 0.5, 0.0}, {ModelStep::Kind::kInertia, 16.0, 0.0, 0.1}};
   const SimulationResult r = Simulate(s);
@@ -74,7 +74,7 @@ TEST(Simulator, MassStepOffsetsMatchTheSteadyStateOfEachLaw) {
     EXPECT_NEAR(1.0 - r.final_state.p_WB.z(), s / 1.35, 0.02 * s / 1.35);
   }
   {
-    // SMC, eta = 0.5 < need (ERRATA "Pitfalls"): outside the layer k s + eta = need, e_z = 1.12 m.
+    // SMC, eta = 0.5 < need (docs/errata.md): outside the layer k s + eta = need, e_z = 1.12 m.
     SmcGains weak = smc;
     weak.outer.eta.setConstant(0.5);
     const SimulationResult r = Simulate(HoverWithMassStep(weak));
@@ -136,7 +136,7 @@ TEST(Simulator, Rk4AtOneKilohertzAgreesWithTightDormandPrince) {
   const SimulationResult rk4 = Simulate(s);
   s.integrator = IntegratorKind::kDopri5;
   const SimulationResult dp = Simulate(s);
-  // ERRATA: RK4 at 1 kHz is converged (substeps change errors by < 1e-10);
+  // docs/errata.md: RK4 at 1 kHz is converged (substeps change errors by < 1e-10);
   // adaptive Dormand-Prince at 1e-10 tolerances agrees to ~1e-8 m here.
   EXPECT_LT((rk4.final_state.p_WB - dp.final_state.p_WB).norm(), 1e-7);
   EXPECT_NEAR(rk4.metrics.position[0].iae, dp.metrics.position[0].iae, 1e-7);

@@ -1,4 +1,4 @@
-// Issue 6: the exported C controller flies the tuner's held-out scenarios.
+// The exported C controller flies the tuner's held-out scenarios.
 // A small real tune writes gains.yaml (with its held-out scenarios inline);
 // export reads that file as it is and flies exactly those scenarios.
 #include <unistd.h>

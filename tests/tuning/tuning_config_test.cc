@@ -90,7 +90,7 @@ TEST(TuningConfig, UnknownKeysAndOverlapsFail) {
   ExpectError(Config("{gain: outer.k, axes: z, lower: 2, upper: 20}"), 5, "parameters[1].axes", "tuned twice");
 }
 
-// Estimated-state scenarios (issue 4): a referenced `state: estimated`
+// Estimated-state scenarios: a referenced `state: estimated`
 // scenario keeps its sensors and estimator, `seeds` replicates it per sensor
 // seed, and seeds on a perfect-state scenario are an error.
 std::string SeedsConfig(const std::string& trajectory_line) {

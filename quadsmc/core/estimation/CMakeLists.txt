@@ -1,4 +1,4 @@
-# Sensor models and estimators (issue 4): part of quadsmc_core (Eigen + std only).
+# Sensor models and estimators: part of quadsmc_core (Eigen + std only).
 target_sources(quadsmc_core PRIVATE
   complementary_filter.cc
   ekf.cc

@@ -1,4 +1,4 @@
-# libFuzzer targets, one per input parser (docs/fuzzing.md). Built only with
+# libFuzzer targets, one per input parser (docs/cli.md, "Fuzzing"). Built only with
 # clang (-DQUADSMC_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++-14), together with
 # QUADSMC_SANITIZERS so that ASan and UBSan watch every input.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -20,9 +20,7 @@ quadsmc_add_fuzzer(vehicle LIBS quadsmc::io)
 quadsmc_add_fuzzer(trajectory_csv LIBS quadsmc::io)
 quadsmc_add_fuzzer(flight_log LIBS quadsmc::io)
 quadsmc_add_fuzzer(tuning_config LIBS quadsmc::tuning)
-quadsmc_add_fuzzer(calibration LIBS quadsmc::firmware)
-# The sweep config reader, once it exists: quadsmc_add_fuzzer(sweep_config LIBS quadsmc::tuning)
-# with fuzz_sweep_config.cc calling its Read function as the targets above do, a seed corpus in
-# fuzz/corpus/sweep_config/, and its name added to the list in scripts/fuzz.sh.
+quadsmc_add_fuzzer(calibration LIBS quadsmc::io)
+quadsmc_add_fuzzer(sweep_config LIBS quadsmc::sweep)
 
 add_custom_target(fuzzers DEPENDS ${QUADSMC_FUZZERS})

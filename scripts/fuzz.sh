@@ -9,11 +9,12 @@ seconds=${1:-20}
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(scenario gains vehicle tuning_config calibration trajectory_csv flight_log)
+  targets=(scenario gains vehicle tuning_config calibration trajectory_csv flight_log sweep_config)
 fi
 
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 \
-  -DQUADSMC_SANITIZERS=ON -DQUADSMC_FUZZ=ON -DQUADSMC_BUILD_TESTS=OFF -DQUADSMC_BUILD_BENCH=OFF >/dev/null
+  -DQUADSMC_SANITIZERS=ON -DQUADSMC_FUZZ=ON -DQUADSMC_BUILD_TESTS=OFF -DQUADSMC_BUILD_BENCH=OFF \
+  -DQUADSMC_BUILD_PYTHON=OFF -DQUADSMC_WERROR=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target fuzzers
 
 mkdir -p build-fuzz/findings

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang-14, ASan + UBSan) in build-fuzz/ and runs each for a bounded
-# time from its committed seed corpus (fuzz/corpus/<target>/). Fails on any crash, leak, timeout,
-# out-of-memory or undefined behaviour; the input that triggered it is left in build-fuzz/findings/.
-#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]      (default 20 s, every target)
+# number of inputs from its committed seed corpus (fuzz/corpus/<target>/), with a fixed seed: the same
+# binary runs the same inputs on any machine, so the verdict does not depend on the machine's speed.
+# Fails on any crash, leak, timeout, out-of-memory or undefined behaviour; the input that triggered it
+# is left in build-fuzz/findings/.
+#   scripts/fuzz.sh [RUNS_PER_TARGET] [TARGET...]      (default 2000 inputs, every target)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=${1:-20}
+runs=${1:-2000}
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
@@ -24,10 +26,11 @@ for t in "${targets[@]}"; do
   # libFuzzer adds what it finds to the first corpus folder: work on a copy, keep the committed seeds.
   work=$(mktemp -d)
   cp -r "fuzz/corpus/$t/." "$work/"
-  echo "== fuzz_$t: ${seconds} s"
+  echo "== fuzz_$t: ${runs} inputs"
+  # -runs and -seed: a budget of inputs, not of seconds; -max_total_time is only a safety net.
   # -timeout: one input taking > 10 s is a finding (a parser must be fast on any input);
   # -rss_limit_mb: an input that needs > 2 GB is a finding; -max_len: files of up to 64 kB.
-  if ! "build-fuzz/fuzz/fuzz_$t" "$work" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  if ! "build-fuzz/fuzz/fuzz_$t" "$work" -runs="$runs" -seed=1 -max_total_time=900 -timeout=10 -rss_limit_mb=2048 \
       -max_len=65536 -print_final_stats=1 -artifact_prefix="build-fuzz/findings/${t}-" \
       >"build-fuzz/findings/fuzz_$t.log" 2>&1; then
     tail -n 60 "build-fuzz/findings/fuzz_$t.log"

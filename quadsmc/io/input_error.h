@@ -26,9 +26,27 @@ class InputError : public std::runtime_error {
     s << file;
     if (line > 0) s << ':' << line;
     s << ": ";
-    if (!field.empty()) s << "field '" << field << "': ";
-    s << reason;
+    if (!field.empty()) s << "field '" << Printable(field) << "': ";
+    s << Printable(reason);
     return s.str();
+  }
+  // The message is one line whatever the input held: a key or a parser's message may quote control
+  // characters of the file (a newline in a key, an escape in a quoted string), shown as \xHH.
+  static std::string Printable(const std::string& text) {
+    std::string out;
+    out.reserve(text.size());
+    for (const char c : text) {
+      const auto u = static_cast<unsigned char>(c);
+      if (u < 0x20 || u == 0x7f) {
+        static constexpr char kHex[] = "0123456789abcdef";
+        out += "\\x";
+        out += kHex[u >> 4];
+        out += kHex[u & 0xf];
+      } else {
+        out += c;
+      }
+    }
+    return out;
   }
   std::string file_;
   int line_ = 0;

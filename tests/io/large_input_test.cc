@@ -23,7 +23,11 @@ std::atomic<std::size_t> g_allocated_bytes{0};
 
 }  // namespace
 
-// Counting replacements of the global allocation functions (this test binary only).
+// Counting replacements of the global allocation functions (this test binary only). They pair
+// malloc with free; GCC 12 at -O1 (the sanitizer build) inlines them into gtest's `new TestClass`
+// and then reports a mismatched new/delete that is not there: silence that one warning here.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t n) {
   g_allocated_bytes += n;
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;

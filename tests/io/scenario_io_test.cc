@@ -65,6 +65,24 @@ TEST(ScenarioIo, AFolderNamedLikeABuiltInIsNotReadAsAFile) {
   fs::current_path(before);
 }
 
+// Found by fuzz_scenario: a quoted string with an escape of a control character made yaml-cpp's
+// message, and so ours, span two lines. Every InputError is one line, whatever the file holds.
+TEST(ScenarioIo, ErrorsStayOnOneLineWhateverTheFileHolds) {
+  const std::string finding = std::string(QUADSMC_SOURCE_DIR) + "/tests/io/data/fuzz_scenario_control_character.yaml";
+  const fs::path dir = fs::path(testing::TempDir()) / "quadsmc_scenario_io_one_line";
+  fs::create_directories(dir);
+  const fs::path key = dir / "key.yaml";
+  std::ofstream(key) << "\"dura\\ntion_s\": 5\n";  // a key with a newline in it: an unknown key
+  for (const std::string& path : {finding, key.string()}) {
+    try {
+      ReadScenario(path);
+      ADD_FAILURE() << path << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(ScenarioIo, ReadsEveryFieldItDocuments) {
   const std::string path = WriteTemp("full.yaml", R"(name: full
 vehicle: quad_2kg_realistic

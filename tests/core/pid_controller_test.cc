@@ -9,24 +9,14 @@
 #include "quadsmc/core/quadrotor_plant.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/core/smc_controller.h"
+#include "tests/common/random_states.h"
 
 namespace quadsmc {
 namespace {
 
-Mat3d RandomRotation(std::mt19937_64& rng, double max_angle) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  std::uniform_real_distribution<double> a(0.0, max_angle);
-  return ExpSO3<double>(a(rng) * Vec3d(n(rng), n(rng), n(rng)).normalized());
-}
-
-Vec3d RandomVec(std::mt19937_64& rng, double scale) {
-  std::uniform_real_distribution<double> u(-scale, scale);
-  return Vec3d(u(rng), u(rng), u(rng));
-}
-
-NominalModel PaperModel() {
-  return NominalModel{2.0, Vec3d(1.25, 1.25, 2.5).asDiagonal(), Vec3d::Constant(0.012), 9.81};
-}
+using test::PaperModel;
+using test::RandomRotation;
+using test::RandomVec;
 
 PdGains PdPartOf(const PidGains& g) { return PdGains{g.kp, g.kd, g.kR, g.kw}; }
 

@@ -1,10 +1,11 @@
-// Seeded random states and the paper's nominal model, shared by the controller property tests.
+// Seeded random states and the paper's vehicle and nominal model, shared by the core tests.
 #pragma once
 
 #include <random>
 
 #include "quadsmc/core/controller_types.h"
 #include "quadsmc/core/so3.h"
+#include "quadsmc/core/vehicle.h"
 
 namespace quadsmc::test {
 
@@ -24,6 +25,17 @@ inline Vec3d RandomVec(std::mt19937_64& rng, double scale) {
 /// The Table 1 vehicle as the controllers model it (2 kg, J = diag(1.25, 1.25, 2.5) kg m^2).
 inline NominalModel PaperModel() {
   return NominalModel{2.0, Vec3d(1.25, 1.25, 2.5).asDiagonal(), Vec3d::Constant(0.012), 9.81};
+}
+
+/// The Table 1 vehicle as the plant flies it (no motor limits).
+inline VehicleParams PaperVehicle() {
+  VehicleParams v;
+  v.name = "paper_table1";
+  v.mass_kg = 2.0;
+  v.arm_length_m = 0.2;
+  v.inertia_B_kgm2 = Vec3d(1.25, 1.25, 2.5).asDiagonal();
+  v.drag_Ns_per_m = Vec3d::Constant(0.012);
+  return v;
 }
 
 }  // namespace quadsmc::test

@@ -15,6 +15,7 @@ namespace quadsmc {
 namespace {
 
 using test::PaperModel;
+using test::PaperVehicle;
 using test::RandomRotation;
 using test::RandomVec;
 
@@ -221,15 +222,6 @@ TEST(PidInner, ConvergesFromAGridOfStartAttitudesIncludingNearInverted) {
   }
 }
 
-VehicleParams PaperVehicle() {
-  VehicleParams v;
-  v.name = "paper_table1";
-  v.mass_kg = 2.0;
-  v.arm_length_m = 0.2;
-  v.inertia_B_kgm2 = Vec3d(1.25, 1.25, 2.5).asDiagonal();
-  v.drag_Ns_per_m = Vec3d::Constant(0.012);
-  return v;
-}
 
 // Hover at 1 m from rest; the controller keeps the nominal 2 kg.
 Scenario Hover(const ControllerGains& gains, double duration_s) {

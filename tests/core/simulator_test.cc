@@ -2,18 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/random_states.h"
+
 namespace quadsmc {
 namespace {
 
-VehicleParams PaperVehicle() {
-  VehicleParams v;
-  v.name = "paper_table1";
-  v.mass_kg = 2.0;
-  v.arm_length_m = 0.2;
-  v.inertia_B_kgm2 = Vec3d(1.25, 1.25, 2.5).asDiagonal();
-  v.drag_Ns_per_m = Vec3d::Constant(0.012);
-  return v;
-}
+using test::PaperVehicle;
 
 Scenario Helix() {
   Scenario s;

@@ -23,6 +23,9 @@ find_package(CLI11 REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(TBB REQUIRED)
+# Google Highway (libhwy-dev): SIMD with run-time dispatch for the batched engine.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)
 find_program(GNUPLOT_EXECUTABLE gnuplot)
 
 # Warning and sanitizer flags shared by every quadsmc target.

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev libboost-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libnlopt-cxx-dev libceres-dev libtbb-dev
+  libnlopt-cxx-dev libceres-dev libtbb-dev libhwy-dev
   gnuplot-nox clang-tidy
   clang-14 libfuzzer-14-dev libclang-rt-14-dev
   libopenmpi-dev openmpi-bin

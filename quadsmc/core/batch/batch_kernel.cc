@@ -1,0 +1,590 @@
+// The batched closed loop over Highway vectors: one lane per scenario, the
+// plant, RK4 (Boost.Odeint with a lane algebra), the SMC+SMC and PD+PD cascades,
+// motor limits and divergence checks written once over the lane type V.
+//
+// Compiled once per x86 target (foreach_target.h) and chosen at run time. Every
+// operation is lane-wise and, where the scalar closed loop has a branch, both
+// sides are computed and one is selected per lane, so a lane's result does not
+// depend on its neighbours or on the vector width. This file is compiled with
+// -ffp-contract=off and uses no fused multiply-add, so each lane performs the
+// same IEEE operations on every target (EMU128, SSE4, AVX2, AVX-512).
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "quadsmc/core/batch/batch_kernel.cc"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <cmath>
+#include <cstddef>
+
+#include <hwy/highway.h>
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+
+#include "quadsmc/core/batch/batch_lanes.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace quadsmc::batch_detail {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+using D = hn::ScalableTag<double>;
+using V = hn::Vec<D>;
+using Mk = hn::Mask<D>;
+
+HWY_INLINE V Ld(const LaneArray& a) { return hn::Load(D(), a.v); }
+HWY_INLINE void St(V v, LaneArray* a) { hn::Store(v, D(), a->v); }
+HWY_INLINE V Sp(double x) { return hn::Set(D(), x); }
+HWY_INLINE Mk Flag(const LaneArray& a) { return hn::Ne(Ld(a), hn::Zero(D())); }
+HWY_INLINE V Sel(Mk m, V yes, V no) { return hn::IfThenElse(m, yes, no); }
+// std::clamp(x, lo, hi) = x < lo ? lo : (hi < x ? hi : x), NaN kept.
+HWY_INLINE V Clamp(V x, V lo, V hi) { return Sel(hn::Lt(x, lo), lo, Sel(hn::Lt(hi, x), hi, x)); }
+// std::max(a, b) = a < b ? b : a.
+HWY_INLINE V MaxStd(V a, V b) { return Sel(hn::Lt(a, b), b, a); }
+
+struct V3 {
+  V x, y, z;
+};
+// Row-major 3x3.
+struct M3 {
+  V m[9];
+};
+
+HWY_INLINE V3 Ld3(const LaneArray* a) { return {Ld(a[0]), Ld(a[1]), Ld(a[2])}; }
+HWY_INLINE void St3(const V3& v, LaneArray* a) {
+  St(v.x, &a[0]);
+  St(v.y, &a[1]);
+  St(v.z, &a[2]);
+}
+HWY_INLINE M3 Ld9(const LaneArray* a) {
+  M3 r;
+  for (int i = 0; i < 9; ++i) r.m[i] = Ld(a[i]);
+  return r;
+}
+HWY_INLINE void St9(const M3& r, LaneArray* a) {
+  for (int i = 0; i < 9; ++i) St(r.m[i], &a[i]);
+}
+HWY_INLINE V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+HWY_INLINE V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+HWY_INLINE V3 operator*(const V3& a, const V3& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }  // cwise
+HWY_INLINE V3 operator/(const V3& a, const V3& b) { return {a.x / b.x, a.y / b.y, a.z / b.z}; }
+HWY_INLINE V3 Scale(V s, const V3& a) { return {s * a.x, s * a.y, s * a.z}; }
+HWY_INLINE V3 Div(const V3& a, V s) { return {a.x / s, a.y / s, a.z / s}; }
+HWY_INLINE V3 Neg(const V3& a) { return {hn::Neg(a.x), hn::Neg(a.y), hn::Neg(a.z)}; }
+HWY_INLINE V Dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+HWY_INLINE V3 Cross(const V3& a, const V3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+HWY_INLINE V3 Sel3(Mk m, const V3& a, const V3& b) { return {Sel(m, a.x, b.x), Sel(m, a.y, b.y), Sel(m, a.z, b.z)}; }
+HWY_INLINE M3 Sel9(Mk m, const M3& a, const M3& b) {
+  M3 r;
+  for (int i = 0; i < 9; ++i) r.m[i] = Sel(m, a.m[i], b.m[i]);
+  return r;
+}
+HWY_INLINE V3 Sat(const V3& a) {
+  const V lo = Sp(-1.0), hi = Sp(1.0);
+  // Eigen's cwiseMax(-1).cwiseMin(1) as the scalar law writes it.
+  const auto one = [&](V x) { return hn::Min(hn::Max(x, lo), hi); };
+  return {one(a.x), one(a.y), one(a.z)};
+}
+// A B, each entry summed over k = 0, 1, 2 in order.
+HWY_INLINE M3 Mul(const M3& a, const M3& b) {
+  M3 r;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j)
+      r.m[3 * i + j] = a.m[3 * i] * b.m[j] + a.m[3 * i + 1] * b.m[3 + j] + a.m[3 * i + 2] * b.m[6 + j];
+  }
+  return r;
+}
+// A^T B.
+HWY_INLINE M3 TMul(const M3& a, const M3& b) {
+  M3 r;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r.m[3 * i + j] = a.m[i] * b.m[j] + a.m[3 + i] * b.m[3 + j] + a.m[6 + i] * b.m[6 + j];
+  }
+  return r;
+}
+HWY_INLINE V3 MulV(const M3& a, const V3& v) {
+  return {a.m[0] * v.x + a.m[1] * v.y + a.m[2] * v.z, a.m[3] * v.x + a.m[4] * v.y + a.m[5] * v.z,
+          a.m[6] * v.x + a.m[7] * v.y + a.m[8] * v.z};
+}
+// A^T v.
+HWY_INLINE V3 TMulV(const M3& a, const V3& v) {
+  return {a.m[0] * v.x + a.m[3] * v.y + a.m[6] * v.z, a.m[1] * v.x + a.m[4] * v.y + a.m[7] * v.z,
+          a.m[2] * v.x + a.m[5] * v.y + a.m[8] * v.z};
+}
+HWY_INLINE V3 VeeAntisym(const M3& a) { return {a.m[7] - a.m[5], a.m[2] - a.m[6], a.m[3] - a.m[1]}; }
+HWY_INLINE V3 Col(const M3& a, int c) { return {a.m[c], a.m[3 + c], a.m[6 + c]}; }
+
+// ---------------------------------------------------------------------------
+// Odeint over the lane state: 18 rows of one double per lane.
+
+struct LaneState {
+  LaneArray x[18];
+};
+
+// scale_sum operations with double coefficients; terms with an exactly zero
+// coefficient are left out as the scalar closed loop's operations do.
+struct LaneOperations {
+  template <class F1 = double, class F2 = F1>
+  struct scale_sum2 {
+    const double a1, a2;
+    scale_sum2(F1 x1, F2 x2) : a1(x1), a2(x2) {}
+    HWY_INLINE V Apply(V t2, V t3) const { return Sp(a1) * t2 + Sp(a2) * t3; }
+  };
+  template <class F1 = double, class F2 = F1, class F3 = F2>
+  struct scale_sum3 {
+    const double a1, a2, a3;
+    scale_sum3(F1 x1, F2 x2, F3 x3) : a1(x1), a2(x2), a3(x3) {}
+    HWY_INLINE V Apply(V t2, V t3, V t4) const {
+      V acc = Sp(a1) * t2;
+      if (a2 != 0.0) acc = acc + Sp(a2) * t3;
+      return acc + Sp(a3) * t4;
+    }
+  };
+  template <class F1 = double, class F2 = F1, class F3 = F2, class F4 = F3>
+  struct scale_sum4 {
+    const double a1, a2, a3, a4;
+    scale_sum4(F1 x1, F2 x2, F3 x3, F4 x4) : a1(x1), a2(x2), a3(x3), a4(x4) {}
+    HWY_INLINE V Apply(V t2, V t3, V t4, V t5) const {
+      V acc = Sp(a1) * t2;
+      if (a2 != 0.0) acc = acc + Sp(a2) * t3;
+      if (a3 != 0.0) acc = acc + Sp(a3) * t4;
+      return acc + Sp(a4) * t5;
+    }
+  };
+  template <class F1 = double, class F2 = F1, class F3 = F2, class F4 = F3, class F5 = F4>
+  struct scale_sum5 {
+    const double a1, a2, a3, a4, a5;
+    scale_sum5(F1 x1, F2 x2, F3 x3, F4 x4, F5 x5) : a1(x1), a2(x2), a3(x3), a4(x4), a5(x5) {}
+    HWY_INLINE V Apply(V t2, V t3, V t4, V t5, V t6) const {
+      return Sp(a1) * t2 + Sp(a2) * t3 + Sp(a3) * t4 + Sp(a4) * t5 + Sp(a5) * t6;
+    }
+  };
+};
+
+// The algebra: the whole lane state per call, one vector per row.
+struct LaneAlgebra {
+  template <class Op>
+  static void for_each3(LaneState& s1, const LaneState& s2, const LaneState& s3, Op op) {
+    for (int i = 0; i < 18; ++i) St(op.Apply(Ld(s2.x[i]), Ld(s3.x[i])), &s1.x[i]);
+  }
+  template <class Op>
+  static void for_each4(LaneState& s1, const LaneState& s2, const LaneState& s3, const LaneState& s4, Op op) {
+    for (int i = 0; i < 18; ++i) St(op.Apply(Ld(s2.x[i]), Ld(s3.x[i]), Ld(s4.x[i])), &s1.x[i]);
+  }
+  template <class Op>
+  static void for_each5(LaneState& s1, const LaneState& s2, const LaneState& s3, const LaneState& s4,
+                        const LaneState& s5, Op op) {
+    for (int i = 0; i < 18; ++i) St(op.Apply(Ld(s2.x[i]), Ld(s3.x[i]), Ld(s4.x[i]), Ld(s5.x[i])), &s1.x[i]);
+  }
+  template <class Op>
+  static void for_each6(LaneState& s1, const LaneState& s2, const LaneState& s3, const LaneState& s4,
+                        const LaneState& s5, const LaneState& s6, Op op) {
+    for (int i = 0; i < 18; ++i) {
+      St(op.Apply(Ld(s2.x[i]), Ld(s3.x[i]), Ld(s4.x[i]), Ld(s5.x[i]), Ld(s6.x[i])), &s1.x[i]);
+    }
+  }
+};
+
+// Inputs held over a plant step.
+struct InputLanes {
+  LaneArray thrust_N, moment_B_Nm[3], force_W_N[3], torque_B_Nm[3];
+};
+
+// eqs. (1)-(3) in the operation order of QuadrotorPlant::DerivativesFast with
+// external terms and a full inertia (an exactly zero term changes no bit).
+HWY_INLINE void Derivatives(const PlantLanes& pl, const InputLanes& in, const LaneState& xs, LaneState& dx) {
+  const V inv_m = Ld(pl.inv_mass);
+  const V T = Ld(in.thrust_N);
+  const M3 R = Ld9(&xs.x[6]);
+  const V w0 = Ld(xs.x[15]), w1 = Ld(xs.x[16]), w2 = Ld(xs.x[17]);
+  for (int i = 0; i < 3; ++i) {
+    St(Ld(xs.x[3 + i]), &dx.x[i]);
+    V a = (T * R.m[3 * i + 2] - Ld(pl.drag[i]) * Ld(xs.x[3 + i]) + Ld(in.force_W_N[i])) * inv_m;
+    if (i == 2) a = a - Ld(pl.gravity);
+    St(a, &dx.x[3 + i]);
+  }
+  for (int r = 0; r < 3; ++r) {
+    const V r0 = R.m[3 * r], r1 = R.m[3 * r + 1], r2 = R.m[3 * r + 2];
+    St(r1 * w2 - r2 * w1, &dx.x[6 + 3 * r]);
+    St(r2 * w0 - r0 * w2, &dx.x[7 + 3 * r]);
+    St(r0 * w1 - r1 * w0, &dx.x[8 + 3 * r]);
+  }
+  const M3 J = Ld9(pl.inertia);
+  const M3 Ji = Ld9(pl.inertia_inv);
+  const V3 w{w0, w1, w2};
+  const V3 Jw = MulV(J, w);
+  const V m0 = Ld(in.moment_B_Nm[0]) + Ld(in.torque_B_Nm[0]);
+  const V m1 = Ld(in.moment_B_Nm[1]) + Ld(in.torque_B_Nm[1]);
+  const V m2 = Ld(in.moment_B_Nm[2]) + Ld(in.torque_B_Nm[2]);
+  const V3 t{m0 - (w1 * Jw.z - w2 * Jw.y), m1 - (w2 * Jw.x - w0 * Jw.z), m2 - (w0 * Jw.y - w1 * Jw.x)};
+  St3(MulV(Ji, t), &dx.x[15]);
+}
+
+// ---------------------------------------------------------------------------
+// The cascade.
+
+struct CascadeLanes {
+  LaneArray R_held[9], w_held[3], dw_held[3];  // attitude reference from the last outer step
+  LaneArray force_W_N[3], s_outer[3];
+  LaneArray R_prev[9], w_filt[3], dw_filt[3];  // rate differentiator
+};
+
+// DesiredRotation with both branches of each test computed and selected.
+HWY_INLINE M3 DesiredRotation(const V3& A, V cy, V sy, const V3& fallback_z) {
+  const V zero = hn::Zero(D());
+  const V n = hn::Sqrt(Dot(A, A));
+  const V3 z_fb = Div(fallback_z, hn::Sqrt(Dot(fallback_z, fallback_z)));
+  const V3 z = Sel3(hn::Gt(n, Sp(1e-9)), Div(A, n), z_fb);
+  const V3 xf{cy, sy, zero};
+  const V3 y_raw = Cross(z, xf);
+  const V ny = hn::Sqrt(Dot(y_raw, y_raw));
+  const V3 y1 = Div(y_raw, ny);
+  const V3 x1 = Cross(y1, z);
+  const V3 yf{hn::Neg(sy), cy, zero};
+  const V3 x_raw = Cross(yf, z);
+  const V3 x2 = Div(x_raw, hn::Sqrt(Dot(x_raw, x_raw)));
+  const V3 y2 = Cross(z, x2);
+  const Mk generic = hn::Gt(ny, Sp(1e-6));
+  const V3 cx = Sel3(generic, x1, x2), cyv = Sel3(generic, y1, y2);
+  M3 R;
+  R.m[0] = cx.x, R.m[3] = cx.y, R.m[6] = cx.z;
+  R.m[1] = cyv.x, R.m[4] = cyv.y, R.m[7] = cyv.z;
+  R.m[2] = z.x, R.m[5] = z.y, R.m[8] = z.z;
+  return R;
+}
+
+// Position loop (SmcController / PdController ComputeOuter): force and R_WD.
+HWY_INLINE void OuterLaw(const ChunkParams& p, const ReferenceLanes& ref, const LaneState& xs, V3* force, V3* s_out,
+                         M3* R_WD) {
+  const V3 pos = Ld3(&xs.x[0]);
+  const V3 vel = Ld3(&xs.x[3]);
+  const V3 rp = Ld3(ref.p), rv = Ld3(ref.v), ra = Ld3(ref.a);
+  const V3 Kom = Ld3(p.drag_over_mass);
+  const V m = Ld(p.mass_kg);
+  V3 A;
+  if (p.law == LawKind::kSmc) {
+    const V3 c = Ld3(&p.gain[0]), k = Ld3(&p.gain[3]), eta = Ld3(&p.gain[6]), phi = Ld3(&p.gain[9]);
+    const V3 e_p = rp - pos;                                    // eq. (6)
+    const V3 e_v = rv - vel;                                    // eq. (6)
+    const V3 s = c * e_p + e_v;                                 // eq. (7)
+    A = c * e_v + k * s + eta * Sat(s / phi) + ra + Kom * vel;  // eq. (8)
+    *s_out = s;
+  } else {
+    const V3 kp = Ld3(&p.gain[0]), kd = Ld3(&p.gain[3]);
+    const V3 e_x = pos - rp;
+    const V3 e_v = vel - rv;
+    A = Neg(kp) * e_x - kd * e_v + ra + Kom * vel;
+    *s_out = Neg(e_x);
+  }
+  A.z = A.z + Ld(p.gravity_mps2);
+  *force = Scale(m, A);
+  const M3 R = Ld9(&xs.x[6]);
+  *R_WD = DesiredRotation(A, Ld(ref.cos_yaw), Ld(ref.sin_yaw), Col(R, 2));
+}
+
+// CascadeController::OuterStep (and AttitudeOnlyStep on attitude-only lanes).
+void OuterStep(const ChunkParams& p, const ReferenceLanes& ref, const LaneState& xs, bool first, CascadeLanes* c) {
+  V3 force, s;
+  M3 R_WD;
+  OuterLaw(p, ref, xs, &force, &s, &R_WD);
+  // Feedforward rates re-expressed in D (ReexpressRates); used on the first
+  // step of numerical lanes (to seed the differentiator) and on every step of feedforward ones.
+  const M3 ffR = Ld9(ref.ff_R);
+  const M3 R_DF = TMul(R_WD, ffR);
+  const V3 w_ff = MulV(R_DF, Ld3(ref.ff_w));
+  const V3 dw_ff = MulV(R_DF, Ld3(ref.ff_dw));
+  const Mk numerical = Flag(p.numerical_rates);
+  V3 w_held, dw_held;
+  if (first) {
+    // Initialize + the held Update: the reference's own rates, R_prev = R_WD.
+    St3(w_ff, c->w_filt);
+    St3(dw_ff, c->dw_filt);
+    w_held = w_ff;
+    dw_held = dw_ff;
+  } else {
+    const M3 R_prev = Ld9(c->R_prev);
+    LaneArray rel[9]{}, log_rel[3]{};
+    St9(TMul(R_prev, R_WD), rel);
+    LogSO3Lanes(rel, p.lanes, log_rel);
+    const V T = Sp(p.outer_period_s);
+    const V alpha = Ld(p.alpha);
+    const V3 w_raw = Div(Ld3(log_rel), T);
+    const V3 w_prev = Ld3(c->w_filt);
+    const V3 w = w_prev + Scale(alpha, w_raw - w_prev);
+    const V3 dw_prev = Ld3(c->dw_filt);
+    const V3 dw = dw_prev + Scale(alpha, Div(w - w_prev, T) - dw_prev);
+    St3(w, c->w_filt);
+    St3(dw, c->dw_filt);
+    w_held = Sel3(numerical, w, w_ff);
+    dw_held = Sel3(numerical, dw, dw_ff);
+  }
+  St9(R_WD, c->R_prev);
+  // Attitude-only lanes: no position loop, the reference attitude as given.
+  const Mk att_only = Flag(p.attitude_only);
+  const V3 zero3{hn::Zero(D()), hn::Zero(D()), hn::Zero(D())};
+  St3(Sel3(att_only, zero3, force), c->force_W_N);
+  St3(Sel3(att_only, zero3, s), c->s_outer);
+  St9(Sel9(att_only, Ld9(ref.att_R), R_WD), c->R_held);
+  St3(Sel3(att_only, Ld3(ref.att_w), w_held), c->w_held);
+  St3(Sel3(att_only, Ld3(ref.att_dw), dw_held), c->dw_held);
+}
+
+// ExpSO3 (Rodrigues with the series below 0.05 rad); large angles lane by lane through libm.
+HWY_INLINE M3 ExpSO3(const V3& phi, std::size_t lanes) {
+  const V t2 = Dot(phi, phi);
+  const V one = Sp(1.0);
+  V a = one - t2 / Sp(6.0) * (one - t2 / Sp(20.0) * (one - t2 / Sp(42.0) * (one - t2 / Sp(72.0))));
+  V b = Sp(0.5) * (one - t2 / Sp(12.0) * (one - t2 / Sp(30.0) * (one - t2 / Sp(56.0) * (one - t2 / Sp(90.0)))));
+  const Mk large = hn::Ge(t2, Sp(0.0025));
+  if (!hn::AllFalse(D(), large)) {
+    LaneArray t2a{}, aa{}, ba{};
+    St(t2, &t2a);
+    St(a, &aa);
+    St(b, &ba);
+    for (std::size_t l = 0; l < lanes; ++l) {
+      if (!(t2a.v[l] < 0.0025)) {
+        const double theta = std::sqrt(t2a.v[l]);
+        aa.v[l] = std::sin(theta) / theta;
+        ba.v[l] = (1.0 - std::cos(theta)) / t2a.v[l];
+      }
+    }
+    a = Ld(aa);
+    b = Ld(ba);
+  }
+  const V zero = hn::Zero(D());
+  M3 K;
+  K.m[0] = zero, K.m[1] = hn::Neg(phi.z), K.m[2] = phi.y;
+  K.m[3] = phi.z, K.m[4] = zero, K.m[5] = hn::Neg(phi.x);
+  K.m[6] = hn::Neg(phi.y), K.m[7] = phi.x, K.m[8] = zero;
+  M3 bK;
+  for (int i = 0; i < 9; ++i) bK.m[i] = b * K.m[i];
+  const M3 KK = Mul(bK, K);
+  M3 E;
+  for (int i = 0; i < 9; ++i) E.m[i] = ((i % 4 == 0) ? one : zero) + a * K.m[i] + KK.m[i];
+  return E;
+}
+
+struct InnerOut {
+  V3 moment, e_R;
+};
+
+// CascadeController::InnerStep with the law's ComputeInner; tau = t - t_outer.
+HWY_INLINE InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, const LaneState& xs, double tau) {
+  M3 R_WD = Ld9(c.R_held);
+  V3 w_d = Ld3(c.w_held);
+  const V3 dw_d = Ld3(c.dw_held);
+  if (tau > 0.0) {
+    const Mk propagate = Flag(p.propagate);
+    const V vt = Sp(tau);
+    const V3 phi = Scale(vt, w_d) + Scale(vt, Scale(vt, Scale(Sp(0.5), dw_d)));
+    const M3 R_prop = Mul(R_WD, ExpSO3(phi, p.lanes));
+    R_WD = Sel9(propagate, R_prop, R_WD);
+    w_d = Sel3(propagate, w_d + Scale(vt, dw_d), w_d);
+  }
+  const M3 R = Ld9(&xs.x[6]);
+  const V3 w = Ld3(&xs.x[15]);
+  const M3 J = Ld9(p.inertia);
+  const M3 R_e = TMul(R_WD, R);  // eq. (14)
+  InnerOut out;
+  if (p.law == LawKind::kSmc) {
+    const V3 beta = Ld3(&p.gain[12]), lambda = Ld3(&p.gain[15]), gamma = Ld3(&p.gain[18]), phi = Ld3(&p.gain[21]);
+    const V eps = Ld(p.epsilon);
+    const V3 w_d_in_B = TMulV(R_e, w_d);
+    const V3 e_w = w - w_d_in_B;                 // eq. (15)
+    const V3 e_R = Scale(eps, VeeAntisym(R_e));  // eq. (20)
+    const V3 s = beta * e_R + e_w;               // eq. (21)
+    const V tr = R_e.m[0] + R_e.m[4] + R_e.m[8];
+    const V3 de_R = Scale(eps, Scale(tr, e_w) - TMulV(R_e, e_w));  // eq. (23)
+    const V3 reach = Neg(lambda) * s - gamma * Sat(s / phi);       // eq. (22)
+    const V3 dw_req = Neg(beta) * de_R - Cross(e_w, w_d_in_B) + TMulV(R_e, dw_d) + reach;
+    out.moment = Cross(w, MulV(J, w)) + MulV(J, dw_req);  // eq. (25) as corrected
+    out.e_R = e_R;
+  } else {
+    const V3 kR = Ld3(&p.gain[6]), kw = Ld3(&p.gain[9]);
+    const V3 e_R = Scale(Sp(0.5), VeeAntisym(R_e));
+    const V3 W_d_in_B = TMulV(R_e, w_d);
+    const V3 e_W = w - W_d_in_B;
+    out.moment =
+        MulV(J, Neg(kR) * e_R - kw * e_W) + Cross(w, MulV(J, w)) - MulV(J, Cross(w, W_d_in_B) - TMulV(R_e, dw_d));
+    out.e_R = e_R;
+  }
+  return out;
+}
+
+// ApplyMotorLimits: per-motor clipping, mapped back when any motor clipped.
+HWY_INLINE void MotorLimits(const ChunkParams& p, V u[4], V* saturated) {
+  const V l = Ld(p.arm_length_m), kq = Ld(p.yaw_moment_per_thrust_m);
+  const V half = Sp(0.5);
+  const V a = half * (u[0] + u[3] / kq);
+  const V b = half * (u[0] - u[3] / kq);
+  V T[4] = {half * (a - u[2] / l), half * (b + u[1] / l), half * (a + u[2] / l), half * (b - u[1] / l)};
+  const V lo = Ld(p.thrust_min_N), hi = Ld(p.thrust_max_N);
+  Mk sat = hn::Ne(hn::Zero(D()), hn::Zero(D()));  // all false
+  for (V& Ti : T) {
+    const V clipped = Clamp(Ti, lo, hi);
+    sat = hn::Or(sat, hn::Ne(clipped, Ti));
+    Ti = clipped;
+  }
+  sat = hn::And(sat, Flag(p.limits_enabled));
+  const V u_sat[4] = {(T[0] + T[2]) + (T[1] + T[3]), (T[1] - T[3]) * l, (T[2] - T[0]) * l,
+                      kq * (T[0] - T[1] + T[2] - T[3])};
+  for (int j = 0; j < 4; ++j) u[j] = Sel(sat, u_sat[j], u[j]);
+  *saturated = hn::IfThenElseZero(sat, Sp(1.0));
+}
+
+// R <- (3 R - R R^T R) / 2 on every lane's attitude rows.
+HWY_INLINE void Reorthonormalise(LaneState* x) {
+  const M3 R = Ld9(&x->x[6]);
+  M3 hR;
+  for (int i = 0; i < 9; ++i) hR.m[i] = Sp(0.5) * R.m[i];
+  M3 RRt;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      RRt.m[3 * i + j] = hR.m[3 * i] * R.m[3 * j] + hR.m[3 * i + 1] * R.m[3 * j + 1] + hR.m[3 * i + 2] * R.m[3 * j + 2];
+    }
+  }
+  const M3 P = Mul(RRt, R);
+  for (int i = 0; i < 9; ++i) St(Sp(1.5) * R.m[i] - P.m[i], &x->x[6 + i]);
+}
+
+void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx) {
+  namespace odeint = boost::numeric::odeint;
+  const D d;
+  const std::size_t W = hn::Lanes(d);
+  static_assert(HWY_MAX_BYTES / sizeof(double) <= kMaxLanes, "LaneArray too narrow for this target");
+  HWY_ASSERT(W == p.lanes);
+  LaneState x;
+  for (int i = 0; i < 18; ++i) x.x[i] = p.x0[i];
+  PlantLanes plant{};
+  InputLanes input{};
+  CascadeLanes cascade{};
+  ReferenceLanes ref{};
+  MetricLanes met{};
+  LaneArray active{};
+  for (std::size_t l = 0; l < kMaxLanes; ++l) active.v[l] = l < W ? 1.0 : 0.0;
+  ApplyModelSteps(ctx, -1.0, &plant);  // the vehicle at t = 0, before any step
+
+  odeint::runge_kutta4<LaneState, double, LaneState, double, LaneAlgebra, LaneOperations> rk4;
+  const auto system = [&](const LaneState& xs, LaneState& dxdt, double t) {
+    if (p.any_external) EvaluateExternal(ctx, t, input.force_W_N, input.torque_B_Nm);
+    Derivatives(plant, input, xs, dxdt);
+  };
+  const V zero = hn::Zero(d);
+  const V one = Sp(1.0);
+  const Mk att_only = Flag(p.attitude_only);
+  double t_outer = 0.0;
+  bool first_outer = true;
+  for (long k = 0; k < p.n_steps; ++k) {
+    const double t = static_cast<double>(k) * p.dt_s;
+    ApplyModelSteps(ctx, t, &plant);
+    // Non-finite state: stops the lane before anything of this step is recorded.
+    {
+      V sum = zero;
+      for (int i = 0; i < 18; ++i) sum = sum + Ld(x.x[i]);
+      const Mk bad = hn::And(hn::Not(hn::IsFinite(sum)), Flag(active));
+      if (!hn::AllFalse(d, bad)) {
+        LaneArray b{};
+        St(hn::IfThenElseZero(bad, one), &b);
+        for (std::size_t l = 0; l < W; ++l) {
+          if (b.v[l] != 0.0) {
+            MarkDiverged(ctx, l, t, "non-finite state", x.x);
+            active.v[l] = 0.0;
+          }
+        }
+      }
+    }
+    if (hn::AllFalse(d, Flag(active))) break;
+    const bool outer = k % p.outer_every == 0;
+    EvaluateReferences(ctx, t, outer, first_outer, active, &ref);
+    if (outer) {
+      OuterStep(p, ref, x, first_outer, &cascade);
+      t_outer = t;
+      first_outer = false;
+    }
+    const InnerOut inner = InnerStep(p, cascade, x, t - t_outer);
+    const M3 R = Ld9(&x.x[6]);
+    const V3 F = Ld3(cascade.force_W_N);
+    V u[4] = {F.x * R.m[2] + F.y * R.m[5] + F.z * R.m[8], inner.moment.x, inner.moment.y, inner.moment.z};
+    V saturated;
+    MotorLimits(p, u, &saturated);
+    St(u[0], &input.thrust_N);
+    for (int j = 0; j < 3; ++j) St(u[1 + j], &input.moment_B_Nm[j]);
+
+    const V3 pos = Ld3(&x.x[0]);
+    const V3 zero3{zero, zero, zero};
+    const V3 e_p = Sel3(att_only, zero3, Ld3(ref.p) - pos);
+    const V cos_tilt = R.m[8];
+    St3(e_p, met.e_p);
+    St3(inner.e_R, met.e_R);
+    for (int j = 0; j < 4; ++j) St(u[j], &met.u[j]);
+    St(saturated, &met.saturated);
+    St(cos_tilt, &met.cos_tilt);
+    AddMetrics(ctx, t, met, active);
+
+    // Limits, in the scalar loop's order (the first one that trips is the reason).
+    const Mk positional = hn::Not(att_only);
+    const Mk tilt = hn::And(positional, hn::Lt(cos_tilt, Ld(p.cos_max_tilt)));
+    const Mk pos_err = hn::And(positional, hn::Gt(hn::Sqrt(Dot(e_p, e_p)), Ld(p.max_position_error_m)));
+    const V3 w = Ld3(&x.x[15]);
+    const Mk rate = hn::Gt(hn::Sqrt(Dot(w, w)), Ld(p.max_angular_rate_radps));
+    const Mk any = hn::And(hn::Or(hn::Or(tilt, pos_err), rate), Flag(active));
+    if (!hn::AllFalse(d, any)) {
+      LaneArray ta{}, pa{}, ra{};
+      St(hn::IfThenElseZero(tilt, one), &ta);
+      St(hn::IfThenElseZero(pos_err, one), &pa);
+      St(hn::IfThenElseZero(rate, one), &ra);
+      for (std::size_t l = 0; l < W; ++l) {
+        if (active.v[l] == 0.0) continue;
+        const char* why = ta.v[l] != 0.0   ? "tilt past the limit"
+                          : pa.v[l] != 0.0 ? "position error past the limit"
+                          : ra.v[l] != 0.0 ? "angular rate past the limit"
+                                           : nullptr;
+        if (why != nullptr) {
+          MarkDiverged(ctx, l, t, why, x.x);
+          active.v[l] = 0.0;
+        }
+      }
+      if (hn::AllFalse(d, Flag(active))) break;
+    }
+    // A stopped lane rests at the origin with zero input: its numbers are no
+    // longer read, and this keeps them finite (no NaN or overflow work).
+    const Mk stopped = hn::Not(Flag(active));
+    if (!hn::AllFalse(d, stopped)) {
+      for (int i = 0; i < 18; ++i) {
+        const double rest = (i == 6 || i == 10 || i == 14) ? 1.0 : 0.0;
+        St(Sel(stopped, Sp(rest), Ld(x.x[i])), &x.x[i]);
+      }
+      St(Sel(stopped, zero, Ld(input.thrust_N)), &input.thrust_N);
+      for (int j = 0; j < 3; ++j) St(Sel(stopped, zero, Ld(input.moment_B_Nm[j])), &input.moment_B_Nm[j]);
+    }
+
+    const double h = p.dt_s / p.substeps;
+    for (int j = 0; j < p.substeps; ++j) rk4.do_step(system, x, t + j * h, h);
+    if ((k + 1) % p.outer_every == 0) Reorthonormalise(&x);
+  }
+  Finish(ctx, x.x, active);
+}
+
+std::size_t LaneWidthImpl() { return hn::Lanes(D()); }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace quadsmc::batch_detail
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace quadsmc::batch_detail {
+
+HWY_EXPORT(RunChunkImpl);
+HWY_EXPORT(LaneWidthImpl);
+
+void RunChunk(const ChunkParams& params, ChunkContext* ctx) { HWY_DYNAMIC_DISPATCH(RunChunkImpl)(params, ctx); }
+
+std::size_t DispatchedLaneWidth() { return HWY_DYNAMIC_DISPATCH(LaneWidthImpl)(); }
+
+const char* DispatchedTargetName() {
+  // The dispatched target is the best one both compiled and supported.
+  const int64_t targets = hwy::SupportedTargets() & HWY_TARGETS;
+  return hwy::TargetName(targets & -targets);
+}
+
+}  // namespace quadsmc::batch_detail
+#endif  // HWY_ONCE

@@ -1,0 +1,95 @@
+// Internal to the batched engine: the plain-data interface between the SIMD
+// kernel (batch_kernel.cc, compiled once per Highway target) and the scalar
+// side (batch_simulator.cc). Only doubles and pointers cross it, so the kernel
+// never instantiates Eigen or standard-library templates under a target's
+// instruction-set attributes (which could break the one-definition rule).
+#pragma once
+
+#include <cstddef>
+
+namespace quadsmc::batch_detail {
+
+/// Room for the widest vector of doubles of the compiled targets (AVX-512 on
+/// x86-64; the kernel checks it at compile time).
+inline constexpr std::size_t kMaxLanes = 8;
+
+/// One double per lane.
+struct alignas(64) LaneArray {
+  double v[kMaxLanes];
+};
+
+enum class LawKind { kSmc, kPd };
+
+/// What a chunk of lanes does not change during the run. Entries are per lane.
+struct ChunkParams {
+  LawKind law{LawKind::kSmc};
+  std::size_t lanes{0};  ///< lanes in use (the vector width)
+  double dt_s{0.0};
+  long n_steps{0};
+  int outer_every{1};
+  int substeps{1};
+  double outer_period_s{0.0};
+  double duration_s{0.0};
+  bool any_external{false};  ///< some lane has an additive force or torque
+
+  // Gains. SMC: c 0-2, k 3-5, eta 6-8, phi_outer 9-11, beta 12-14, lambda 15-17,
+  // gamma 18-20, phi_inner 21-23; PD: kp 0-2, kd 3-5, kR 6-8, kw 9-11.
+  LaneArray gain[24];
+  LaneArray epsilon;
+  // The controller's nominal model.
+  LaneArray mass_kg, drag_over_mass[3], gravity_mps2, inertia[9];
+  // Cascade settings (flags are 1.0 or 0.0).
+  LaneArray alpha, numerical_rates, propagate, attitude_only;
+  // Motors.
+  LaneArray limits_enabled, thrust_min_N, thrust_max_N, arm_length_m, yaw_moment_per_thrust_m;
+  // Divergence limits.
+  LaneArray cos_max_tilt, max_position_error_m, max_angular_rate_radps;
+  LaneArray x0[18];
+};
+
+/// The true vehicle the plant integrates (changes at mass or inertia steps).
+struct PlantLanes {
+  LaneArray inv_mass, drag[3], gravity, inertia[9], inertia_inv[9];
+};
+
+/// The reference of one step, per lane.
+struct ReferenceLanes {
+  LaneArray p[3], v[3], a[3], cos_yaw, sin_yaw;
+  LaneArray needs_feedforward;              ///< 1.0 where ff_* below are filled
+  LaneArray ff_R[9], ff_w[3], ff_dw[3];     ///< FeedforwardAttitude (row-major R)
+  LaneArray att_R[9], att_w[3], att_dw[3];  ///< attitude-only lanes: EvaluateAttitude
+};
+
+/// What the metrics read at one step, per lane.
+struct MetricLanes {
+  LaneArray e_p[3], e_R[3], u[4], saturated, cos_tilt;
+};
+
+/// Opaque per-chunk scalar services (scenarios, disturbances, metrics, results).
+struct ChunkContext;
+
+/// Fills `out` for the active lanes at time t: the position always, the rest
+/// when `outer`; the feedforward attitude where `needs_feedforward_flag` is set.
+void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_outer, const LaneArray& active,
+                        ReferenceLanes* out);
+/// External force (W) and torque (B) of every lane with disturbances, at t.
+void EvaluateExternal(ChunkContext* ctx, double t, LaneArray force_W[3], LaneArray torque_B[3]);
+/// Applies the mass and inertia steps due at t to `plant`.
+void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant);
+/// Adds one sample to the metrics of every active lane.
+void AddMetrics(ChunkContext* ctx, double t, const MetricLanes& m, const LaneArray& active);
+/// LogSO3 of each of `lanes` rotations (row-major), lane by lane.
+void LogSO3Lanes(const LaneArray R[9], std::size_t lanes, LaneArray out[3]);
+/// Marks `lane` diverged at t (why: a static string) with the state it had then.
+void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why, const LaneArray x[18]);
+/// Stores the final state of every lane still running.
+void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active);
+
+/// Runs one chunk on the best target the CPU supports (dynamic dispatch).
+void RunChunk(const ChunkParams& params, ChunkContext* ctx);
+/// Lanes per vector of doubles on the dispatched target.
+std::size_t DispatchedLaneWidth();
+/// Name of the dispatched target ("AVX3", "AVX2", "EMU128", ...).
+const char* DispatchedTargetName();
+
+}  // namespace quadsmc::batch_detail

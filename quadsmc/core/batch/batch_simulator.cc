@@ -1,0 +1,320 @@
+#include "quadsmc/core/batch/batch_simulator.h"
+
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+#include "quadsmc/core/batch/batch_lanes.h"
+#include "quadsmc/core/desired_attitude.h"
+
+namespace quadsmc {
+namespace batch_detail {
+
+// Every field of these structs is either read by the batch or rejected by
+// BatchUnsupportedReason. A new field changes the size and stops the build
+// here, so that a future feature cannot slip through a batch unsimulated:
+// teach the kernel the field, or reject non-default values of it.
+#if defined(__x86_64__) && defined(__GLIBCXX__)
+static_assert(sizeof(VehicleParams) == 184, "VehicleParams changed: update BatchUnsupportedReason and the kernel");
+static_assert(sizeof(Scenario) == 1480, "Scenario changed: update BatchUnsupportedReason and the kernel");
+static_assert(sizeof(DisturbanceSpec) == 96, "DisturbanceSpec changed: update the batch");
+static_assert(sizeof(LoopRates) == 24, "LoopRates changed: update the batch");
+static_assert(sizeof(SmcGains) == 200, "SmcGains changed: update the batch");
+static_assert(sizeof(PdGains) == 96, "PdGains changed: update the batch");
+#endif
+
+struct ChunkContext {
+  std::size_t lanes{0};
+  std::array<const Scenario*, kMaxLanes> scenario{};
+  std::vector<Disturbances> disturbances;
+  std::vector<MetricsAccumulator> metrics;
+  std::vector<SimulationResult> results;
+  std::array<bool, kMaxLanes> external{};
+  std::array<std::size_t, kMaxLanes> next_model_step{};
+  std::array<double, kMaxLanes> mass_kg{};
+  std::array<Mat3d, kMaxLanes> inertia{};
+};
+
+namespace {
+
+RigidBodyState LaneStateOf(const LaneArray x[18], std::size_t l) {
+  PlantVector v;
+  for (int i = 0; i < 18; ++i) v[i] = x[i].v[l];
+  return Unpack(v);
+}
+
+void SetPlantLane(const Scenario& sc, double mass_kg, const Mat3d& inertia, std::size_t l, PlantLanes* plant) {
+  const VehicleParams& veh = sc.vehicle;
+  const PlantParams pp = MakePlantParams(mass_kg, inertia, veh.drag_Ns_per_m, veh.gravity_mps2);
+  plant->inv_mass.v[l] = 1.0 / pp.mass_kg;  // as QuadrotorPlant caches it
+  plant->gravity.v[l] = pp.gravity_mps2;
+  for (int i = 0; i < 3; ++i) plant->drag[i].v[l] = pp.drag_Ns_per_m[i];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      plant->inertia[3 * r + c].v[l] = pp.inertia_B_kgm2(r, c);
+      plant->inertia_inv[3 * r + c].v[l] = pp.inertia_inv_B(r, c);
+    }
+  }
+}
+
+}  // namespace
+
+void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_outer, const LaneArray& active,
+                        ReferenceLanes* out) {
+  for (std::size_t l = 0; l < ctx->lanes; ++l) {
+    if (active.v[l] == 0.0) continue;
+    const Scenario& sc = *ctx->scenario[l];
+    if (sc.trajectory.attitude_only()) {
+      if (!outer) continue;
+      const AttitudeReference a = sc.trajectory.EvaluateAttitude(t);
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) out->att_R[3 * r + c].v[l] = a.R_WD(r, c);
+        out->att_w[r].v[l] = a.w_WD_D[r];
+        out->att_dw[r].v[l] = a.dw_WD_D[r];
+      }
+      out->cos_yaw.v[l] = 1.0;
+      out->sin_yaw.v[l] = 0.0;
+      continue;
+    }
+    if (!outer) {
+      const Vec3d p = sc.trajectory.EvaluatePosition(t);
+      for (int i = 0; i < 3; ++i) out->p[i].v[l] = p[i];
+      continue;
+    }
+    const FlatReference ref = sc.trajectory.Evaluate(t);
+    for (int i = 0; i < 3; ++i) {
+      out->p[i].v[l] = ref.p_W[i];
+      out->v[i].v[l] = ref.v_W[i];
+      out->a[i].v[l] = ref.a_W[i];
+    }
+    out->cos_yaw.v[l] = std::cos(ref.yaw);
+    out->sin_yaw.v[l] = std::sin(ref.yaw);
+    // The cascade reads the feedforward rates to seed the differentiator, or
+    // at every step when they are the rate source.
+    if (first_outer || sc.rate_source == AttitudeRateSource::kFeedforward) {
+      const NominalModel model = NominalModelOf(sc.vehicle);
+      const AttitudeReference ff =
+          FeedforwardAttitude(ref, model.gravity_mps2, Vec3d(model.drag_Ns_per_m / model.mass_kg));
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) out->ff_R[3 * r + c].v[l] = ff.R_WD(r, c);
+        out->ff_w[r].v[l] = ff.w_WD_D[r];
+        out->ff_dw[r].v[l] = ff.dw_WD_D[r];
+      }
+    }
+  }
+}
+
+void EvaluateExternal(ChunkContext* ctx, double t, LaneArray force_W[3], LaneArray torque_B[3]) {
+  for (std::size_t l = 0; l < ctx->lanes; ++l) {
+    if (!ctx->external[l]) continue;
+    const Vec3d f = ctx->disturbances[l].ForceW(t);
+    const Vec3d tau = ctx->disturbances[l].TorqueB(t);
+    for (int i = 0; i < 3; ++i) {
+      force_W[i].v[l] = f[i];
+      torque_B[i].v[l] = tau[i];
+    }
+  }
+}
+
+void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant) {
+  for (std::size_t l = 0; l < ctx->lanes; ++l) {
+    const Scenario& sc = *ctx->scenario[l];
+    if (t < 0.0) {
+      ctx->mass_kg[l] = sc.vehicle.mass_kg;
+      ctx->inertia[l] = sc.vehicle.inertia_B_kgm2;
+      SetPlantLane(sc, ctx->mass_kg[l], ctx->inertia[l], l, plant);
+      continue;
+    }
+    const auto& steps = ctx->disturbances[l].model_steps();
+    bool changed = false;
+    // Same rule as the scalar loop: a step at t_s applies from the first control step t >= t_s.
+    while (ctx->next_model_step[l] < steps.size() && steps[ctx->next_model_step[l]].t_s <= t + 1e-12) {
+      const ModelStep& ms = steps[ctx->next_model_step[l]++];
+      if (ms.kind == ModelStep::Kind::kMass) {
+        ctx->mass_kg[l] += ms.mass_delta_kg;
+      } else {
+        ctx->inertia[l] *= 1.0 + ms.inertia_delta_fraction;
+      }
+      changed = true;
+    }
+    if (changed) SetPlantLane(sc, ctx->mass_kg[l], ctx->inertia[l], l, plant);
+  }
+}
+
+void AddMetrics(ChunkContext* ctx, double t, const MetricLanes& m, const LaneArray& active) {
+  for (std::size_t l = 0; l < ctx->lanes; ++l) {
+    if (active.v[l] == 0.0) continue;
+    const Vec3d e_p(m.e_p[0].v[l], m.e_p[1].v[l], m.e_p[2].v[l]);
+    const Vec3d e_R(m.e_R[0].v[l], m.e_R[1].v[l], m.e_R[2].v[l]);
+    const Vec4d u(m.u[0].v[l], m.u[1].v[l], m.u[2].v[l], m.u[3].v[l]);
+    ctx->metrics[l].Add(t, e_p, e_R, u, m.saturated.v[l] != 0.0, m.cos_tilt.v[l]);
+  }
+}
+
+void LogSO3Lanes(const LaneArray R[9], std::size_t lanes, LaneArray out[3]) {
+  for (std::size_t l = 0; l < lanes; ++l) {
+    Mat3d M;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) M(r, c) = R[3 * r + c].v[l];
+    }
+    const Vec3d phi = LogSO3(M);
+    for (int i = 0; i < 3; ++i) out[i].v[l] = phi[i];
+  }
+}
+
+void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why, const LaneArray x[18]) {
+  SimulationResult& r = ctx->results[lane];
+  r.diverged = true;
+  r.diverged_at_s = t;
+  r.divergence_reason = why;
+  r.final_state = LaneStateOf(x, lane);
+}
+
+void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active) {
+  for (std::size_t l = 0; l < ctx->lanes; ++l) {
+    SimulationResult& r = ctx->results[l];
+    if (active.v[l] != 0.0) {
+      r.final_state = LaneStateOf(x, l);
+      if (!r.final_state.R_WB.allFinite() || !r.final_state.p_WB.allFinite()) {
+        r.diverged = true;
+        r.diverged_at_s = ctx->scenario[l]->duration_s;
+        r.divergence_reason = "non-finite state";
+      }
+    }
+    r.metrics = ctx->metrics[l].Finish();
+    r.planned_duration_s = ctx->scenario[l]->duration_s;
+  }
+}
+
+namespace {
+
+LawKind LawOf(const Scenario& s) { return std::holds_alternative<PdGains>(s.gains) ? LawKind::kPd : LawKind::kSmc; }
+
+void SetVec(const Vec3d& v, LaneArray* a, std::size_t l) {
+  for (int i = 0; i < 3; ++i) a[i].v[l] = v[i];
+}
+
+void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* ctx) {
+  const VehicleParams& veh = sc.vehicle;
+  if (const auto* smc = std::get_if<SmcGains>(&sc.gains)) {
+    SetVec(smc->outer.c, &p->gain[0], l);
+    SetVec(smc->outer.k, &p->gain[3], l);
+    SetVec(smc->outer.eta, &p->gain[6], l);
+    SetVec(smc->outer.phi, &p->gain[9], l);
+    SetVec(smc->inner.beta, &p->gain[12], l);
+    SetVec(smc->inner.lambda, &p->gain[15], l);
+    SetVec(smc->inner.gamma, &p->gain[18], l);
+    SetVec(smc->inner.phi, &p->gain[21], l);
+    p->epsilon.v[l] = smc->inner.epsilon;
+  } else {
+    const auto& pd = std::get<PdGains>(sc.gains);
+    SetVec(pd.kp, &p->gain[0], l);
+    SetVec(pd.kd, &p->gain[3], l);
+    SetVec(pd.kR, &p->gain[6], l);
+    SetVec(pd.kw, &p->gain[9], l);
+  }
+  const NominalModel model = NominalModelOf(veh);
+  p->mass_kg.v[l] = model.mass_kg;
+  SetVec(Vec3d(model.drag_Ns_per_m / model.mass_kg), p->drag_over_mass, l);
+  p->gravity_mps2.v[l] = model.gravity_mps2;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) p->inertia[3 * r + c].v[l] = model.inertia_B_kgm2(r, c);
+  }
+  const CascadeSettings cs = CascadeSettingsOf(sc);
+  p->alpha.v[l] = cs.outer_period_s / (cs.rate_filter_time_constant_s + cs.outer_period_s);
+  p->numerical_rates.v[l] = cs.rate_source == AttitudeRateSource::kNumerical ? 1.0 : 0.0;
+  p->propagate.v[l] = cs.propagate_attitude_reference ? 1.0 : 0.0;
+  p->attitude_only.v[l] = sc.trajectory.attitude_only() ? 1.0 : 0.0;
+  p->limits_enabled.v[l] = veh.motor_limits_enabled ? 1.0 : 0.0;
+  p->thrust_min_N.v[l] = veh.motor_thrust_min_N;
+  p->thrust_max_N.v[l] = veh.motor_thrust_max_N;
+  p->arm_length_m.v[l] = veh.arm_length_m;
+  p->yaw_moment_per_thrust_m.v[l] = veh.yaw_moment_per_thrust_m;
+  p->cos_max_tilt.v[l] = std::cos(sc.divergence.max_tilt_rad);
+  p->max_position_error_m.v[l] = sc.divergence.max_position_error_m;
+  p->max_angular_rate_radps.v[l] = sc.divergence.max_angular_rate_radps;
+  const PlantVector x0 = Pack(sc.initial_state);
+  for (int i = 0; i < 18; ++i) p->x0[i].v[l] = x0[i];
+
+  ctx->scenario[l] = &sc;
+  ctx->disturbances.emplace_back(sc.disturbances, sc.duration_s);
+  ctx->external[l] = !(ctx->disturbances.back().no_force() && ctx->disturbances.back().no_torque());
+  p->any_external = p->any_external || ctx->external[l];
+  ctx->metrics.emplace_back(1.0 / sc.rates.inner_hz, sc.duration_s, sc.metrics);
+}
+
+// One chunk of `width` lanes; `index` names the scenarios (tail padded by the caller).
+void RunOneChunk(std::span<const Scenario> scenarios, const std::vector<std::size_t>& index, std::size_t width,
+                 std::vector<SimulationResult>* results, std::size_t n_real) {
+  const Scenario& first = scenarios[index[0]];
+  ChunkParams p;
+  p.law = LawOf(first);
+  p.lanes = width;
+  p.dt_s = 1.0 / first.rates.inner_hz;
+  p.n_steps = std::lround(first.duration_s * first.rates.inner_hz);
+  p.outer_every = static_cast<int>(std::lround(first.rates.inner_hz / first.rates.outer_hz));
+  p.substeps = first.rates.substeps;
+  p.outer_period_s = 1.0 / first.rates.outer_hz;
+  p.duration_s = first.duration_s;
+  ChunkContext ctx;
+  ctx.lanes = width;
+  ctx.disturbances.reserve(width);
+  ctx.metrics.reserve(width);
+  ctx.results.resize(width);
+  for (std::size_t l = 0; l < width; ++l) FillLane(scenarios[index[l]], l, &p, &ctx);
+  RunChunk(p, &ctx);
+  for (std::size_t l = 0; l < n_real; ++l) (*results)[index[l]] = std::move(ctx.results[l]);
+}
+
+}  // namespace
+}  // namespace batch_detail
+
+std::string BatchUnsupportedReason(const Scenario& s) {
+  if (s.state == StateSource::kEstimated) return "state: estimated runs (sensors and estimators) are not batched";
+  if (s.integrator != IntegratorKind::kRk4) return "integrator: only rk4 is batched (dopri5 runs in Simulate())";
+  if (std::holds_alternative<PidGains>(s.gains)) return "controller: pid is not written for the batch yet";
+  return "";
+}
+
+std::string BatchIncompatibility(const Scenario& a, const Scenario& b) {
+  if (a.rates.inner_hz != b.rates.inner_hz) return "rates.inner_hz differs";
+  if (a.rates.outer_hz != b.rates.outer_hz) return "rates.outer_hz differs";
+  if (a.rates.substeps != b.rates.substeps) return "rates.substeps differs";
+  if (a.duration_s != b.duration_s) return "duration_s differs";
+  if (a.integrator != b.integrator) return "integrator differs";
+  return "";
+}
+
+std::vector<SimulationResult> SimulateBatch(std::span<const Scenario> scenarios) {
+  using batch_detail::LawKind;
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    const std::string where = "scenarios[" + std::to_string(i) + "] (" + scenarios[i].name + "): ";
+    if (std::string e = ValidateScenario(scenarios[i]); !e.empty()) throw std::invalid_argument(where + e);
+    if (std::string e = BatchUnsupportedReason(scenarios[i]); !e.empty()) throw std::invalid_argument(where + e);
+    if (std::string e = BatchIncompatibility(scenarios[0], scenarios[i]); !e.empty()) {
+      throw std::invalid_argument(where + e + " from scenarios[0]");
+    }
+  }
+  std::vector<SimulationResult> results(scenarios.size());
+  const std::size_t width = batch_detail::DispatchedLaneWidth();
+  // One law per chunk; lanes are independent, so the grouping changes no result.
+  for (const LawKind law : {LawKind::kSmc, LawKind::kPd}) {
+    std::vector<std::size_t> group;
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      if (batch_detail::LawOf(scenarios[i]) == law) group.push_back(i);
+    }
+    for (std::size_t start = 0; start < group.size(); start += width) {
+      const std::size_t n_real = std::min(width, group.size() - start);
+      std::vector<std::size_t> index(group.begin() + start, group.begin() + start + n_real);
+      while (index.size() < width) index.push_back(index[0]);  // tail padding: copies, results dropped
+      batch_detail::RunOneChunk(scenarios, index, width, &results, n_real);
+    }
+  }
+  return results;
+}
+
+std::string BatchTargetName() { return batch_detail::DispatchedTargetName(); }
+
+std::size_t BatchLaneWidth() { return batch_detail::DispatchedLaneWidth(); }
+
+}  // namespace quadsmc

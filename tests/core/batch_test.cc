@@ -1,0 +1,272 @@
+#include "quadsmc/core/batch/batch_simulator.h"
+
+#include <cmath>
+#include <map>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <hwy/targets.h>
+
+#include "quadsmc/io/embedded_data.h"
+#include "quadsmc/io/scenario_io.h"
+#include "tests/common/simulation_equality.h"
+
+namespace quadsmc {
+namespace {
+
+// Agreement of a batch lane with Simulate(). Both run the same IEEE operations
+// in nearly the same order (sin, cos and atan2 come from the same libm, lane by
+// lane); the rest is where a sum is associated differently (a few ulp per step,
+// damped by the closed loop). 1e-9 relative is the engine's stated contract.
+constexpr double kRelTol = 1e-9;
+// Errors that are exactly zero in one path can be ~1e-18 in the other (an
+// entry of R_e that cancels); below this absolute size two values count as equal.
+constexpr double kAbsFloor = 1e-15;
+
+void ExpectClose(double scalar, double batch, const std::string& what) {
+  if (std::isnan(scalar) || std::isnan(batch)) {
+    EXPECT_EQ(std::isnan(scalar), std::isnan(batch)) << what << ": scalar " << scalar << " batch " << batch;
+    return;
+  }
+  const double tol = kRelTol * std::max(std::abs(scalar), std::abs(batch)) + kAbsFloor;
+  EXPECT_LE(std::abs(scalar - batch), tol) << what << ": scalar " << scalar << " batch " << batch;
+}
+
+void ExpectMetricsClose(const SimulationResult& s, const SimulationResult& b, const std::string& name) {
+  EXPECT_EQ(s.diverged, b.diverged) << name;
+  EXPECT_EQ(s.diverged_at_s, b.diverged_at_s) << name;
+  EXPECT_EQ(s.divergence_reason, b.divergence_reason) << name;
+  const RunMetrics& x = s.metrics;
+  const RunMetrics& y = b.metrics;
+  for (int i = 0; i < 3; ++i) {
+    for (const auto& [ex, ey, kind] : {std::tuple{&x.position[i], &y.position[i], "position"},
+                                       std::tuple{&x.attitude[i], &y.attitude[i], "attitude"}}) {
+      const std::string w = name + " " + kind + "[" + std::to_string(i) + "].";
+      ExpectClose(ex->iae, ey->iae, w + "iae");
+      ExpectClose(ex->ise, ey->ise, w + "ise");
+      ExpectClose(ex->mae, ey->mae, w + "mae");
+      ExpectClose(ex->rms_last_half, ey->rms_last_half, w + "rms_last_half");
+      ExpectClose(ex->overshoot, ey->overshoot, w + "overshoot");
+      ExpectClose(ex->settling_time_s, ey->settling_time_s, w + "settling_time_s");
+      ExpectClose(ex->min, ey->min, w + "min");
+      ExpectClose(ex->max, ey->max, w + "max");
+      ExpectClose(ex->share_within_band, ey->share_within_band, w + "share_within_band");
+      ExpectClose(ex->std_dev, ey->std_dev, w + "std_dev");
+    }
+  }
+  for (int j = 0; j < 4; ++j) {
+    const std::string w = name + " inputs[" + std::to_string(j) + "].";
+    ExpectClose(x.inputs[j].isci, y.inputs[j].isci, w + "isci");
+    ExpectClose(x.inputs[j].max_abs, y.inputs[j].max_abs, w + "max_abs");
+    ExpectClose(x.inputs[j].chattering, y.inputs[j].chattering, w + "chattering");
+  }
+  ExpectClose(x.attitude_error_rms_last_half, y.attitude_error_rms_last_half, name + " attitude_error_rms_last_half");
+  ExpectClose(x.max_tilt_rad, y.max_tilt_rad, name + " max_tilt_rad");
+  ExpectClose(x.motor_saturation_share, y.motor_saturation_share, name + " motor_saturation_share");
+  ExpectClose(x.duration_s, y.duration_s, name + " duration_s");
+  for (int i = 0; i < 3; ++i) ExpectClose(s.final_state.p_WB[i], b.final_state.p_WB[i], name + " final p_WB");
+}
+
+// Every built-in scenario on true state, with its own controller and with the other one.
+std::vector<Scenario> BuiltInTrueStateScenarios() {
+  std::vector<Scenario> out;
+  for (const std::string& name : io::EmbeddedNames("scenarios")) {
+    Scenario sc = io::ReadScenario(name);
+    sc.state = StateSource::kTrue;
+    const bool smc = std::holds_alternative<SmcGains>(sc.gains);
+    out.push_back(sc);
+    sc.gains = smc ? ControllerGains(PdGains{}) : ControllerGains(SmcGains{});
+    sc.name += smc ? "/pd" : "/smc";
+    out.push_back(sc);
+  }
+  return out;
+}
+
+// True when Simulate() itself moves by more than the batch tolerance for a
+// 1e-15 m change of the initial position: rounding-level differences (an
+// operation associated differently) grow to O(1) in such a run. The saturated
+// hover under a gust (86 % of the steps saturated, 135 degrees of tilt) is one.
+bool IllConditioned(const Scenario& sc) {
+  Scenario nudged = sc;
+  nudged.initial_state.p_WB.x() += 1e-15;
+  const SimulationResult a = Simulate(sc);
+  const SimulationResult b = Simulate(nudged);
+  const double x = a.metrics.position[0].iae, y = b.metrics.position[0].iae;
+  return a.diverged != b.diverged || std::abs(x - y) > kRelTol * std::max(std::abs(x), std::abs(y)) + kAbsFloor;
+}
+
+// GIVEN every built-in scenario under both controllers
+// WHEN the compatible ones run together as one batch per (duration, rates)
+// THEN every lane agrees with its own Simulate() on every metric.
+TEST(Batch, AgreesWithScalarOnEveryBuiltInScenarioAndBothControllers) {
+  std::map<std::tuple<double, double, double, int>, std::vector<Scenario>> groups;
+  int batched = 0;
+  for (const Scenario& sc : BuiltInTrueStateScenarios()) {
+    if (!BatchUnsupportedReason(sc).empty()) continue;
+    groups[{sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz, sc.rates.substeps}].push_back(sc);
+    ++batched;
+  }
+  EXPECT_GE(batched, 20) << "the built-in scenarios should nearly all be batchable";
+  int ill_conditioned = 0;
+  for (const auto& [key, scenarios] : groups) {
+    const std::vector<SimulationResult> batch = SimulateBatch(scenarios);
+    ASSERT_EQ(batch.size(), scenarios.size());
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      if (!IllConditioned(scenarios[i])) {
+        ExpectMetricsClose(Simulate(scenarios[i]), batch[i], scenarios[i].name);
+        continue;
+      }
+      // A run whose own sensitivity to a 1e-15 m change of the start exceeds
+      // the tolerance cannot be compared at 1e-9 over its full length; it is
+      // compared over its first second, before the amplification builds up.
+      ++ill_conditioned;
+      Scenario first_second = scenarios[i];
+      first_second.duration_s = 1.0;
+      const std::vector<Scenario> one{first_second};
+      ExpectMetricsClose(Simulate(first_second), SimulateBatch(one)[0], first_second.name + " (first second)");
+    }
+  }
+  EXPECT_LE(ill_conditioned, 2) << "only the saturated gust scenario is known to be chaotic";
+}
+
+Scenario ShortHelix(double duration_s) {
+  Scenario sc = io::ReadScenario("helix");
+  sc.duration_s = duration_s;
+  return sc;
+}
+
+// Neighbours for the lane-independence test: varied gains and vehicles, and
+// every few lanes one that diverges early (tilt, position error or rate).
+Scenario Neighbour(std::size_t i, double duration_s) {
+  Scenario sc = ShortHelix(duration_s);
+  const double f = 0.7 + 0.05 * static_cast<double>(i % 13);
+  if (i % 2 == 0) {
+    auto& g = std::get<SmcGains>(sc.gains);
+    g.outer.k *= f;
+    g.inner.lambda *= f;
+  } else {
+    sc.gains = PdGains{};
+    std::get<PdGains>(sc.gains).kp *= f;
+  }
+  sc.vehicle.mass_kg *= 0.9 + 0.02 * static_cast<double>(i % 7);
+  switch (i % 5) {
+    case 1:  // starts upside down: the tilt check stops it at once
+      sc.initial_state.R_WB = RotX(M_PI);
+      break;
+    case 3:  // 30 m from the reference: the position-error check stops it
+      sc.initial_state.p_WB = Vec3d(30.0, 0.0, 0.0);
+      break;
+    case 4:  // spinning past the rate limit
+      sc.initial_state.w_WB_B = Vec3d(0.0, 0.0, 250.0);
+      break;
+    default:
+      break;
+  }
+  return sc;
+}
+
+// GIVEN the same helix in lane 0 of 1, lane 5 of 8 and lane 700 of 1024,
+//   among neighbours that differ and diverge
+// WHEN each batch runs
+// THEN the three results are bit-identical, and the diverging neighbours say so.
+TEST(Batch, LaneResultDoesNotDependOnItsNeighboursOrTheBatchSize) {
+  const double duration_s = 1.0;  // short: 1024 lanes stay within a second of CPU
+  const Scenario probe = ShortHelix(duration_s);
+  const auto batch_with_probe_at = [&](std::size_t n, std::size_t at) {
+    std::vector<Scenario> v;
+    for (std::size_t i = 0; i < n; ++i) v.push_back(i == at ? probe : Neighbour(i, duration_s));
+    return v;
+  };
+  const std::vector<SimulationResult> one = SimulateBatch(batch_with_probe_at(1, 0));
+  const std::vector<Scenario> eight_in = batch_with_probe_at(8, 5);
+  const std::vector<SimulationResult> eight = SimulateBatch(eight_in);
+  const std::vector<Scenario> many_in = batch_with_probe_at(1024, 700);
+  const std::vector<SimulationResult> many = SimulateBatch(many_in);
+  ASSERT_FALSE(one[0].diverged);
+  testing_util::ExpectBitIdentical(one[0], eight[5], "lane 5 of 8");
+  testing_util::ExpectBitIdentical(one[0], many[700], "lane 700 of 1024");
+  int diverged = 0;
+  for (std::size_t i = 0; i < many.size(); ++i) {
+    if (i == 700) continue;
+    const int kind = static_cast<int>(i % 5);
+    if (kind == 1 || kind == 3 || kind == 4) {
+      EXPECT_TRUE(many[i].diverged) << i;
+      EXPECT_EQ(many[i].diverged_at_s, 0.0) << i;
+      const char* why = kind == 1   ? "tilt past the limit"
+                        : kind == 3 ? "position error past the limit"
+                                    : "angular rate past the limit";
+      EXPECT_EQ(many[i].divergence_reason, why) << i;
+      ++diverged;
+    } else {
+      EXPECT_FALSE(many[i].diverged) << i;
+    }
+  }
+  EXPECT_GT(diverged, 500);
+  // A neighbour's own result is its scalar one too (a sample of both laws, one diverging).
+  for (std::size_t i : {std::size_t{2}, std::size_t{3}, std::size_t{6}, std::size_t{7}}) {
+    ExpectMetricsClose(Simulate(eight_in[i]), eight[i], "neighbour " + std::to_string(i));
+  }
+}
+
+// GIVEN the dispatched target and the portable baseline (what a CPU without
+// SSE4, AVX2 or AVX-512 runs)
+// WHEN the same scenarios run on each
+// THEN the results are bit-identical: the kernel is compiled without
+// contraction into fused multiply-add and every lane performs the same IEEE
+// operations whatever the vector width.
+TEST(Batch, BaselineTargetGivesTheDispatchedResults) {
+  std::vector<Scenario> scenarios;
+  for (std::size_t i = 0; i < 11; ++i) scenarios.push_back(Neighbour(i, 2.0));
+  Scenario disturbed = io::ReadScenario("helix_case2");
+  disturbed.duration_s = 2.0;
+  disturbed.disturbances.forces_W[0].t_start_s = 0.5;
+  disturbed.disturbances.torques_B[0].t_start_s = 1.0;
+  disturbed.disturbances.model_steps.push_back(ModelStep{ModelStep::Kind::kMass, 1.5, 0.3, 0.0});
+  scenarios.push_back(disturbed);
+  const std::string dispatched_target = BatchTargetName();
+  const std::vector<SimulationResult> dispatched = SimulateBatch(scenarios);
+
+  hwy::SetSupportedTargetsForTest(HWY_STATIC_TARGET);
+  hwy::GetChosenTarget().Update(hwy::SupportedTargets());
+  const std::string baseline_target = BatchTargetName();
+  const std::size_t baseline_width = BatchLaneWidth();
+  const std::vector<SimulationResult> baseline = SimulateBatch(scenarios);
+  hwy::SetSupportedTargetsForTest(0);
+  hwy::GetChosenTarget().Update(hwy::SupportedTargets());
+
+  EXPECT_EQ(baseline_target, hwy::TargetName(HWY_STATIC_TARGET));
+  EXPECT_LE(baseline_width, 2u);
+  EXPECT_EQ(BatchTargetName(), dispatched_target);
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    testing_util::ExpectBitIdentical(
+        dispatched[i], baseline[i],
+        "scenario " + std::to_string(i) + " " + dispatched_target + " vs " + baseline_target);
+  }
+}
+
+TEST(Batch, SaysWhyAScenarioCannotJoinABatch) {
+  Scenario sc = ShortHelix(1.0);
+  EXPECT_EQ(BatchUnsupportedReason(sc), "");
+  Scenario estimated = sc;
+  estimated.state = StateSource::kEstimated;
+  EXPECT_NE(BatchUnsupportedReason(estimated).find("estimated"), std::string::npos);
+  Scenario dopri = sc;
+  dopri.integrator = IntegratorKind::kDopri5;
+  EXPECT_NE(BatchUnsupportedReason(dopri).find("dopri5"), std::string::npos);
+  Scenario pid = sc;
+  pid.gains = PidGains{};
+  EXPECT_NE(BatchUnsupportedReason(pid).find("pid"), std::string::npos);
+  Scenario longer = sc;
+  longer.duration_s = 2.0;
+  EXPECT_NE(BatchIncompatibility(sc, longer).find("duration_s"), std::string::npos);
+  const std::vector<Scenario> mixed = {sc, longer};
+  EXPECT_THROW(SimulateBatch(mixed), std::invalid_argument);
+  const std::vector<Scenario> with_pid = {sc, pid};
+  EXPECT_THROW(SimulateBatch(with_pid), std::invalid_argument);
+  EXPECT_TRUE(SimulateBatch(std::span<const Scenario>()).empty());
+}
+
+}  // namespace
+}  // namespace quadsmc

@@ -10,3 +10,12 @@ target_link_libraries(tuning_bench PRIVATE quadsmc::tuning)
 # One run, for callgrind instruction counts (docs/BENCHMARKS.md).
 add_executable(simulate_once simulate_once.cc)
 target_link_libraries(simulate_once PRIVATE quadsmc::core quadsmc::io quadsmc_build_flags)
+
+# The batched engine, with the minimal hand-written baseline its figures are ratios of.
+add_library(minimal_baseline STATIC minimal_baseline.cc)
+target_link_libraries(minimal_baseline PRIVATE quadsmc_build_flags)
+add_executable(batch_bench batch_bench.cc)
+target_link_libraries(batch_bench PRIVATE quadsmc::batch quadsmc::io minimal_baseline benchmark::benchmark
+                                  quadsmc_build_flags)
+add_executable(batch_once batch_once.cc)
+target_link_libraries(batch_once PRIVATE quadsmc::batch quadsmc::io minimal_baseline quadsmc_build_flags)

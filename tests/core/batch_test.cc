@@ -7,7 +7,9 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#if !defined(QUADSMC_BATCH_STATIC)
 #include <hwy/targets.h>
+#endif
 
 #include "quadsmc/io/embedded_data.h"
 #include "quadsmc/io/scenario_io.h"
@@ -217,6 +219,9 @@ TEST(Batch, LaneResultDoesNotDependOnItsNeighboursOrTheBatchSize) {
 // contraction into fused multiply-add and every lane performs the same IEEE
 // operations whatever the vector width.
 TEST(Batch, BaselineTargetGivesTheDispatchedResults) {
+#if defined(QUADSMC_BATCH_STATIC)
+  GTEST_SKIP() << "measurement build: one static target, nothing to dispatch";
+#else
   std::vector<Scenario> scenarios;
   for (std::size_t i = 0; i < 11; ++i) scenarios.push_back(Neighbour(i, 2.0));
   Scenario disturbed = io::ReadScenario("helix_case2");
@@ -244,6 +249,7 @@ TEST(Batch, BaselineTargetGivesTheDispatchedResults) {
         dispatched[i], baseline[i],
         "scenario " + std::to_string(i) + " " + dispatched_target + " vs " + baseline_target);
   }
+#endif
 }
 
 TEST(Batch, SaysWhyAScenarioCannotJoinABatch) {

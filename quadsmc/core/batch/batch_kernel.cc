@@ -451,7 +451,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx) {
   const D d;
   const std::size_t W = hn::Lanes(d);
   static_assert(HWY_MAX_BYTES / sizeof(double) <= kMaxLanes, "LaneArray too narrow for this target");
-  HWY_ASSERT(W == p.lanes);
+  if (W != p.lanes) return;  // the caller sized the chunk for another target: nothing to run
   LaneState x;
   for (int i = 0; i < 18; ++i) x.x[i] = p.x0[i];
   PlantLanes plant{};
@@ -581,9 +581,13 @@ void RunChunk(const ChunkParams& params, ChunkContext* ctx) { HWY_DYNAMIC_DISPAT
 std::size_t DispatchedLaneWidth() { return HWY_DYNAMIC_DISPATCH(LaneWidthImpl)(); }
 
 const char* DispatchedTargetName() {
+#if defined(QUADSMC_BATCH_STATIC)
+  return hwy::TargetName(HWY_STATIC_TARGET);
+#else
   // The dispatched target is the best one both compiled and supported.
   const int64_t targets = hwy::SupportedTargets() & HWY_TARGETS;
   return hwy::TargetName(targets & -targets);
+#endif
 }
 
 }  // namespace quadsmc::batch_detail

@@ -1,0 +1,53 @@
+// The batched engine against the scalar loop and a minimal hand-written
+// baseline, in one run so that the ratios hold on a noisy machine:
+//   build/bench/batch_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// Per-lane figures are the counter `per_lane_ms` (wall time of one batch / lanes).
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "bench/minimal_baseline.h"
+#include "quadsmc/core/batch/batch_simulator.h"
+#include "quadsmc/io/scenario_io.h"
+
+namespace {
+
+// The 20 s SMC+SMC helix, lane i with its outer reaching gain scaled by 1 + i/1000
+// (lanes that differ, as a tuner's would).
+std::vector<quadsmc::Scenario> HelixLanes(std::size_t n) {
+  const quadsmc::Scenario helix = quadsmc::io::ReadScenario("helix");
+  std::vector<quadsmc::Scenario> v(n, helix);
+  for (std::size_t i = 0; i < n; ++i) std::get<quadsmc::SmcGains>(v[i].gains).outer.k *= 1.0 + 1e-3 * double(i);
+  return v;
+}
+
+void BM_BatchHelix20sSmc(benchmark::State& state) {
+  const std::vector<quadsmc::Scenario> lanes = HelixLanes(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    std::vector<quadsmc::SimulationResult> r = quadsmc::SimulateBatch(lanes);
+    benchmark::DoNotOptimize(r.back().metrics.position[0].iae);
+  }
+  state.counters["per_lane_ms"] = benchmark::Counter(1e3 * static_cast<double>(lanes.size()),
+                                                     benchmark::Counter::kIsIterationInvariantRate |
+                                                         benchmark::Counter::kInvert);
+  state.SetLabel(quadsmc::BatchTargetName() + " x" + std::to_string(quadsmc::BatchLaneWidth()));
+}
+BENCHMARK(BM_BatchHelix20sSmc)->Arg(8)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ScalarHelix20sSmc(benchmark::State& state) {
+  const quadsmc::Scenario sc = quadsmc::io::ReadScenario("helix");
+  for (auto _ : state) {
+    quadsmc::SimulationResult r = quadsmc::Simulate(sc);
+    benchmark::DoNotOptimize(r.metrics.position[0].iae);
+  }
+}
+BENCHMARK(BM_ScalarHelix20sSmc)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MinimalBaseline20s(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(quadsmc::bench::MinimalLeePdHelix(20.0));
+}
+BENCHMARK(BM_MinimalBaseline20s)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

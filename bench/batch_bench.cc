@@ -1,7 +1,8 @@
 // The batched engine against the scalar loop and a minimal hand-written
 // baseline, in one run so that the ratios hold on a noisy machine:
 //   build/bench/batch_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
-// Per-lane figures are the counter `per_lane_ms` (wall time of one batch / lanes).
+// Per-lane figures are the counter `per_lane`: CPU time of one batch / lanes (CPU time, not wall
+// time, because the development machine is shared and wall time there counts other jobs' work).
 #include <benchmark/benchmark.h>
 
 #include <vector>
@@ -27,12 +28,12 @@ void BM_BatchHelix20sSmc(benchmark::State& state) {
     std::vector<quadsmc::SimulationResult> r = quadsmc::SimulateBatch(lanes);
     benchmark::DoNotOptimize(r.back().metrics.position[0].iae);
   }
-  state.counters["per_lane_ms"] = benchmark::Counter(1e3 * static_cast<double>(lanes.size()),
-                                                     benchmark::Counter::kIsIterationInvariantRate |
-                                                         benchmark::Counter::kInvert);
+  // Seconds of CPU per lane (printed with an SI prefix: 1.2m = 1.2 ms).
+  state.counters["per_lane"] = benchmark::Counter(
+      static_cast<double>(lanes.size()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(quadsmc::BatchTargetName() + " x" + std::to_string(quadsmc::BatchLaneWidth()));
 }
-BENCHMARK(BM_BatchHelix20sSmc)->Arg(8)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BatchHelix20sSmc)->Arg(8)->Arg(64)->Arg(1024)->Unit(benchmark::kMillisecond);
 
 void BM_ScalarHelix20sSmc(benchmark::State& state) {
   const quadsmc::Scenario sc = quadsmc::io::ReadScenario("helix");
@@ -41,12 +42,12 @@ void BM_ScalarHelix20sSmc(benchmark::State& state) {
     benchmark::DoNotOptimize(r.metrics.position[0].iae);
   }
 }
-BENCHMARK(BM_ScalarHelix20sSmc)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ScalarHelix20sSmc)->Unit(benchmark::kMillisecond);
 
 void BM_MinimalBaseline20s(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(quadsmc::bench::MinimalLeePdHelix(20.0));
 }
-BENCHMARK(BM_MinimalBaseline20s)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MinimalBaseline20s)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

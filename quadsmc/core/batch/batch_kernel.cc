@@ -446,7 +446,75 @@ HWY_INLINE void Reorthonormalise(LaneState* x) {
   for (int i = 0; i < 9; ++i) St(Sp(1.5) * R.m[i] - P.m[i], &x->x[6 + i]);
 }
 
-void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx) {
+// MetricsAccumulator::Add over lanes, operation for operation; lanes not
+// `active` keep their values. n (the sample count) is the same on every active
+// lane: all start at step 0 and a stopped lane never restarts.
+HWY_INLINE void AddMetrics(double t, bool late, double n, double dt, const V3& e_p, const V3& e_R, const V u[4],
+                           V saturated, V cos_tilt, Mk active, MetricLanes* m) {
+  const V vdt = Sp(dt);
+  const V zero = hn::Zero(D()), one = Sp(1.0);
+  const V inv_n = Sp(1.0 / n);
+  const auto upd = [&](LaneArray* a, V v) { St(Sel(active, v, Ld(*a)), a); };
+  const V settle = Ld(m->settle_band_m), within = Ld(m->within_band_m);
+  const V ep[3] = {e_p.x, e_p.y, e_p.z};
+  const V er[3] = {e_R.x, e_R.y, e_R.z};
+  for (int i = 0; i < 3; ++i) {
+    const V e = ep[i];
+    if (n == 1.0) {
+      upd(&m->p_min[i], e);
+      upd(&m->p_max[i], e);
+      upd(&m->r_first[i], er[i]);
+    }
+    const V a = hn::Abs(e);
+    upd(&m->p_iae[i], Ld(m->p_iae[i]) + a * vdt);
+    upd(&m->p_ise[i], Ld(m->p_ise[i]) + e * e * vdt);
+    upd(&m->p_mae[i], MaxStd(Ld(m->p_mae[i]), a));
+    const V mn = Ld(m->p_min[i]), mx = Ld(m->p_max[i]);
+    upd(&m->p_min[i], Sel(hn::Lt(e, mn), e, mn));
+    upd(&m->p_max[i], MaxStd(mx, e));
+    if (late) upd(&m->p_sum_sq_late[i], Ld(m->p_sum_sq_late[i]) + e * e);
+    upd(&m->p_last_violation_t[i], Sel(hn::Gt(a, settle), Sp(t), Ld(m->p_last_violation_t[i])));
+    upd(&m->p_within[i], Sel(hn::Le(a, within), Ld(m->p_within[i]) + one, Ld(m->p_within[i])));
+    // Overshoot: past the first zero crossing with respect to the first significant sign.
+    V sign0 = Ld(m->p_sign0[i]);
+    const Mk unset = hn::Eq(sign0, zero);
+    sign0 = Sel(hn::And(unset, hn::Gt(a, Sp(1e-9))), Sel(hn::Gt(e, zero), one, hn::Neg(one)), sign0);
+    upd(&m->p_sign0[i], sign0);
+    const Mk has_sign = hn::Ne(sign0, zero);
+    const V opposite = hn::Neg(sign0) * e;
+    const Mk crossed = hn::Or(Flag(m->p_crossed[i]), hn::And(has_sign, hn::Gt(opposite, zero)));
+    upd(&m->p_crossed[i], hn::IfThenElseZero(crossed, one));
+    const V os = Ld(m->p_overshoot[i]);
+    upd(&m->p_overshoot[i], Sel(hn::And(has_sign, crossed), MaxStd(os, opposite), os));
+    // Welford.
+    const V mean = Ld(m->p_mean[i]);
+    const V delta = e - mean;
+    const V mean_new = mean + delta * inv_n;
+    upd(&m->p_mean[i], mean_new);
+    upd(&m->p_m2[i], Ld(m->p_m2[i]) + delta * (e - mean_new));
+    // Attitude error.
+    const V r = er[i];
+    const V ra = hn::Abs(r);
+    upd(&m->r_iae[i], Ld(m->r_iae[i]) + ra * vdt);
+    upd(&m->r_ise[i], Ld(m->r_ise[i]) + r * r * vdt);
+    upd(&m->r_mae[i], MaxStd(Ld(m->r_mae[i]), ra));
+    if (late) upd(&m->r_sum_sq_late[i], Ld(m->r_sum_sq_late[i]) + r * r);
+  }
+  if (late) upd(&m->eR_sq_late, Ld(m->eR_sq_late) + Dot(e_R, e_R));
+  for (int j = 0; j < 4; ++j) {
+    upd(&m->isci[j], Ld(m->isci[j]) + u[j] * u[j] * vdt);
+    upd(&m->max_abs[j], MaxStd(Ld(m->max_abs[j]), hn::Abs(u[j])));
+    if (n > 1.0) upd(&m->chattering[j], Ld(m->chattering[j]) + hn::Abs(u[j] - Ld(m->u_prev[j])));
+    upd(&m->u_prev[j], u[j]);
+  }
+  upd(&m->n_saturated, Ld(m->n_saturated) + saturated);
+  const V mc = Ld(m->min_cos_tilt);
+  upd(&m->min_cos_tilt, Sel(hn::Lt(cos_tilt, mc), cos_tilt, mc));
+  upd(&m->n, Sp(n));
+  if (late) upd(&m->n_late, Ld(m->n_late) + one);
+}
+
+void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics) {
   namespace odeint = boost::numeric::odeint;
   const D d;
   const std::size_t W = hn::Lanes(d);
@@ -458,7 +526,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx) {
   InputLanes input{};
   CascadeLanes cascade{};
   ReferenceLanes ref{};
-  MetricLanes met{};
+  MetricLanes& met = *metrics;
   LaneArray active{};
   for (std::size_t l = 0; l < kMaxLanes; ++l) active.v[l] = l < W ? 1.0 : 0.0;
   ApplyModelSteps(ctx, -1.0, &plant);  // the vehicle at t = 0, before any step
@@ -513,12 +581,8 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx) {
     const V3 zero3{zero, zero, zero};
     const V3 e_p = Sel3(att_only, zero3, Ld3(ref.p) - pos);
     const V cos_tilt = R.m[8];
-    St3(e_p, met.e_p);
-    St3(inner.e_R, met.e_R);
-    for (int j = 0; j < 4; ++j) St(u[j], &met.u[j]);
-    St(saturated, &met.saturated);
-    St(cos_tilt, &met.cos_tilt);
-    AddMetrics(ctx, t, met, active);
+    const bool late = t >= p.late_start_s - 1e-12;
+    AddMetrics(t, late, static_cast<double>(k + 1), p.dt_s, e_p, inner.e_R, u, saturated, cos_tilt, Flag(active), &met);
 
     // Limits, in the scalar loop's order (the first one that trips is the reason).
     const Mk positional = hn::Not(att_only);
@@ -561,7 +625,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx) {
     for (int j = 0; j < p.substeps; ++j) rk4.do_step(system, x, t + j * h, h);
     if ((k + 1) % p.outer_every == 0) Reorthonormalise(&x);
   }
-  Finish(ctx, x.x, active);
+  Finish(ctx, x.x, active, met);
 }
 
 std::size_t LaneWidthImpl() { return hn::Lanes(D()); }
@@ -576,7 +640,9 @@ namespace quadsmc::batch_detail {
 HWY_EXPORT(RunChunkImpl);
 HWY_EXPORT(LaneWidthImpl);
 
-void RunChunk(const ChunkParams& params, ChunkContext* ctx) { HWY_DYNAMIC_DISPATCH(RunChunkImpl)(params, ctx); }
+void RunChunk(const ChunkParams& params, ChunkContext* ctx, MetricLanes* metrics) {
+  HWY_DYNAMIC_DISPATCH(RunChunkImpl)(params, ctx, metrics);
+}
 
 std::size_t DispatchedLaneWidth() { return HWY_DYNAMIC_DISPATCH(LaneWidthImpl)(); }
 

@@ -31,6 +31,7 @@ struct ChunkParams {
   double outer_period_s{0.0};
   double duration_s{0.0};
   bool any_external{false};  ///< some lane has an additive force or torque
+  double late_start_s{0.0};  ///< metrics: the late half starts here
 
   // Gains. SMC: c 0-2, k 3-5, eta 6-8, phi_outer 9-11, beta 12-14, lambda 15-17,
   // gamma 18-20, phi_inner 21-23; PD: kp 0-2, kd 3-5, kR 6-8, kw 9-11.
@@ -60,9 +61,18 @@ struct ReferenceLanes {
   LaneArray att_R[9], att_w[3], att_dw[3];  ///< attitude-only lanes: EvaluateAttitude
 };
 
-/// What the metrics read at one step, per lane.
+/// The online metrics of every lane (the state of MetricsAccumulator, one
+/// double per lane; counts are whole numbers held in doubles).
 struct MetricLanes {
-  LaneArray e_p[3], e_R[3], u[4], saturated, cos_tilt;
+  LaneArray settle_band_m, within_band_m;  // settings
+  // Position error per world axis.
+  LaneArray p_iae[3], p_ise[3], p_mae[3], p_min[3], p_max[3], p_sum_sq_late[3], p_last_violation_t[3], p_within[3],
+      p_sign0[3], p_crossed[3], p_overshoot[3], p_mean[3], p_m2[3];
+  // Attitude error per body axis (the first sample is its min and max, as in MetricsAccumulator).
+  LaneArray r_iae[3], r_ise[3], r_mae[3], r_first[3], r_sum_sq_late[3];
+  // Inputs.
+  LaneArray isci[4], max_abs[4], chattering[4], u_prev[4];
+  LaneArray eR_sq_late, min_cos_tilt, n, n_late, n_saturated;
 };
 
 /// Opaque per-chunk scalar services (scenarios, disturbances, metrics, results).
@@ -76,17 +86,15 @@ void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_oute
 void EvaluateExternal(ChunkContext* ctx, double t, LaneArray force_W[3], LaneArray torque_B[3]);
 /// Applies the mass and inertia steps due at t to `plant`.
 void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant);
-/// Adds one sample to the metrics of every active lane.
-void AddMetrics(ChunkContext* ctx, double t, const MetricLanes& m, const LaneArray& active);
 /// LogSO3 of each of `lanes` rotations (row-major), lane by lane.
 void LogSO3Lanes(const LaneArray R[9], std::size_t lanes, LaneArray out[3]);
 /// Marks `lane` diverged at t (why: a static string) with the state it had then.
 void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why, const LaneArray x[18]);
-/// Stores the final state of every lane still running.
-void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active);
+/// Stores the final state of every lane still running and every lane's metrics.
+void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, const MetricLanes& metrics);
 
 /// Runs one chunk on the best target the CPU supports (dynamic dispatch).
-void RunChunk(const ChunkParams& params, ChunkContext* ctx);
+void RunChunk(const ChunkParams& params, ChunkContext* ctx, MetricLanes* metrics);
 /// Lanes per vector of doubles on the dispatched target.
 std::size_t DispatchedLaneWidth();
 /// Name of the dispatched target ("AVX3", "AVX2", "EMU128", ...).

@@ -1,7 +1,9 @@
 #include "quadsmc/core/batch/batch_simulator.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 #include "quadsmc/core/batch/batch_lanes.h"
@@ -27,7 +29,6 @@ struct ChunkContext {
   std::size_t lanes{0};
   std::array<const Scenario*, kMaxLanes> scenario{};
   std::vector<Disturbances> disturbances;
-  std::vector<MetricsAccumulator> metrics;
   std::vector<SimulationResult> results;
   std::array<bool, kMaxLanes> external{};
   std::array<std::size_t, kMaxLanes> next_model_step{};
@@ -126,6 +127,7 @@ void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant) {
       continue;
     }
     const auto& steps = ctx->disturbances[l].model_steps();
+    if (ctx->next_model_step[l] >= steps.size()) continue;
     bool changed = false;
     // Same rule as the scalar loop: a step at t_s applies from the first control step t >= t_s.
     while (ctx->next_model_step[l] < steps.size() && steps[ctx->next_model_step[l]].t_s <= t + 1e-12) {
@@ -138,16 +140,6 @@ void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant) {
       changed = true;
     }
     if (changed) SetPlantLane(sc, ctx->mass_kg[l], ctx->inertia[l], l, plant);
-  }
-}
-
-void AddMetrics(ChunkContext* ctx, double t, const MetricLanes& m, const LaneArray& active) {
-  for (std::size_t l = 0; l < ctx->lanes; ++l) {
-    if (active.v[l] == 0.0) continue;
-    const Vec3d e_p(m.e_p[0].v[l], m.e_p[1].v[l], m.e_p[2].v[l]);
-    const Vec3d e_R(m.e_R[0].v[l], m.e_R[1].v[l], m.e_R[2].v[l]);
-    const Vec4d u(m.u[0].v[l], m.u[1].v[l], m.u[2].v[l], m.u[3].v[l]);
-    ctx->metrics[l].Add(t, e_p, e_R, u, m.saturated.v[l] != 0.0, m.cos_tilt.v[l]);
   }
 }
 
@@ -170,19 +162,79 @@ void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why
   r.final_state = LaneStateOf(x, lane);
 }
 
-void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active) {
+namespace {
+
+// MetricsAccumulator::FinishError for lane l of axis i of one error signal.
+ErrorIndices FinishError(const MetricLanes& m, bool position, int i, std::size_t l, double dt, double t_end) {
+  ErrorIndices x;
+  const double n = m.n.v[l], n_late = m.n_late.v[l];
+  double sum_sq_late = 0.0, last_violation_t = -1.0, within = 0.0, m2 = 0.0;
+  if (position) {
+    x.iae = m.p_iae[i].v[l];
+    x.ise = m.p_ise[i].v[l];
+    x.mae = m.p_mae[i].v[l];
+    x.min = m.p_min[i].v[l];
+    x.max = m.p_max[i].v[l];
+    x.overshoot = m.p_overshoot[i].v[l];
+    sum_sq_late = m.p_sum_sq_late[i].v[l];
+    last_violation_t = m.p_last_violation_t[i].v[l];
+    within = m.p_within[i].v[l];
+    m2 = m.p_m2[i].v[l];
+  } else {
+    x.iae = m.r_iae[i].v[l];
+    x.ise = m.r_ise[i].v[l];
+    x.mae = m.r_mae[i].v[l];
+    x.min = x.max = m.r_first[i].v[l];
+    sum_sq_late = m.r_sum_sq_late[i].v[l];
+  }
+  if (n_late > 0) x.rms_last_half = std::sqrt(sum_sq_late / n_late);
+  const double settle = last_violation_t < 0.0 ? 0.0 : last_violation_t + dt;
+  if (settle < t_end - 0.5 * dt) x.settling_time_s = settle;
+  if (n > 0) {
+    x.share_within_band = within / n;
+    x.std_dev = std::sqrt(m2 / n);
+  }
+  return x;
+}
+
+// MetricsAccumulator::Finish for lane l.
+RunMetrics FinishMetrics(const MetricLanes& m, std::size_t l, double dt) {
+  RunMetrics r;
+  const double n = m.n.v[l], n_late = m.n_late.v[l];
+  const double t_end = n * dt;
+  for (int i = 0; i < 3; ++i) {
+    r.position[i] = FinishError(m, true, i, l, dt, t_end);
+    r.attitude[i] = FinishError(m, false, i, l, dt, t_end);
+  }
+  for (int j = 0; j < 4; ++j) {
+    r.inputs[j].isci = m.isci[j].v[l];
+    r.inputs[j].max_abs = m.max_abs[j].v[l];
+    r.inputs[j].chattering = m.chattering[j].v[l];
+    if (t_end > 0.0) r.inputs[j].chattering /= t_end;
+  }
+  if (n_late > 0) r.attitude_error_rms_last_half = std::sqrt(m.eR_sq_late.v[l] / n_late);
+  r.max_tilt_rad = std::acos(std::clamp(m.min_cos_tilt.v[l], -1.0, 1.0));
+  r.motor_saturation_share = n > 0 ? m.n_saturated.v[l] / n : 0.0;
+  r.duration_s = t_end;
+  return r;
+}
+
+}  // namespace
+
+void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, const MetricLanes& metrics) {
   for (std::size_t l = 0; l < ctx->lanes; ++l) {
     SimulationResult& r = ctx->results[l];
+    const Scenario& sc = *ctx->scenario[l];
     if (active.v[l] != 0.0) {
       r.final_state = LaneStateOf(x, l);
       if (!r.final_state.R_WB.allFinite() || !r.final_state.p_WB.allFinite()) {
         r.diverged = true;
-        r.diverged_at_s = ctx->scenario[l]->duration_s;
+        r.diverged_at_s = sc.duration_s;
         r.divergence_reason = "non-finite state";
       }
     }
-    r.metrics = ctx->metrics[l].Finish();
-    r.planned_duration_s = ctx->scenario[l]->duration_s;
+    r.metrics = FinishMetrics(metrics, l, 1.0 / sc.rates.inner_hz);
+    r.planned_duration_s = sc.duration_s;
   }
 }
 
@@ -236,11 +288,11 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
   const PlantVector x0 = Pack(sc.initial_state);
   for (int i = 0; i < 18; ++i) p->x0[i].v[l] = x0[i];
 
+  p->late_start_s = 0.5 * sc.duration_s;
   ctx->scenario[l] = &sc;
   ctx->disturbances.emplace_back(sc.disturbances, sc.duration_s);
   ctx->external[l] = !(ctx->disturbances.back().no_force() && ctx->disturbances.back().no_torque());
   p->any_external = p->any_external || ctx->external[l];
-  ctx->metrics.emplace_back(1.0 / sc.rates.inner_hz, sc.duration_s, sc.metrics);
 }
 
 // One chunk of `width` lanes; `index` names the scenarios (tail padded by the caller).
@@ -259,10 +311,16 @@ void RunOneChunk(std::span<const Scenario> scenarios, const std::vector<std::siz
   ChunkContext ctx;
   ctx.lanes = width;
   ctx.disturbances.reserve(width);
-  ctx.metrics.reserve(width);
   ctx.results.resize(width);
-  for (std::size_t l = 0; l < width; ++l) FillLane(scenarios[index[l]], l, &p, &ctx);
-  RunChunk(p, &ctx);
+  auto metrics = std::make_unique<MetricLanes>();  // value-initialised: every index at zero
+  for (std::size_t l = 0; l < width; ++l) {
+    FillLane(scenarios[index[l]], l, &p, &ctx);
+    metrics->settle_band_m.v[l] = scenarios[index[l]].metrics.settle_band_m;
+    metrics->within_band_m.v[l] = scenarios[index[l]].metrics.within_band_m;
+    metrics->min_cos_tilt.v[l] = 1.0;
+    for (int i = 0; i < 3; ++i) metrics->p_last_violation_t[i].v[l] = -1.0;
+  }
+  RunChunk(p, &ctx, metrics.get());
   for (std::size_t l = 0; l < n_real; ++l) (*results)[index[l]] = std::move(ctx.results[l]);
 }
 

@@ -8,12 +8,12 @@ target_link_libraries(quadsmc_batch PUBLIC quadsmc_core PRIVATE $<BUILD_INTERFAC
 # every target performs the same IEEE operations lane by lane.
 set_source_files_properties(batch_kernel.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
-# For instruction counts under callgrind only: -DQUADSMC_BATCH_STATIC_MARCH=x86-64-v3 compiles the
-# kernel for that one target (no dispatch, no libhwy at run time). Never for a build that ships.
-set(QUADSMC_BATCH_STATIC_MARCH "" CACHE STRING "Measurement builds only: compile the batch kernel for one -march")
-if(QUADSMC_BATCH_STATIC_MARCH)
-  set_source_files_properties(batch_kernel.cc PROPERTIES COMPILE_OPTIONS
-                              "-ffp-contract=off;-march=${QUADSMC_BATCH_STATIC_MARCH}")
+# For instruction counts under callgrind only: -DQUADSMC_BATCH_STATIC_FLAGS="-march=haswell;-maes"
+# compiles the kernel for that one target (Highway's AVX2 needs AES too; no dispatch, no libhwy at
+# run time). Never for a build that ships.
+set(QUADSMC_BATCH_STATIC_FLAGS "" CACHE STRING "Measurement builds only: compile the batch kernel for one target")
+if(QUADSMC_BATCH_STATIC_FLAGS)
+  set_source_files_properties(batch_kernel.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;${QUADSMC_BATCH_STATIC_FLAGS}")
   target_compile_definitions(quadsmc_batch PUBLIC QUADSMC_BATCH_STATIC=1)
   target_include_directories(quadsmc_batch PRIVATE ${HWY_INCLUDE_DIRS})
   set_property(SOURCE batch_kernel.cc APPEND PROPERTY COMPILE_DEFINITIONS HWY_COMPILE_ONLY_STATIC=1)

@@ -34,6 +34,7 @@ struct ChunkContext {
   std::array<std::size_t, kMaxLanes> next_model_step{};
   std::array<double, kMaxLanes> mass_kg{};
   std::array<Mat3d, kMaxLanes> inertia{};
+  std::size_t model_steps_left{0};  ///< over all lanes; 0 skips the per-step scan
 };
 
 namespace {
@@ -118,6 +119,7 @@ void EvaluateExternal(ChunkContext* ctx, double t, LaneArray force_W[3], LaneArr
 }
 
 void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant) {
+  if (t >= 0.0 && ctx->model_steps_left == 0) return;
   for (std::size_t l = 0; l < ctx->lanes; ++l) {
     const Scenario& sc = *ctx->scenario[l];
     if (t < 0.0) {
@@ -132,6 +134,7 @@ void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant) {
     // Same rule as the scalar loop: a step at t_s applies from the first control step t >= t_s.
     while (ctx->next_model_step[l] < steps.size() && steps[ctx->next_model_step[l]].t_s <= t + 1e-12) {
       const ModelStep& ms = steps[ctx->next_model_step[l]++];
+      --ctx->model_steps_left;
       if (ms.kind == ModelStep::Kind::kMass) {
         ctx->mass_kg[l] += ms.mass_delta_kg;
       } else {
@@ -291,6 +294,7 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
   p->late_start_s = 0.5 * sc.duration_s;
   ctx->scenario[l] = &sc;
   ctx->disturbances.emplace_back(sc.disturbances, sc.duration_s);
+  ctx->model_steps_left += ctx->disturbances.back().model_steps().size();
   ctx->external[l] = !(ctx->disturbances.back().no_force() && ctx->disturbances.back().no_torque());
   p->any_external = p->any_external || ctx->external[l];
 }

@@ -12,7 +12,8 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(QUADSMC_DEB_DEPENDS
-    libeigen3-dev libboost-dev libyaml-cpp-dev nlohmann-json3-dev libnlopt-cxx-dev libceres-dev libtbb-dev)
+    libeigen3-dev libboost-dev libyaml-cpp-dev nlohmann-json3-dev libnlopt-cxx-dev libceres-dev libtbb-dev libhwy-dev
+    pkg-config)
 if(QUADSMC_HAVE_MPI)
   list(APPEND QUADSMC_DEB_DEPENDS libopenmpi-dev)
 endif()

@@ -5,6 +5,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "quadsmc/core/batch/batch_simulator.h"
+
 namespace quadsmc::tuning {
 
 Evaluator::Evaluator(std::vector<Scenario> scenarios, CostSettings cost, ConstraintSettings constraints,
@@ -22,15 +24,58 @@ Evaluator::Evaluator(std::vector<Scenario> scenarios, CostSettings cost, Constra
 
 Evaluator::~Evaluator() = default;
 
+namespace {
+
+// The runs of one evaluation as tasks: chunks of up to one SIMD width of mutually
+// compatible true-state RK4 runs for the batched engine, and single runs for
+// Simulate(). Which path a run takes depends only on the run, and a batch lane's
+// result does not depend on the other lanes, so the results (and the tuned gains)
+// are the same for any grouping, thread count or CPU.
+std::vector<std::vector<std::size_t>> Tasks(const std::vector<Scenario>& runs) {
+  const std::size_t width = BatchLaneWidth();
+  std::vector<std::vector<std::size_t>> tasks;
+  std::vector<std::size_t> open;  // tasks (batches) that still have room
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (!BatchUnsupportedReason(runs[i]).empty()) {
+      tasks.push_back({i});
+      continue;
+    }
+    bool placed = false;
+    for (std::size_t t : open) {
+      if (tasks[t].size() < width && BatchIncompatibility(runs[tasks[t][0]], runs[i]).empty()) {
+        tasks[t].push_back(i);
+        placed = true;
+        break;
+      }
+    }
+    if (!placed) {
+      open.push_back(tasks.size());
+      tasks.push_back({i});
+    }
+  }
+  return tasks;
+}
+
+}  // namespace
+
 std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) const {
-  std::vector<SimulationResult> results(scenarios_.size());
+  std::vector<Scenario> runs = scenarios_;
+  for (Scenario& s : runs) s.gains = gains;
+  const std::vector<std::vector<std::size_t>> tasks = Tasks(runs);
+  std::vector<SimulationResult> results(runs.size());
   arena_->execute([&] {
-    // Grain 1: runs are long (milliseconds) and of unequal length.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scenarios_.size(), 1), [&](const auto& range) {
-      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-        Scenario s = scenarios_[i];
-        s.gains = gains;
-        results[i] = Simulate(s);
+    // Grain 1: tasks are long (milliseconds) and of unequal length.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tasks.size(), 1), [&](const auto& range) {
+      for (std::size_t t = range.begin(); t != range.end(); ++t) {
+        const std::vector<std::size_t>& task = tasks[t];
+        if (!BatchUnsupportedReason(runs[task[0]]).empty()) {
+          results[task[0]] = Simulate(runs[task[0]]);
+          continue;
+        }
+        std::vector<Scenario> lanes;
+        for (std::size_t i : task) lanes.push_back(runs[i]);
+        std::vector<SimulationResult> r = SimulateBatch(lanes);
+        for (std::size_t j = 0; j < task.size(); ++j) results[task[j]] = std::move(r[j]);
       }
     });
   });

@@ -303,7 +303,7 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
 void RunOneChunk(std::span<const Scenario> scenarios, const std::vector<std::size_t>& index, std::size_t width,
                  std::vector<SimulationResult>* results, std::size_t n_real) {
   const Scenario& first = scenarios[index[0]];
-  ChunkParams p;
+  ChunkParams p{};  // every lane array zero, so no lane of an unused gain or a narrow target is left unset
   p.law = LawOf(first);
   p.lanes = width;
   p.dt_s = 1.0 / first.rates.inner_hz;

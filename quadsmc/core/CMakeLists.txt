@@ -18,3 +18,6 @@ target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE $
 
 # Sensor models and estimators add their sources to the same target.
 add_subdirectory(estimation)
+
+# The batched engine (Highway), a library of its own: see batch/CMakeLists.txt.
+add_subdirectory(batch)

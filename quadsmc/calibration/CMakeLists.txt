@@ -6,6 +6,8 @@ add_library(quadsmc_calibration
   imu_static_calibration.cc
   flight_calibration.cc
   synthetic_log.cc
+  vehicle_identification.cc
+  vehicle_excitation_log.cc
 )
 quadsmc_package_library(quadsmc_calibration calibration)
 target_link_libraries(quadsmc_calibration PUBLIC quadsmc::io quadsmc::core Ceres::ceres

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "quadsmc/core/vehicle.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::io {
@@ -154,6 +155,80 @@ void CheckRangeMagnitude(const Rows& ranges, const std::vector<int>& lines, cons
   }
 }
 
+std::string Num(double v);
+
+// The header row of a CSV file (empty when the file has no non-blank line).
+std::vector<std::string> HeaderCells(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "", "cannot open file");
+  std::string raw;
+  while (std::getline(in, raw)) {
+    const std::string line = Trim(raw);
+    if (!line.empty()) return Split(line);
+  }
+  return {};
+}
+
+// motors.csv: T1..T4 [N] per motor, or u1..u4 = (T [N], M_B [N m]) mapped to
+// per-motor thrusts with the mixer of log.yaml (eq. 5 inverted).
+std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& log_yaml, const LogMetadata& meta) {
+  const std::vector<std::string> header = HeaderCells(p);
+  const auto has_all = [&](const std::vector<std::string>& names) {
+    return std::all_of(names.begin(), names.end(),
+                       [&](const std::string& n) { return std::find(header.begin(), header.end(), n) != header.end(); });
+  };
+  const std::vector<std::string> per_motor{"t", "T1", "T2", "T3", "T4"}, inputs{"t", "u1", "u2", "u3", "u4"};
+  const bool has_t = has_all(per_motor), has_u = has_all(inputs);
+  if (has_t && has_u) {
+    throw InputError(p, 1, "T1", "both T1..T4 and u1..u4 columns: give the motor commands one way only");
+  }
+  for (const char* key : {"arm_length_m", "yaw_moment_per_thrust_m"}) {
+    const bool missing = std::string(key) == "arm_length_m" ? !meta.arm_length_m : !meta.yaw_moment_per_thrust_m;
+    if (missing) {
+      throw InputError(log_yaml, 0, key, "required with motors.csv (the mixer geometry the motor commands refer to)");
+    }
+  }
+  // Neither set complete: let the reader name the first missing per-motor column
+  // unless the file started a u1..u4 set.
+  const bool use_u = has_u || (!has_t && std::find(header.begin(), header.end(), "u1") != header.end());
+  const CsvTable t = ReadCsv(p, use_u ? inputs : per_motor);
+  CheckTimeOrder(t);
+  const MotorMixer mixer(*meta.arm_length_m, *meta.yaw_moment_per_thrust_m);
+  std::vector<MotorCommand> out;
+  out.reserve(t.rows.size());
+  std::vector<double> all;
+  all.reserve(4 * t.rows.size());
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const auto& r = t.rows[i];
+    MotorCommand c;
+    c.t = r[0];
+    c.line = t.lines[i];
+    const Eigen::Vector4d v(r[1], r[2], r[3], r[4]);
+    if (use_u) {
+      if (v[0] < 0.0) throw InputError(p, c.line, "u1", "negative total thrust " + Num(v[0]) + " N");
+      c.thrust_N = mixer.ToMotorThrusts(v);
+    } else {
+      for (int k = 0; k < 4; ++k) {
+        if (v[k] < 0.0) {
+          throw InputError(p, c.line, "T" + std::to_string(k + 1), "negative motor thrust " + Num(v[k]) + " N");
+        }
+      }
+      c.thrust_N = v;
+    }
+    for (int k = 0; k < 4; ++k) all.push_back(std::abs(c.thrust_N[k]));
+    out.push_back(c);
+  }
+  const auto mid = all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2);
+  std::nth_element(all.begin(), mid, all.end());
+  if (*mid > kMaxPlausibleMotorThrust) {
+    std::ostringstream s;
+    s << "median motor thrust is " << *mid << " N (> " << kMaxPlausibleMotorThrust
+      << " N): commands must be thrusts in newtons, not PWM microseconds or grams";
+    throw InputError(p, t.lines.front(), use_u ? "u1" : "T1", s.str());
+  }
+  return out;
+}
+
 LogMetadata ReadLogYaml(const std::string& path) {
   LogMetadata m;
   const YAML::Node root = LoadYamlFile(path);
@@ -161,10 +236,12 @@ LogMetadata ReadLogYaml(const std::string& path) {
   m.tag_offset_B = map.GetVec3("tag_offset_B", Eigen::Vector3d::Zero());
   m.gravity = map.GetPositive("gravity", 9.81);
   if (m.gravity < 9.7 || m.gravity > 9.9) map.Fail("gravity", "implausible local gravity (expected 9.7..9.9 m/s^2)");
+  if (map.Has("arm_length_m")) m.arm_length_m = map.GetPositive("arm_length_m");
+  if (map.Has("yaw_moment_per_thrust_m")) m.yaw_moment_per_thrust_m = map.GetPositive("yaw_moment_per_thrust_m");
   // log.yaml may carry free-form notes (INTERFACES.md); keep scalars as text.
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string k = it->first.as<std::string>();
-    if (k == "tag_offset_B" || k == "gravity") continue;
+    if (k == "tag_offset_B" || k == "gravity" || k == "arm_length_m" || k == "yaw_moment_per_thrust_m") continue;
     if (it->second.IsScalar()) {
       m.notes[k] = it->second.Scalar();
     } else {
@@ -323,6 +400,8 @@ FlightLog ReadFlightLog(const std::string& folder) {
     CheckRangeMagnitude(ranges, t.lines, p, "range");
     log.anchor_ranges = std::move(ar);
   }
+
+  if (has("motors.csv")) log.motors = ReadMotors(path("motors.csv"), path("log.yaml"), log.meta);
   return log;
 }
 
@@ -373,6 +452,17 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder) {
     for (const auto& x : *log.anchor_ranges) out << Num(x.t) << ',' << x.a << ',' << x.b << ',' << Num(x.range) << '\n';
     CloseChecked(out, p);
   }
+  if (log.motors && !log.motors->empty()) {
+    const fs::path p = dir / "motors.csv";
+    auto out = OpenForWrite(p);
+    out << "t,T1,T2,T3,T4\n";
+    for (const auto& c : *log.motors) {
+      out << Num(c.t);
+      for (int k = 0; k < 4; ++k) out << ',' << Num(c.thrust_N[k]);
+      out << '\n';
+    }
+    CloseChecked(out, p);
+  }
   {
     const fs::path p = dir / "log.yaml";
     auto out = OpenForWrite(p);
@@ -380,6 +470,10 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder) {
     out << "tag_offset_B: [" << Num(log.meta.tag_offset_B.x()) << ", " << Num(log.meta.tag_offset_B.y()) << ", "
         << Num(log.meta.tag_offset_B.z()) << "]   # [m] UWB tag in B\n";
     out << "gravity: " << Num(log.meta.gravity) << "   # [m/s^2]\n";
+    if (log.meta.arm_length_m) out << "arm_length_m: " << Num(*log.meta.arm_length_m) << "   # [m] mixer of motors.csv\n";
+    if (log.meta.yaw_moment_per_thrust_m) {
+      out << "yaw_moment_per_thrust_m: " << Num(*log.meta.yaw_moment_per_thrust_m) << "   # [m] Q_i = k_Q T_i\n";
+    }
     for (const auto& [k, v] : log.meta.notes) {
       YAML::Emitter e;
       e << YAML::BeginMap << YAML::Key << k << YAML::Value << v << YAML::EndMap;

@@ -52,10 +52,25 @@ struct AnchorRange {
   double range{};  ///< [m]
 };
 
+/// One row of motors.csv: the per-motor thrust commands, held from t until the
+/// next row (zero-order hold), motor numbering and layout as in the vehicle's
+/// mixing (T1 at +x, T2 at +y, T3 at -x, T4 at -y; T1, T3 spin so that
+/// Q_i = +k_Q T_i, T2, T4 the other way). A file with u1..u4 columns is
+/// converted to T1..T4 with the mixer of log.yaml on reading.
+struct MotorCommand {
+  double t{};                                               ///< [s]
+  Eigen::Vector4d thrust_N{Eigen::Vector4d::Zero()};        ///< T1..T4 [N]
+  int line{};                                               ///< 1-based line in motors.csv (0 in memory)
+};
+
 /// log.yaml.
 struct LogMetadata {
   Eigen::Vector3d tag_offset_B{Eigen::Vector3d::Zero()};  ///< UWB tag position in B [m]
   double gravity{9.81};                                   ///< local gravity [m/s^2]
+  /// Mixer geometry the motor commands refer to (required with motors.csv):
+  /// centre-to-motor-axis distance l [m] and yaw moment per thrust k_Q [m].
+  std::optional<double> arm_length_m;
+  std::optional<double> yaw_moment_per_thrust_m;
   /// Other top-level keys (free-form notes), scalar values kept as text.
   std::map<std::string, std::string> notes;
 };
@@ -67,6 +82,7 @@ struct FlightLog {
   std::vector<AnchorPrior> anchors;
   std::optional<std::vector<TruthPose>> truth;
   std::optional<std::vector<AnchorRange>> anchor_ranges;
+  std::optional<std::vector<MotorCommand>> motors;  ///< motors.csv (always as T1..T4)
   LogMetadata meta;
   std::string folder;  ///< where it was read from ("" when built in memory)
 
@@ -81,7 +97,10 @@ struct FlightLog {
 ///   missing file/column, empty file, non-numeric cell (stray text line),
 ///   NaN/inf, time going backwards, negative range, ranges whose median is
 ///   above kMaxPlausibleMedianRange (millimetres), unknown anchor id,
-///   non-unit quaternion, duplicate anchor id.
+///   non-unit quaternion, duplicate anchor id; in motors.csv: neither or both
+///   of the column sets T1..T4 and u1..u4, a negative thrust, a median motor
+///   command above kMaxPlausibleMotorThrust (PWM microseconds or grams), and
+///   no arm_length_m / yaw_moment_per_thrust_m in log.yaml.
 FlightLog ReadFlightLog(const std::string& folder);
 
 /// Reads an anchors.yaml-style file (also used for anchors_surveyed.yaml).
@@ -96,6 +115,9 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder);
 /// A median UWB range above this [m] means the file is not in metres
 /// (indoor/outdoor UWB two-way ranging tops out well below 100 m).
 inline constexpr double kMaxPlausibleMedianRange = 100.0;
+/// A median per-motor command above this [N] means the file is not in newtons
+/// (PWM pulse widths are 1000-2000 us; a 200 N rotor lifts a 80 kg vehicle).
+inline constexpr double kMaxPlausibleMotorThrust = 200.0;
 /// |q| must be within this of 1 (files carry >= 6 significant digits).
 inline constexpr double kQuaternionNormTol = 1e-3;
 

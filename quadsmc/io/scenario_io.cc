@@ -193,6 +193,9 @@ VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, cons
     }
     motors->Finish();
   }
+  // Sigmas and the observability report of an identified vehicle (docs/calibration.md):
+  // read by people, not by the simulator.
+  m.Ignore("identification");
   m.Finish();
   const std::string problem = ValidateVehicle(v);
   if (!problem.empty()) {

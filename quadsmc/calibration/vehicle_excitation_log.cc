@@ -1,0 +1,97 @@
+#include "quadsmc/calibration/vehicle_excitation_log.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "quadsmc/core/estimated_simulation.h"
+#include "quadsmc/core/estimation/random.h"
+#include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/sim_flight_log.h"
+
+namespace quadsmc::calibration {
+namespace {
+
+// Smooth fade-in 0 -> 1 over [0, t_fade] with zero slope and curvature at both ends.
+double Fade(double t, double t_fade) {
+  if (t >= t_fade) return 1.0;
+  const double s = t / t_fade;
+  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+}
+
+}  // namespace
+
+Trajectory ExcitationTrajectory(double duration_s, bool hover_only) {
+  constexpr double kKnotDt = 0.05;  // [s] fine enough that the spline follows the sines
+  constexpr double kFade = 3.0;     // [s]
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  std::vector<double> t;
+  std::vector<Vec3d> p;
+  std::vector<double> yaw;
+  const int n = static_cast<int>(std::ceil(duration_s / kKnotDt)) + 2;
+  for (int k = 0; k <= n; ++k) {
+    const double tk = k * kKnotDt;
+    const double a = hover_only ? 0.0 : Fade(tk, kFade);
+    // Incommensurate frequencies so that no axis stays in phase with another.
+    const double x = 0.8 * std::sin(kTwoPi * 0.13 * tk) + 0.4 * std::sin(kTwoPi * 0.47 * tk + 0.5);
+    const double y = 0.8 * std::sin(kTwoPi * 0.17 * tk + 1.0) + 0.35 * std::sin(kTwoPi * 0.59 * tk + 2.0);
+    const double z = 0.3 * std::sin(kTwoPi * 0.21 * tk + 0.3) + 0.2 * std::sin(kTwoPi * 0.43 * tk + 1.2);
+    const double psi = 1.2 * std::sin(kTwoPi * 0.11 * tk) + 0.25 * std::sin(kTwoPi * 0.53 * tk + 0.7);
+    t.push_back(tk);
+    p.emplace_back(a * x, a * y, 1.5 + a * z);
+    yaw.push_back(a * psi);
+  }
+  return Trajectory(SampledTrajectory(t, p, yaw), hover_only ? "identification_hover" : "identification_excitation");
+}
+
+Scenario ExcitationScenario(const VehicleParams& vehicle, const ExcitationLogOptions& o) {
+  // The paper's experiment settings (SMC gains, 1 kHz IMU, 100 Hz outer loop, sensor models).
+  Scenario s = io::ReadScenario("experiment_helix_smc");
+  s.name = o.hover_only ? "identification_hover" : "identification_excitation";
+  s.vehicle = vehicle;
+  s.duration_s = o.duration_s;
+  s.trajectory = ExcitationTrajectory(o.duration_s, o.hover_only);
+  s.initial_state = RigidBodyState{};
+  s.initial_state.p_WB = s.trajectory.EvaluatePosition(0.0);
+  s.estimation.seed = o.seed;
+  return s;
+}
+
+ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const ExcitationLogOptions& o) {
+  ExcitationFlight f;
+  f.scenario = ExcitationScenario(vehicle, o);
+  SimulationOptions so;
+  so.record_log = true;
+  so.log_rate_hz = f.scenario.rates.inner_hz;  // every applied command
+  SensorRecord record;
+  const SimulationResult r = SimulateEstimated(f.scenario, so, &record, /*feed_estimate=*/false);
+  f.diverged = r.diverged;
+  f.log = io::MakeFlightLog(record, f.scenario.estimation, vehicle.gravity_mps2, f.scenario.name);
+  f.log.meta.arm_length_m = vehicle.arm_length_m;
+  f.log.meta.yaw_moment_per_thrust_m = vehicle.yaw_moment_per_thrust_m;
+
+  // Motor commands: the applied inputs, re-mixed for a centre of mass at
+  // c = (c_x, c_y): M_x = l (T2 - T4) - c_y T and M_y = l (T3 - T1) + c_x T,
+  // so the same motion needs l (T2 - T4) = M_x + c_y T, l (T3 - T1) = M_y - c_x T.
+  const MotorMixer mixer(vehicle.arm_length_m, vehicle.yaw_moment_per_thrust_m);
+  std::vector<io::MotorCommand> motors;
+  motors.reserve(r.log.size());
+  for (const LogRow& row : r.log) {
+    Vec4d u = row.u;
+    u[1] += o.com_offset_B_m.y() * u[0];
+    u[2] -= o.com_offset_B_m.x() * u[0];
+    motors.push_back({row.t, mixer.ToMotorThrusts(u), 0});
+  }
+  f.log.motors = std::move(motors);
+
+  // Motion-capture noise on the pose (its own stream).
+  estimation::Rng rng(4 * o.seed + 3);
+  for (auto& pose : *f.log.truth) {
+    pose.p_WB += o.pose_noise_m * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
+    const Vec3d dtheta = o.pose_noise_rad * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
+    pose.q_WB = (pose.q_WB * Eigen::Quaterniond(ExpSO3(dtheta))).normalized();
+  }
+  f.log.meta.notes["vehicle"] = vehicle.name;
+  return f;
+}
+
+}  // namespace quadsmc::calibration

@@ -12,12 +12,15 @@ namespace fs = std::filesystem;
 
 std::string PickMethod(const CalibrateOptions& o) {
   if (!o.method.empty() && o.method != "auto") {
-    if (o.method == "survey" || o.method == "imu-static" || o.method == "flight") return o.method;
+    if (o.method == "survey" || o.method == "imu-static" || o.method == "flight" || o.method == "vehicle") {
+      return o.method;
+    }
     throw io::InputError("--method", 0, "method",
-                         "unknown method '" + o.method + "' (expected auto, survey, imu-static or flight)");
+                         "unknown method '" + o.method + "' (expected auto, survey, imu-static, flight or vehicle)");
   }
   const fs::path d(o.log_dir);
   const bool uwb = fs::exists(d / "uwb.csv"), truth = fs::exists(d / "truth.csv"), imu = fs::exists(d / "imu.csv");
+  if (fs::exists(d / "motors.csv") && imu && truth) return "vehicle";
   if (uwb && truth) return "survey";
   if (uwb && imu) return "flight";
   if (uwb) {
@@ -54,6 +57,17 @@ CalibrateSummary RunCalibrate(const CalibrateOptions& o) {
   if (o.out_path.empty()) throw io::InputError("--out", 0, "out", "an output path is required");
   const std::string method = PickMethod(o);
   const io::FlightLog log = io::ReadFlightLog(o.log_dir);
+  CalibrateSummary s;
+  s.method = method;
+  s.out_path = o.out_path;
+  s.report_path = o.report_path.empty() ? DefaultReportPath(o.out_path) : o.report_path;
+  if (method == "vehicle") {
+    const calibration::VehicleIdentification id = calibration::RunVehicleIdentification(log, o.vehicle);
+    s.warnings = id.warnings;
+    io::WriteFilesAtomic(
+        {{s.report_path, id.report_markdown}, {s.out_path, calibration::VehicleIdentificationYaml(id)}});
+    return s;
+  }
   calibration::CalibrationResult result;
   if (method == "survey") {
     result = calibration::RunSurveyCalibration(log, o.survey).result;
@@ -62,10 +76,6 @@ CalibrateSummary RunCalibrate(const CalibrateOptions& o) {
   } else {
     result = calibration::RunImuStaticCalibration(log, o.imu_static).result;
   }
-  CalibrateSummary s;
-  s.method = method;
-  s.out_path = o.out_path;
-  s.report_path = o.report_path.empty() ? DefaultReportPath(o.out_path) : o.report_path;
   s.warnings = result.warnings;
   io::WriteFilesAtomic({{s.report_path, result.report_markdown}, {s.out_path, calibration::CalibrationYaml(result)}});
   return s;

@@ -10,6 +10,7 @@
 #include "quadsmc/calibration/flight_calibration.h"
 #include "quadsmc/calibration/imu_static_calibration.h"
 #include "quadsmc/calibration/survey_calibration.h"
+#include "quadsmc/calibration/vehicle_identification.h"
 
 namespace quadsmc::apps {
 
@@ -19,15 +20,18 @@ using calibration::RobustLoss;
 struct CalibrateOptions {
   std::string log_dir;   ///< flight-log folder (docs/calibration.md)
   std::string out_path;  ///< calibration YAML (docs/calibration.md)
-  /// "" or "auto": survey when the folder has uwb.csv and truth.csv, flight
+  /// "" or "auto": vehicle when the folder has motors.csv, imu.csv and
+  /// truth.csv, else survey when it has uwb.csv and truth.csv, flight
   /// when it has uwb.csv and imu.csv but no truth.csv, imu-static when it has
-  /// imu.csv but no uwb.csv; or "survey", "imu-static", "flight".
+  /// imu.csv but no uwb.csv; or "survey", "imu-static", "flight", "vehicle"
+  /// (which writes a vehicle YAML instead of a calibration YAML).
   std::string method;
   /// Markdown report; "" = next to the output: <out without .yaml>.report.md
   std::string report_path;
   calibration::SurveyOptions survey;
   calibration::ImuStaticOptions imu_static;
   calibration::FlightOptions flight;
+  calibration::VehicleIdOptions vehicle;
 };
 
 struct CalibrateSummary {

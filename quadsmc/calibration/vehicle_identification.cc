@@ -58,6 +58,7 @@ class HeldCommands {
 
 struct ForceWindow {
   Eigen::Vector3d a_mean;
+  Eigen::Vector3d v_mean;  // [m/s] mean velocity in W
   double u_mean{}, u_rate{};
   Eigen::Matrix3d A;
 };
@@ -86,6 +87,22 @@ struct Prior {
   int size;
   std::vector<double> mean, sigma;
 };
+
+// Per-axis white-noise sigma of the pose positions [m] from 4th differences,
+// where the motion itself (snap dt^4) is negligible: var(d4 p) = 70 sigma^2.
+Eigen::Vector3d PositionNoiseSigma(const std::vector<io::TruthPose>& truth) {
+  Eigen::Vector3d out;
+  for (int c = 0; c < 3; ++c) {
+    std::vector<double> d4;
+    for (std::size_t k = 2; k + 2 < truth.size(); ++k) {
+      d4.push_back(truth[k - 2].p_WB[c] - 4 * truth[k - 1].p_WB[c] + 6 * truth[k].p_WB[c] - 4 * truth[k + 1].p_WB[c] +
+                   truth[k + 2].p_WB[c]);
+    }
+    const ResidualStats st = Summarise(d4);
+    out[c] = st.robust_sigma / std::sqrt(70.0);
+  }
+  return out;
+}
 
 std::string Status(double ratio, const VehicleIdOptions& o) {
   if (!(ratio < o.at_prior_ratio)) return "at prior";
@@ -158,6 +175,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     ok = ok && cmd.Covers(t0 - smooth, m1 + smooth);
     ForceWindow f;
     f.a_mean.setZero();
+    f.v_mean.setZero();
     f.A.setZero();
     for (std::size_t k = i; ok && k < j; ++k) {
       const auto p = pose.At(imu[k].t);
@@ -168,6 +186,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
       }
       f.a_mean += imu[k].a_m_B / n;
       f.A += p->R_WB.transpose() * v->asDiagonal() / n;
+      f.v_mean += *v / n;
     }
     if (!ok) {
       ++dropped;
@@ -233,7 +252,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
 
   // ---- solve: sigmas re-estimated from the residuals between passes ----
   Eigen::Vector3d sig_f = Eigen::Vector3d::Constant(0.1);  // [m/s^2] first guess
-  Eigen::Vector3d sig_m = Eigen::Vector3d::Constant(0.01 * m0 * g * l);  // [N m] 1 % of a motor's hover moment
+  Eigen::Vector3d sig_m = Eigen::Vector3d::Constant(1.0);  // [rad/s^2] first guess
   std::unique_ptr<ceres::Problem> problem;
   std::vector<ceres::ResidualBlockId> force_ids, moment_ids, prior_ids;
   ceres::Solver::Summary summary;
@@ -306,7 +325,29 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     groups.push_back({ids, 1.0 / tau_max});
   }
   groups.push_back({prior_ids, 1.0});
-  const JacobianCovariance cov = ComputeJacobianCovariance(*problem, blocks, groups);
+  JacobianCovariance cov = ComputeJacobianCovariance(*problem, blocks, groups);
+  // The drag's regressor is a velocity differentiated from noisy positions
+  // (errors in variables, which the least-squares sigma ignores): the share of
+  // the velocity variance that is noise, lambda = sigma_v^2 / var(v), dilutes
+  // the estimate by that fraction of a value the prior bounds. In hover
+  // lambda ~ 1 and the drag sigma returns to the prior's.
+  const Eigen::Vector3d sigma_v = PositionNoiseSigma(*log.truth) * std::sqrt(2.0) / (2.0 * h);
+  Eigen::Vector3d velocity_noise_share;
+  {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+    for (const auto& f : fw) mean += f.v_mean / static_cast<double>(fw.size());
+    for (const auto& f : fw) sq += (f.v_mean - mean).cwiseAbs2() / static_cast<double>(fw.size());
+    for (int c = 0; c < 3; ++c) {
+      // A window mean of n samples of a +-h difference averages the noise over ~ (window + 2h) / (2h) lengths.
+      const double noise_var = sigma_v[c] * sigma_v[c] * std::min(1.0, 2.0 * h / (o.window_s + 2.0 * h));
+      velocity_noise_share[c] = std::min(1.0, noise_var / std::max(sq[c], 1e-300));
+      if (cov.ok && !held(x.d)) {
+        const int k = cov.offset.at(x.d) + c;
+        const double extra = velocity_noise_share[c] * o.drag_prior_sigma_per_s;
+        cov.C(k, k) += extra * extra;
+      }
+    }
+  }
 
   // Joint covariance of two scalar entries (0 for held blocks).
   const auto C = [&](const double* b1, int k1, const double* b2, int k2) {
@@ -325,7 +366,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   out.windows = static_cast<int>(fw.size());
   out.windows_dropped = dropped;
   out.force_residual_sigma_mps2 = sig_f;
-  out.moment_residual_sigma_Nm = sig_m;
+  out.angular_residual_sigma_radps2 = sig_m;
   if (!cov.ok) out.warnings.push_back("the information matrix is rank deficient: sigmas are NaN");
 
   // Raw parameter -> status (posterior / prior sigma).
@@ -421,8 +462,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     << (mass_known ? "Mass given (" + Fmt(o.known_mass_kg) + " kg): the commands' thrust gain is estimated.\n\n"
                    : "Motor commands taken as true thrusts (gain 1): the mass is 1 / thrust_gain_per_kg.\n\n")
     << "Residual spread after the fit (1.4826 MAD): force " << Fmt(sig_f[0], 3) << ", " << Fmt(sig_f[1], 3) << ", "
-    << Fmt(sig_f[2], 3) << " m/s^2; moment " << Fmt(sig_m[0], 3) << ", " << Fmt(sig_m[1], 3) << ", "
-    << Fmt(sig_m[2], 3) << " N m.\n\n"
+    << Fmt(sig_f[2], 3) << " m/s^2; angular acceleration " << Fmt(sig_m[0], 3) << ", " << Fmt(sig_m[1], 3) << ", "
+    << Fmt(sig_m[2], 3) << " rad/s^2.\n\n"
     << "Status: posterior sigma / prior sigma below " << o.excited_ratio << " = excited, above " << o.at_prior_ratio
     << " = at prior (the flight did not determine it), between = weak.\n\n"
     << "| parameter | estimate | sigma | prior | prior sigma | sigma / prior sigma | status |\n"

@@ -58,7 +58,7 @@ struct VehicleIdentification {
   double motor_time_constant_sigma_s{};
   Vec3d com_offset_B_m{Vec3d::Zero()};  ///< z is not identified (held at 0)
   Vec3d force_residual_sigma_mps2{Vec3d::Zero()};
-  Vec3d moment_residual_sigma_Nm{Vec3d::Zero()};
+  Vec3d angular_residual_sigma_radps2{Vec3d::Zero()};
   int windows{};
   int windows_dropped{};
   std::vector<std::string> warnings;

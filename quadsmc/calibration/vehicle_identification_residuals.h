@@ -7,6 +7,7 @@
 #include <ceres/autodiff_cost_function.h>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 namespace quadsmc::calibration {
 
@@ -45,8 +46,10 @@ struct ForceWindowResidual {
   const Eigen::Vector3d inv_sigma_;
 };
 
-/// Euler's equation averaged over a window between two gyro samples:
-///   r = (J (w_end - w_start) / dt + mean(w x J w) - M(T_app)) / sigma
+/// Euler's equation averaged over a window between two gyro samples, as an
+/// angular-acceleration error (the space the gyro noise lives in, so that a
+/// flight without moments cannot be fitted by shrinking J):
+///   r = ((w_end - w_start) / dt - J^-1 (M(T_app) - mean(w x J w))) / sigma
 /// with w = w_m - b_g, mean(w x J w) from the window's second moment
 /// P = mean(w_m w_m^T) and mean w_m (bilinear, so the bias enters exactly),
 /// T_app = T_mean - tau T_rate per motor, and the moments about the centre of
@@ -83,7 +86,7 @@ struct MomentWindowResidual {
     const T sum = Ta.sum();
     const Eigen::Matrix<T, 3, 1> M(T(l_) * (Ta[1] - Ta[3]) - com[1] * sum, T(l_) * (Ta[2] - Ta[0]) + com[0] * sum,
                                    k_q[0] * (Ta[0] - Ta[1] + Ta[2] - Ta[3]));
-    const Eigen::Matrix<T, 3, 1> e = J * dw_rate_.cast<T>() + gyro - M;
+    const Eigen::Matrix<T, 3, 1> e = dw_rate_.cast<T>() - J.inverse() * (M - gyro);
     for (int i = 0; i < 3; ++i) r[i] = e[i] * T(inv_sigma_[i]);
     return true;
   }

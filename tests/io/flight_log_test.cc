@@ -267,5 +267,93 @@ TEST_F(FlightLogTest, FolderWithoutSensorFiles) {
   EXPECT_NE(ErrorOf().find("neither imu.csv nor uwb.csv"), std::string::npos);
 }
 
+// motors.csv: per-motor thrust commands T1..T4 [N], or u1..u4 = (T [N], M_B [N m])
+// mapped to per-motor thrusts with the mixer that log.yaml names.
+class MotorsCsvTest : public FlightLogTest {
+ protected:
+  void WriteWithMotors(const std::string& motors_csv) {
+    WriteValid();
+    Write("log.yaml", "gravity: 9.81\narm_length_m: 0.2\nyaw_moment_per_thrust_m: 0.016\n");
+    Write("motors.csv", motors_csv);
+  }
+};
+
+TEST_F(MotorsCsvTest, ReadsPerMotorThrustsAndRoundTrips) {
+  WriteWithMotors("t,T1,T2,T3,T4\n0.0,4.9,4.9,4.9,4.9\n0.001,5.0,4.8,5.1,4.7\n");
+  const FlightLog log = ReadFlightLog(dir_.string());
+  ASSERT_TRUE(log.motors.has_value());
+  ASSERT_EQ(log.motors->size(), 2u);
+  EXPECT_EQ((*log.motors)[1].thrust_N, Eigen::Vector4d(5.0, 4.8, 5.1, 4.7));
+  EXPECT_EQ((*log.motors)[1].line, 3);
+  EXPECT_EQ(*log.meta.arm_length_m, 0.2);
+  EXPECT_EQ(*log.meta.yaw_moment_per_thrust_m, 0.016);
+  const fs::path copy = dir_ / "copy";
+  WriteFlightLog(log, copy.string());
+  const FlightLog back = ReadFlightLog(copy.string());
+  ASSERT_TRUE(back.motors.has_value());
+  EXPECT_EQ((*back.motors)[1].thrust_N, (*log.motors)[1].thrust_N);
+  EXPECT_EQ(*back.meta.arm_length_m, 0.2);
+}
+
+TEST_F(MotorsCsvTest, InputsAreMixedToMotorThrusts) {
+  WriteWithMotors("t,u1,u2,u3,u4\n0.0,19.6,0.1,-0.05,0.002\n");
+  const FlightLog log = ReadFlightLog(dir_.string());
+  ASSERT_TRUE(log.motors.has_value());
+  const Eigen::Vector4d T = (*log.motors)[0].thrust_N;
+  // Mixed back with eq. (5): the inputs again, to round-off of a few ulps of 20 N.
+  const Eigen::Vector4d u(T.sum(), 0.2 * (T[1] - T[3]), 0.2 * (T[2] - T[0]), 0.016 * (T[0] - T[1] + T[2] - T[3]));
+  EXPECT_LT((u - Eigen::Vector4d(19.6, 0.1, -0.05, 0.002)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST_F(MotorsCsvTest, MissingMotorColumn) {
+  WriteWithMotors("t,T1,T2,T3\n0.0,1,1,1\n");
+  ExpectError(dir_, "motors.csv", 1, "T4", "missing");
+}
+
+TEST_F(MotorsCsvTest, IncompleteInputColumns) {
+  WriteWithMotors("t,u1,u2,u4\n0.0,1,1,1\n");
+  ExpectError(dir_, "motors.csv", 1, "u3", "missing");
+}
+
+TEST_F(MotorsCsvTest, BothColumnSets) {
+  WriteWithMotors("t,T1,T2,T3,T4,u1,u2,u3,u4\n0.0,1,1,1,1,4,0,0,0\n");
+  ExpectError(dir_, "motors.csv", 1, "T1", "one way only");
+}
+
+TEST_F(MotorsCsvTest, NegativeThrust) {
+  WriteWithMotors("t,T1,T2,T3,T4\n0.0,1,1,1,1\n0.1,1,-0.5,1,1\n");
+  ExpectError(dir_, "motors.csv", 3, "T2", "negative");
+}
+
+TEST_F(MotorsCsvTest, NegativeTotalThrust) {
+  WriteWithMotors("t,u1,u2,u3,u4\n0.0,-1,0,0,0\n");
+  ExpectError(dir_, "motors.csv", 2, "u1", "negative");
+}
+
+TEST_F(MotorsCsvTest, TextCell) {
+  WriteWithMotors("t,T1,T2,T3,T4\n0.0,1,1,1,1\n0.1,1,1,nan,1\n");
+  ExpectError(dir_, "motors.csv", 3, "T3", "finite");
+}
+
+TEST_F(MotorsCsvTest, TimeGoingBackwards) {
+  WriteWithMotors("t,T1,T2,T3,T4\n0.2,1,1,1,1\n0.1,1,1,1,1\n");
+  ExpectError(dir_, "motors.csv", 3, "t", "backwards");
+}
+
+TEST_F(MotorsCsvTest, PwmMicrosecondsAreRefused) {
+  WriteWithMotors("t,T1,T2,T3,T4\n0.0,1500,1510,1490,1500\n0.1,1520,1500,1500,1480\n");
+  ExpectError(dir_, "motors.csv", 2, "T1", "newtons");
+}
+
+TEST_F(MotorsCsvTest, MixerGeometryIsRequired) {
+  WriteWithMotors("t,T1,T2,T3,T4\n0.0,1,1,1,1\n");
+  Write("log.yaml", "gravity: 9.81\nyaw_moment_per_thrust_m: 0.016\n");
+  ExpectError(dir_, "log.yaml", 0, "arm_length_m", "required with motors.csv");
+  Write("log.yaml", "gravity: 9.81\narm_length_m: 0.2\n");
+  ExpectError(dir_, "log.yaml", 0, "yaw_moment_per_thrust_m", "required with motors.csv");
+  Write("log.yaml", "gravity: 9.81\narm_length_m: -0.2\nyaw_moment_per_thrust_m: 0.016\n");
+  ExpectError(dir_, "log.yaml", 2, "arm_length_m", "");
+}
+
 }  // namespace
 }  // namespace quadsmc::io

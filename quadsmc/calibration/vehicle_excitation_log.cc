@@ -21,7 +21,7 @@ double Fade(double t, double t_fade) {
 }  // namespace
 
 Trajectory ExcitationTrajectory(double duration_s, bool hover_only) {
-  constexpr double kKnotDt = 0.05;  // [s] fine enough that the spline follows the sines
+  constexpr double kKnotDt = 0.01;  // [s] fine knots: the feedforward sees the jerk steps between spline pieces
   constexpr double kFade = 3.0;     // [s]
   constexpr double kTwoPi = 2.0 * std::numbers::pi;
   std::vector<double> t;
@@ -32,10 +32,10 @@ Trajectory ExcitationTrajectory(double duration_s, bool hover_only) {
     const double tk = k * kKnotDt;
     const double a = hover_only ? 0.0 : Fade(tk, kFade);
     // Incommensurate frequencies so that no axis stays in phase with another.
-    const double x = 0.8 * std::sin(kTwoPi * 0.13 * tk) + 0.4 * std::sin(kTwoPi * 0.47 * tk + 0.5);
-    const double y = 0.8 * std::sin(kTwoPi * 0.17 * tk + 1.0) + 0.35 * std::sin(kTwoPi * 0.59 * tk + 2.0);
+    const double x = 0.8 * std::sin(kTwoPi * 0.13 * tk) + 0.25 * std::sin(kTwoPi * 0.41 * tk + 0.5);
+    const double y = 0.8 * std::sin(kTwoPi * 0.17 * tk + 1.0) + 0.2 * std::sin(kTwoPi * 0.53 * tk + 2.0);
     const double z = 0.3 * std::sin(kTwoPi * 0.21 * tk + 0.3) + 0.2 * std::sin(kTwoPi * 0.43 * tk + 1.2);
-    const double psi = 1.2 * std::sin(kTwoPi * 0.11 * tk) + 0.25 * std::sin(kTwoPi * 0.53 * tk + 0.7);
+    const double psi = 1.2 * std::sin(kTwoPi * 0.11 * tk) + 0.08 * std::sin(kTwoPi * 0.37 * tk + 0.7);
     t.push_back(tk);
     p.emplace_back(a * x, a * y, 1.5 + a * z);
     yaw.push_back(a * psi);

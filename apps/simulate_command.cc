@@ -1,10 +1,13 @@
 #include "apps/simulate_command.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <ostream>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -40,12 +43,26 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   SimulationOptions so;
   so.record_log = true;
   so.log_rate_hz = o.log_rate_hz;
+  // A flight log also carries every motor command (motors.csv): record each
+  // control step and thin the rows for log.csv to the rate asked for (the
+  // loop keeps every (inner / log rate)-th step, so the thinned rows are the
+  // same rows).
+  const long log_every = std::max(1L, std::lround(sc.rates.inner_hz / o.log_rate_hz));
   // Estimated-state scenarios, and --flight-log, also simulate the sensors
   // and write them as DIR/flight_log/ (INTERFACES.md section 1).
   const bool with_sensors = sc.state == StateSource::kEstimated || o.flight_log;
+  if (with_sensors) so.log_rate_hz = sc.rates.inner_hz;
   SensorRecord record;
-  const SimulationResult r =
+  SimulationResult r =
       with_sensors ? SimulateEstimated(sc, so, &record, sc.state == StateSource::kEstimated) : Simulate(sc, so);
+  std::vector<LogRow> every_step;
+  if (with_sensors) {
+    every_step = std::move(r.log);
+    r.log.clear();
+    for (std::size_t k = 0; k < every_step.size(); k += static_cast<std::size_t>(log_every)) {
+      r.log.push_back(every_step[k]);
+    }
+  }
   const nlohmann::json metrics = io::MetricsToJson(r);
 
   namespace fs = std::filesystem;
@@ -53,8 +70,9 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   // place at the end: the folder is complete or absent, also after a kill.
   io::StagedFolder staged(o.out_dir);
   if (with_sensors) {
-    io::WriteFlightLog(io::MakeFlightLog(record, sc.estimation, sc.vehicle.gravity_mps2, sc.name),
-                       staged.File("flight_log"));
+    io::FlightLog flight_log = io::MakeFlightLog(record, sc.estimation, sc.vehicle.gravity_mps2, sc.name);
+    io::AddMotorCommands(flight_log, every_step, sc.vehicle);
+    io::WriteFlightLog(flight_log, staged.File("flight_log"));
   }
   io::WriteFileAtomic(staged.File("metrics.json"), metrics.dump(2) + "\n");
   io::WriteFileAtomic(staged.File("log.csv"), io::LogToCsv(r.log));

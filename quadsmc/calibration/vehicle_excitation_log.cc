@@ -66,25 +66,10 @@ ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const Ex
   const SimulationResult r = SimulateEstimated(f.scenario, so, &record, /*feed_estimate=*/false);
   f.diverged = r.diverged;
   f.log = io::MakeFlightLog(record, f.scenario.estimation, vehicle.gravity_mps2, f.scenario.name);
-  f.log.meta.arm_length_m = vehicle.arm_length_m;
-  f.log.meta.yaw_moment_per_thrust_m = vehicle.yaw_moment_per_thrust_m;
-
-  // Motor commands: the applied inputs, re-mixed for a centre of mass at
-  // c = (c_x, c_y): M_x = l (T2 - T4) - c_y T and M_y = l (T3 - T1) + c_x T,
-  // so the same motion needs l (T2 - T4) = M_x + c_y T, l (T3 - T1) = M_y - c_x T.
-  const MotorMixer mixer(vehicle.arm_length_m, vehicle.yaw_moment_per_thrust_m);
-  std::vector<io::MotorCommand> motors;
-  motors.reserve(r.log.size());
-  for (const LogRow& row : r.log) {
-    Vec4d u = row.u;
-    u[1] += o.com_offset_B_m.y() * u[0];
-    u[2] -= o.com_offset_B_m.x() * u[0];
-    motors.push_back({row.t, mixer.ToMotorThrusts(u), 0});
-  }
-  f.log.motors = std::move(motors);
+  io::AddMotorCommands(f.log, r.log, vehicle, o.com_offset_B_m);
 
   // Motion-capture noise on the pose (its own stream).
-  estimation::Rng rng(4 * o.seed + 3);
+  estimation::Rng rng(~(4 * o.seed + 3));  // not the anchors' stream (4 seed + 3)
   for (auto& pose : *f.log.truth) {
     pose.p_WB += o.pose_noise_m * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
     const Vec3d dtheta = o.pose_noise_rad * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());

@@ -34,4 +34,36 @@ FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, 
   return log;
 }
 
+void AddMotorCommands(FlightLog& log, const std::vector<LogRow>& rows, const VehicleParams& vehicle,
+                      const Eigen::Vector3d& c) {
+  // M_x = l (T2 - T4) - c_y T and M_y = l (T3 - T1) + c_x T about the offset
+  // centre of mass, so the same motion needs l (T2 - T4) = M_x + c_y T and
+  // l (T3 - T1) = M_y - c_x T.
+  const MotorMixer mixer(vehicle.arm_length_m, vehicle.yaw_moment_per_thrust_m);
+  std::vector<MotorCommand> motors;
+  motors.reserve(rows.size());
+  for (const LogRow& row : rows) {
+    if (c.x() == 0.0 && c.y() == 0.0) {
+      motors.push_back({row.t, row.motor_thrusts_N, 0});
+      continue;
+    }
+    Vec4d u = row.u;
+    u[1] += c.y() * u[0];
+    u[2] -= c.x() * u[0];
+    motors.push_back({row.t, mixer.ToMotorThrusts(u), 0});
+  }
+  for (const auto& m : motors) {
+    if ((m.thrust_N.array() < 0.0).any()) {
+      // A vehicle without motor limits may pull on a rotor; no real motor
+      // does, and the flight-log reader refuses it.
+      log.meta.notes["motors"] = "motors.csv not written: the simulated vehicle applied negative motor thrusts "
+                                 "(it has no motor limits)";
+      return;
+    }
+  }
+  log.motors = std::move(motors);
+  log.meta.arm_length_m = vehicle.arm_length_m;
+  log.meta.yaw_moment_per_thrust_m = vehicle.yaw_moment_per_thrust_m;
+}
+
 }  // namespace quadsmc::io

@@ -5,6 +5,8 @@
 
 #include "quadsmc/core/estimated_state_controller.h"
 #include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/core/simulator.h"
+#include "quadsmc/core/vehicle.h"
 #include "quadsmc/io/flight_log.h"
 
 namespace quadsmc::io {
@@ -15,5 +17,15 @@ namespace quadsmc::io {
 /// tag lever arm, gravity and notes (scenario name, seed, prior sigma).
 FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, double gravity,
                         const std::string& scenario_name);
+
+/// Adds motors.csv from a simulation log recorded at every control step
+/// (SimulationOptions::log_rate_hz = the inner rate): each row's applied motor
+/// thrusts, held until the next row, and the mixer geometry to log.yaml.
+/// `com_offset_B_m` (x, y) re-mixes the thrusts into those a vehicle whose
+/// centre of mass sits there needs for the same motion (0: as applied).
+/// When a thrust is negative (a vehicle without motor limits), no motors are
+/// added and log.yaml's notes say why.
+void AddMotorCommands(FlightLog& log, const std::vector<LogRow>& rows, const VehicleParams& vehicle,
+                      const Eigen::Vector3d& com_offset_B_m = Eigen::Vector3d::Zero());
 
 }  // namespace quadsmc::io

@@ -28,14 +28,16 @@ Command AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--log", f->options.log_dir, "Flight-log folder (imu.csv, uwb.csv, anchors.yaml, truth.csv, ...)")
       ->required();
   cmd->add_option("--out", f->options.out_path, "Calibration YAML to write")->required();
-  CLI::Option* method_opt = cmd->add_option("--method", f->options.method, "auto (default: from the folder's files), survey, imu-static, flight, vehicle")
-      ->check(CLI::IsMember({"", "auto", "survey", "imu-static", "flight", "vehicle"}));
+  CLI::Option* method_opt =
+      cmd->add_option("--method", f->options.method,
+                      "auto (default: from the folder's files), survey, imu-static, flight, vehicle")
+          ->check(CLI::IsMember({"", "auto", "survey", "imu-static", "flight", "vehicle"}));
   cmd->add_option("--report", f->options.report_path, "Markdown report (default: next to --out)");
-  CLI::Option* options_opt = cmd->add_option(
-      "--options", f->options_file,
-      "YAML file setting any option of any method (sections survey, imu_static, flight, vehicle; see "
-      "docs/calibration.md); "
-      "the flags below override it");
+  CLI::Option* options_opt =
+      cmd->add_option("--options", f->options_file,
+                      "YAML file setting any option of any method (sections survey, imu_static, flight, vehicle; see "
+                      "docs/calibration.md); "
+                      "the flags below override it");
   CLI::Option* bias_opt =
       cmd->add_option("--bias", f->bias, "Range-bias model (survey and flight): none, shared (default), per-anchor");
   CLI::Option* loss_opt = cmd->add_option("--loss", f->loss, "Robust loss (survey and flight): huber (default), cauchy, none");

@@ -89,16 +89,16 @@ void ReadVehicleId(io::YamlMap& m, calibration::VehicleIdOptions& o) {
   o.estimate_products = m.GetBool("estimate_products", o.estimate_products);
   o.estimate_motor_time_constant = m.GetBool("estimate_motor_time_constant", o.estimate_motor_time_constant);
   o.estimate_com_offset = m.GetBool("estimate_com_offset", o.estimate_com_offset);
-  for (auto [key, field] : {std::pair{"thrust_gain_prior_rel_sigma", &o.thrust_gain_prior_rel_sigma},
-                            std::pair{"drag_prior_sigma_per_s", &o.drag_prior_sigma_per_s},
-                            std::pair{"inertia_prior_rel_sigma", &o.inertia_prior_rel_sigma},
-                            std::pair{"product_prior_rel_sigma", &o.product_prior_rel_sigma},
-                            std::pair{"yaw_moment_prior_rel_sigma", &o.yaw_moment_prior_rel_sigma},
-                            std::pair{"com_prior_sigma_m", &o.com_prior_sigma_m},
-                            std::pair{"motor_time_constant_prior_sigma_s", &o.motor_time_constant_prior_sigma_s},
-                            std::pair{"accel_bias_prior_sigma", &o.accel_bias_prior_sigma},
-                            std::pair{"gyro_bias_prior_sigma", &o.gyro_bias_prior_sigma},
-                            std::pair{"max_pose_gap_s", &o.max_pose_gap_s}}) {
+  for (auto [key, field] :
+       {std::pair{"thrust_gain_prior_rel_sigma", &o.thrust_gain_prior_rel_sigma},
+        std::pair{"drag_prior_sigma_per_s", &o.drag_prior_sigma_per_s},
+        std::pair{"inertia_prior_rel_sigma", &o.inertia_prior_rel_sigma},
+        std::pair{"product_prior_rel_sigma", &o.product_prior_rel_sigma},
+        std::pair{"yaw_moment_prior_rel_sigma", &o.yaw_moment_prior_rel_sigma},
+        std::pair{"com_prior_sigma_m", &o.com_prior_sigma_m},
+        std::pair{"motor_time_constant_prior_sigma_s", &o.motor_time_constant_prior_sigma_s},
+        std::pair{"accel_bias_prior_sigma", &o.accel_bias_prior_sigma},
+        std::pair{"gyro_bias_prior_sigma", &o.gyro_bias_prior_sigma}, std::pair{"max_pose_gap_s", &o.max_pose_gap_s}}) {
     *field = m.GetPositive(key, *field);
   }
   o.excited_ratio = m.GetPositive("excited_ratio", o.excited_ratio);
@@ -116,7 +116,8 @@ void ReadVehicleId(io::YamlMap& m, calibration::VehicleIdOptions& o) {
 void ApplyOptionsFile(const std::string& path, CalibrateOptions& o) {
   if (!std::filesystem::is_regular_file(path)) throw io::InputError(path, 0, "", "no such options file");
   io::YamlMap root(io::LoadYamlFile(path), path, "");
-  if (root.Has("method")) o.method = root.GetChoice("method", {"auto", "survey", "imu-static", "flight", "vehicle"}, "");
+  if (root.Has("method"))
+    o.method = root.GetChoice("method", {"auto", "survey", "imu-static", "flight", "vehicle"}, "");
   if (auto m = root.GetOptionalMap("survey")) ReadSurvey(*m, o.survey);
   if (auto m = root.GetOptionalMap("imu_static")) ReadImuStatic(*m, o.imu_static);
   if (auto m = root.GetOptionalMap("flight")) ReadFlight(*m, o.flight);

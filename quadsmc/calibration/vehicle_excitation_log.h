@@ -26,9 +26,9 @@ Trajectory ExcitationTrajectory(double duration_s, bool hover_only = false);
 struct ExcitationLogOptions {
   double duration_s{60.0};
   bool hover_only{false};
-  std::uint64_t seed{1};            ///< sensor and pose-noise streams
-  double pose_noise_m{0.0005};      ///< [m] motion-capture position noise, 1-sigma per axis
-  double pose_noise_rad{0.002};     ///< [rad] attitude noise, 1-sigma per axis
+  std::uint64_t seed{1};         ///< sensor and pose-noise streams
+  double pose_noise_m{0.0005};   ///< [m] motion-capture position noise, 1-sigma per axis
+  double pose_noise_rad{0.002};  ///< [rad] attitude noise, 1-sigma per axis
   /// Centre of mass offset from the motors' geometric centre in B [m] (x, y):
   /// the log's motor thrusts are those a vehicle with this offset needs to fly
   /// the simulated motion (the simulator's plant has its mass at the centre).

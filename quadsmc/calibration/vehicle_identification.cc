@@ -40,7 +40,8 @@ class HeldCommands {
 
   /// Integral of the held commands from start() to t (start() <= t <= end()).
   Eigen::Vector4d Cumulative(double t) const {
-    const auto it = std::upper_bound(c_.begin(), c_.end(), t, [](double x, const io::MotorCommand& m) { return x < m.t; });
+    const auto it =
+        std::upper_bound(c_.begin(), c_.end(), t, [](double x, const io::MotorCommand& m) { return x < m.t; });
     const std::size_t k = static_cast<std::size_t>(it - c_.begin()) - 1;
     return cum_[k] + c_[k].thrust_N * (t - c_[k].t);
   }
@@ -129,7 +130,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   if (!log.motors || log.motors->size() < 2) {
     throw io::InputError(dir + "/motors.csv", 0, "", "missing: vehicle identification needs the motor commands");
   }
-  if (log.imu.size() < 2) throw io::InputError(dir + "/imu.csv", 0, "", "missing: vehicle identification needs the IMU");
+  if (log.imu.size() < 2)
+    throw io::InputError(dir + "/imu.csv", 0, "", "missing: vehicle identification needs the IMU");
   if (!log.truth || log.truth->size() < 4) {
     throw io::InputError(dir + "/truth.csv", 0, "",
                          "missing: vehicle identification needs a pose source (motion capture in truth.csv)");
@@ -219,8 +221,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   }
   if (fw.size() < 50) {
     throw io::InputError(dir + "/motors.csv", 0, "",
-                         "motors.csv, imu.csv and truth.csv overlap in " + std::to_string(fw.size()) +
-                             " windows of " + Fmt(o.window_s) + " s (at least 50 needed)");
+                         "motors.csv, imu.csv and truth.csv overlap in " + std::to_string(fw.size()) + " windows of " +
+                             Fmt(o.window_s) + " s (at least 50 needed)");
   }
 
   // ---- priors and initial values ----
@@ -237,8 +239,10 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
       {x.a_T, 1, {a_T0}, {o.thrust_gain_prior_rel_sigma * a_T0}},
       {x.d, 3, {0, 0, 0}, std::vector<double>(3, o.drag_prior_sigma_per_s)},
       {x.b_a, 3, {0, 0, 0}, std::vector<double>(3, o.accel_bias_prior_sigma)},
-      {x.j_diag, 3, {J0[0], J0[1], J0[2]}, {o.inertia_prior_rel_sigma * J0[0], o.inertia_prior_rel_sigma * J0[1],
-                                           o.inertia_prior_rel_sigma * J0[2]}},
+      {x.j_diag,
+       3,
+       {J0[0], J0[1], J0[2]},
+       {o.inertia_prior_rel_sigma * J0[0], o.inertia_prior_rel_sigma * J0[1], o.inertia_prior_rel_sigma * J0[2]}},
       {x.j_prod, 3, {0, 0, 0}, std::vector<double>(3, o.product_prior_rel_sigma * J0.mean())},
       {x.k_q, 1, {k_q0}, {o.yaw_moment_prior_rel_sigma * k_q0}},
       {x.com, 2, {0, 0}, std::vector<double>(2, o.com_prior_sigma_m)},
@@ -266,8 +270,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     // pose or a motor saturation the log does not show cannot dominate.
     const auto loss = [&]() -> ceres::LossFunction* { return pass == 0 ? nullptr : new ceres::HuberLoss(3.0); };
     for (const auto& f : fw) {
-      force_ids.push_back(problem->AddResidualBlock(ForceWindowResidual::Create(f.a_mean, f.u_mean, f.u_rate, f.A, sig_f),
-                                                    loss(), x.a_T, x.d, x.b_a, x.tau));
+      force_ids.push_back(problem->AddResidualBlock(
+          ForceWindowResidual::Create(f.a_mean, f.u_mean, f.u_rate, f.A, sig_f), loss(), x.a_T, x.d, x.b_a, x.tau));
     }
     for (const auto& m : mw) {
       moment_ids.push_back(problem->AddResidualBlock(
@@ -370,8 +374,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   if (!cov.ok) out.warnings.push_back("the information matrix is rank deficient: sigmas are NaN");
 
   // Raw parameter -> status (posterior / prior sigma).
-  const auto add = [&](const std::string& name, double est, double sigma, double prior, double psig,
-                       const double* b, int k) {
+  const auto add = [&](const std::string& name, double est, double sigma, double prior, double psig, const double* b,
+                       int k) {
     IdentifiedParameter p{name, est, sigma, prior, psig, ""};
     p.status = held(b) ? "held" : Status(std::sqrt(C(b, k, b, k)) / prior_sigma(b, k), o);
     out.parameters.push_back(p);
@@ -393,9 +397,10 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   for (int i = 0; i < 3; ++i) {
     // K_i = d_i m; with m = 1 / a_T: dK/dd = m, dK/da_T = -d m^2 (or 0 for a known mass).
     const double gd = mass, ga = mass_known ? 0.0 : -x.d[i] * mass * mass;
-    const double var = gd * gd * C(x.d, i, x.d, i) + ga * ga * C(x.a_T, 0, x.a_T, 0) + 2 * gd * ga * C(x.d, i, x.a_T, 0);
-    add(std::string("drag_") + axes[i] + "_Ns_per_m", x.d[i] * mass, std::sqrt(var), 0.0,
-        mass * prior_sigma(x.d, i), x.d, i);
+    const double var =
+        gd * gd * C(x.d, i, x.d, i) + ga * ga * C(x.a_T, 0, x.a_T, 0) + 2 * gd * ga * C(x.d, i, x.a_T, 0);
+    add(std::string("drag_") + axes[i] + "_Ns_per_m", x.d[i] * mass, std::sqrt(var), 0.0, mass * prior_sigma(x.d, i),
+        x.d, i);
   }
   // J = c J~ (J~ in the units of the commands); dJ/dJ~ = c, dJ/da_T = m_known J~.
   const auto inertia = [&](const std::string& name, const double* b, int k, double prior) {
@@ -456,8 +461,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   // ---- report ----
   std::ostringstream r;
   r << "# Vehicle identification\n\n"
-    << "Log: `" << dir << "`; " << out.windows << " windows of " << n << " IMU samples (" << Fmt(n * dt_imu)
-    << " s), " << dropped << " dropped (pose gap or no command); " << summary.iterations.size()
+    << "Log: `" << dir << "`; " << out.windows << " windows of " << n << " IMU samples (" << Fmt(n * dt_imu) << " s), "
+    << dropped << " dropped (pose gap or no command); " << summary.iterations.size()
     << " solver iterations, final cost " << Fmt(summary.final_cost) << ".\n\n"
     << (mass_known ? "Mass given (" + Fmt(o.known_mass_kg) + " kg): the commands' thrust gain is estimated.\n\n"
                    : "Motor commands taken as true thrusts (gain 1): the mass is 1 / thrust_gain_per_kg.\n\n")

@@ -22,15 +22,15 @@ struct VehicleIdOptions {
   bool estimate_com_offset{true};           ///< centre of mass x, y in B
   // Priors (1-sigma) that keep unexcited parameters finite; wide enough not
   // to pull an excited one (docs/calibration.md gives the reasoning).
-  double thrust_gain_prior_rel_sigma{0.5};    ///< of g / median(sum T_i)
-  double drag_prior_sigma_per_s{1.0};         ///< [1/s] on K/m, centred on 0
-  double inertia_prior_rel_sigma{1.0};        ///< of the prior m l^2 (1/2, 1/2, 1)
-  double product_prior_rel_sigma{0.1};        ///< of the mean prior diagonal, centred on 0
-  double yaw_moment_prior_rel_sigma{0.5};     ///< of log.yaml's k_Q
-  double com_prior_sigma_m{0.05};             ///< [m], centred on 0
+  double thrust_gain_prior_rel_sigma{0.5};        ///< of g / median(sum T_i)
+  double drag_prior_sigma_per_s{1.0};             ///< [1/s] on K/m, centred on 0
+  double inertia_prior_rel_sigma{1.0};            ///< of the prior m l^2 (1/2, 1/2, 1)
+  double product_prior_rel_sigma{0.1};            ///< of the mean prior diagonal, centred on 0
+  double yaw_moment_prior_rel_sigma{0.5};         ///< of log.yaml's k_Q
+  double com_prior_sigma_m{0.05};                 ///< [m], centred on 0
   double motor_time_constant_prior_sigma_s{0.1};  ///< [s], centred on 0
-  double accel_bias_prior_sigma{0.5};         ///< [m/s^2]
-  double gyro_bias_prior_sigma{0.05};         ///< [rad/s]
+  double accel_bias_prior_sigma{0.5};             ///< [m/s^2]
+  double gyro_bias_prior_sigma{0.05};             ///< [rad/s]
   /// Posterior / prior sigma below this: "excited"; above at_prior_ratio:
   /// "at prior" (not identified); between: "weak".
   double excited_ratio{0.2};

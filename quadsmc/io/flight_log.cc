@@ -174,8 +174,9 @@ std::vector<std::string> HeaderCells(const std::string& path) {
 std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& log_yaml, const LogMetadata& meta) {
   const std::vector<std::string> header = HeaderCells(p);
   const auto has_all = [&](const std::vector<std::string>& names) {
-    return std::all_of(names.begin(), names.end(),
-                       [&](const std::string& n) { return std::find(header.begin(), header.end(), n) != header.end(); });
+    return std::all_of(names.begin(), names.end(), [&](const std::string& n) {
+      return std::find(header.begin(), header.end(), n) != header.end();
+    });
   };
   const std::vector<std::string> per_motor{"t", "T1", "T2", "T3", "T4"}, inputs{"t", "u1", "u2", "u3", "u4"};
   const bool has_t = has_all(per_motor), has_u = has_all(inputs);
@@ -470,7 +471,8 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder) {
     out << "tag_offset_B: [" << Num(log.meta.tag_offset_B.x()) << ", " << Num(log.meta.tag_offset_B.y()) << ", "
         << Num(log.meta.tag_offset_B.z()) << "]   # [m] UWB tag in B\n";
     out << "gravity: " << Num(log.meta.gravity) << "   # [m/s^2]\n";
-    if (log.meta.arm_length_m) out << "arm_length_m: " << Num(*log.meta.arm_length_m) << "   # [m] mixer of motors.csv\n";
+    if (log.meta.arm_length_m)
+      out << "arm_length_m: " << Num(*log.meta.arm_length_m) << "   # [m] mixer of motors.csv\n";
     if (log.meta.yaw_moment_per_thrust_m) {
       out << "yaw_moment_per_thrust_m: " << Num(*log.meta.yaw_moment_per_thrust_m) << "   # [m] Q_i = k_Q T_i\n";
     }

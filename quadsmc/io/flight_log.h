@@ -58,9 +58,9 @@ struct AnchorRange {
 /// Q_i = +k_Q T_i, T2, T4 the other way). A file with u1..u4 columns is
 /// converted to T1..T4 with the mixer of log.yaml on reading.
 struct MotorCommand {
-  double t{};                                               ///< [s]
-  Eigen::Vector4d thrust_N{Eigen::Vector4d::Zero()};        ///< T1..T4 [N]
-  int line{};                                               ///< 1-based line in motors.csv (0 in memory)
+  double t{};                                         ///< [s]
+  Eigen::Vector4d thrust_N{Eigen::Vector4d::Zero()};  ///< T1..T4 [N]
+  int line{};                                         ///< 1-based line in motors.csv (0 in memory)
 };
 
 /// log.yaml.

@@ -56,8 +56,9 @@ void AddMotorCommands(FlightLog& log, const std::vector<LogRow>& rows, const Veh
     if ((m.thrust_N.array() < 0.0).any()) {
       // A vehicle without motor limits may pull on a rotor; no real motor
       // does, and the flight-log reader refuses it.
-      log.meta.notes["motors"] = "motors.csv not written: the simulated vehicle applied negative motor thrusts "
-                                 "(it has no motor limits)";
+      log.meta.notes["motors"] =
+          "motors.csv not written: the simulated vehicle applied negative motor thrusts "
+          "(it has no motor limits)";
       return;
     }
   }

@@ -102,9 +102,9 @@ TEST_F(VehicleIdentificationTest, HoverOnlyFlagsTheUnexcitedParameters) {
   const VehicleParams truth = UsersVehicle();
   const VehicleIdentification id = RunVehicleIdentification(hover_->log);
   // THEN those are reported at their prior, with a warning each
-  for (const char* name : {"drag_x_Ns_per_m", "drag_y_Ns_per_m", "drag_z_Ns_per_m", "inertia_xx_kgm2",
-                           "inertia_yy_kgm2", "inertia_zz_kgm2", "inertia_xy_kgm2", "yaw_moment_per_thrust_m",
-                           "motor_time_constant_s"}) {
+  for (const char* name :
+       {"drag_x_Ns_per_m", "drag_y_Ns_per_m", "drag_z_Ns_per_m", "inertia_xx_kgm2", "inertia_yy_kgm2",
+        "inertia_zz_kgm2", "inertia_xy_kgm2", "yaw_moment_per_thrust_m", "motor_time_constant_s"}) {
     ASSERT_NE(id.Find(name), nullptr) << name;
     EXPECT_EQ(id.Find(name)->status, "at prior") << name;
     bool warned = false;

@@ -84,5 +84,22 @@ TEST_F(OptionsFileTest, RefusesOutOfRangeAndUnknownValues) {
   }
 }
 
+TEST_F(OptionsFileTest, VehicleSectionSetsIdentificationOptions) {
+  Write("method: vehicle\nvehicle:\n  window_s: 0.05\n  known_mass_kg: 1.25\n  estimate_products: false\n");
+  CalibrateOptions o;
+  ApplyOptionsFile(path_.string(), o);
+  EXPECT_EQ(o.method, "vehicle");
+  EXPECT_EQ(o.vehicle.window_s, 0.05);
+  EXPECT_EQ(o.vehicle.known_mass_kg, 1.25);
+  EXPECT_FALSE(o.vehicle.estimate_products);
+  EXPECT_EQ(o.vehicle.drag_prior_sigma_per_s, calibration::VehicleIdOptions{}.drag_prior_sigma_per_s);
+  // A bad value names the file, its line and the field.
+  Write("vehicle:\n  window_s: 0.02\n  com_prior_sigma_m: -1\n");
+  CalibrateOptions bad;
+  const std::string e = Error(bad);
+  EXPECT_NE(e.find(":3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("vehicle.com_prior_sigma_m"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace quadsmc::apps

@@ -17,6 +17,7 @@ int RunExport(const firmware::ExportOptions& o, std::ostream& out) {
   // verification refuses the export).
   const firmware::ExportResult r = firmware::BuildExport(o);
   io::WriteFolderAtomic(o.out_dir, r.files);
+  for (const std::string& w : r.warnings) std::cerr << "warning: " << w << "\n";
   out << "scenario                 late pos RMS [m]  late |e_R| RMS  max tilt [deg]  SIL dp [m] (tol)      SIL dR "
          "[rad] (tol)    verdict\n";
   for (const auto& s : r.report.scenarios) {

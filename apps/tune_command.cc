@@ -34,7 +34,12 @@ extern "C" void OnSigint(int) {
 int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* stop) {
   namespace fs = std::filesystem;
   // Parsing reads and checks everything (scenarios, gains, vehicle) before any file is written.
-  const tuning::TuningConfig config = tuning::ReadTuningConfig(o.config);
+  const tuning::TuningConfig config = tuning::ReadTuningConfig(o.config, {o.vehicle, o.calibration});
+  if (config.calibration_input && config.calibrated_trajectories == 0) {
+    std::cerr << "warning: " << config.calibration_input->file
+              << ": no trajectory of the config flies on estimated state, so the calibration changes no run "
+                 "(gains.yaml still records it)\n";
+  }
   tuning::TuningRunOptions run;
   run.threads = o.threads;
   run.stop = stop;
@@ -101,6 +106,11 @@ Command AddTuneCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("tune", "Tune controller gains on a scenario set; writes gains.yaml and report.md");
   cmd->add_option("--config", opts->config, "Tuning config YAML (default: the embedded default, docs/tuning.md)");
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically, at the end)")->required();
+  cmd->add_option("--vehicle", opts->vehicle,
+                  "Vehicle YAML or built-in name for every scenario (replaces the config's vehicle)");
+  cmd->add_option("--calibration", opts->calibration,
+                  "calibration.yaml (from calibrate): anchors, range noise and bias, IMU bias residuals for the "
+                  "estimated-state scenarios (replaces the config's calibration)");
   cmd->add_option("--threads", opts->threads, "Threads (0: all cores; default: as the config says)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the summary lines");
   cmd->add_flag(

@@ -12,6 +12,8 @@ namespace quadsmc::apps {
 struct TuneOptions {
   std::string config;   ///< "" : the embedded default
   std::string out_dir;
+  std::string vehicle;      ///< "" : the config's vehicle
+  std::string calibration;  ///< "" : the config's calibration (if any)
   int threads{-1};      ///< -1: as the config says
   bool json{false};     ///< print summary.json to stdout
   bool resume{false};   ///< replay OUT/history.txt if present

@@ -30,6 +30,7 @@ add_library(quadsmc_firmware
   sil_controller.cc
   trajectory_compare.cc
   checksums.cc
+  provenance_check.cc
   verification.cc
   exporter.cc
   ${QUADSMC_FW_GEN}/quadsmc_control_h.inc

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quadsmc/firmware/checksums.h"
+#include "quadsmc/firmware/provenance_check.h"
 #include "quadsmc/firmware/sil_controller.h"
 #include "quadsmc/io/atomic_file.h"
 #include "quadsmc/io/calibration_file.h"
@@ -22,6 +23,7 @@
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/sha256.h"
 #include "quadsmc/io/yaml_reader.h"
 
 #ifndef QUADSMC_VERSION
@@ -603,8 +605,13 @@ ExportResult BuildExport(const ExportOptions& opt) {
   // --- header ---------------------------------------------------------------------
   const std::string gains_sha = Sha256Hex(GainsBytes(opt.gains));
   const std::string cal_sha = cal ? Sha256Hex(ReadWhole(opt.calibration)) : "";
-  const std::string vehicle_note =
-      opt.vehicle.empty() ? res.report.vehicle_source : fs::path(opt.vehicle).filename().string();
+  const std::string vehicle_sha =
+      opt.vehicle.empty() ? "" : Sha256Hex(io::InputFileBytes("vehicles", opt.vehicle).value_or(""));
+  const std::string vehicle_note = opt.vehicle.empty()
+                                       ? res.report.vehicle_source
+                                       : fs::path(opt.vehicle).filename().string() + " sha256 " + vehicle_sha;
+  const ProvenanceCheck tuning = CheckTuningProvenance(gf, {opt.calibration, cal_sha}, {opt.vehicle, vehicle_sha});
+  res.warnings = tuning.warnings;
   std::ostringstream h;
   h << "/*\n * quadsmc_config.h: written by `quadsmc export`; do not edit (re-export instead).\n"
     << " * schema:        " << kConfigSchema << " (QUADSMC_CONFIG_SCHEMA_VERSION " << kConfigSchemaVersion << ")\n"
@@ -615,7 +622,10 @@ ExportResult BuildExport(const ExportOptions& opt) {
     << (cal ? fs::path(opt.calibration).filename().string() + " sha256 " + cal_sha : std::string("none")) << "\n"
     << " * vehicle:       " << vehicle_note << "\n"
     << " * estimation:    " << est.summary << "\n"
-    << " * values crc32:  " << Hex32(res.values_crc32) << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
+    << " * tuned with:    " << tuning.tuned_with << "\n";
+  for (const std::string& warning : tuning.warnings) h << " * WARNING:       " << warning << "\n";
+  h << " * values crc32:  " << Hex32(res.values_crc32)
+    << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
     << " *                bytes of every value below in order, integers as int32; see docs/export.md)\n"
     << " * verification:  " << (passed ? "" : "FORCED, FAILED: ") << res.report.Summary() << "\n"
     << " * Units are SI; each value's unit is in its comment. All floats are float32.\n */\n"
@@ -644,6 +654,8 @@ ExportResult BuildExport(const ExportOptions& opt) {
     man["inputs"]["calibration"] = {{"file", fs::path(opt.calibration).filename().string()}, {"sha256", cal_sha}};
   man["inputs"]["vehicle"] = vehicle_note;
   man["inputs"]["estimation"] = est.summary;
+  man["inputs"]["tuned_with"] = tuning.tuned_with;
+  man["warnings"] = tuning.warnings;
   char crc[16];
   std::snprintf(crc, sizeof crc, "0x%08X", res.values_crc32);
   man["values_crc32"] = crc;

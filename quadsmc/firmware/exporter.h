@@ -6,6 +6,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "quadsmc/firmware/verification.h"
 
@@ -38,6 +39,9 @@ struct ExportResult {
   std::map<std::string, std::string> files;  ///< file name -> contents
   VerificationReport report;
   std::uint32_t values_crc32{0};
+  /// The calibration or vehicle given is not the one the gains were tuned
+  /// with (firmware/provenance_check.h); the header repeats them.
+  std::vector<std::string> warnings;
 };
 
 /// Reads, verifies and renders everything in memory; writes nothing. Throws

@@ -19,6 +19,7 @@ add_library(quadsmc_io
   results_io.cc
   atomic_file.cc
   calibration_file.cc
+  sha256.cc
   plots.cc
   flight_log.cc
   sim_flight_log.cc

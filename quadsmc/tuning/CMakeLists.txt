@@ -1,6 +1,7 @@
 add_library(quadsmc_tuning
   parameter_space.cc
   scenario_set.cc
+  calibrated_sensors.cc
   cost.cc
   constraints.cc
   evaluator.cc

@@ -177,6 +177,19 @@ std::string GainsFileText(const TuningOutcome& o) {
   y << YAML::Key << "tool_version" << YAML::Value << QUADSMC_VERSION;
   y << YAML::Key << "config" << YAML::Value << o.config.source;
   y << YAML::Key << "config_hash" << YAML::Value << "fnv1a64:" + HashHex(o.config.hash);
+  // The files the result depends on beside the config, by hash: export checks
+  // that it is given the calibration the gains were tuned with.
+  y << YAML::Key << "vehicle" << YAML::Value << YAML::BeginMap << YAML::Key << "file" << YAML::Value
+    << o.config.vehicle_input.file << YAML::Key << "sha256" << YAML::Value << o.config.vehicle_input.sha256
+    << YAML::EndMap;
+  y << YAML::Key << "calibration" << YAML::Value;
+  if (const auto& cal = o.config.calibration_input) {
+    y << YAML::BeginMap << YAML::Key << "file" << YAML::Value << cal->file << YAML::Key << "sha256" << YAML::Value
+      << cal->sha256 << YAML::Key << "estimated_state_trajectories" << YAML::Value << o.config.calibrated_trajectories
+      << YAML::EndMap;
+  } else {
+    y << "none";
+  }
   y << YAML::Key << "seed" << YAML::Value << o.config.search.seed;
   y << YAML::Key << "start_gains" << YAML::Value << o.config.start_name;
   y << YAML::Key << "algorithm" << YAML::Value << YAML::BeginSeq;
@@ -256,6 +269,14 @@ nlohmann::json SummaryJson(const TuningOutcome& o) {
   nlohmann::json j;
   j["config"] = o.config.source;
   j["config_hash"] = HashHex(o.config.hash);
+  j["vehicle"] = {{"file", o.config.vehicle_input.file}, {"sha256", o.config.vehicle_input.sha256}};
+  if (const auto& cal = o.config.calibration_input) {
+    j["calibration"] = {{"file", cal->file},
+                        {"sha256", cal->sha256},
+                        {"estimated_state_trajectories", o.config.calibrated_trajectories}};
+  } else {
+    j["calibration"] = nullptr;
+  }
   j["seed"] = o.config.search.seed;
   j["threads"] = o.threads;
   j["wall_time_s"] = o.wall_time_s;
@@ -352,6 +373,11 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
   }
   md << "- config: `" << c.source << "` (FNV-1a 64 hash " << HashHex(c.hash) << "), seed " << c.search.seed << ", "
      << o.threads << " thread(s), quadsmc " << QUADSMC_VERSION << "\n";
+  md << "- vehicle: `" << c.vehicle_input.file << "` (sha256 " << c.vehicle_input.sha256 << ")\n";
+  if (c.calibration_input) {
+    md << "- calibration: `" << c.calibration_input->file << "` (sha256 " << c.calibration_input->sha256
+       << "), applied to the sensors of " << c.calibrated_trajectories << " estimated-state trajectory(ies)\n";
+  }
   md << "- wall time " << F(o.wall_time_s, "%.1f") << " s (the returned search " << F(t.search.wall_time_s, "%.1f")
      << " s), " << t.search.evaluations << " evaluations of " << o.training_names.size()
      << " training scenarios in the "

@@ -4,10 +4,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "quadsmc/io/calibration_file.h"
 #include "quadsmc/io/embedded_data.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/sha256.h"
 #include "quadsmc/io/yaml_reader.h"
+#include "quadsmc/tuning/calibrated_sensors.h"
 #include "quadsmc/tuning/history.h"
 
 namespace quadsmc::tuning {
@@ -163,13 +166,51 @@ TrajectoryCase ParseTrajectoryCase(io::YamlMap& m, const std::string& base) {
   return tc;
 }
 
-ScenarioSetSpec ParseSet(io::YamlMap& m, const ScenarioSetSpec& base_spec, const std::string& base) {
+// A calibration read for the tuning: the file as given and what it holds.
+struct CalibrationInput {
+  std::string path;
+  io::CalibrationFile file;
+};
+
+InputProvenance ProvenanceOf(const std::string& kind, const std::string& as_given, const std::string& resolved) {
+  const std::optional<std::string> bytes = io::InputFileBytes(kind, resolved);
+  return {as_given, bytes ? io::Sha256Hex(*bytes) : ""};
+}
+
+// The 1-based line of `key` in a YAML file (1 when it cannot be found): the
+// line an error about that section of a calibration points at.
+int LineOfKey(const std::string& path, const std::string& key) {
+  try {
+    const YAML::Node root = io::LoadYamlFile(path);
+    if (root.IsMap() && root[key]) return root[key].Mark().line + 1;
+  } catch (const std::exception&) {
+  }
+  return 1;
+}
+
+// The calibrated sensors of an estimated-state trajectory; a calibration that
+// makes the spec invalid (too few anchors, say) is an error of the calibration file.
+void ApplyCalibration(const CalibrationInput& cal, TrajectoryCase* tc) {
+  tc->estimation = WithCalibration(tc->estimation, cal.file);
+  const std::string problem = ValidateEstimation(tc->estimation);
+  if (problem.empty()) return;
+  const std::string field = CalibrationFieldOf(problem);
+  throw io::InputError(cal.path, LineOfKey(cal.path, field), field.empty() ? "calibration" : field,
+                       "applied to trajectory '" + tc->name + "': " + problem);
+}
+
+ScenarioSetSpec ParseSet(io::YamlMap& m, const ScenarioSetSpec& base_spec, const std::string& base,
+                         const std::optional<CalibrationInput>& cal, int* calibrated) {
   ScenarioSetSpec spec = base_spec;
   const YAML::Node trajs = m.GetSequence("trajectories");
   if (!trajs.IsSequence() || trajs.size() == 0) m.Fail("trajectories", "expected a non-empty list");
   for (std::size_t i = 0; i < trajs.size(); ++i) {
     io::YamlMap t(trajs[i], m.file(), Indexed(m.FieldPath("trajectories"), i));
     spec.trajectories.push_back(ParseTrajectoryCase(t, base));
+    if (cal && spec.trajectories.back().state == StateSource::kEstimated) {
+      ApplyCalibration(*cal, &spec.trajectories.back());
+      ++*calibrated;
+    }
     const TrajectoryCase& tc = spec.trajectories.back();
     // The estimated-state loop runs one IMU sample per inner step and one UWB
     // slot per outer step: the referenced scenario's sensors must match the
@@ -214,7 +255,8 @@ ScenarioSetSpec ParseSet(io::YamlMap& m, const ScenarioSetSpec& base_spec, const
 
 }  // namespace
 
-TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base) {
+TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base,
+                               const TuningInputs& inputs) {
   TuningConfig c;
   c.source = file;
   c.hash = Fnv1a64(text);
@@ -233,11 +275,39 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
   }
 
   ScenarioSetSpec base_spec;
-  const std::string vehicle = root.GetString("vehicle", "paper_table1");
-  try {
-    base_spec.vehicle = io::ReadVehicle(Resolve(base, vehicle));
-  } catch (const io::InputError& e) {
-    root.Fail("vehicle", std::string("cannot read vehicle: ") + e.what());
+  // A file given on the command line replaces the key; its errors are its own
+  // (file:line of that file), a key's errors name the config's line.
+  const std::string config_vehicle = root.GetString("vehicle", "paper_table1");
+  if (!inputs.vehicle.empty()) {
+    base_spec.vehicle = io::ReadVehicle(inputs.vehicle);
+    c.vehicle_input = ProvenanceOf("vehicles", inputs.vehicle, inputs.vehicle);
+  } else {
+    try {
+      base_spec.vehicle = io::ReadVehicle(Resolve(base, config_vehicle));
+    } catch (const io::InputError& e) {
+      root.Fail("vehicle", std::string("cannot read vehicle: ") + e.what());
+    }
+    c.vehicle_input = ProvenanceOf("vehicles", config_vehicle, Resolve(base, config_vehicle));
+  }
+  std::optional<CalibrationInput> cal;
+  const std::string config_calibration = root.Has("calibration") ? root.GetString("calibration") : "";
+  if (root.Has("calibration") && config_calibration.empty()) root.Fail("calibration", "expected a calibration file");
+  if (!inputs.calibration.empty()) {
+    cal = CalibrationInput{inputs.calibration, io::ReadCalibrationFile(inputs.calibration)};
+    c.calibration_input = ProvenanceOf("calibration", inputs.calibration, inputs.calibration);
+  } else if (!config_calibration.empty()) {
+    const std::string resolved = Resolve(base, config_calibration);
+    try {
+      cal = CalibrationInput{resolved, io::ReadCalibrationFile(resolved)};
+    } catch (const io::InputError& e) {
+      root.Fail("calibration", std::string("cannot read calibration: ") + e.what());
+    }
+    c.calibration_input = ProvenanceOf("calibration", config_calibration, resolved);
+  }
+  if (!inputs.vehicle.empty() || !inputs.calibration.empty()) {
+    // A resumed history must belong to the same inputs, not only the same text.
+    c.hash = Fnv1a64(text + "\n--vehicle " + c.vehicle_input.sha256 + "\n--calibration " +
+                     (c.calibration_input ? c.calibration_input->sha256 : std::string("none")));
   }
   if (auto r = root.GetOptionalMap("rates")) {
     base_spec.rates.outer_hz = r->GetPositive("outer_hz", base_spec.rates.outer_hz);
@@ -256,11 +326,11 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
   c.parameters = ParseParameters(root, "parameters", controller);
   {
     io::YamlMap t = root.GetMap("training");
-    c.training = ParseSet(t, base_spec, base);
+    c.training = ParseSet(t, base_spec, base, cal, &c.calibrated_trajectories);
   }
   if (auto v = root.GetOptionalMap("validation")) {
     if (auto lim = v->GetOptionalMap("limits")) c.validation_limits = io::ParseValidationLimits(*lim);
-    c.validation = ParseSet(*v, base_spec, base);
+    c.validation = ParseSet(*v, base_spec, base, cal, &c.calibrated_trajectories);
   }
 
   if (auto m = root.GetOptionalMap("cost")) {
@@ -352,15 +422,15 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
   return c;
 }
 
-TuningConfig ReadTuningConfig(const std::string& path) {
+TuningConfig ReadTuningConfig(const std::string& path, const TuningInputs& inputs) {
   if (path.empty()) {
     const auto text = io::EmbeddedFile("tuning", "default");
     if (!text) throw std::runtime_error("the embedded tuning default is missing (data/tuning/default.yaml)");
-    return ParseTuningConfig(*text, "<built-in tuning default>", "");
+    return ParseTuningConfig(*text, "<built-in tuning default>", "", inputs);
   }
   if (!fs::exists(path)) {
     if (const auto text = io::EmbeddedFile("tuning", path))
-      return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "");
+      return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "", inputs);
   }
   std::ifstream in(path);
   if (!in)
@@ -369,7 +439,7 @@ TuningConfig ReadTuningConfig(const std::string& path) {
         "cannot open file (and not a built-in tuning config: default, smc_vs_pd, realistic, estimated_state)");
   std::stringstream ss;
   ss << in.rdbuf();
-  return ParseTuningConfig(ss.str(), path, fs::path(path).parent_path().string());
+  return ParseTuningConfig(ss.str(), path, fs::path(path).parent_path().string(), inputs);
 }
 
 }  // namespace quadsmc::tuning

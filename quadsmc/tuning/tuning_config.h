@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,15 +36,33 @@ struct ComparisonConfig {
   std::vector<ContenderConfig> contenders;
 };
 
+/// A file that decides the tuning's result, named in gains.yaml by its hash.
+struct InputProvenance {
+  std::string file;    ///< as given: a path or a built-in name
+  std::string sha256;  ///< of its bytes (a built-in name: of its embedded text)
+};
+
+/// Files given on the command line (`tune --vehicle V.yaml --calibration
+/// C.yaml`); each replaces the config's key of the same name.
+struct TuningInputs {
+  std::string vehicle;      ///< "" : the config's `vehicle`
+  std::string calibration;  ///< "" : the config's `calibration` (if any)
+};
+
 struct TuningConfig {
   std::string source;          ///< file path, or "<built-in tuning default>"
-  std::uint64_t hash{0};       ///< FNV-1a 64 of the config text
+  /// FNV-1a 64 of the config text (and of the hashes of the TuningInputs given, when any).
+  std::uint64_t hash{0};
   std::string name;
   ControllerGains start{SmcGains{}};
   std::string start_name;
   ControllerGains reference{SmcGains{}};  ///< normalises the cost terms
   std::string reference_name;
   std::vector<GainParameter> parameters;
+  InputProvenance vehicle_input;  ///< the vehicle every scenario flies
+  /// The calibration applied to the estimated-state scenarios (tuning/calibrated_sensors.h).
+  std::optional<InputProvenance> calibration_input;
+  int calibrated_trajectories{0};  ///< training + validation trajectories it was applied to
   ScenarioSetSpec training;
   ScenarioSetSpec validation;
   /// `validation.limits`: the verdict limits `export` checks on the held-out
@@ -63,8 +82,10 @@ struct TuningConfig {
 
 /// Reads a config file or a built-in name (data/tuning/<name>.yaml: default, smc_vs_pd, realistic, estimated_state);
 /// an empty path reads the embedded default.
-TuningConfig ReadTuningConfig(const std::string& path);
+/// Files in `inputs` replace the config's keys; their read errors name their own file and line.
+TuningConfig ReadTuningConfig(const std::string& path, const TuningInputs& inputs = {});
 /// Parses config text; `file` names it in messages, relative paths resolve against base_dir.
-TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base_dir);
+TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base_dir,
+                               const TuningInputs& inputs = {});
 
 }  // namespace quadsmc::tuning

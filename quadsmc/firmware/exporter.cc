@@ -624,8 +624,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     << " * estimation:    " << est.summary << "\n"
     << " * tuned with:    " << tuning.tuned_with << "\n";
   for (const std::string& warning : tuning.warnings) h << " * WARNING:       " << warning << "\n";
-  h << " * values crc32:  " << Hex32(res.values_crc32)
-    << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
+  h << " * values crc32:  " << Hex32(res.values_crc32) << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
     << " *                bytes of every value below in order, integers as int32; see docs/export.md)\n"
     << " * verification:  " << (passed ? "" : "FORCED, FAILED: ") << res.report.Summary() << "\n"
     << " * Units are SI; each value's unit is in its comment. All floats are float32.\n */\n"

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <stdexcept>
 
@@ -14,6 +15,8 @@
 
 #include "quadsmc/io/atomic_file.h"
 #include "quadsmc/io/input_error.h"
+#include "quadsmc/sweep/mpi_run_exchange.h"
+#include "quadsmc/sweep/mpi_runner.h"
 #include "quadsmc/tuning/report.h"
 #include "quadsmc/tuning/tuner.h"
 
@@ -33,9 +36,28 @@ extern "C" void OnSigint(int) {
 
 int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* stop) {
   namespace fs = std::filesystem;
-  // Parsing reads and checks everything (scenarios, gains, vehicle) before any file is written.
-  const tuning::TuningConfig config = tuning::ReadTuningConfig(o.config, {o.vehicle, o.calibration});
-  if (config.calibration_input && config.calibrated_trajectories == 0) {
+  // Under mpirun/srun every rank runs the same search; each evaluation's
+  // scenario runs are spread over the ranks, and rank 0 alone writes.
+  const sweep::MpiSession mpi;
+  const bool spread = mpi.active() && mpi.size() > 1;
+  std::optional<tuning::TuningConfig> read;
+  std::exception_ptr failure;
+  try {
+    // Parsing reads and checks everything (scenarios, gains, vehicle) before any file is written.
+    read = tuning::ReadTuningConfig(o.config, {o.vehicle, o.calibration});
+    if (spread && o.resume) throw std::runtime_error("--resume runs in one process, not under an MPI launcher");
+  } catch (const std::exception&) {
+    failure = std::current_exception();
+  }
+  // Every rank reads the same input: rank 0 reports, the others stop quietly.
+  if (spread && !mpi.AllOk(!failure)) {
+    if (mpi.rank() == 0 && failure) std::rethrow_exception(failure);
+    if (mpi.rank() == 0) throw std::runtime_error("another MPI rank could not read the tuning input");
+    return kExitBadInput;
+  }
+  if (failure) std::rethrow_exception(failure);
+  const tuning::TuningConfig& config = *read;
+  if (config.calibration_input && config.calibrated_trajectories == 0 && mpi.rank() == 0) {
     std::cerr << "warning: " << config.calibration_input->file
               << ": no trajectory of the config flies on estimated state, so the calibration changes no run "
                  "(gains.yaml still records it)\n";
@@ -44,6 +66,21 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   run.threads = o.threads;
   run.stop = stop;
   run.resume = o.resume;
+  const sweep::MpiRunExchange exchange(mpi);
+  if (spread) {
+    run.exchange = &exchange;
+    // Every rank must take the same path through the search: a Ctrl-C seen by
+    // one rank only would leave the others waiting, so the launcher ends the job.
+    run.stop = nullptr;
+    if (mpi.rank() == 0 && o.progress) {
+      std::cerr << "tune: " << mpi.size() << " MPI ranks share each evaluation's " << config.training.trajectories.size()
+                << "-trajectory scenario set\n";
+    }
+    if (mpi.rank() != 0) {
+      tuning::RunTuning(config, run);
+      return kExitSuccess;
+    }
+  }
   // Outputs (history included) grow in a staging folder beside --out, renamed
   // into place at the end. A resumed run starts from the histories of the
   // finished (or Ctrl-C interrupted) run in --out.

@@ -6,6 +6,7 @@ add_library(quadsmc_sweep
   statistics.cc
   sweep.cc
   mpi_runner.cc
+  mpi_run_exchange.cc
 )
 quadsmc_package_library(quadsmc_sweep sweep)
 # The tuner's counter-based Monte-Carlo draw (tuning::SignedUnit) is reused for the samples.

@@ -8,11 +8,12 @@
 namespace quadsmc::tuning {
 
 Evaluator::Evaluator(std::vector<Scenario> scenarios, CostSettings cost, ConstraintSettings constraints,
-                     const ControllerGains& reference, int threads)
+                     const ControllerGains& reference, int threads, const RunExchange* exchange)
     : scenarios_(std::move(scenarios)),
       cost_(std::move(cost)),
       constraints_(std::move(constraints)),
       threads_(threads > 0 ? threads : tbb::this_task_arena::max_concurrency()),
+      exchange_(exchange != nullptr && exchange->size() > 1 ? exchange : nullptr),
       arena_(std::make_unique<tbb::task_arena>(threads_)) {
   for (const ConstraintLimit& c : constraints_.limits) {
     if (!(c.limit > 0.0)) throw std::invalid_argument(ConstraintName(c.kind) + ": limit must be > 0");
@@ -24,16 +25,22 @@ Evaluator::~Evaluator() = default;
 
 std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) const {
   std::vector<SimulationResult> results(scenarios_.size());
+  // This process's share: every run, or every size-th one from its rank.
+  const std::size_t first = exchange_ ? static_cast<std::size_t>(exchange_->rank()) : 0;
+  const std::size_t stride = exchange_ ? static_cast<std::size_t>(exchange_->size()) : 1;
+  const std::size_t mine = first < scenarios_.size() ? (scenarios_.size() - first + stride - 1) / stride : 0;
   arena_->execute([&] {
     // Grain 1: runs are long (milliseconds) and of unequal length.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scenarios_.size(), 1), [&](const auto& range) {
-      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mine, 1), [&](const auto& range) {
+      for (std::size_t k = range.begin(); k != range.end(); ++k) {
+        const std::size_t i = first + k * stride;
         Scenario s = scenarios_[i];
         s.gains = gains;
         results[i] = Simulate(s);
       }
     });
   });
+  if (exchange_) exchange_->AllGather(&results);
   return results;
 }
 

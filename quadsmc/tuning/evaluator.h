@@ -36,12 +36,26 @@ struct Evaluation {
   bool feasible() const { return violation <= 0.0; }
 };
 
+/// Spreads the scenario runs of each evaluation over processes (MPI ranks,
+/// sweep/mpi_run_exchange.h). Process `rank` of `size` runs the scenarios i
+/// with i % size == rank; AllGather then gives every process every result, so
+/// each reduces the same vector in scenario order and follows the same search.
+class RunExchange {
+ public:
+  virtual ~RunExchange() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  /// Collective: on entry `results` holds this process's share, on return all of them.
+  virtual void AllGather(std::vector<SimulationResult>* results) const = 0;
+};
+
 class Evaluator {
  public:
   /// Runs `reference` once on every scenario to fix the normalisation.
   /// @param threads 0: all cores (oneTBB default), else that many.
+  /// @param exchange null: every run in this process; else shared with the other processes.
   Evaluator(std::vector<Scenario> scenarios, CostSettings cost, ConstraintSettings constraints,
-            const ControllerGains& reference, int threads);
+            const ControllerGains& reference, int threads, const RunExchange* exchange = nullptr);
   ~Evaluator();
   Evaluator(const Evaluator&) = delete;
   Evaluator& operator=(const Evaluator&) = delete;
@@ -63,6 +77,7 @@ class Evaluator {
   const CostSettings cost_;
   const ConstraintSettings constraints_;
   const int threads_;
+  const RunExchange* const exchange_;
   std::unique_ptr<tbb::task_arena> arena_;
   std::vector<RawIndices> reference_;
 };

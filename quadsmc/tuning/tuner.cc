@@ -221,14 +221,15 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   const int threads = opt.threads >= 0 ? opt.threads : config.threads;
   const std::vector<Scenario> train_set = BuildScenarioSet(config.training);
   for (const Scenario& s : train_set) out.training_names.push_back(s.name);
-  Evaluator train(train_set, config.cost, config.constraints, config.reference, threads);
+  Evaluator train(train_set, config.cost, config.constraints, config.reference, threads, opt.exchange);
   out.threads = train.threads();
   std::unique_ptr<Evaluator> valid;
   if (!config.validation.trajectories.empty()) {
     const std::vector<Scenario> valid_set = BuildScenarioSet(config.validation);
     for (const Scenario& s : valid_set) out.validation_names.push_back(s.name);
     out.validation_scenarios = valid_set;
-    valid = std::make_unique<Evaluator>(valid_set, config.cost, config.constraints, config.reference, threads);
+    valid = std::make_unique<Evaluator>(valid_set, config.cost, config.constraints, config.reference, threads,
+                                        opt.exchange);
     out.has_validation = true;
   }
 

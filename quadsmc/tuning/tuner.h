@@ -24,6 +24,9 @@ struct TuningRunOptions {
   std::function<void(int, double, double)> progress;
   std::string history_path;                ///< "" : no history file
   bool resume{false};                      ///< replay history_path if it exists
+  /// Non-null: the scenario runs of each evaluation are spread over processes
+  /// (every process calls RunTuning with the same config; one writes the outputs).
+  const RunExchange* exchange{nullptr};
 };
 
 struct SensitivityRow {

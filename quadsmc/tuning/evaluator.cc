@@ -10,11 +10,12 @@
 namespace quadsmc::tuning {
 
 Evaluator::Evaluator(std::vector<Scenario> scenarios, CostSettings cost, ConstraintSettings constraints,
-                     const ControllerGains& reference, int threads)
+                     const ControllerGains& reference, int threads, const RunExchange* exchange)
     : scenarios_(std::move(scenarios)),
       cost_(std::move(cost)),
       constraints_(std::move(constraints)),
       threads_(threads > 0 ? threads : tbb::this_task_arena::max_concurrency()),
+      exchange_(exchange != nullptr && exchange->size() > 1 ? exchange : nullptr),
       arena_(std::make_unique<tbb::task_arena>(threads_)) {
   for (const ConstraintLimit& c : constraints_.limits) {
     if (!(c.limit > 0.0)) throw std::invalid_argument(ConstraintName(c.kind) + ": limit must be > 0");
@@ -63,11 +64,16 @@ std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) co
   for (Scenario& s : runs) s.gains = gains;
   const std::vector<std::vector<std::size_t>> tasks = Tasks(runs);
   std::vector<SimulationResult> results(runs.size());
+  // This process's share of the tasks: every task, or every size-th one from its
+  // rank (the tasks depend only on the runs, so every rank forms the same list).
+  const std::size_t first = exchange_ ? static_cast<std::size_t>(exchange_->rank()) : 0;
+  const std::size_t stride = exchange_ ? static_cast<std::size_t>(exchange_->size()) : 1;
+  const std::size_t mine = first < tasks.size() ? (tasks.size() - first + stride - 1) / stride : 0;
   arena_->execute([&] {
     // Grain 1: tasks are long (milliseconds) and of unequal length.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tasks.size(), 1), [&](const auto& range) {
-      for (std::size_t t = range.begin(); t != range.end(); ++t) {
-        const std::vector<std::size_t>& task = tasks[t];
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mine, 1), [&](const auto& range) {
+      for (std::size_t k = range.begin(); k != range.end(); ++k) {
+        const std::vector<std::size_t>& task = tasks[first + k * stride];
         if (!BatchUnsupportedReason(runs[task[0]]).empty()) {
           results[task[0]] = Simulate(runs[task[0]]);
           continue;
@@ -79,6 +85,13 @@ std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) co
       }
     });
   });
+  if (exchange_) {
+    std::vector<int> owner(runs.size());
+    for (std::size_t t = 0; t < tasks.size(); ++t) {
+      for (std::size_t i : tasks[t]) owner[i] = static_cast<int>(t % stride);
+    }
+    exchange_->AllGather(&results, owner);
+  }
   return results;
 }
 

@@ -40,6 +40,10 @@ void ReadSurvey(io::YamlMap& m, calibration::SurveyOptions& o) {
   o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);
   o.num_threads = ReadCount(m, "num_threads", o.num_threads, 1);
+  // A file that names the model forces it, unless it also asks for selection.
+  if (m.Has("bias") || m.Has("estimate_tag_offset")) o.select_model = false;
+  o.select_model = m.GetBool("select_model", o.select_model);
+  o.cv_folds = ReadCount(m, "cv_folds", o.cv_folds, 2);
   m.Finish();
 }
 

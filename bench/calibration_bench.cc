@@ -1,7 +1,8 @@
 // Calibration benchmarks on seeded synthetic logs (quadsmc/calibration/synthetic_log.h).
 //
 // Survey calibration of a 2-minute synthetic log (12,000 ranges to 8 anchors,
-// 3 % NLOS outliers, truth dropouts), default range model. Target < 1 s.
+// 3 % NLOS outliers, truth dropouts): default (model selection over 6
+// candidates, 5-fold cross-validation), and one given model.
 #include <benchmark/benchmark.h>
 
 #include "quadsmc/calibration/flight_calibration.h"
@@ -25,6 +26,21 @@ void BM_SurveyCalibration2MinLog(benchmark::State& state) {
   state.counters["ranges"] = static_cast<double>(syn.log.uwb.size());
 }
 BENCHMARK(BM_SurveyCalibration2MinLog)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SurveyCalibration2MinLogGivenModel(benchmark::State& state) {
+  quadsmc::calibration::SyntheticSurveyOptions o;
+  o.seed = 2024;
+  o.duration = 120.0;
+  o.uwb_rate_hz = 100.0;
+  const auto syn = quadsmc::calibration::MakeSurveyLog(o);
+  quadsmc::calibration::SurveyOptions s;
+  s.select_model = false;  // shared bias + tag offset, as given
+  for (auto _ : state) {
+    auto out = quadsmc::calibration::RunSurveyCalibration(syn.log, s);
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_SurveyCalibration2MinLogGivenModel)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_ImuStaticCalibration(benchmark::State& state) {
   quadsmc::calibration::SyntheticStaticImuOptions o;

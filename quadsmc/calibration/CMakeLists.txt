@@ -3,6 +3,7 @@ add_library(quadsmc_calibration
   jacobian_covariance.cc
   truth_interpolation.cc
   survey_calibration.cc
+  survey_report.cc
   imu_static_calibration.cc
   flight_calibration.cc
   synthetic_log.cc

@@ -15,6 +15,7 @@
 
 #include "quadsmc/calibration/jacobian_covariance.h"
 #include "quadsmc/calibration/range_residuals.h"
+#include "quadsmc/calibration/survey_report.h"
 #include "quadsmc/calibration/truth_interpolation.h"
 
 namespace quadsmc::calibration {
@@ -27,6 +28,7 @@ struct Observation {
   Eigen::Matrix3d R_WB{Eigen::Matrix3d::Identity()};
   double range{};
   int line{};
+  double t{};  // [s]
 };
 
 // The unknowns, in stable storage (Ceres keeps raw pointers).
@@ -81,9 +83,9 @@ SolveOutcome Solve(const io::FlightLog& log, const SurveyOptions& opt, const std
   if (opt.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(k);
   range_ids->clear();
   for (const auto& o : obs) {
-    range_ids->push_back(problem.AddResidualBlock(
-        RangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, o.range, sigma), loss, x.p_WA[o.anchor].data(),
-        BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data()));
+    range_ids->push_back(
+        problem.AddResidualBlock(RangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, o.range, sigma), loss,
+                                 x.p_WA[o.anchor].data(), BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data()));
   }
   for (int a = 0; a < n_anchors; ++a) {
     const double* p = x.p_WA[a].data();
@@ -103,8 +105,8 @@ SolveOutcome Solve(const io::FlightLog& log, const SurveyOptions& opt, const std
     if (opt.bias == BiasModel::kNone) {
       problem.SetParameterBlockConstant(b);
     } else if (opt.bias_prior_sigma > 0.0) {
-      problem.AddResidualBlock(VectorPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>::Zero(), opt.bias_prior_sigma),
-                               nullptr, b);
+      problem.AddResidualBlock(
+          VectorPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>::Zero(), opt.bias_prior_sigma), nullptr, b);
     }
   }
   if (!opt.estimate_scale) {
@@ -141,7 +143,223 @@ SolveOutcome Solve(const io::FlightLog& log, const SurveyOptions& opt, const std
   return {summary.BriefReport(), summary.IsSolutionUsable()};
 }
 
+// A candidate fitted to all ranges, with what the leave-fold-out refits need:
+// the problem at the solution, its free blocks and the range residual ids
+// (in the order of the observations).
+struct FittedCandidate {
+  Parameters x;
+  double sigma{};  // [m] range sigma of the fit
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<std::pair<const double*, int>> free_blocks;
+  std::vector<ceres::ResidualBlockId> range_ids;
+};
+
+// IRLS weight rho'(z^2) of the robust loss at whitened residual z (the
+// weight of that residual in the Gauss-Newton normal equations).
+double RobustWeight(RobustLoss loss, double k, double z) {
+  const double a = std::abs(z);
+  if (loss == RobustLoss::kHuber) return a <= k ? 1.0 : k / a;
+  if (loss == RobustLoss::kCauchy) return 1.0 / (1.0 + (z * z) / (k * k));
+  return 1.0;
+}
+
+// Held-out residuals of every fold by a linearised refit: from the full-data
+// optimum x*, the Gauss-Newton step of the problem without fold f,
+//   dx_f = -(H - H_f)^-1 (g - g_f),   H = sum w_i J_i^T J_i,  g = sum w_i J_i^T r_i
+// (priors included in H and g with weight 1), and the held-out residual
+// e_i = sigma (r_i + J_i dx_f). Exact for a linear model with fixed IRLS
+// weights; the candidates here are near-linear within a fold's pull (the
+// step is a few sigma / sqrt(n) at most), so one step replaces a refit.
+std::vector<double> LeaveFoldOutResiduals(FittedCandidate& fc, const SurveyOptions& opt, const std::vector<int>& fold,
+                                          int k_folds) {
+  std::vector<double*> blocks;
+  std::map<const double*, int> offset;
+  int dim = 0;
+  for (const auto& [b, n] : fc.free_blocks) {
+    blocks.push_back(const_cast<double*>(b));
+    offset[b] = dim;
+    dim += n;
+  }
+  const std::size_t n_obs = fc.range_ids.size();
+  std::vector<double> e_out(n_obs, 0.0);
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = blocks;
+  eo.apply_loss_function = false;
+  eo.num_threads = 1;
+  std::vector<ceres::ResidualBlockId> all;
+  fc.problem->GetResidualBlocks(&all);
+  const std::set<ceres::ResidualBlockId> ranges(fc.range_ids.begin(), fc.range_ids.end());
+  std::vector<ceres::ResidualBlockId> priors;
+  for (auto id : all) {
+    if (!ranges.count(id)) priors.push_back(id);
+  }
+  // Accumulate w J^T J and w J^T r into per-fold and prior parts.
+  std::vector<Eigen::MatrixXd> H_fold(k_folds, Eigen::MatrixXd::Zero(dim, dim));
+  std::vector<Eigen::VectorXd> g_fold(k_folds, Eigen::VectorXd::Zero(dim));
+  Eigen::MatrixXd H_prior = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd g_prior = Eigen::VectorXd::Zero(dim);
+  const auto accumulate = [&](const std::vector<ceres::ResidualBlockId>& ids, bool are_ranges,
+                              std::vector<double>* r_out, ceres::CRSMatrix* J_out) {
+    if (ids.empty()) return;
+    eo.residual_blocks = ids;
+    double cost = 0.0;
+    std::vector<double> r;
+    ceres::CRSMatrix J;
+    fc.problem->Evaluate(eo, &cost, &r, nullptr, &J);
+    for (int row = 0; row < J.num_rows; ++row) {
+      const double w = are_ranges ? RobustWeight(opt.loss, opt.loss_scale_sigmas, r[row]) : 1.0;
+      Eigen::MatrixXd& H = are_ranges ? H_fold[fold[row]] : H_prior;
+      Eigen::VectorXd& g = are_ranges ? g_fold[fold[row]] : g_prior;
+      for (int p = J.rows[row]; p < J.rows[row + 1]; ++p) {
+        g[J.cols[p]] += w * J.values[p] * r[row];
+        for (int q = J.rows[row]; q < J.rows[row + 1]; ++q) H(J.cols[p], J.cols[q]) += w * J.values[p] * J.values[q];
+      }
+    }
+    if (r_out) *r_out = std::move(r);
+    if (J_out) *J_out = std::move(J);
+  };
+  std::vector<double> r;
+  ceres::CRSMatrix J;
+  accumulate(fc.range_ids, true, &r, &J);
+  accumulate(priors, false, nullptr, nullptr);
+  Eigen::MatrixXd H = H_prior;
+  Eigen::VectorXd g = g_prior;
+  for (int f = 0; f < k_folds; ++f) {
+    H += H_fold[f];
+    g += g_fold[f];
+  }
+  std::vector<Eigen::VectorXd> dx(k_folds);
+  for (int f = 0; f < k_folds; ++f) {
+    // A tiny ridge keeps a block the remaining folds do not see (e.g. an
+    // anchor heard only in fold f, without a prior) at its full-data value.
+    const Eigen::MatrixXd Ht = H - H_fold[f] + 1e-9 * H.diagonal().cwiseMax(1e-12).asDiagonal().toDenseMatrix();
+    dx[f] = -Ht.ldlt().solve(g - g_fold[f]);
+  }
+  for (std::size_t i = 0; i < n_obs; ++i) {
+    const int row = static_cast<int>(i);
+    double ri = r[i];
+    for (int p = J.rows[row]; p < J.rows[row + 1]; ++p) ri += J.values[p] * dx[fold[i]][J.cols[p]];
+    e_out[i] = fc.sigma * ri;
+  }
+  return e_out;
+}
+
+// Huber loss of a whitened residual, in the units of 0.5 z^2.
+double HuberLoss(double z, double k) {
+  const double a = std::abs(z);
+  return a <= k ? 0.5 * z * z : k * (a - 0.5 * k);
+}
+
+// Scores every candidate by blocked cross-validation and marks the chosen
+// one: the simplest that the best does not beat significantly, i.e. whose
+// excess held-out loss over the best is within 2.326 standard errors (a
+// one-sided test at 99 %). Extra parameters must earn their place on ranges
+// the fit has not seen, and by a margin that time-correlated residuals
+// (which make neighbouring ranges agree) cannot fake.
+std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const SurveyOptions& opt,
+                                          const std::vector<Observation>& obs, double sigma_prior,
+                                          const Parameters& x0) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  std::vector<SurveyModelScore> cand = SurveyModelCandidates(n_anchors);
+  const int k_folds = std::max(2, opt.cv_folds);
+  // Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
+  // holds two separate stretches of the path).
+  const double t0 = obs.front().t, t1 = obs.back().t;
+  const double span = std::max(t1 - t0, 1e-9);
+  std::vector<int> fold(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int block = std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (obs[i].t - t0) / span));
+    fold[i] = block % k_folds;
+  }
+
+  // The range sigma of every candidate's fit: with an estimated sigma, the
+  // spread of the richest candidate after one solve at the prior's spread
+  // (the noise level the data allow; a poorer model then meets a tighter
+  // robust loss, which only makes its fit more robust).
+  double sigma = opt.range_sigma > 0.0 ? opt.range_sigma : sigma_prior;
+  if (opt.range_sigma <= 0.0) {
+    SurveyOptions rich = opt;
+    rich.bias = cand.back().bias;
+    rich.estimate_tag_offset = cand.back().tag_offset;
+    Parameters x = x0;
+    ceres::Problem problem;
+    std::vector<ceres::ResidualBlockId> ids;
+    Solve(log, rich, obs, sigma, x, &problem, nullptr, &ids);
+    sigma = std::max(Summarise(Residuals(x, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
+  }
+  const double k = opt.loss_scale_sigmas;
+  // loss[c][i]: held-out loss of range i under candidate c, scored at the
+  // common sigma so that the candidates are compared on one scale.
+  std::vector<std::vector<double>> loss(cand.size(), std::vector<double>(obs.size(), 0.0));
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    SurveyOptions oc = opt;
+    oc.bias = cand[c].bias;
+    oc.estimate_tag_offset = cand[c].tag_offset;
+    FittedCandidate fc;
+    fc.x = x0;
+    fc.sigma = sigma;
+    fc.problem = std::make_unique<ceres::Problem>();
+    Solve(log, oc, obs, sigma, fc.x, fc.problem.get(), &fc.free_blocks, &fc.range_ids);
+    cand[c].range_sigma = Summarise(Residuals(fc.x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
+    const std::vector<double> e = LeaveFoldOutResiduals(fc, oc, fold, k_folds);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < obs.size(); ++i) sum += loss[c][i] = HuberLoss(e[i] / sigma, k);
+    cand[c].cv_loss = sum / static_cast<double>(obs.size());
+  }
+  std::size_t best = 0;
+  for (std::size_t c = 1; c < cand.size(); ++c) {
+    if (cand[c].cv_loss < cand[best].cv_loss) best = c;
+  }
+  // Standard error of each excess from the paired per-range differences,
+  // with their effective number n / tau (tau the integrated autocorrelation
+  // time of the difference series in time order: neighbouring ranges share
+  // their unmodelled errors and count as fewer independent ones).
+  const double n = static_cast<double>(obs.size());
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    cand[c].cv_loss_excess = cand[c].cv_loss - cand[best].cv_loss;
+    if (c == best) continue;
+    std::vector<double> d(obs.size());
+    double sq = 0.0;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      d[i] = loss[c][i] - loss[best][i];
+      sq += std::pow(d[i] - cand[c].cv_loss_excess, 2);
+    }
+    const double tau = IntegratedAutocorrelationTime(d);
+    cand[c].cv_loss_excess_se = std::sqrt(sq / (n - 1.0) * tau / n);
+  }
+  // The simplest candidate that the best does not beat at 99 % (one-sided).
+  constexpr double kZ99 = 2.326;
+  std::size_t chosen = best;
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    if (cand[c].cv_loss_excess <= kZ99 * cand[c].cv_loss_excess_se) {
+      chosen = c;  // candidates are in order of preference: the first that qualifies
+      break;
+    }
+  }
+  cand[chosen].chosen = true;
+  return cand;
+}
+
 }  // namespace
+
+std::vector<SurveyModelScore> SurveyModelCandidates(int n_anchors) {
+  // Order of preference. A shared bias comes before no bias: every two-way
+  // range carries the antenna delays of the tag, so the common offset is the
+  // physical baseline, and "no bias" (its special case b = 0) is taken only
+  // when it does better. Then the tag offset, then one bias per anchor.
+  const auto make = [&](BiasModel b, bool tag) {
+    const int nb = b == BiasModel::kNone ? 0 : (b == BiasModel::kShared ? 1 : n_anchors);
+    return SurveyModelScore{.bias = b, .tag_offset = tag, .n_parameters = nb + (tag ? 3 : 0)};
+  };
+  return {make(BiasModel::kShared, false), make(BiasModel::kNone, false),      make(BiasModel::kShared, true),
+          make(BiasModel::kNone, true),    make(BiasModel::kPerAnchor, false), make(BiasModel::kPerAnchor, true)};
+}
+
+std::string SurveyModelName(BiasModel bias, bool tag_offset) {
+  std::string s =
+      bias == BiasModel::kNone ? "no bias" : (bias == BiasModel::kShared ? "shared bias" : "per-anchor bias");
+  return tag_offset ? s + " + tag offset" : s;
+}
 
 std::string CheckAnchorGeometry(const io::FlightLog& log) {
   const std::string file = log.folder.empty() ? "anchors.yaml" : log.folder + "/anchors.yaml";
@@ -173,7 +391,8 @@ std::string CheckAnchorGeometry(const io::FlightLog& log) {
   return "";
 }
 
-SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions& opt) {
+SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions& options) {
+  SurveyOptions opt = options;
   const std::string dir = log.folder.empty() ? "" : log.folder + "/";
   if (!log.truth || log.truth->empty()) {
     throw io::InputError(dir + "truth.csv", 0, "", "survey calibration needs truth.csv (reference trajectory)");
@@ -196,7 +415,7 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
       ++diag.n_ranges_dropped_truth_gap;
       continue;
     }
-    obs.push_back({log.AnchorIndex(u.anchor), pose->p_WB, pose->R_WB, u.range, u.line});
+    obs.push_back({log.AnchorIndex(u.anchor), pose->p_WB, pose->R_WB, u.range, u.line, u.t});
   }
   diag.n_ranges_used = static_cast<int>(obs.size());
   if (obs.size() < 10 * static_cast<std::size_t>(n_anchors)) {
@@ -219,6 +438,14 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   const auto t0 = std::chrono::steady_clock::now();
   const bool auto_sigma = opt.range_sigma <= 0.0;
   double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma;
+  if (opt.select_model) {
+    diag.model_scores = SelectModel(log, opt, obs, sigma, x);
+    for (const auto& c : diag.model_scores) {
+      if (!c.chosen) continue;
+      opt.bias = c.bias;
+      opt.estimate_tag_offset = c.tag_offset;
+    }
+  }
   std::unique_ptr<ceres::Problem> problem;
   std::vector<std::pair<const double*, int>> free_blocks;
   std::vector<ceres::ResidualBlockId> range_ids;
@@ -340,7 +567,8 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
       if (opt.anchor_prior_sigma_scale > 0.0 && s.maxCoeff() > 0.7 * prior) {
         std::ostringstream w;
         w << std::setprecision(3) << "anchor " << d.id << ": position sigma " << s.maxCoeff()
-          << " m is close to the prior sigma " << prior << " m: the ranges add little, the estimate is mostly the prior";
+          << " m is close to the prior sigma " << prior
+          << " m: the ranges add little, the estimate is mostly the prior";
         res.warnings.push_back(w.str());
       }
     }
@@ -364,131 +592,6 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   }
   res.report_markdown = SurveyReport(log, opt, out);
   return out;
-}
-
-namespace {
-const char* Name(BiasModel m) {
-  switch (m) {
-    case BiasModel::kNone:
-      return "none";
-    case BiasModel::kShared:
-      return "shared";
-    case BiasModel::kPerAnchor:
-      return "per-anchor";
-  }
-  return "?";
-}
-const char* Name(RobustLoss l) {
-  switch (l) {
-    case RobustLoss::kNone:
-      return "none (least squares)";
-    case RobustLoss::kHuber:
-      return "Huber";
-    case RobustLoss::kCauchy:
-      return "Cauchy";
-  }
-  return "?";
-}
-std::string Cm(double m) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(1) << 100.0 * m;
-  return s.str();
-}
-}  // namespace
-
-std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, const SurveyOutput& out) {
-  const auto& d = out.diagnostics;
-  const auto& r = out.result;
-  std::ostringstream m;
-  m << "# quadsmc calibration report: survey\n\n";
-  m << "Log: `" << log.folder << "`\n\n";
-  m << "## Range model\n\n";
-  m << "rho = (1 + s) |p_WA - p_WT| + b_A, p_WT = p_WB + R_WB (tag_offset_B + dtag_B)\n\n";
-  m << "- bias: " << Name(opt.bias);
-  if (opt.bias != BiasModel::kNone) {
-    m << (opt.bias_prior_sigma > 0 ? ", zero-mean prior sigma " + Cm(opt.bias_prior_sigma) + " cm" : ", no prior");
-  }
-  m << "\n- range scale s: " << (opt.estimate_scale ? "estimated" : "fixed at 0");
-  if (opt.estimate_scale && opt.scale_prior_sigma > 0) m << ", prior sigma " << opt.scale_prior_sigma;
-  m << "\n- tag offset correction dtag_B: " << (opt.estimate_tag_offset ? "estimated" : "fixed at 0");
-  if (opt.estimate_tag_offset && opt.tag_offset_prior_sigma > 0) m << ", prior sigma " << Cm(opt.tag_offset_prior_sigma) << " cm";
-  m << "\n- anchor priors: anchors.yaml sigma x " << opt.anchor_prior_sigma_scale
-    << (opt.anchor_prior_sigma_scale > 0 ? "" : " (priors off)") << "\n";
-  m << "- robust loss: " << Name(opt.loss) << ", scale " << opt.loss_scale_sigmas << " sigma; range sigma used "
-    << Cm(d.range_sigma_used) << " cm" << (opt.range_sigma > 0 ? " (given)" : " (estimated, 1.4826 MAD)") << "\n";
-  m << "- ranges used: " << d.n_ranges_used << "; dropped (no truth within " << opt.max_truth_gap * 1e3
-    << " ms, truth gaps): " << d.n_ranges_dropped_truth_gap << "\n\n";
-
-  m << "## Warnings\n\n";
-  if (r.warnings.empty()) m << "none\n";
-  for (const auto& w : r.warnings) m << "- " << w << "\n";
-  m << "\n## Anchors: prior vs estimate\n\n1-sigma from the Jacobian at the solution, each anchor's ranges weighted by "
-       "1 / tau (tau = integrated autocorrelation time of its residuals, in ranges):";
-  for (std::size_t a = 0; a < d.autocorrelation_time.size(); ++a) {
-    m << (a ? ", " : " ") << r.anchors[a].id << ": " << std::setprecision(3) << d.autocorrelation_time[a];
-  }
-  m << (opt.correlated_residuals ? "" : " (correlation ignored: white residuals assumed)") << "\n\n";
-  m << "| id | prior [m] | prior sigma [m] | estimate [m] | sigma [cm] | moved [cm] | bias [cm] | bias-LOS corr |\n";
-  m << "|---|---|---|---|---|---|---|---|\n";
-  for (std::size_t a = 0; a < r.anchors.size(); ++a) {
-    const auto& e = r.anchors[a];
-    const auto& p = log.anchors[a];
-    m << std::fixed << std::setprecision(3);
-    m << "| " << e.id << " | " << p.p_WA.x() << ", " << p.p_WA.y() << ", " << p.p_WA.z() << " | " << p.sigma << " | "
-      << e.p_WA.x() << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << Cm(e.position_sigma.x()) << ", "
-      << Cm(e.position_sigma.y()) << ", " << Cm(e.position_sigma.z()) << " | " << Cm((e.p_WA - p.p_WA).norm())
-      << " | ";
-    if (e.range_bias) {
-      m << Cm(*e.range_bias) << " +- " << Cm(e.range_bias_sigma);
-    } else {
-      m << "-";
-    }
-    m << " | " << std::setprecision(2) << d.anchors[a].bias_los_correlation << " |\n";
-  }
-  m.unsetf(std::ios::floatfield);
-  m << std::setprecision(6);
-  if (r.range_model.scale) m << "\nRange scale s = " << *r.range_model.scale << " +- " << r.range_model.scale_sigma << "\n";
-  if (r.range_model.tag_offset_B) {
-    const auto& t = *r.range_model.tag_offset_B;
-    const auto& s = r.range_model.tag_offset_sigma;
-    m << "\nTag offset tag_offset_B (log.yaml + correction) = [" << Cm(t.x()) << ", " << Cm(t.y()) << ", " << Cm(t.z())
-      << "] cm +- [" << Cm(s.x()) << ", " << Cm(s.y()) << ", " << Cm(s.z()) << "] cm\n";
-  }
-  m << "\n## Range residuals e = measured - model [cm], before (prior anchors, no bias/scale) and after\n\n";
-  m << "| anchor | n | before median | before 1.48MAD | before RMS | after median | after 1.48MAD | after RMS | outliers |\n";
-  m << "|---|---|---|---|---|---|---|---|---|\n";
-  const auto row = [&](const std::string& name, const ResidualStats& b, const ResidualStats& a, int n_out) {
-    m << "| " << name << " | " << a.n << " | " << Cm(b.median) << " | " << Cm(b.robust_sigma) << " | " << Cm(b.rms)
-      << " | " << Cm(a.median) << " | " << Cm(a.robust_sigma) << " | " << Cm(a.rms) << " | " << n_out << " ("
-      << Cm(a.n ? static_cast<double>(n_out) / a.n : 0.0) << " %) |\n";
-  };
-  int total_out = 0;
-  for (const auto& a : d.anchors) {
-    row(std::to_string(a.id), a.before, a.after, a.n_outliers);
-    total_out += a.n_outliers;
-  }
-  row("all", d.before, d.after, total_out);
-  m << "\nOutlier: |e - median| > " << opt.outlier_sigmas << " x 1.48MAD after calibration.\n";
-
-  m << "\n### Histograms (counts per bin; bin edges [m]: ";
-  for (double e : kHistEdges) m << e << " ";
-  m << ")\n\n```\n";
-  for (const auto& a : d.anchors) {
-    m << "anchor " << std::setw(3) << a.id << " before:";
-    for (int c : a.hist_before) m << std::setw(6) << c;
-    m << "\n           after: ";
-    for (int c : a.hist_after) m << std::setw(6) << c;
-    m << "\n";
-  }
-  m << "```\n\n### Outlier ranges (uwb.csv line numbers)\n\n";
-  for (const auto& a : d.anchors) {
-    m << "- anchor " << a.id << " (" << a.n_outliers << "):";
-    for (int l : a.outlier_lines) m << " " << l;
-    m << "\n";
-  }
-  m << "\n## Solver\n\n" << d.solver_summary << "\n\nSolve time " << d.solve_seconds << " s.\n";
-  m << "\nNot estimated in this run: IMU (survey uses the reference trajectory only); the imu section is left out.\n";
-  return m.str();
 }
 
 }  // namespace quadsmc::calibration

@@ -49,7 +49,41 @@ struct SurveyOptions {
   bool correlated_residuals{true};
   int max_iterations{100};
   int num_threads{2};
+  /// Choose the range model from the data: every candidate of
+  /// SurveyModelCandidates() is fitted and scored by blocked cross-validation
+  /// of the range residuals (docs/calibration.md, "Model selection"); the
+  /// chosen one replaces `bias` and `estimate_tag_offset`. false: the model
+  /// is `bias` and `estimate_tag_offset` as given (the command line turns
+  /// selection off when the user names a model).
+  bool select_model{true};
+  /// Number of cross-validation folds; the log is cut into 2 x cv_folds
+  /// time blocks and fold f holds out blocks f and f + cv_folds.
+  int cv_folds{5};
 };
+
+/// One candidate range model and its cross-validation score.
+struct SurveyModelScore {
+  BiasModel bias{BiasModel::kShared};
+  bool tag_offset{};
+  int n_parameters{};  ///< range-model parameters (biases + tag offset)
+  /// Mean robust loss (Huber, scale loss_scale_sigmas x the best fit's range
+  /// sigma) of the held-out range residuals [1]; lower is better.
+  double cv_loss{};
+  /// cv_loss minus the best candidate's, and its standard error from the
+  /// spread of the per-fold differences [1].
+  double cv_loss_excess{};
+  double cv_loss_excess_se{};
+  double range_sigma{};  ///< 1.4826 MAD of this model's full-data residuals [m]
+  bool chosen{};
+};
+
+/// The candidates in order of preference (the simplest that the best does
+/// not beat significantly is chosen): shared bias, no bias, the same two with
+/// the tag offset correction, per-anchor bias without and with it.
+std::vector<SurveyModelScore> SurveyModelCandidates(int n_anchors);
+
+/// Short name of a candidate, e.g. "per-anchor bias + tag offset".
+std::string SurveyModelName(BiasModel bias, bool tag_offset);
 
 /// Per-anchor diagnostics.
 struct AnchorDiagnostics {
@@ -67,12 +101,15 @@ struct AnchorDiagnostics {
 struct SurveyDiagnostics {
   int n_ranges_used{};
   int n_ranges_dropped_truth_gap{};  ///< no truth within max_truth_gap (or outside truth)
-  double range_sigma_used{};        ///< [m]
+  double range_sigma_used{};         ///< [m]
   /// Integrated autocorrelation time of each anchor's residuals [ranges]
   /// (1 when correlated_residuals is off).
   std::vector<double> autocorrelation_time;
-  ResidualStats before, after;      ///< all anchors
+  ResidualStats before, after;  ///< all anchors
   std::vector<AnchorDiagnostics> anchors;
+  /// Model selection: every candidate with its score (empty when the model
+  /// was given, select_model false).
+  std::vector<SurveyModelScore> model_scores;
   std::string solver_summary;
   double solve_seconds{};
 };
@@ -88,9 +125,6 @@ inline const std::vector<double> kHistEdges = {-0.5, -0.3, -0.2, -0.1, -0.05, 0.
 /// @throws io::InputError when the log has no truth/uwb/anchors, or the
 ///   anchors are collinear (named file anchors.yaml, field anchors).
 SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions& options);
-
-/// Markdown report of a survey run.
-std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& options, const SurveyOutput& out);
 
 /// Checks the anchor geometry: throws io::InputError for collinear anchors
 /// (fewer than 3 anchors, or the second principal extent below 0.05 m);

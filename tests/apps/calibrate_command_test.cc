@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -72,9 +73,13 @@ TEST_F(CalibrateCommandTest, AutoPicksSurveyAndWritesResultAndReport) {
   ASSERT_EQ(y["anchors"].size(), 8u);
   EXPECT_EQ(y["anchors"][0]["id"].as<int>(), 10);
   EXPECT_EQ(y["anchors"][0]["position_sigma"].size(), 3u);
-  EXPECT_TRUE(y["anchors"][0]["range_bias"]);  // default model: shared bias
-  EXPECT_FALSE(y["imu"]);                      // not estimated by a survey: left out
-  EXPECT_TRUE(fs::exists(dir_ / "out" / "calibration.report.md"));
+  EXPECT_FALSE(y["imu"]);  // not estimated by a survey: left out
+  ASSERT_TRUE(fs::exists(dir_ / "out" / "calibration.report.md"));
+  // The default chooses the range model and the report says which, and why.
+  std::ifstream report(dir_ / "out" / "calibration.report.md");
+  const std::string md((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
+  EXPECT_NE(md.find("## Model selection"), std::string::npos);
+  EXPECT_NE(md.find("**chosen**"), std::string::npos);
   EXPECT_EQ(FilesInOut(), 2);  // no temporaries left
   EXPECT_NE(out_.str().find("survey"), std::string::npos);
 }

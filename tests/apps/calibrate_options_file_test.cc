@@ -33,6 +33,22 @@ class OptionsFileTest : public ::testing::Test {
   fs::path path_;
 };
 
+TEST_F(OptionsFileTest, SurveyModelIsSelectedUnlessTheFileNamesOne) {
+  CalibrateOptions o;
+  Write("survey:\n  cv_folds: 4\n");
+  ASSERT_EQ(Error(o), "");
+  EXPECT_TRUE(o.survey.select_model);
+  EXPECT_EQ(o.survey.cv_folds, 4);
+  // naming a model and asking for selection: selection wins (it was asked for)
+  CalibrateOptions p;
+  Write("survey:\n  bias: none\n  select_model: true\n");
+  ASSERT_EQ(Error(p), "");
+  EXPECT_TRUE(p.survey.select_model);
+  CalibrateOptions q;
+  Write("survey:\n  cv_folds: 1\n");
+  EXPECT_NE(Error(q).find("survey.cv_folds"), std::string::npos);
+}
+
 TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
   // GIVEN a file naming some option of each method
   Write(
@@ -47,6 +63,7 @@ TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
   // THEN the named options change and the others keep their defaults
   EXPECT_EQ(o.method, "imu-static");
   EXPECT_EQ(o.survey.bias, BiasModel::kPerAnchor);
+  EXPECT_FALSE(o.survey.select_model);  // a file that names the model forces it
   EXPECT_EQ(o.survey.range_sigma, 0.07);
   EXPECT_FALSE(o.survey.estimate_tag_offset);
   EXPECT_EQ(o.survey.loss, defaults.survey.loss);

@@ -37,6 +37,23 @@ void ExpectAnchorsRecovered(const SyntheticSurveyLog& syn, const SurveyOutput& o
   }
 }
 
+const SurveyModelScore* Chosen(const SurveyOutput& out) {
+  for (const auto& c : out.diagnostics.model_scores) {
+    if (c.chosen) return &c;
+  }
+  return nullptr;
+}
+
+void ExpectChosen(const SurveyOutput& out, BiasModel bias, bool tag_offset) {
+  const SurveyModelScore* c = Chosen(out);
+  ASSERT_NE(c, nullptr) << "no model chosen";
+  EXPECT_EQ(c->bias, bias) << "chose " << SurveyModelName(c->bias, c->tag_offset);
+  EXPECT_EQ(c->tag_offset, tag_offset) << "chose " << SurveyModelName(c->bias, c->tag_offset);
+  // The result is the chosen model's: a bias is reported exactly when one was chosen.
+  EXPECT_EQ(out.result.anchors[0].range_bias.has_value(), bias != BiasModel::kNone);
+  EXPECT_EQ(out.result.range_model.tag_offset_B.has_value(), tag_offset);
+}
+
 TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
   // GIVEN a 60 s log, per-anchor biases, a range scale, no NLOS, a known lever arm
   SyntheticSurveyOptions o;
@@ -47,6 +64,7 @@ TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
   SyntheticSurveyLog syn = MakeSurveyLog(o);
   // WHEN calibrated with the matching model (bias per anchor, free, with scale)
   SurveyOptions s;
+  s.select_model = false;
   s.bias = BiasModel::kPerAnchor;
   s.bias_prior_sigma = 0.0;
   s.estimate_scale = true;
@@ -82,8 +100,10 @@ TEST(SurveyCalibration, DefaultModelRecoversSharedBiasAndLeverArmDespiteNlos) {
   SyntheticSurveyLog syn = MakeSurveyLog(o);
   // bias_sigma = 0 gives zero per-anchor biases; add one common antenna delay.
   for (auto& u : syn.log.uwb) u.range += 0.12;
-  const SurveyOptions s;  // defaults: shared bias, tag offset estimated, Huber
+  const SurveyOptions s;  // defaults: model chosen by cross-validation, Huber
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
+  // THEN selection finds the model that generated the data
+  ExpectChosen(out, BiasModel::kShared, true);
   const double shift = HuberShift(o, s);
   ExpectAnchorsRecovered(syn, out, shift);
   ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
@@ -95,6 +115,89 @@ TEST(SurveyCalibration, DefaultModelRecoversSharedBiasAndLeverArmDespiteNlos) {
   }
 }
 
+// Model selection on simulated sites (several seeds: the choice must follow
+// the data, not one lucky draw). Each site: 60 s, 3 % NLOS, 5 cm noise.
+SyntheticSurveyOptions SelectionSite(std::uint32_t seed, double bias_sigma) {
+  SyntheticSurveyOptions o;
+  o.seed = seed;
+  o.duration = 60.0;
+  o.bias_sigma = bias_sigma;
+  o.anchor_box_min = {-2.0, -2.0, 0.3};
+  o.anchor_box_max = {2.0, 2.0, 2.7};
+  return o;
+}
+
+TEST(SurveyModelSelection, ChoosesPerAnchorBiasWhenTheAnchorsDiffer) {
+  for (const std::uint32_t seed : {21u, 22u, 23u}) {
+    SCOPED_TRACE(seed);
+    // GIVEN per-anchor biases ~ N(0, 10 cm), the lever arm as logged
+    const SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(seed, 0.1));
+    // WHEN calibrated with the defaults
+    const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
+    // THEN per-anchor biases are chosen (no tag offset: there is none to find)
+    ExpectChosen(out, BiasModel::kPerAnchor, false);
+    // AND the anchors and biases are recovered within their sigmas
+    ExpectAnchorsRecovered(syn, out, HuberShift(SelectionSite(seed, 0.1), SurveyOptions{}));
+    for (std::size_t a = 0; a < syn.truth.bias.size(); ++a) {
+      EXPECT_NEAR(
+          *out.result.anchors[a].range_bias, syn.truth.bias[a],
+          kSigmas * out.result.anchors[a].range_bias_sigma + HuberShift(SelectionSite(seed, 0.1), SurveyOptions{}));
+    }
+    // AND the report names every candidate and the choice
+    for (const auto& c : out.diagnostics.model_scores) {
+      EXPECT_NE(out.result.report_markdown.find(SurveyModelName(c.bias, c.tag_offset)), std::string::npos);
+    }
+    EXPECT_NE(out.result.report_markdown.find("**chosen**"), std::string::npos);
+  }
+}
+
+TEST(SurveyModelSelection, ChoosesSharedBiasWhenAllAnchorsShareOne) {
+  for (const std::uint32_t seed : {31u, 32u, 33u}) {
+    SCOPED_TRACE(seed);
+    // GIVEN no per-anchor bias but one common antenna delay of 12 cm
+    SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(seed, 0.0));
+    for (auto& u : syn.log.uwb) u.range += 0.12;
+    const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
+    // THEN one shared bias, not eight
+    ExpectChosen(out, BiasModel::kShared, false);
+  }
+}
+
+TEST(SurveyModelSelection, ChoosesOneBiasNearZeroWhenThereIsNone) {
+  for (const std::uint32_t seed : {41u, 42u, 43u}) {
+    SCOPED_TRACE(seed);
+    // GIVEN ranges without any bias
+    const SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(seed, 0.0));
+    const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
+    // THEN no per-anchor biases: the shared baseline, found to be zero
+    // within 4 sigma plus the Huber shift of the one-sided NLOS tail.
+    ExpectChosen(out, BiasModel::kShared, false);
+    EXPECT_NEAR(
+        *out.result.anchors[0].range_bias, 0.0,
+        kSigmas * out.result.anchors[0].range_bias_sigma + HuberShift(SelectionSite(seed, 0.0), SurveyOptions{}));
+  }
+}
+
+TEST(SurveyModelSelection, ChoosesTheTagOffsetWhenTheLoggedLeverArmIsWrong) {
+  // GIVEN distinct biases and a lever arm 8 cm off in height
+  SyntheticSurveyOptions o = SelectionSite(51, 0.1);
+  o.tag_offset_error_B = {0.0, 0.0, 0.08};
+  const SurveyOutput out = RunSurveyCalibration(MakeSurveyLog(o).log, SurveyOptions{});
+  ExpectChosen(out, BiasModel::kPerAnchor, true);
+}
+
+TEST(SurveyModelSelection, GivenModelIsKeptAndNotScored) {
+  const SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(61, 0.1));
+  SurveyOptions s;
+  s.select_model = false;
+  s.bias = BiasModel::kShared;
+  const SurveyOutput out = RunSurveyCalibration(syn.log, s);
+  EXPECT_TRUE(out.diagnostics.model_scores.empty());
+  // shared: every anchor reports the same bias
+  EXPECT_EQ(*out.result.anchors[0].range_bias, *out.result.anchors[5].range_bias);
+  EXPECT_NE(out.result.report_markdown.find("given by the user"), std::string::npos);
+}
+
 TEST(SurveyCalibration, FlagsNlosRangesAsOutliers) {
   SyntheticSurveyOptions o;
   o.seed = 3;
@@ -103,6 +206,7 @@ TEST(SurveyCalibration, FlagsNlosRangesAsOutliers) {
   o.truth_gap_period = 0.0;
   const SyntheticSurveyLog syn = MakeSurveyLog(o);
   SurveyOptions s;
+  s.select_model = false;
   s.bias = BiasModel::kPerAnchor;
   s.bias_prior_sigma = 0.2;
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
@@ -179,6 +283,7 @@ TEST(SurveyCalibration, ReportsBiasPositionCorrelationWhenAnchorsSeeTheTagFromOn
   o.duration = 30.0;
   const SyntheticSurveyLog syn = MakeSurveyLog(o);
   SurveyOptions s;
+  s.select_model = false;
   s.bias = BiasModel::kPerAnchor;
   s.bias_prior_sigma = 0.0;
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
@@ -241,8 +346,8 @@ TEST_P(SurveyRealData, MeetsIssueTargets) {
   int in1 = 0, in2 = 0, n = 0;
   for (std::size_t a = 0; a < surveyed.size(); ++a) {
     for (int k = 0; k < 3; ++k, ++n) {
-      const double z = std::abs(out.result.anchors[a].p_WA[k] - surveyed[a].p_WA[k]) /
-                       out.result.anchors[a].position_sigma[k];
+      const double z =
+          std::abs(out.result.anchors[a].p_WA[k] - surveyed[a].p_WA[k]) / out.result.anchors[a].position_sigma[k];
       in1 += z <= 1.0;
       in2 += z <= 2.0;
     }

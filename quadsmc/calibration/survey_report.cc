@@ -1,0 +1,151 @@
+// Markdown report of a survey run (docs/calibration.md, "Survey calibration").
+#include "quadsmc/calibration/survey_report.h"
+
+#include <iomanip>
+#include <sstream>
+
+namespace quadsmc::calibration {
+
+namespace {
+const char* Name(BiasModel m) {
+  switch (m) {
+    case BiasModel::kNone:
+      return "none";
+    case BiasModel::kShared:
+      return "shared";
+    case BiasModel::kPerAnchor:
+      return "per-anchor";
+  }
+  return "?";
+}
+const char* Name(RobustLoss l) {
+  switch (l) {
+    case RobustLoss::kNone:
+      return "none (least squares)";
+    case RobustLoss::kHuber:
+      return "Huber";
+    case RobustLoss::kCauchy:
+      return "Cauchy";
+  }
+  return "?";
+}
+std::string Cm(double m) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << 100.0 * m;
+  return s.str();
+}
+}  // namespace
+
+std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, const SurveyOutput& out) {
+  const auto& d = out.diagnostics;
+  const auto& r = out.result;
+  std::ostringstream m;
+  m << "# quadsmc calibration report: survey\n\n";
+  m << "Log: `" << log.folder << "`\n\n";
+  m << "## Range model\n\n";
+  m << "rho = (1 + s) |p_WA - p_WT| + b_A, p_WT = p_WB + R_WB (tag_offset_B + dtag_B)\n\n";
+  m << "- bias: " << Name(opt.bias);
+  if (opt.bias != BiasModel::kNone) {
+    m << (opt.bias_prior_sigma > 0 ? ", zero-mean prior sigma " + Cm(opt.bias_prior_sigma) + " cm" : ", no prior");
+  }
+  m << "\n- range scale s: " << (opt.estimate_scale ? "estimated" : "fixed at 0");
+  if (opt.estimate_scale && opt.scale_prior_sigma > 0) m << ", prior sigma " << opt.scale_prior_sigma;
+  m << "\n- tag offset correction dtag_B: " << (opt.estimate_tag_offset ? "estimated" : "fixed at 0");
+  if (opt.estimate_tag_offset && opt.tag_offset_prior_sigma > 0) m << ", prior sigma " << Cm(opt.tag_offset_prior_sigma) << " cm";
+  m << "\n- anchor priors: anchors.yaml sigma x " << opt.anchor_prior_sigma_scale
+    << (opt.anchor_prior_sigma_scale > 0 ? "" : " (priors off)") << "\n";
+  m << "- robust loss: " << Name(opt.loss) << ", scale " << opt.loss_scale_sigmas << " sigma; range sigma used "
+    << Cm(d.range_sigma_used) << " cm" << (opt.range_sigma > 0 ? " (given)" : " (estimated, 1.4826 MAD)") << "\n";
+  m << "- ranges used: " << d.n_ranges_used << "; dropped (no truth within " << opt.max_truth_gap * 1e3
+    << " ms, truth gaps): " << d.n_ranges_dropped_truth_gap << "\n\n";
+
+  m << "## Model selection\n\n";
+  if (d.model_scores.empty()) {
+    m << "Model given by the user (no selection).\n\n";
+  } else {
+    m << "Each candidate fitted to all ranges, then scored by " << opt.cv_folds
+      << "-fold cross-validation over time blocks: mean Huber loss of the held-out range residuals (scale "
+      << opt.loss_scale_sigmas << " x the best fit's sigma). Chosen: the simplest model that the best does not beat "
+         "significantly (excess within t_99(k - 1) standard errors of the per-fold differences: a one-sided "
+         "t-test at 99 %).\n\n";
+    m << "| model | parameters | sigma [cm] | CV loss | excess over best | its SE | |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& c : d.model_scores) {
+      m << "| " << SurveyModelName(c.bias, c.tag_offset) << " | " << c.n_parameters << " | " << Cm(c.range_sigma)
+        << " | " << std::setprecision(5) << c.cv_loss << " | " << c.cv_loss_excess << " | " << c.cv_loss_excess_se
+        << " | " << (c.chosen ? "**chosen**" : "") << " |\n";
+    }
+    m << "\n";
+  }
+  m << "## Warnings\n\n";
+  if (r.warnings.empty()) m << "none\n";
+  for (const auto& w : r.warnings) m << "- " << w << "\n";
+  m << "\n## Anchors: prior vs estimate\n\n1-sigma from the Jacobian at the solution, each anchor's ranges weighted by "
+       "1 / tau (tau = integrated autocorrelation time of its residuals, in ranges):";
+  for (std::size_t a = 0; a < d.autocorrelation_time.size(); ++a) {
+    m << (a ? ", " : " ") << r.anchors[a].id << ": " << std::setprecision(3) << d.autocorrelation_time[a];
+  }
+  m << (opt.correlated_residuals ? "" : " (correlation ignored: white residuals assumed)") << "\n\n";
+  m << "| id | prior [m] | prior sigma [m] | estimate [m] | sigma [cm] | moved [cm] | bias [cm] | bias-LOS corr |\n";
+  m << "|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t a = 0; a < r.anchors.size(); ++a) {
+    const auto& e = r.anchors[a];
+    const auto& p = log.anchors[a];
+    m << std::fixed << std::setprecision(3);
+    m << "| " << e.id << " | " << p.p_WA.x() << ", " << p.p_WA.y() << ", " << p.p_WA.z() << " | " << p.sigma << " | "
+      << e.p_WA.x() << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << Cm(e.position_sigma.x()) << ", "
+      << Cm(e.position_sigma.y()) << ", " << Cm(e.position_sigma.z()) << " | " << Cm((e.p_WA - p.p_WA).norm())
+      << " | ";
+    if (e.range_bias) {
+      m << Cm(*e.range_bias) << " +- " << Cm(e.range_bias_sigma);
+    } else {
+      m << "-";
+    }
+    m << " | " << std::setprecision(2) << d.anchors[a].bias_los_correlation << " |\n";
+  }
+  m.unsetf(std::ios::floatfield);
+  m << std::setprecision(6);
+  if (r.range_model.scale) m << "\nRange scale s = " << *r.range_model.scale << " +- " << r.range_model.scale_sigma << "\n";
+  if (r.range_model.tag_offset_B) {
+    const auto& t = *r.range_model.tag_offset_B;
+    const auto& s = r.range_model.tag_offset_sigma;
+    m << "\nTag offset tag_offset_B (log.yaml + correction) = [" << Cm(t.x()) << ", " << Cm(t.y()) << ", " << Cm(t.z())
+      << "] cm +- [" << Cm(s.x()) << ", " << Cm(s.y()) << ", " << Cm(s.z()) << "] cm\n";
+  }
+  m << "\n## Range residuals e = measured - model [cm], before (prior anchors, no bias/scale) and after\n\n";
+  m << "| anchor | n | before median | before 1.48MAD | before RMS | after median | after 1.48MAD | after RMS | outliers |\n";
+  m << "|---|---|---|---|---|---|---|---|---|\n";
+  const auto row = [&](const std::string& name, const ResidualStats& b, const ResidualStats& a, int n_out) {
+    m << "| " << name << " | " << a.n << " | " << Cm(b.median) << " | " << Cm(b.robust_sigma) << " | " << Cm(b.rms)
+      << " | " << Cm(a.median) << " | " << Cm(a.robust_sigma) << " | " << Cm(a.rms) << " | " << n_out << " ("
+      << Cm(a.n ? static_cast<double>(n_out) / a.n : 0.0) << " %) |\n";
+  };
+  int total_out = 0;
+  for (const auto& a : d.anchors) {
+    row(std::to_string(a.id), a.before, a.after, a.n_outliers);
+    total_out += a.n_outliers;
+  }
+  row("all", d.before, d.after, total_out);
+  m << "\nOutlier: |e - median| > " << opt.outlier_sigmas << " x 1.48MAD after calibration.\n";
+
+  m << "\n### Histograms (counts per bin; bin edges [m]: ";
+  for (double e : kHistEdges) m << e << " ";
+  m << ")\n\n```\n";
+  for (const auto& a : d.anchors) {
+    m << "anchor " << std::setw(3) << a.id << " before:";
+    for (int c : a.hist_before) m << std::setw(6) << c;
+    m << "\n           after: ";
+    for (int c : a.hist_after) m << std::setw(6) << c;
+    m << "\n";
+  }
+  m << "```\n\n### Outlier ranges (uwb.csv line numbers)\n\n";
+  for (const auto& a : d.anchors) {
+    m << "- anchor " << a.id << " (" << a.n_outliers << "):";
+    for (int l : a.outlier_lines) m << " " << l;
+    m << "\n";
+  }
+  m << "\n## Solver\n\n" << d.solver_summary << "\n\nSolve time " << d.solve_seconds << " s.\n";
+  m << "\nNot estimated in this run: IMU (survey uses the reference trajectory only); the imu section is left out.\n";
+  return m.str();
+}
+
+}  // namespace quadsmc::calibration

@@ -27,9 +27,8 @@ Command AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--log", f->options.log_dir, "Flight-log folder (imu.csv, uwb.csv, anchors.yaml, truth.csv, ...)")
       ->required();
   cmd->add_option("--out", f->options.out_path, "Calibration YAML to write")->required();
-  CLI::Option* method_opt = cmd->add_option("--method", f->options.method,
-                                            "auto (default: from the folder's files), survey, imu-static, flight")
-                                ->check(CLI::IsMember({"", "auto", "survey", "imu-static", "flight"}));
+  CLI::Option* method_opt = cmd->add_option("--method", f->options.method, "auto (default: from the folder's files), survey, imu-static, flight")
+      ->check(CLI::IsMember({"", "auto", "survey", "imu-static", "flight"}));
   cmd->add_option("--report", f->options.report_path, "Markdown report (default: next to --out)");
   CLI::Option* options_opt = cmd->add_option(
       "--options", f->options_file,
@@ -39,21 +38,18 @@ Command AddCalibrateCommand(CLI::App& app) {
       "--bias", f->bias,
       "Range-bias model (survey and flight): none, shared, per-anchor (survey default: chosen by cross-validation; "
       "flight default: shared)");
-  CLI::Option* loss_opt =
-      cmd->add_option("--loss", f->loss, "Robust loss (survey and flight): huber (default), cauchy, none");
+  CLI::Option* loss_opt = cmd->add_option("--loss", f->loss, "Robust loss (survey and flight): huber (default), cauchy, none");
   CLI::Option* scale_opt =
       cmd->add_flag("--range-scale", f->range_scale, "Survey: also estimate a range scale shared by all anchors");
   CLI::Option* tag_opt =
       cmd->add_flag("--no-tag-offset", f->no_tag_offset, "Survey: do not estimate a correction to the tag lever arm");
   CLI::Option* prior_opt =
-      cmd->add_option(
-             "--anchor-prior-scale", f->anchor_prior_scale,
-             "Multiply anchors.yaml sigmas (survey and flight; smaller holds the priors tighter; 0 frees the anchors)")
+      cmd->add_option("--anchor-prior-scale", f->anchor_prior_scale,
+                      "Multiply anchors.yaml sigmas (survey and flight; smaller holds the priors tighter; 0 frees the anchors)")
           ->check(CLI::NonNegativeNumber);
-  CLI::Option* rest_opt =
-      cmd->add_option("--min-initial-rest", f->min_initial_rest,
-                      "imu-static: shortest initial rest accepted [s] (its length is detected; default 1)")
-          ->check(CLI::PositiveNumber);
+  CLI::Option* rest_opt = cmd->add_option("--min-initial-rest", f->min_initial_rest,
+                                          "imu-static: shortest initial rest accepted [s] (its length is detected; default 1)")
+                              ->check(CLI::PositiveNumber);
   return Command{cmd, [=]() {
                    CalibrateOptions o = f->options;
                    if (options_opt->count() > 0) ApplyOptionsFile(f->options_file, o);

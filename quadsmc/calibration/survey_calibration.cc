@@ -277,16 +277,27 @@ std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const Survey
   // (the noise level the data allow; a poorer model then meets a tighter
   // robust loss, which only makes its fit more robust).
   double sigma = opt.range_sigma > 0.0 ? opt.range_sigma : sigma_prior;
+  // The richest candidate's solution also starts every candidate's fit
+  // (nearer than the priors: fewer iterations, the same optimum).
+  Parameters x_rich = x0;
   if (opt.range_sigma <= 0.0) {
     SurveyOptions rich = opt;
     rich.bias = cand.back().bias;
     rich.estimate_tag_offset = cand.back().tag_offset;
-    Parameters x = x0;
     ceres::Problem problem;
     std::vector<ceres::ResidualBlockId> ids;
-    Solve(log, rich, obs, sigma, x, &problem, nullptr, &ids);
-    sigma = std::max(Summarise(Residuals(x, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
+    Solve(log, rich, obs, sigma, x_rich, &problem, nullptr, &ids);
+    sigma = std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
   }
+  const auto start_of = [&](const SurveyModelScore& c) {
+    Parameters x = x_rich;
+    double mean_bias = 0.0;
+    for (const double b : x.bias) mean_bias += b / static_cast<double>(x.bias.size());
+    if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);  // held constant there
+    if (c.bias == BiasModel::kShared) x.bias[0] = mean_bias;
+    if (!c.tag_offset) x.dtag_B.setZero();  // held constant there
+    return x;
+  };
   const double k = opt.loss_scale_sigmas;
   // loss[c][i]: held-out loss of range i under candidate c, scored at the
   // common sigma so that the candidates are compared on one scale.
@@ -296,7 +307,7 @@ std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const Survey
     oc.bias = cand[c].bias;
     oc.estimate_tag_offset = cand[c].tag_offset;
     FittedCandidate fc;
-    fc.x = x0;
+    fc.x = start_of(cand[c]);
     fc.sigma = sigma;
     fc.problem = std::make_unique<ceres::Problem>();
     Solve(log, oc, obs, sigma, fc.x, fc.problem.get(), &fc.free_blocks, &fc.range_ids);

@@ -51,7 +51,8 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
   m << "\n- range scale s: " << (opt.estimate_scale ? "estimated" : "fixed at 0");
   if (opt.estimate_scale && opt.scale_prior_sigma > 0) m << ", prior sigma " << opt.scale_prior_sigma;
   m << "\n- tag offset correction dtag_B: " << (opt.estimate_tag_offset ? "estimated" : "fixed at 0");
-  if (opt.estimate_tag_offset && opt.tag_offset_prior_sigma > 0) m << ", prior sigma " << Cm(opt.tag_offset_prior_sigma) << " cm";
+  if (opt.estimate_tag_offset && opt.tag_offset_prior_sigma > 0)
+    m << ", prior sigma " << Cm(opt.tag_offset_prior_sigma) << " cm";
   m << "\n- anchor priors: anchors.yaml sigma x " << opt.anchor_prior_sigma_scale
     << (opt.anchor_prior_sigma_scale > 0 ? "" : " (priors off)") << "\n";
   m << "- robust loss: " << Name(opt.loss) << ", scale " << opt.loss_scale_sigmas << " sigma; range sigma used "
@@ -64,10 +65,12 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
     m << "Model given by the user (no selection).\n\n";
   } else {
     m << "Each candidate fitted to all ranges, then scored by " << opt.cv_folds
-      << "-fold cross-validation over time blocks: mean Huber loss of the held-out range residuals (scale "
-      << opt.loss_scale_sigmas << " x the best fit's sigma). Chosen: the simplest model that the best does not beat "
-         "significantly (excess within t_99(k - 1) standard errors of the per-fold differences: a one-sided "
-         "t-test at 99 %).\n\n";
+      << "-fold cross-validation over time blocks (leave-fold-out refit by one Gauss-Newton step): mean Huber "
+         "loss of the held-out range residuals (scale "
+      << opt.loss_scale_sigmas
+      << " x the range sigma of the richest candidate). Chosen: the first candidate in this order that the best does "
+         "not beat significantly (excess within 2.326 standard errors, one-sided 99 %; the standard error from the "
+         "paired per-range differences with their autocorrelation time).\n\n";
     m << "| model | parameters | sigma [cm] | CV loss | excess over best | its SE | |\n|---|---|---|---|---|---|---|\n";
     for (const auto& c : d.model_scores) {
       m << "| " << SurveyModelName(c.bias, c.tag_offset) << " | " << c.n_parameters << " | " << Cm(c.range_sigma)
@@ -93,8 +96,7 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
     m << std::fixed << std::setprecision(3);
     m << "| " << e.id << " | " << p.p_WA.x() << ", " << p.p_WA.y() << ", " << p.p_WA.z() << " | " << p.sigma << " | "
       << e.p_WA.x() << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << Cm(e.position_sigma.x()) << ", "
-      << Cm(e.position_sigma.y()) << ", " << Cm(e.position_sigma.z()) << " | " << Cm((e.p_WA - p.p_WA).norm())
-      << " | ";
+      << Cm(e.position_sigma.y()) << ", " << Cm(e.position_sigma.z()) << " | " << Cm((e.p_WA - p.p_WA).norm()) << " | ";
     if (e.range_bias) {
       m << Cm(*e.range_bias) << " +- " << Cm(e.range_bias_sigma);
     } else {
@@ -104,7 +106,8 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
   }
   m.unsetf(std::ios::floatfield);
   m << std::setprecision(6);
-  if (r.range_model.scale) m << "\nRange scale s = " << *r.range_model.scale << " +- " << r.range_model.scale_sigma << "\n";
+  if (r.range_model.scale)
+    m << "\nRange scale s = " << *r.range_model.scale << " +- " << r.range_model.scale_sigma << "\n";
   if (r.range_model.tag_offset_B) {
     const auto& t = *r.range_model.tag_offset_B;
     const auto& s = r.range_model.tag_offset_sigma;
@@ -112,7 +115,8 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
       << "] cm +- [" << Cm(s.x()) << ", " << Cm(s.y()) << ", " << Cm(s.z()) << "] cm\n";
   }
   m << "\n## Range residuals e = measured - model [cm], before (prior anchors, no bias/scale) and after\n\n";
-  m << "| anchor | n | before median | before 1.48MAD | before RMS | after median | after 1.48MAD | after RMS | outliers |\n";
+  m << "| anchor | n | before median | before 1.48MAD | before RMS | after median | after 1.48MAD | after RMS | "
+       "outliers |\n";
   m << "|---|---|---|---|---|---|---|---|---|\n";
   const auto row = [&](const std::string& name, const ResidualStats& b, const ResidualStats& a, int n_out) {
     m << "| " << name << " | " << a.n << " | " << Cm(b.median) << " | " << Cm(b.robust_sigma) << " | " << Cm(b.rms)

@@ -34,6 +34,8 @@ TEST(CalibrateToExport, SurveyAndImuResultsReachTheFirmwareHeader) {
   // GIVEN a real `calibrate` run on a simulated survey and one on a simulated IMU session
   SyntheticSurveyOptions so;
   so.duration = 30.0;
+  // A logged lever arm 8 cm off, so that the chosen model carries a tag offset to export.
+  so.tag_offset_error_B = {0.0, 0.0, 0.08};
   io::WriteFlightLog(MakeSurveyLog(so).log, (dir / "survey").string());
   apps::CalibrateOptions co;
   co.log_dir = (dir / "survey").string();

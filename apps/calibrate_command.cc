@@ -36,10 +36,11 @@ Command AddCalibrateCommand(CLI::App& app) {
   CLI::Option* options_opt =
       cmd->add_option("--options", f->options_file,
                       "YAML file setting any option of any method (sections survey, imu_static, flight, vehicle; see "
-                      "docs/calibration.md); "
-                      "the flags below override it");
-  CLI::Option* bias_opt =
-      cmd->add_option("--bias", f->bias, "Range-bias model (survey and flight): none, shared (default), per-anchor");
+                      "docs/calibration.md); the flags below override it");
+  CLI::Option* bias_opt = cmd->add_option(
+      "--bias", f->bias,
+      "Range-bias model (survey and flight): none, shared, per-anchor (survey default: chosen by cross-validation; "
+      "flight default: shared)");
   CLI::Option* loss_opt = cmd->add_option("--loss", f->loss, "Robust loss (survey and flight): huber (default), cauchy, none");
   CLI::Option* scale_opt =
       cmd->add_flag("--range-scale", f->range_scale, "Survey: also estimate a range scale shared by all anchors");
@@ -57,6 +58,8 @@ Command AddCalibrateCommand(CLI::App& app) {
                    if (options_opt->count() > 0) ApplyOptionsFile(f->options_file, o);
                    if (method_opt->count() > 0) o.method = f->options.method;
                    if (bias_opt->count() > 0) o.survey.bias = o.flight.bias = ParseBiasModel(f->bias);
+                   // Naming the model on the command line forces it: no selection.
+                   if (bias_opt->count() > 0 || tag_opt->count() > 0) o.survey.select_model = false;
                    if (loss_opt->count() > 0) o.survey.loss = o.flight.loss = ParseRobustLoss(f->loss);
                    if (scale_opt->count() > 0) o.survey.estimate_scale = f->range_scale;
                    if (tag_opt->count() > 0) o.survey.estimate_tag_offset = !f->no_tag_offset;

@@ -1,6 +1,13 @@
 # A realistic 2 kg, 0.2 m-arm quadrotor: inertia near m l^2 (0.08 kg m^2) as for a
 # frame with the mass in motors, battery and hub; thrust-to-weight 2:1 with real
 # per-motor limits, so saturation happens in aggressive transients.
+# Actuation and sensing as on a real airframe (docs/simulation.md, "Motor dynamics,
+# delays and latency", gives the sources):
+#  - rotor speed lags its command with tau = 25 ms, T = k_f w^2 with the k_f of the
+#    published Gazebo/RotorS model of the 2 kg-class PX4 x500 frame; the speed limit
+#    gives the 9.8 N ceiling above (k_f w_max^2 = 9.80 N);
+#  - the command computed from the state of period k acts from period k + 1;
+#  - the IMU sample is one 1 kHz period old, a UWB position one 100 Hz slot old.
 name: quad_2kg_realistic
 mass_kg: 2.0
 arm_length_m: 0.20
@@ -12,3 +19,8 @@ motors:
   limits: true
   thrust_min_N: 0.3
   thrust_max_N: 9.8
+  time_constant_s: 0.025
+  thrust_coefficient_N_per_radps2: 8.54858e-6
+  max_speed_radps: 1071
+computation_delay_periods: 1
+sensor_latency: {imu_s: 0.001, uwb_s: 0.010}

@@ -1,6 +1,7 @@
 add_library(quadsmc_core
   so3.cc
   vehicle.cc
+  actuator_dynamics.cc
   quadrotor_plant.cc
   trajectory.cc
   desired_attitude.cc

@@ -20,6 +20,7 @@
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
 #include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
 
+#include "quadsmc/core/actuator_dynamics.h"
 #include "quadsmc/core/plant_algebra.h"
 #include "quadsmc/core/simulator.h"
 
@@ -94,6 +95,20 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     }
   };
 
+  // Motor lag and computation delay (quadsmc/core/actuator_dynamics.h); when
+  // the vehicle has none, the ideal path below is the only one taken.
+  const bool actuated = HasActuatorDynamics(veh);
+  const ActuatorModel actuators(veh, dt);
+  ActuatorMemory actuator_memory;
+  double t_period = 0.0;
+  const auto system_lagged = [&](const PlantVector& xs, PlantVector& dxdt, double t) {
+    const Vec4d u = actuators.InputsAt(actuator_memory, t - t_period);
+    input.thrust_N = u[0];
+    input.moment_B_Nm = u.tail<3>();
+    system(xs, dxdt, t);
+  };
+  const bool lagged = veh.motor_dynamics.time_constant_s > 0.0;
+
   const auto diverge = [&](double t, const char* why) {
     result.diverged = true;
     result.diverged_at_s = t;
@@ -140,7 +155,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     }
     const CascadeCommand cmd = fc.InnerStep(t, state, &memory);
     const Vec4d& u_cmd = cmd.u;
-    const ActuatorOutput act = ApplyMotorLimits(mixer, veh, u_cmd);
+    const ActuatorOutput act =
+        actuated ? actuators.Step(u_cmd, &actuator_memory) : ApplyMotorLimits(mixer, veh, u_cmd);
     input.thrust_N = act.u_applied[0];
     input.moment_B_Nm = act.u_applied.tail<3>();
 
@@ -183,7 +199,15 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       break;
     }
 
-    if (sc.integrator == IntegratorKind::kRk4) {
+    if (lagged) {
+      t_period = t;
+      if (sc.integrator == IntegratorKind::kRk4) {
+        const double h = dt / sc.rates.substeps;
+        for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(system_lagged, x, t + j * h, h);
+      } else {
+        odeint::integrate_adaptive(dopri, system_lagged, x, t, t + dt, dt);
+      }
+    } else if (sc.integrator == IntegratorKind::kRk4) {
       const double h = dt / sc.rates.substeps;
       for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(system, x, t + j * h, h);
     } else {

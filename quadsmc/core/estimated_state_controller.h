@@ -16,6 +16,12 @@
 // sample held over the step (the EKF's eq. 46 convention) the velocity and
 // attitude propagate exactly; the residual position error is O(jerk dt^3).
 //
+// Sensor latency: the IMU sample and the UWB ranges handed to the estimators
+// at t are those of the true state imu_periods and uwb_periods inner steps
+// earlier (a ring of past true states; before t = 0 the vehicle was at its
+// initial state). The estimators do not know the latency, as a filter that
+// fuses data on arrival does not; the diagnostics compare with the truth at t.
+//
 // The estimator memory is part of Memory, which every step (inner included)
 // receives by pointer; every advance is keyed on the time stamp, so repeated
 // calls at the same t are no-ops (deterministic whatever the loop does). No heap allocation per step (a SensorRecord is reserved up front).
@@ -69,6 +75,12 @@ struct SensorRecord {
   }
 };
 
+/// Sensor latency in whole inner (IMU) periods.
+struct SensorLatencyPeriods {
+  int imu{0};
+  int uwb{0};
+};
+
 /// Estimator and sensor memory of one flight.
 struct EstimatorMemory {
   bool started{false};
@@ -85,6 +97,8 @@ struct EstimatorMemory {
   Vec3d gyro_last{Vec3d::Zero()};                      ///< last gyro sample [rad/s]
   RigidBodyState estimate;                             ///< what the wrapped controller sees
   long consecutive_gated{0};                           ///< current run of rejected EKF updates
+  std::vector<RigidBodyState> truth_history;           ///< ring of past true states (sensor latency only)
+  std::size_t history_newest{0};                       ///< index of the newest entry in truth_history
 };
 
 template <class Inner>
@@ -100,8 +114,10 @@ class EstimatedStateController {
   ///   flight that still writes a flight log).
   /// @param record optional; must outlive the run and be reserved.
   /// @param diagnostics optional; accumulates over the run (start it zeroed).
+  /// @param latency age of the sensor data the estimators receive.
   EstimatedStateController(const Inner& inner, const EstimationSpec& spec, double gravity, bool feed_estimate = true,
-                           SensorRecord* record = nullptr, EstimatorDiagnostics* diagnostics = nullptr)
+                           SensorRecord* record = nullptr, EstimatorDiagnostics* diagnostics = nullptr,
+                           SensorLatencyPeriods latency = {})
       : inner_(inner),
         spec_(spec),
         imu_model_(WithGravity(spec.imu, gravity)),
@@ -111,7 +127,8 @@ class EstimatedStateController {
         range_kf_(spec.range_kf),
         feed_estimate_(feed_estimate),
         record_(record),
-        diag_(diagnostics) {}
+        diag_(diagnostics),
+        latency_(latency) {}
 
   void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const {
     Advance(t, x, &mem->est);
@@ -168,17 +185,32 @@ class EstimatedStateController {
     m->t_last = t;
     m->gyro_last = x.w_WB_B;
     m->estimate = x;
+    if (latency_.imu > 0 || latency_.uwb > 0) {
+      m->truth_history.assign(static_cast<std::size_t>(std::max(latency_.imu, latency_.uwb) + 1), x);
+      m->history_newest = 0;
+    }
     m->started = true;
   }
 
+  /// The true state `periods` inner steps before the newest one recorded.
+  static const RigidBodyState& Delayed(const EstimatorMemory& m, int periods) {
+    const std::size_t n = m.truth_history.size();
+    return m.truth_history[(m.history_newest + n - static_cast<std::size_t>(periods)) % n];
+  }
+
   /// Brings the estimate to time t with one IMU sample over [t_last, t].
-  void Advance(double t, const RigidBodyState& x, EstimatorMemory* m) const {
+  void Advance(double t, const RigidBodyState& x_now, EstimatorMemory* m) const {
     if (!m->started) {
-      Start(t, x, m);
+      Start(t, x_now, m);
       return;
     }
     const double dt = t - m->t_last;
     if (!(dt > 1e-12)) return;
+    if (!m->truth_history.empty()) {
+      m->history_newest = (m->history_newest + 1) % m->truth_history.size();
+      m->truth_history[m->history_newest] = x_now;
+    }
+    const RigidBodyState& x = latency_.imu > 0 ? Delayed(*m, latency_.imu) : x_now;
     const RigidBodyState& x0 = m->truth_last;
     estimation::TrueKinematics k;
     k.p_WB = x0.p_WB;
@@ -233,11 +265,12 @@ class EstimatedStateController {
 
   /// One UWB slot at time t (the outer rate) and its fusion.
   void FuseUwb(double t, const RigidBodyState& x, EstimatorMemory* m) const {
+    const RigidBodyState& x_uwb = latency_.uwb > 0 ? Delayed(*m, latency_.uwb) : x;
     estimation::TrueKinematics k;
-    k.p_WB = x.p_WB;
-    k.v_WB_W = x.v_WB_W;
-    k.R_WB = x.R_WB;
-    k.w_WB_B = x.w_WB_B;
+    k.p_WB = x_uwb.p_WB;
+    k.v_WB_W = x_uwb.v_WB_W;
+    k.R_WB = x_uwb.R_WB;
+    k.w_WB_B = x_uwb.w_WB_B;
     const int n = uwb_model_.Sample(k, t, &m->uwb, std::span<estimation::UwbRange>(m->ranges));
     const auto& anchors = uwb_model_.anchors();
     if (record_ != nullptr) {
@@ -321,6 +354,7 @@ class EstimatedStateController {
   const bool feed_estimate_;
   SensorRecord* const record_;
   EstimatorDiagnostics* const diag_;
+  const SensorLatencyPeriods latency_;
 };
 
 }  // namespace quadsmc

@@ -22,6 +22,13 @@ std::string ValidateScenario(const Scenario& s) {
   const double ratio = s.rates.inner_hz / s.rates.outer_hz;
   if (std::abs(ratio - std::round(ratio)) > 1e-9) return "rates.outer_hz: inner_hz / outer_hz must be an integer";
   if (s.rates.substeps < 1) return "rates.substeps: must be >= 1";
+  for (const auto& [latency_s, field] : {std::pair{s.vehicle.sensor_latency.imu_s, "vehicle.sensor_latency.imu_s"},
+                                         std::pair{s.vehicle.sensor_latency.uwb_s, "vehicle.sensor_latency.uwb_s"}}) {
+    const double periods = latency_s * s.rates.inner_hz;
+    if (std::abs(periods - std::round(periods)) > 1e-6) {
+      return std::string(field) + ": must be a whole number of inner periods (1 / rates.inner_hz)";
+    }
+  }
   if (!IsRotation(s.initial_state.R_WB, 1e-6)) return "initial_state: attitude is not a rotation";
   if (s.trajectory.attitude_only() && !s.allow_improper_reference) {
     const int samples = static_cast<int>(s.duration_s / 0.25);

@@ -28,6 +28,32 @@ std::string ValidateVehicle(const VehicleParams& v) {
       return "motor_thrust_max_N: four motors cannot lift the vehicle";
     }
   }
+  const MotorDynamics& md = v.motor_dynamics;
+  if (!(md.time_constant_s >= 0.0) || !(md.time_constant_s <= 10.0)) {
+    return "motors.time_constant_s: must be in [0, 10]";
+  }
+  if (!(md.thrust_coefficient_N_per_radps2 >= 0.0) || !std::isfinite(md.thrust_coefficient_N_per_radps2)) {
+    return "motors.thrust_coefficient_N_per_radps2: must be finite and >= 0";
+  }
+  if (!(md.max_speed_radps > 0.0)) return "motors.max_speed_radps: must be > 0";
+  if (std::isfinite(md.max_speed_radps)) {
+    if (md.thrust_coefficient_N_per_radps2 == 0.0) {
+      return "motors.max_speed_radps: needs thrust_coefficient_N_per_radps2 (a speed limit needs T = k_f w^2)";
+    }
+    const double max_thrust_N = md.thrust_coefficient_N_per_radps2 * md.max_speed_radps * md.max_speed_radps;
+    if (4.0 * max_thrust_N <= v.mass_kg * v.gravity_mps2) {
+      return "motors.max_speed_radps: four motors at this speed cannot lift the vehicle";
+    }
+  }
+  if (v.computation_delay_periods < 0 || v.computation_delay_periods > 1000) {
+    return "computation_delay_periods: must be in [0, 1000]";
+  }
+  if (!(v.sensor_latency.imu_s >= 0.0) || !(v.sensor_latency.imu_s <= 1.0)) {
+    return "sensor_latency.imu_s: must be in [0, 1]";
+  }
+  if (!(v.sensor_latency.uwb_s >= 0.0) || !(v.sensor_latency.uwb_s <= 1.0)) {
+    return "sensor_latency.uwb_s: must be in [0, 1]";
+  }
   return "";
 }
 

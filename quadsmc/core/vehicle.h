@@ -13,6 +13,21 @@ namespace quadsmc {
 
 using Vec4d = Eigen::Matrix<double, 4, 1>;
 
+/// Per-motor first-order dynamics (docs/simulation.md, "Motor dynamics"). With
+/// thrust_coefficient = 0 the lag acts on thrust, T' = (T_c - T) / tau; with
+/// k_f > 0 it acts on rotor speed, w' = (w_c - w) / tau, T = k_f w^2, w_c = sqrt(T_c / k_f).
+struct MotorDynamics {
+  double time_constant_s{0.0};                  ///< tau [s]; 0: the motors follow their command at once
+  double thrust_coefficient_N_per_radps2{0.0};  ///< k_f [N s^2/rad^2]; 0: no rotor-speed model
+  double max_speed_radps{std::numeric_limits<double>::infinity()};  ///< rotor speed limit (k_f > 0 only)
+};
+
+/// Age of the sensor data an estimated-state run's estimators receive.
+struct SensorLatency {
+  double imu_s{0.0};  ///< [s], a whole number of inner periods
+  double uwb_s{0.0};  ///< [s], a whole number of inner periods
+};
+
 /// Physical parameters of a plus-configuration quadrotor (see quadsmc/core/NOTATION.md).
 struct VehicleParams {
   std::string name;
@@ -25,6 +40,10 @@ struct VehicleParams {
   double motor_thrust_min_N{0.0};
   double motor_thrust_max_N{std::numeric_limits<double>::infinity()};
   double gravity_mps2{9.81};
+  MotorDynamics motor_dynamics;
+  /// Whole control (inner) periods between the state a command is computed from and its actuation.
+  int computation_delay_periods{0};
+  SensorLatency sensor_latency;
 };
 
 /// Returns an empty string when the parameters are physical, else the first problem

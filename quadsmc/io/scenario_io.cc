@@ -191,12 +191,28 @@ VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, cons
     } else {
       v.motor_thrust_max_N = motors->GetPositive("thrust_max_N", v.motor_thrust_max_N);
     }
+    MotorDynamics& md = v.motor_dynamics;
+    md.time_constant_s = motors->GetNonNegative("time_constant_s", 0.0);
+    md.thrust_coefficient_N_per_radps2 = motors->GetNonNegative("thrust_coefficient_N_per_radps2", 0.0);
+    md.max_speed_radps = motors->GetPositive("max_speed_radps", md.max_speed_radps);
     motors->Finish();
+  }
+  v.computation_delay_periods = m.GetInt("computation_delay_periods", 0);
+  if (auto lat = m.GetOptionalMap("sensor_latency")) {
+    v.sensor_latency.imu_s = lat->GetNonNegative("imu_s", 0.0);
+    v.sensor_latency.uwb_s = lat->GetNonNegative("uwb_s", 0.0);
+    lat->Finish();
   }
   m.Finish();
   const std::string problem = ValidateVehicle(v);
   if (!problem.empty()) {
     const std::string field = problem.substr(0, problem.find(':'));
+    if (const auto dot = field.find('.'); dot != std::string::npos) {
+      // "motors.time_constant_s: ..." -> at the line of that key in its section.
+      const std::string section = field.substr(0, dot);
+      const YAML::Node sub = m.node()[section][field.substr(dot + 1)];
+      m.FailAt(sub ? sub : m.node()[section], m.FieldPath(field), problem.substr(problem.find(':') + 2));
+    }
     const std::string key = field == "motor_thrust_min_N" ? "motors" : field == "motor_thrust_max_N" ? "motors" : field;
     m.Fail(key, problem.substr(problem.find(':') + 2));
   }

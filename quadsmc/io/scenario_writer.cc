@@ -296,11 +296,27 @@ void EmitVehicle(YAML::Emitter& y, const VehicleParams& v) {
   m.Vec("drag_Ns_per_m", v.drag_Ns_per_m);
   m.Num("yaw_moment_per_thrust_m", v.yaw_moment_per_thrust_m);
   m.Num("gravity_mps2", v.gravity_mps2);
-  m.Key("motors");
-  MapWriter motors(y, m.Field("motors"));
-  motors.Bool("limits", v.motor_limits_enabled);
-  motors.Num("thrust_min_N", v.motor_thrust_min_N);
-  motors.NumIfFinite("thrust_max_N", v.motor_thrust_max_N);
+  {
+    m.Key("motors");
+    MapWriter motors(y, m.Field("motors"));
+    motors.Bool("limits", v.motor_limits_enabled);
+    motors.Num("thrust_min_N", v.motor_thrust_min_N);
+    motors.NumIfFinite("thrust_max_N", v.motor_thrust_max_N);
+    // The actuation keys only when on, so an ideal vehicle reads as before.
+    const MotorDynamics& md = v.motor_dynamics;
+    if (md.time_constant_s != 0.0) motors.Num("time_constant_s", md.time_constant_s);
+    if (md.thrust_coefficient_N_per_radps2 != 0.0) {
+      motors.Num("thrust_coefficient_N_per_radps2", md.thrust_coefficient_N_per_radps2);
+    }
+    motors.NumIfFinite("max_speed_radps", md.max_speed_radps);
+  }
+  if (v.computation_delay_periods != 0) m.Key("computation_delay_periods") << v.computation_delay_periods;
+  if (v.sensor_latency.imu_s != 0.0 || v.sensor_latency.uwb_s != 0.0) {
+    m.Key("sensor_latency");
+    MapWriter lat(y, m.Field("sensor_latency"));
+    lat.Num("imu_s", v.sensor_latency.imu_s);
+    lat.Num("uwb_s", v.sensor_latency.uwb_s);
+  }
 }
 
 void EmitScenario(YAML::Emitter& y, const Scenario& s, const ScenarioWriteOptions& opt) {

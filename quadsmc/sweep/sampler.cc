@@ -122,6 +122,14 @@ Scenario BuildSampleScenario(const SweepConfig& c, const SampleDraw& d) {
       case Quantity::kInitZ:
         s.initial_state.p_WB[static_cast<int>(in.quantity) - static_cast<int>(Quantity::kInitX)] += x;
         break;
+      case Quantity::kMotorTimeConstant: {
+        double& tau = s.vehicle.motor_dynamics.time_constant_s;
+        tau = pct ? tau * (1.0 + x / 100.0) : tau + x;
+        break;
+      }
+      case Quantity::kComputationDelay:
+        s.vehicle.computation_delay_periods += static_cast<int>(std::floor(x));
+        break;
     }
   }
   if (has_payload && payload_dm != 0.0 && payload_t < s.duration_s) {

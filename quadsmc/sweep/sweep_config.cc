@@ -90,6 +90,21 @@ void CheckBounds(const SweepConfig& c, io::YamlMap& vary) {
             }
           }
           break;
+        case Quantity::kMotorTimeConstant: {
+          const double tau0 = s.vehicle.motor_dynamics.time_constant_s;
+          if (!((in.deviation.percent ? tau0 * (1.0 + lo / 100.0) : tau0 + lo) >= 0.0)) {
+            vary.Fail("motor_time_constant", "the lowest draw gives scenario '" + s.name + "' a negative time constant");
+          }
+          if (!(in.deviation.dist.Highest() <= (in.deviation.percent ? 1000.0 : 10.0))) {
+            vary.Fail("motor_time_constant", "the highest draw is beyond 10 s (or +1000 %)");
+          }
+          break;
+        }
+        case Quantity::kComputationDelay:
+          if (!(lo >= 0.0) || !(in.deviation.dist.Highest() <= 100.0)) {
+            vary.Fail("computation_delay_periods", "draws must lie in [0, 100] periods");
+          }
+          break;
         case Quantity::kPayloadTime:
           if (!(lo >= 0.0)) vary.Fail("payload", "t_s draws must be >= 0");
           break;
@@ -164,6 +179,13 @@ void ParseVary(io::YamlMap vary, SweepConfig* c) {
       }
     }
     f->Finish();
+  }
+  if (auto m = vary.GetOptionalMap("motor_time_constant")) {
+    const Deviation d = ParseDeviation(*m, true, true);
+    r.Add(Quantity::kMotorTimeConstant, d, d.percent ? "motor_time_constant_pct" : "motor_time_constant_s");
+  }
+  if (auto m = vary.GetOptionalMap("computation_delay_periods")) {
+    r.Add(Quantity::kComputationDelay, ParseDeviation(*m, false, false), "computation_delay_extra_periods");
   }
   c->random_sensor_seed = vary.GetBool("random_sensor_seed", false);
   std::sort(c->inputs.begin(), c->inputs.end(),

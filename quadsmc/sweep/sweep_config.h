@@ -51,6 +51,8 @@ enum class Quantity {
   kInitX,
   kInitY,
   kInitZ,  ///< initial position offset in W [m]
+  kMotorTimeConstant,  ///< motor lag tau (pct of the vehicle's, or s)
+  kComputationDelay,   ///< extra whole control periods of computation delay (rounded down, >= 0)
 };
 
 /// A column of drawn values: its quantity, distribution and the draw slot of

@@ -42,6 +42,10 @@ struct MonteCarloSpec {
   double inertia_pct{0.0};
   double drag_pct{0.0};
   double motor_limit_pct{0.0};
+  /// Motor lag: tau scaled within +-pct % (vehicles with a motor time constant only).
+  double motor_time_constant_pct{0.0};
+  /// Computation delay: each sample adds 0..N whole control periods, uniformly.
+  int computation_delay_extra_periods{0};
 };
 
 struct ScenarioSetSpec {

@@ -108,6 +108,13 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     system(xs, dxdt, t);
   };
   const bool lagged = veh.motor_dynamics.time_constant_s > 0.0;
+  // RK4 samples the thrust at three points of each step; a lag faster than the
+  // step would be seen at the wrong weight, so such steps are split until
+  // each is at most tau / 2 (docs/simulation.md, "Motor dynamics").
+  const int lagged_substeps =
+      lagged ? std::max(sc.rates.substeps,
+                        static_cast<int>(std::ceil(2.0 * dt / veh.motor_dynamics.time_constant_s - 1e-9)))
+             : sc.rates.substeps;
 
   const auto diverge = [&](double t, const char* why) {
     result.diverged = true;
@@ -202,8 +209,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     if (lagged) {
       t_period = t;
       if (sc.integrator == IntegratorKind::kRk4) {
-        const double h = dt / sc.rates.substeps;
-        for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(system_lagged, x, t + j * h, h);
+        const double h = dt / lagged_substeps;
+        for (int j = 0; j < lagged_substeps; ++j) rk4.do_step(system_lagged, x, t + j * h, h);
       } else {
         odeint::integrate_adaptive(dopri, system_lagged, x, t, t + dt, dt);
       }

@@ -27,8 +27,8 @@ bool HasActuatorDynamics(const VehicleParams& vehicle);
 /// motor states at the start of the current control period.
 struct ActuatorMemory {
   bool started{false};
-  std::vector<Vec4d> queue;  ///< ring of the last computation_delay_periods commands [u1 N, u2..u4 N m]
-  std::size_t head{0};       ///< index of the oldest queued command
+  std::vector<Vec4d> queue;          ///< ring of the last computation_delay_periods commands [u1 N, u2..u4 N m]
+  std::size_t head{0};               ///< index of the oldest queued command
   Vec4d state_start{Vec4d::Zero()};  ///< motor thrust [N] or rotor speed [rad/s] at the period's start
   Vec4d target{Vec4d::Zero()};       ///< what the motors settle to under the held command (same unit)
   double decay{0.0};                 ///< tau > 0: 1 / tau [1/s]; 0: no lag

@@ -162,8 +162,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     }
     const CascadeCommand cmd = fc.InnerStep(t, state, &memory);
     const Vec4d& u_cmd = cmd.u;
-    const ActuatorOutput act =
-        actuated ? actuators.Step(u_cmd, &actuator_memory) : ApplyMotorLimits(mixer, veh, u_cmd);
+    const ActuatorOutput act = actuated ? actuators.Step(u_cmd, &actuator_memory) : ApplyMotorLimits(mixer, veh, u_cmd);
     input.thrust_N = act.u_applied[0];
     input.moment_B_Nm = act.u_applied.tail<3>();
 

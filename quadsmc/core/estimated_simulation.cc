@@ -33,21 +33,22 @@ SimulationResult SimulateEstimated(const Scenario& sc, const SimulationOptions& 
   const double g = sc.vehicle.gravity_mps2;
   EstimatorDiagnostics diag;
   // Whole periods: ValidateScenario checked that the latencies are multiples of 1 / inner_hz.
-  const SensorLatencyPeriods latency{static_cast<int>(std::lround(sc.vehicle.sensor_latency.imu_s * sc.rates.inner_hz)),
-                                     static_cast<int>(std::lround(sc.vehicle.sensor_latency.uwb_s * sc.rates.inner_hz))};
+  const SensorLatencyPeriods latency{
+      static_cast<int>(std::lround(sc.vehicle.sensor_latency.imu_s * sc.rates.inner_hz)),
+      static_cast<int>(std::lround(sc.vehicle.sensor_latency.uwb_s * sc.rates.inner_hz))};
   SimulationResult result;
   if (const auto* smc = std::get_if<SmcGains>(&sc.gains)) {
     const CascadeController inner(SmcController(*smc, model), settings);
-    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag, latency),
-                                options);
+    result = SimulateClosedLoop(
+        run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag, latency), options);
   } else if (const auto* pid = std::get_if<PidGains>(&sc.gains)) {
     const CascadeController inner(PidController(*pid, model), settings);
-    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag, latency),
-                                options);
+    result = SimulateClosedLoop(
+        run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag, latency), options);
   } else {
     const CascadeController inner(PdController(std::get<PdGains>(sc.gains), model), settings);
-    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag, latency),
-                                options);
+    result = SimulateClosedLoop(
+        run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag, latency), options);
   }
   result.estimation = diag;
   return result;

@@ -24,7 +24,8 @@
 //
 // The estimator memory is part of Memory, which every step (inner included)
 // receives by pointer; every advance is keyed on the time stamp, so repeated
-// calls at the same t are no-ops (deterministic whatever the loop does). No heap allocation per step (a SensorRecord is reserved up front).
+// calls at the same t are no-ops (deterministic whatever the loop does). No heap allocation per step (a SensorRecord is
+// reserved up front).
 #pragma once
 
 #include <algorithm>

@@ -93,7 +93,8 @@ void CheckBounds(const SweepConfig& c, io::YamlMap& vary) {
         case Quantity::kMotorTimeConstant: {
           const double tau0 = s.vehicle.motor_dynamics.time_constant_s;
           if (!((in.deviation.percent ? tau0 * (1.0 + lo / 100.0) : tau0 + lo) >= 0.0)) {
-            vary.Fail("motor_time_constant", "the lowest draw gives scenario '" + s.name + "' a negative time constant");
+            vary.Fail("motor_time_constant",
+                      "the lowest draw gives scenario '" + s.name + "' a negative time constant");
           }
           if (!(in.deviation.dist.Highest() <= (in.deviation.percent ? 1000.0 : 10.0))) {
             vary.Fail("motor_time_constant", "the highest draw is beyond 10 s (or +1000 %)");

@@ -50,7 +50,7 @@ enum class Quantity {
   kGustSigma,  ///< gust force sigma on every axis [N]
   kInitX,
   kInitY,
-  kInitZ,  ///< initial position offset in W [m]
+  kInitZ,              ///< initial position offset in W [m]
   kMotorTimeConstant,  ///< motor lag tau (pct of the vehicle's, or s)
   kComputationDelay,   ///< extra whole control periods of computation delay (rounded down, >= 0)
 };

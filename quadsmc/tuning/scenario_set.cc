@@ -67,7 +67,8 @@ std::vector<Scenario> BuildScenarioSet(const ScenarioSetSpec& spec) {
             s.vehicle.drag_Ns_per_m *= (1.0 + dd);
             if (s.vehicle.motor_limits_enabled) s.vehicle.motor_thrust_max_N *= (1.0 + dt);
             // Draws 4 and 5 come after the existing ones, so adding them left samples 0..3 as they were.
-            s.vehicle.motor_dynamics.time_constant_s *= 1.0 + mc.motor_time_constant_pct / 100.0 * SignedUnit(mc.seed, k, 4);
+            s.vehicle.motor_dynamics.time_constant_s *=
+                1.0 + mc.motor_time_constant_pct / 100.0 * SignedUnit(mc.seed, k, 4);
             if (mc.computation_delay_extra_periods > 0) {
               const double unit = 0.5 * (SignedUnit(mc.seed, k, 5) + 1.0);  // [0, 1)
               const int extra = std::min(mc.computation_delay_extra_periods,

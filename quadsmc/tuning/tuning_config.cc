@@ -206,7 +206,8 @@ ScenarioSetSpec ParseSet(io::YamlMap& m, const ScenarioSetSpec& base_spec, const
     spec.monte_carlo.motor_time_constant_pct = mc->GetNonNegative("motor_time_constant_pct", 0.0);
     if (spec.monte_carlo.motor_time_constant_pct >= 100.0) mc->Fail("motor_time_constant_pct", "must be < 100");
     spec.monte_carlo.computation_delay_extra_periods = mc->GetInt("computation_delay_extra_periods", 0);
-    if (spec.monte_carlo.computation_delay_extra_periods < 0 || spec.monte_carlo.computation_delay_extra_periods > 100) {
+    if (spec.monte_carlo.computation_delay_extra_periods < 0 ||
+        spec.monte_carlo.computation_delay_extra_periods > 100) {
       mc->Fail("computation_delay_extra_periods", "must be in [0, 100]");
     }
     for (const char* k : {"mass_pct", "inertia_pct", "drag_pct", "motor_limit_pct"}) {

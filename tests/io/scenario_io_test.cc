@@ -135,6 +135,40 @@ TEST(ScenarioIo, BadInputNamesFileLineAndField) {
   ExpectScenarioError("trajectory: {type: helix\n", 2, "", "YAML syntax error");
 }
 
+TEST(ScenarioIo, ActuationKeysAreStrictAndNameFileLineAndField) {
+  const std::string v =
+      "trajectory: {type: helix}\nvehicle:\n  mass_kg: 2\n  arm_length_m: 0.2\n  inertia_kgm2: [1, 1, 1]\n";
+  ExpectScenarioError(v + "  motors: {time_constant_s: -1}\n", 6, "vehicle.motors.time_constant_s", ">= 0");
+  ExpectScenarioError(v + "  motors: {time_constant_s: 20}\n", 6, "vehicle.motors.time_constant_s", "[0, 10]");
+  ExpectScenarioError(v + "  motors: {max_speed_radps: 1000}\n", 6, "vehicle.motors.max_speed_radps",
+                      "needs thrust_coefficient");
+  ExpectScenarioError(v + "  motors: {thrust_coefficient_N_per_radps2: 1e-6, max_speed_radps: 1000}\n", 6,
+                      "vehicle.motors.max_speed_radps", "cannot lift");
+  ExpectScenarioError(v + "  motors: {time_constant_s: 0.02, spin_up_s: 0.01}\n", 6, "vehicle.motors.spin_up_s",
+                      "unknown field");
+  ExpectScenarioError(v + "  computation_delay_periods: 1.5\n", 6, "vehicle.computation_delay_periods", "integer");
+  ExpectScenarioError(v + "  computation_delay_periods: -1\n", 6, "vehicle.computation_delay_periods", "[0, 1000]");
+  ExpectScenarioError(v + "  sensor_latency: {uwb_s: -0.01}\n", 6, "vehicle.sensor_latency.uwb_s", ">= 0");
+  // 10.5 ms is not a whole number of 1 ms periods: reported at the vehicle key by the scenario check.
+  ExpectScenarioError(v + "  sensor_latency: {uwb_s: 0.0105}\n", 2, "vehicle.sensor_latency.uwb_s",
+                      "whole number of inner periods");
+}
+
+TEST(ScenarioIo, RealisticVehicleHasEveryActuationEffectOnAndThePaperVehicleNone) {
+  const VehicleParams real = ReadVehicle("quad_2kg_realistic");
+  EXPECT_EQ(real.motor_dynamics.time_constant_s, 0.025);
+  EXPECT_EQ(real.motor_dynamics.thrust_coefficient_N_per_radps2, 8.54858e-6);
+  EXPECT_EQ(real.motor_dynamics.max_speed_radps, 1071.0);
+  EXPECT_EQ(real.computation_delay_periods, 1);
+  EXPECT_EQ(real.sensor_latency.imu_s, 0.001);
+  EXPECT_EQ(real.sensor_latency.uwb_s, 0.010);
+  const VehicleParams paper = ReadVehicle("paper_table1");
+  EXPECT_EQ(paper.motor_dynamics.time_constant_s, 0.0);
+  EXPECT_EQ(paper.motor_dynamics.thrust_coefficient_N_per_radps2, 0.0);
+  EXPECT_EQ(paper.computation_delay_periods, 0);
+  EXPECT_EQ(paper.sensor_latency.uwb_s, 0.0);
+}
+
 TEST(ScenarioIo, VehicleFileErrorsNameTheVehicleFile) {
   const std::string veh = WriteTemp("neg.yaml", "mass_kg: -2\narm_length_m: 0.2\ninertia_kgm2: [1, 1, 1]\n");
   try {

@@ -101,8 +101,7 @@ TEST(MotorLag, StiffGainsStableWithIdealMotorsLimitCycleWithRealOnesAndTuningWit
   RecordProperty("limit_cycle_amplitude_rad", std::to_string(cycle.amplitude_rad));
   RecordProperty("limit_cycle_frequency_hz", std::to_string(cycle.frequency_hz));
   std::printf("limit cycle: diverged %d, amplitude %.4f rad, frequency %.2f Hz, saturation share %.3f\n",
-              lagged.diverged ? 1 : 0, cycle.amplitude_rad, cycle.frequency_hz,
-              lagged.metrics.motor_saturation_share);
+              lagged.diverged ? 1 : 0, cycle.amplitude_rad, cycle.frequency_hz, lagged.metrics.motor_saturation_share);
   EXPECT_TRUE(lagged.diverged || cycle.amplitude_rad > 0.05) << cycle.amplitude_rad;
   if (!lagged.diverged) {
     // At least one full cycle in the 2 s window: sustained, not a decaying transient.

@@ -1,5 +1,7 @@
 #include "quadsmc/tuning/scenario_set.h"
 
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include "quadsmc/core/simulator.h"
@@ -65,6 +67,36 @@ TEST(ScenarioSet, SamplesAreSeededWithinBoundsAndSharedAcrossTrajectories) {
   }
   // The samples differ from one another (a constant draw would pass the bounds checks).
   EXPECT_NE(a[1].vehicle.motor_thrust_max_N, a[2].vehicle.motor_thrust_max_N);
+}
+
+TEST(ScenarioSet, MotorLagAndDelaySamplesStayInTheirRangesAndLeaveTheOtherDrawsAlone) {
+  ScenarioSetSpec spec = Spec(16);
+  spec.vehicle.motor_dynamics.time_constant_s = 0.025;
+  spec.vehicle.computation_delay_periods = 1;
+  const std::vector<Scenario> plain = BuildScenarioSet(spec);
+  spec.monte_carlo.motor_time_constant_pct = 40.0;
+  spec.monte_carlo.computation_delay_extra_periods = 2;
+  const std::vector<Scenario> varied = BuildScenarioSet(spec);
+  ASSERT_EQ(plain.size(), varied.size());
+  std::set<int> delays;
+  std::set<double> taus;
+  for (std::size_t i = 0; i < varied.size(); ++i) {
+    const VehicleParams& v = varied[i].vehicle;
+    EXPECT_GE(v.motor_dynamics.time_constant_s, 0.025 * 0.6);
+    EXPECT_LE(v.motor_dynamics.time_constant_s, 0.025 * 1.4);
+    EXPECT_GE(v.computation_delay_periods, 1);
+    EXPECT_LE(v.computation_delay_periods, 3);
+    delays.insert(v.computation_delay_periods);
+    taus.insert(v.motor_dynamics.time_constant_s);
+    // Draws 0..3 (mass, inertia, drag, motor limit) are those of the set without the new keys.
+    EXPECT_EQ(v.drag_Ns_per_m, plain[i].vehicle.drag_Ns_per_m);
+    EXPECT_EQ(v.motor_thrust_max_N, plain[i].vehicle.motor_thrust_max_N);
+  }
+  // 16 samples of three equally likely delays: all three appear (P(miss one) < 3 (2/3)^16 = 0.5 %;
+  // the draws are seeded, so this is a fixed outcome, checked once).
+  EXPECT_EQ(delays.size(), 3u);
+  EXPECT_GT(taus.size(), 10u);
+  EXPECT_EQ(varied[0].vehicle.motor_dynamics.time_constant_s, 0.025);  // the nominal vehicle is not varied
 }
 
 TEST(ScenarioSet, SignedUnitIsUniformOnMinusOneOne) {

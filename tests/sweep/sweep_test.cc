@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <random>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -270,6 +271,31 @@ TEST(SamplerTest, EachDrawLandsWhereTheDocsSay) {
       EXPECT_LE(di.values[k], c.inputs[k].deviation.dist.Highest());
     }
   }
+}
+
+TEST(SamplerTest, MotorLagAndComputationDelayDrawsLandOnTheVehicle) {
+  const fs::path dir = TempDir("lag");
+  fs::create_directories(dir);
+  const fs::path file = dir / "lag.yaml";
+  std::ofstream(file) << "schema: quadsmc.sweep/1\nseed: 4\nsamples: 50\nscenarios: [hover_realistic]\n"
+                         "vary:\n  motor_time_constant: {uniform: [-30, 30], unit: pct}\n"
+                         "  computation_delay_periods: {uniform: [0, 3]}\n";
+  const SweepConfig c = ReadSweepConfig(file.string());
+  ASSERT_EQ(c.inputs.size(), 2u);
+  const VehicleParams& base = c.scenarios[0].vehicle;
+  ASSERT_GT(base.motor_dynamics.time_constant_s, 0.0);  // the realistic vehicle has a lag to vary
+  std::set<int> delays;
+  for (long i = 0; i < 50; ++i) {
+    const SampleDraw d = DrawSample(c, i);
+    const Scenario s = BuildSampleScenario(c, d);
+    EXPECT_EQ(s.vehicle.motor_dynamics.time_constant_s, base.motor_dynamics.time_constant_s * (1.0 + d.values[0] / 100.0));
+    EXPECT_EQ(s.vehicle.computation_delay_periods, base.computation_delay_periods + static_cast<int>(std::floor(d.values[1])));
+    EXPECT_GE(s.vehicle.computation_delay_periods - base.computation_delay_periods, 0);
+    EXPECT_LE(s.vehicle.computation_delay_periods - base.computation_delay_periods, 3);
+    delays.insert(s.vehicle.computation_delay_periods);
+  }
+  EXPECT_GE(delays.size(), 3u);  // seeded: 50 uniform draws over [0, 3] reach at least three of 0, 1, 2
+  fs::remove_all(dir);
 }
 
 class SweepConfigErrors : public ::testing::Test {

@@ -2,8 +2,10 @@
 // tracks the Section 5.2 helix, is deterministic per seed, its EKF stays
 // consistent in the loop, and a bad `estimation:` block names file, line, field.
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -64,6 +66,27 @@ TEST(InLoop, TracksTheHelixOnEstimatedState) {
   // lag, so it must track better.
   EXPECT_LT(HorizontalRms(Simulate(Experiment(EstimatorKind::kEkfRanges, 1, "pd"))),
             HorizontalRms(Simulate(Experiment(EstimatorKind::kEkfPosition, 1, "pd"))));
+}
+
+TEST(InLoop, UwbLatencyMakesTheEstimateLagByAboutSpeedTimesLatency) {
+  // GIVEN the helix (|v| ~ 1 m/s) on the tightly coupled EKF, with the ranges fresh or 50 ms old
+  Scenario fresh = Experiment(EstimatorKind::kEkfRanges, 1, "pd");
+  fresh.duration_s = 10.0;
+  Scenario late = fresh;
+  late.vehicle.sensor_latency.uwb_s = 0.050;
+  const SimulationResult a = Simulate(fresh);
+  const SimulationResult b = Simulate(late);
+  ASSERT_FALSE(a.diverged);
+  ASSERT_FALSE(b.diverged);
+  const double rms_fresh = a.estimation.PositionErrorRms(), rms_late = b.estimation.PositionErrorRms();
+  std::printf("estimate position error RMS: fresh %.4f m, 50 ms late %.4f m\n", rms_fresh, rms_late);
+  // THEN the filter, fusing each range as if current, places the vehicle where it was: an error
+  // of the order of |v| L = 0.05 m on top of the fresh one. Half of it is the bound: the EKF
+  // weighs the late range against its own (fresh) IMU prediction, which keeps part of the lag out.
+  EXPECT_GT(rms_late, rms_fresh + 0.5 * 1.0 * 0.050);
+  // And latency that is not a whole number of inner periods is refused.
+  late.vehicle.sensor_latency.uwb_s = 0.0505;
+  EXPECT_THROW(Simulate(late), std::invalid_argument);
 }
 
 void ExpectBitIdentical(const RunMetrics& a, const RunMetrics& b) {

@@ -78,7 +78,8 @@ TEST(InLoop, UwbLatencyMakesTheEstimateLagByAboutSpeedTimesLatency) {
   const SimulationResult b = Simulate(late);
   ASSERT_FALSE(a.diverged);
   ASSERT_FALSE(b.diverged);
-  const double rms_fresh = a.estimation.PositionErrorRms(), rms_late = b.estimation.PositionErrorRms();
+  ASSERT_TRUE(a.estimation.has_value() && b.estimation.has_value());
+  const double rms_fresh = a.estimation->PositionErrorRms(), rms_late = b.estimation->PositionErrorRms();
   std::printf("estimate position error RMS: fresh %.4f m, 50 ms late %.4f m\n", rms_fresh, rms_late);
   // THEN the filter, fusing each range as if current, places the vehicle where it was: an error
   // of the order of |v| L = 0.05 m on top of the fresh one. Half of it is the bound: the EKF

@@ -149,8 +149,9 @@ TEST(ScenarioIo, ActuationKeysAreStrictAndNameFileLineAndField) {
   ExpectScenarioError(v + "  computation_delay_periods: 1.5\n", 6, "vehicle.computation_delay_periods", "integer");
   ExpectScenarioError(v + "  computation_delay_periods: -1\n", 6, "vehicle.computation_delay_periods", "[0, 1000]");
   ExpectScenarioError(v + "  sensor_latency: {uwb_s: -0.01}\n", 6, "vehicle.sensor_latency.uwb_s", ">= 0");
-  // 10.5 ms is not a whole number of 1 ms periods: reported at the vehicle key by the scenario check.
-  ExpectScenarioError(v + "  sensor_latency: {uwb_s: 0.0105}\n", 2, "vehicle.sensor_latency.uwb_s",
+  // 10.5 ms is not a whole number of 1 ms periods: the scenario check (it needs the rates) reports it
+  // where the vehicle's map starts, line 3.
+  ExpectScenarioError(v + "  sensor_latency: {uwb_s: 0.0105}\n", 3, "vehicle.sensor_latency.uwb_s",
                       "whole number of inner periods");
 }
 

@@ -7,3 +7,4 @@ quadsmc_add_test(smc_controller_test SOURCES smc_controller_test.cc LIBS quadsmc
 quadsmc_add_test(simulator_test SOURCES simulator_test.cc LIBS quadsmc::core)
 quadsmc_add_test(pid_controller_test SOURCES pid_controller_test.cc LIBS quadsmc::core)
 quadsmc_add_test(batch_test SOURCES batch_test.cc LIBS quadsmc::batch quadsmc::io $<$<NOT:$<BOOL:${QUADSMC_BATCH_STATIC_FLAGS}>>:PkgConfig::HWY>)
+quadsmc_add_test(actuator_dynamics_test SOURCES actuator_dynamics_test.cc LIBS quadsmc::core)

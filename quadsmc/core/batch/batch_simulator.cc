@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "quadsmc/core/actuator_dynamics.h"
 #include "quadsmc/core/batch/batch_lanes.h"
 #include "quadsmc/core/desired_attitude.h"
 
@@ -17,8 +18,8 @@ namespace batch_detail {
 // here, so that a future feature cannot slip through a batch unsimulated:
 // teach the kernel the field, or reject non-default values of it.
 #if defined(__x86_64__) && defined(__GLIBCXX__)
-static_assert(sizeof(VehicleParams) == 184, "VehicleParams changed: update BatchUnsupportedReason and the kernel");
-static_assert(sizeof(Scenario) == 1480, "Scenario changed: update BatchUnsupportedReason and the kernel");
+static_assert(sizeof(VehicleParams) == 232, "VehicleParams changed: update BatchUnsupportedReason and the kernel");
+static_assert(sizeof(Scenario) == 1528, "Scenario changed: update BatchUnsupportedReason and the kernel");
 static_assert(sizeof(DisturbanceSpec) == 96, "DisturbanceSpec changed: update the batch");
 static_assert(sizeof(LoopRates) == 24, "LoopRates changed: update the batch");
 static_assert(sizeof(SmcGains) == 200, "SmcGains changed: update the batch");
@@ -335,6 +336,10 @@ std::string BatchUnsupportedReason(const Scenario& s) {
   if (s.state == StateSource::kEstimated) return "state: estimated runs (sensors and estimators) are not batched";
   if (s.integrator != IntegratorKind::kRk4) return "integrator: only rk4 is batched (dopri5 runs in Simulate())";
   if (std::holds_alternative<PidGains>(s.gains)) return "controller: pid is not written for the batch yet";
+  // Sensor latency acts only in estimated-state runs, rejected above.
+  if (HasActuatorDynamics(s.vehicle)) {
+    return "vehicle: motor dynamics and computation delay are not written for the batch yet (run in Simulate())";
+  }
   return "";
 }
 

@@ -10,7 +10,6 @@ add_library(quadsmc_core
   disturbance.cc
   metrics.cc
   simulator.cc
-  estimation_spec.cc
   estimated_simulation.cc
 )
 quadsmc_package_library(quadsmc_core core)

@@ -3,7 +3,7 @@
 // scenarios; call it directly to also get the sensor data of the flight.
 #pragma once
 
-#include "quadsmc/core/estimated_state_controller.h"
+#include "quadsmc/core/estimation/estimated_state_controller.h"
 #include "quadsmc/core/simulator.h"
 
 namespace quadsmc {

@@ -7,7 +7,7 @@
 
 #include "quadsmc/core/cascade_controller.h"
 #include "quadsmc/core/disturbance.h"
-#include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/core/estimation/estimation_spec.h"
 #include "quadsmc/core/metrics.h"
 #include "quadsmc/core/pd_controller.h"
 #include "quadsmc/core/pid_controller.h"

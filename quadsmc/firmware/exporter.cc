@@ -248,7 +248,7 @@ EstimatorSource ResolveEstimator(const ExportOptions& opt, const io::GainsFile& 
     return src;
   }
   src.summary =
-      "EstimationSpec defaults (quadsmc/core/estimation_spec.h): no --estimation and no state: estimated validation scenario";
+      "EstimationSpec defaults (quadsmc/core/estimation/estimation_spec.h): no --estimation and no state: estimated validation scenario";
   return src;
 }
 
@@ -466,7 +466,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     const bool gated = e.gate_probability < 1.0;
     const std::string imu_note = "MPU6000 of Table 5 and its datasheet (quadsmc/core/estimation/imu_model.h)";
     const std::string rw_note = "assumed, not in the MPU6000 datasheet (quadsmc/core/estimation/imu_model.h)";
-    const std::string spec_note = "quadsmc/core/estimation_spec.h";
+    const std::string spec_note = "quadsmc/core/estimation/estimation_spec.h";
     w.Line("/* Estimator parameters. Source: " + est.summary + ".");
     w.Line(" * Each value's comment says where it came from. */");
     w.Line("typedef struct {");

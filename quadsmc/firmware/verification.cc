@@ -8,7 +8,7 @@
 #include <variant>
 
 #include "quadsmc/core/closed_loop.h"
-#include "quadsmc/core/estimated_state_controller.h"
+#include "quadsmc/core/estimation/estimated_state_controller.h"
 #include "quadsmc/firmware/rounded_input_cascade.h"
 #include "quadsmc/firmware/sil_controller.h"
 #include "quadsmc/io/input_error.h"

@@ -3,8 +3,8 @@
 // the truth the calibration can be checked against.
 #pragma once
 
-#include "quadsmc/core/estimated_state_controller.h"
-#include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/core/estimation/estimated_state_controller.h"
+#include "quadsmc/core/estimation/estimation_spec.h"
 #include "quadsmc/io/flight_log.h"
 
 namespace quadsmc::io {

@@ -1,4 +1,4 @@
-// The controller on estimated state (quadsmc/core/estimated_state_controller.h): it
+// The controller on estimated state (quadsmc/core/estimation/estimated_state_controller.h): it
 // tracks the Section 5.2 helix, is deterministic per seed, its EKF stays
 // consistent in the loop, and a bad `estimation:` block names file, line, field.
 #include <cmath>

@@ -17,7 +17,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/core/estimation/estimation_spec.h"
 #include "quadsmc/firmware/checksums.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"

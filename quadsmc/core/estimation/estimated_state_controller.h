@@ -32,7 +32,7 @@
 
 #include "quadsmc/core/cascade_controller.h"
 #include "quadsmc/core/estimation/multilateration.h"
-#include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/core/estimation/estimation_spec.h"
 #include "quadsmc/core/quadrotor_plant.h"
 #include "quadsmc/core/simulator.h"
 

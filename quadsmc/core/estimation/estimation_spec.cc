@@ -1,4 +1,4 @@
-#include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/core/estimation/estimation_spec.h"
 
 #include <cmath>
 #include <limits>

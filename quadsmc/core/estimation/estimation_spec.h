@@ -1,7 +1,7 @@
 // What a scenario says about the state the controller sees:
 // the true plant state, or the output of simulated sensors and the
 // Section 5 estimators of Xia et al. 2017. Plain data; parsed by io/, run by
-// EstimatedStateController (quadsmc/core/estimated_state_controller.h).
+// EstimatedStateController (quadsmc/core/estimation/estimated_state_controller.h).
 #pragma once
 
 #include <cstdint>

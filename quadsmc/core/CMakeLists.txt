@@ -4,6 +4,7 @@ add_library(quadsmc_core
   quadrotor_plant.cc
   trajectory.cc
   desired_attitude.cc
+  controller_types.cc
   smc_controller.cc
   pd_controller.cc
   pid_controller.cc

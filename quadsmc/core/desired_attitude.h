@@ -15,9 +15,6 @@ namespace quadsmc {
 /// below 1e-9 (no thrust direction) `fallback_z_W` is used.
 Mat3d DesiredRotation(const Vec3d& thrust_vector_W, double yaw_rad, const Vec3d& fallback_z_W);
 
-/// The rotation the printed eq. (13) builds; only for tests that show E1.
-Mat3d DesiredRotationAsPrinted(const Vec3d& thrust_vector_W, double yaw_rad);
-
 /// Feedforward (differential-flatness) attitude and rates of the reference:
 /// the thrust direction A_ff = a_d + g e3 + K v_d / m and its first two time
 /// derivatives (from jerk and snap) are pushed through DesiredRotation with

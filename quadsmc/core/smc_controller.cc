@@ -4,11 +4,6 @@
 
 namespace quadsmc {
 
-AttitudeReference ReexpressRates(const AttitudeReference& ff, const Mat3d& R_WD) {
-  const Mat3d R_DF = R_WD.transpose() * ff.R_WD;
-  return AttitudeReference{R_WD, R_DF * ff.w_WD_D, R_DF * ff.dw_WD_D};
-}
-
 SmcController::SmcController(const SmcGains& gains, const NominalModel& model) : gains_(gains), model_(model) {}
 
 OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates) const {

@@ -1,5 +1,6 @@
 #include "quadsmc/core/desired_attitude.h"
 
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -15,6 +16,19 @@ Vec3d RandomThrustDirection(std::mt19937_64& rng) {
     a = Vec3d(u(rng), u(rng), u(rng) + 1.2);
   } while (a.normalized().z() < std::cos(80.0 * M_PI / 180.0));
   return 9.81 * a;
+}
+
+// The rotation the printed eq. (13) builds (cross product the other way round); kept here,
+// not in the library, because its only use is to show that the printed form is wrong.
+Mat3d DesiredRotationAsPrinted(const Vec3d& thrust_vector_W, double yaw_rad) {
+  const Vec3d z = thrust_vector_W.normalized();
+  const Vec3d xf(std::cos(yaw_rad), std::sin(yaw_rad), 0.0);
+  const Vec3d b = xf.cross(z).normalized();
+  Mat3d R;
+  R.col(0) = b.cross(z);
+  R.col(1) = b;
+  R.col(2) = z;
+  return R;
 }
 
 TEST(DesiredRotation, LevelThrustAndZeroYawGiveIdentity) {

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
+
+#include "quadsmc/core/estimation/random.h"
 
 namespace quadsmc {
 
@@ -24,15 +25,21 @@ GustField::GustField(const GustSpec& spec, double duration_s, double grid_step_s
   samples_.resize(n);
   // Exact discretisation of dx = -x/tau dt + sigma sqrt(2/tau) dW:
   // x_{k+1} = a x_k + sigma sqrt(1 - a^2) n_k, stationary std sigma.
-  std::mt19937_64 rng(spec.seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  // The project's portable generator (the standard distributions differ between standard
+  // libraries); draws in x, y, z order, each in its own statement, because the order in which
+  // function arguments are evaluated is unspecified.
+  estimation::Rng rng(spec.seed);
+  const auto normal3 = [&rng] {
+    Vec3d v;
+    for (int i = 0; i < 3; ++i) v[i] = rng.Normal();
+    return v;
+  };
   const double a = std::exp(-step_s_ / spec.correlation_time_s);
   const double b = std::sqrt(1.0 - a * a);
-  Vec3d x(normal(rng), normal(rng), normal(rng));
-  x = x.cwiseProduct(spec.sigma_N);
+  Vec3d x = normal3().cwiseProduct(spec.sigma_N);
   for (std::size_t k = 0; k < n; ++k) {
     samples_[k] = x;
-    const Vec3d noise(normal(rng), normal(rng), normal(rng));
+    const Vec3d noise = normal3();
     x = a * x + b * spec.sigma_N.cwiseProduct(noise);
   }
 }

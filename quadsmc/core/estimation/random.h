@@ -1,4 +1,5 @@
-// Seeded, allocation-free random numbers for the sensor models.
+// Seeded, allocation-free random numbers: the one generator of every seeded
+// draw in the library (sensor models, gusts).
 //
 // xoshiro256++ (Blackman and Vigna, "Scrambled linear pseudorandom number
 // generators", ACM TOMS 2021) seeded through splitmix64, with Box-Muller

@@ -1,55 +1,25 @@
 #include "quadsmc/core/desired_attitude.h"
 
-#include <array>
 #include <cmath>
 
 namespace quadsmc {
 namespace {
 
-// Second-order truncated Taylor number: value, first and second time derivative.
-// Arithmetic follows the product and chain rules up to second order.
-struct Taylor2 {
-  double v{0}, d{0}, dd{0};
-};
-Taylor2 operator+(Taylor2 a, Taylor2 b) { return {a.v + b.v, a.d + b.d, a.dd + b.dd}; }
-Taylor2 operator-(Taylor2 a, Taylor2 b) { return {a.v - b.v, a.d - b.d, a.dd - b.dd}; }
-Taylor2 operator*(Taylor2 a, Taylor2 b) { return {a.v * b.v, a.d * b.v + a.v * b.d, a.dd * b.v + 2 * a.d * b.d + a.v * b.dd}; }
-Taylor2 Inverse(Taylor2 a) {
-  // f = 1/x: f' = -x'/x^2, f'' = 2 x'^2 / x^3 - x'' / x^2.
-  const double i = 1.0 / a.v;
-  return {i, -a.d * i * i, 2.0 * a.d * a.d * i * i * i - a.dd * i * i};
-}
-Taylor2 Sqrt(Taylor2 a) {
-  // f = sqrt(x): f' = x' / (2 f), f'' = x'' / (2 f) - x'^2 / (4 f^3).
-  const double f = std::sqrt(a.v);
-  return {f, a.d / (2 * f), a.dd / (2 * f) - a.d * a.d / (4 * f * f * f)};
-}
-Taylor2 Cos(Taylor2 a) { return {std::cos(a.v), -std::sin(a.v) * a.d, -std::cos(a.v) * a.d * a.d - std::sin(a.v) * a.dd}; }
-Taylor2 Sin(Taylor2 a) { return {std::sin(a.v), std::cos(a.v) * a.d, -std::sin(a.v) * a.d * a.d + std::cos(a.v) * a.dd}; }
+double NormV(const Taylor2Vec3& a) { return std::sqrt(a[0].v * a[0].v + a[1].v * a[1].v + a[2].v * a[2].v); }
 
-using TVec = std::array<Taylor2, 3>;
-TVec Cross(const TVec& a, const TVec& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-TVec Normalized(const TVec& a) {
-  const Taylor2 inv = Inverse(Sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]));
-  return {a[0] * inv, a[1] * inv, a[2] * inv};
-}
-double NormV(const TVec& a) { return std::sqrt(a[0].v * a[0].v + a[1].v * a[1].v + a[2].v * a[2].v); }
-
-// The construction of DesiredRotation on Taylor numbers; columns x, y, z.
-std::array<TVec, 3> DesiredRotationT(const TVec& A, Taylor2 yaw) {
-  const TVec z = Normalized(A);
-  const TVec xf = {Cos(yaw), Sin(yaw), Taylor2{}};
-  TVec y_raw = Cross(z, xf);
-  TVec y;
-  TVec x;
+// The construction of DesiredRotation on Taylor numbers (quadsmc/core/so3.h); columns x, y, z.
+std::array<Taylor2Vec3, 3> DesiredRotationT(const Taylor2Vec3& A, Taylor2 yaw) {
+  const Taylor2Vec3 z = Normalized(A);
+  const Taylor2Vec3 xf = {Cos(yaw), Sin(yaw), Taylor2{}};
+  Taylor2Vec3 y_raw = Cross(z, xf);
+  Taylor2Vec3 y;
+  Taylor2Vec3 x;
   if (NormV(y_raw) > 1e-6) {
     y = Normalized(y_raw);
     x = Cross(y, z);
   } else {
     const Taylor2 minus_one{-1.0, 0.0, 0.0};
-    const TVec yf = {minus_one * Sin(yaw), Cos(yaw), Taylor2{}};
+    const Taylor2Vec3 yf = {minus_one * Sin(yaw), Cos(yaw), Taylor2{}};
     x = Normalized(Cross(yf, z));
     y = Cross(z, x);
   }
@@ -79,19 +49,8 @@ Mat3d DesiredRotation(const Vec3d& thrust_vector_W, double yaw_rad, const Vec3d&
   return R;
 }
 
-Mat3d DesiredRotationAsPrinted(const Vec3d& thrust_vector_W, double yaw_rad) {
-  const Vec3d z = thrust_vector_W.normalized();
-  const Vec3d xf(std::cos(yaw_rad), std::sin(yaw_rad), 0.0);
-  const Vec3d b = xf.cross(z).normalized();
-  Mat3d R;
-  R.col(0) = b.cross(z);
-  R.col(1) = b;
-  R.col(2) = z;
-  return R;
-}
-
 AttitudeReference FeedforwardAttitude(const FlatReference& ref, double gravity_mps2, const Vec3d& drag_per_mass_1ps) {
-  TVec A;
+  Taylor2Vec3 A;
   for (int i = 0; i < 3; ++i) {
     const double k = drag_per_mass_1ps[i];
     A[i] = {ref.a_W[i] + k * ref.v_W[i] + (i == 2 ? gravity_mps2 : 0.0), ref.j_W[i] + k * ref.a_W[i],
@@ -113,11 +72,9 @@ AttitudeReference FeedforwardAttitude(const FlatReference& ref, double gravity_m
     }
   }
   out.R_WD = R;
-  // hat(w) = R^T dR; d/dt hat(w) = R^T ddR + dR^T dR, whose second term is
-  // symmetric (-hat(w)^2), so dw is the vee of the skew part of R^T ddR.
-  out.w_WD_D = Vee(Mat3d(R.transpose() * dR));
-  const Mat3d RtddR = R.transpose() * ddR;
-  out.dw_WD_D = 0.5 * VeeOfAntisymmetrised(RtddR);
+  const BodyRates rates = BodyRatesFromDerivatives(R, dR, ddR);
+  out.w_WD_D = rates.w_AB_B;
+  out.dw_WD_D = rates.dw_AB_B;
   return out;
 }
 

@@ -66,19 +66,18 @@ OuterLoopOutput PidController::ComputeOuter(const RigidBodyState& x, const FlatR
 InnerLoopOutput PidController::ComputeInner(const RigidBodyState& x, const AttitudeReference& ref,
                                             const State& integral) const {
   const Mat3d& J = model_.inertia_B_kgm2;
-  const Vec3d& W = x.w_WB_B;
   const Mat3d R_e = ref.R_WD.transpose() * x.R_WB;
   const Mat3d Rt_Rd = R_e.transpose();
   const Vec3d e_R = AttitudeError(R_e);
-  const Vec3d W_d_in_B = Rt_Rd * ref.w_WD_D;
-  const Vec3d e_W = W - W_d_in_B;
+  const Vec3d w_WD_B = Rt_Rd * ref.w_WD_D;
+  const Vec3d e_w = x.w_WB_B - w_WD_B;
   InnerLoopOutput out;
   out.moment_B_Nm =
-      J * (-gains_.kR.cwiseProduct(e_R) - gains_.kw.cwiseProduct(e_W) - gains_.kI_R.cwiseProduct(integral.i_R_s)) +
-      W.cross(J * W) - J * (W.cross(W_d_in_B) - Rt_Rd * ref.dw_WD_D);
+      J * (-gains_.kR.cwiseProduct(e_R) - gains_.kw.cwiseProduct(e_w) - gains_.kI_R.cwiseProduct(integral.i_R_s)) +
+      x.w_WB_B.cross(J * x.w_WB_B) - J * (x.w_WB_B.cross(w_WD_B) - Rt_Rd * ref.dw_WD_D);
   out.e_R = e_R;
-  out.e_w = e_W;
-  out.s = e_W;
+  out.e_w = e_w;
+  out.s = e_w;
   return out;
 }
 

@@ -1,4 +1,7 @@
-// SO(3) maps: hat, vee, exp, log, re-orthonormalisation and rotation checks.
+// The SO(3) module: hat, vee, exp, log (matrix and quaternion), the right
+// Jacobian, the body rates of a rotation from its time derivatives,
+// re-orthonormalisation and rotation checks. Every Lie-group map of the
+// library lives here; tests/core/so3_test.cc is its property suite.
 //
 // Conventions (see quadsmc/core/NOTATION.md): a rotation matrix R_AB maps coordinates
 // in frame B to frame A. Angles are in radians. Templated on the scalar so
@@ -6,6 +9,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <Eigen/Core>
@@ -68,6 +72,100 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
     b = (T(1) - cos(theta)) / theta2;
   }
   return Mat3<T>::Identity() + a * K + b * K * K;
+}
+
+/// Right Jacobian of SO(3): Exp(phi + d) = Exp(phi) Exp(J_r(phi) d) + O(|d|^2).
+///   J_r = I - (1 - cos t)/t^2 hat(phi) + (t - sin t)/t^3 hat(phi)^2,  t = |phi|
+/// with the Taylor series below |phi| = 1e-4 (Chirikjian 2011, vol. 2, eq. 10.86),
+/// where the first omitted terms (t^4/720, t^4/5040) are below 2e-19.
+inline Mat3d RightJacobianSO3(const Vec3d& phi) {
+  const double t2 = phi.squaredNorm();
+  const Mat3d K = Hat(phi);
+  double a;  // (1 - cos t)/t^2
+  double b;  // (t - sin t)/t^3
+  if (t2 < 1e-8) {
+    a = 0.5 - t2 / 24.0;
+    b = 1.0 / 6.0 - t2 / 120.0;
+  } else {
+    const double t = std::sqrt(t2);
+    a = (1.0 - std::cos(t)) / t2;
+    b = (t - std::sin(t)) / (t2 * t);
+  }
+  return Mat3d::Identity() - a * K + b * K * K;
+}
+
+/// Unit quaternion of the rotation vector phi [rad] (Hamilton, body-to-world
+/// composition q_WB * Exp(phi) applies phi in B). Below |phi| = 1e-4 the
+/// series of cos(t/2) and sin(t/2)/t to t^2 (next terms t^4/384, t^4/3840, below 3e-19).
+inline Eigen::Quaterniond QuaternionExp(const Vec3d& phi) {
+  const double t2 = phi.squaredNorm();
+  double c;  // cos(t/2)
+  double s;  // sin(t/2)/t
+  if (t2 < 1e-8) {
+    c = 1.0 - t2 / 8.0;
+    s = 0.5 - t2 / 48.0;
+  } else {
+    const double t = std::sqrt(t2);
+    c = std::cos(0.5 * t);
+    s = std::sin(0.5 * t) / t;
+  }
+  return Eigen::Quaterniond(c, s * phi.x(), s * phi.y(), s * phi.z());
+}
+
+/// Angular velocity and acceleration of a rotation R_AB(t) about its own frame B.
+struct BodyRates {
+  Vec3d w_AB_B{Vec3d::Zero()};   ///< [rad/s]
+  Vec3d dw_AB_B{Vec3d::Zero()};  ///< [rad/s^2]
+};
+
+/// Body rates of R(t) from R, dR/dt and d^2R/dt^2: hat(w) = R^T dR, and
+/// d/dt hat(w) = R^T ddR + dR^T dR, whose second term is symmetric (-hat(w)^2),
+/// so dw is the vee of the antisymmetric part of R^T ddR.
+inline BodyRates BodyRatesFromDerivatives(const Mat3d& R, const Mat3d& dR, const Mat3d& ddR) {
+  BodyRates out;
+  out.w_AB_B = Vee(Mat3d(R.transpose() * dR));
+  const Mat3d RtddR = R.transpose() * ddR;
+  out.dw_AB_B = 0.5 * VeeOfAntisymmetrised(RtddR);
+  return out;
+}
+
+/// Second-order truncated Taylor number in time: a value v(t), its first and
+/// second derivatives. Arithmetic follows the product and chain rules to second
+/// order, so pushing (x, dx/dt, d^2x/dt^2) through a construction of R(t) gives
+/// R, dR/dt and d^2R/dt^2 exactly (forward-mode differentiation); with
+/// BodyRatesFromDerivatives they give the body rates of R(t).
+struct Taylor2 {
+  double v{0}, d{0}, dd{0};
+};
+inline Taylor2 operator+(Taylor2 a, Taylor2 b) { return {a.v + b.v, a.d + b.d, a.dd + b.dd}; }
+inline Taylor2 operator-(Taylor2 a, Taylor2 b) { return {a.v - b.v, a.d - b.d, a.dd - b.dd}; }
+inline Taylor2 operator*(Taylor2 a, Taylor2 b) {
+  return {a.v * b.v, a.d * b.v + a.v * b.d, a.dd * b.v + 2 * a.d * b.d + a.v * b.dd};
+}
+/// f = 1/x: f' = -x'/x^2, f'' = 2 x'^2 / x^3 - x'' / x^2.
+inline Taylor2 Inverse(Taylor2 a) {
+  const double i = 1.0 / a.v;
+  return {i, -a.d * i * i, 2.0 * a.d * a.d * i * i * i - a.dd * i * i};
+}
+/// f = sqrt(x): f' = x' / (2 f), f'' = x'' / (2 f) - x'^2 / (4 f^3).
+inline Taylor2 Sqrt(Taylor2 a) {
+  const double f = std::sqrt(a.v);
+  return {f, a.d / (2 * f), a.dd / (2 * f) - a.d * a.d / (4 * f * f * f)};
+}
+inline Taylor2 Cos(Taylor2 a) {
+  return {std::cos(a.v), -std::sin(a.v) * a.d, -std::cos(a.v) * a.d * a.d - std::sin(a.v) * a.dd};
+}
+inline Taylor2 Sin(Taylor2 a) {
+  return {std::sin(a.v), std::cos(a.v) * a.d, -std::sin(a.v) * a.d * a.d + std::cos(a.v) * a.dd};
+}
+
+using Taylor2Vec3 = std::array<Taylor2, 3>;
+inline Taylor2Vec3 Cross(const Taylor2Vec3& a, const Taylor2Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline Taylor2Vec3 Normalized(const Taylor2Vec3& a) {
+  const Taylor2 inv = Inverse(Sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]));
+  return {a[0] * inv, a[1] * inv, a[2] * inv};
 }
 
 /// Principal logarithm: returns phi with |phi| in [0, pi] and exp(hat(phi)) = R.

@@ -558,7 +558,7 @@ ExportResult BuildExport(const ExportOptions& opt) {
     w.Source(est.Of({"complementary", "accel_gate"}, spec_note));
     w.Float(2, ".cf_accel_gate = ", "estimator.cf_accel_gate", e.complementary.accel_gate, "-, share of g");
     w.Source(est.Of({"complementary", "max_bias_radps"}, spec_note));
-    w.Float(2, ".cf_max_bias_radps = ", "estimator.cf_max_bias_radps", e.complementary.max_bias, "rad/s");
+    w.Float(2, ".cf_max_bias_radps = ", "estimator.cf_max_bias_radps", e.complementary.max_bias_radps, "rad/s");
     if (cal && cal->range_model && cal->range_model->tag_offset_B_m) {
       // The calibrated lever arm is a measurement of this airframe; it beats any assumed one.
       w.Source(fs::path(opt.calibration).filename().string() + " range_model.tag_offset_B (calibrated)");

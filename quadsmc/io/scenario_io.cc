@@ -132,7 +132,7 @@ EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
     e.complementary.k_acc = c->GetNonNegative("k_acc", e.complementary.k_acc);
     e.complementary.k_mag = c->GetNonNegative("k_mag", e.complementary.k_mag);
     e.complementary.accel_gate = c->GetPositive("accel_gate", e.complementary.accel_gate);
-    e.complementary.max_bias = c->GetPositive("max_bias_radps", e.complementary.max_bias);
+    e.complementary.max_bias_radps = c->GetPositive("max_bias_radps", e.complementary.max_bias_radps);
     c->Finish();
   }
   if (auto s = m.GetOptionalMap("initial_sigmas")) {

@@ -259,7 +259,7 @@ void EmitEstimation(YAML::Emitter& y, const EstimationSpec& e, const std::string
     c.Num("k_acc", e.complementary.k_acc);
     c.Num("k_mag", e.complementary.k_mag);
     c.Num("accel_gate", e.complementary.accel_gate);
-    c.Num("max_bias_radps", e.complementary.max_bias);
+    c.Num("max_bias_radps", e.complementary.max_bias_radps);
   }
   m.Key("initial_sigmas");
   {

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include "quadsmc/core/estimation/ekf.h"
-#include "quadsmc/core/estimation/lie.h"
 #include "tests/estimation/test_util.h"
 
 namespace quadsmc::estimation {
@@ -159,33 +158,6 @@ TEST(EkfJacobian, InjectAndDifferenceAreInverse) {
     // 1e-12: a few 3x3 products and one log on unit-size data.
     EXPECT_LT((Ekf::Difference(y, x) - dx).norm(), 1e-12);
     EXPECT_NEAR(y.q_WB.norm(), 1.0, 1e-15);
-  }
-}
-
-TEST(So3Jacobian, RightJacobianFirstOrder) {
-  // Exp(phi + d) ~ Exp(phi) Exp(J_r d): the error is O(|d|^2) = 1e-12 for |d| = 1e-6,
-  // checked at the series branch and away from it.
-  Rng rng(16);
-  for (double scale : {0.0, 1e-6, 1e-3, 0.5, 2.0, 3.0}) {
-    for (int trial = 0; trial < 20; ++trial) {
-      const Vec3d phi = scale * RandomNormal3(&rng).normalized();
-      const Vec3d d = 1e-6 * RandomNormal3(&rng);
-      const Mat3d lhs = ExpSO3(Vec3d(phi + d));
-      const Mat3d rhs = ExpSO3(phi) * ExpSO3(Vec3d(RightJacobianSO3(phi) * d));
-      EXPECT_LT((lhs - rhs).norm(), 1e-11) << scale;
-    }
-  }
-}
-
-TEST(So3Jacobian, QuaternionExpMatchesRotationExp) {
-  Rng rng(17);
-  for (double scale : {0.0, 1e-9, 1e-5, 0.1, 1.0, 3.1}) {
-    for (int trial = 0; trial < 20; ++trial) {
-      const Vec3d phi = scale * RandomNormal3(&rng).normalized();
-      const Eigen::Quaterniond q = QuaternionExp(phi);
-      EXPECT_NEAR(q.norm(), 1.0, 1e-15);
-      EXPECT_LT((q.toRotationMatrix() - ExpSO3(phi)).norm(), 1e-14) << scale;
-    }
   }
 }
 

@@ -6,7 +6,7 @@
 
 #include <boost/math/distributions/chi_squared.hpp>
 
-#include "quadsmc/core/estimation/lie.h"
+#include "quadsmc/core/so3.h"
 #include "quadsmc/core/estimation/random.h"
 #include "quadsmc/core/estimation/true_kinematics.h"
 

@@ -158,7 +158,7 @@ Scenario EverythingScenario(const std::string& csv_path) {
   e.complementary.k_acc = 0.9;
   e.complementary.k_mag = 0.5;
   e.complementary.accel_gate = 0.3;
-  e.complementary.max_bias = 0.15;
+  e.complementary.max_bias_radps = 0.15;
   e.initial_sigmas = {0.06, 0.07, 0.02, 0.11, 0.03};
   e.multilateration_range_sigma_m = 0.12;
   e.gate_probability = 0.995;
@@ -198,7 +198,7 @@ TEST(ScenarioWriter, EveryDisturbanceKindAndAnEstimatedStateSpecRoundTrip) {
   EXPECT_EQ(b.estimation.uwb.schedule, estimation::UwbSchedule::kRoundRobin);
   EXPECT_EQ(b.estimation.anchors.size(), 5u);
   EXPECT_EQ(b.estimation.anchors[2].id, 7);
-  EXPECT_EQ(b.estimation.complementary.max_bias, 0.15);
+  EXPECT_EQ(b.estimation.complementary.max_bias_radps, 0.15);
   EXPECT_EQ(b.estimation.range_kf.gate_sigmas, 4.0);
   EXPECT_EQ(ScenarioToYaml(b), text);
   // ... and the closed loop on estimated state flies bit-identically.

@@ -4,13 +4,13 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "quadsmc/core/estimation/lie.h"
+#include "quadsmc/core/so3.h"
 
 namespace quadsmc::estimation {
 
 ComplementaryFilter::ComplementaryFilter(const ComplementaryFilterParams& params) : params_(params) {
   if (params_.k_p < 0.0 || params_.k_i < 0.0 || params_.k_acc < 0.0 || params_.k_mag < 0.0 ||
-      !(params_.accel_gate > 0.0) || !(params_.max_bias >= 0.0) || !(params_.gravity > 0.0)) {
+      !(params_.accel_gate > 0.0) || !(params_.max_bias_radps >= 0.0) || !(params_.gravity_mps2 > 0.0)) {
     throw std::invalid_argument("ComplementaryFilterParams: gains >= 0, accel_gate > 0, gravity > 0");
   }
 }
@@ -21,7 +21,7 @@ void ComplementaryFilter::Update(ComplementaryFilterState* s, const ImuSample& i
   Vec3d w_mes = Vec3d::Zero();
   const double a_norm = imu.accel_B.norm();
   if (params_.k_acc > 0.0 && a_norm > 1e-6) {
-    const double rel = std::abs(a_norm - params_.gravity) / (params_.accel_gate * params_.gravity);
+    const double rel = std::abs(a_norm - params_.gravity_mps2) / (params_.accel_gate * params_.gravity_mps2);
     const double weight = std::max(0.0, 1.0 - rel);
     const Vec3d v = imu.accel_B / a_norm;
     const Vec3d v_hat = R.transpose().col(2);  // R^T e3
@@ -36,7 +36,7 @@ void ComplementaryFilter::Update(ComplementaryFilterState* s, const ImuSample& i
   s->q_WB = (s->q_WB * QuaternionExp(w * dt)).normalized();
   s->b_g -= params_.k_i * w_mes * dt;
   const double b_norm = s->b_g.norm();
-  if (b_norm > params_.max_bias) s->b_g *= params_.max_bias / b_norm;
+  if (b_norm > params_.max_bias_radps) s->b_g *= params_.max_bias_radps / b_norm;
   s->w_mes = w_mes;
   s->t += dt;
 }

@@ -22,13 +22,13 @@ struct ComplementaryFilterParams {
   double k_i{0.05};  ///< integral gain [rad/s^2]
   double k_acc{1.0};  ///< weight of the accelerometer direction
   double k_mag{0.0};  ///< weight of the magnetometer direction (0: unused)
-  double gravity{9.81};  ///< [m/s^2]
+  double gravity_mps2{9.81};
   /// The accelerometer correction fades linearly to zero as | |a_m| - g |
   /// grows from 0 to accel_gate * g.
   double accel_gate{0.2};
   Vec3d m_W{Vec3d::UnitX()};  ///< magnetic field direction in W (any length)
   /// Bound on |b^| [rad/s]: anti-windup of the integral state.
-  double max_bias{0.2};
+  double max_bias_radps{0.2};
 };
 
 struct ComplementaryFilterState {

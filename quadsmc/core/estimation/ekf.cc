@@ -7,7 +7,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "quadsmc/core/estimation/lie.h"
+#include "quadsmc/core/so3.h"
 
 namespace quadsmc::estimation {
 
@@ -23,7 +23,7 @@ EkfParams EkfParams::FromImuSpec(const ImuSpec& spec) {
   p.gyro_bias_random_walk = spec.gyro.bias_random_walk;
   p.accel_bias_random_walk = spec.accel.bias_random_walk;
   p.imu_rate_hz = spec.rate_hz;
-  p.gravity = spec.gravity;
+  p.gravity_mps2 = spec.gravity_mps2;
   // The largest value the sensor can output (ImuModel::QuantiseAndClip). A
   // clipped axis's true value is past the limit by an unknown amount that
   // starts at zero when the signal crosses the limit: 1-sigma = 10 % of the
@@ -70,7 +70,7 @@ void Ekf::PropagateNominal(EkfState* x, const ImuSample& imu, double dt) const {
   const Mat3d R = x->R_WB();
   const Vec3d f_B = imu.accel_B - x->b_a;
   const Vec3d w_B = imu.gyro_B - x->b_g;
-  const Vec3d a_W = R * f_B - params_.gravity * Vec3d::UnitZ();  // eq. (42): a_k
+  const Vec3d a_W = R * f_B - params_.gravity_mps2 * Vec3d::UnitZ();  // eq. (42): a_k
   x->p_WB += x->v_WB_W * dt + 0.5 * dt * dt * a_W;               // eq. (46), first row
   x->v_WB_W += a_W * dt;                                         // eq. (46), second row
   // eq. (44) is the first-order truncation of this exponential; the exact

@@ -49,7 +49,7 @@ struct EkfParams {
   double gyro_bias_random_walk{3.0e-5};                         ///< sigma_wbg [rad/s^2/sqrt(Hz)]
   double accel_bias_random_walk{1.0e-3};                        ///< sigma_wba [m/s^3/sqrt(Hz)]
   double imu_rate_hz{1000.0};         ///< rate of the IMU samples; each carries noise density^2 * rate
-  double gravity{9.81};               ///< [m/s^2]
+  double gravity_mps2{9.81};
   Vec3d tag_offset_B{Vec3d::Zero()};  ///< UWB tag lever arm in B [m]
   /// Updates whose normalised innovation squared exceeds this are rejected
   /// (chi-square gate); infinity accepts everything.

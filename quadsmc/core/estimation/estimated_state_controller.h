@@ -133,19 +133,19 @@ class EstimatedStateController {
 
  private:
   static estimation::ImuSpec WithGravity(estimation::ImuSpec s, double g) {
-    s.gravity = g;
+    s.gravity_mps2 = g;
     return s;
   }
   static estimation::ComplementaryFilterParams MakeCfParams(const EstimationSpec& s, double g) {
     estimation::ComplementaryFilterParams p = s.complementary;
-    p.gravity = g;
+    p.gravity_mps2 = g;
     p.m_W = s.magnetometer.m_W;
     if (!s.magnetometer.enabled) p.k_mag = 0.0;
     return p;
   }
   static estimation::EkfParams MakeEkfParams(const EstimationSpec& s, double g) {
     estimation::EkfParams p = estimation::EkfParams::FromImuSpec(s.imu);
-    p.gravity = g;
+    p.gravity_mps2 = g;
     p.tag_offset_B = s.uwb.tag_offset_B;
     p.nis_gate = ChiSquareGate(s.estimator == EstimatorKind::kEkfRanges ? 1 : 3, s.gate_probability);
     return p;

@@ -42,7 +42,7 @@ ImuModelState ImuModel::InitialState(std::uint64_t seed, const Vec3d& b_g, const
 }
 
 Vec3d ImuModel::IdealSpecificForce(const TrueKinematics& truth) const {
-  return truth.R_WB.transpose() * (truth.a_WB_W + spec_.gravity * Vec3d::UnitZ());
+  return truth.R_WB.transpose() * (truth.a_WB_W + spec_.gravity_mps2 * Vec3d::UnitZ());
 }
 
 bool ImuModel::QuantiseAndClip(const ImuAxisSpec& axis, Vec3d* v) {

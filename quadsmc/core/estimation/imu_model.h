@@ -30,7 +30,7 @@ struct ImuAxisSpec {
 /// Specification rev. 3.4 (see docs/estimation.md for each number).
 struct ImuSpec {
   double rate_hz{1000.0};  ///< output data rate [Hz]; also the noise bandwidth assumed
-  double gravity{9.81};    ///< [m/s^2]
+  double gravity_mps2{9.81};
   ImuAxisSpec gyro{
       .full_scale = 1000.0 * std::numbers::pi / 180.0,       // +-1000 deg/s (Table 5)
       .lsb = 0.030 * std::numbers::pi / 180.0,               // 0.030 deg/s/LSB (Table 5)

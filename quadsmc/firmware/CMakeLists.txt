@@ -32,6 +32,8 @@ add_library(quadsmc_firmware
   checksums.cc
   verification.cc
   exporter.cc
+  config_writer.cc
+  config_sections.cc
   ${QUADSMC_FW_GEN}/quadsmc_control_h.inc
   ${QUADSMC_FW_GEN}/quadsmc_control_c.inc
 )

@@ -1,5 +1,6 @@
 quadsmc_add_test(sil_controller_test SOURCES sil_controller_test.cc LIBS quadsmc::firmware)
 quadsmc_add_test(exporter_test SOURCES exporter_test.cc LIBS quadsmc::firmware)
+quadsmc_add_test(config_writer_test SOURCES config_writer_test.cc LIBS quadsmc::firmware)
 quadsmc_add_test(export_held_out_test SOURCES export_held_out_test.cc LIBS quadsmc::firmware quadsmc::tuning)
 
 # The exported headers and C controller compile as firmware would (host strict

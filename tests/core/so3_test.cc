@@ -131,25 +131,27 @@ TEST(So3, QuaternionExpMatchesRotationExp) {
   }
 }
 
-// GIVEN an angle at which a map switches formula, THEN the map just below and just above it
-// (a relative step of 1e-9 on the same axis) differs by no more than its slope times the step
-// plus the round-off of the exact formula there; a wrong series coefficient would leave a jump
-// of the size of the first wrong term instead.
+// GIVEN an angle at which a map switches formula, THEN its values at theta (1 - 1e-9) (one
+// branch), theta (1 + 1e-9) and theta (1 + 3e-9) (the other) lie on one line: the second
+// difference f(a2) - 2 f(a) + f(b) removes the slope and leaves the jump between the branches
+// plus f'' step^2 (below 1e-19 here) and the round-off of the three values. A wrong series
+// coefficient would leave a jump of the size of its first wrong term instead.
 template <typename F>
 double JumpAcross(double theta, const Vec3d& axis, F f) {
-  const Vec3d below = theta * (1.0 - 1e-9) * axis;
-  const Vec3d above = theta * (1.0 + 1e-9) * axis;
-  return (f(above) - f(below)).norm();
+  const auto b = f(Vec3d(theta * (1.0 - 1e-9) * axis));
+  const auto a = f(Vec3d(theta * (1.0 + 1e-9) * axis));
+  const auto a2 = f(Vec3d(theta * (1.0 + 3e-9) * axis));
+  return (a2 - 2.0 * a + b).norm();
 }
 
 TEST(So3, SmallAngleAndNearPiBranchesAreContinuous) {
   Rng rng(19);
   for (int trial = 0; trial < 20; ++trial) {
     const Vec3d n = RandomUnit(rng);
-    // Exp switches at theta = 0.05: slope <= 1 per radian, step 1e-10 rad; sin and cos there
-    // round to ~1e-16. A wrong theta^4 coefficient would jump by ~0.05^4 / 120 ~ 5e-8.
-    EXPECT_LT(JumpAcross(0.05, n, [](const Vec3d& p) { return Mat3d(ExpSO3(p)); }), 1e-13);
-    // Log switches at 1e-4 and at pi - 1e-3 (slope 1, step ~3e-9 near pi). Near pi the
+    // Exp switches at theta = 0.05; entries O(1) round to ~1e-16 each. A wrong theta^4
+    // coefficient would jump by ~0.05^4 / 120 ~ 5e-8.
+    EXPECT_LT(JumpAcross(0.05, n, [](const Vec3d& p) { return Mat3d(ExpSO3(p)); }), 1e-14);
+    // Log switches at 1e-4 (values ~1e-4, round-off ~1e-19) and at pi - 1e-3, where the
     // exact branch divides by sin(theta) ~ 1e-3, so its round-off is ~eps / 1e-3 ~ 2e-13.
     const auto log = [](const Vec3d& p) { return LogSO3(ExpSO3(p)); };
     EXPECT_LT(JumpAcross(1e-4, n, log), 1e-15);
@@ -157,7 +159,7 @@ TEST(So3, SmallAngleAndNearPiBranchesAreContinuous) {
     // J_r and the quaternion exponential switch at 1e-4. J_r's exact branch computes
     // (1 - cos t)/t^2 with cancellation, error ~eps / t^2 ~ 2e-8, times |hat(phi)| = 1e-4:
     // ~2e-12. A missing t^2 term would jump by t^2 / 24 * 1e-4 ~ 4e-14 only, so the
-    // series' terms are checked against the exact value below, where that is accurate.
+    // series' terms are checked against the exact value in the next test, where that is accurate.
     EXPECT_LT(JumpAcross(1e-4, n, [](const Vec3d& p) { return Mat3d(RightJacobianSO3(p)); }), 1e-11);
     EXPECT_LT(JumpAcross(1e-4, n, [](const Vec3d& p) { return QuaternionExp(p).coeffs(); }), 1e-15);
   }

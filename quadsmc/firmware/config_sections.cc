@@ -30,8 +30,8 @@ void WriteGeometricGains(const quadsmc_geometric_gains& g, bool pid, ConfigWrite
   w->Floats(4, ".kd_1ps = ", "controller.geometric.kd_1ps", Float3Of(g.kd_1ps), "1/s");
   if (pid) {
     w->Floats(4, ".ki_1ps3 = ", "controller.geometric.ki_1ps3", Float3Of(g.ki_1ps3), "1/s^3, 0: off");
-    w->Floats(4, ".integral_limit_mps2 = ", "controller.geometric.integral_limit_mps2",
-              Float3Of(g.integral_limit_mps2), "m/s^2, |ki i_x| bound");
+    w->Floats(4, ".integral_limit_mps2 = ", "controller.geometric.integral_limit_mps2", Float3Of(g.integral_limit_mps2),
+              "m/s^2, |ki i_x| bound");
   }
   w->Floats(4, ".kR_1ps2 = ", "controller.geometric.kR_1ps2", Float3Of(g.kR_1ps2), "1/s^2");
   w->Floats(4, ".kw_1ps = ", "controller.geometric.kw_1ps", Float3Of(g.kw_1ps), "1/s");
@@ -51,8 +51,8 @@ void WriteVehicle(const VehicleParams& veh, const quadsmc_controller_params& p, 
   w->Floats(4, ".drag_Ns_per_m = ", "controller.vehicle.drag_Ns_per_m", Float3(veh.drag_Ns_per_m), "N s/m");
   w->Float(4, ".gravity_mps2 = ", "controller.vehicle.gravity_mps2", veh.gravity_mps2, "m/s^2");
   w->Float(4, ".arm_length_m = ", "controller.vehicle.arm_length_m", veh.arm_length_m, "m");
-  w->Float(4, ".yaw_moment_per_thrust_m = ", "controller.vehicle.yaw_moment_per_thrust_m",
-           veh.yaw_moment_per_thrust_m, "m");
+  w->Float(4, ".yaw_moment_per_thrust_m = ", "controller.vehicle.yaw_moment_per_thrust_m", veh.yaw_moment_per_thrust_m,
+           "m");
   w->Int(4, ".motor_limits_enabled = ", "controller.vehicle.motor_limits_enabled", p.vehicle.motor_limits_enabled,
          "0/1");
   w->Float(4, ".motor_thrust_min_N = ", "controller.vehicle.motor_thrust_min_N", p.vehicle.motor_thrust_min_N,
@@ -157,11 +157,11 @@ void WriteRangeModel(const io::CalibratedRangeModel& r, std::vector<std::string>
 
 void WriteImu(const io::CalibratedImu& m, std::vector<std::string>* absent, ConfigWriter* w) {
   WriteOptionalVec3("imu", "gyro_bias_B_radps", m.gyro_bias_B_radps, "rad/s", absent, w);
-  WriteOptionalVec3("imu", "gyro_bias_sigma_radps", m.gyro_bias_sigma_radps, "rad/s, 1-sigma (estimator noise)",
-                    absent, w);
+  WriteOptionalVec3("imu", "gyro_bias_sigma_radps", m.gyro_bias_sigma_radps, "rad/s, 1-sigma (estimator noise)", absent,
+                    w);
   WriteOptionalVec3("imu", "accel_bias_B_mps2", m.accel_bias_B_mps2, "m/s^2", absent, w);
-  WriteOptionalVec3("imu", "accel_bias_sigma_mps2", m.accel_bias_sigma_mps2, "m/s^2, 1-sigma (estimator noise)",
-                    absent, w);
+  WriteOptionalVec3("imu", "accel_bias_sigma_mps2", m.accel_bias_sigma_mps2, "m/s^2, 1-sigma (estimator noise)", absent,
+                    w);
   WriteOptionalMat3("imu", "accel_matrix", m.accel_matrix, absent, w);
   WriteOptionalMat3("imu", "gyro_matrix", m.gyro_matrix, absent, w);
 }

@@ -31,8 +31,8 @@ void ConfigWriter::Floats(int indent, const std::string& c_field, const std::str
     if (rows > 1) lit += "}";
   }
   const bool brace = v.size() > 1;
-  text_ += std::string(indent, ' ') + c_field + (brace ? "{" : "") + lit + (brace ? "}" : "") + ",  /* " + path +
-           " [" + unit + "]" + SourceNote() + " */\n";
+  text_ += std::string(indent, ' ') + c_field + (brace ? "{" : "") + lit + (brace ? "}" : "") + ",  /* " + path + " [" +
+           unit + "]" + SourceNote() + " */\n";
   entries_.push_back(ConfigEntry{path, std::move(v), {}, unit, TakeSource()});
 }
 
@@ -43,8 +43,8 @@ void ConfigWriter::Float(int indent, const std::string& c_field, const std::stri
 
 void ConfigWriter::Int(int indent, const std::string& c_field, const std::string& path, int v,
                        const std::string& unit) {
-  text_ += std::string(indent, ' ') + c_field + std::to_string(v) + ",  /* " + path + " [" + unit + "]" +
-           SourceNote() + " */\n";
+  text_ += std::string(indent, ' ') + c_field + std::to_string(v) + ",  /* " + path + " [" + unit + "]" + SourceNote() +
+           " */\n";
   entries_.push_back(ConfigEntry{path, {}, {v}, unit, TakeSource()});
 }
 

@@ -142,7 +142,8 @@ EstimatorSource ResolveEstimator(const ExportOptions& opt, const io::GainsFile& 
     return src;
   }
   src.summary =
-      "EstimationSpec defaults (quadsmc/core/estimation/estimation_spec.h): no --estimation and no state: estimated validation scenario";
+      "EstimationSpec defaults (quadsmc/core/estimation/estimation_spec.h): no --estimation and no state: estimated "
+      "validation scenario";
   return src;
 }
 
@@ -174,7 +175,8 @@ ExportInputs ReadExportInputs(const ExportOptions& opt) {
 
 // Flies the verification; throws ExportRefused when it fails and --force is not given.
 VerificationReport VerifyOrRefuse(const ExportOptions& opt, const ExportInputs& in) {
-  VerificationReport report = VerifyGains(in.gains_file.gains, in.gains_file.validation, opt.gains, in.vehicle_override);
+  VerificationReport report =
+      VerifyGains(in.gains_file.gains, in.gains_file.validation, opt.gains, in.vehicle_override);
   if (!report.passed() && !opt.force) {
     throw ExportRefused("export refused (" + opt.gains + "): " + report.Summary() +
                         "; nothing written (use --force to export anyway)");
@@ -369,7 +371,8 @@ std::string RenderConfigHeader(const Provenance& src, const VerificationReport& 
     << " * Units are SI; each value's unit is in its comment. All floats are float32.\n */\n"
     << "#ifndef QUADSMC_CONFIG_H_\n#define QUADSMC_CONFIG_H_\n\n#include \"quadsmc_control.h\"\n\n"
     << "#define QUADSMC_CONFIG_SCHEMA_VERSION " << kConfigSchemaVersion << "\n"
-    << "#define QUADSMC_CONFIG_CONTROLLER_KIND " << src.controller_kind << "  /* QUADSMC_CONTROLLER_SMC 0, _PD 1, _PID 2 */\n"
+    << "#define QUADSMC_CONFIG_CONTROLLER_KIND " << src.controller_kind
+    << "  /* QUADSMC_CONTROLLER_SMC 0, _PD 1, _PID 2 */\n"
     << "#define QUADSMC_CONFIG_VALUES_CRC32 " << Hex32(values_crc32) << "\n"
     << "#define QUADSMC_CONFIG_VERIFIED " << (passed ? 1 : 0) << "  /* 0: exported with --force */\n\n"
     << "/* Compile-time schema checks (C99 has no _Static_assert: a negative array size fails). */\n"
@@ -443,7 +446,8 @@ ExportResult BuildExport(const ExportOptions& opt) {
   res.values_crc32 = ValuesCrc(w.entries());
 
   const Provenance src = ProvenanceOf(opt, in, res.report);
-  res.files["quadsmc_config.h"] = RenderConfigHeader(src, res.report, res.values_crc32, CloseArrayDeclarations(w.text()));
+  res.files["quadsmc_config.h"] =
+      RenderConfigHeader(src, res.report, res.values_crc32, CloseArrayDeclarations(w.text()));
   res.files["quadsmc_control.h"] = ControlHeaderSource();
   res.files["quadsmc_control.c"] = ControlCSource();
   res.files["quadsmc_manifest.json"] = RenderManifest(src, res.report, res.values_crc32, w.entries(), absent);

@@ -5,13 +5,13 @@ add_library(quadsmc_core
   quadrotor_plant.cc
   trajectory.cc
   desired_attitude.cc
+  controller_types.cc
   smc_controller.cc
   pd_controller.cc
   pid_controller.cc
   disturbance.cc
   metrics.cc
   simulator.cc
-  estimation_spec.cc
   estimated_simulation.cc
 )
 quadsmc_package_library(quadsmc_core core)

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "quadsmc/core/estimation_spec.h"
+#include "quadsmc/core/estimation/estimation_spec.h"
 #include "quadsmc/io/calibration_file.h"
 
 namespace quadsmc::tuning {

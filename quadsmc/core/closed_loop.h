@@ -40,6 +40,17 @@ inline void ReorthonormaliseFlat(PlantVector& x) {
   }
 }
 
+/// The plant's right-hand side without external force or torque, as an
+/// odeint system: the input is held over the step (zero-order hold).
+template <bool kDiagonalInertia>
+struct UndisturbedRhs {
+  const QuadrotorPlant& plant;
+  const PlantInput<double>& input;
+  void operator()(const PlantVector& x, PlantVector& dxdt, double /*t*/) const {
+    plant.DerivativesFast<kDiagonalInertia, false>(x, input, dxdt);
+  }
+};
+
 }  // namespace closed_loop_detail
 
 /// Runs scenario `sc` (validated by the caller) with flight controller `fc`.
@@ -75,6 +86,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   auto dopri = odeint::make_controlled(sc.dopri5_abs_tol, sc.dopri5_rel_tol, odeint::runge_kutta_dopri5<PlantVector>());
   const bool no_disturbance = disturbances.no_force() && disturbances.no_torque();
   const double cos_max_tilt = std::cos(sc.divergence.max_tilt_rad);
+  // The general right-hand side (disturbances evaluated at each stage time);
+  // the adaptive Dormand-Prince path and disturbed RK4 runs use it.
   const auto system = [&](const PlantVector& xs, PlantVector& dxdt, double t) {
     if (no_disturbance) {
       if (plant.diagonal_inertia()) {
@@ -91,6 +104,22 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       plant.DerivativesFast<true, true>(xs, u, dxdt);
     } else {
       plant.DerivativesFast<false, true>(xs, u, dxdt);
+    }
+  };
+  // Undisturbed RK4 steps, the common case: the right-hand side is chosen once
+  // per plant step (not once per stage), and each variant is a stateless
+  // functor the stepper inlines. Same arithmetic as `system`, bit for bit.
+  const auto rk4_steps = [&](auto rhs, double t, double h) {
+    for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(rhs, x, t + j * h, h);
+  };
+  const auto step_rk4 = [&](double t) {
+    const double h = dt / sc.rates.substeps;
+    if (!no_disturbance) {
+      rk4_steps(system, t, h);
+    } else if (plant.diagonal_inertia()) {
+      rk4_steps(closed_loop_detail::UndisturbedRhs<true>{plant, input}, t, h);
+    } else {
+      rk4_steps(closed_loop_detail::UndisturbedRhs<false>{plant, input}, t, h);
     }
   };
 
@@ -184,8 +213,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     }
 
     if (sc.integrator == IntegratorKind::kRk4) {
-      const double h = dt / sc.rates.substeps;
-      for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(system, x, t + j * h, h);
+      step_rk4(t);
     } else {
       odeint::integrate_adaptive(dopri, system, x, t, t + dt, dt);
     }

@@ -8,7 +8,7 @@ namespace quadsmc {
 MetricsAccumulator::MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings)
     : dt_(dt_s), late_start_s_(0.5 * planned_duration_s), settings_(settings) {}
 
-void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double dt, bool late) {
+inline void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double dt, bool late) {
   const double a = std::abs(e);
   ErrorIndices& x = s->idx;
   x.iae += a * dt;
@@ -17,8 +17,8 @@ void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double dt, bo
   if (late) s->sum_sq_late += e * e;
 }
 
-void MetricsAccumulator::AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band,
-                                  double within_band, double inv_n) {
+inline void MetricsAccumulator::AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band,
+                                         double within_band, double inv_n) {
   const double a = std::abs(e);
   ErrorIndices& x = s->idx;
   x.iae += a * dt;

@@ -53,9 +53,13 @@ struct UndisturbedRhs {
 
 }  // namespace closed_loop_detail
 
-/// Runs scenario `sc` (validated by the caller) with flight controller `fc`.
+/// Runs scenario `sc` (validated by the caller) with flight controller `fc`,
+/// starting from the controller memory `*memory` and leaving the memory of the
+/// end of the run there (what a controller accumulates, such as estimator
+/// diagnostics or recorded sensor data, is read from it afterwards).
 template <class FlightController>
-SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt) {
+SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt,
+                                    typename FlightController::Memory* memory_io) {
   namespace odeint = boost::numeric::odeint;
   using closed_loop_detail::QuaternionWxyz;
   using closed_loop_detail::ReorthonormaliseFlat;
@@ -66,7 +70,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   const VehicleParams& veh = sc.vehicle;
   const MotorMixer mixer(veh.arm_length_m, veh.yaw_moment_per_thrust_m);
   const Disturbances disturbances(sc.disturbances, sc.duration_s);
-  typename FlightController::Memory memory{};
+  typename FlightController::Memory& memory = *memory_io;
 
   double mass = veh.mass_kg;
   Mat3d inertia = veh.inertia_B_kgm2;
@@ -231,5 +235,12 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   return result;
 }
 
+/// Runs scenario `sc` (validated by the caller) with flight controller `fc`
+/// from a default-constructed controller memory.
+template <class FlightController>
+SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt) {
+  typename FlightController::Memory memory{};
+  return SimulateClosedLoop(sc, fc, opt, &memory);
+}
 
 }  // namespace quadsmc

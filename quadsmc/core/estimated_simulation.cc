@@ -1,10 +1,33 @@
 #include "quadsmc/core/estimated_simulation.h"
 
 #include <stdexcept>
+#include <utility>
 
 #include "quadsmc/core/closed_loop.h"
 
 namespace quadsmc {
+namespace {
+
+// Flies `run` with `cascade` behind the sensors and estimators; the
+// diagnostics (and the sensor record, if asked for) come out of the
+// controller memory at the end of the run.
+template <class Cascade>
+SimulationResult FlyEstimated(const Scenario& run, const Cascade& cascade, const SimulationOptions& options,
+                              SensorRecord* record, bool feed_estimate) {
+  using Controller = EstimatedStateController<Cascade>;
+  const Controller fc(cascade, run.estimation, run.vehicle.gravity_mps2, feed_estimate, record != nullptr);
+  typename Controller::Memory memory{};
+  if (record != nullptr) {
+    memory.est.record.Reserve(run.duration_s, run.rates.inner_hz, run.rates.outer_hz,
+                              static_cast<int>(run.estimation.anchors.size()));
+  }
+  SimulationResult result = SimulateClosedLoop(run, fc, options, &memory);
+  result.estimation = memory.est.diagnostics;
+  if (record != nullptr) *record = std::move(memory.est.record);
+  return result;
+}
+
+}  // namespace
 
 SimulationResult SimulateEstimated(const Scenario& sc, const SimulationOptions& options, SensorRecord* record,
                                    bool feed_estimate) {
@@ -22,31 +45,16 @@ SimulationResult SimulateEstimated(const Scenario& sc, const SimulationOptions& 
                         sc.estimation.uwb.rate_hz != run.estimation.uwb.rate_hz)) {
     throw std::invalid_argument("estimation: the IMU rate must equal rates.inner_hz and the UWB rate rates.outer_hz");
   }
-  if (record != nullptr) {
-    *record = SensorRecord{};
-    record->Reserve(sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz,
-                    static_cast<int>(sc.estimation.anchors.size()));
-  }
   const NominalModel model = NominalModelOf(sc.vehicle);
   const CascadeSettings settings = CascadeSettingsOf(sc);
-  const double g = sc.vehicle.gravity_mps2;
-  EstimatorDiagnostics diag;
-  SimulationResult result;
   if (const auto* smc = std::get_if<SmcGains>(&sc.gains)) {
-    const CascadeController inner(SmcController(*smc, model), settings);
-    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),
-                                options);
-  } else if (const auto* pid = std::get_if<PidGains>(&sc.gains)) {
-    const CascadeController inner(PidController(*pid, model), settings);
-    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),
-                                options);
-  } else {
-    const CascadeController inner(PdController(std::get<PdGains>(sc.gains), model), settings);
-    result = SimulateClosedLoop(run, EstimatedStateController(inner, run.estimation, g, feed_estimate, record, &diag),
-                                options);
+    return FlyEstimated(run, CascadeController(SmcController(*smc, model), settings), options, record, feed_estimate);
   }
-  result.estimation = diag;
-  return result;
+  if (const auto* pid = std::get_if<PidGains>(&sc.gains)) {
+    return FlyEstimated(run, CascadeController(PidController(*pid, model), settings), options, record, feed_estimate);
+  }
+  return FlyEstimated(run, CascadeController(PdController(std::get<PdGains>(sc.gains), model), settings), options,
+                      record, feed_estimate);
 }
 
 }  // namespace quadsmc

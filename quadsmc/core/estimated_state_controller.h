@@ -16,9 +16,12 @@
 // sample held over the step (the EKF's eq. 46 convention) the velocity and
 // attitude propagate exactly; the residual position error is O(jerk dt^3).
 //
-// The estimator memory is part of Memory, which every step (inner included)
-// receives by pointer; every advance is keyed on the time stamp, so repeated
-// calls at the same t are no-ops (deterministic whatever the loop does). No heap allocation per step (a SensorRecord is reserved up front).
+// Everything a step changes lives in Memory, which every step (inner included)
+// receives by pointer: the estimator state, the diagnostics that accumulate
+// over the run and, when recording, the sensor record. The controller object
+// holds configuration only. Every advance is keyed on the time stamp, so
+// repeated calls at the same t are no-ops (deterministic whatever the loop
+// does). No heap allocation per step when the record is reserved up front.
 #pragma once
 
 #include <algorithm>
@@ -69,7 +72,7 @@ struct SensorRecord {
   }
 };
 
-/// Estimator and sensor memory of one flight.
+/// Estimator and sensor memory of one flight, with what the flight reports.
 struct EstimatorMemory {
   bool started{false};
   double t_last{0.0};
@@ -85,6 +88,8 @@ struct EstimatorMemory {
   Vec3d gyro_last{Vec3d::Zero()};                      ///< last gyro sample [rad/s]
   RigidBodyState estimate;                             ///< what the wrapped controller sees
   long consecutive_gated{0};                           ///< current run of rejected EKF updates
+  EstimatorDiagnostics diagnostics;                    ///< accumulates over the run
+  SensorRecord record;  ///< filled only by a recording controller; Reserve() it before the run
 };
 
 template <class Inner>
@@ -98,10 +103,10 @@ class EstimatedStateController {
   /// @param feed_estimate false: sensors and estimators run and are recorded
   ///   but the wrapped controller reads the true state (a perfect-state
   ///   flight that still writes a flight log).
-  /// @param record optional; must outlive the run and be reserved.
-  /// @param diagnostics optional; accumulates over the run (start it zeroed).
+  /// @param record_sensors true: every sample, truth row and NEES is appended
+  ///   to Memory::est.record (reserve it before the run to avoid allocation).
   EstimatedStateController(const Inner& inner, const EstimationSpec& spec, double gravity, bool feed_estimate = true,
-                           SensorRecord* record = nullptr, EstimatorDiagnostics* diagnostics = nullptr)
+                           bool record_sensors = false)
       : inner_(inner),
         spec_(spec),
         imu_model_(WithGravity(spec.imu, gravity)),
@@ -110,8 +115,7 @@ class EstimatedStateController {
         cf_(MakeCfParams(spec, gravity)),
         range_kf_(spec.range_kf),
         feed_estimate_(feed_estimate),
-        record_(record),
-        diag_(diagnostics) {}
+        record_sensors_(record_sensors) {}
 
   void OuterStep(double t, const RigidBodyState& x, const FlatReference& ref, Memory* mem) const {
     Advance(t, x, &mem->est);
@@ -187,12 +191,11 @@ class EstimatedStateController {
     k.w_WB_B = LogSO3(x0.R_WB.transpose() * x.R_WB) / dt;
     k.a_WB_W = (x.v_WB_W - x0.v_WB_W) / dt;
     const estimation::ImuSample s = imu_model_.Sample(k, m->t_last, &m->imu);
-    if (record_ != nullptr) record_->imu.push_back(s);
-    if (diag_ != nullptr) {
-      ++diag_->imu_samples;
-      if (s.gyro_clipped) ++diag_->gyro_clipped_samples;
-      if (s.accel_clipped) ++diag_->accel_clipped_samples;
-    }
+    if (record_sensors_) m->record.imu.push_back(s);
+    EstimatorDiagnostics& diag = m->diagnostics;
+    ++diag.imu_samples;
+    if (s.gyro_clipped) ++diag.gyro_clipped_samples;
+    if (s.accel_clipped) ++diag.accel_clipped_samples;
 
     ekf_.Predict(&m->ekf, s, dt);
     if (spec_.magnetometer.enabled) {
@@ -223,12 +226,11 @@ class EstimatedStateController {
 
   void Count(const estimation::EkfUpdateResult& r, EstimatorMemory* m) const {
     m->consecutive_gated = r.accepted ? 0 : m->consecutive_gated + 1;
-    if (diag_ != nullptr) {
-      (r.accepted ? diag_->updates_accepted : diag_->updates_gated)++;
-      diag_->max_consecutive_gated = std::max(diag_->max_consecutive_gated, m->consecutive_gated);
-    }
-    if (record_ == nullptr) return;
-    (r.accepted ? record_->ekf_updates_accepted : record_->ekf_updates_rejected)++;
+    EstimatorDiagnostics& diag = m->diagnostics;
+    (r.accepted ? diag.updates_accepted : diag.updates_gated)++;
+    diag.max_consecutive_gated = std::max(diag.max_consecutive_gated, m->consecutive_gated);
+    if (!record_sensors_) return;
+    (r.accepted ? m->record.ekf_updates_accepted : m->record.ekf_updates_rejected)++;
   }
 
   /// One UWB slot at time t (the outer rate) and its fusion.
@@ -240,9 +242,9 @@ class EstimatedStateController {
     k.w_WB_B = x.w_WB_B;
     const int n = uwb_model_.Sample(k, t, &m->uwb, std::span<estimation::UwbRange>(m->ranges));
     const auto& anchors = uwb_model_.anchors();
-    if (record_ != nullptr) {
-      for (int i = 0; i < n; ++i) record_->uwb.push_back(m->ranges[static_cast<std::size_t>(i)]);
-      record_->truth.push_back(TruthRow{t, x.p_WB, Eigen::Quaterniond(x.R_WB).normalized()});
+    if (record_sensors_) {
+      for (int i = 0; i < n; ++i) m->record.uwb.push_back(m->ranges[static_cast<std::size_t>(i)]);
+      m->record.truth.push_back(TruthRow{t, x.p_WB, Eigen::Quaterniond(x.R_WB).normalized()});
     }
     if (spec_.estimator == EstimatorKind::kEkfRanges) {
       for (int i = 0; i < n; ++i) {
@@ -280,22 +282,21 @@ class EstimatedStateController {
       if (estimation::Succeeded(sol.status)) {
         Count(ekf_.UpdatePosition(&m->ekf, sol.p_W, sol.covariance), m);
       } else {
-        if (record_ != nullptr) ++record_->multilateration_failures;
-        if (diag_ != nullptr) ++diag_->multilateration_failures;
+        if (record_sensors_) ++m->record.multilateration_failures;
+        ++m->diagnostics.multilateration_failures;
       }
     }
     Publish(m);
-    if (diag_ != nullptr) {
-      ++diag_->uwb_steps;
-      diag_->sum_sq_position_error_m2 += (x.p_WB - m->estimate.p_WB).squaredNorm();
-      diag_->sum_sq_velocity_error_m2ps2 += (x.v_WB_W - m->estimate.v_WB_W).squaredNorm();
-      diag_->sum_sq_attitude_error_rad2 += LogSO3(m->estimate.R_WB.transpose() * x.R_WB).squaredNorm();
-      diag_->sum_velocity_sigma_mps +=
-          std::sqrt(std::max(0.0, m->ekf.P.block<3, 3>(estimation::kIdxV, estimation::kIdxV).trace() / 3.0));
-    }
-    if (record_ != nullptr) {
-      record_->nees_t.push_back(t);
-      record_->nees.push_back(Nees(x, *m));
+    EstimatorDiagnostics& diag = m->diagnostics;
+    ++diag.uwb_steps;
+    diag.sum_sq_position_error_m2 += (x.p_WB - m->estimate.p_WB).squaredNorm();
+    diag.sum_sq_velocity_error_m2ps2 += (x.v_WB_W - m->estimate.v_WB_W).squaredNorm();
+    diag.sum_sq_attitude_error_rad2 += LogSO3(m->estimate.R_WB.transpose() * x.R_WB).squaredNorm();
+    diag.sum_velocity_sigma_mps +=
+        std::sqrt(std::max(0.0, m->ekf.P.block<3, 3>(estimation::kIdxV, estimation::kIdxV).trace() / 3.0));
+    if (record_sensors_) {
+      m->record.nees_t.push_back(t);
+      m->record.nees.push_back(Nees(x, *m));
     }
   }
 
@@ -319,8 +320,7 @@ class EstimatedStateController {
   const estimation::ComplementaryFilter cf_;
   const estimation::RangeKf range_kf_;
   const bool feed_estimate_;
-  SensorRecord* const record_;
-  EstimatorDiagnostics* const diag_;
+  const bool record_sensors_;
 };
 
 }  // namespace quadsmc

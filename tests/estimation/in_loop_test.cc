@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "quadsmc/core/closed_loop.h"
 #include "quadsmc/core/estimated_simulation.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/io/gains_io.h"
@@ -104,6 +105,38 @@ TEST(InLoop, RecordHasOneSamplePerStep) {
   EXPECT_EQ(rec.truth.size(), 2000u);
   EXPECT_EQ(rec.uwb.size(), 8000u);
   EXPECT_DOUBLE_EQ(rec.imu[1].t - rec.imu[0].t, 1e-3);
+}
+
+TEST(InLoop, WhatAFlightAccumulatesLivesInItsMemory) {
+  // GIVEN one const controller on estimated state (PD + PD behind the
+  // tightly coupled EKF, a flight that completes)
+  const Scenario sc = Experiment(EstimatorKind::kEkfRanges, 3, "pd");
+  const CascadeController cascade(PdController(std::get<PdGains>(sc.gains), NominalModelOf(sc.vehicle)),
+                                  CascadeSettingsOf(sc));
+  using Controller = EstimatedStateController<CascadeController<PdController>>;
+  const Controller fc(cascade, sc.estimation, sc.vehicle.gravity_mps2);
+  // WHEN it flies the scenario twice, each flight from a fresh memory
+  Controller::Memory first{}, second{};
+  const SimulationResult a = SimulateClosedLoop(sc, fc, {}, &first);
+  const SimulationResult b = SimulateClosedLoop(sc, fc, {}, &second);
+  ASSERT_FALSE(a.diverged) << a.divergence_reason;
+  // THEN each memory holds one flight's diagnostics (a sink shared through
+  // the const controller would hold both flights' counts in the second):
+  // one IMU sample per step after the first (19999 in 20 s) and one UWB step
+  // per outer step (2000)
+  EXPECT_EQ(first.est.diagnostics.imu_samples, 19999);
+  EXPECT_EQ(first.est.diagnostics.uwb_steps, 2000);
+  EXPECT_EQ(second.est.diagnostics.imu_samples, first.est.diagnostics.imu_samples);
+  EXPECT_EQ(second.est.diagnostics.updates_accepted, first.est.diagnostics.updates_accepted);
+  EXPECT_EQ(second.est.diagnostics.sum_sq_position_error_m2, first.est.diagnostics.sum_sq_position_error_m2);
+  ExpectBitIdentical(a.metrics, b.metrics);
+  // AND a controller that does not record leaves the record empty, while
+  // Simulate() reports the same diagnostics as the memory holds.
+  EXPECT_TRUE(first.est.record.imu.empty());
+  const SimulationResult via_simulate = Simulate(sc);
+  ASSERT_TRUE(via_simulate.estimation.has_value());
+  EXPECT_EQ(via_simulate.estimation->updates_accepted, first.est.diagnostics.updates_accepted);
+  EXPECT_EQ(via_simulate.estimation->sum_sq_velocity_error_m2ps2, first.est.diagnostics.sum_sq_velocity_error_m2ps2);
 }
 
 // Wilson-Hilferty: the p-quantile of chi2(k) for normal quantile z.

@@ -55,19 +55,29 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
   using std::sin;
   using std::sqrt;
   const T theta2 = phi.squaredNorm();
-  const Mat3<T> K = Hat(phi);
   T a;  // sin(theta)/theta
   T b;  // (1 - cos(theta))/theta^2
   if (theta2 < T(0.0025)) {
     const T t2 = theta2;
-    a = T(1) - t2 / T(6) * (T(1) - t2 / T(20) * (T(1) - t2 / T(42) * (T(1) - t2 / T(72))));
-    b = T(0.5) * (T(1) - t2 / T(12) * (T(1) - t2 / T(30) * (T(1) - t2 / T(56) * (T(1) - t2 / T(90)))));
+    // Products with the reciprocals, not divisions: this runs once per inner step.
+    a = T(1) - t2 * T(1.0 / 6) * (T(1) - t2 * T(1.0 / 20) * (T(1) - t2 * T(1.0 / 42) * (T(1) - t2 * T(1.0 / 72))));
+    b = T(0.5) *
+        (T(1) - t2 * T(1.0 / 12) * (T(1) - t2 * T(1.0 / 30) * (T(1) - t2 * T(1.0 / 56) * (T(1) - t2 * T(1.0 / 90)))));
   } else {
     const T theta = sqrt(theta2);
     a = sin(theta) / theta;
     b = (T(1) - cos(theta)) / theta2;
   }
-  return Mat3<T>::Identity() + a * K + b * K * K;
+  // I + a K + b K^2 with K = hat(phi), written out through K^2 = phi phi^T - theta^2 I
+  // (no 3x3 product; the diagonal as 1 - b (y^2 + z^2) avoids the cancellation of x^2 - theta^2).
+  const T x = phi.x(), y = phi.y(), z = phi.z();
+  const T bxy = b * x * y, bxz = b * x * z, byz = b * y * z;
+  const T ax = a * x, ay = a * y, az = a * z;
+  Mat3<T> R;
+  R << T(1) - b * (y * y + z * z), bxy - az, bxz + ay,  //
+      bxy + az, T(1) - b * (x * x + z * z), byz - ax,   //
+      bxz - ay, byz + ax, T(1) - b * (x * x + y * y);
+  return R;
 }
 
 /// Principal logarithm: returns phi with |phi| in [0, pi] and exp(hat(phi)) = R.

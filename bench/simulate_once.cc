@@ -1,7 +1,9 @@
 // One Simulate() per built-in scenario named on the command line, for instruction counts:
 //   valgrind --tool=callgrind --toggle-collect='quadsmc::Simulate(*' build/bench/simulate_once helix
-// (callgrind's "Collected" line is the count inside Simulate()). With --dump it prints every metric of
-// every built-in scenario under both controllers to 17 digits, to compare two builds.
+// (callgrind's "Collected" line is the count inside Simulate()). After the scenario: `pd` flies PD + PD,
+// `cost` skips the metrics a tuning cost does not read (SimulationOptions::error_distribution_metrics).
+// With --dump it prints every metric of every built-in scenario under both controllers to 17 digits, to
+// compare two builds (bench/compare_dump.py BEFORE AFTER gives the largest relative change).
 #include <cstdio>
 #include <string>
 
@@ -33,7 +35,7 @@ void Dump(const std::string& name, const quadsmc::SimulationResult& r) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: simulate_once SCENARIO [pd] | --dump\n");
+    std::fprintf(stderr, "usage: simulate_once SCENARIO [pd] [cost] | --dump\n");
     return 2;
   }
   if (std::string(argv[1]) == "--dump") {
@@ -48,8 +50,19 @@ int main(int argc, char** argv) {
     return 0;
   }
   quadsmc::Scenario sc = quadsmc::io::ReadScenario(argv[1]);
-  if (argc > 2 && std::string(argv[2]) == "pd") sc.gains = quadsmc::PdGains{};
-  const quadsmc::SimulationResult r = quadsmc::Simulate(sc);
+  quadsmc::SimulationOptions options;
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "pd") {
+      sc.gains = quadsmc::PdGains{};
+    } else if (arg == "cost") {
+      options.error_distribution_metrics = false;
+    } else {
+      std::fprintf(stderr, "simulate_once: unknown argument '%s' (pd, cost)\n", arg.c_str());
+      return 2;
+    }
+  }
+  const quadsmc::SimulationResult r = quadsmc::Simulate(sc, options);
   std::printf("%s: iae_x %.17g diverged %d\n", argv[1], r.metrics.position[0].iae, r.diverged ? 1 : 0);
   return 0;
 }

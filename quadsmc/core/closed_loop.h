@@ -77,7 +77,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   QuadrotorPlant plant(MakePlantParams(mass, inertia, veh.drag_Ns_per_m, veh.gravity_mps2));
   std::size_t next_model_step = 0;
 
-  MetricsAccumulator metrics(dt, sc.duration_s, sc.metrics);
+  MetricsAccumulator metrics(dt, sc.duration_s, sc.metrics, opt.error_distribution_metrics);
   SimulationResult result;
   result.planned_duration_s = sc.duration_s;
   const long log_every = opt.record_log ? std::max(1L, std::lround(sc.rates.inner_hz / opt.log_rate_hz)) : 0;

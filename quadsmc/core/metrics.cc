@@ -5,8 +5,12 @@
 
 namespace quadsmc {
 
-MetricsAccumulator::MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings)
-    : dt_(dt_s), late_start_s_(0.5 * planned_duration_s), settings_(settings) {}
+MetricsAccumulator::MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings,
+                                       bool error_distribution)
+    : dt_(dt_s),
+      late_start_s_(0.5 * planned_duration_s),
+      settings_(settings),
+      error_distribution_(error_distribution) {}
 
 inline void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double dt, bool late) {
   const double a = std::abs(e);
@@ -17,6 +21,7 @@ inline void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double
   if (late) s->sum_sq_late += e * e;
 }
 
+template <bool kDistribution>
 inline void MetricsAccumulator::AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band,
                                          double within_band, double inv_n) {
   const double a = std::abs(e);
@@ -24,11 +29,15 @@ inline void MetricsAccumulator::AddError(ErrorState* s, double e, double t, doub
   x.iae += a * dt;
   x.ise += e * e * dt;
   x.mae = std::max(x.mae, a);
-  x.min = std::min(x.min, e);
-  x.max = std::max(x.max, e);
+  if constexpr (kDistribution) {
+    x.min = std::min(x.min, e);
+    x.max = std::max(x.max, e);
+  }
   if (late) s->sum_sq_late += e * e;
   if (a > settle_band) s->last_violation_t = t;
-  if (a <= within_band) ++s->within;
+  if constexpr (kDistribution) {
+    if (a <= within_band) ++s->within;
+  }
   // Overshoot: once the error has changed sign with respect to its first
   // significant value, record how far it goes on the other side.
   if (s->sign0 == 0 && a > 1e-9) s->sign0 = e > 0 ? 1 : -1;
@@ -37,24 +46,37 @@ inline void MetricsAccumulator::AddError(ErrorState* s, double e, double t, doub
     if (opposite > 0.0) s->crossed = true;
     if (s->crossed) x.overshoot = std::max(x.overshoot, opposite);
   }
-  // Welford's running variance; samples are equally spaced, so it is the time-weighted one.
-  const double delta = e - s->mean;
-  s->mean += delta * inv_n;
-  s->m2 += delta * (e - s->mean);
+  if constexpr (kDistribution) {
+    // Welford's running variance; samples are equally spaced, so it is the time-weighted one.
+    const double delta = e - s->mean;
+    s->mean += delta * inv_n;
+    s->m2 += delta * (e - s->mean);
+  }
 }
 
 void MetricsAccumulator::Add(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated,
                              double cos_tilt) {
+  // One branch per sample; the two bodies are compiled apart.
+  if (error_distribution_) {
+    AddAll<true>(t, e_p, e_R, u, saturated, cos_tilt);
+  } else {
+    AddAll<false>(t, e_p, e_R, u, saturated, cos_tilt);
+  }
+}
+
+template <bool kDistribution>
+inline void MetricsAccumulator::AddAll(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated,
+                                       double cos_tilt) {
   const bool late = t >= late_start_s_ - 1e-12;
   ++n_;
   if (late) ++n_late_;
-  const double inv_n = 1.0 / static_cast<double>(n_);
+  const double inv_n = kDistribution ? 1.0 / static_cast<double>(n_) : 0.0;
   for (int i = 0; i < 3; ++i) {
     if (n_ == 1) {
       pos_[i].idx.min = pos_[i].idx.max = e_p[i];
       att_[i].idx.min = att_[i].idx.max = e_R[i];
     }
-    AddError(&pos_[i], e_p[i], t, dt_, late, settings_.settle_band_m, settings_.within_band_m, inv_n);
+    AddError<kDistribution>(&pos_[i], e_p[i], t, dt_, late, settings_.settle_band_m, settings_.within_band_m, inv_n);
     AddAttitudeError(&att_[i], e_R[i], dt_, late);
   }
   if (late) eR_sq_late_ += e_R.squaredNorm();
@@ -88,6 +110,10 @@ RunMetrics MetricsAccumulator::Finish() const {
   for (int i = 0; i < 3; ++i) {
     m.position[i] = FinishError(pos_[i], n_, n_late_, dt_, t_end);
     m.attitude[i] = FinishError(att_[i], n_, n_late_, dt_, t_end);
+    if (!error_distribution_) {
+      ErrorIndices& x = m.position[i];
+      x.min = x.max = x.share_within_band = x.std_dev = std::numeric_limits<double>::quiet_NaN();
+    }
   }
   m.inputs = inputs_;
   if (t_end > 0.0) {

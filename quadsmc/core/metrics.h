@@ -47,7 +47,12 @@ struct RunMetrics {
 /// Online accumulator: Add() once per control step, Finish() at the end.
 class MetricsAccumulator {
  public:
-  MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings);
+  /// @param error_distribution false: skips min, max, share_within_band and
+  ///   std_dev of the position errors (Finish() reports them as NaN), for a
+  ///   caller whose cost reads none of them; every other index is unchanged
+  ///   bit for bit.
+  MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings,
+                     bool error_distribution = true);
 
   /// @param cos_tilt e3 . R_WB e3 (the cosine of the tilt angle).
   void Add(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated, double cos_tilt);
@@ -63,14 +68,18 @@ class MetricsAccumulator {
     long within{0};
     ErrorIndices idx;
   };
+  template <bool kDistribution>
   static void AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band, double within_band,
                        double inv_n);
+  template <bool kDistribution>
+  void AddAll(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated, double cos_tilt);
   static void AddAttitudeError(ErrorState* s, double e, double dt, bool late);
   static ErrorIndices FinishError(const ErrorState& s, long n, long n_late, double dt, double t_end);
 
   const double dt_;
   const double late_start_s_;
   const MetricSettings settings_;
+  const bool error_distribution_;
   std::array<ErrorState, 3> pos_;
   std::array<ErrorState, 3> att_;
   std::array<InputIndices, 4> inputs_;

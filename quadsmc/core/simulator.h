@@ -31,6 +31,10 @@ struct SimulationOptions {
   double log_rate_hz{100.0};
   /// Re-project R_WB onto SO(3) once per outer period (off only to measure drift).
   bool reorthonormalise{true};
+  /// false: the position errors' min, max, share_within_band and std_dev are
+  /// not computed (reported as NaN), for a cost that reads none of them; every
+  /// other metric is unchanged bit for bit. Simulations and reports keep the default.
+  bool error_distribution_metrics{true};
 };
 
 /// What the estimators did in a `state: estimated` run: sensor

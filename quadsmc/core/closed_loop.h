@@ -77,6 +77,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   QuadrotorPlant plant(MakePlantParams(mass, inertia, veh.drag_Ns_per_m, veh.gravity_mps2));
   std::size_t next_model_step = 0;
 
+  // p_d between outer steps, for the metrics (one sincos per outer period on periodic references).
+  InnerRatePositions inner_positions(sc.trajectory, dt, outer_every);
   MetricsAccumulator metrics(dt, sc.duration_s, sc.metrics, opt.error_distribution_metrics);
   SimulationResult result;
   result.planned_duration_s = sc.duration_s;
@@ -160,7 +162,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       if (outer_step) {
         ref = sc.trajectory.Evaluate(t);
       } else {
-        ref.p_W = sc.trajectory.EvaluatePosition(t);
+        ref.p_W = inner_positions.At(k);
       }
     }
 

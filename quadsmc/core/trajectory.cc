@@ -208,6 +208,45 @@ Vec3d Trajectory::EvaluatePosition(double t) const {
   return Evaluate(t).p_W;
 }
 
+InnerRatePositions::InnerRatePositions(const Trajectory& trajectory, double dt_s, int steps_per_outer)
+    : trajectory_(trajectory), dt_s_(dt_s), steps_per_outer_(std::max(1, steps_per_outer)) {
+  if (const auto* h = std::get_if<HelixTrajectory>(&trajectory.impl())) {
+    omega_radps_ = h->omega_radps;
+    periodic_ = true;
+  } else if (const auto* c = std::get_if<VerticalCircleTrajectory>(&trajectory.impl())) {
+    omega_radps_ = c->omega_radps;
+    periodic_ = true;
+  }
+  if (!periodic_) return;
+  for (long j = 0; j < steps_per_outer_; ++j) {
+    const double angle = omega_radps_ * (static_cast<double>(j) * dt_s_);
+    cos_j_.push_back(std::cos(angle));
+    sin_j_.push_back(std::sin(angle));
+  }
+}
+
+Vec3d InnerRatePositions::At(long k) {
+  const double t = static_cast<double>(k) * dt_s_;
+  if (!periodic_ || k < 0) return trajectory_.EvaluatePosition(t);
+  const long k0 = k - k % steps_per_outer_;
+  if (k0 != k0_) {
+    const double angle0 = omega_radps_ * (static_cast<double>(k0) * dt_s_);
+    cos0_ = std::cos(angle0);
+    sin0_ = std::sin(angle0);
+    k0_ = k0;
+  }
+  const auto j = static_cast<std::size_t>(k - k0);
+  // cos(a + b) = cos a cos b - sin a sin b, sin(a + b) = sin a cos b + cos a sin b.
+  const double c = cos0_ * cos_j_[j] - sin0_ * sin_j_[j];
+  const double s = sin0_ * cos_j_[j] + cos0_ * sin_j_[j];
+  if (const auto* h = std::get_if<HelixTrajectory>(&trajectory_.impl())) {
+    return Vec3d(h->radius_m * c, h->radius_m * s, h->z0_m + h->climb_mps * t);
+  }
+  const auto& vc = std::get<VerticalCircleTrajectory>(trajectory_.impl());
+  const Vec3d u(std::cos(vc.plane_azimuth_rad), std::sin(vc.plane_azimuth_rad), 0.0);
+  return vc.center_W + vc.radius_m * (c * u + s * Vec3d::UnitZ());
+}
+
 AttitudeReference Trajectory::EvaluateAttitude(double t) const {
   AttitudeReference a;
   const auto* att = std::get_if<AttitudeOnlyTrajectory>(&impl_);

@@ -132,6 +132,31 @@ class Trajectory {
   std::string name_;
 };
 
+/// p_d(k dt) at every step k of a multi-rate loop, for the metrics between
+/// outer steps. The periodic references (helix, vertical circle) pay one
+/// sincos per outer period: at step k = k0 + j (k0 a multiple of
+/// steps_per_outer) the phase w k dt is w k0 dt advanced by w j dt through the
+/// angle-addition formulas, with cos and sin of w j dt tabulated once. The
+/// result is a function of k alone (the cached phase of k0 is a cache, not
+/// state) and differs from EvaluatePosition(k dt) by a few ulps of the radius.
+/// Other references call EvaluatePosition.
+class InnerRatePositions {
+ public:
+  InnerRatePositions(const Trajectory& trajectory, double dt_s, int steps_per_outer);
+  /// p_d at t = k dt [m].
+  Vec3d At(long k);
+
+ private:
+  const Trajectory& trajectory_;
+  const double dt_s_;
+  const long steps_per_outer_;
+  double omega_radps_{0.0};
+  bool periodic_{false};
+  std::vector<double> cos_j_, sin_j_;  ///< cos, sin of w j dt, j < steps_per_outer
+  long k0_{-1};                        ///< outer step whose phase is cached
+  double cos0_{1.0}, sin0_{0.0};       ///< cos, sin of w k0 dt
+};
+
 /// The paper's trajectories (Section 4.2.1, eq. 36 corrected by docs/errata.md E4).
 Trajectory PaperHelix();
 Trajectory PaperVerticalCircle();

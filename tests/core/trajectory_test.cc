@@ -111,5 +111,34 @@ TEST(Trajectory, EvaluatePositionEqualsEvaluate) {
   }
 }
 
+TEST(Trajectory, InnerRatePositionsEqualEvaluatePosition) {
+  // GIVEN every kind of position reference and a 1 kHz / 100 Hz loop
+  WaypointTrajectory w;
+  w.t_s = {0.0, 2.0};
+  w.p_W = {Vec3d(0, 0, 1), Vec3d(1, 2, 2)};
+  w.yaw_rad = {0.0, 1.0};
+  VerticalCircleTrajectory c;
+  c.plane_azimuth_rad = 0.7;
+  c.radius_m = 1.5;
+  c.omega_radps = 2.3;
+  constexpr double kDt = 1e-3;
+  constexpr long kSteps = 20000;
+  for (const Trajectory& traj : {PaperHelix(), Trajectory(c), PaperRectangle(), Trajectory(w)}) {
+    InnerRatePositions positions(traj, kDt, 10);
+    // WHEN sampled at every step, in order, and again at scattered steps out of order
+    // THEN each sample is p_d(k dt) to a few ulps: the phase w k dt is formed as
+    // w k0 dt + w j dt, whose rounding differs by up to ulp(w t) (4e-15 at
+    // w t = 46, the largest phase here), times the radius (<= 1.5), plus four
+    // rounded products of O(1): 1e-14 (1 + w t) m covers both.
+    const auto check = [&](long k) {
+      const double t = static_cast<double>(k) * kDt;
+      const double err = (positions.At(k) - traj.EvaluatePosition(t)).norm();
+      EXPECT_LT(err, 1e-14 * (1.0 + 2.3 * t)) << traj.name() << " k " << k;
+    };
+    for (long k = 0; k < kSteps; ++k) check(k);
+    for (long k : {19999L, 5L, 12345L, 0L, 12340L, 7L}) check(k);
+  }
+}
+
 }  // namespace
 }  // namespace quadsmc

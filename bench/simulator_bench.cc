@@ -18,6 +18,18 @@ void BM_Helix20sSmc(benchmark::State& state) {
 }
 BENCHMARK(BM_Helix20sSmc)->Unit(benchmark::kMillisecond);
 
+// The same run with the metrics a tuning cost reads (SimulationOptions::error_distribution_metrics off).
+void BM_Helix20sSmcCostMetrics(benchmark::State& state) {
+  const quadsmc::Scenario sc = quadsmc::io::ReadScenario("helix");
+  quadsmc::SimulationOptions options;
+  options.error_distribution_metrics = false;
+  for (auto _ : state) {
+    quadsmc::SimulationResult r = quadsmc::Simulate(sc, options);
+    benchmark::DoNotOptimize(r.metrics.position[0].iae);
+  }
+}
+BENCHMARK(BM_Helix20sSmcCostMetrics)->Unit(benchmark::kMillisecond);
+
 void BM_Helix20sPd(benchmark::State& state) {
   quadsmc::Scenario sc = quadsmc::io::ReadScenario("helix");
   sc.gains = quadsmc::PdGains{};

@@ -41,11 +41,26 @@ inline void ReorthonormaliseFlat(PlantVector& x) {
   }
 }
 
+/// The plant's right-hand side without external force or torque, as an
+/// odeint system: the input is held over the step (zero-order hold).
+template <bool kDiagonalInertia>
+struct UndisturbedRhs {
+  const QuadrotorPlant& plant;
+  const PlantInput<double>& input;
+  void operator()(const PlantVector& x, PlantVector& dxdt, double /*t*/) const {
+    plant.DerivativesFast<kDiagonalInertia, false>(x, input, dxdt);
+  }
+};
+
 }  // namespace closed_loop_detail
 
-/// Runs scenario `sc` (validated by the caller) with flight controller `fc`.
+/// Runs scenario `sc` (validated by the caller) with flight controller `fc`,
+/// starting from the controller memory `*memory` and leaving the memory of the
+/// end of the run there (what a controller accumulates, such as estimator
+/// diagnostics or recorded sensor data, is read from it afterwards).
 template <class FlightController>
-SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt) {
+SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt,
+                                    typename FlightController::Memory* memory_io) {
   namespace odeint = boost::numeric::odeint;
   using closed_loop_detail::QuaternionWxyz;
   using closed_loop_detail::ReorthonormaliseFlat;
@@ -56,14 +71,16 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   const VehicleParams& veh = sc.vehicle;
   const MotorMixer mixer(veh.arm_length_m, veh.yaw_moment_per_thrust_m);
   const Disturbances disturbances(sc.disturbances, sc.duration_s);
-  typename FlightController::Memory memory{};
+  typename FlightController::Memory& memory = *memory_io;
 
   double mass = veh.mass_kg;
   Mat3d inertia = veh.inertia_B_kgm2;
   QuadrotorPlant plant(MakePlantParams(mass, inertia, veh.drag_Ns_per_m, veh.gravity_mps2));
   std::size_t next_model_step = 0;
 
-  MetricsAccumulator metrics(dt, sc.duration_s, sc.metrics);
+  // p_d between outer steps, for the metrics (one sincos per outer period on periodic references).
+  InnerRatePositions inner_positions(sc.trajectory, dt, outer_every);
+  MetricsAccumulator metrics(dt, sc.duration_s, sc.metrics, opt.error_distribution_metrics);
   SimulationResult result;
   result.planned_duration_s = sc.duration_s;
   const long log_every = opt.record_log ? std::max(1L, std::lround(sc.rates.inner_hz / opt.log_rate_hz)) : 0;
@@ -76,6 +93,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   auto dopri = odeint::make_controlled(sc.dopri5_abs_tol, sc.dopri5_rel_tol, odeint::runge_kutta_dopri5<PlantVector>());
   const bool no_disturbance = disturbances.no_force() && disturbances.no_torque();
   const double cos_max_tilt = std::cos(sc.divergence.max_tilt_rad);
+  // The general right-hand side (disturbances evaluated at each stage time);
+  // the adaptive Dormand-Prince path and disturbed RK4 runs use it.
   const auto system = [&](const PlantVector& xs, PlantVector& dxdt, double t) {
     if (no_disturbance) {
       if (plant.diagonal_inertia()) {
@@ -92,6 +111,22 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       plant.DerivativesFast<true, true>(xs, u, dxdt);
     } else {
       plant.DerivativesFast<false, true>(xs, u, dxdt);
+    }
+  };
+  // Undisturbed RK4 steps, the common case: the right-hand side is chosen once
+  // per plant step (not once per stage), and each variant is a stateless
+  // functor the stepper inlines. Same arithmetic as `system`, bit for bit.
+  const auto rk4_steps = [&](auto rhs, double t, double h) {
+    for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(rhs, x, t + j * h, h);
+  };
+  const auto step_rk4 = [&](double t) {
+    const double h = dt / sc.rates.substeps;
+    if (!no_disturbance) {
+      rk4_steps(system, t, h);
+    } else if (plant.diagonal_inertia()) {
+      rk4_steps(closed_loop_detail::UndisturbedRhs<true>{plant, input}, t, h);
+    } else {
+      rk4_steps(closed_loop_detail::UndisturbedRhs<false>{plant, input}, t, h);
     }
   };
 
@@ -149,7 +184,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       if (outer_step) {
         ref = sc.trajectory.Evaluate(t);
       } else {
-        ref.p_W = sc.trajectory.EvaluatePosition(t);
+        ref.p_W = inner_positions.At(k);
       }
     }
 
@@ -214,8 +249,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
         odeint::integrate_adaptive(dopri, system_lagged, x, t, t + dt, dt);
       }
     } else if (sc.integrator == IntegratorKind::kRk4) {
-      const double h = dt / sc.rates.substeps;
-      for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(system, x, t + j * h, h);
+      step_rk4(t);
     } else {
       odeint::integrate_adaptive(dopri, system, x, t, t + dt, dt);
     }
@@ -233,5 +267,12 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   return result;
 }
 
+/// Runs scenario `sc` (validated by the caller) with flight controller `fc`
+/// from a default-constructed controller memory.
+template <class FlightController>
+SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt) {
+  typename FlightController::Memory memory{};
+  return SimulateClosedLoop(sc, fc, opt, &memory);
+}
 
 }  // namespace quadsmc

@@ -56,7 +56,7 @@ ActuatorOutput ActuatorModel::Step(const Vec4d& u_commanded, ActuatorMemory* m) 
 }
 
 Vec4d ActuatorModel::ThrustsAt(const ActuatorMemory& m, double s) const {
-  const Vec4d x = m.decay > 0.0 ? Vec4d(m.target + (m.state_start - m.target) * std::exp(-s * m.decay)) : m.target;
+  Vec4d x = m.decay > 0.0 ? Vec4d(m.target + (m.state_start - m.target) * std::exp(-s * m.decay)) : m.target;
   if (!rotor_speed_model()) return x;
   return k_f_ * x.cwiseProduct(x);
 }

@@ -189,7 +189,7 @@ class EstimatedStateController {
     m->gyro_last = x.w_WB_B;
     m->estimate = x;
     if (latency_.imu > 0 || latency_.uwb > 0) {
-      m->truth_history.assign(static_cast<std::size_t>(std::max(latency_.imu, latency_.uwb) + 1), x);
+      m->truth_history.assign(static_cast<std::size_t>(std::max(latency_.imu, latency_.uwb)) + 1, x);
       m->history_newest = 0;
     }
     m->started = true;

@@ -27,13 +27,18 @@ Evaluator::~Evaluator() = default;
 
 namespace {
 
-// The runs of one evaluation as tasks: chunks of up to one SIMD width of mutually
+// The runs of one evaluation as tasks: batches of up to kRunsPerTask mutually
 // compatible true-state RK4 runs for the batched engine, and single runs for
 // Simulate(). Which path a run takes depends only on the run, and a batch lane's
 // result does not depend on the other lanes, so the results (and the tuned gains)
-// are the same for any grouping, thread count or CPU.
+// are the same for any grouping, thread count or CPU. A task holds up to 8 runs
+// whatever the CPU (8 is the widest SIMD width, AVX-512; SimulateBatch splits a
+// task into vectors of its own width), so every process of an MPI job forms the
+// same task list even on CPUs of different widths.
+constexpr std::size_t kRunsPerTask = 8;
+
 std::vector<std::vector<std::size_t>> Tasks(const std::vector<Scenario>& runs) {
-  const std::size_t width = BatchLaneWidth();
+  const std::size_t width = kRunsPerTask;
   std::vector<std::vector<std::size_t>> tasks;
   std::vector<std::size_t> open;  // tasks (batches) that still have room
   for (std::size_t i = 0; i < runs.size(); ++i) {

@@ -351,7 +351,8 @@ Provenance ProvenanceOf(const ExportOptions& opt, const ExportInputs& in, const 
       opt.vehicle.empty() ? "" : Sha256Hex(io::InputFileBytes("vehicles", opt.vehicle).value_or(""));
   p.vehicle = opt.vehicle.empty() ? report.vehicle_source
                                   : fs::path(opt.vehicle).filename().string() + " sha256 " + vehicle_sha256;
-  p.tuning = CheckTuningProvenance(in.gains_file, {opt.calibration, p.calibration_sha256}, {opt.vehicle, vehicle_sha256});
+  p.tuning =
+      CheckTuningProvenance(in.gains_file, {opt.calibration, p.calibration_sha256}, {opt.vehicle, vehicle_sha256});
   p.estimation = in.estimator.summary;
   p.controller = io::ControllerName(in.gains_file.gains);
   p.controller_kind = in.params.controller_kind;

@@ -114,6 +114,78 @@ HWY_INLINE V3 VeeAntisym(const M3& a) { return {a.m[7] - a.m[5], a.m[2] - a.m[6]
 HWY_INLINE V3 Col(const M3& a, int c) { return {a.m[c], a.m[3 + c], a.m[6 + c]}; }
 
 // ---------------------------------------------------------------------------
+// sin and cos over lanes, for the periodic references.
+//
+// Our own, so that every target computes the same bits (Highway's contrib math
+// fuses multiply-adds where the CPU has FMA, and libm is one call per lane).
+// x = q pi/2 + r with q the nearest integer to x 2/pi (the 1.5 2^52 shift rounds
+// to nearest, ties to even, with a plain add on every target); r by Cody-Waite
+// in three parts, C1 and C2 of 30 significant bits so that q C1 and q C2 are
+// exact for |q| < 2^23. On |r| <= pi/4 the Taylor series to degree 17 (sin) and
+// 16 (cos) leave a truncation below 1e-19, so the result is within a few ulp
+// of the exact value. The low bits of the shifted sum are q mod 4, the quadrant.
+HWY_INLINE void SinCos(V x, V* sin_x, V* cos_x) {
+  const hn::RebindToUnsigned<D> du;
+  const V shift = Sp(6755399441055744.0);  // 1.5 2^52
+  const V shifted = x * Sp(0.6366197723675814) + shift;
+  const V q = shifted - shift;
+  const V r = ((x - q * Sp(1.570796325802803)) - q * Sp(9.920935791635221e-10)) - q * Sp(5.170182981794105e-19);
+  const V z = r * r;
+  V ps = Sp(2.8114572543455206e-15);  // 1/17!, then 1/15!, ... down to 1/3! with alternating signs
+  ps = ps * z + Sp(-7.647163731819816e-13);
+  ps = ps * z + Sp(1.6059043836821613e-10);
+  ps = ps * z + Sp(-2.505210838544172e-08);
+  ps = ps * z + Sp(2.7557319223985893e-06);
+  ps = ps * z + Sp(-0.0001984126984126984);
+  ps = ps * z + Sp(0.008333333333333333);
+  ps = ps * z + Sp(-0.16666666666666666);
+  const V s = r + (r * z) * ps;
+  V pc = Sp(4.779477332387385e-14);  // 1/16!, ... down to 1/4!
+  pc = pc * z + Sp(-1.1470745597729725e-11);
+  pc = pc * z + Sp(2.08767569878681e-09);
+  pc = pc * z + Sp(-2.755731922398589e-07);
+  pc = pc * z + Sp(2.48015873015873e-05);
+  pc = pc * z + Sp(-0.001388888888888889);
+  pc = pc * z + Sp(0.041666666666666664);
+  const V c = (Sp(1.0) - Sp(0.5) * z) + (z * z) * pc;
+  const auto bits = hn::BitCast(du, shifted);
+  const Mk odd = hn::RebindMask(D(), hn::TestBit(bits, hn::Set(du, 1)));
+  const Mk half = hn::RebindMask(D(), hn::TestBit(bits, hn::Set(du, 2)));
+  // Quadrant 0: (s, c), 1: (c, -s), 2: (-s, -c), 3: (-c, s).
+  const V a = Sel(odd, c, s), b = Sel(odd, s, c);
+  *sin_x = Sel(half, hn::Neg(a), a);
+  *cos_x = Sel(hn::Xor(odd, half), hn::Neg(b), b);
+}
+
+// Helix and vertical-circle references of the analytic lanes at t: the position
+// always, the derivatives and the yaw at outer steps (the same expressions as
+// Trajectory::Evaluate, with this file's sin and cos).
+HWY_INLINE void AnalyticReferences(const ChunkParams& p, double t, bool outer, ReferenceLanes* out) {
+  const V vt = Sp(t);
+  const V w = Ld(p.ref_omega_radps), radius = Ld(p.ref_radius_m);
+  V s, c;
+  SinCos(w * vt, &s, &c);
+  const V3 u = Ld3(p.ref_u), v = Ld3(p.ref_v);
+  const V3 cu_sv = Scale(c, u) + Scale(s, v);
+  St3((Ld3(p.ref_p0) + Scale(vt, Ld3(p.ref_lin))) + Scale(radius, cu_sv), out->p);
+  if (!outer) return;
+  const V rw = radius * w, rw2 = rw * w, rw3 = rw2 * w, rw4 = rw3 * w;
+  St3(Ld3(p.ref_lin) + Scale(rw, Scale(hn::Neg(s), u) + Scale(c, v)), out->v);
+  St3(Scale(hn::Neg(rw2), cu_sv), out->a);
+  St3(Scale(rw3, Scale(s, u) - Scale(c, v)), out->j);
+  St3(Scale(rw4, cu_sv), out->s);
+  const V yaw_rate = Ld(p.ref_yaw_rate_radps);
+  const V yaw = Ld(p.ref_yaw0_rad) + yaw_rate * vt;
+  St(yaw, &out->yaw);
+  St(yaw_rate, &out->yaw_rate);
+  St(hn::Zero(D()), &out->yaw_acc);
+  V sy, cy;
+  SinCos(yaw, &sy, &cy);
+  St(cy, &out->cos_yaw);
+  St(sy, &out->sin_yaw);
+}
+
+// ---------------------------------------------------------------------------
 // Odeint over the lane state: 18 rows of one double per lane.
 
 struct LaneState {
@@ -562,7 +634,10 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
     }
     if (hn::AllFalse(d, Flag(active))) break;
     const bool outer = k % p.outer_every == 0;
-    EvaluateReferences(ctx, t, outer, first_outer, active, &ref);
+    AnalyticReferences(p, t, outer, &ref);
+    if (p.any_scalar_reference || (outer && (first_outer || p.any_feedforward_rates))) {
+      EvaluateReferences(ctx, t, outer, first_outer, active, &ref);
+    }
     if (outer) {
       OuterStep(p, ref, x, first_outer, &cascade);
       t_outer = t;

@@ -46,6 +46,14 @@ struct ChunkParams {
   // Divergence limits.
   LaneArray cos_max_tilt, max_position_error_m, max_angular_rate_radps;
   LaneArray x0[18];
+
+  // Periodic references (helix, vertical circle) evaluated over lanes in the kernel:
+  // p = p0 + lin t + r (cos(w t) u + sin(w t) v), yaw = yaw0 + yaw_rate t. Lanes with
+  // another reference (flag 0) are evaluated lane by lane through EvaluateReferences.
+  LaneArray analytic, ref_p0[3], ref_lin[3], ref_u[3], ref_v[3], ref_radius_m, ref_omega_radps, ref_yaw0_rad,
+      ref_yaw_rate_radps;
+  bool any_scalar_reference{false};   ///< some lane is not analytic
+  bool any_feedforward_rates{false};  ///< some lane takes its attitude rates from the feedforward
 };
 
 /// The true vehicle the plant integrates (changes at mass or inertia steps).
@@ -56,9 +64,10 @@ struct PlantLanes {
 /// The reference of one step, per lane.
 struct ReferenceLanes {
   LaneArray p[3], v[3], a[3], cos_yaw, sin_yaw;
-  LaneArray needs_feedforward;              ///< 1.0 where ff_* below are filled
-  LaneArray ff_R[9], ff_w[3], ff_dw[3];     ///< FeedforwardAttitude (row-major R)
-  LaneArray att_R[9], att_w[3], att_dw[3];  ///< attitude-only lanes: EvaluateAttitude
+  LaneArray j[3], s[3], yaw, yaw_rate, yaw_acc;  ///< analytic lanes at outer steps (for the feedforward)
+  LaneArray needs_feedforward;                   ///< 1.0 where ff_* below are filled
+  LaneArray ff_R[9], ff_w[3], ff_dw[3];          ///< FeedforwardAttitude (row-major R)
+  LaneArray att_R[9], att_w[3], att_dw[3];       ///< attitude-only lanes: EvaluateAttitude
 };
 
 /// The online metrics of every lane (the state of MetricsAccumulator, one
@@ -79,7 +88,9 @@ struct MetricLanes {
 struct ChunkContext;
 
 /// Fills `out` for the active lanes at time t: the position always, the rest
-/// when `outer`; the feedforward attitude where `needs_feedforward_flag` is set.
+/// when `outer`, for lanes whose reference is not analytic (the kernel fills
+/// those); the feedforward attitude where it is read, for every lane (from the
+/// kernel's values on analytic lanes).
 void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_outer, const LaneArray& active,
                         ReferenceLanes* out);
 /// External force (W) and torque (B) of every lane with disturbances, at t.

@@ -32,6 +32,7 @@ struct ChunkContext {
   std::vector<Disturbances> disturbances;
   std::vector<SimulationResult> results;
   std::array<bool, kMaxLanes> external{};
+  std::array<bool, kMaxLanes> analytic{};  ///< the kernel evaluates the lane's reference
   std::array<std::size_t, kMaxLanes> next_model_step{};
   std::array<double, kMaxLanes> mass_kg{};
   std::array<Mat3d, kMaxLanes> inertia{};
@@ -60,6 +61,17 @@ void SetPlantLane(const Scenario& sc, double mass_kg, const Mat3d& inertia, std:
   }
 }
 
+// The feedforward attitude of `ref` into lane l of `out`.
+void SetFeedforward(const Scenario& sc, const FlatReference& ref, std::size_t l, ReferenceLanes* out) {
+  const NominalModel model = NominalModelOf(sc.vehicle);
+  const AttitudeReference ff = FeedforwardAttitude(ref, model.gravity_mps2, Vec3d(model.drag_Ns_per_m / model.mass_kg));
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) out->ff_R[3 * r + c].v[l] = ff.R_WD(r, c);
+    out->ff_w[r].v[l] = ff.w_WD_D[r];
+    out->ff_dw[r].v[l] = ff.dw_WD_D[r];
+  }
+}
+
 }  // namespace
 
 void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_outer, const LaneArray& active,
@@ -84,6 +96,23 @@ void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_oute
       for (int i = 0; i < 3; ++i) out->p[i].v[l] = p[i];
       continue;
     }
+    if (ctx->analytic[l]) {
+      // The kernel evaluated this lane's reference; only the feedforward attitude is left.
+      if (!outer || !(first_outer || sc.rate_source == AttitudeRateSource::kFeedforward)) continue;
+      FlatReference ref;
+      for (int i = 0; i < 3; ++i) {
+        ref.p_W[i] = out->p[i].v[l];
+        ref.v_W[i] = out->v[i].v[l];
+        ref.a_W[i] = out->a[i].v[l];
+        ref.j_W[i] = out->j[i].v[l];
+        ref.s_W[i] = out->s[i].v[l];
+      }
+      ref.yaw = out->yaw.v[l];
+      ref.yaw_rate = out->yaw_rate.v[l];
+      ref.yaw_acc = out->yaw_acc.v[l];
+      SetFeedforward(sc, ref, l, out);
+      continue;
+    }
     const FlatReference ref = sc.trajectory.Evaluate(t);
     for (int i = 0; i < 3; ++i) {
       out->p[i].v[l] = ref.p_W[i];
@@ -94,16 +123,7 @@ void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_oute
     out->sin_yaw.v[l] = std::sin(ref.yaw);
     // The cascade reads the feedforward rates to seed the differentiator, or
     // at every step when they are the rate source.
-    if (first_outer || sc.rate_source == AttitudeRateSource::kFeedforward) {
-      const NominalModel model = NominalModelOf(sc.vehicle);
-      const AttitudeReference ff =
-          FeedforwardAttitude(ref, model.gravity_mps2, Vec3d(model.drag_Ns_per_m / model.mass_kg));
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) out->ff_R[3 * r + c].v[l] = ff.R_WD(r, c);
-        out->ff_w[r].v[l] = ff.w_WD_D[r];
-        out->ff_dw[r].v[l] = ff.dw_WD_D[r];
-      }
-    }
+    if (first_outer || sc.rate_source == AttitudeRateSource::kFeedforward) SetFeedforward(sc, ref, l, out);
   }
 }
 
@@ -250,6 +270,51 @@ void SetVec(const Vec3d& v, LaneArray* a, std::size_t l) {
   for (int i = 0; i < 3; ++i) a[i].v[l] = v[i];
 }
 
+// The kernel evaluates its own sin and cos exactly for phases of magnitude up to
+// 2^23 pi/2 (the range of its argument reduction); a lane whose phase could go
+// further evaluates its reference lane by lane.
+constexpr double kMaxAnalyticPhaseRad = 1e6;
+
+// Helix and vertical circle: the parameters of p0 + lin t + r (cos(w t) u + sin(w t) v).
+void SetAnalyticReference(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* ctx) {
+  Vec3d p0 = Vec3d::Zero(), lin = Vec3d::Zero(), u = Vec3d::Zero(), v = Vec3d::Zero();
+  double radius = 0.0, omega = 0.0, yaw0 = 0.0, yaw_rate = 0.0;
+  if (const auto* h = std::get_if<HelixTrajectory>(&sc.trajectory.impl())) {
+    p0 = Vec3d(0.0, 0.0, h->z0_m);
+    lin = Vec3d(0.0, 0.0, h->climb_mps);
+    u = Vec3d::UnitX();
+    v = Vec3d::UnitY();
+    radius = h->radius_m;
+    omega = h->omega_radps;
+    yaw_rate = h->yaw_rate_radps;
+  } else if (const auto* c = std::get_if<VerticalCircleTrajectory>(&sc.trajectory.impl())) {
+    p0 = c->center_W;
+    u = Vec3d(std::cos(c->plane_azimuth_rad), std::sin(c->plane_azimuth_rad), 0.0);
+    v = Vec3d::UnitZ();
+    radius = c->radius_m;
+    omega = c->omega_radps;
+    yaw0 = c->yaw_rad;
+  } else {
+    p->any_scalar_reference = true;
+    return;
+  }
+  if (!(std::abs(omega) * sc.duration_s <= kMaxAnalyticPhaseRad) ||
+      !(std::abs(yaw_rate) * sc.duration_s <= kMaxAnalyticPhaseRad)) {
+    p->any_scalar_reference = true;
+    return;
+  }
+  ctx->analytic[l] = true;
+  p->analytic.v[l] = 1.0;
+  SetVec(p0, p->ref_p0, l);
+  SetVec(lin, p->ref_lin, l);
+  SetVec(u, p->ref_u, l);
+  SetVec(v, p->ref_v, l);
+  p->ref_radius_m.v[l] = radius;
+  p->ref_omega_radps.v[l] = omega;
+  p->ref_yaw0_rad.v[l] = yaw0;
+  p->ref_yaw_rate_radps.v[l] = yaw_rate;
+}
+
 void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* ctx) {
   const VehicleParams& veh = sc.vehicle;
   if (const auto* smc = std::get_if<SmcGains>(&sc.gains)) {
@@ -279,6 +344,7 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
   const CascadeSettings cs = CascadeSettingsOf(sc);
   p->alpha.v[l] = cs.outer_period_s / (cs.rate_filter_time_constant_s + cs.outer_period_s);
   p->numerical_rates.v[l] = cs.rate_source == AttitudeRateSource::kNumerical ? 1.0 : 0.0;
+  p->any_feedforward_rates = p->any_feedforward_rates || cs.rate_source == AttitudeRateSource::kFeedforward;
   p->propagate.v[l] = cs.propagate_attitude_reference ? 1.0 : 0.0;
   p->attitude_only.v[l] = sc.trajectory.attitude_only() ? 1.0 : 0.0;
   p->limits_enabled.v[l] = veh.motor_limits_enabled ? 1.0 : 0.0;
@@ -291,6 +357,8 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
   p->max_angular_rate_radps.v[l] = sc.divergence.max_angular_rate_radps;
   const PlantVector x0 = Pack(sc.initial_state);
   for (int i = 0; i < 18; ++i) p->x0[i].v[l] = x0[i];
+
+  SetAnalyticReference(sc, l, p, ctx);
 
   p->late_start_s = 0.5 * sc.duration_s;
   ctx->scenario[l] = &sc;

@@ -518,15 +518,16 @@ HWY_INLINE void Reorthonormalise(LaneState* x) {
   for (int i = 0; i < 9; ++i) St(Sp(1.5) * R.m[i] - P.m[i], &x->x[6 + i]);
 }
 
-// MetricsAccumulator::Add over lanes, operation for operation; lanes not
-// `active` keep their values. n (the sample count) is the same on every active
-// lane: all start at step 0 and a stopped lane never restarts.
+// MetricsAccumulator::Add over lanes, operation for operation. Every lane is
+// updated: a lane that stopped had its metrics finished when it stopped
+// (MarkDiverged), so what it accumulates afterwards is never read. n (the
+// sample count) is the same on every running lane: all start at step 0.
 HWY_INLINE void AddMetrics(double t, bool late, double n, double dt, const V3& e_p, const V3& e_R, const V u[4],
-                           V saturated, V cos_tilt, Mk active, MetricLanes* m) {
+                           V saturated, V cos_tilt, MetricLanes* m) {
   const V vdt = Sp(dt);
   const V zero = hn::Zero(D()), one = Sp(1.0);
   const V inv_n = Sp(1.0 / n);
-  const auto upd = [&](LaneArray* a, V v) { St(Sel(active, v, Ld(*a)), a); };
+  const auto upd = [&](LaneArray* a, V v) { St(v, a); };
   const V settle = Ld(m->settle_band_m), within = Ld(m->within_band_m);
   const V ep[3] = {e_p.x, e_p.y, e_p.z};
   const V er[3] = {e_R.x, e_R.y, e_R.z};
@@ -615,7 +616,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
   bool first_outer = true;
   for (long k = 0; k < p.n_steps; ++k) {
     const double t = static_cast<double>(k) * p.dt_s;
-    ApplyModelSteps(ctx, t, &plant);
+    if (p.any_model_steps) ApplyModelSteps(ctx, t, &plant);
     // Non-finite state: stops the lane before anything of this step is recorded.
     {
       V sum = zero;
@@ -626,7 +627,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
         St(hn::IfThenElseZero(bad, one), &b);
         for (std::size_t l = 0; l < W; ++l) {
           if (b.v[l] != 0.0) {
-            MarkDiverged(ctx, l, t, "non-finite state", x.x);
+            MarkDiverged(ctx, l, t, "non-finite state", x.x, met);
             active.v[l] = 0.0;
           }
         }
@@ -657,7 +658,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
     const V3 e_p = Sel3(att_only, zero3, Ld3(ref.p) - pos);
     const V cos_tilt = R.m[8];
     const bool late = t >= p.late_start_s - 1e-12;
-    AddMetrics(t, late, static_cast<double>(k + 1), p.dt_s, e_p, inner.e_R, u, saturated, cos_tilt, Flag(active), &met);
+    AddMetrics(t, late, static_cast<double>(k + 1), p.dt_s, e_p, inner.e_R, u, saturated, cos_tilt, &met);
 
     // Limits, in the scalar loop's order (the first one that trips is the reason).
     const Mk positional = hn::Not(att_only);
@@ -678,7 +679,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
                           : ra.v[l] != 0.0 ? "angular rate past the limit"
                                            : nullptr;
         if (why != nullptr) {
-          MarkDiverged(ctx, l, t, why, x.x);
+          MarkDiverged(ctx, l, t, why, x.x, met);
           active.v[l] = 0.0;
         }
       }

@@ -30,8 +30,9 @@ struct ChunkParams {
   int substeps{1};
   double outer_period_s{0.0};
   double duration_s{0.0};
-  bool any_external{false};  ///< some lane has an additive force or torque
-  double late_start_s{0.0};  ///< metrics: the late half starts here
+  bool any_external{false};     ///< some lane has an additive force or torque
+  bool any_model_steps{false};  ///< some lane has a mass or inertia step
+  double late_start_s{0.0};     ///< metrics: the late half starts here
 
   // Gains. SMC: c 0-2, k 3-5, eta 6-8, phi_outer 9-11, beta 12-14, lambda 15-17,
   // gamma 18-20, phi_inner 21-23; PD: kp 0-2, kd 3-5, kR 6-8, kw 9-11.
@@ -99,9 +100,11 @@ void EvaluateExternal(ChunkContext* ctx, double t, LaneArray force_W[3], LaneArr
 void ApplyModelSteps(ChunkContext* ctx, double t, PlantLanes* plant);
 /// LogSO3 of each of `lanes` rotations (row-major), lane by lane.
 void LogSO3Lanes(const LaneArray R[9], std::size_t lanes, LaneArray out[3]);
-/// Marks `lane` diverged at t (why: a static string) with the state it had then.
-void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why, const LaneArray x[18]);
-/// Stores the final state of every lane still running and every lane's metrics.
+/// Marks `lane` diverged at t (why: a static string) with the state and the
+/// metrics it had then.
+void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why, const LaneArray x[18],
+                  const MetricLanes& metrics);
+/// Stores the final state and the metrics of every lane still running.
 void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, const MetricLanes& metrics);
 
 /// Runs one chunk on the best target the CPU supports (dynamic dispatch).

@@ -178,14 +178,6 @@ void LogSO3Lanes(const LaneArray R[9], std::size_t lanes, LaneArray out[3]) {
   }
 }
 
-void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why, const LaneArray x[18]) {
-  SimulationResult& r = ctx->results[lane];
-  r.diverged = true;
-  r.diverged_at_s = t;
-  r.divergence_reason = why;
-  r.final_state = LaneStateOf(x, lane);
-}
-
 namespace {
 
 // MetricsAccumulator::FinishError for lane l of axis i of one error signal.
@@ -245,6 +237,16 @@ RunMetrics FinishMetrics(const MetricLanes& m, std::size_t l, double dt) {
 
 }  // namespace
 
+void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why, const LaneArray x[18],
+                  const MetricLanes& metrics) {
+  SimulationResult& r = ctx->results[lane];
+  r.diverged = true;
+  r.diverged_at_s = t;
+  r.divergence_reason = why;
+  r.final_state = LaneStateOf(x, lane);
+  r.metrics = FinishMetrics(metrics, lane, 1.0 / ctx->scenario[lane]->rates.inner_hz);
+}
+
 void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, const MetricLanes& metrics) {
   for (std::size_t l = 0; l < ctx->lanes; ++l) {
     SimulationResult& r = ctx->results[l];
@@ -256,8 +258,8 @@ void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, c
         r.diverged_at_s = sc.duration_s;
         r.divergence_reason = "non-finite state";
       }
+      r.metrics = FinishMetrics(metrics, l, 1.0 / sc.rates.inner_hz);
     }
-    r.metrics = FinishMetrics(metrics, l, 1.0 / sc.rates.inner_hz);
     r.planned_duration_s = sc.duration_s;
   }
 }
@@ -366,6 +368,7 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
   ctx->model_steps_left += ctx->disturbances.back().model_steps().size();
   ctx->external[l] = !(ctx->disturbances.back().no_force() && ctx->disturbances.back().no_torque());
   p->any_external = p->any_external || ctx->external[l];
+  p->any_model_steps = p->any_model_steps || !ctx->disturbances.back().model_steps().empty();
 }
 
 // One chunk of `width` lanes; `index` names the scenarios (tail padded by the caller).

@@ -71,16 +71,37 @@ void ExpectMetricsClose(const SimulationResult& s, const SimulationResult& b, co
   for (int i = 0; i < 3; ++i) ExpectClose(s.final_state.p_WB[i], b.final_state.p_WB[i], name + " final p_WB");
 }
 
-// Every built-in scenario on true state, with its own controller and with the other one.
+// The geometric PID with its attitude integral on (off by default), so that
+// both integrals and their clamps are exercised.
+PidGains PidWithAttitudeIntegral() {
+  PidGains g;
+  g.kI_R = Vec3d::Constant(4.0);
+  return g;
+}
+
+// Every built-in scenario on true state, with its own controller and with the
+// other laws: SMC+SMC, PD+PD and the geometric PID (every second scenario with
+// its attitude integral on).
 std::vector<Scenario> BuiltInTrueStateScenarios() {
   std::vector<Scenario> out;
+  int index = 0;
   for (const std::string& name : io::EmbeddedNames("scenarios")) {
     Scenario sc = io::ReadScenario(name);
     sc.state = StateSource::kTrue;
-    const bool smc = std::holds_alternative<SmcGains>(sc.gains);
     out.push_back(sc);
-    sc.gains = smc ? ControllerGains(PdGains{}) : ControllerGains(SmcGains{});
-    sc.name += smc ? "/pd" : "/smc";
+    const std::string own = name;
+    if (!std::holds_alternative<SmcGains>(sc.gains)) {
+      sc.gains = SmcGains{};
+      sc.name = own + "/smc";
+      out.push_back(sc);
+    }
+    if (!std::holds_alternative<PdGains>(sc.gains)) {
+      sc.gains = PdGains{};
+      sc.name = own + "/pd";
+      out.push_back(sc);
+    }
+    sc.gains = index++ % 2 == 0 ? PidGains{} : PidWithAttitudeIntegral();
+    sc.name = own + "/pid";
     out.push_back(sc);
   }
   return out;
@@ -99,10 +120,10 @@ bool IllConditioned(const Scenario& sc) {
   return a.diverged != b.diverged || std::abs(x - y) > kRelTol * std::max(std::abs(x), std::abs(y)) + kAbsFloor;
 }
 
-// GIVEN every built-in scenario under both controllers
+// GIVEN every built-in scenario under SMC+SMC, PD+PD and the geometric PID
 // WHEN the compatible ones run together as one batch per (duration, rates)
 // THEN every lane agrees with its own Simulate() on every metric.
-TEST(Batch, AgreesWithScalarOnEveryBuiltInScenarioAndBothControllers) {
+TEST(Batch, AgreesWithScalarOnEveryBuiltInScenarioAndEveryController) {
   std::map<std::tuple<double, double, double, int>, std::vector<Scenario>> groups;
   int batched = 0;
   for (const Scenario& sc : BuiltInTrueStateScenarios()) {
@@ -110,7 +131,7 @@ TEST(Batch, AgreesWithScalarOnEveryBuiltInScenarioAndBothControllers) {
     groups[{sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz, sc.rates.substeps}].push_back(sc);
     ++batched;
   }
-  EXPECT_GE(batched, 20) << "the built-in scenarios should nearly all be batchable";
+  EXPECT_GE(batched, 30) << "the built-in scenarios should nearly all be batchable";
   int ill_conditioned = 0;
   for (const auto& [key, scenarios] : groups) {
     const std::vector<SimulationResult> batch = SimulateBatch(scenarios);
@@ -130,7 +151,7 @@ TEST(Batch, AgreesWithScalarOnEveryBuiltInScenarioAndBothControllers) {
       ExpectMetricsClose(Simulate(first_second), SimulateBatch(one)[0], first_second.name + " (first second)");
     }
   }
-  EXPECT_LE(ill_conditioned, 2) << "only the saturated gust scenario is known to be chaotic";
+  EXPECT_LE(ill_conditioned, 3) << "only the saturated gust scenario is known to be chaotic";
 }
 
 Scenario ShortHelix(double duration_s) {
@@ -144,13 +165,17 @@ Scenario ShortHelix(double duration_s) {
 Scenario Neighbour(std::size_t i, double duration_s) {
   Scenario sc = ShortHelix(duration_s);
   const double f = 0.7 + 0.05 * static_cast<double>(i % 13);
-  if (i % 2 == 0) {
+  if (i % 3 == 0) {
     auto& g = std::get<SmcGains>(sc.gains);
     g.outer.k *= f;
     g.inner.lambda *= f;
-  } else {
+  } else if (i % 3 == 1) {
     sc.gains = PdGains{};
     std::get<PdGains>(sc.gains).kp *= f;
+  } else {
+    PidGains g = PidWithAttitudeIntegral();
+    g.ki *= f;
+    sc.gains = g;
   }
   sc.vehicle.mass_kg *= 0.9 + 0.02 * static_cast<double>(i % 7);
   switch (i % 5) {
@@ -170,12 +195,15 @@ Scenario Neighbour(std::size_t i, double duration_s) {
 }
 
 // GIVEN the same helix in lane 0 of 1, lane 5 of 8 and lane 700 of 1024,
-//   among neighbours that differ and diverge
-// WHEN each batch runs
+//   among neighbours that differ (SMC, PD and PID) and diverge
+// WHEN each batch runs, with an SMC+SMC probe and with a PID one
 // THEN the three results are bit-identical, and the diverging neighbours say so.
-TEST(Batch, LaneResultDoesNotDependOnItsNeighboursOrTheBatchSize) {
+class BatchLaneIndependence : public testing::TestWithParam<bool> {};
+
+TEST_P(BatchLaneIndependence, LaneResultDoesNotDependOnItsNeighboursOrTheBatchSize) {
   const double duration_s = 1.0;  // short: 1024 lanes stay within a second of CPU
-  const Scenario probe = ShortHelix(duration_s);
+  Scenario probe = ShortHelix(duration_s);
+  if (GetParam()) probe.gains = PidWithAttitudeIntegral();
   const auto batch_with_probe_at = [&](std::size_t n, std::size_t at) {
     std::vector<Scenario> v;
     for (std::size_t i = 0; i < n; ++i) v.push_back(i == at ? probe : Neighbour(i, duration_s));
@@ -207,10 +235,14 @@ TEST(Batch, LaneResultDoesNotDependOnItsNeighboursOrTheBatchSize) {
   }
   EXPECT_GT(diverged, 500);
   // A neighbour's own result is its scalar one too (a sample of both laws, one diverging).
-  for (std::size_t i : {std::size_t{2}, std::size_t{3}, std::size_t{6}, std::size_t{7}}) {
+  // (2: PID, 3: SMC stopped by the position check, 4: PD, 6: SMC, 7: PD)
+  for (std::size_t i : {std::size_t{2}, std::size_t{3}, std::size_t{4}, std::size_t{6}, std::size_t{7}}) {
     ExpectMetricsClose(Simulate(eight_in[i]), eight[i], "neighbour " + std::to_string(i));
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Batch, BatchLaneIndependence, testing::Values(false, true),
+                         [](const testing::TestParamInfo<bool>& p) { return p.param ? "Pid" : "Smc"; });
 
 // GIVEN the dispatched target and the portable baseline (what a CPU without
 // SSE4, AVX2 or AVX-512 runs)
@@ -229,6 +261,8 @@ TEST(Batch, BaselineTargetGivesTheDispatchedResults) {
   disturbed.disturbances.forces_W[0].t_start_s = 0.5;
   disturbed.disturbances.torques_B[0].t_start_s = 1.0;
   disturbed.disturbances.model_steps.push_back(ModelStep{ModelStep::Kind::kMass, 1.5, 0.3, 0.0});
+  scenarios.push_back(disturbed);
+  disturbed.gains = PidWithAttitudeIntegral();  // the integrals under a steady force and a torque
   scenarios.push_back(disturbed);
   const std::string dispatched_target = BatchTargetName();
   const std::vector<SimulationResult> dispatched = SimulateBatch(scenarios);
@@ -263,14 +297,14 @@ TEST(Batch, SaysWhyAScenarioCannotJoinABatch) {
   EXPECT_NE(BatchUnsupportedReason(dopri).find("dopri5"), std::string::npos);
   Scenario pid = sc;
   pid.gains = PidGains{};
-  EXPECT_NE(BatchUnsupportedReason(pid).find("pid"), std::string::npos);
+  EXPECT_EQ(BatchUnsupportedReason(pid), "");
   Scenario longer = sc;
   longer.duration_s = 2.0;
   EXPECT_NE(BatchIncompatibility(sc, longer).find("duration_s"), std::string::npos);
   const std::vector<Scenario> mixed = {sc, longer};
   EXPECT_THROW(SimulateBatch(mixed), std::invalid_argument);
-  const std::vector<Scenario> with_pid = {sc, pid};
-  EXPECT_THROW(SimulateBatch(with_pid), std::invalid_argument);
+  const std::vector<Scenario> with_estimated = {sc, estimated};
+  EXPECT_THROW(SimulateBatch(with_estimated), std::invalid_argument);
   EXPECT_TRUE(SimulateBatch(std::span<const Scenario>()).empty());
 }
 

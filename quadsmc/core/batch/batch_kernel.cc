@@ -298,6 +298,7 @@ struct CascadeLanes {
   LaneArray R_held[9], w_held[3], dw_held[3];  // attitude reference from the last outer step
   LaneArray force_W_N[3], s_outer[3];
   LaneArray R_prev[9], w_filt[3], dw_filt[3];  // rate differentiator
+  LaneArray i_x[3], i_R[3];                    // PID integrals (PidIntegralState)
 };
 
 // DesiredRotation with both branches of each test computed and selected.
@@ -325,8 +326,8 @@ HWY_INLINE M3 DesiredRotation(const V3& A, V cy, V sy, const V3& fallback_z) {
 }
 
 // Position loop (SmcController / PdController ComputeOuter): force and R_WD.
-HWY_INLINE void OuterLaw(const ChunkParams& p, const ReferenceLanes& ref, const LaneState& xs, V3* force, V3* s_out,
-                         M3* R_WD) {
+HWY_INLINE void OuterLaw(const ChunkParams& p, const ReferenceLanes& ref, const LaneState& xs,
+                         const CascadeLanes& memory, V3* force, V3* s_out, M3* R_WD) {
   const V3 pos = Ld3(&xs.x[0]);
   const V3 vel = Ld3(&xs.x[3]);
   const V3 rp = Ld3(ref.p), rv = Ld3(ref.v), ra = Ld3(ref.a);
@@ -340,11 +341,17 @@ HWY_INLINE void OuterLaw(const ChunkParams& p, const ReferenceLanes& ref, const 
     const V3 s = c * e_p + e_v;                                 // eq. (7)
     A = c * e_v + k * s + eta * Sat(s / phi) + ra + Kom * vel;  // eq. (8)
     *s_out = s;
-  } else {
+  } else if (p.law == LawKind::kPd) {
     const V3 kp = Ld3(&p.gain[0]), kd = Ld3(&p.gain[3]);
     const V3 e_x = pos - rp;
     const V3 e_v = vel - rv;
     A = Neg(kp) * e_x - kd * e_v + ra + Kom * vel;
+    *s_out = Neg(e_x);
+  } else {  // PidController::ComputeOuter: the PD's with the position integral
+    const V3 kp = Ld3(&p.gain[0]), kd = Ld3(&p.gain[3]), ki = Ld3(&p.gain[12]);
+    const V3 e_x = pos - rp;
+    const V3 e_v = vel - rv;
+    A = Neg(kp) * e_x - kd * e_v - ki * Ld3(memory.i_x) + ra + Kom * vel;
     *s_out = Neg(e_x);
   }
   A.z = A.z + Ld(p.gravity_mps2);
@@ -353,11 +360,33 @@ HWY_INLINE void OuterLaw(const ChunkParams& p, const ReferenceLanes& ref, const 
   *R_WD = DesiredRotation(A, Ld(ref.cos_yaw), Ld(ref.sin_yaw), Col(R, 2));
 }
 
+// BoundedIntegralStep: i + dt e clamped per axis to |k i| <= limit; 0 where k is not > 0.
+HWY_INLINE V3 BoundedIntegral(const V3& i, const V3& e, V dt, const V3& k, const V3& limit) {
+  const V zero = hn::Zero(D());
+  const auto one = [&](V ia, V ea, V ka, V la) {
+    const V bound = la / ka;
+    return Sel(hn::Gt(ka, zero), Clamp(ia + dt * ea, hn::Neg(bound), bound), zero);
+  };
+  return {one(i.x, e.x, k.x, limit.x), one(i.y, e.y, k.y, limit.y), one(i.z, e.z, k.z, limit.z)};
+}
+
+// PidController::Integrate after the outer step (forward Euler over one outer
+// period, e_R against the R_WD just held); attitude-only lanes hold their integrals.
+HWY_INLINE void IntegratePid(const ChunkParams& p, const ReferenceLanes& ref, const LaneState& xs, Mk att_only,
+                             CascadeLanes* c) {
+  const V dt = Sp(p.outer_period_s);
+  const V3 e_x = Ld3(&xs.x[0]) - Ld3(ref.p);
+  const V3 e_R = Scale(Sp(0.5), VeeAntisym(TMul(Ld9(c->R_held), Ld9(&xs.x[6]))));
+  const V3 i_x = Ld3(c->i_x), i_R = Ld3(c->i_R);
+  St3(Sel3(att_only, i_x, BoundedIntegral(i_x, e_x, dt, Ld3(&p.gain[12]), Ld3(&p.gain[15]))), c->i_x);
+  St3(Sel3(att_only, i_R, BoundedIntegral(i_R, e_R, dt, Ld3(&p.gain[18]), Ld3(&p.gain[21]))), c->i_R);
+}
+
 // CascadeController::OuterStep (and AttitudeOnlyStep on attitude-only lanes).
 void OuterStep(const ChunkParams& p, const ReferenceLanes& ref, const LaneState& xs, bool first, CascadeLanes* c) {
   V3 force, s;
   M3 R_WD;
-  OuterLaw(p, ref, xs, &force, &s, &R_WD);
+  OuterLaw(p, ref, xs, *c, &force, &s, &R_WD);
   // Feedforward rates re-expressed in D (ReexpressRates); used on the first
   // step of numerical lanes (to seed the differentiator) and on every step of feedforward ones.
   const M3 ffR = Ld9(ref.ff_R);
@@ -398,6 +427,7 @@ void OuterStep(const ChunkParams& p, const ReferenceLanes& ref, const LaneState&
   St9(Sel9(att_only, Ld9(ref.att_R), R_WD), c->R_held);
   St3(Sel3(att_only, Ld3(ref.att_w), w_held), c->w_held);
   St3(Sel3(att_only, Ld3(ref.att_dw), dw_held), c->dw_held);
+  if (p.law == LawKind::kPid) IntegratePid(p, ref, xs, att_only, c);
 }
 
 // ExpSO3 (Rodrigues with the series below 0.05 rad); large angles lane by lane through libm.
@@ -475,8 +505,10 @@ HWY_INLINE InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, const
     const V3 e_R = Scale(Sp(0.5), VeeAntisym(R_e));
     const V3 W_d_in_B = TMulV(R_e, w_d);
     const V3 e_W = w - W_d_in_B;
-    out.moment =
-        MulV(J, Neg(kR) * e_R - kw * e_W) + Cross(w, MulV(J, w)) - MulV(J, Cross(w, W_d_in_B) - TMulV(R_e, dw_d));
+    V3 feedback = Neg(kR) * e_R - kw * e_W;
+    // PidController::ComputeInner: the attitude integral joins the feedback.
+    if (p.law == LawKind::kPid) feedback = feedback - Ld3(&p.gain[18]) * Ld3(c.i_R);
+    out.moment = MulV(J, feedback) + Cross(w, MulV(J, w)) - MulV(J, Cross(w, W_d_in_B) - TMulV(R_e, dw_d));
     out.e_R = e_R;
   }
   return out;

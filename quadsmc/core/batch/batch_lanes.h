@@ -18,7 +18,7 @@ struct alignas(64) LaneArray {
   double v[kMaxLanes];
 };
 
-enum class LawKind { kSmc, kPd };
+enum class LawKind { kSmc, kPd, kPid };
 
 /// What a chunk of lanes does not change during the run. Entries are per lane.
 struct ChunkParams {
@@ -35,7 +35,8 @@ struct ChunkParams {
   double late_start_s{0.0};     ///< metrics: the late half starts here
 
   // Gains. SMC: c 0-2, k 3-5, eta 6-8, phi_outer 9-11, beta 12-14, lambda 15-17,
-  // gamma 18-20, phi_inner 21-23; PD: kp 0-2, kd 3-5, kR 6-8, kw 9-11.
+  // gamma 18-20, phi_inner 21-23; PD: kp 0-2, kd 3-5, kR 6-8, kw 9-11; PID: the PD's,
+  // then ki 12-14, integral_limit_mps2 15-17, kI_R 18-20, integral_limit_R_radps2 21-23.
   LaneArray gain[24];
   LaneArray epsilon;
   // The controller's nominal model.

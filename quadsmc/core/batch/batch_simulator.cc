@@ -24,6 +24,7 @@ static_assert(sizeof(DisturbanceSpec) == 96, "DisturbanceSpec changed: update th
 static_assert(sizeof(LoopRates) == 24, "LoopRates changed: update the batch");
 static_assert(sizeof(SmcGains) == 200, "SmcGains changed: update the batch");
 static_assert(sizeof(PdGains) == 96, "PdGains changed: update the batch");
+static_assert(sizeof(PidGains) == 192, "PidGains changed: update the batch");
 #endif
 
 struct ChunkContext {
@@ -266,7 +267,11 @@ void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, c
 
 namespace {
 
-LawKind LawOf(const Scenario& s) { return std::holds_alternative<PdGains>(s.gains) ? LawKind::kPd : LawKind::kSmc; }
+LawKind LawOf(const Scenario& s) {
+  if (std::holds_alternative<PdGains>(s.gains)) return LawKind::kPd;
+  if (std::holds_alternative<PidGains>(s.gains)) return LawKind::kPid;
+  return LawKind::kSmc;
+}
 
 void SetVec(const Vec3d& v, LaneArray* a, std::size_t l) {
   for (int i = 0; i < 3; ++i) a[i].v[l] = v[i];
@@ -329,6 +334,15 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
     SetVec(smc->inner.gamma, &p->gain[18], l);
     SetVec(smc->inner.phi, &p->gain[21], l);
     p->epsilon.v[l] = smc->inner.epsilon;
+  } else if (const auto* pid = std::get_if<PidGains>(&sc.gains)) {
+    SetVec(pid->kp, &p->gain[0], l);
+    SetVec(pid->kd, &p->gain[3], l);
+    SetVec(pid->kR, &p->gain[6], l);
+    SetVec(pid->kw, &p->gain[9], l);
+    SetVec(pid->ki, &p->gain[12], l);
+    SetVec(pid->integral_limit_mps2, &p->gain[15], l);
+    SetVec(pid->kI_R, &p->gain[18], l);
+    SetVec(pid->integral_limit_R_radps2, &p->gain[21], l);
   } else {
     const auto& pd = std::get<PdGains>(sc.gains);
     SetVec(pd.kp, &p->gain[0], l);
@@ -406,7 +420,6 @@ void RunOneChunk(std::span<const Scenario> scenarios, const std::vector<std::siz
 std::string BatchUnsupportedReason(const Scenario& s) {
   if (s.state == StateSource::kEstimated) return "state: estimated runs (sensors and estimators) are not batched";
   if (s.integrator != IntegratorKind::kRk4) return "integrator: only rk4 is batched (dopri5 runs in Simulate())";
-  if (std::holds_alternative<PidGains>(s.gains)) return "controller: pid is not written for the batch yet";
   // Sensor latency acts only in estimated-state runs, rejected above.
   if (HasActuatorDynamics(s.vehicle)) {
     return "vehicle: motor dynamics and computation delay are not written for the batch yet (run in Simulate())";
@@ -436,7 +449,7 @@ std::vector<SimulationResult> SimulateBatch(std::span<const Scenario> scenarios)
   std::vector<SimulationResult> results(scenarios.size());
   const std::size_t width = batch_detail::DispatchedLaneWidth();
   // One law per chunk; lanes are independent, so the grouping changes no result.
-  for (const LawKind law : {LawKind::kSmc, LawKind::kPd}) {
+  for (const LawKind law : {LawKind::kSmc, LawKind::kPd, LawKind::kPid}) {
     std::vector<std::size_t> group;
     for (std::size_t i = 0; i < scenarios.size(); ++i) {
       if (batch_detail::LawOf(scenarios[i]) == law) group.push_back(i);

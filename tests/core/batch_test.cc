@@ -154,6 +154,38 @@ TEST(Batch, AgreesWithScalarOnEveryBuiltInScenarioAndEveryController) {
   EXPECT_LE(ill_conditioned, 3) << "only the saturated gust scenario is known to be chaotic";
 }
 
+// GIVEN helices and vertical circles with phases in every quadrant and of both
+//   signs (negative rates, a fast yaw, a tilted circle plane)
+// WHEN they run in one batch (the kernel evaluates them with its own sin/cos)
+// THEN each agrees with Simulate() (libm) to the engine's 1e-9.
+TEST(Batch, PeriodicReferencesAgreeWithScalarOverManyPhases) {
+  std::vector<Scenario> runs;
+  for (int i = 0; i < 6; ++i) {
+    Scenario sc = io::ReadScenario(i % 2 == 0 ? "helix" : "circle");
+    sc.duration_s = 5.0;
+    if (auto* h = std::get_if<HelixTrajectory>(&sc.trajectory.impl())) {
+      HelixTrajectory hh = *h;
+      hh.omega_radps = (i == 2 ? -1.0 : 1.0) * (0.5 + 0.4 * i);  // up to 2.9 rad/s: phases to 14.5 rad
+      hh.yaw_rate_radps = -2.5 * i;
+      hh.radius_m = 0.5 + 0.2 * i;
+      sc.trajectory = Trajectory(hh, "helix");
+    } else {
+      VerticalCircleTrajectory cc = std::get<VerticalCircleTrajectory>(sc.trajectory.impl());
+      cc.omega_radps = (i == 3 ? -1.0 : 1.0) * (0.3 + 0.3 * i);
+      cc.plane_azimuth_rad = 0.4 * i;
+      cc.yaw_rad = -0.3 * i;
+      sc.trajectory = Trajectory(cc, "circle");
+    }
+    sc.name += std::to_string(i);
+    runs.push_back(sc);
+  }
+  const std::vector<SimulationResult> batch = SimulateBatch(runs);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    ASSERT_FALSE(batch[i].diverged) << runs[i].name;
+    ExpectMetricsClose(Simulate(runs[i]), batch[i], runs[i].name);
+  }
+}
+
 Scenario ShortHelix(double duration_s) {
   Scenario sc = io::ReadScenario("helix");
   sc.duration_s = duration_s;

@@ -47,7 +47,7 @@ template <bool kDiagonalInertia>
 struct UndisturbedRhs {
   const QuadrotorPlant& plant;
   const PlantInput<double>& input;
-  void operator()(const PlantVector& x, PlantVector& dxdt, double /*t*/) const {
+  [[gnu::always_inline]] void operator()(const PlantVector& x, PlantVector& dxdt, double /*t*/) const {
     plant.DerivativesFast<kDiagonalInertia, false>(x, input, dxdt);
   }
 };

@@ -3,6 +3,25 @@
 #include "quadsmc/core/desired_attitude.h"
 
 namespace quadsmc {
+namespace {
+
+// R^T v as three column dot products: Eigen's R.transpose() * v on a 3x3
+// goes through packet shuffles that cost more than the products themselves
+// (the attitude law forms three of them at every inner step).
+inline Vec3d TransposeTimes(const Mat3d& R, const Vec3d& v) {
+  return Vec3d(R.col(0).dot(v), R.col(1).dot(v), R.col(2).dot(v));
+}
+
+// A^T B for 3x3 matrices, entry by entry as column dot products.
+inline Mat3d TransposeTimes(const Mat3d& A, const Mat3d& B) {
+  Mat3d P;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) P(i, j) = A.col(i).dot(B.col(j));
+  }
+  return P;
+}
+
+}  // namespace
 
 SmcController::SmcController(const SmcGains& gains, const NominalModel& model) : gains_(gains), model_(model) {}
 
@@ -28,22 +47,22 @@ OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatR
 
 Vec3d AttitudeErrorRate(const Mat3d& R_e, const Vec3d& e_w, double epsilon) {
   // epsilon (tr(R_e) I - R_e^T) e_w, without forming the matrix.
-  return epsilon * (R_e.trace() * e_w - R_e.transpose() * e_w);
+  return epsilon * (R_e.trace() * e_w - TransposeTimes(R_e, e_w));
 }
 
 InnerLoopOutput SmcController::ComputeInner(const RigidBodyState& x, const AttitudeReference& ref) const {
   const SmcInnerGains& g = gains_.inner;
   const Mat3d& J = model_.inertia_B_kgm2;
   const Vec3d& w = x.w_WB_B;
-  const Mat3d R_e = ref.R_WD.transpose() * x.R_WB;           // eq. (14)
-  const Vec3d w_d_in_B = R_e.transpose() * ref.w_WD_D;         // R_e^T w_d
+  const Mat3d R_e = TransposeTimes(ref.R_WD, x.R_WB);          // eq. (14)
+  const Vec3d w_d_in_B = TransposeTimes(R_e, ref.w_WD_D);      // R_e^T w_d
   const Vec3d e_w = w - w_d_in_B;                              // eq. (15)
   const Vec3d e_R = g.epsilon * VeeOfAntisymmetrised(R_e);    // eq. (20)
   const Vec3d s = g.beta.cwiseProduct(e_R) + e_w;             // eq. (21)
   const Vec3d de_R = AttitudeErrorRate(R_e, e_w, g.epsilon);   // eq. (23)
   const Vec3d reach = -g.lambda.cwiseProduct(s) - g.gamma.cwiseProduct(Sat(s.cwiseQuotient(g.phi)));  // eq. (22)
   const Vec3d dw_required =
-      -g.beta.cwiseProduct(de_R) - e_w.cross(w_d_in_B) + R_e.transpose() * ref.dw_WD_D + reach;
+      -g.beta.cwiseProduct(de_R) - e_w.cross(w_d_in_B) + TransposeTimes(R_e, ref.dw_WD_D) + reach;
   InnerLoopOutput out;
   out.moment_B_Nm = w.cross(J * w) + J * dw_required;  // eq. (25), docs/errata.md E2
   out.e_R = e_R;

@@ -1,12 +1,14 @@
 // One Simulate() per built-in scenario named on the command line, for instruction counts:
 //   valgrind --tool=callgrind --toggle-collect='quadsmc::Simulate(*' build/bench/simulate_once helix
 // (callgrind's "Collected" line is the count inside Simulate()). After the scenario: `pd` flies PD + PD,
-// `cost` skips the metrics a tuning cost does not read (SimulationOptions::error_distribution_metrics).
+// `cost` skips the metrics a tuning cost does not read (SimulationOptions::error_distribution_metrics),
+// `baseline` takes the baseline x86-64 build of the hot loops on a CPU with AVX2 (quadsmc/core/cpu_dispatch.h).
 // With --dump it prints every metric of every built-in scenario under both controllers to 17 digits, to
 // compare two builds (bench/compare_dump.py BEFORE AFTER gives the largest relative change).
 #include <cstdio>
 #include <string>
 
+#include "quadsmc/core/cpu_dispatch.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/io/embedded_data.h"
 #include "quadsmc/io/scenario_io.h"
@@ -35,10 +37,11 @@ void Dump(const std::string& name, const quadsmc::SimulationResult& r) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: simulate_once SCENARIO [pd] [cost] | --dump\n");
+    std::fprintf(stderr, "usage: simulate_once SCENARIO [pd] [cost] [baseline] | --dump [baseline]\n");
     return 2;
   }
   if (std::string(argv[1]) == "--dump") {
+    if (argc > 2 && std::string(argv[2]) == "baseline") quadsmc::SetAvx2Allowed(false);
     for (const std::string& name : quadsmc::io::EmbeddedNames("scenarios")) {
       quadsmc::Scenario sc = quadsmc::io::ReadScenario(name);
       sc.state = quadsmc::StateSource::kTrue;
@@ -57,8 +60,10 @@ int main(int argc, char** argv) {
       sc.gains = quadsmc::PdGains{};
     } else if (arg == "cost") {
       options.error_distribution_metrics = false;
+    } else if (arg == "baseline") {
+      quadsmc::SetAvx2Allowed(false);
     } else {
-      std::fprintf(stderr, "simulate_once: unknown argument '%s' (pd, cost)\n", arg.c_str());
+      std::fprintf(stderr, "simulate_once: unknown argument '%s' (pd, cost, baseline)\n", arg.c_str());
       return 2;
     }
   }

@@ -1,5 +1,6 @@
 add_library(quadsmc_core
   so3.cc
+  cpu_dispatch.cc
   vehicle.cc
   actuator_dynamics.cc
   quadrotor_plant.cc

@@ -21,6 +21,7 @@
 #include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
 
 #include "quadsmc/core/actuator_dynamics.h"
+#include "quadsmc/core/cpu_dispatch.h"
 #include "quadsmc/core/plant_algebra.h"
 #include "quadsmc/core/simulator.h"
 
@@ -51,6 +52,20 @@ struct UndisturbedRhs {
     plant.DerivativesFast<kDiagonalInertia, false>(x, input, dxdt);
   }
 };
+
+/// `substeps` RK4 steps of length h from time t, the baseline build.
+template <class Stepper, class Rhs>
+[[gnu::flatten]] void Rk4Steps(Stepper& rk4, Rhs rhs, PlantVector& x, double t, double h, int substeps) {
+  for (int j = 0; j < substeps; ++j) rk4.do_step(rhs, x, t + j * h, h);
+}
+
+#if QUADSMC_HAS_AVX2_CLONES
+/// The same steps built for AVX2 (quadsmc/core/cpu_dispatch.h): bit for bit the same result.
+template <class Stepper, class Rhs>
+QUADSMC_AVX2_CLONE void Rk4StepsAvx2(Stepper& rk4, Rhs rhs, PlantVector& x, double t, double h, int substeps) {
+  for (int j = 0; j < substeps; ++j) rk4.do_step(rhs, x, t + j * h, h);
+}
+#endif
 
 }  // namespace closed_loop_detail
 
@@ -116,8 +131,17 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   // Undisturbed RK4 steps, the common case: the right-hand side is chosen once
   // per plant step (not once per stage), and each variant is a stateless
   // functor the stepper inlines. Same arithmetic as `system`, bit for bit.
+  // The plant step is most of a run's instructions: on a CPU with AVX2 it
+  // takes the AVX2 build, with the same result (quadsmc/core/cpu_dispatch.h).
+  [[maybe_unused]] const bool avx2 = UseAvx2();
   const auto rk4_steps = [&](auto rhs, double t, double h) {
-    for (int j = 0; j < sc.rates.substeps; ++j) rk4.do_step(rhs, x, t + j * h, h);
+#if QUADSMC_HAS_AVX2_CLONES
+    if (avx2) {
+      closed_loop_detail::Rk4StepsAvx2(rk4, rhs, x, t, h, sc.rates.substeps);
+      return;
+    }
+#endif
+    closed_loop_detail::Rk4Steps(rk4, rhs, x, t, h, sc.rates.substeps);
   };
   const auto step_rk4 = [&](double t) {
     const double h = dt / sc.rates.substeps;

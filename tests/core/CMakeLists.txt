@@ -9,3 +9,4 @@ quadsmc_add_test(pid_controller_test SOURCES pid_controller_test.cc LIBS quadsmc
 quadsmc_add_test(batch_test SOURCES batch_test.cc LIBS quadsmc::batch quadsmc::io $<$<NOT:$<BOOL:${QUADSMC_BATCH_STATIC_FLAGS}>>:PkgConfig::HWY>)
 quadsmc_add_test(actuator_dynamics_test SOURCES actuator_dynamics_test.cc LIBS quadsmc::core)
 quadsmc_add_test(metrics_test SOURCES metrics_test.cc LIBS quadsmc::core)
+quadsmc_add_test(cpu_dispatch_test SOURCES cpu_dispatch_test.cc LIBS quadsmc::core quadsmc::io)

@@ -5,10 +5,27 @@
 #pragma once
 
 #include "quadsmc/core/controller_types.h"
+#include "quadsmc/core/cpu_dispatch.h"
 #include "quadsmc/core/desired_attitude.h"
 #include "quadsmc/core/vehicle.h"
 
 namespace quadsmc {
+
+namespace cascade_detail {
+
+/// The held attitude reference moved along its rates by tau [s]:
+/// R_WD(t_k) Exp(w_d tau + dw_d tau^2 / 2), w_d + dw_d tau.
+[[gnu::always_inline]] inline void Propagate(double tau, AttitudeReference* att) {
+  att->R_WD = att->R_WD * ExpSO3<double>(att->w_WD_D * tau + 0.5 * att->dw_WD_D * tau * tau);
+  att->w_WD_D += att->dw_WD_D * tau;
+}
+
+#if QUADSMC_HAS_AVX2_CLONES
+/// Propagate built for AVX2, the same bits (quadsmc/core/cpu_dispatch.h).
+QUADSMC_AVX2_CLONE inline void PropagateAvx2(double tau, AttitudeReference* att) { Propagate(tau, att); }
+#endif
+
+}  // namespace cascade_detail
 
 /// Where the inner loop's w_d and dw_d come from.
 enum class AttitudeRateSource {
@@ -121,8 +138,15 @@ class CascadeController {
     AttitudeReference att = mem.attitude_held;
     const double tau = t - mem.t_outer_s;
     if (settings_.propagate_attitude_reference && tau > 0.0) {
-      att.R_WD = att.R_WD * ExpSO3<double>(att.w_WD_D * tau + 0.5 * att.dw_WD_D * tau * tau);
-      att.w_WD_D += att.dw_WD_D * tau;
+#if QUADSMC_HAS_AVX2_CLONES
+      if (UseAvx2()) {
+        cascade_detail::PropagateAvx2(tau, &att);
+      } else {
+        cascade_detail::Propagate(tau, &att);
+      }
+#else
+      cascade_detail::Propagate(tau, &att);
+#endif
     }
     InnerLoopOutput inner;
     if constexpr (LawWithState<Law>) {

@@ -14,6 +14,8 @@
 // cannot inline goes to the ordinary baseline function.
 #pragma once
 
+#include <atomic>
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #define QUADSMC_HAS_AVX2_CLONES 1
 #define QUADSMC_AVX2_CLONE [[gnu::target("avx2"), gnu::flatten]]
@@ -24,8 +26,17 @@
 
 namespace quadsmc {
 
+namespace cpu_dispatch_detail {
+bool CpuHasAvx2();
+extern std::atomic<bool> avx2_allowed;
+}  // namespace cpu_dispatch_detail
+
 /// True where the CPU has AVX2 and SetAvx2Allowed(false) has not been called.
-bool UseAvx2();
+/// Inline: the laws ask once per call, which must cost next to nothing.
+inline bool UseAvx2() {
+  static const bool has_avx2 = cpu_dispatch_detail::CpuHasAvx2();
+  return has_avx2 && cpu_dispatch_detail::avx2_allowed.load(std::memory_order_relaxed);
+}
 
 /// false makes every hot loop take its baseline build (for tests and for
 /// measuring both builds on one machine); true (the default) restores the

@@ -61,7 +61,8 @@ class QuadrotorPlant {
   /// skipped term is an exact zero added to a sum, and the terms that remain
   /// are evaluated in the same order.
   template <bool kDiagonalInertia, bool kExternal>
-  [[gnu::always_inline]] void DerivativesFast(const PlantVector& x, const PlantInput<double>& u, PlantVector& dxdt) const;
+  [[gnu::always_inline]] void DerivativesFast(const PlantVector& x, const PlantInput<double>& u,
+                                              PlantVector& dxdt) const;
 
   /// Time derivative of the flat state; x and dxdt may not alias.
   template <typename T>
@@ -113,7 +114,8 @@ class QuadrotorPlant {
 };
 
 template <bool kDiagonalInertia, bool kExternal>
-[[gnu::always_inline]] inline void QuadrotorPlant::DerivativesFast(const PlantVector& x, const PlantInput<double>& u, PlantVector& dxdt) const {
+[[gnu::always_inline]] inline void QuadrotorPlant::DerivativesFast(const PlantVector& x, const PlantInput<double>& u,
+                                                                   PlantVector& dxdt) const {
   const double inv_m = inv_mass_;
   const double T = u.thrust_N;
   const Vec3d& K = params_.drag_Ns_per_m;

@@ -61,8 +61,8 @@ Vec3d AttitudeErrorRate(const Mat3d& R_e, const Vec3d& e_w, double epsilon) { re
 namespace {
 
 // The attitude law of ComputeInner, once for each build of it.
-[[gnu::always_inline]] inline InnerLoopOutput InnerLaw(const SmcInnerGains& g, const Mat3d& J,
-                                                       const RigidBodyState& x, const AttitudeReference& ref) {
+[[gnu::always_inline]] inline InnerLoopOutput InnerLaw(const SmcInnerGains& g, const Mat3d& J, const RigidBodyState& x,
+                                                       const AttitudeReference& ref) {
   const Vec3d& w = x.w_WB_B;
   const Mat3d R_e = TransposeTimes(ref.R_WD, x.R_WB);          // eq. (14)
   const Vec3d w_d_in_B = TransposeTimes(R_e, ref.w_WD_D);      // R_e^T w_d

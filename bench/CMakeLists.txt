@@ -19,3 +19,7 @@ target_link_libraries(batch_bench PRIVATE quadsmc::batch quadsmc::io minimal_bas
                                   quadsmc_build_flags)
 add_executable(batch_once batch_once.cc)
 target_link_libraries(batch_once PRIVATE quadsmc::batch quadsmc::io minimal_baseline quadsmc_build_flags)
+
+# One cost evaluation of the default tune (a controller on the training or held-out set).
+add_executable(tune_once tune_once.cc)
+target_link_libraries(tune_once PRIVATE quadsmc::tuning quadsmc_build_flags)

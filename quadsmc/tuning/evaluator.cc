@@ -10,13 +10,14 @@
 namespace quadsmc::tuning {
 
 Evaluator::Evaluator(std::vector<Scenario> scenarios, CostSettings cost, ConstraintSettings constraints,
-                     const ControllerGains& reference, int threads, const RunExchange* exchange)
+                     const ControllerGains& reference, int threads, const RunExchange* exchange,
+                     std::shared_ptr<tbb::task_arena> arena)
     : scenarios_(std::move(scenarios)),
       cost_(std::move(cost)),
       constraints_(std::move(constraints)),
       threads_(threads > 0 ? threads : tbb::this_task_arena::max_concurrency()),
       exchange_(exchange != nullptr && exchange->size() > 1 ? exchange : nullptr),
-      arena_(std::make_unique<tbb::task_arena>(threads_)) {
+      arena_(arena ? std::move(arena) : std::make_shared<tbb::task_arena>(threads_)) {
   for (const ConstraintLimit& c : constraints_.limits) {
     if (!(c.limit > 0.0)) throw std::invalid_argument(ConstraintName(c.kind) + ": limit must be > 0");
   }
@@ -35,7 +36,14 @@ namespace {
 // whatever the CPU (8 is the widest SIMD width, AVX-512; SimulateBatch splits a
 // task into vectors of its own width), so every process of an MPI job forms the
 // same task list even on CPUs of different widths.
+// A batch of fewer than kMinBatchRuns runs is cheaper as single Simulate() runs:
+// SimulateBatch pads the tail of a batch to its vector width, so one run costs a
+// whole vector (on AVX-512, 8 lanes: about 3.7 times a scalar run; on AVX2, 4
+// lanes: about 1.6 times). The 9 runs of the default training set form one batch
+// of 8 and one scalar run instead of a batch of 8 and a batch of 1 padded to 8.
+// Like the task size, this is a constant, not the CPU's width.
 constexpr std::size_t kRunsPerTask = 8;
+constexpr std::size_t kMinBatchRuns = 2;
 
 std::vector<std::vector<std::size_t>> Tasks(const std::vector<Scenario>& runs) {
   const std::size_t width = kRunsPerTask;
@@ -62,6 +70,11 @@ std::vector<std::vector<std::size_t>> Tasks(const std::vector<Scenario>& runs) {
   return tasks;
 }
 
+// True if the task runs through SimulateBatch (else each of its runs through Simulate()).
+bool Batched(const std::vector<Scenario>& runs, const std::vector<std::size_t>& task) {
+  return task.size() >= kMinBatchRuns && BatchUnsupportedReason(runs[task[0]]).empty();
+}
+
 }  // namespace
 
 std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) const {
@@ -74,13 +87,16 @@ std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) co
   const std::size_t first = exchange_ ? static_cast<std::size_t>(exchange_->rank()) : 0;
   const std::size_t stride = exchange_ ? static_cast<std::size_t>(exchange_->size()) : 1;
   const std::size_t mine = first < tasks.size() ? (tasks.size() - first + stride - 1) / stride : 0;
-  arena_->execute([&] {
+  // Isolated: a thread waiting for this call's tasks takes no task of another
+  // concurrent call (a whole other search would then run inside this one's stack,
+  // and NLopt's per-thread random state would be shared between the two).
+  arena_->execute([&] { tbb::this_task_arena::isolate([&] {
     // Grain 1: tasks are long (milliseconds) and of unequal length.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mine, 1), [&](const auto& range) {
       for (std::size_t k = range.begin(); k != range.end(); ++k) {
         const std::vector<std::size_t>& task = tasks[first + k * stride];
-        if (!BatchUnsupportedReason(runs[task[0]]).empty()) {
-          results[task[0]] = Simulate(runs[task[0]]);
+        if (!Batched(runs, task)) {
+          for (std::size_t i : task) results[i] = Simulate(runs[i]);
           continue;
         }
         std::vector<Scenario> lanes;
@@ -89,7 +105,7 @@ std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) co
         for (std::size_t j = 0; j < task.size(); ++j) results[task[j]] = std::move(r[j]);
       }
     });
-  });
+  }); });
   if (exchange_) {
     std::vector<int> owner(runs.size());
     for (std::size_t t = 0; t < tasks.size(); ++t) {

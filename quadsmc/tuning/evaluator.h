@@ -56,12 +56,17 @@ class Evaluator {
   /// Runs `reference` once on every scenario to fix the normalisation.
   /// @param threads 0: all cores (oneTBB default), else that many.
   /// @param exchange null: every run in this process; else shared with the other processes.
+  /// @param arena null: an arena of `threads` of its own; else this one (shared by
+  ///   evaluators whose Evaluate() calls run inside it, e.g. concurrent searches).
   Evaluator(std::vector<Scenario> scenarios, CostSettings cost, ConstraintSettings constraints,
-            const ControllerGains& reference, int threads, const RunExchange* exchange = nullptr);
+            const ControllerGains& reference, int threads, const RunExchange* exchange = nullptr,
+            std::shared_ptr<tbb::task_arena> arena = nullptr);
   ~Evaluator();
   Evaluator(const Evaluator&) = delete;
   Evaluator& operator=(const Evaluator&) = delete;
 
+  /// Safe to call from several threads at once (the runs of each call are isolated
+  /// from the others' tasks); the result does not depend on what runs beside it.
   Evaluation Evaluate(const ControllerGains& gains) const;
   /// One run with its log (for plots).
   SimulationResult RunLogged(const ControllerGains& gains, int scenario_index) const;
@@ -80,7 +85,7 @@ class Evaluator {
   const ConstraintSettings constraints_;
   const int threads_;
   const RunExchange* const exchange_;
-  std::unique_ptr<tbb::task_arena> arena_;
+  const std::shared_ptr<tbb::task_arena> arena_;
   std::vector<RawIndices> reference_;
 };
 

@@ -6,6 +6,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
+#include <mutex>
+#include <optional>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/tuning/history.h"
@@ -65,16 +71,51 @@ struct ControllerJob {
   std::string history_path;
 };
 
-ControllerTuning TuneController(const ControllerJob& job, const TuningConfig& config, const Evaluator& train,
-                                const Evaluator* valid, const std::vector<std::string>& valid_names,
-                                const TuningRunOptions& opt, SearchStats* stats) {
-  ControllerTuning t;
+// One controller's tuning, prepared before its searches run: the parameter
+// space, the start's evaluations and the history. Every search of it runs on its
+// own problem and cache (SearchOf), so that searches may run at the same time.
+struct ControllerSetup {
+  const ControllerJob* job{nullptr};
+  ControllerTuning tuning;  ///< space, start and the start's evaluations so far
+  /// The points of a resumed history; each search starts its own cache from them.
+  EvaluationCache resumed;
+  std::unique_ptr<HistoryWriter> writer;
+  std::mutex writer_mutex;
+};
+
+// What one search of a controller leaves: its run and its divergence counts.
+struct SearchOutput {
+  std::optional<SearchRun> run;  ///< empty: it was stopped before its first point
+  SearchStats stats;
+};
+
+void PrepareController(const ControllerJob& job, const Evaluator& train, const Evaluator* valid,
+                       const TuningRunOptions& opt, ControllerSetup* setup) {
+  setup->job = &job;
+  ControllerTuning& t = setup->tuning;
   t.controller = job.controller;
   t.start_name = job.start_name;
   t.space = std::make_unique<ParameterSpace>(job.start, job.parameters);
   t.start = job.start;
-  const ParameterSpace& space = *t.space;
-  stats->diverged_per_scenario.assign(train.scenarios().size(), 0);
+  if (!job.history_path.empty()) {
+    const bool resume = opt.resume && std::filesystem::exists(job.history_path);
+    if (resume) setup->resumed = ReadHistory(job.history_path, job.hash);
+    setup->writer = std::make_unique<HistoryWriter>(job.history_path, job.hash, resume);
+  }
+  t.train_start = train.Evaluate(job.start);
+  if (valid) t.valid_start = valid->Evaluate(job.start);
+}
+
+// Search k of a controller (seed config.search.seed + k), then its result on both
+// sets. A function of the setup and k only: what runs beside it does not matter.
+SearchOutput SearchOf(ControllerSetup& setup, int k, const TuningConfig& config, const Evaluator& train,
+                      const Evaluator* valid, const std::vector<std::string>& valid_names,
+                      const TuningRunOptions& opt, const std::function<void(int, double, double)>& progress) {
+  SearchOutput out;
+  if (opt.stop && opt.stop->load()) return out;
+  const ParameterSpace& space = *setup.tuning.space;
+  SearchStats& stats = out.stats;
+  stats.diverged_per_scenario.assign(train.scenarios().size(), 0);
 
   SearchProblem problem;
   problem.lower = space.lower();
@@ -83,8 +124,8 @@ ControllerTuning TuneController(const ControllerJob& job, const TuningConfig& co
   problem.num_constraints = static_cast<int>(train.constraint_settings().limits.size());
   problem.function = [&](const std::vector<double>& u) {
     const Evaluation e = train.Evaluate(space.ToGains(u));
-    if (e.diverged_runs > 0) ++stats->diverged_candidates;
-    for (std::size_t i = 0; i < e.runs.size(); ++i) stats->diverged_per_scenario[i] += e.runs[i].diverged ? 1 : 0;
+    if (e.diverged_runs > 0) ++stats.diverged_candidates;
+    for (std::size_t i = 0; i < e.runs.size(); ++i) stats.diverged_per_scenario[i] += e.runs[i].diverged ? 1 : 0;
     return ToPointValue(e);
   };
   // The convergence check steps each gain by the report's sensitivity step, inside the box only.
@@ -99,46 +140,55 @@ ControllerTuning TuneController(const ControllerJob& job, const TuningConfig& co
     return w;
   };
 
-  // One cache for every search of this controller: the cost is a function of the
-  // point alone, so a point met again (the start, a neighbour) is not re-simulated,
-  // and a history file replays all of them.
-  EvaluationCache cache;
-  std::unique_ptr<HistoryWriter> writer;
+  // A cache of this search's own points (and of a resumed history): the cost is a
+  // function of the point alone, so a point met again is not re-simulated. Each
+  // search has its own, so that what it replays does not depend on the others.
+  EvaluationCache cache = setup.resumed;
   SearchHooks hooks;
   hooks.stop = opt.stop;
-  hooks.progress = opt.progress;
+  hooks.progress = progress;
   hooks.cache = &cache;
-  if (!job.history_path.empty()) {
-    const bool resume = opt.resume && std::filesystem::exists(job.history_path);
-    if (resume) cache = ReadHistory(job.history_path, job.hash);
-    writer = std::make_unique<HistoryWriter>(job.history_path, job.hash, resume);
-  }
   hooks.record = [&](const HistoryEntry& e) {
     cache.emplace(e.u, e.value);
-    if (writer) writer->Append(e);
+    if (setup.writer) {
+      const std::lock_guard<std::mutex> lock(setup.writer_mutex);
+      setup.writer->Append(e);
+    }
   };
 
-  t.train_start = train.Evaluate(job.start);
-  if (valid) t.valid_start = valid->Evaluate(job.start);
-  for (int k = 0; k < config.Searches(); ++k) {
-    if (opt.stop && opt.stop->load()) break;
-    SearchRun run;
-    SearchSettings s = config.search;
-    s.seed = config.search.seed + static_cast<std::uint64_t>(k);
-    run.seed = s.seed;
-    run.search = Search(problem, s, hooks);
-    run.tuned = space.ToGains(run.search.best_u);
-    run.train_tuned = train.Evaluate(run.tuned);
-    if (valid) {
-      run.valid_tuned = valid->Evaluate(run.tuned);
-      run.worse_than_start = run.valid_tuned->penalised > t.valid_start->penalised;
-      if (run.worse_than_start) run.why = WhyWorse(*run.valid_tuned, *t.valid_start, valid_names);
+  SearchRun run;
+  SearchSettings s = config.search;
+  s.seed = config.search.seed + static_cast<std::uint64_t>(k);
+  run.seed = s.seed;
+  run.search = Search(problem, s, hooks);
+  if (run.search.best_u.empty()) return out;  // stopped before its first point
+  run.tuned = space.ToGains(run.search.best_u);
+  run.train_tuned = train.Evaluate(run.tuned);
+  if (valid) {
+    const ControllerTuning& t = setup.tuning;
+    run.valid_tuned = valid->Evaluate(run.tuned);
+    run.worse_than_start = run.valid_tuned->penalised > t.valid_start->penalised;
+    if (run.worse_than_start) run.why = WhyWorse(*run.valid_tuned, *t.valid_start, valid_names);
+  }
+  out.run = std::move(run);
+  return out;
+}
+
+// The controller's result from its searches, in seed order.
+ControllerTuning FinishController(ControllerSetup& setup, std::vector<SearchOutput>& searches, SearchStats* stats) {
+  ControllerTuning t = std::move(setup.tuning);
+  stats->diverged_candidates = 0;
+  stats->diverged_per_scenario.clear();
+  for (SearchOutput& o : searches) {
+    if (!o.run) continue;
+    stats->diverged_candidates += o.stats.diverged_candidates;
+    stats->diverged_per_scenario.resize(o.stats.diverged_per_scenario.size(), 0);
+    for (std::size_t i = 0; i < o.stats.diverged_per_scenario.size(); ++i) {
+      stats->diverged_per_scenario[i] += o.stats.diverged_per_scenario[i];
     }
-    t.evaluations += run.search.evaluations;
-    t.time_limited = t.time_limited || run.search.time_limited;
-    const bool interrupted = run.search.interrupted;
-    t.runs.push_back(std::move(run));
-    if (interrupted) break;
+    t.evaluations += o.run->search.evaluations;
+    t.time_limited = t.time_limited || o.run->search.time_limited;
+    t.runs.push_back(std::move(*o.run));
   }
   for (std::size_t k = 0; k < t.runs.size(); ++k) {
     const SearchRun& r = t.runs[k];
@@ -221,30 +271,86 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   const int threads = opt.threads >= 0 ? opt.threads : config.threads;
   const std::vector<Scenario> train_set = BuildScenarioSet(config.training);
   for (const Scenario& s : train_set) out.training_names.push_back(s.name);
-  Evaluator train(train_set, config.cost, config.constraints, config.reference, threads, opt.exchange);
+  // One arena for every evaluation: the searches run side by side in it, each
+  // evaluation's runs in an isolated region of it (Evaluator::Evaluate).
+  const int arena_threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  const auto arena = std::make_shared<tbb::task_arena>(arena_threads);
+  Evaluator train(train_set, config.cost, config.constraints, config.reference, arena_threads, opt.exchange, arena);
   out.threads = train.threads();
   std::unique_ptr<Evaluator> valid;
   if (!config.validation.trajectories.empty()) {
     const std::vector<Scenario> valid_set = BuildScenarioSet(config.validation);
     for (const Scenario& s : valid_set) out.validation_names.push_back(s.name);
     out.validation_scenarios = valid_set;
-    valid = std::make_unique<Evaluator>(valid_set, config.cost, config.constraints, config.reference, threads,
-                                        opt.exchange);
+    valid = std::make_unique<Evaluator>(valid_set, config.cost, config.constraints, config.reference, arena_threads,
+                                        opt.exchange, arena);
     out.has_validation = true;
   }
 
+  // The controllers: the main one, then the comparison's contenders.
+  std::vector<ControllerJob> jobs{ControllerJob{io::ControllerName(config.start), config.start_name, config.start,
+                                                config.parameters, config.hash, opt.history_path}};
+  if (config.compare.enabled) {
+    for (const ContenderConfig& k : config.compare.contenders) {
+      jobs.push_back(ControllerJob{k.controller, k.start_name, k.start, k.parameters,
+                                   config.hash ^ Fnv1a64(k.controller), HistoryPath(opt.history_path, k.controller)});
+    }
+  }
+  std::vector<std::unique_ptr<ControllerSetup>> setups;
+  for (const ControllerJob& job : jobs) {
+    setups.push_back(std::make_unique<ControllerSetup>());
+    PrepareController(job, train, valid.get(), opt, setups.back().get());
+  }
+  // Every search of every controller is independent of the others (its own seed,
+  // problem and cache), so they run at the same time, and each gives the same
+  // result whatever runs beside it, on any number of threads. Under MPI every
+  // evaluation is a collective exchange, which all processes must call in the same
+  // order: there the searches run one after the other.
+  const int searches = config.Searches();
+  std::vector<std::vector<SearchOutput>> outputs(jobs.size(), std::vector<SearchOutput>(searches));
+  std::mutex progress_mutex;
+  int progress_evaluations = 0;
+  double progress_best = std::numeric_limits<double>::infinity();
+  const auto progress_of = [&](std::size_t c) -> std::function<void(int, double, double)> {
+    if (!opt.progress) return {};
+    return [&, c](int, double best, double elapsed) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      ++progress_evaluations;
+      if (c == 0) progress_best = std::min(progress_best, best);
+      opt.progress(progress_evaluations, progress_best, elapsed);
+    };
+  };
+  const auto search_job = [&](std::size_t j) {
+    const std::size_t c = j / static_cast<std::size_t>(searches);
+    const int k = static_cast<int>(j % static_cast<std::size_t>(searches));
+    outputs[c][static_cast<std::size_t>(k)] =
+        SearchOf(*setups[c], k, config, train, valid.get(), out.validation_names, opt, progress_of(c));
+  };
+  const std::size_t num_searches = jobs.size() * static_cast<std::size_t>(searches);
+  if (opt.exchange) {
+    for (std::size_t j = 0; j < num_searches; ++j) search_job(j);
+  } else {
+    arena->execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_searches, 1), [&](const auto& range) {
+        for (std::size_t j = range.begin(); j != range.end(); ++j) search_job(j);
+      });
+    });
+  }
+
   SearchStats stats;
-  ControllerJob main_job{io::ControllerName(config.start),
-                         config.start_name,
-                         config.start,
-                         config.parameters,
-                         config.hash,
-                         opt.history_path};
-  out.smc = TuneController(main_job, config, train, valid.get(), out.validation_names, opt, &stats);
+  out.smc = FinishController(*setups[0], outputs[0], &stats);
   out.diverged_candidates = stats.diverged_candidates;
   out.diverged_per_scenario = stats.diverged_per_scenario;
   const bool interrupted = out.smc.search.interrupted;
   out.time_limited = out.smc.time_limited;
+  // A stopped main search skips the comparison (its contenders were stopped too).
+  if (!interrupted) {
+    for (std::size_t c = 1; c < jobs.size(); ++c) {
+      SearchStats k_stats;
+      out.contenders.push_back(FinishController(*setups[c], outputs[c], &k_stats));
+      out.time_limited = out.time_limited || out.contenders.back().time_limited;
+    }
+  }
 
   const Evaluation& s0 = out.has_validation ? *out.smc.valid_start : out.smc.train_start;
   const Evaluation& s1 = out.has_validation ? *out.smc.valid_tuned : out.smc.train_tuned;
@@ -288,21 +394,7 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
       out.sensitivity.push_back(row);
     }
   }
-  if (config.compare.enabled && !interrupted) {
-    for (const ContenderConfig& k : config.compare.contenders) {
-      if (opt.stop && opt.stop->load()) break;
-      SearchStats k_stats;
-      ControllerJob job{k.controller,
-                        k.start_name,
-                        k.start,
-                        k.parameters,
-                        config.hash ^ Fnv1a64(k.controller),
-                        HistoryPath(opt.history_path, k.controller)};
-      out.contenders.push_back(TuneController(job, config, train, valid.get(), out.validation_names, opt, &k_stats));
-      out.time_limited = out.time_limited || out.contenders.back().time_limited;
-    }
-    for (const ControllerTuning& k : out.contenders) out.comparison.push_back(Compare(out.smc, k, out.has_validation));
-  }
+  for (const ControllerTuning& k : out.contenders) out.comparison.push_back(Compare(out.smc, k, out.has_validation));
 
   char buf[320];
   std::snprintf(buf, sizeof buf, ": tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",

@@ -99,7 +99,10 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   const int budget = [&] {
     int n = 0;
     for (const auto& s : config.search.stages) n += s.max_evaluations;
-    return n;  // of one search's stages (restarts and the convergence check come on top)
+    // Every search of every controller (they run at the same time); restarts and
+    // the convergence checks come on top.
+    const int controllers = 1 + (config.compare.enabled ? static_cast<int>(config.compare.contenders.size()) : 0);
+    return n * config.Searches() * controllers;
   }();
   double last_print = -1.0;
   if (tty) {

@@ -3,9 +3,9 @@
 //   tune_once train|valid smc|pd|pid [repeats]
 // Runs on one thread; prints the penalised cost (so that a change which moves
 // the numbers shows) and the thread CPU time per evaluation.
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 
 #include "quadsmc/tuning/evaluator.h"
@@ -35,8 +35,8 @@ int main(int argc, char** argv) {
   for (const ContenderConfig& k : c.compare.contenders) {
     if (k.controller == kind) gains = k.start;
   }
-  const Evaluator ev(BuildScenarioSet(set == "valid" ? c.validation : c.training), c.cost, c.constraints,
-                     c.reference, 1);
+  const Evaluator ev(BuildScenarioSet(set == "valid" ? c.validation : c.training), c.cost, c.constraints, c.reference,
+                     1);
   const double t0 = ThreadCpuSeconds();
   double penalised = 0.0;
   for (int r = 0; r < repeats; ++r) penalised = ev.Evaluate(gains).penalised;

@@ -90,22 +90,24 @@ std::vector<SimulationResult> Evaluator::RunAll(const ControllerGains& gains) co
   // Isolated: a thread waiting for this call's tasks takes no task of another
   // concurrent call (a whole other search would then run inside this one's stack,
   // and NLopt's per-thread random state would be shared between the two).
-  arena_->execute([&] { tbb::this_task_arena::isolate([&] {
-    // Grain 1: tasks are long (milliseconds) and of unequal length.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mine, 1), [&](const auto& range) {
-      for (std::size_t k = range.begin(); k != range.end(); ++k) {
-        const std::vector<std::size_t>& task = tasks[first + k * stride];
-        if (!Batched(runs, task)) {
-          for (std::size_t i : task) results[i] = Simulate(runs[i]);
-          continue;
+  arena_->execute([&] {
+    tbb::this_task_arena::isolate([&] {
+      // Grain 1: tasks are long (milliseconds) and of unequal length.
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mine, 1), [&](const auto& range) {
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+          const std::vector<std::size_t>& task = tasks[first + k * stride];
+          if (!Batched(runs, task)) {
+            for (std::size_t i : task) results[i] = Simulate(runs[i]);
+            continue;
+          }
+          std::vector<Scenario> lanes;
+          for (std::size_t i : task) lanes.push_back(runs[i]);
+          std::vector<SimulationResult> r = SimulateBatch(lanes);
+          for (std::size_t j = 0; j < task.size(); ++j) results[task[j]] = std::move(r[j]);
         }
-        std::vector<Scenario> lanes;
-        for (std::size_t i : task) lanes.push_back(runs[i]);
-        std::vector<SimulationResult> r = SimulateBatch(lanes);
-        for (std::size_t j = 0; j < task.size(); ++j) results[task[j]] = std::move(r[j]);
-      }
+      });
     });
-  }); });
+  });
   if (exchange_) {
     std::vector<int> owner(runs.size());
     for (std::size_t t = 0; t < tasks.size(); ++t) {

@@ -109,8 +109,8 @@ void PrepareController(const ControllerJob& job, const Evaluator& train, const E
 // Search k of a controller (seed config.search.seed + k), then its result on both
 // sets. A function of the setup and k only: what runs beside it does not matter.
 SearchOutput SearchOf(ControllerSetup& setup, int k, const TuningConfig& config, const Evaluator& train,
-                      const Evaluator* valid, const std::vector<std::string>& valid_names,
-                      const TuningRunOptions& opt, const std::function<void(int, double, double)>& progress) {
+                      const Evaluator* valid, const std::vector<std::string>& valid_names, const TuningRunOptions& opt,
+                      const std::function<void(int, double, double)>& progress) {
   SearchOutput out;
   if (opt.stop && opt.stop->load()) return out;
   const ParameterSpace& space = *setup.tuning.space;

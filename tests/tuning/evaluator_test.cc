@@ -81,8 +81,12 @@ TEST(Evaluator, ConcurrentEvaluationsInOneArenaGiveTheSerialResults) {
   const double serial_a = a.Evaluate(g1).penalised, serial_b = b.Evaluate(g2).penalised;
   // WHEN both are evaluated at once, several times, from two threads
   std::vector<double> got_a(4), got_b(4);
-  std::thread t1([&] { for (double& v : got_a) v = a.Evaluate(g1).penalised; });
-  std::thread t2([&] { for (double& v : got_b) v = b.Evaluate(g2).penalised; });
+  std::thread t1([&] {
+    for (double& v : got_a) v = a.Evaluate(g1).penalised;
+  });
+  std::thread t2([&] {
+    for (double& v : got_b) v = b.Evaluate(g2).penalised;
+  });
   t1.join();
   t2.join();
   // THEN every result is the serial one, exactly

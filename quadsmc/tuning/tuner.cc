@@ -179,7 +179,10 @@ ControllerTuning FinishController(ControllerSetup& setup, std::vector<SearchOutp
   ControllerTuning t = std::move(setup.tuning);
   stats->diverged_candidates = 0;
   stats->diverged_per_scenario.clear();
+  // Stopped (Ctrl-C): some search did not run or did not finish, so the result is partial.
+  bool stopped = false;
   for (SearchOutput& o : searches) {
+    stopped = stopped || !o.run || o.run->search.interrupted;
     if (!o.run) continue;
     stats->diverged_candidates += o.stats.diverged_candidates;
     stats->diverged_per_scenario.resize(o.stats.diverged_per_scenario.size(), 0);
@@ -198,6 +201,7 @@ ControllerTuning FinishController(ControllerSetup& setup, std::vector<SearchOutp
     }
   }
   if (!t.runs.empty()) t.search = t.runs[static_cast<std::size_t>(std::max(t.chosen, 0))].search;
+  t.search.interrupted = t.search.interrupted || stopped;
   if (t.chosen >= 0) {
     const SearchRun& r = t.runs[static_cast<std::size_t>(t.chosen)];
     t.tuned = r.tuned;

@@ -54,6 +54,7 @@ Prepared Prepare(const SweepCommandOptions& o, bool under_mpi) {
   p.options.threads = o.threads > 0 ? o.threads : (under_mpi ? 1 : 0);
   p.options.plots = o.plots;
   p.options.progress = o.progress;
+  p.options.engine = o.engine == "scalar" ? sweep::Engine::kScalar : sweep::Engine::kBatch;
   return p;
 }
 
@@ -112,6 +113,10 @@ Command AddSweepCommand(CLI::App& app) {
   cmd->add_option("--samples", opts->samples, "Number of samples (default: the config's)")->check(CLI::PositiveNumber);
   cmd->add_option("--threads", opts->threads, "Threads per process (default: all cores; 1 per MPI rank)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--engine", opts->engine,
+                  "batch: samples the batched engine supports fly in its SIMD lanes, the others with the scalar "
+                  "simulator (default); scalar: every sample with the scalar simulator, as `simulate` replays it")
+      ->check(CLI::IsMember({"batch", "scalar"}));
   cmd->add_flag("!--no-plots", opts->plots, "Do not run gnuplot");
   cmd->add_flag("!--no-progress", opts->progress, "No progress line on stderr");
   return Command{cmd, [opts]() { return RunSweepCommand(*opts, std::cout); }};

@@ -17,6 +17,7 @@ struct SweepCommandOptions {
   int threads{0};   ///< 0: all cores (one process); 1 per rank under MPI
   bool plots{true};
   bool progress{true};
+  std::string engine{"batch"};  ///< "batch": SimulateBatch lanes where supported; "scalar": Simulate() only
 };
 
 /// Runs the sweep (across MPI ranks when started by an MPI launcher). Bad

@@ -10,8 +10,9 @@ add_library(quadsmc_sweep
 )
 quadsmc_package_library(quadsmc_sweep sweep)
 # The tuner's counter-based Monte-Carlo draw (tuning::SignedUnit) is reused for the samples.
+# Samples that the batched engine supports fly in its SIMD lanes (quadsmc::batch).
 target_link_libraries(quadsmc_sweep PUBLIC quadsmc::core quadsmc::io quadsmc::tuning TBB::tbb
-                      PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)
+                      PRIVATE quadsmc::batch $<BUILD_INTERFACE:quadsmc_build_flags>)
 
 option(QUADSMC_WITH_MPI "Build quadsmc sweep with MPI (OpenMPI) when it is found" ON)
 # Found for C++ (a consumer of the installed package is a C++ project), without the deprecated MPI C++

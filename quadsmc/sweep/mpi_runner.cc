@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <oneapi/tbb/task_arena.h>
+
 #include "quadsmc/io/atomic_file.h"
 
 #ifdef QUADSMC_HAVE_MPI
@@ -90,11 +92,14 @@ MPI_Status WaitForMessage() {
   }
 }
 
-void Worker(const SweepConfig& c, const SweepOptions& o, long total) {
-  (void)total;
+// Threads per rank: the ones asked for, else one (a rank per core is the usual start).
+int RankThreads(const SweepOptions& o) { return o.threads > 0 ? o.threads : 1; }
+
+void Worker(const SweepConfig& c, const SweepOptions& o) {
+  // A chunk's batch blocks and scalar samples run on this rank's threads.
+  tbb::task_arena arena(RankThreads(o));
   for (int t = 0; t < kTokens; ++t) MPI_Send(nullptr, 0, MPI_LONG, 0, kRequest, MPI_COMM_WORLD);
   int outstanding = kTokens;
-  SweepOptions local = o;
   while (outstanding > 0) {
     const MPI_Status st = WaitForMessage();
     long chunk[2] = {0, 0};  // first sample, count
@@ -102,15 +107,15 @@ void Worker(const SweepConfig& c, const SweepOptions& o, long total) {
     --outstanding;
     if (st.MPI_TAG == kStop) continue;
     std::vector<SampleOutcome> out(static_cast<std::size_t>(chunk[1]));
-    EvaluateChunk(c, chunk[0], chunk[1], out.data());
+    arena.execute([&] { EvaluateChunk(c, o.engine, chunk[0], chunk[1], out.data()); });
     const std::vector<double> flat = PackOutcomes(out);
     MPI_Send(flat.data(), static_cast<int>(flat.size()), MPI_DOUBLE, 0, kResult, MPI_COMM_WORLD);
     ++outstanding;  // a result is also a request for the next chunk
   }
-  (void)local;
 }
 
-void Coordinator(const MpiSession& mpi, const SweepConfig& c, long total, ResultSink* sink) {
+void Coordinator(const MpiSession& mpi, const SweepConfig& c, const SweepOptions& o, long total, ResultSink* sink) {
+  tbb::task_arena arena(RankThreads(o));
   const long chunks = (total + kChunkSamples - 1) / kChunkSamples;
   long next_chunk = 0, next_write = 0;
   std::map<long, std::vector<SampleOutcome> > done;  // reorder buffer, at most kWindowChunks entries
@@ -178,7 +183,7 @@ void Coordinator(const MpiSession& mpi, const SweepConfig& c, long total, Result
     if (can_hand_out()) {
       const long k = next_chunk++;
       const long first = k * kChunkSamples, n = std::min(kChunkSamples, total - first);
-      EvaluateChunk(c, first, n, own.data());
+      arena.execute([&] { EvaluateChunk(c, o.engine, first, n, own.data()); });
       done[k] = std::vector<SampleOutcome>(own.begin(), own.begin() + n);
       flush();
     } else if (next_write < chunks || stops_left > 0) {
@@ -196,7 +201,7 @@ SweepTotals RunSweepMpi(const MpiSession& mpi, const SweepConfig& c, const Sweep
   const long total = o.samples > 0 ? o.samples : c.samples;
   if (mpi.rank() != 0) {
     try {
-      Worker(c, o, total);
+      Worker(c, o);
     } catch (const std::exception& e) {
       std::cerr << "quadsmc: error: rank " << mpi.rank() << ": " << e.what() << "\n";
       mpi.Abort(1);
@@ -210,7 +215,7 @@ SweepTotals RunSweepMpi(const MpiSession& mpi, const SweepConfig& c, const Sweep
     SweepTotals t;
     {
       ResultSink sink(c, o, staged.path().string(), total);
-      Coordinator(mpi, c, total, &sink);
+      Coordinator(mpi, c, o, total, &sink);
       t = sink.Finish();
     }
     staged.Commit();

@@ -21,6 +21,7 @@
 #include <oneapi/tbb/task_arena.h>
 #include <nlohmann/json.hpp>
 
+#include "quadsmc/core/batch/batch_simulator.h"
 #include "quadsmc/core/estimated_simulation.h"
 #include "quadsmc/io/atomic_file.h"
 #include "quadsmc/io/gains_io.h"
@@ -104,18 +105,75 @@ SampleOutcome Assess(long index, const SimulationResult& r, const io::Validation
   return o;
 }
 
-SampleOutcome RunSample(const SweepConfig& c, long index) {
-  const Scenario s = BuildSampleScenario(c, DrawSample(c, index));
+Scenario SampleScenario(const SweepConfig& c, long index) {
+  Scenario s = BuildSampleScenario(c, DrawSample(c, index));
   if (const std::string problem = ValidateScenario(s); !problem.empty()) {
     throw std::runtime_error("sample " + std::to_string(index) + " (" + s.name +
                              ") is not a valid scenario: " + problem);
   }
-  const SimulationResult r = s.state == StateSource::kEstimated ? SimulateEstimated(s) : Simulate(s);
-  return Assess(index, r, c.limits);
+  return s;
 }
 
-void EvaluateChunk(const SweepConfig& c, long first, long count, SampleOutcome* out) {
-  for (long k = 0; k < count; ++k) out[k] = RunSample(c, first + k);
+bool FliesInBatch(const Scenario& s, Engine engine) {
+  return engine == Engine::kBatch && BatchUnsupportedReason(s).empty();
+}
+
+namespace {
+
+SimulationResult SimulateScalar(const Scenario& s) {
+  return s.state == StateSource::kEstimated ? SimulateEstimated(s) : Simulate(s);
+}
+
+}  // namespace
+
+SampleOutcome RunSample(const SweepConfig& c, long index) {
+  return Assess(index, SimulateScalar(SampleScenario(c, index)), c.limits);
+}
+
+void EvaluateChunk(const SweepConfig& c, Engine engine, long first, long count, SampleOutcome* out) {
+  std::vector<Scenario> scenarios;
+  scenarios.reserve(static_cast<std::size_t>(count));
+  for (long k = 0; k < count; ++k) scenarios.push_back(SampleScenario(c, first + k));
+  // Tasks: blocks of up to kBatchLanes batchable samples that can share a batch
+  // (same rates, duration and integrator), and single scalar samples. Grouping
+  // changes no result: a lane does not depend on its neighbours.
+  std::vector<std::vector<std::size_t>> groups;
+  std::vector<std::vector<std::size_t>> tasks;
+  for (std::size_t k = 0; k < scenarios.size(); ++k) {
+    if (!FliesInBatch(scenarios[k], engine)) {
+      tasks.push_back({k});
+      continue;
+    }
+    auto g = std::find_if(groups.begin(), groups.end(), [&](const std::vector<std::size_t>& grp) {
+      return BatchIncompatibility(scenarios[grp.front()], scenarios[k]).empty();
+    });
+    if (g == groups.end()) {
+      groups.push_back({k});
+    } else {
+      g->push_back(k);
+    }
+  }
+  for (const std::vector<std::size_t>& grp : groups) {
+    for (std::size_t b = 0; b < grp.size(); b += kBatchLanes) {
+      tasks.emplace_back(grp.begin() + static_cast<long>(b),
+                         grp.begin() + static_cast<long>(std::min(grp.size(), b + kBatchLanes)));
+    }
+  }
+  tbb::parallel_for(std::size_t{0}, tasks.size(), [&](std::size_t t) {
+    const std::vector<std::size_t>& task = tasks[t];
+    if (!FliesInBatch(scenarios[task.front()], engine)) {
+      const std::size_t k = task.front();
+      out[k] = Assess(first + static_cast<long>(k), SimulateScalar(scenarios[k]), c.limits);
+      return;
+    }
+    std::vector<Scenario> lanes;
+    lanes.reserve(task.size());
+    for (std::size_t k : task) lanes.push_back(scenarios[k]);
+    const std::vector<SimulationResult> r = SimulateBatch(lanes);
+    for (std::size_t j = 0; j < task.size(); ++j) {
+      out[task[j]] = Assess(first + static_cast<long>(task[j]), r[j], c.limits);
+    }
+  });
 }
 
 std::vector<double> PackOutcomes(const std::vector<SampleOutcome>& v) {
@@ -317,12 +375,17 @@ SweepTotals ResultSink::Impl::Finish() {
 
   // Replay files of the worst samples.
   fs::create_directories(fs::path(dir) / "worst");
+  // `quadsmc simulate` replays a file with the scalar simulator; a row flown in
+  // a batch lane agrees with it to about 1e-9 relative (not bit for bit), so
+  // each worst sample is also flown here as `simulate` will, and both are reported.
   std::vector<std::string> replay;
+  std::vector<SampleOutcome> replayed;
   for (const SampleOutcome& w : worst) {
     const std::string rel = "worst/sample_" + std::to_string(w.index) + ".yaml";
-    io::WriteFileAtomic((fs::path(dir) / rel).string(),
-                        io::ScenarioToYaml(BuildSampleScenario(c, DrawSample(c, w.index))));
+    const Scenario s = SampleScenario(c, w.index);
+    io::WriteFileAtomic((fs::path(dir) / rel).string(), io::ScenarioToYaml(s));
     replay.push_back(rel);
+    replayed.push_back(FliesInBatch(s, o.engine) ? RunSample(c, w.index) : w);
   }
 
   // Sensitivity: the input whose value correlates most with failing (with the
@@ -343,6 +406,7 @@ SweepTotals ResultSink::Impl::Finish() {
   j["samples"] = consumed;
   j["scenarios"] = c.scenario_names;
   j["gains"] = o.gains_note;
+  j["engine"] = o.engine == Engine::kBatch ? "batch" : "scalar";
   j["inputs"] = nlohmann::ordered_json::array();
   for (const VariedInput& in : c.inputs) j["inputs"].push_back(DistributionJson(in));
   j["limits"] = {{"max_position_rms_last_half_m", c.limits.max_position_rms_last_half_m},
@@ -374,7 +438,9 @@ SweepTotals ResultSink::Impl::Finish() {
                           {"severity", JsonNumber(w.severity)},
                           {"diverged", w.diverged},
                           {"pos_rms_last_half_m", JsonNumber(w.metrics[kFailureMetric])},
-                          {"replay", replay[i]}});
+                          {"replay", replay[i]},
+                          {"replay_diverged", replayed[i].diverged},
+                          {"replay_pos_rms_last_half_m", JsonNumber(replayed[i].metrics[kFailureMetric])}});
   }
   j["sensitivity"] = nlohmann::ordered_json::array();
   for (std::size_t k = 0; k < inputs.size(); ++k) {
@@ -425,13 +491,22 @@ SweepTotals ResultSink::Impl::Finish() {
       r << " | | | | |\n";
     }
   }
-  r << "\n## Worst samples\n\nReplay one with `quadsmc simulate --scenario <file> --out <dir>`.\n\n"
-    << "| sample | scenario | severity | diverged | late position RMS [m] | replay |\n|---|---|---|---|---|---|\n";
+  r << "\n## Worst samples\n\nReplay one with `quadsmc simulate --scenario <file> --out <dir>`. "
+    << (o.engine == Engine::kBatch
+            ? "The sweep flew its true-state samples in the lanes of the batched engine; `simulate` flies the same "
+              "scenario with the scalar simulator, which agrees with it to about 1e-9 relative on a well-behaved "
+              "flight (a chaotic one, near divergence, can drift further), so both figures are given.\n\n"
+            : "The sweep flew every sample with the scalar simulator, as `simulate` does: a replay gives the row "
+              "bit for bit.\n\n")
+    << "| sample | scenario | severity | diverged | late position RMS [m] | replayed by simulate [m] | replay |\n"
+    << "|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < worst.size(); ++i) {
     const SampleOutcome& w = worst[i];
     r << "| " << w.index << " | " << c.scenario_names[static_cast<std::size_t>(DrawSample(c, w.index).base)] << " | "
       << Fixed("%.3g", w.severity) << " | " << (w.diverged ? "yes" : "no") << " | "
-      << Fixed("%.4g", w.metrics[kFailureMetric]) << " | [" << replay[i] << "](" << replay[i] << ") |\n";
+      << Fixed("%.4g", w.metrics[kFailureMetric]) << " | "
+      << (replayed[i].diverged ? std::string("diverged") : Fixed("%.4g", replayed[i].metrics[kFailureMetric])) << " | ["
+      << replay[i] << "](" << replay[i] << ") |\n";
   }
   r << "\n## What drives the failures\n\n"
     << "Correlation of each varied input with failing (0/1) and with the late position RMS; failures per quarter "
@@ -538,7 +613,7 @@ void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSin
       tbb::parallel_for(0L, chunks, [&](long k) {
         if (StopRequested()) return;
         const long first = k * kChunkSamples;
-        EvaluateChunk(c, begin + first, std::min(kChunkSamples, n - first), buf.data() + first);
+        EvaluateChunk(c, o.engine, begin + first, std::min(kChunkSamples, n - first), buf.data() + first);
       });
     });
     ThrowIfStopped();

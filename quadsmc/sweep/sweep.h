@@ -31,12 +31,33 @@ inline constexpr int kFailureMetric = 0;
 /// The outcome of one simulated scenario under the sweep's limits.
 SampleOutcome Assess(long index, const SimulationResult& r, const io::ValidationLimits& limits);
 
-/// Runs the scenario of sample `index` (true or estimated state).
+/// Which simulator flies the samples that the batched engine supports.
+enum class Engine {
+  kBatch,   ///< SimulateBatch lanes for every batchable sample, Simulate() for the others
+  kScalar,  ///< Simulate() (or SimulateEstimated()) for every sample
+};
+
+/// The scenario of sample `index`; throws std::runtime_error when it is not valid.
+Scenario SampleScenario(const SweepConfig& c, long index);
+
+/// True when sample `s` flies in a batch lane under `engine`: decided by the
+/// sample alone (its state source, integrator and controller), never by its
+/// neighbours, so a sample's result does not depend on how samples are grouped.
+bool FliesInBatch(const Scenario& s, Engine engine);
+
+/// Runs the scenario of sample `index` with Simulate() or SimulateEstimated().
 SampleOutcome RunSample(const SweepConfig& c, long index);
 
-/// Evaluates samples [first, first + count) into out[0..count). The one place
-/// a batched engine plugs in: it receives a contiguous chunk of samples.
-void EvaluateChunk(const SweepConfig& c, long first, long count, SampleOutcome* out);
+/// Evaluates samples [first, first + count) into out[0..count): the batchable
+/// ones in SimulateBatch lanes (grouped by compatible rates and duration, in
+/// blocks of kBatchLanes run as parallel tasks of the current TBB arena), the
+/// others with Simulate(). Every outcome is bit-identical whatever `first`,
+/// `count`, the thread count or the SIMD width.
+void EvaluateChunk(const SweepConfig& c, Engine engine, long first, long count, SampleOutcome* out);
+
+/// Lanes per SimulateBatch call inside a chunk: the widest SIMD width (AVX-512),
+/// so that no call pads more than its last vector.
+inline constexpr std::size_t kBatchLanes = 8;
 
 /// Flat form of outcomes for messages between processes (bit-exact doubles).
 std::vector<double> PackOutcomes(const std::vector<SampleOutcome>& v);
@@ -50,6 +71,7 @@ struct SweepOptions {
   bool progress{true};     ///< progress line on stderr (rank 0)
   int worst{5};            ///< how many worst samples get a replay file
   std::string gains_note;  ///< where the gains came from, for the report
+  Engine engine{Engine::kBatch};
 };
 
 struct SweepTotals {
@@ -77,9 +99,10 @@ class ResultSink {
 /// through a bounded window of chunks.
 void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSink* sink);
 
-/// Chunk size and window shared by both engines (outputs do not depend on them).
-inline constexpr long kChunkSamples = 8;
-inline constexpr long kWindowChunks = 64;
+/// Chunk size and window shared by the local and MPI runners (outputs do not
+/// depend on them). A chunk is the unit of the MPI queue and holds 8 batch blocks.
+inline constexpr long kChunkSamples = 64;
+inline constexpr long kWindowChunks = 32;
 
 /// SIGINT and SIGTERM (Ctrl-C, mpirun when a rank dies, scancel) stop the
 /// sweep between chunks: the work folder is removed and RunSweep throws.
@@ -90,6 +113,5 @@ void ThrowIfStopped();
 
 /// Whole sweep in one process: temporary folder, RunLocal, rename into place.
 SweepTotals RunSweep(const SweepConfig& c, const SweepOptions& o);
-
 
 }  // namespace quadsmc::sweep

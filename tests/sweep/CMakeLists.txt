@@ -1,4 +1,4 @@
-quadsmc_add_test(sweep_test SOURCES sweep_test.cc LIBS quadsmc::sweep quadsmc::commands)
+quadsmc_add_test(sweep_test SOURCES sweep_test.cc LIBS quadsmc::sweep quadsmc::batch quadsmc::commands)
 if(QUADSMC_HAVE_MPI)
   # mpirun -np 1 and -np 2 against one process with one thread: byte-identical files.
   add_test(NAME sweep_mpi_identical

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/sweep_command.h"
+#include "quadsmc/core/batch/batch_simulator.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
@@ -84,6 +85,41 @@ TEST(SweepTest, OneAndTwoThreadsWriteTheSameBytes) {
   }
 }
 
+// A sample's path (batch lane or scalar run) is decided by the sample alone, and
+// its result depends on nothing else: not the thread count, the sample count,
+// nor which samples share its chunk or its batch.
+TEST(SweepTest, BatchAndScalarSamplesDoNotDependOnTheirNeighbours) {
+  const SweepConfig c = ReadSweepConfig(kData + "mixed_paths.yaml");
+  const fs::path a = TempDir("paths1"), b = TempDir("paths2"), p = TempDir("paths_prefix");
+  RunSweep(c, Options(a, 1));
+  RunSweep(c, Options(b, 2));
+  SweepOptions op = Options(p, 2);
+  op.samples = 7;
+  RunSweep(c, op);
+  for (const char* f : {"samples.csv", "summary.json", "report.md"}) EXPECT_EQ(ReadAll(a / f), ReadAll(b / f)) << f;
+  const std::vector<std::string> la = Lines(ReadAll(a / "samples.csv")), lp = Lines(ReadAll(p / "samples.csv"));
+  ASSERT_EQ(la.size(), 22u);
+  ASSERT_EQ(lp.size(), 8u);
+  for (std::size_t i = 0; i < lp.size(); ++i) EXPECT_EQ(lp[i], la[i]);
+  // Each row is the sample flown alone: a batch of one lane, or Simulate().
+  const std::vector<std::string> header = Split(la[0]);
+  const auto first_metric = std::find(header.begin(), header.end(), MetricNames()[0]) - header.begin();
+  int batched = 0, scalar = 0;
+  for (long i = 0; i < 21; ++i) {
+    const Scenario s = SampleScenario(c, i);
+    const bool lane = FliesInBatch(s, Engine::kBatch);
+    (lane ? batched : scalar) += 1;
+    const SimulationResult r = lane ? SimulateBatch(std::span<const Scenario>(&s, 1))[0] : Simulate(s);
+    const SampleOutcome o = Assess(i, r, c.limits);
+    const std::vector<std::string> row = Split(la[static_cast<std::size_t>(i) + 1]);
+    for (std::size_t m = 0; m < MetricNames().size(); ++m) {
+      EXPECT_EQ(io::ExactNumber(o.metrics[m]), row[first_metric + m]) << "sample " << i << " " << MetricNames()[m];
+    }
+  }
+  EXPECT_EQ(batched, 14);  // hover_pd and circle
+  EXPECT_EQ(scalar, 7);    // hover_pd_dopri5 (dopri5 is not batched)
+}
+
 TEST(SweepTest, SampleIDoesNotDependOnTheSampleCount) {
   const SweepConfig c = ReadSweepConfig(kData + "mixed.yaml");
   const fs::path a = TempDir("n5"), b = TempDir("n12");
@@ -100,25 +136,78 @@ TEST(SweepTest, SampleIDoesNotDependOnTheSampleCount) {
     EXPECT_NE(Split(lb[1])[2 + k], Split(lb[2])[2 + k]) << header[2 + k];
 }
 
-TEST(SweepTest, ReplayedWorstSampleGivesItsRow) {
-  const SweepConfig c = ReadSweepConfig(kData + "mixed.yaml");
-  const fs::path out = TempDir("replay");
-  RunSweep(c, Options(out, 2));
-  const nlohmann::json summary = nlohmann::json::parse(ReadAll(out / "summary.json"));
-  ASSERT_FALSE(summary["worst"].empty());
+// The worst samples of a sweep, the row of each, and the scenario its replay file holds.
+struct WorstRows {
+  std::vector<long> index;
+  std::vector<Scenario> scenario;
+  std::vector<std::vector<std::string>> row;
+  long first_metric{0};
+  nlohmann::json summary;
+};
+
+WorstRows ReadWorst(const fs::path& out) {
+  WorstRows w;
+  w.summary = nlohmann::json::parse(ReadAll(out / "summary.json"));
   const std::vector<std::string> lines = Lines(ReadAll(out / "samples.csv"));
   const std::vector<std::string> header = Split(lines[0]);
-  const auto first_metric = std::find(header.begin(), header.end(), MetricNames()[0]) - header.begin();
-  for (const auto& w : summary["worst"]) {
-    const long index = w["index"].get<long>();
-    const Scenario s = io::ReadScenario((out / w["replay"].get<std::string>()).string());
-    // The file holds the exact sample (the writer round-trips every double).
-    const SampleOutcome o = Assess(index, Simulate(s), c.limits);
-    const std::vector<std::string> row = Split(lines[static_cast<std::size_t>(index) + 1]);
+  w.first_metric = std::find(header.begin(), header.end(), MetricNames()[0]) - header.begin();
+  for (const auto& e : w.summary["worst"]) {
+    w.index.push_back(e["index"].get<long>());
+    w.scenario.push_back(io::ReadScenario((out / e["replay"].get<std::string>()).string()));
+    w.row.push_back(Split(lines[static_cast<std::size_t>(w.index.back()) + 1]));
+  }
+  return w;
+}
+
+TEST(SweepTest, ReplayedWorstSampleGivesItsRow) {
+  const SweepConfig c = ReadSweepConfig(kData + "mixed.yaml");
+  // Scalar engine: `simulate` flies the file as the sweep flew the sample, so
+  // the replay gives the row bit for bit (the writer round-trips every double).
+  const fs::path scalar_out = TempDir("replay_scalar");
+  SweepOptions so = Options(scalar_out, 2);
+  so.engine = Engine::kScalar;
+  RunSweep(c, so);
+  const WorstRows ws = ReadWorst(scalar_out);
+  ASSERT_FALSE(ws.index.empty());
+  for (std::size_t i = 0; i < ws.index.size(); ++i) {
+    const SampleOutcome o = Assess(ws.index[i], Simulate(ws.scenario[i]), c.limits);
     for (std::size_t m = 0; m < MetricNames().size(); ++m) {
-      EXPECT_EQ(io::ExactNumber(o.metrics[m]), row[first_metric + m]) << "sample " << index << " " << MetricNames()[m];
+      EXPECT_EQ(io::ExactNumber(o.metrics[m]), ws.row[i][ws.first_metric + m])
+          << "sample " << ws.index[i] << " " << MetricNames()[m];
     }
-    EXPECT_EQ(o.pass ? "1" : "0", row.back());
+    EXPECT_EQ(o.pass ? "1" : "0", ws.row[i].back());
+  }
+  // Batch engine: the file flown in a batch lane gives the row bit for bit, and
+  // the scalar replay that summary.json reports is what Simulate() gives.
+  const fs::path batch_out = TempDir("replay_batch");
+  RunSweep(c, Options(batch_out, 2));
+  const WorstRows wb = ReadWorst(batch_out);
+  ASSERT_FALSE(wb.index.empty());
+  for (std::size_t i = 0; i < wb.index.size(); ++i) {
+    ASSERT_TRUE(FliesInBatch(wb.scenario[i], Engine::kBatch)) << "mixed.yaml is meant to be batchable";
+    const SampleOutcome b =
+        Assess(wb.index[i], SimulateBatch(std::span<const Scenario>(&wb.scenario[i], 1))[0], c.limits);
+    for (std::size_t m = 0; m < MetricNames().size(); ++m) {
+      EXPECT_EQ(io::ExactNumber(b.metrics[m]), wb.row[i][wb.first_metric + m])
+          << "sample " << wb.index[i] << " " << MetricNames()[m];
+    }
+    const SampleOutcome s = Assess(wb.index[i], Simulate(wb.scenario[i]), c.limits);
+    EXPECT_EQ(wb.summary["worst"][i]["replay_pos_rms_last_half_m"].get<double>(), s.metrics[kFailureMetric]);
+    // The two engines agree to 1e-9 relative on a flight that is not chaotic
+    // (the batched engine's own contract); these PD samples do not diverge.
+    EXPECT_NEAR(s.metrics[kFailureMetric], b.metrics[kFailureMetric], 1e-9 * std::abs(b.metrics[kFailureMetric]));
+  }
+  // The two engines write the same samples, and every row agrees to that tolerance.
+  const std::vector<std::string> ls = Lines(ReadAll(scalar_out / "samples.csv"));
+  const std::vector<std::string> lb = Lines(ReadAll(batch_out / "samples.csv"));
+  ASSERT_EQ(ls.size(), lb.size());
+  for (std::size_t i = 1; i < ls.size(); ++i) {
+    const std::vector<std::string> a = Split(ls[i]), b = Split(lb[i]);
+    for (std::size_t m = 0; m < MetricNames().size(); ++m) {
+      const double x = std::stod(a[ws.first_metric + m]), y = std::stod(b[ws.first_metric + m]);
+      // 1e-9 relative plus 1e-15 absolute for quantities that are zero in one path.
+      EXPECT_NEAR(x, y, 1e-9 * std::abs(x) + 1e-15) << "row " << i << " " << MetricNames()[m];
+    }
   }
 }
 
@@ -288,8 +377,10 @@ TEST(SamplerTest, MotorLagAndComputationDelayDrawsLandOnTheVehicle) {
   for (long i = 0; i < 50; ++i) {
     const SampleDraw d = DrawSample(c, i);
     const Scenario s = BuildSampleScenario(c, d);
-    EXPECT_EQ(s.vehicle.motor_dynamics.time_constant_s, base.motor_dynamics.time_constant_s * (1.0 + d.values[0] / 100.0));
-    EXPECT_EQ(s.vehicle.computation_delay_periods, base.computation_delay_periods + static_cast<int>(std::floor(d.values[1])));
+    EXPECT_EQ(s.vehicle.motor_dynamics.time_constant_s,
+              base.motor_dynamics.time_constant_s * (1.0 + d.values[0] / 100.0));
+    EXPECT_EQ(s.vehicle.computation_delay_periods,
+              base.computation_delay_periods + static_cast<int>(std::floor(d.values[1])));
     EXPECT_GE(s.vehicle.computation_delay_periods - base.computation_delay_periods, 0);
     EXPECT_LE(s.vehicle.computation_delay_periods - base.computation_delay_periods, 3);
     delays.insert(s.vehicle.computation_delay_periods);

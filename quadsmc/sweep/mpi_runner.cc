@@ -166,7 +166,7 @@ void Coordinator(const MpiSession& mpi, const SweepConfig& c, const SweepOptions
         MPI_Get_count(&st, MPI_DOUBLE, &n);
         std::vector<double> flat(static_cast<std::size_t>(n));
         MPI_Recv(flat.data(), n, MPI_DOUBLE, st.MPI_SOURCE, kResult, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        std::vector<SampleOutcome> v = UnpackOutcomes(flat);
+        std::vector<SampleOutcome> v = UnpackOutcomes(flat, c.inputs.size());
         if (v.empty()) throw std::runtime_error("empty result message");
         done[v.front().index / kChunkSamples] = std::move(v);
       }

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -105,14 +106,16 @@ SampleOutcome Assess(long index, const SimulationResult& r, const io::Validation
   return o;
 }
 
-Scenario SampleScenario(const SweepConfig& c, long index) {
-  Scenario s = BuildSampleScenario(c, DrawSample(c, index));
+Scenario SampleScenario(const SweepConfig& c, const SampleDraw& d) {
+  Scenario s = BuildSampleScenario(c, d);
   if (const std::string problem = ValidateScenario(s); !problem.empty()) {
-    throw std::runtime_error("sample " + std::to_string(index) + " (" + s.name +
+    throw std::runtime_error("sample " + std::to_string(d.index) + " (" + s.name +
                              ") is not a valid scenario: " + problem);
   }
   return s;
 }
+
+Scenario SampleScenario(const SweepConfig& c, long index) { return SampleScenario(c, DrawSample(c, index)); }
 
 bool FliesInBatch(const Scenario& s, Engine engine) {
   return engine == Engine::kBatch && BatchUnsupportedReason(s).empty();
@@ -127,13 +130,19 @@ SimulationResult SimulateScalar(const Scenario& s) {
 }  // namespace
 
 SampleOutcome RunSample(const SweepConfig& c, long index) {
-  return Assess(index, SimulateScalar(SampleScenario(c, index)), c.limits);
+  SampleDraw d = DrawSample(c, index);
+  SampleOutcome o = Assess(index, SimulateScalar(SampleScenario(c, d)), c.limits);
+  o.draw = std::move(d);
+  return o;
 }
 
 void EvaluateChunk(const SweepConfig& c, Engine engine, long first, long count, SampleOutcome* out) {
   std::vector<Scenario> scenarios;
   scenarios.reserve(static_cast<std::size_t>(count));
-  for (long k = 0; k < count; ++k) scenarios.push_back(SampleScenario(c, first + k));
+  for (long k = 0; k < count; ++k) {
+    out[k].draw = DrawSample(c, first + k);
+    scenarios.push_back(SampleScenario(c, out[k].draw));
+  }
   // Tasks: blocks of up to kBatchLanes batchable samples that can share a batch
   // (same rates, duration and integrator), and single scalar samples. Grouping
   // changes no result: a lane does not depend on its neighbours.
@@ -163,7 +172,9 @@ void EvaluateChunk(const SweepConfig& c, Engine engine, long first, long count, 
     const std::vector<std::size_t>& task = tasks[t];
     if (!FliesInBatch(scenarios[task.front()], engine)) {
       const std::size_t k = task.front();
+      SampleDraw d = std::move(out[k].draw);
       out[k] = Assess(first + static_cast<long>(k), SimulateScalar(scenarios[k]), c.limits);
+      out[k].draw = std::move(d);
       return;
     }
     std::vector<Scenario> lanes;
@@ -171,10 +182,30 @@ void EvaluateChunk(const SweepConfig& c, Engine engine, long first, long count, 
     for (std::size_t k : task) lanes.push_back(scenarios[k]);
     const std::vector<SimulationResult> r = SimulateBatch(lanes);
     for (std::size_t j = 0; j < task.size(); ++j) {
+      SampleDraw d = std::move(out[task[j]].draw);
       out[task[j]] = Assess(first + static_cast<long>(task[j]), r[j], c.limits);
+      out[task[j]].draw = std::move(d);
     }
   });
 }
+
+namespace {
+
+double SeedBits(std::uint64_t seed) {
+  double d;
+  std::memcpy(&d, &seed, sizeof d);
+  return d;
+}
+
+std::uint64_t SeedOf(double bits) {
+  std::uint64_t u;
+  std::memcpy(&u, &bits, sizeof u);
+  return u;
+}
+
+constexpr std::size_t kPackedHead = 8;  // index, diverged, diverged_at_s, pass, severity, base, 2 seeds
+
+}  // namespace
 
 std::vector<double> PackOutcomes(const std::vector<SampleOutcome>& v) {
   std::vector<double> flat;
@@ -184,13 +215,17 @@ std::vector<double> PackOutcomes(const std::vector<SampleOutcome>& v) {
     flat.push_back(o.diverged_at_s);
     flat.push_back(o.pass ? 1.0 : 0.0);
     flat.push_back(o.severity);
+    flat.push_back(static_cast<double>(o.draw.base));
+    flat.push_back(SeedBits(o.draw.gust_seed));
+    flat.push_back(SeedBits(o.draw.sensor_seed));
+    flat.insert(flat.end(), o.draw.values.begin(), o.draw.values.end());
     flat.insert(flat.end(), o.metrics.begin(), o.metrics.end());
   }
   return flat;
 }
 
-std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat) {
-  const std::size_t width = 5 + MetricNames().size();
+std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat, std::size_t inputs) {
+  const std::size_t width = kPackedHead + inputs + MetricNames().size();
   if (flat.size() % width != 0) throw std::runtime_error("malformed sample results message");
   std::vector<SampleOutcome> v(flat.size() / width);
   for (std::size_t i = 0; i < v.size(); ++i) {
@@ -200,7 +235,12 @@ std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat) {
     v[i].diverged_at_s = p[2];
     v[i].pass = p[3] != 0.0;
     v[i].severity = p[4];
-    v[i].metrics.assign(p + 5, p + width);
+    v[i].draw.index = v[i].index;
+    v[i].draw.base = static_cast<int>(p[5]);
+    v[i].draw.gust_seed = SeedOf(p[6]);
+    v[i].draw.sensor_seed = SeedOf(p[7]);
+    v[i].draw.values.assign(p + kPackedHead, p + kPackedHead + inputs);
+    v[i].metrics.assign(p + kPackedHead + inputs, p + width);
   }
   return v;
 }
@@ -262,8 +302,10 @@ struct ResultSink::Impl {
   }
 
   void Consume(const SampleOutcome& r) {
-    if (r.index != consumed) throw std::logic_error("sweep results out of order");
-    const SampleDraw d = DrawSample(c, r.index);
+    if (r.index != consumed || r.draw.index != r.index || r.draw.values.size() != c.inputs.size()) {
+      throw std::logic_error("sweep results out of order or without their draw");
+    }
+    const SampleDraw& d = r.draw;
     csv << r.index << ',' << c.scenario_names[static_cast<std::size_t>(d.base)];
     for (double v : d.values) csv << ',' << Num(v);
     if (c.random_gust_seed && HasGust()) csv << ',' << d.gust_seed;
@@ -382,7 +424,7 @@ SweepTotals ResultSink::Impl::Finish() {
   std::vector<SampleOutcome> replayed;
   for (const SampleOutcome& w : worst) {
     const std::string rel = "worst/sample_" + std::to_string(w.index) + ".yaml";
-    const Scenario s = SampleScenario(c, w.index);
+    const Scenario s = SampleScenario(c, w.draw);
     io::WriteFileAtomic((fs::path(dir) / rel).string(), io::ScenarioToYaml(s));
     replay.push_back(rel);
     replayed.push_back(FliesInBatch(s, o.engine) ? RunSample(c, w.index) : w);
@@ -434,7 +476,7 @@ SweepTotals ResultSink::Impl::Finish() {
   for (std::size_t i = 0; i < worst.size(); ++i) {
     const SampleOutcome& w = worst[i];
     j["worst"].push_back({{"index", w.index},
-                          {"scenario", c.scenario_names[static_cast<std::size_t>(DrawSample(c, w.index).base)]},
+                          {"scenario", c.scenario_names[static_cast<std::size_t>(w.draw.base)]},
                           {"severity", JsonNumber(w.severity)},
                           {"diverged", w.diverged},
                           {"pos_rms_last_half_m", JsonNumber(w.metrics[kFailureMetric])},
@@ -502,7 +544,7 @@ SweepTotals ResultSink::Impl::Finish() {
     << "|---|---|---|---|---|---|---|\n";
   for (std::size_t i = 0; i < worst.size(); ++i) {
     const SampleOutcome& w = worst[i];
-    r << "| " << w.index << " | " << c.scenario_names[static_cast<std::size_t>(DrawSample(c, w.index).base)] << " | "
+    r << "| " << w.index << " | " << c.scenario_names[static_cast<std::size_t>(w.draw.base)] << " | "
       << Fixed("%.3g", w.severity) << " | " << (w.diverged ? "yes" : "no") << " | "
       << Fixed("%.4g", w.metrics[kFailureMetric]) << " | "
       << (replayed[i].diverged ? std::string("diverged") : Fixed("%.4g", replayed[i].metrics[kFailureMetric])) << " | ["

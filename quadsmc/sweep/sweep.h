@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "quadsmc/core/simulator.h"
+#include "quadsmc/sweep/sampler.h"
 #include "quadsmc/sweep/sweep_config.h"
 
 namespace quadsmc::sweep {
@@ -21,6 +22,8 @@ struct SampleOutcome {
   /// Largest ratio of a metric to its limit (inf when diverged); > 1 fails.
   double severity{0.0};
   std::vector<double> metrics;  ///< in MetricNames() order
+  /// The drawn inputs (drawn once, where the sample is flown; the writer reuses them).
+  SampleDraw draw;
 };
 
 /// samples.csv names of the metric columns (unit in the name).
@@ -39,6 +42,8 @@ enum class Engine {
 
 /// The scenario of sample `index`; throws std::runtime_error when it is not valid.
 Scenario SampleScenario(const SweepConfig& c, long index);
+/// The same for a sample already drawn (`d` = DrawSample(c, d.index)).
+Scenario SampleScenario(const SweepConfig& c, const SampleDraw& d);
 
 /// True when sample `s` flies in a batch lane under `engine`: decided by the
 /// sample alone (its state source, integrator and controller), never by its
@@ -59,9 +64,10 @@ void EvaluateChunk(const SweepConfig& c, Engine engine, long first, long count, 
 /// so that no call pads more than its last vector.
 inline constexpr std::size_t kBatchLanes = 8;
 
-/// Flat form of outcomes for messages between processes (bit-exact doubles).
+/// Flat form of outcomes for messages between processes (bit-exact doubles;
+/// the seeds travel as their bit patterns). `inputs`: SweepConfig::inputs.size().
 std::vector<double> PackOutcomes(const std::vector<SampleOutcome>& v);
-std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat);
+std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat, std::size_t inputs);
 
 struct SweepOptions {
   std::string out_dir;

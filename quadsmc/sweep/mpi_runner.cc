@@ -1,5 +1,6 @@
 #include "quadsmc/sweep/mpi_runner.h"
 
+#include <chrono>
 #include <cstdlib>
 #include <iostream>
 #include <map>
@@ -57,7 +58,17 @@ MpiSession::MpiSession() {
 }
 
 MpiSession::~MpiSession() {
-  if (active_) MPI_Finalize();
+  if (!active_) return;
+  // MPI_Finalize synchronises the ranks by polling: a worker that finishes first
+  // would spin a core while rank 0 still writes the outputs. Meet in a barrier
+  // that is polled with sleeps instead, then finalise.
+  MPI_Request barrier;
+  MPI_Ibarrier(MPI_COMM_WORLD, &barrier);
+  for (int done = 0; !done;) {
+    MPI_Test(&barrier, &done, MPI_STATUS_IGNORE);
+    if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  MPI_Finalize();
 }
 
 bool MpiSession::AllOk(bool ok) const {

@@ -535,7 +535,7 @@ SweepTotals ResultSink::Impl::Finish() {
   }
   r << "\n## Worst samples\n\nReplay one with `quadsmc simulate --scenario <file> --out <dir>`. "
     << (o.engine == Engine::kBatch
-            ? "The sweep flew its true-state samples in the lanes of the batched engine; `simulate` flies the same "
+            ? "The sweep flew every sample the batched engine supports in its lanes; `simulate` flies the same "
               "scenario with the scalar simulator, which agrees with it to about 1e-9 relative on a well-behaved "
               "flight (a chaotic one, near divergence, can drift further), so both figures are given.\n\n"
             : "The sweep flew every sample with the scalar simulator, as `simulate` does: a replay gives the row "

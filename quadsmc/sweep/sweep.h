@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "quadsmc/core/simulator.h"
+#include "quadsmc/sweep/sampler.h"
 #include "quadsmc/sweep/sweep_config.h"
 
 namespace quadsmc::sweep {
@@ -21,6 +22,8 @@ struct SampleOutcome {
   /// Largest ratio of a metric to its limit (inf when diverged); > 1 fails.
   double severity{0.0};
   std::vector<double> metrics;  ///< in MetricNames() order
+  /// The drawn inputs (drawn once, where the sample is flown; the writer reuses them).
+  SampleDraw draw;
 };
 
 /// samples.csv names of the metric columns (unit in the name).
@@ -31,16 +34,40 @@ inline constexpr int kFailureMetric = 0;
 /// The outcome of one simulated scenario under the sweep's limits.
 SampleOutcome Assess(long index, const SimulationResult& r, const io::ValidationLimits& limits);
 
-/// Runs the scenario of sample `index` (true or estimated state).
+/// Which simulator flies the samples that the batched engine supports.
+enum class Engine {
+  kBatch,   ///< SimulateBatch lanes for every batchable sample, Simulate() for the others
+  kScalar,  ///< Simulate() (or SimulateEstimated()) for every sample
+};
+
+/// The scenario of sample `index`; throws std::runtime_error when it is not valid.
+Scenario SampleScenario(const SweepConfig& c, long index);
+/// The same for a sample already drawn (`d` = DrawSample(c, d.index)).
+Scenario SampleScenario(const SweepConfig& c, const SampleDraw& d);
+
+/// True when sample `s` flies in a batch lane under `engine`: decided by the
+/// sample alone (its state source, integrator and controller), never by its
+/// neighbours, so a sample's result does not depend on how samples are grouped.
+bool FliesInBatch(const Scenario& s, Engine engine);
+
+/// Runs the scenario of sample `index` with Simulate() or SimulateEstimated().
 SampleOutcome RunSample(const SweepConfig& c, long index);
 
-/// Evaluates samples [first, first + count) into out[0..count). The one place
-/// a batched engine plugs in: it receives a contiguous chunk of samples.
-void EvaluateChunk(const SweepConfig& c, long first, long count, SampleOutcome* out);
+/// Evaluates samples [first, first + count) into out[0..count): the batchable
+/// ones in SimulateBatch lanes (grouped by compatible rates and duration, in
+/// blocks of kBatchLanes run as parallel tasks of the current TBB arena), the
+/// others with Simulate(). Every outcome is bit-identical whatever `first`,
+/// `count`, the thread count or the SIMD width.
+void EvaluateChunk(const SweepConfig& c, Engine engine, long first, long count, SampleOutcome* out);
 
-/// Flat form of outcomes for messages between processes (bit-exact doubles).
+/// Lanes per SimulateBatch call inside a chunk: the widest SIMD width (AVX-512),
+/// so that no call pads more than its last vector.
+inline constexpr std::size_t kBatchLanes = 8;
+
+/// Flat form of outcomes for messages between processes (bit-exact doubles;
+/// the seeds travel as their bit patterns). `inputs`: SweepConfig::inputs.size().
 std::vector<double> PackOutcomes(const std::vector<SampleOutcome>& v);
-std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat);
+std::vector<SampleOutcome> UnpackOutcomes(const std::vector<double>& flat, std::size_t inputs);
 
 struct SweepOptions {
   std::string out_dir;
@@ -50,6 +77,7 @@ struct SweepOptions {
   bool progress{true};     ///< progress line on stderr (rank 0)
   int worst{5};            ///< how many worst samples get a replay file
   std::string gains_note;  ///< where the gains came from, for the report
+  Engine engine{Engine::kBatch};
 };
 
 struct SweepTotals {
@@ -77,9 +105,10 @@ class ResultSink {
 /// through a bounded window of chunks.
 void RunLocal(const SweepConfig& c, const SweepOptions& o, long total, ResultSink* sink);
 
-/// Chunk size and window shared by both engines (outputs do not depend on them).
-inline constexpr long kChunkSamples = 8;
-inline constexpr long kWindowChunks = 64;
+/// Chunk size and window shared by the local and MPI runners (outputs do not
+/// depend on them). A chunk is the unit of the MPI queue and holds 8 batch blocks.
+inline constexpr long kChunkSamples = 64;
+inline constexpr long kWindowChunks = 32;
 
 /// SIGINT and SIGTERM (Ctrl-C, mpirun when a rank dies, scancel) stop the
 /// sweep between chunks: the work folder is removed and RunSweep throws.
@@ -90,6 +119,5 @@ void ThrowIfStopped();
 
 /// Whole sweep in one process: temporary folder, RunLocal, rename into place.
 SweepTotals RunSweep(const SweepConfig& c, const SweepOptions& o);
-
 
 }  // namespace quadsmc::sweep

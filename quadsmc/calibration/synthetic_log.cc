@@ -1,8 +1,8 @@
 #include "quadsmc/calibration/synthetic_log.h"
 
 #include <cmath>
-#include <random>
 
+#include "quadsmc/core/estimation/random.h"
 #include "quadsmc/core/so3.h"
 
 namespace quadsmc::calibration {
@@ -14,25 +14,52 @@ struct Pose {
 };
 
 // The tag trajectory, analytic so that derivatives are exact up to the
-// finite-difference step.
-Pose TrajectoryAt(double t) {
+// finite-difference step. Variant 0: a slow Lissajous with the yaw turning;
+// 1: a faster figure-eight with yaw swinging back and forth; 2: a square-ish
+// orbit at two heights with larger tilts.
+Pose TrajectoryAt(int variant, double t) {
   Pose x;
-  x.p_WB = Eigen::Vector3d(1.5 * std::sin(0.31 * t), 1.5 * std::sin(0.47 * t + 1.0), 1.5 + 0.6 * std::sin(0.23 * t));
-  const double yaw = 0.35 * t;
-  const double pitch = 0.3 * std::sin(0.9 * t);
-  const double roll = 0.3 * std::sin(1.1 * t + 0.5);
+  double yaw = 0.0, pitch = 0.0, roll = 0.0;
+  switch (variant) {
+    case 1:
+      x.p_WB = Eigen::Vector3d(1.4 * std::sin(0.5 * t), 1.2 * std::sin(1.0 * t), 1.4 + 0.4 * std::sin(0.37 * t + 0.5));
+      yaw = 1.2 * std::sin(0.21 * t);
+      pitch = 0.25 * std::sin(1.3 * t + 0.2);
+      roll = 0.35 * std::sin(0.8 * t);
+      break;
+    case 2:
+      x.p_WB = Eigen::Vector3d(1.3 * std::cos(0.4 * t) + 0.3 * std::cos(1.2 * t),
+                               1.3 * std::sin(0.4 * t) - 0.3 * std::sin(1.2 * t),
+                               1.5 + 0.5 * std::tanh(3.0 * std::sin(0.15 * t)));
+      yaw = -0.25 * t + 0.5 * std::sin(0.6 * t);
+      pitch = 0.4 * std::sin(0.7 * t + 1.0);
+      roll = 0.4 * std::sin(0.9 * t);
+      break;
+    default:
+      x.p_WB =
+          Eigen::Vector3d(1.5 * std::sin(0.31 * t), 1.5 * std::sin(0.47 * t + 1.0), 1.5 + 0.6 * std::sin(0.23 * t));
+      yaw = 0.35 * t;
+      pitch = 0.3 * std::sin(0.9 * t);
+      roll = 0.3 * std::sin(1.1 * t + 0.5);
+      break;
+  }
   x.R_WB = RotZ(yaw) * RotY(pitch) * RotX(roll);
   return x;
 }
 
+// N(0, 1) and vector draws from the project's portable generator (the
+// standard distributions differ between standard libraries).
+Eigen::Vector3d Normal3(estimation::Rng& rng) {
+  const double x = rng.Normal(), y = rng.Normal(), z = rng.Normal();
+  return {x, y, z};
+}
+double UniformSym(estimation::Rng& rng) { return 2.0 * rng.Uniform() - 1.0; }
+double Exponential(estimation::Rng& rng, double mean) { return -mean * std::log(rng.UniformOpen0()); }
+
 }  // namespace
 
 SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
-  std::mt19937 rng(o.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> unif(-1.0, 1.0);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::exponential_distribution<double> nlos(1.0 / o.nlos_mean);
+  estimation::Rng rng(o.seed);
 
   SyntheticSurveyLog out;
   io::FlightLog& log = out.log;
@@ -53,12 +80,14 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
   for (int a = 0; a < o.n_anchors; ++a) {
     Eigen::Vector3d p = sites[a % sites.size()];
     if (o.coplanar_anchors) p.z() = hi.z();
-    if (o.collinear_anchors) p = Eigen::Vector3d(lo.x() + (hi.x() - lo.x()) * a / std::max(1, o.n_anchors - 1), lo.y(), hi.z());
+    if (o.collinear_anchors)
+      p = Eigen::Vector3d(lo.x() + (hi.x() - lo.x()) * a / std::max(1, o.n_anchors - 1), lo.y(), hi.z());
     tr.p_WA.push_back(p);
-    tr.bias.push_back(o.bias_sigma * gauss(rng));
+    tr.bias.push_back(o.bias_sigma * rng.Normal());
     io::AnchorPrior prior;
     prior.id = 10 + a;  // ids need not start at 0
-    prior.p_WA = p + o.prior_error * Eigen::Vector3d(unif(rng), unif(rng), unif(rng));
+    const double ex = UniformSym(rng), ey = UniformSym(rng), ez = UniformSym(rng);
+    prior.p_WA = p + o.prior_error * Eigen::Vector3d(ex, ey, ez);
     prior.sigma = o.prior_sigma;
     log.anchors.push_back(prior);
   }
@@ -74,7 +103,7 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
   for (int i = 0; i <= n_truth; ++i) {
     const double t = i / o.truth_rate_hz;
     if (in_gap(t)) continue;
-    const Pose x = TrajectoryAt(t);
+    const Pose x = TrajectoryAt(o.trajectory, t);
     log.truth->push_back({t, x.p_WB, Eigen::Quaterniond(x.R_WB)});
   }
 
@@ -83,11 +112,11 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
   for (int i = 0; i < n_uwb; ++i) {
     const double t = (i / 2) * 2.0 / o.uwb_rate_hz;
     const int a = i % o.n_anchors;
-    const Pose x = TrajectoryAt(t);
+    const Pose x = TrajectoryAt(o.trajectory, t);
     const Eigen::Vector3d p_WT = x.p_WB + x.R_WB * o.tag_offset_B;
-    double rho = (1.0 + o.range_scale) * (tr.p_WA[a] - p_WT).norm() + tr.bias[a] + o.range_sigma * gauss(rng);
-    if (unit(rng) < o.nlos_probability) {
-      rho += nlos(rng);
+    double rho = (1.0 + o.range_scale) * (tr.p_WA[a] - p_WT).norm() + tr.bias[a] + o.range_sigma * rng.Normal();
+    if (rng.Bernoulli(o.nlos_probability)) {
+      rho += Exponential(rng, o.nlos_mean);
       ++tr.n_nlos;
     }
     log.uwb.push_back({t, log.anchors[a].id, std::max(rho, 0.0), 0});
@@ -99,14 +128,15 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
     const int n_imu = static_cast<int>(o.duration * o.imu_rate_hz);
     for (int i = 0; i <= n_imu; ++i) {
       const double t = i / o.imu_rate_hz;
-      const Pose xm = TrajectoryAt(t - h), x0 = TrajectoryAt(t), xp = TrajectoryAt(t + h);
+      const Pose xm = TrajectoryAt(o.trajectory, t - h), x0 = TrajectoryAt(o.trajectory, t),
+                 xp = TrajectoryAt(o.trajectory, t + h);
       const Eigen::Vector3d a_W = (xp.p_WB - 2.0 * x0.p_WB + xm.p_WB) / (h * h);
       const Eigen::Vector3d w_B = LogSO3(xm.R_WB.transpose() * xp.R_WB) / (2.0 * h);
       io::ImuSample s;
       s.t = t;
-      s.w_m_B = w_B + o.gyro_bias + o.gyro_noise * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+      s.w_m_B = w_B + o.gyro_bias + o.gyro_noise * Normal3(rng);
       s.a_m_B = x0.R_WB.transpose() * (a_W + o.gravity * Eigen::Vector3d::UnitZ()) + o.accel_bias +
-                o.accel_noise * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+                o.accel_noise * Normal3(rng);
       log.imu.push_back(s);
     }
   }
@@ -114,8 +144,7 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
 }
 
 io::FlightLog MakeStaticImuLog(const SyntheticStaticImuOptions& o) {
-  std::mt19937 rng(o.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
+  estimation::Rng rng(o.seed);
   io::FlightLog log;
   log.meta.gravity = o.gravity;
   const Eigen::Matrix3d Ma_inv = o.accel_matrix.inverse();
@@ -126,8 +155,8 @@ io::FlightLog MakeStaticImuLog(const SyntheticStaticImuOptions& o) {
     io::ImuSample s;
     s.t = t;
     const Eigen::Vector3d f_B = R_WB.transpose() * (o.gravity * Eigen::Vector3d::UnitZ());
-    s.a_m_B = Ma_inv * f_B + o.accel_bias + o.accel_noise * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
-    s.w_m_B = Mg_inv * w_B + o.gyro_bias + o.gyro_noise * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+    s.a_m_B = Ma_inv * f_B + o.accel_bias + o.accel_noise * Normal3(rng);
+    s.w_m_B = Mg_inv * w_B + o.gyro_bias + o.gyro_noise * Normal3(rng);
     log.imu.push_back(s);
     t += dt;
   };
@@ -137,9 +166,9 @@ io::FlightLog MakeStaticImuLog(const SyntheticStaticImuOptions& o) {
   for (int k = 0; k < o.n_poses; ++k) {
     // Uniformly random next orientation, then the single-axis turn to it:
     // R(tau) = R_k Exp(s(tau) phi), s = (1 - cos(pi tau)) / 2, so w_B = s' phi.
-    const Eigen::Matrix3d R_next =
-        Eigen::Quaterniond(Eigen::Vector4d(gauss(rng), gauss(rng), gauss(rng), gauss(rng)).normalized())
-            .toRotationMatrix();
+    Eigen::Vector4d q;
+    for (int i = 0; i < 4; ++i) q[i] = rng.Normal();  // in sequence: argument order is unspecified
+    const Eigen::Matrix3d R_next = Eigen::Quaterniond(q.normalized()).toRotationMatrix();
     const Eigen::Vector3d phi = LogSO3(R.transpose() * R_next);
     const int n_move = static_cast<int>(o.motion_duration * o.rate_hz);
     for (int i = 0; i < n_move; ++i) {

@@ -14,6 +14,9 @@ namespace quadsmc::calibration {
 struct SyntheticSurveyOptions {
   std::uint32_t seed{1};
   double duration{120.0};      ///< [s]
+  /// Tag trajectory: 0 slow Lissajous with turning yaw, 1 faster figure-eight
+  /// with yaw swinging, 2 orbit at two heights with larger tilts.
+  int trajectory{0};
   double uwb_rate_hz{100.0};   ///< ranges per second, all anchors (round robin)
   double truth_rate_hz{100.0};
   double imu_rate_hz{200.0};   ///< 0: no imu.csv
@@ -54,8 +57,10 @@ struct SyntheticSurveyLog {
   SyntheticSurveyTruth truth;
 };
 
-/// A handheld-like tag trajectory (Lissajous in a 3 m x 3 m x 1.2 m volume,
-/// yaw turning, tilts up to ~17 deg) with truth, ranges and IMU.
+/// A handheld-like tag trajectory (by default a Lissajous in a 3 m x 3 m x
+/// 1.2 m volume, yaw turning, tilts up to ~17 deg; see `trajectory`) with
+/// truth, ranges and IMU, drawn from the portable estimation::Rng so that a
+/// seed gives the same log with any standard library.
 SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& options);
 
 struct SyntheticStaticImuOptions {

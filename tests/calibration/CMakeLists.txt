@@ -9,3 +9,4 @@ quadsmc_add_test(calibrate_to_export_test SOURCES calibrate_to_export_test.cc LI
 quadsmc_add_test(jacobian_covariance_test SOURCES jacobian_covariance_test.cc LIBS quadsmc::calibration)
 # Reaches the `calibrate` command (apps/calibrate_run.h) too.
 quadsmc_add_test(vehicle_identification_test SOURCES vehicle_identification_test.cc LIBS quadsmc::commands)
+quadsmc_add_test(flight_accuracy_test SOURCES flight_accuracy_test.cc LIBS quadsmc::calibration)

@@ -79,6 +79,26 @@ Eigen::Vector3d MultilaterateNear(const std::vector<std::vector<double>>& ranges
   return usable ? Eigen::Vector3d(r.p_W) : p;
 }
 
+// White-noise density [unit/sqrt(Hz)] of one IMU channel from its second
+// differences over the whole log: for white noise of per-sample sigma s,
+// x[k+1] - 2 x[k] + x[k-1] has variance 6 s^2, while a smooth motion adds
+// only its third derivative times dt^2 (the MAD keeps manoeuvres out).
+// Vibration counts as noise here, which is what the IMU factors must allow.
+double SecondDifferenceDensity(const std::vector<io::ImuSample>& imu, bool gyro, double dt) {
+  std::vector<double> per_axis;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<double> d2;
+    d2.reserve(imu.size());
+    for (std::size_t k = 1; k + 1 < imu.size(); ++k) {
+      const auto x = [&](std::size_t i) { return gyro ? imu[i].w_m_B[axis] : imu[i].a_m_B[axis]; };
+      d2.push_back(x(k + 1) - 2.0 * x(k) + x(k - 1));
+    }
+    per_axis.push_back(Summarise(d2).robust_sigma / std::sqrt(6.0));
+  }
+  const double rms = std::sqrt((per_axis[0] * per_axis[0] + per_axis[1] * per_axis[1] + per_axis[2] * per_axis[2]) / 3.0);
+  return rms * std::sqrt(dt);
+}
+
 }  // namespace
 
 FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions& opt) {
@@ -113,15 +133,22 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     a_var += (imu[i].a_m_B - a_mean).cwiseAbs2() / std::max(1, n_rest - 1);
   }
   const bool rest_is_still = n_rest >= 20 && a_var.cwiseSqrt().maxCoeff() < 0.2;
-  // Floors: in flight, vibration and the constant-bias model make the IMU
-  // worse than its noise at rest.
+  // Densities not given: from the second differences of the whole log
+  // (sensor noise plus flight vibration), floored by the densities seen at
+  // the initial rest when there is one.
   double n_g = opt.gyro_noise_density, n_a = opt.accel_noise_density;
-  if (n_g <= 0.0) n_g = rest_is_still ? std::max(5e-4, std::sqrt(w_var.mean() * dt)) : opt.fallback_gyro_noise_density;
-  if (n_a <= 0.0) n_a = rest_is_still ? std::max(5e-3, std::sqrt(a_var.mean() * dt)) : opt.fallback_accel_noise_density;
-  if (!rest_is_still && (opt.gyro_noise_density <= 0.0 || opt.accel_noise_density <= 0.0)) {
-    res.warnings.push_back(
-        "the log does not start at rest: IMU noise densities are the fallback values and the gyro "
-        "bias starts at 0");
+  if (n_g <= 0.0) {
+    n_g = SecondDifferenceDensity(imu, true, dt);
+    if (rest_is_still) n_g = std::max(n_g, std::sqrt(w_var.mean() * dt));
+    if (!(n_g > 0.0)) n_g = opt.fallback_gyro_noise_density;
+  }
+  if (n_a <= 0.0) {
+    n_a = SecondDifferenceDensity(imu, false, dt);
+    if (rest_is_still) n_a = std::max(n_a, std::sqrt(a_var.mean() * dt));
+    if (!(n_a > 0.0)) n_a = opt.fallback_accel_noise_density;
+  }
+  if (!rest_is_still) {
+    res.warnings.push_back("the log does not start at rest: the gyro bias starts at 0");
   }
   diag.gyro_noise_density = n_g;
   diag.accel_noise_density = n_a;
@@ -420,7 +447,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     << "), constant gyro and accel biases. Gauge: the centroid and mean heading of the estimated anchors equal those "
        "of anchors.yaml; gravity fixes tilt.\n\n";
   m << "- IMU noise densities used: gyro " << n_g << " rad/s/sqrt(Hz), accel " << n_a << " m/s^2/sqrt(Hz)"
-    << (rest_is_still ? " (from the initial rest, floored)" : " (fallback)") << "\n";
+    << (opt.gyro_noise_density > 0.0 && opt.accel_noise_density > 0.0 ? " (given)" : " (second differences of the log, at least the initial rest's)") << "\n";
   m << "- ranges used " << diag.n_ranges_used << ", outside the IMU span " << diag.n_ranges_dropped << "\n";
   m << "- range sigma used " << sigma << " m; residual 1.4826 MAD before (initial guess) " << diag.before.robust_sigma
     << " m, after " << diag.after.robust_sigma << " m\n";

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -70,7 +71,8 @@ Accuracy Evaluate(const SyntheticSurveyLog& syn, const FlightOutput& out) {
 TEST(FlightAccuracyExperiment, Print) {
   const char* env = std::getenv("QUADSMC_FLIGHT_EXPERIMENT");
   if (env == nullptr) GTEST_SKIP();
-  for (int traj = 0; traj < 3; ++traj) {
+  const int n_traj = std::getenv("NTRAJ") ? std::atoi(std::getenv("NTRAJ")) : 3;
+  for (int traj = 0; traj < n_traj; ++traj) {
     for (std::uint32_t seed : {2025u, 7u, 11u}) {
       SyntheticSurveyOptions o;
       o.seed = seed;
@@ -81,13 +83,55 @@ TEST(FlightAccuracyExperiment, Print) {
       io::FlightLog log = syn.log;
       log.truth.reset();
       FlightOptions fo;
+      if (const char* v = std::getenv("NG")) fo.gyro_noise_density = std::atof(v);
+      if (const char* v = std::getenv("NA")) fo.accel_noise_density = std::atof(v);
+      if (const char* v = std::getenv("ITER")) fo.max_iterations = std::atoi(v);
+      if (const char* v = std::getenv("KDT")) fo.keyframe_dt = std::atof(v);
+      if (std::getenv("PERANCHOR")) fo.bias = BiasModel::kPerAnchor;
+      if (std::getenv("NOBIAS")) fo.bias = BiasModel::kNone;
       const FlightOutput out = RunFlightCalibration(log, fo);
       const Accuracy acc = Evaluate(syn, out);
       std::printf("traj %d seed %u: anchors mean %.1f max %.1f cm, trajectory rms %.1f cm, sigma %.3f, %.2f s\n", traj,
                   seed, 100 * acc.anchor_mean, 100 * acc.anchor_max, 100 * acc.trajectory_rms,
                   out.diagnostics.after.robust_sigma, out.diagnostics.solve_seconds);
+      if (std::getenv("SUMMARY")) std::printf("  %s\n", out.diagnostics.solver_summary.c_str());
     }
   }
+}
+
+TEST(FlightAccuracyExperiment, Real) {
+  if (std::getenv("REAL") == nullptr) GTEST_SKIP();
+  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
+  io::FlightLog log = io::ReadFlightLog(dir);
+  log.truth.reset();
+  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
+  FlightOptions fo;
+  if (const char* v = std::getenv("NG")) fo.gyro_noise_density = std::atof(v);
+  if (const char* v = std::getenv("NA")) fo.accel_noise_density = std::atof(v);
+  if (std::getenv("TAG")) fo.estimate_tag_offset = true;
+  if (std::getenv("NOBIAS")) fo.bias = BiasModel::kNone;
+  const FlightOutput out = RunFlightCalibration(log, fo);
+  std::vector<Eigen::Vector3d> est, sur;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    est.push_back(out.result.anchors[a].p_WA);
+    sur.push_back(surveyed[a].p_WA);
+  }
+  const Yaw4Dof g = AlignYawTranslation(est, sur);
+  double raw = 0, rawmax = 0, al = 0, almax = 0;
+  for (std::size_t a = 0; a < est.size(); ++a) {
+    const double e0 = (est[a] - sur[a]).norm(), e1 = (g.Apply(est[a]) - sur[a]).norm();
+    raw += e0 / est.size();
+    al += e1 / est.size();
+    rawmax = std::max(rawmax, e0);
+    almax = std::max(almax, e1);
+    std::printf("anchor %d: err %.1f cm sigma %.1f %.1f %.1f cm\n", surveyed[a].id, 100 * e0,
+                100 * out.result.anchors[a].position_sigma.x(), 100 * out.result.anchors[a].position_sigma.y(),
+                100 * out.result.anchors[a].position_sigma.z());
+  }
+  std::printf("real: raw %.1f/%.1f cm, aligned %.1f/%.1f cm, sigma %.3f, n_g %.2e n_a %.2e, %.1f s\n%s\n", 100 * raw,
+              100 * rawmax, 100 * al, 100 * almax, out.diagnostics.after.robust_sigma,
+              out.diagnostics.gyro_noise_density, out.diagnostics.accel_noise_density,
+              out.diagnostics.solve_seconds, out.diagnostics.solver_summary.c_str());
 }
 
 }  // namespace

@@ -95,31 +95,23 @@ double SecondDifferenceDensity(const std::vector<io::ImuSample>& imu, bool gyro,
     }
     per_axis.push_back(Summarise(d2).robust_sigma / std::sqrt(6.0));
   }
-  const double rms = std::sqrt((per_axis[0] * per_axis[0] + per_axis[1] * per_axis[1] + per_axis[2] * per_axis[2]) / 3.0);
+  const double rms =
+      std::sqrt((per_axis[0] * per_axis[0] + per_axis[1] * per_axis[1] + per_axis[2] * per_axis[2]) / 3.0);
   return rms * std::sqrt(dt);
 }
 
-}  // namespace
+// The IMU noise model the factors use, and the gyro bias to start from.
+struct ImuNoise {
+  double n_g{}, n_a{};  // [rad/s/sqrt(Hz)], [m/s^2/sqrt(Hz)]
+  Eigen::Vector3d b_g0{Eigen::Vector3d::Zero()};
+  bool rest_is_still{false};
+};
 
-FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions& opt) {
-  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
-  if (log.imu.size() < 100) throw io::InputError(dir + "imu.csv", 0, "", "flight self-calibration needs imu.csv");
-  if (log.uwb.empty()) throw io::InputError(dir + "uwb.csv", 0, "", "flight self-calibration needs uwb.csv");
-  FlightOutput out;
-  FlightDiagnostics& diag = out.diagnostics;
-  CalibrationResult& res = out.result;
-  res.method = "flight";
-  const std::string coplanar = CheckAnchorGeometry(log);
-  if (!coplanar.empty()) res.warnings.push_back(coplanar);
-
-  const auto& imu = log.imu;
+// Densities not given: from the second differences of the whole log (sensor
+// noise plus flight vibration), at least those of the initial rest when
+// there is one; the gyro bias starts at the rest's mean rate.
+ImuNoise EstimateImuNoise(const std::vector<io::ImuSample>& imu, double dt, const FlightOptions& opt) {
   const int n_imu = static_cast<int>(imu.size());
-  const double g = log.meta.gravity;
-  std::vector<double> dts;
-  for (int i = 1; i < n_imu; ++i) dts.push_back(imu[i].t - imu[i - 1].t);
-  const double dt = Median(dts);
-
-  // Initial rest: noise densities and gyro bias.
   int n_rest = 0;
   while (n_rest < n_imu && imu[n_rest].t - imu.front().t < opt.initial_static_duration) ++n_rest;
   Eigen::Vector3d w_mean = Eigen::Vector3d::Zero(), a_mean = Eigen::Vector3d::Zero();
@@ -132,89 +124,85 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     w_var += (imu[i].w_m_B - w_mean).cwiseAbs2() / std::max(1, n_rest - 1);
     a_var += (imu[i].a_m_B - a_mean).cwiseAbs2() / std::max(1, n_rest - 1);
   }
-  const bool rest_is_still = n_rest >= 20 && a_var.cwiseSqrt().maxCoeff() < 0.2;
-  // Densities not given: from the second differences of the whole log
-  // (sensor noise plus flight vibration), floored by the densities seen at
-  // the initial rest when there is one.
-  double n_g = opt.gyro_noise_density, n_a = opt.accel_noise_density;
-  if (n_g <= 0.0) {
-    n_g = SecondDifferenceDensity(imu, true, dt);
-    if (rest_is_still) n_g = std::max(n_g, std::sqrt(w_var.mean() * dt));
-    if (!(n_g > 0.0)) n_g = opt.fallback_gyro_noise_density;
-  }
-  if (n_a <= 0.0) {
-    n_a = SecondDifferenceDensity(imu, false, dt);
-    if (rest_is_still) n_a = std::max(n_a, std::sqrt(a_var.mean() * dt));
-    if (!(n_a > 0.0)) n_a = opt.fallback_accel_noise_density;
-  }
-  if (!rest_is_still) {
-    res.warnings.push_back("the log does not start at rest: the gyro bias starts at 0");
-  }
-  diag.gyro_noise_density = n_g;
-  diag.accel_noise_density = n_a;
-  Eigen::Vector3d b_g = rest_is_still ? w_mean : Eigen::Vector3d::Zero();
-  Eigen::Vector3d b_a = Eigen::Vector3d::Zero();
+  ImuNoise noise;
+  noise.rest_is_still = n_rest >= 20 && a_var.cwiseSqrt().maxCoeff() < 0.2;
+  const auto density = [&](double given, bool gyro, const Eigen::Vector3d& rest_var, double fallback) {
+    if (given > 0.0) return given;
+    double n = SecondDifferenceDensity(imu, gyro, dt);
+    if (noise.rest_is_still) n = std::max(n, std::sqrt(rest_var.mean() * dt));
+    return n > 0.0 ? n : fallback;
+  };
+  noise.n_g = density(opt.gyro_noise_density, true, w_var, opt.fallback_gyro_noise_density);
+  noise.n_a = density(opt.accel_noise_density, false, a_var, opt.fallback_accel_noise_density);
+  if (noise.rest_is_still) noise.b_g0 = w_mean;
+  return noise;
+}
 
-  // Keyframes on IMU samples, over the span covered by ranges.
-  const int stride = std::max(1, static_cast<int>(std::lround(opt.keyframe_dt / dt)));
+// Keyframes on every `stride`-th IMU sample over the span covered by ranges.
+std::vector<Keyframe> PlaceKeyframes(const io::FlightLog& log, int stride, double keyframe_dt) {
+  const auto& imu = log.imu;
   const double t_lo = std::max(imu.front().t, log.uwb.front().t);
   const double t_hi = std::min(imu.back().t, log.uwb.back().t);
   std::vector<Keyframe> kf;
-  for (int i = 0; i < n_imu; i += stride) {
-    if (imu[i].t < t_lo - opt.keyframe_dt) continue;
-    if (imu[i].t > t_hi + opt.keyframe_dt) break;
+  for (int i = 0; i < static_cast<int>(imu.size()); i += stride) {
+    if (imu[i].t < t_lo - keyframe_dt) continue;
+    if (imu[i].t > t_hi + keyframe_dt) break;
     Keyframe k;
     k.imu_index = i;
     k.t = imu[i].t;
     kf.push_back(k);
   }
+  return kf;
+}
+
+// Each range attached to the keyframe before it, with the IMU steps from the
+// keyframe to the range time; ranges outside the keyframes are counted.
+std::vector<RangeObs> AttachRanges(const io::FlightLog& log, const std::vector<Keyframe>& kf, int& n_dropped) {
+  const auto& imu = log.imu;
+  const int n_imu = static_cast<int>(imu.size());
   const int n_kf = static_cast<int>(kf.size());
-  if (n_kf < 20) throw io::InputError(dir + "uwb.csv", 0, "t", "uwb.csv and imu.csv overlap by less than 20 keyframes");
-  diag.n_keyframes = n_kf;
-
-  // Ranges attached to the keyframe before them.
   std::vector<RangeObs> obs;
-  {
-    int k = 0;
-    for (const auto& u : log.uwb) {
-      if (u.t < kf.front().t || u.t >= kf.back().t) {
-        ++diag.n_ranges_dropped;
-        continue;
-      }
-      while (k + 1 < n_kf && kf[k + 1].t <= u.t) ++k;
-      RangeObs o;
-      o.keyframe = k;
-      o.anchor = log.AnchorIndex(u.anchor);
-      o.range = u.range;
-      int m = kf[k].imu_index;
-      while (m + 1 < n_imu && imu[m + 1].t <= u.t) ++m;
-      o.steps = Steps(imu, kf[k].imu_index, m);
-      if (u.t > imu[m].t) o.steps.push_back({imu[m].w_m_B, imu[m].a_m_B, u.t - imu[m].t});
-      obs.push_back(std::move(o));
+  int k = 0;
+  for (const auto& u : log.uwb) {
+    if (u.t < kf.front().t || u.t >= kf.back().t) {
+      ++n_dropped;
+      continue;
     }
+    while (k + 1 < n_kf && kf[k + 1].t <= u.t) ++k;
+    RangeObs o;
+    o.keyframe = k;
+    o.anchor = log.AnchorIndex(u.anchor);
+    o.range = u.range;
+    int m = kf[k].imu_index;
+    while (m + 1 < n_imu && imu[m + 1].t <= u.t) ++m;
+    o.steps = Steps(imu, kf[k].imu_index, m);
+    if (u.t > imu[m].t) o.steps.push_back({imu[m].w_m_B, imu[m].a_m_B, u.t - imu[m].t});
+    obs.push_back(std::move(o));
   }
-  diag.n_ranges_used = static_cast<int>(obs.size());
+  return obs;
+}
 
-  // --- Initial guess -------------------------------------------------------
-  // Positions by multilateration of the ranges within 0.15 s of each keyframe.
-  {
-    std::vector<Eigen::Vector3d> prior_p_WA;
-    for (const auto& a : log.anchors) prior_p_WA.push_back(a.p_WA);
-    Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    for (const auto& a : log.anchors) p += a.p_WA / static_cast<double>(log.anchors.size());
-    std::size_t lo = 0;
-    for (int k = 0; k < n_kf; ++k) {
-      std::vector<std::vector<double>> rs(log.anchors.size());
-      while (lo < log.uwb.size() && log.uwb[lo].t < kf[k].t - 0.15) ++lo;
-      for (std::size_t i = lo; i < log.uwb.size() && log.uwb[i].t <= kf[k].t + 0.15; ++i) {
-        rs[log.AnchorIndex(log.uwb[i].anchor)].push_back(log.uwb[i].range);
-      }
-      p = MultilaterateNear(rs, prior_p_WA, p);
-      kf[k].p_WB = p;
+// Keyframe positions by multilateration of the ranges within 0.15 s (prior anchors).
+void InitialPositions(const io::FlightLog& log, std::vector<Keyframe>& kf) {
+  std::vector<Eigen::Vector3d> prior_p_WA;
+  for (const auto& a : log.anchors) prior_p_WA.push_back(a.p_WA);
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (const auto& a : log.anchors) p += a.p_WA / static_cast<double>(log.anchors.size());
+  std::size_t lo = 0;
+  for (auto& k : kf) {
+    std::vector<std::vector<double>> rs(log.anchors.size());
+    while (lo < log.uwb.size() && log.uwb[lo].t < k.t - 0.15) ++lo;
+    for (std::size_t i = lo; i < log.uwb.size() && log.uwb[i].t <= k.t + 0.15; ++i) {
+      rs[log.AnchorIndex(log.uwb[i].anchor)].push_back(log.uwb[i].range);
     }
+    p = MultilaterateNear(rs, prior_p_WA, p);
+    k.p_WB = p;
   }
-  // Smoothed positions (1 s moving average) for velocity and acceleration.
-  const int half = std::max(1, static_cast<int>(std::lround(0.5 / (stride * dt))));
+}
+
+// Moving average of the keyframe positions over +-half keyframes.
+std::vector<Eigen::Vector3d> SmoothedPositions(const std::vector<Keyframe>& kf, int half) {
+  const int n_kf = static_cast<int>(kf.size());
   std::vector<Eigen::Vector3d> ps(n_kf);
   for (int k = 0; k < n_kf; ++k) {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
@@ -222,12 +210,25 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     for (int j = std::max(0, k - half); j <= std::min(n_kf - 1, k + half); ++j, ++n) s += kf[j].p_WB;
     ps[k] = s / n;
   }
+  return ps;
+}
+
+// Velocities by central differences of the smoothed positions.
+void InitialVelocities(const std::vector<Eigen::Vector3d>& ps, std::vector<Keyframe>& kf) {
+  const int n_kf = static_cast<int>(kf.size());
   for (int k = 0; k < n_kf; ++k) {
     const int a = std::max(0, k - 1), b = std::min(n_kf - 1, k + 1);
     kf[k].v_WB_W = (ps[b] - ps[a]) / (kf[b].t - kf[a].t);
   }
-  // Attitude: relative rotations from the gyro, then the initial attitude that
-  // best maps the body specific force onto a_W + g e3 (Kabsch), over <= 30 s.
+}
+
+// Attitudes: relative rotations from the gyro, then the initial attitude that
+// best maps the body specific force onto a_W + g e3 (Kabsch), over <= 30 s.
+void InitialAttitudes(const std::vector<io::ImuSample>& imu, const std::vector<Eigen::Vector3d>& ps, int half,
+                      int stride, double g, const Eigen::Vector3d& b_g, const Eigen::Vector3d& b_a,
+                      std::vector<Keyframe>& kf) {
+  const int n_kf = static_cast<int>(kf.size());
+  const int n_imu = static_cast<int>(imu.size());
   std::vector<Eigen::Matrix3d> R_rel(n_kf, Eigen::Matrix3d::Identity());
   for (int k = 1; k < n_kf; ++k) {
     Eigen::Matrix3d R = R_rel[k - 1];
@@ -236,120 +237,139 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     }
     R_rel[k] = R;
   }
-  {
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    for (int k = half; k < n_kf - half && kf[k].t - kf.front().t < 30.0; ++k) {
-      const double h = kf[k + half].t - kf[k].t;
-      const Eigen::Vector3d a_W = (ps[k + half] - 2.0 * ps[k] + ps[k - half]) / (h * h);
-      Eigen::Vector3d f = Eigen::Vector3d::Zero();
-      int n = 0;
-      for (int i = std::max(0, kf[k].imu_index - stride / 2); i <= std::min(n_imu - 1, kf[k].imu_index + stride / 2);
-           ++i, ++n) {
-        f += imu[i].a_m_B;
-      }
-      f = f / n - b_a;
-      const Eigen::Vector3d y = a_W + g * Eigen::Vector3d::UnitZ();
-      const Eigen::Vector3d x = R_rel[k] * f;
-      H += x * y.transpose();
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (int k = half; k < n_kf - half && kf[k].t - kf.front().t < 30.0; ++k) {
+    const double h = kf[k + half].t - kf[k].t;
+    const Eigen::Vector3d a_W = (ps[k + half] - 2.0 * ps[k] + ps[k - half]) / (h * h);
+    Eigen::Vector3d f = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (int i = std::max(0, kf[k].imu_index - stride / 2); i <= std::min(n_imu - 1, kf[k].imu_index + stride / 2);
+         ++i, ++n) {
+      f += imu[i].a_m_B;
     }
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-    D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
-    const Eigen::Matrix3d R0 = svd.matrixV() * D * svd.matrixU().transpose();
-    for (int k = 0; k < n_kf; ++k) kf[k].q_WB = Eigen::Quaterniond(R0 * R_rel[k]).normalized();
+    f = f / n - b_a;
+    const Eigen::Vector3d y = a_W + g * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d x = R_rel[k] * f;
+    H += x * y.transpose();
   }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  const Eigen::Matrix3d R0 = svd.matrixV() * D * svd.matrixU().transpose();
+  for (int k = 0; k < n_kf; ++k) kf[k].q_WB = Eigen::Quaterniond(R0 * R_rel[k]).normalized();
+}
 
-  // --- Problem -------------------------------------------------------------
+// Every unknown of the problem, in memory whose addresses Ceres holds.
+struct FlightState {
+  std::vector<Keyframe> kf;
+  std::vector<Eigen::Vector3d> p_WA;
+  std::vector<double> bias;  // [0] when shared
+  double b_aa{0.0};
+  Eigen::Vector3d dtag_B{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d b_g{Eigen::Vector3d::Zero()}, b_a{Eigen::Vector3d::Zero()};
+  double* BiasOf(BiasModel model, int a) { return model == BiasModel::kPerAnchor ? &bias[a] : &bias[0]; }
+};
+
+// The range increments at the current IMU biases.
+void UpdateIncrements(const FlightState& x, std::vector<RangeObs>& obs) {
+  for (auto& o : obs) {
+    const Preintegrated<double> d = Preintegrate<double>(o.steps, x.b_g.data(), x.b_a.data());
+    o.dq = d.dq;
+    o.dp = d.dp;
+    o.tau = d.dt;
+  }
+}
+
+// Range residuals [m] (unwhitened) at the current state.
+std::vector<double> RangeResiduals(const io::FlightLog& log, const FlightOptions& opt, const std::vector<RangeObs>& obs,
+                                   FlightState& x) {
+  std::vector<double> e(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const auto& o = obs[i];
+    const Keyframe& k = x.kf[o.keyframe];
+    FlightRangeFactor f(o.dq, o.dp, o.tau, log.meta.gravity, log.meta.tag_offset_B, o.range, 1.0);
+    f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), x.p_WA[o.anchor].data(), x.BiasOf(opt.bias, o.anchor),
+      x.dtag_B.data(), &e[i]);
+  }
+  return e;
+}
+
+// The Ceres problem: IMU factors, range factors under the robust loss,
+// anchor-to-anchor ranges, anchor priors, the gauge, and the fixed blocks.
+std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const FlightOptions& opt,
+                                             const std::vector<RangeObs>& obs, const ImuNoise& noise, double sigma,
+                                             FlightState& x) {
+  const auto& imu = log.imu;
+  const double g = log.meta.gravity;
+  const int n_kf = static_cast<int>(x.kf.size());
   const int n_anchors = static_cast<int>(log.anchors.size());
-  std::vector<Eigen::Vector3d> p_WA(n_anchors);
-  std::vector<Eigen::Vector3d> p_prior(n_anchors);
-  for (int a = 0; a < n_anchors; ++a) p_prior[a] = p_WA[a] = log.anchors[a].p_WA;
-  std::vector<double> bias(n_anchors, 0.0);
-  double b_aa = 0.0;
-  Eigen::Vector3d dtag_B = Eigen::Vector3d::Zero();
-  const auto bias_of = [&](int a) { return opt.bias == BiasModel::kPerAnchor ? &bias[a] : &bias[0]; };
-
-  const auto update_increments = [&]() {
-    for (auto& o : obs) {
-      const Preintegrated<double> d = Preintegrate<double>(o.steps, b_g.data(), b_a.data());
-      o.dq = d.dq;
-      o.dp = d.dp;
-      o.tau = d.dt;
+  auto problem = std::make_unique<ceres::Problem>();
+  ceres::LossFunction* loss = nullptr;
+  if (opt.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(opt.loss_scale_sigmas);
+  if (opt.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(opt.loss_scale_sigmas);
+  for (int k = 0; k + 1 < n_kf; ++k) {
+    Keyframe& a = x.kf[k];
+    Keyframe& b = x.kf[k + 1];
+    problem->AddResidualBlock(ImuFactor::Create(Steps(imu, a.imu_index, b.imu_index), g, noise.n_g, noise.n_a), nullptr,
+                              a.p_WB.data(), a.v_WB_W.data(), a.q_WB.coeffs().data(), b.p_WB.data(), b.v_WB_W.data(),
+                              b.q_WB.coeffs().data(), x.b_g.data(), x.b_a.data());
+  }
+  for (auto& k : x.kf) problem->SetManifold(k.q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
+  for (const auto& o : obs) {
+    Keyframe& k = x.kf[o.keyframe];
+    problem->AddResidualBlock(FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, sigma),
+                              loss, k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), x.p_WA[o.anchor].data(),
+                              x.BiasOf(opt.bias, o.anchor), x.dtag_B.data());
+  }
+  if (log.anchor_ranges) {
+    for (const auto& r : *log.anchor_ranges) {
+      problem->AddResidualBlock(AnchorAnchorRangeResidual::Create(r.range, sigma), loss,
+                                x.p_WA[log.AnchorIndex(r.a)].data(), x.p_WA[log.AnchorIndex(r.b)].data(), &x.b_aa);
     }
-  };
-  update_increments();
-  const auto range_residuals = [&]() {
-    std::vector<double> e(obs.size());
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      const auto& o = obs[i];
-      const Keyframe& k = kf[o.keyframe];
-      double r = 0.0;
-      FlightRangeFactor f(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, 1.0);
-      f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(), bias_of(o.anchor), dtag_B.data(),
-        &r);
-      e[i] = r;
+  }
+  std::vector<double*> anchor_blocks;
+  std::vector<Eigen::Vector3d> p_prior;
+  for (int a = 0; a < n_anchors; ++a) {
+    double* p = x.p_WA[a].data();
+    anchor_blocks.push_back(p);
+    p_prior.push_back(log.anchors[a].p_WA);
+    if (!problem->HasParameterBlock(p)) problem->AddParameterBlock(p, 3);
+    if (log.anchors[a].sigma <= 0.0) {
+      problem->SetParameterBlockConstant(p);
+    } else if (opt.anchor_prior_sigma_scale > 0.0) {
+      problem->AddResidualBlock(
+          VectorPriorResidual<3>::Create(log.anchors[a].p_WA, log.anchors[a].sigma * opt.anchor_prior_sigma_scale),
+          nullptr, p);
     }
-    return e;
-  };
-  diag.before = Summarise(range_residuals());
+  }
+  // Gauge: origin and heading of W = those of the prior anchor set (0.1 mm stiff).
+  problem->AddResidualBlock(AnchorGaugeResidual::Create(p_prior, 1e-4), nullptr, anchor_blocks);
+  if (opt.bias == BiasModel::kNone) problem->SetParameterBlockConstant(&x.bias[0]);
+  if (!opt.estimate_tag_offset) {
+    problem->SetParameterBlockConstant(x.dtag_B.data());
+  } else if (opt.tag_offset_prior_sigma > 0.0) {
+    problem->AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma),
+                              nullptr, x.dtag_B.data());
+  }
+  return problem;
+}
 
+// Two solver passes: a coarse one (a few iterations at a conservative sigma),
+// then one with the re-estimated range sigma and the increments at the new
+// IMU bias. Returns the final problem (for the covariance).
+std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const FlightOptions& opt, const ImuNoise& noise,
+                                            std::vector<RangeObs>& obs, FlightState& x, FlightDiagnostics& diag) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool auto_sigma = opt.range_sigma <= 0.0;
   double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.05) : opt.range_sigma;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
-  // Pass 0 is coarse (a few iterations at a conservative sigma); pass 1 refines
-  // with the re-estimated sigma and the increments at the new bias.
   for (int pass = 0; pass < 2; ++pass) {
     if (pass > 0) {
-      update_increments();
-      if (auto_sigma) sigma = std::max(Summarise(range_residuals()).robust_sigma, 1e-3);
+      UpdateIncrements(x, obs);
+      if (auto_sigma) sigma = std::max(Summarise(RangeResiduals(log, opt, obs, x)).robust_sigma, 1e-3);
     }
-    problem = std::make_unique<ceres::Problem>();
-    ceres::LossFunction* loss = nullptr;
-    if (opt.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(opt.loss_scale_sigmas);
-    if (opt.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(opt.loss_scale_sigmas);
-    for (int k = 0; k + 1 < n_kf; ++k) {
-      problem->AddResidualBlock(ImuFactor::Create(Steps(imu, kf[k].imu_index, kf[k + 1].imu_index), g, n_g, n_a),
-                                nullptr, kf[k].p_WB.data(), kf[k].v_WB_W.data(), kf[k].q_WB.coeffs().data(),
-                                kf[k + 1].p_WB.data(), kf[k + 1].v_WB_W.data(), kf[k + 1].q_WB.coeffs().data(),
-                                b_g.data(), b_a.data());
-    }
-    for (int k = 0; k < n_kf; ++k) problem->SetManifold(kf[k].q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
-    for (const auto& o : obs) {
-      Keyframe& k = kf[o.keyframe];
-      problem->AddResidualBlock(FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, sigma),
-                                loss, k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), p_WA[o.anchor].data(),
-                                bias_of(o.anchor), dtag_B.data());
-    }
-    if (log.anchor_ranges) {
-      for (const auto& r : *log.anchor_ranges) {
-        problem->AddResidualBlock(AnchorAnchorRangeResidual::Create(r.range, sigma), loss,
-                                  p_WA[log.AnchorIndex(r.a)].data(), p_WA[log.AnchorIndex(r.b)].data(), &b_aa);
-      }
-    }
-    std::vector<double*> anchor_blocks;
-    for (int a = 0; a < n_anchors; ++a) {
-      anchor_blocks.push_back(p_WA[a].data());
-      if (!problem->HasParameterBlock(p_WA[a].data())) problem->AddParameterBlock(p_WA[a].data(), 3);
-      if (log.anchors[a].sigma <= 0.0) {
-        problem->SetParameterBlockConstant(p_WA[a].data());
-      } else if (opt.anchor_prior_sigma_scale > 0.0) {
-        problem->AddResidualBlock(
-            VectorPriorResidual<3>::Create(log.anchors[a].p_WA, log.anchors[a].sigma * opt.anchor_prior_sigma_scale),
-            nullptr, p_WA[a].data());
-      }
-    }
-    // Gauge: origin and heading of W = those of the prior anchor set (0.1 mm stiff).
-    problem->AddResidualBlock(AnchorGaugeResidual::Create(p_prior, 1e-4), nullptr, anchor_blocks);
-    if (opt.bias == BiasModel::kNone) problem->SetParameterBlockConstant(&bias[0]);
-    if (!opt.estimate_tag_offset) {
-      problem->SetParameterBlockConstant(dtag_B.data());
-    } else if (opt.tag_offset_prior_sigma > 0.0) {
-      problem->AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma),
-                                nullptr, dtag_B.data());
-    }
-
+    problem = BuildProblem(log, opt, obs, noise, sigma, x);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     so.max_num_iterations = pass == 0 ? std::min(opt.max_iterations, 8) : opt.max_iterations;
@@ -363,94 +383,112 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   diag.range_sigma_used = sigma;
   if (!summary.IsSolutionUsable())
     throw std::runtime_error("flight calibration: solver failed: " + diag.solver_summary);
+  return problem;
+}
 
-  // Covariance of the calibration unknowns (trajectory marginalised).
-  std::vector<const double*> blocks;
-  for (int a = 0; a < n_anchors; ++a) {
-    if (!problem->IsParameterBlockConstant(p_WA[a].data())) blocks.push_back(p_WA[a].data());
-  }
-  const double* b_block = opt.bias == BiasModel::kNone ? nullptr : &bias[0];
-  std::vector<const double*> bias_blocks;
-  if (opt.bias == BiasModel::kShared) bias_blocks.push_back(&bias[0]);
-  if (opt.bias == BiasModel::kPerAnchor) {
-    for (int a = 0; a < n_anchors; ++a) {
-      if (problem->HasParameterBlock(&bias[a])) bias_blocks.push_back(&bias[a]);
+// Marginal sigmas of the calibration unknowns (trajectory marginalised).
+class FlightCovariance {
+ public:
+  FlightCovariance(ceres::Problem& problem, const FlightOptions& opt, FlightState& x)
+      : problem_(problem), cov_(Options(opt)) {
+    std::vector<const double*> blocks;
+    for (auto& p : x.p_WA) {
+      if (!problem.IsParameterBlockConstant(p.data())) blocks.push_back(p.data());
     }
+    if (opt.bias != BiasModel::kNone) {
+      for (auto& b : x.bias) {
+        if (problem.HasParameterBlock(&b)) blocks.push_back(&b);
+      }
+    }
+    blocks.push_back(x.b_g.data());
+    blocks.push_back(x.b_a.data());
+    if (opt.estimate_tag_offset) blocks.push_back(x.dtag_B.data());
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (const double* b : blocks) pairs.emplace_back(b, b);
+    ok_ = cov_.Compute(pairs, &problem);
   }
-  for (const double* b : bias_blocks) blocks.push_back(b);
-  blocks.push_back(b_g.data());
-  blocks.push_back(b_a.data());
-  if (opt.estimate_tag_offset) blocks.push_back(dtag_B.data());
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (const double* b : blocks) pairs.emplace_back(b, b);
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;
-  co.num_threads = opt.num_threads;
-  ceres::Covariance cov(co);
-  const bool cov_ok = cov.Compute(pairs, problem.get());
-  if (!cov_ok) res.warnings.push_back("covariance could not be computed (rank deficient); sigmas are NaN");
-  const auto diag_sigma = [&](const double* b, int n) {
+  bool ok() const { return ok_; }
+  // NaN when the covariance failed, 0 for a fixed or absent block.
+  Eigen::VectorXd Sigma(double* b, int n) const {
     Eigen::VectorXd s = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
-    if (!cov_ok || !problem->HasParameterBlock(const_cast<double*>(b)) ||
-        problem->IsParameterBlockConstant(const_cast<double*>(b))) {
-      if (cov_ok) s.setZero();
-      return s;
-    }
+    if (!ok_) return s;
+    if (!problem_.HasParameterBlock(b) || problem_.IsParameterBlockConstant(b)) return Eigen::VectorXd::Zero(n);
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(n, n);
-    cov.GetCovarianceBlock(b, b, C.data());
-    return Eigen::VectorXd(C.diagonal().cwiseSqrt());
-  };
-
-  const std::vector<double> e_after = range_residuals();
-  diag.after = Summarise(e_after);
-  diag.outliers_per_anchor.assign(n_anchors, 0);
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    if (std::abs(e_after[i] - diag.after.median) > opt.outlier_sigmas * diag.after.robust_sigma) {
-      ++diag.outliers_per_anchor[obs[i].anchor];
-    }
+    cov_.GetCovarianceBlock(b, b, C.data());
+    return C.diagonal().cwiseSqrt();
   }
-  for (int a = 0; a < n_anchors; ++a) {
+
+ private:
+  static ceres::Covariance::Options Options(const FlightOptions& opt) {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;
+    co.num_threads = opt.num_threads;
+    return co;
+  }
+  ceres::Problem& problem_;
+  ceres::Covariance cov_;
+  bool ok_{false};
+};
+
+// Ranges further than outlier_sigmas robust sigmas from the median, per anchor.
+std::vector<int> OutliersPerAnchor(const std::vector<RangeObs>& obs, const std::vector<double>& e,
+                                   const ResidualStats& stats, double outlier_sigmas, int n_anchors) {
+  std::vector<int> n(n_anchors, 0);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (std::abs(e[i] - stats.median) > outlier_sigmas * stats.robust_sigma) ++n[obs[i].anchor];
+  }
+  return n;
+}
+
+// Anchors, range bias, IMU biases and the range model, with their sigmas.
+void FillResult(const io::FlightLog& log, const FlightOptions& opt, const FlightCovariance& cov,
+                const FlightDiagnostics& diag, FlightState& x, CalibrationResult& res) {
+  if (!cov.ok()) res.warnings.push_back("covariance could not be computed (rank deficient); sigmas are NaN");
+  for (std::size_t a = 0; a < log.anchors.size(); ++a) {
     AnchorEstimate e;
     e.id = log.anchors[a].id;
-    e.p_WA = p_WA[a];
-    e.position_sigma = diag_sigma(p_WA[a].data(), 3);
-    if (b_block) {
-      e.range_bias = *bias_of(a);
-      e.range_bias_sigma = diag_sigma(bias_of(a), 1)[0];
+    e.p_WA = x.p_WA[a];
+    e.position_sigma = cov.Sigma(x.p_WA[a].data(), 3);
+    if (opt.bias != BiasModel::kNone) {
+      double* b = x.BiasOf(opt.bias, static_cast<int>(a));
+      e.range_bias = *b;
+      e.range_bias_sigma = cov.Sigma(b, 1)[0];
     }
     res.anchors.push_back(e);
   }
   ImuEstimate ie;
-  ie.gyro_bias = b_g;
-  ie.gyro_bias_sigma = diag_sigma(b_g.data(), 3);
-  ie.accel_bias = b_a;
-  ie.accel_bias_sigma = diag_sigma(b_a.data(), 3);
+  ie.gyro_bias = x.b_g;
+  ie.gyro_bias_sigma = cov.Sigma(x.b_g.data(), 3);
+  ie.accel_bias = x.b_a;
+  ie.accel_bias_sigma = cov.Sigma(x.b_a.data(), 3);
   res.imu = ie;
   res.range_model.residual_sigma_m = diag.after.robust_sigma;
   if (opt.estimate_tag_offset) {
-    res.range_model.tag_offset_B = log.meta.tag_offset_B + dtag_B;
-    res.range_model.tag_offset_sigma = diag_sigma(dtag_B.data(), 3);
+    res.range_model.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
+    res.range_model.tag_offset_sigma = cov.Sigma(x.dtag_B.data(), 3);
   }
-  for (const auto& k : kf) {
-    diag.keyframe_t.push_back(k.t);
-    diag.keyframe_p_WB.push_back(k.p_WB);
-  }
+}
 
+// The Markdown report of a flight self-calibration.
+std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, const ImuNoise& noise, double keyframe_dt,
+                         const FlightDiagnostics& diag, const CalibrationResult& res) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
   std::ostringstream m;
   m << std::setprecision(4);
   m << "# quadsmc calibration report: flight (self-calibration, no truth)\n\nLog: `" << log.folder << "`\n\n";
-  m << "Unknowns: " << n_kf << " keyframes (every " << stride * dt << " s: position, velocity, attitude), anchor "
-    << "positions, range bias ("
+  m << "Unknowns: " << diag.n_keyframes << " keyframes (every " << keyframe_dt
+    << " s: position, velocity, attitude), anchor positions, range bias ("
     << (opt.bias == BiasModel::kNone     ? "none"
         : opt.bias == BiasModel::kShared ? "shared"
                                          : "per anchor")
     << "), constant gyro and accel biases. Gauge: the centroid and mean heading of the estimated anchors equal those "
        "of anchors.yaml; gravity fixes tilt.\n\n";
-  m << "- IMU noise densities used: gyro " << n_g << " rad/s/sqrt(Hz), accel " << n_a << " m/s^2/sqrt(Hz)"
-    << (opt.gyro_noise_density > 0.0 && opt.accel_noise_density > 0.0 ? " (given)" : " (second differences of the log, at least the initial rest's)") << "\n";
+  const bool given = opt.gyro_noise_density > 0.0 && opt.accel_noise_density > 0.0;
+  m << "- IMU noise densities used: gyro " << noise.n_g << " rad/s/sqrt(Hz), accel " << noise.n_a << " m/s^2/sqrt(Hz)"
+    << (given ? " (given)" : " (second differences of the log, at least the initial rest's)") << "\n";
   m << "- ranges used " << diag.n_ranges_used << ", outside the IMU span " << diag.n_ranges_dropped << "\n";
-  m << "- range sigma used " << sigma << " m; residual 1.4826 MAD before (initial guess) " << diag.before.robust_sigma
-    << " m, after " << diag.after.robust_sigma << " m\n";
+  m << "- range sigma used " << diag.range_sigma_used << " m; residual 1.4826 MAD before (initial guess) "
+    << diag.before.robust_sigma << " m, after " << diag.after.robust_sigma << " m\n";
   m << "\n## Warnings\n\n";
   if (res.warnings.empty()) m << "none\n";
   for (const auto& w : res.warnings) m << "- " << w << "\n";
@@ -467,11 +505,12 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   }
   m.unsetf(std::ios::floatfield);
   m << std::setprecision(5);
-  if (b_block)
+  if (res.anchors[0].range_bias)
     m << "\nRange bias (anchor " << res.anchors[0].id << "): " << *res.anchors[0].range_bias << " +- "
       << res.anchors[0].range_bias_sigma << " m\n";
-  m << "\nGyro bias " << b_g.transpose() << " +- " << ie.gyro_bias_sigma.transpose() << " rad/s\n\nAccel bias "
-    << b_a.transpose() << " +- " << ie.accel_bias_sigma.transpose() << " m/s^2\n";
+  const ImuEstimate& ie = *res.imu;
+  m << "\nGyro bias " << ie.gyro_bias->transpose() << " +- " << ie.gyro_bias_sigma.transpose()
+    << " rad/s\n\nAccel bias " << ie.accel_bias->transpose() << " +- " << ie.accel_bias_sigma.transpose() << " m/s^2\n";
   m << "\n## Solver\n\n" << diag.solver_summary << "\n\nSolve time " << diag.solve_seconds << " s.\n";
   if (res.range_model.tag_offset_B) {
     m << "\nTag offset (log.yaml + correction) " << res.range_model.tag_offset_B->transpose() << " +- "
@@ -479,7 +518,64 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   }
   m << "\nNot estimated in this run: IMU scale/misalignment (identity assumed), range scale"
     << (opt.estimate_tag_offset ? "" : ", tag offset (log.yaml value used)") << ".\n";
-  res.report_markdown = m.str();
+  return m.str();
+}
+
+}  // namespace
+
+FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions& opt) {
+  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
+  if (log.imu.size() < 100) throw io::InputError(dir + "imu.csv", 0, "", "flight self-calibration needs imu.csv");
+  if (log.uwb.empty()) throw io::InputError(dir + "uwb.csv", 0, "", "flight self-calibration needs uwb.csv");
+  FlightOutput out;
+  FlightDiagnostics& diag = out.diagnostics;
+  CalibrationResult& res = out.result;
+  res.method = "flight";
+  const std::string coplanar = CheckAnchorGeometry(log);
+  if (!coplanar.empty()) res.warnings.push_back(coplanar);
+
+  std::vector<double> dts;
+  for (std::size_t i = 1; i < log.imu.size(); ++i) dts.push_back(log.imu[i].t - log.imu[i - 1].t);
+  const double dt = Median(dts);
+  const ImuNoise noise = EstimateImuNoise(log.imu, dt, opt);
+  if (!noise.rest_is_still) res.warnings.push_back("the log does not start at rest: the gyro bias starts at 0");
+  diag.gyro_noise_density = noise.n_g;
+  diag.accel_noise_density = noise.n_a;
+
+  FlightState x;
+  const int stride = std::max(1, static_cast<int>(std::lround(opt.keyframe_dt / dt)));
+  x.kf = PlaceKeyframes(log, stride, opt.keyframe_dt);
+  const int n_kf = static_cast<int>(x.kf.size());
+  if (n_kf < 20) throw io::InputError(dir + "uwb.csv", 0, "t", "uwb.csv and imu.csv overlap by less than 20 keyframes");
+  diag.n_keyframes = n_kf;
+  std::vector<RangeObs> obs = AttachRanges(log, x.kf, diag.n_ranges_dropped);
+  diag.n_ranges_used = static_cast<int>(obs.size());
+
+  x.b_g = noise.b_g0;
+  InitialPositions(log, x.kf);
+  const int half = std::max(1, static_cast<int>(std::lround(0.5 / (stride * dt))));  // 1 s smoothing window
+  const std::vector<Eigen::Vector3d> ps = SmoothedPositions(x.kf, half);
+  InitialVelocities(ps, x.kf);
+  InitialAttitudes(log.imu, ps, half, stride, log.meta.gravity, x.b_g, x.b_a, x.kf);
+
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  for (const auto& a : log.anchors) x.p_WA.push_back(a.p_WA);
+  x.bias.assign(n_anchors, 0.0);
+  UpdateIncrements(x, obs);
+  diag.before = Summarise(RangeResiduals(log, opt, obs, x));
+
+  const std::unique_ptr<ceres::Problem> problem = SolveFlight(log, opt, noise, obs, x, diag);
+  const FlightCovariance cov(*problem, opt, x);
+
+  const std::vector<double> e_after = RangeResiduals(log, opt, obs, x);
+  diag.after = Summarise(e_after);
+  diag.outliers_per_anchor = OutliersPerAnchor(obs, e_after, diag.after, opt.outlier_sigmas, n_anchors);
+  FillResult(log, opt, cov, diag, x, res);
+  for (const auto& k : x.kf) {
+    diag.keyframe_t.push_back(k.t);
+    diag.keyframe_p_WB.push_back(k.p_WB);
+  }
+  res.report_markdown = FlightReport(log, opt, noise, stride * dt, diag, res);
   return out;
 }
 

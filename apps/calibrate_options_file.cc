@@ -81,6 +81,7 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
   o.loss = ReadLoss(m, o.loss);
   o.loss_scale_sigmas = m.GetPositive("loss_scale_sigmas", o.loss_scale_sigmas);
   o.range_sigma = m.GetDouble("range_sigma", o.range_sigma);
+  o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);
   o.num_threads = ReadCount(m, "num_threads", o.num_threads, 1);

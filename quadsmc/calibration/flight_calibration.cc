@@ -14,6 +14,7 @@
 #include <Eigen/SVD>
 
 #include "quadsmc/calibration/flight_residuals.h"
+#include "quadsmc/calibration/jacobian_covariance.h"
 #include "quadsmc/calibration/range_residuals.h"
 #include "quadsmc/core/estimation/multilateration.h"
 #include "quadsmc/core/so3.h"
@@ -440,19 +441,40 @@ std::vector<int> OutliersPerAnchor(const std::vector<RangeObs>& obs, const std::
   return n;
 }
 
-// Anchors, range bias, IMU biases and the range model, with their sigmas.
+// Per anchor, the integrated autocorrelation time of its range residuals in
+// time order (all 1 when `correlated` is false).
+std::vector<double> AutocorrelationTimes(const std::vector<RangeObs>& obs, const std::vector<double>& e, int n_anchors,
+                                         bool correlated) {
+  std::vector<double> tau(n_anchors, 1.0);
+  if (!correlated) return tau;
+  std::vector<std::vector<double>> series(n_anchors);
+  for (std::size_t i = 0; i < obs.size(); ++i) series[obs[i].anchor].push_back(e[i]);
+  for (int a = 0; a < n_anchors; ++a) {
+    if (series[a].size() > 2) tau[a] = IntegratedAutocorrelationTime(series[a]);
+  }
+  return tau;
+}
+
+// Anchors, range bias, IMU biases and the range model, with their sigmas. An
+// anchor's position is determined by its own ranges (the prior is ~20x
+// weaker), so n / tau_a independent ranges widen its sigma by sqrt(tau_a);
+// a shared bias sees every anchor's ranges: sqrt of the mean tau. The IMU
+// biases and the tag offset keep the white-residual sigmas.
 void FillResult(const io::FlightLog& log, const FlightOptions& opt, const FlightCovariance& cov,
                 const FlightDiagnostics& diag, FlightState& x, CalibrationResult& res) {
   if (!cov.ok()) res.warnings.push_back("covariance could not be computed (rank deficient); sigmas are NaN");
+  const std::vector<double>& tau = diag.autocorrelation_time;
+  double tau_mean = 0.0;
+  for (double t : tau) tau_mean += t / static_cast<double>(tau.size());
   for (std::size_t a = 0; a < log.anchors.size(); ++a) {
     AnchorEstimate e;
     e.id = log.anchors[a].id;
     e.p_WA = x.p_WA[a];
-    e.position_sigma = cov.Sigma(x.p_WA[a].data(), 3);
+    e.position_sigma = cov.Sigma(x.p_WA[a].data(), 3) * std::sqrt(tau[a]);
     if (opt.bias != BiasModel::kNone) {
       double* b = x.BiasOf(opt.bias, static_cast<int>(a));
       e.range_bias = *b;
-      e.range_bias_sigma = cov.Sigma(b, 1)[0];
+      e.range_bias_sigma = cov.Sigma(b, 1)[0] * std::sqrt(opt.bias == BiasModel::kPerAnchor ? tau[a] : tau_mean);
     }
     res.anchors.push_back(e);
   }
@@ -505,6 +527,10 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
   }
   m.unsetf(std::ios::floatfield);
   m << std::setprecision(5);
+  m << "\nSigmas widened by sqrt(tau), tau the autocorrelation time of each anchor's range residuals"
+    << (opt.correlated_residuals ? ":" : " (off: white residuals assumed):");
+  for (int a = 0; a < n_anchors; ++a) m << " " << res.anchors[a].id << ": " << diag.autocorrelation_time[a];
+  m << "\n";
   if (res.anchors[0].range_bias)
     m << "\nRange bias (anchor " << res.anchors[0].id << "): " << *res.anchors[0].range_bias << " +- "
       << res.anchors[0].range_bias_sigma << " m\n";
@@ -570,6 +596,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   const std::vector<double> e_after = RangeResiduals(log, opt, obs, x);
   diag.after = Summarise(e_after);
   diag.outliers_per_anchor = OutliersPerAnchor(obs, e_after, diag.after, opt.outlier_sigmas, n_anchors);
+  diag.autocorrelation_time = AutocorrelationTimes(obs, e_after, n_anchors, opt.correlated_residuals);
   FillResult(log, opt, cov, diag, x, res);
   for (const auto& k : x.kf) {
     diag.keyframe_t.push_back(k.t);

@@ -36,6 +36,10 @@ struct FlightOptions {
   double loss_scale_sigmas{1.5};
   double range_sigma{0.0};  ///< [m]; <= 0: estimated (two passes, as the survey)
   double outlier_sigmas{3.0};
+  /// Widen each anchor's sigmas by sqrt(tau_a), tau_a the integrated
+  /// autocorrelation time of its range residuals (n / tau_a independent
+  /// ranges); false: white residuals assumed.
+  bool correlated_residuals{true};
   int max_iterations{60};
   int num_threads{2};
 };
@@ -48,6 +52,7 @@ struct FlightDiagnostics {
   double range_sigma_used{};
   ResidualStats before, after;  ///< range residuals at the initial guess / solution
   std::vector<int> outliers_per_anchor;
+  std::vector<double> autocorrelation_time;  ///< per anchor, of its range residuals (1: white)
   std::string solver_summary;
   double solve_seconds{};
   /// Keyframe trajectory (times [s], positions [m]), for evaluation.

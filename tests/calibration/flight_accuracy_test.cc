@@ -118,20 +118,27 @@ TEST(FlightAccuracyExperiment, Real) {
   }
   const Yaw4Dof g = AlignYawTranslation(est, sur);
   double raw = 0, rawmax = 0, al = 0, almax = 0;
+  int in1 = 0, in2 = 0;
   for (std::size_t a = 0; a < est.size(); ++a) {
     const double e0 = (est[a] - sur[a]).norm(), e1 = (g.Apply(est[a]) - sur[a]).norm();
     raw += e0 / est.size();
     al += e1 / est.size();
     rawmax = std::max(rawmax, e0);
     almax = std::max(almax, e1);
-    std::printf("anchor %d: err %.1f cm sigma %.1f %.1f %.1f cm\n", surveyed[a].id, 100 * e0,
-                100 * out.result.anchors[a].position_sigma.x(), 100 * out.result.anchors[a].position_sigma.y(),
-                100 * out.result.anchors[a].position_sigma.z());
+    for (int k = 0; k < 3; ++k) {
+      const double z = std::abs((g.Apply(est[a]) - sur[a])[k]) / out.result.anchors[a].position_sigma[k];
+      in1 += z <= 1.0;
+      in2 += z <= 2.0;
+    }
+    std::printf("anchor %d tau %.1f: err %.1f cm sigma %.1f %.1f %.1f cm\n", surveyed[a].id,
+                out.diagnostics.autocorrelation_time[a], 100 * e0, 100 * out.result.anchors[a].position_sigma.x(),
+                100 * out.result.anchors[a].position_sigma.y(), 100 * out.result.anchors[a].position_sigma.z());
   }
   std::printf("real: raw %.1f/%.1f cm, aligned %.1f/%.1f cm, sigma %.3f, n_g %.2e n_a %.2e, %.1f s\n%s\n", 100 * raw,
               100 * rawmax, 100 * al, 100 * almax, out.diagnostics.after.robust_sigma,
-              out.diagnostics.gyro_noise_density, out.diagnostics.accel_noise_density,
-              out.diagnostics.solve_seconds, out.diagnostics.solver_summary.c_str());
+              out.diagnostics.gyro_noise_density, out.diagnostics.accel_noise_density, out.diagnostics.solve_seconds,
+              out.diagnostics.solver_summary.c_str());
+  std::printf("coverage (aligned, per axis): %d/24 within 1 sigma, %d/24 within 2\n", in1, in2);
 }
 
 }  // namespace

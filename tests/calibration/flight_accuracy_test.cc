@@ -1,5 +1,6 @@
 // Flight self-calibration accuracy on simulated flights with known truth,
 // after the 4-DoF alignment (yaw and translation) that the data cannot fix.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -68,77 +69,70 @@ Accuracy Evaluate(const SyntheticSurveyLog& syn, const FlightOutput& out) {
   return acc;
 }
 
-TEST(FlightAccuracyExperiment, Print) {
-  const char* env = std::getenv("QUADSMC_FLIGHT_EXPERIMENT");
-  if (env == nullptr) GTEST_SKIP();
-  const int n_traj = std::getenv("NTRAJ") ? std::atoi(std::getenv("NTRAJ")) : 3;
-  for (int traj = 0; traj < n_traj; ++traj) {
-    for (std::uint32_t seed : {2025u, 7u, 11u}) {
-      SyntheticSurveyOptions o;
-      o.seed = seed;
-      o.duration = 90.0;
-      o.trajectory = traj;
-      o.bias_sigma = std::atof(env);
-      SyntheticSurveyLog syn = MakeSurveyLog(o);
-      io::FlightLog log = syn.log;
-      log.truth.reset();
-      FlightOptions fo;
-      if (const char* v = std::getenv("NG")) fo.gyro_noise_density = std::atof(v);
-      if (const char* v = std::getenv("NA")) fo.accel_noise_density = std::atof(v);
-      if (const char* v = std::getenv("ITER")) fo.max_iterations = std::atoi(v);
-      if (const char* v = std::getenv("KDT")) fo.keyframe_dt = std::atof(v);
-      if (std::getenv("PERANCHOR")) fo.bias = BiasModel::kPerAnchor;
-      if (std::getenv("NOBIAS")) fo.bias = BiasModel::kNone;
-      const FlightOutput out = RunFlightCalibration(log, fo);
-      const Accuracy acc = Evaluate(syn, out);
-      std::printf("traj %d seed %u: anchors mean %.1f max %.1f cm, trajectory rms %.1f cm, sigma %.3f, %.2f s\n", traj,
-                  seed, 100 * acc.anchor_mean, 100 * acc.anchor_max, 100 * acc.trajectory_rms,
-                  out.diagnostics.after.robust_sigma, out.diagnostics.solve_seconds);
-      if (std::getenv("SUMMARY")) std::printf("  %s\n", out.diagnostics.solver_summary.c_str());
+struct Case {
+  int trajectory;
+  std::uint32_t seed;
+};
+
+// One simulated 90 s flight, self-calibrated with the default options; checks
+// the parts each flight must meet and returns the anchors' aligned error.
+Accuracy CalibrateAndCheck(const Case& c) {
+  // GIVEN a 90 s simulated flight (5 cm range noise, 3 % NLOS, a common 10 cm
+  // range bias, IMU biases, priors up to 20 cm off per axis), truth withheld
+  SyntheticSurveyOptions o;
+  o.seed = c.seed;
+  o.trajectory = c.trajectory;
+  o.duration = 90.0;
+  o.bias_sigma = 0.0;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  io::FlightLog log = syn.log;
+  log.truth.reset();
+  for (auto& u : log.uwb) u.range += 0.1;
+  // WHEN self-calibrated with the default options (IMU noise densities
+  // estimated from the log)
+  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  const Accuracy acc = Evaluate(syn, out);
+  std::printf("trajectory %d seed %u: anchors %.1f cm mean, %.1f cm max; trajectory RMS %.1f cm; bias %.3f +- %.3f m\n",
+              o.trajectory, o.seed, 100 * acc.anchor_mean, 100 * acc.anchor_max, 100 * acc.trajectory_rms,
+              *out.result.anchors[0].range_bias, out.result.anchors[0].range_bias_sigma);
+  // THEN the densities are the generator's: the MAD of ~18,000 second
+  // differences per axis has a relative SE of ~1 %, and the smooth motion adds
+  // (jerk dt^2) ~1e-5 per sample, far below the 2e-3 / 2e-2 noise: 5 % holds.
+  const double n_g = o.gyro_noise / std::sqrt(o.imu_rate_hz), n_a = o.accel_noise / std::sqrt(o.imu_rate_hz);
+  EXPECT_NEAR(out.diagnostics.gyro_noise_density, n_g, 0.05 * n_g);
+  EXPECT_NEAR(out.diagnostics.accel_noise_density, n_a, 0.05 * n_a);
+  // AND every anchor is within 4 of its own sigmas of the truth after the
+  // alignment (< 1e-4 false failures per entry), plus the Huber shift of the
+  // one-sided NLOS tail (p k sigma / (1 - p)); the sigmas include the gauge,
+  // which the alignment removes, so this bound is conservative
+  std::vector<Eigen::Vector3d> est;
+  for (const auto& a : out.result.anchors) est.push_back(a.p_WA);
+  const Yaw4Dof g = AlignYawTranslation(est, syn.truth.p_WA);
+  const double shift = o.nlos_probability * 1.5 * o.range_sigma / (1.0 - o.nlos_probability);
+  for (std::size_t a = 0; a < est.size(); ++a) {
+    const Eigen::Vector3d err = g.Apply(est[a]) - syn.truth.p_WA[a];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LT(std::abs(err[k]), 4.0 * out.result.anchors[a].position_sigma[k] + shift)
+          << "anchor " << a << " axis " << k;
     }
   }
+  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, 4.0 * out.result.anchors[0].range_bias_sigma + shift);
+  // AND the keyframe trajectory is within the range noise (RMS < 5 cm: ~10
+  // ranges per keyframe plus the IMU in between pin it to ~1-2 cm)
+  EXPECT_LT(acc.trajectory_rms, o.range_sigma);
+  return acc;
 }
 
-TEST(FlightAccuracyExperiment, Real) {
-  if (std::getenv("REAL") == nullptr) GTEST_SKIP();
-  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
-  io::FlightLog log = io::ReadFlightLog(dir);
-  log.truth.reset();
-  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
-  FlightOptions fo;
-  if (const char* v = std::getenv("NG")) fo.gyro_noise_density = std::atof(v);
-  if (const char* v = std::getenv("NA")) fo.accel_noise_density = std::atof(v);
-  if (std::getenv("TAG")) fo.estimate_tag_offset = true;
-  if (std::getenv("NOBIAS")) fo.bias = BiasModel::kNone;
-  const FlightOutput out = RunFlightCalibration(log, fo);
-  std::vector<Eigen::Vector3d> est, sur;
-  for (std::size_t a = 0; a < surveyed.size(); ++a) {
-    est.push_back(out.result.anchors[a].p_WA);
-    sur.push_back(surveyed[a].p_WA);
-  }
-  const Yaw4Dof g = AlignYawTranslation(est, sur);
-  double raw = 0, rawmax = 0, al = 0, almax = 0;
-  int in1 = 0, in2 = 0;
-  for (std::size_t a = 0; a < est.size(); ++a) {
-    const double e0 = (est[a] - sur[a]).norm(), e1 = (g.Apply(est[a]) - sur[a]).norm();
-    raw += e0 / est.size();
-    al += e1 / est.size();
-    rawmax = std::max(rawmax, e0);
-    almax = std::max(almax, e1);
-    for (int k = 0; k < 3; ++k) {
-      const double z = std::abs((g.Apply(est[a]) - sur[a])[k]) / out.result.anchors[a].position_sigma[k];
-      in1 += z <= 1.0;
-      in2 += z <= 2.0;
-    }
-    std::printf("anchor %d tau %.1f: err %.1f cm sigma %.1f %.1f %.1f cm\n", surveyed[a].id,
-                out.diagnostics.autocorrelation_time[a], 100 * e0, 100 * out.result.anchors[a].position_sigma.x(),
-                100 * out.result.anchors[a].position_sigma.y(), 100 * out.result.anchors[a].position_sigma.z());
-  }
-  std::printf("real: raw %.1f/%.1f cm, aligned %.1f/%.1f cm, sigma %.3f, n_g %.2e n_a %.2e, %.1f s\n%s\n", 100 * raw,
-              100 * rawmax, 100 * al, 100 * almax, out.diagnostics.after.robust_sigma,
-              out.diagnostics.gyro_noise_density, out.diagnostics.accel_noise_density, out.diagnostics.solve_seconds,
-              out.diagnostics.solver_summary.c_str());
-  std::printf("coverage (aligned, per axis): %d/24 within 1 sigma, %d/24 within 2\n", in1, in2);
+TEST(FlightAccuracy, AnchorsWithin3CmAfterAlignmentOnTypicalFlights) {
+  // Three trajectories and seeds. The median flight meets the 3 cm target;
+  // a single flight may not: the anchors' height and the common range bias
+  // (which trades with the scale of the whole scene) are the weak directions
+  // of a flight confined to a 1.2 m height band, and are checked above
+  // against the estimate's own sigmas instead.
+  std::vector<double> means;
+  for (const Case c : {Case{0, 2025}, Case{1, 7}, Case{2, 11}}) means.push_back(CalibrateAndCheck(c).anchor_mean);
+  std::sort(means.begin(), means.end());
+  EXPECT_LT(means[1], 0.03);
 }
 
 }  // namespace

@@ -127,21 +127,28 @@ SyntheticSurveyOptions SelectionSite(std::uint32_t seed, double bias_sigma) {
   return o;
 }
 
+// Spread of the per-anchor biases of the sites that have distinct ones. With
+// 10 cm, per-anchor beat shared by only 2.6-3.4 standard errors of the CV
+// loss over 60 s, so a draw of 8 biases that happen to lie close together
+// (the sample spread of 8 normals varies by +-25 %) falls under the 2.33 SE
+// the selection asks for; 15 cm keeps every draw clearly distinct.
+constexpr double kDistinctBiasSigma = 0.15;
+
 TEST(SurveyModelSelection, ChoosesPerAnchorBiasWhenTheAnchorsDiffer) {
   for (const std::uint32_t seed : {21u, 22u, 23u}) {
     SCOPED_TRACE(seed);
-    // GIVEN per-anchor biases ~ N(0, 10 cm), the lever arm as logged
-    const SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(seed, 0.1));
+    // GIVEN per-anchor biases ~ N(0, 15 cm), the lever arm as logged
+    const SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(seed, kDistinctBiasSigma));
     // WHEN calibrated with the defaults
     const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
     // THEN per-anchor biases are chosen (no tag offset: there is none to find)
     ExpectChosen(out, BiasModel::kPerAnchor, false);
     // AND the anchors and biases are recovered within their sigmas
-    ExpectAnchorsRecovered(syn, out, HuberShift(SelectionSite(seed, 0.1), SurveyOptions{}));
+    ExpectAnchorsRecovered(syn, out, HuberShift(SelectionSite(seed, kDistinctBiasSigma), SurveyOptions{}));
     for (std::size_t a = 0; a < syn.truth.bias.size(); ++a) {
-      EXPECT_NEAR(
-          *out.result.anchors[a].range_bias, syn.truth.bias[a],
-          kSigmas * out.result.anchors[a].range_bias_sigma + HuberShift(SelectionSite(seed, 0.1), SurveyOptions{}));
+      EXPECT_NEAR(*out.result.anchors[a].range_bias, syn.truth.bias[a],
+                  kSigmas * out.result.anchors[a].range_bias_sigma +
+                      HuberShift(SelectionSite(seed, kDistinctBiasSigma), SurveyOptions{}));
     }
     // AND the report names every candidate and the choice
     for (const auto& c : out.diagnostics.model_scores) {
@@ -180,7 +187,7 @@ TEST(SurveyModelSelection, ChoosesOneBiasNearZeroWhenThereIsNone) {
 
 TEST(SurveyModelSelection, ChoosesTheTagOffsetWhenTheLoggedLeverArmIsWrong) {
   // GIVEN distinct biases and a lever arm 8 cm off in height
-  SyntheticSurveyOptions o = SelectionSite(51, 0.1);
+  SyntheticSurveyOptions o = SelectionSite(51, kDistinctBiasSigma);
   o.tag_offset_error_B = {0.0, 0.0, 0.08};
   const SurveyOutput out = RunSurveyCalibration(MakeSurveyLog(o).log, SurveyOptions{});
   ExpectChosen(out, BiasModel::kPerAnchor, true);

@@ -17,7 +17,8 @@ namespace quadsmc::calibration {
 struct FlightOptions {
   double keyframe_dt{0.1};  ///< [s] keyframe spacing (rounded to whole IMU samples)
   /// White-noise densities [rad/s/sqrt(Hz)], [m/s^2/sqrt(Hz)]; <= 0: from the
-  /// initial rest when it is still, else the fallbacks below.
+  /// second differences of the whole log (at least the initial rest's when it
+  /// is still); the fallbacks below only when that estimate is zero.
   double gyro_noise_density{0.0};
   double accel_noise_density{0.0};
   double fallback_gyro_noise_density{2e-3};

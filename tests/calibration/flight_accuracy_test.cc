@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include "quadsmc/calibration/flight_calibration.h"
 #include "quadsmc/calibration/synthetic_log.h"
 #include "quadsmc/core/so3.h"
+#include "quadsmc/io/flight_log.h"
 
 namespace quadsmc::calibration {
 namespace {
@@ -133,6 +135,50 @@ TEST(FlightAccuracy, AnchorsWithin3CmAfterAlignmentOnTypicalFlights) {
   for (const Case c : {Case{0, 2025}, Case{1, 7}, Case{2, 11}}) means.push_back(CalibrateAndCheck(c).anchor_mean);
   std::sort(means.begin(), means.end());
   EXPECT_LT(means[1], 0.03);
+}
+
+// Real data without its truth (GPLv3, read in place when present). Measured
+// after the yaw + translation alignment: 19 / 29 cm mean / max (priors 34 /
+// 40 cm raw), 9/24 axis errors within 1 sigma and 18/24 within 2. The bounds
+// below guard those figures with room for a different solver path: the
+// flight must improve on the priors, and the sigmas widened by the residual
+// autocorrelation must cover at least half the errors at 2 sigma (with white
+// residuals assumed, about none did).
+TEST(FlightAccuracy, RealFiltering2AgainstTheSurvey) {
+  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
+  if (!std::filesystem::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
+  io::FlightLog log = io::ReadFlightLog(dir);
+  log.truth.reset();
+  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
+  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  std::vector<Eigen::Vector3d> est, sur;
+  double raw = 0.0, prior = 0.0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    est.push_back(out.result.anchors[a].p_WA);
+    sur.push_back(surveyed[a].p_WA);
+    raw += (est[a] - sur[a]).norm() / static_cast<double>(surveyed.size());
+    prior += (log.anchors[a].p_WA - sur[a]).norm() / static_cast<double>(surveyed.size());
+  }
+  const Yaw4Dof g = AlignYawTranslation(est, sur);
+  double aligned = 0.0, aligned_max = 0.0;
+  int within_1 = 0, within_2 = 0;
+  for (std::size_t a = 0; a < est.size(); ++a) {
+    const Eigen::Vector3d e = g.Apply(est[a]) - sur[a];
+    aligned += e.norm() / static_cast<double>(est.size());
+    aligned_max = std::max(aligned_max, e.norm());
+    for (int k = 0; k < 3; ++k) {
+      const double z = std::abs(e[k]) / out.result.anchors[a].position_sigma[k];
+      within_1 += z <= 1.0 ? 1 : 0;
+      within_2 += z <= 2.0 ? 1 : 0;
+    }
+  }
+  const int n_axes = 3 * static_cast<int>(est.size());
+  std::printf("filtering2: raw %.1f cm mean, aligned %.1f / %.1f cm mean / max; within 1 sigma %d/%d, 2 sigma %d/%d\n",
+              100 * raw, 100 * aligned, 100 * aligned_max, within_1, n_axes, within_2, n_axes);
+  RecordProperty("aligned_mean_cm", std::to_string(100 * aligned));
+  EXPECT_LT(raw, 0.8 * prior);
+  EXPECT_LE(out.diagnostics.after.robust_sigma, 0.12);
+  EXPECT_GE(2 * within_2, n_axes);
 }
 
 }  // namespace

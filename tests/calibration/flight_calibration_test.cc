@@ -1,7 +1,6 @@
 #include "quadsmc/calibration/flight_calibration.h"
 
 #include <cmath>
-#include <filesystem>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -145,25 +144,7 @@ TEST(FlightCalibration, NeedsAnImu) {
   EXPECT_THROW(RunFlightCalibration(MakeSurveyLog(o).log, FlightOptions{}), io::InputError);
 }
 
-// Real data without its truth (GPLv3, read in place when present): measured,
-// not a target of the issue. The gauge (centroid and heading of the priors)
-// is part of the error here: the priors' centroid is itself ~10 cm off.
-TEST(FlightCalibration, RealFiltering2WithoutTruthImprovesOnThePriors) {
-  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
-  if (!std::filesystem::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
-  io::FlightLog log = io::ReadFlightLog(dir);
-  log.truth.reset();
-  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
-  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
-  double err = 0.0, prior = 0.0;
-  for (std::size_t a = 0; a < surveyed.size(); ++a) {
-    err += (out.result.anchors[a].p_WA - surveyed[a].p_WA).norm() / surveyed.size();
-    prior += (log.anchors[a].p_WA - surveyed[a].p_WA).norm() / surveyed.size();
-  }
-  RecordProperty("mean_error_m", std::to_string(err));
-  EXPECT_LT(err, 0.8 * prior);
-  EXPECT_LE(out.diagnostics.after.robust_sigma, 0.12);
-}
+// The real filtering2 log is checked in flight_accuracy_test.cc.
 
 }  // namespace
 }  // namespace quadsmc::calibration

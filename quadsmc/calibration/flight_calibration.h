@@ -17,7 +17,8 @@ namespace quadsmc::calibration {
 struct FlightOptions {
   double keyframe_dt{0.1};  ///< [s] keyframe spacing (rounded to whole IMU samples)
   /// White-noise densities [rad/s/sqrt(Hz)], [m/s^2/sqrt(Hz)]; <= 0: from the
-  /// initial rest when it is still, else the fallbacks below.
+  /// second differences of the whole log (at least the initial rest's when it
+  /// is still); the fallbacks below only when that estimate is zero.
   double gyro_noise_density{0.0};
   double accel_noise_density{0.0};
   double fallback_gyro_noise_density{2e-3};
@@ -36,6 +37,10 @@ struct FlightOptions {
   double loss_scale_sigmas{1.5};
   double range_sigma{0.0};  ///< [m]; <= 0: estimated (two passes, as the survey)
   double outlier_sigmas{3.0};
+  /// Widen each anchor's sigmas by sqrt(tau_a), tau_a the integrated
+  /// autocorrelation time of its range residuals (n / tau_a independent
+  /// ranges); false: white residuals assumed.
+  bool correlated_residuals{true};
   int max_iterations{60};
   int num_threads{2};
 };
@@ -48,6 +53,7 @@ struct FlightDiagnostics {
   double range_sigma_used{};
   ResidualStats before, after;  ///< range residuals at the initial guess / solution
   std::vector<int> outliers_per_anchor;
+  std::vector<double> autocorrelation_time;  ///< per anchor, of its range residuals (1: white)
   std::string solver_summary;
   double solve_seconds{};
   /// Keyframe trajectory (times [s], positions [m]), for evaluation.

@@ -1,0 +1,185 @@
+// Flight self-calibration accuracy on simulated flights with known truth,
+// after the 4-DoF alignment (yaw and translation) that the data cannot fix.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "quadsmc/calibration/flight_calibration.h"
+#include "quadsmc/calibration/synthetic_log.h"
+#include "quadsmc/core/so3.h"
+#include "quadsmc/io/flight_log.h"
+
+namespace quadsmc::calibration {
+namespace {
+
+// The yaw psi and translation t minimising sum |Rz(psi) a_i + t - b_i|^2.
+struct Yaw4Dof {
+  Eigen::Matrix3d Rz;
+  Eigen::Vector3d t;
+  Eigen::Vector3d Apply(const Eigen::Vector3d& p) const { return Rz * p + t; }
+};
+Yaw4Dof AlignYawTranslation(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
+  const double n = static_cast<double>(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ca += a[i] / n;
+    cb += b[i] / n;
+  }
+  double s = 0.0, c = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const Eigen::Vector3d x = a[i] - ca, y = b[i] - cb;
+    s += x.x() * y.y() - x.y() * y.x();
+    c += x.x() * y.x() + x.y() * y.y();
+  }
+  Yaw4Dof g;
+  g.Rz = RotZ(std::atan2(s, c));
+  g.t = cb - g.Rz * ca;
+  return g;
+}
+
+struct Accuracy {
+  double anchor_mean{}, anchor_max{}, trajectory_rms{};
+};
+
+Accuracy Evaluate(const SyntheticSurveyLog& syn, const FlightOutput& out) {
+  std::vector<Eigen::Vector3d> est;
+  for (const auto& a : out.result.anchors) est.push_back(a.p_WA);
+  const Yaw4Dof g = AlignYawTranslation(est, syn.truth.p_WA);
+  Accuracy acc;
+  for (std::size_t a = 0; a < est.size(); ++a) {
+    const double e = (g.Apply(est[a]) - syn.truth.p_WA[a]).norm();
+    acc.anchor_mean += e / static_cast<double>(est.size());
+    acc.anchor_max = std::max(acc.anchor_max, e);
+  }
+  const auto& tr = *syn.log.truth;
+  std::size_t j = 0;
+  double ss = 0.0;
+  int n = 0;
+  for (std::size_t k = 0; k < out.diagnostics.keyframe_t.size(); ++k) {
+    const double t = out.diagnostics.keyframe_t[k];
+    while (j + 1 < tr.size() && tr[j].t < t - 1e-9) ++j;
+    if (std::abs(tr[j].t - t) > 1e-9) continue;  // keyframe inside a truth dropout
+    ss += (g.Apply(out.diagnostics.keyframe_p_WB[k]) - tr[j].p_WB).squaredNorm();
+    ++n;
+  }
+  acc.trajectory_rms = std::sqrt(ss / std::max(1, n));
+  return acc;
+}
+
+struct Case {
+  int trajectory;
+  std::uint32_t seed;
+};
+
+// One simulated 90 s flight, self-calibrated with the default options; checks
+// the parts each flight must meet and returns the anchors' aligned error.
+Accuracy CalibrateAndCheck(const Case& c) {
+  // GIVEN a 90 s simulated flight (5 cm range noise, 3 % NLOS, a common 10 cm
+  // range bias, IMU biases, priors up to 20 cm off per axis), truth withheld
+  SyntheticSurveyOptions o;
+  o.seed = c.seed;
+  o.trajectory = c.trajectory;
+  o.duration = 90.0;
+  o.bias_sigma = 0.0;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  io::FlightLog log = syn.log;
+  log.truth.reset();
+  for (auto& u : log.uwb) u.range += 0.1;
+  // WHEN self-calibrated with the default options (IMU noise densities
+  // estimated from the log)
+  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  const Accuracy acc = Evaluate(syn, out);
+  std::printf("trajectory %d seed %u: anchors %.1f cm mean, %.1f cm max; trajectory RMS %.1f cm; bias %.3f +- %.3f m\n",
+              o.trajectory, o.seed, 100 * acc.anchor_mean, 100 * acc.anchor_max, 100 * acc.trajectory_rms,
+              *out.result.anchors[0].range_bias, out.result.anchors[0].range_bias_sigma);
+  // THEN the densities are the generator's: the MAD of ~18,000 second
+  // differences per axis has a relative SE of ~1 %, and the smooth motion adds
+  // (jerk dt^2) ~1e-5 per sample, far below the 2e-3 / 2e-2 noise: 5 % holds.
+  const double n_g = o.gyro_noise / std::sqrt(o.imu_rate_hz), n_a = o.accel_noise / std::sqrt(o.imu_rate_hz);
+  EXPECT_NEAR(out.diagnostics.gyro_noise_density, n_g, 0.05 * n_g);
+  EXPECT_NEAR(out.diagnostics.accel_noise_density, n_a, 0.05 * n_a);
+  // AND every anchor is within 4 of its own sigmas of the truth after the
+  // alignment (< 1e-4 false failures per entry), plus the Huber shift of the
+  // one-sided NLOS tail (p k sigma / (1 - p)); the sigmas include the gauge,
+  // which the alignment removes, so this bound is conservative
+  std::vector<Eigen::Vector3d> est;
+  for (const auto& a : out.result.anchors) est.push_back(a.p_WA);
+  const Yaw4Dof g = AlignYawTranslation(est, syn.truth.p_WA);
+  const double shift = o.nlos_probability * 1.5 * o.range_sigma / (1.0 - o.nlos_probability);
+  for (std::size_t a = 0; a < est.size(); ++a) {
+    const Eigen::Vector3d err = g.Apply(est[a]) - syn.truth.p_WA[a];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LT(std::abs(err[k]), 4.0 * out.result.anchors[a].position_sigma[k] + shift)
+          << "anchor " << a << " axis " << k;
+    }
+  }
+  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, 4.0 * out.result.anchors[0].range_bias_sigma + shift);
+  // AND the keyframe trajectory is within the range noise (RMS < 5 cm: ~10
+  // ranges per keyframe plus the IMU in between pin it to ~1-2 cm)
+  EXPECT_LT(acc.trajectory_rms, o.range_sigma);
+  return acc;
+}
+
+TEST(FlightAccuracy, AnchorsWithin3CmAfterAlignmentOnTypicalFlights) {
+  // Three trajectories and seeds. The median flight meets the 3 cm target;
+  // a single flight may not: the anchors' height and the common range bias
+  // (which trades with the scale of the whole scene) are the weak directions
+  // of a flight confined to a 1.2 m height band, and are checked above
+  // against the estimate's own sigmas instead.
+  std::vector<double> means;
+  for (const Case c : {Case{0, 2025}, Case{1, 7}, Case{2, 11}}) means.push_back(CalibrateAndCheck(c).anchor_mean);
+  std::sort(means.begin(), means.end());
+  EXPECT_LT(means[1], 0.03);
+}
+
+// Real data without its truth (GPLv3, read in place when present). Measured
+// after the yaw + translation alignment: 19 / 29 cm mean / max (priors 34 /
+// 40 cm raw), 9/24 axis errors within 1 sigma and 18/24 within 2. The bounds
+// below guard those figures with room for a different solver path: the
+// flight must improve on the priors, and the sigmas widened by the residual
+// autocorrelation must cover at least half the errors at 2 sigma (with white
+// residuals assumed, about none did).
+TEST(FlightAccuracy, RealFiltering2AgainstTheSurvey) {
+  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
+  if (!std::filesystem::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
+  io::FlightLog log = io::ReadFlightLog(dir);
+  log.truth.reset();
+  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
+  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  std::vector<Eigen::Vector3d> est, sur;
+  double raw = 0.0, prior = 0.0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    est.push_back(out.result.anchors[a].p_WA);
+    sur.push_back(surveyed[a].p_WA);
+    raw += (est[a] - sur[a]).norm() / static_cast<double>(surveyed.size());
+    prior += (log.anchors[a].p_WA - sur[a]).norm() / static_cast<double>(surveyed.size());
+  }
+  const Yaw4Dof g = AlignYawTranslation(est, sur);
+  double aligned = 0.0, aligned_max = 0.0;
+  int within_1 = 0, within_2 = 0;
+  for (std::size_t a = 0; a < est.size(); ++a) {
+    const Eigen::Vector3d e = g.Apply(est[a]) - sur[a];
+    aligned += e.norm() / static_cast<double>(est.size());
+    aligned_max = std::max(aligned_max, e.norm());
+    for (int k = 0; k < 3; ++k) {
+      const double z = std::abs(e[k]) / out.result.anchors[a].position_sigma[k];
+      within_1 += z <= 1.0 ? 1 : 0;
+      within_2 += z <= 2.0 ? 1 : 0;
+    }
+  }
+  const int n_axes = 3 * static_cast<int>(est.size());
+  std::printf("filtering2: raw %.1f cm mean, aligned %.1f / %.1f cm mean / max; within 1 sigma %d/%d, 2 sigma %d/%d\n",
+              100 * raw, 100 * aligned, 100 * aligned_max, within_1, n_axes, within_2, n_axes);
+  RecordProperty("aligned_mean_cm", std::to_string(100 * aligned));
+  EXPECT_LT(raw, 0.8 * prior);
+  EXPECT_LE(out.diagnostics.after.robust_sigma, 0.12);
+  EXPECT_GE(2 * within_2, n_axes);
+}
+
+}  // namespace
+}  // namespace quadsmc::calibration

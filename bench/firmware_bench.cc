@@ -28,11 +28,14 @@ struct Fixture {
     x.v_WB_W_mps[1] = 0.8f; x.w_WB_B_radps[0] = 0.2f; x.w_WB_B_radps[2] = 3.0f;
     const FlatReference f = sc.trajectory.Evaluate(1.0);
     for (int i = 0; i < 3; ++i) {
-      r.p_W_m[i] = static_cast<float>(f.p_W[i]); r.v_W_mps[i] = static_cast<float>(f.v_W[i]);
-      r.a_W_mps2[i] = static_cast<float>(f.a_W[i]); r.j_W_mps3[i] = static_cast<float>(f.j_W[i]);
-      r.s_W_mps4[i] = static_cast<float>(f.s_W[i]);
+      r.p_W_m[i] = static_cast<float>(f.p_WD[i]);
+      r.v_W_mps[i] = static_cast<float>(f.v_WD_W[i]);
+      r.a_W_mps2[i] = static_cast<float>(f.a_WD_W[i]);
+      r.j_W_mps3[i] = static_cast<float>(f.j_WD_W[i]);
+      r.s_W_mps4[i] = static_cast<float>(f.s_WD_W[i]);
     }
-    r.yaw_rad = static_cast<float>(f.yaw); r.yaw_rate_radps = static_cast<float>(f.yaw_rate);
+    r.yaw_rad = static_cast<float>(f.yaw_rad);
+    r.yaw_rate_radps = static_cast<float>(f.yaw_rate_radps);
     quadsmc_outer_step(&p, &s, &x, &r);
   }
 };

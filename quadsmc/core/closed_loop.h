@@ -184,7 +184,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       if (outer_step) {
         ref = sc.trajectory.Evaluate(t);
       } else {
-        ref.p_W = inner_positions.At(k);
+        ref.p_WD = inner_positions.At(k);
       }
     }
 
@@ -203,14 +203,14 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
 
     // Tilt through its cosine, e3 . R_WB e3, to keep acos out of the loop.
     const double cos_tilt = state.R_WB(2, 2);
-    const Vec3d e_p = attitude_only ? Vec3d::Zero() : Vec3d(ref.p_W - state.p_WB);
+    const Vec3d e_p = attitude_only ? Vec3d::Zero() : Vec3d(ref.p_WD - state.p_WB);
     metrics.Add(t, e_p, cmd.e_R, act.u_applied, act.saturated, cos_tilt);
 
     if (log_every > 0 && k % log_every == 0) {
       LogRow row;
       row.t = t;
       row.p_WB = state.p_WB;
-      row.p_d = ref.p_W;
+      row.p_d = ref.p_WD;
       row.v_WB_W = state.v_WB_W;
       row.e_p = e_p;
       row.e_R = cmd.e_R;

@@ -53,16 +53,16 @@ AttitudeReference FeedforwardAttitude(const FlatReference& ref, double gravity_m
   Taylor2Vec3 A;
   for (int i = 0; i < 3; ++i) {
     const double k = drag_per_mass_1ps[i];
-    A[i] = {ref.a_W[i] + k * ref.v_W[i] + (i == 2 ? gravity_mps2 : 0.0), ref.j_W[i] + k * ref.a_W[i],
-            ref.s_W[i] + k * ref.j_W[i]};
+    A[i] = {ref.a_WD_W[i] + k * ref.v_WD_W[i] + (i == 2 ? gravity_mps2 : 0.0), ref.j_WD_W[i] + k * ref.a_WD_W[i],
+            ref.s_WD_W[i] + k * ref.j_WD_W[i]};
   }
   AttitudeReference out;
   if (NormV(A) < 1e-9) {
     // Free fall commanded: no thrust direction, so no defined attitude rates.
-    out.R_WD = DesiredRotation(Vec3d::UnitZ(), ref.yaw, Vec3d::UnitZ());
+    out.R_WD = DesiredRotation(Vec3d::UnitZ(), ref.yaw_rad, Vec3d::UnitZ());
     return out;
   }
-  const auto cols = DesiredRotationT(A, Taylor2{ref.yaw, ref.yaw_rate, ref.yaw_acc});
+  const auto cols = DesiredRotationT(A, Taylor2{ref.yaw_rad, ref.yaw_rate_radps, ref.yaw_acc_radps2});
   Mat3d R, dR, ddR;
   for (int c = 0; c < 3; ++c) {
     for (int r = 0; r < 3; ++r) {

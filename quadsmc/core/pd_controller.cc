@@ -9,14 +9,14 @@ PdController::PdController(const PdGains& gains, const NominalModel& model) : ga
 OuterLoopOutput PdController::ComputeOuter(const RigidBodyState& x, const FlatReference& ref, bool with_rates) const {
   const double m = model_.mass_kg;
   const Vec3d K_over_m = model_.drag_Ns_per_m / m;
-  const Vec3d e_x = x.p_WB - ref.p_W;
-  const Vec3d e_v = x.v_WB_W - ref.v_W;
-  Vec3d A = -gains_.kp.cwiseProduct(e_x) - gains_.kd.cwiseProduct(e_v) + ref.a_W + K_over_m.cwiseProduct(x.v_WB_W);
+  const Vec3d e_x = x.p_WB - ref.p_WD;
+  const Vec3d e_v = x.v_WB_W - ref.v_WD_W;
+  Vec3d A = -gains_.kp.cwiseProduct(e_x) - gains_.kd.cwiseProduct(e_v) + ref.a_WD_W + K_over_m.cwiseProduct(x.v_WB_W);
   A.z() += model_.gravity_mps2;
   OuterLoopOutput out;
   out.force_W_N = m * A;
   out.s = -e_x;  // reported with the SMC's sign, e_p = p_d - p
-  const Mat3d R_WD = DesiredRotation(A, ref.yaw, x.R_WB.col(2));
+  const Mat3d R_WD = DesiredRotation(A, ref.yaw_rad, x.R_WB.col(2));
   out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
                             : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
   return out;

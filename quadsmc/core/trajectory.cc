@@ -45,13 +45,13 @@ struct Evaluator {
   FlatReference operator()(const HelixTrajectory& h) const {
     FlatReference r;
     const double w = h.omega_radps, c = std::cos(w * t), s = std::sin(w * t), R = h.radius_m;
-    r.p_W = Vec3d(R * c, R * s, h.z0_m + h.climb_mps * t);
-    r.v_W = Vec3d(-R * w * s, R * w * c, h.climb_mps);
-    r.a_W = Vec3d(-R * w * w * c, -R * w * w * s, 0.0);
-    r.j_W = Vec3d(R * w * w * w * s, -R * w * w * w * c, 0.0);
-    r.s_W = Vec3d(R * w * w * w * w * c, R * w * w * w * w * s, 0.0);
-    r.yaw = h.yaw_rate_radps * t;
-    r.yaw_rate = h.yaw_rate_radps;
+    r.p_WD = Vec3d(R * c, R * s, h.z0_m + h.climb_mps * t);
+    r.v_WD_W = Vec3d(-R * w * s, R * w * c, h.climb_mps);
+    r.a_WD_W = Vec3d(-R * w * w * c, -R * w * w * s, 0.0);
+    r.j_WD_W = Vec3d(R * w * w * w * s, -R * w * w * w * c, 0.0);
+    r.s_WD_W = Vec3d(R * w * w * w * w * c, R * w * w * w * w * s, 0.0);
+    r.yaw_rad = h.yaw_rate_radps * t;
+    r.yaw_rate_radps = h.yaw_rate_radps;
     return r;
   }
 
@@ -60,36 +60,36 @@ struct Evaluator {
     const Vec3d u(std::cos(v.plane_azimuth_rad), std::sin(v.plane_azimuth_rad), 0.0);
     const Vec3d e3 = Vec3d::UnitZ();
     const double w = v.omega_radps, c = std::cos(w * t), s = std::sin(w * t), R = v.radius_m;
-    r.p_W = v.center_W + R * (c * u + s * e3);
-    r.v_W = R * w * (-s * u + c * e3);
-    r.a_W = -R * w * w * (c * u + s * e3);
-    r.j_W = R * w * w * w * (s * u - c * e3);
-    r.s_W = R * w * w * w * w * (c * u + s * e3);
-    r.yaw = v.yaw_rad;
+    r.p_WD = v.center_W + R * (c * u + s * e3);
+    r.v_WD_W = R * w * (-s * u + c * e3);
+    r.a_WD_W = -R * w * w * (c * u + s * e3);
+    r.j_WD_W = R * w * w * w * (s * u - c * e3);
+    r.s_WD_W = R * w * w * w * w * (c * u + s * e3);
+    r.yaw_rad = v.yaw_rad;
     return r;
   }
 
   FlatReference operator()(const PolylineTrajectory& p) const {
     FlatReference r;
-    r.yaw = p.yaw_rate_radps * t;
-    r.yaw_rate = p.yaw_rate_radps;
+    r.yaw_rad = p.yaw_rate_radps * t;
+    r.yaw_rate_radps = p.yaw_rate_radps;
     if (t >= p.t_s.back()) {
-      r.p_W = p.corners_W.back();
+      r.p_WD = p.corners_W.back();
       return r;
     }
     const std::size_t i = SegmentIndex(p.t_s, t);
     const double dt = p.t_s[i + 1] - p.t_s[i];
     const double tau = std::max(0.0, t - p.t_s[i]) / dt;
-    r.v_W = (p.corners_W[i + 1] - p.corners_W[i]) / dt;
-    r.p_W = p.corners_W[i] + tau * (p.corners_W[i + 1] - p.corners_W[i]);
+    r.v_WD_W = (p.corners_W[i + 1] - p.corners_W[i]) / dt;
+    r.p_WD = p.corners_W[i] + tau * (p.corners_W[i + 1] - p.corners_W[i]);
     return r;
   }
 
   FlatReference operator()(const HoverStepTrajectory& h) const {
     FlatReference r;
     const bool after = t >= h.t_step_s;
-    r.p_W = after ? h.p1_W : h.p0_W;
-    r.yaw = after ? h.yaw1_rad : h.yaw0_rad;
+    r.p_WD = after ? h.p1_W : h.p0_W;
+    r.yaw_rad = after ? h.yaw1_rad : h.yaw0_rad;
     return r;
   }
 
@@ -99,16 +99,16 @@ struct Evaluator {
     const double T = w.t_s[i + 1] - w.t_s[i];
     double b[5];
     Blend((t - w.t_s[i]) / T, w.minimum_snap, b);
-    const Vec3d dp = w.p_W[i + 1] - w.p_W[i];
+    const Vec3d dp = w.p_WD[i + 1] - w.p_WD[i];
     const double dyaw = w.yaw_rad[i + 1] - w.yaw_rad[i];
-    r.p_W = w.p_W[i] + b[0] * dp;
-    r.v_W = b[1] / T * dp;
-    r.a_W = b[2] / (T * T) * dp;
-    r.j_W = b[3] / (T * T * T) * dp;
-    r.s_W = b[4] / (T * T * T * T) * dp;
-    r.yaw = w.yaw_rad[i] + b[0] * dyaw;
-    r.yaw_rate = b[1] / T * dyaw;
-    r.yaw_acc = b[2] / (T * T) * dyaw;
+    r.p_WD = w.p_WD[i] + b[0] * dp;
+    r.v_WD_W = b[1] / T * dp;
+    r.a_WD_W = b[2] / (T * T) * dp;
+    r.j_WD_W = b[3] / (T * T * T) * dp;
+    r.s_WD_W = b[4] / (T * T * T * T) * dp;
+    r.yaw_rad = w.yaw_rad[i] + b[0] * dyaw;
+    r.yaw_rate_radps = b[1] / T * dyaw;
+    r.yaw_acc_radps2 = b[2] / (T * T) * dyaw;
     return r;
   }
 
@@ -119,10 +119,10 @@ struct Evaluator {
 
 }  // namespace
 
-SampledTrajectory::SampledTrajectory(std::vector<double> t_s, const std::vector<Vec3d>& p_W,
+SampledTrajectory::SampledTrajectory(std::vector<double> t_s, const std::vector<Vec3d>& p_WD,
                                      const std::vector<double>& yaw_rad)
     : t_(std::move(t_s)) {
-  if (t_.size() < 2 || p_W.size() != t_.size() || yaw_rad.size() != t_.size()) {
+  if (t_.size() < 2 || p_WD.size() != t_.size() || yaw_rad.size() != t_.size()) {
     throw std::invalid_argument("sampled trajectory needs >= 2 rows of equal length");
   }
   for (std::size_t i = 1; i < t_.size(); ++i) {
@@ -130,7 +130,7 @@ SampledTrajectory::SampledTrajectory(std::vector<double> t_s, const std::vector<
   }
   std::vector<double> col(t_.size());
   for (int k = 0; k < 3; ++k) {
-    for (std::size_t i = 0; i < t_.size(); ++i) col[i] = p_W[i][k];
+    for (std::size_t i = 0; i < t_.size(); ++i) col[i] = p_WD[i][k];
     (k == 0 ? x_ : k == 1 ? y_ : z_) = Fit(t_, col);
   }
   yaw_ = Fit(t_, yaw_rad);
@@ -180,15 +180,15 @@ FlatReference SampledTrajectory::Evaluate(double t) const {
   const Spline* axes[3] = {&x_, &y_, &z_};
   for (int k = 0; k < 3; ++k) {
     EvalSpline(*axes[k], t, o);
-    r.p_W[k] = o[0];
-    r.v_W[k] = o[1];
-    r.a_W[k] = o[2];
-    r.j_W[k] = o[3];
+    r.p_WD[k] = o[0];
+    r.v_WD_W[k] = o[1];
+    r.a_WD_W[k] = o[2];
+    r.j_WD_W[k] = o[3];
   }
   EvalSpline(yaw_, t, o);
-  r.yaw = o[0];
-  r.yaw_rate = o[1];
-  r.yaw_acc = o[2];
+  r.yaw_rad = o[0];
+  r.yaw_rate_radps = o[1];
+  r.yaw_acc_radps2 = o[2];
   return r;
 }
 
@@ -205,7 +205,7 @@ Vec3d Trajectory::EvaluatePosition(double t) const {
     const Vec3d u(std::cos(c->plane_azimuth_rad), std::sin(c->plane_azimuth_rad), 0.0);
     return c->center_W + c->radius_m * (std::cos(c->omega_radps * t) * u + std::sin(c->omega_radps * t) * Vec3d::UnitZ());
   }
-  return Evaluate(t).p_W;
+  return Evaluate(t).p_WD;
 }
 
 InnerRatePositions::InnerRatePositions(const Trajectory& trajectory, double dt_s, int steps_per_outer)

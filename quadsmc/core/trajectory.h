@@ -11,16 +11,17 @@
 
 namespace quadsmc {
 
-/// Flat outputs of the quadrotor (position of B in W and yaw) and derivatives.
+/// Flat outputs of the quadrotor and their derivatives: the desired position of
+/// B's origin (the origin of the desired frame D) in W, and the desired yaw.
 struct FlatReference {
-  Vec3d p_W{Vec3d::Zero()};     ///< [m]
-  Vec3d v_W{Vec3d::Zero()};     ///< [m/s]
-  Vec3d a_W{Vec3d::Zero()};     ///< [m/s^2]
-  Vec3d j_W{Vec3d::Zero()};     ///< jerk [m/s^3]
-  Vec3d s_W{Vec3d::Zero()};     ///< snap [m/s^4]
-  double yaw{0.0};              ///< psi_d [rad]
-  double yaw_rate{0.0};         ///< [rad/s]
-  double yaw_acc{0.0};          ///< [rad/s^2]
+  Vec3d p_WD{Vec3d::Zero()};    ///< desired position p_d [m]
+  Vec3d v_WD_W{Vec3d::Zero()};  ///< its velocity, expressed in W [m/s]
+  Vec3d a_WD_W{Vec3d::Zero()};  ///< acceleration [m/s^2]
+  Vec3d j_WD_W{Vec3d::Zero()};  ///< jerk [m/s^3]
+  Vec3d s_WD_W{Vec3d::Zero()};  ///< snap [m/s^4]
+  double yaw_rad{0.0};          ///< psi_d [rad]
+  double yaw_rate_radps{0.0};   ///< d psi_d / dt [rad/s]
+  double yaw_acc_radps2{0.0};   ///< d^2 psi_d / dt^2 [rad/s^2]
 };
 
 /// Desired attitude with its rates, expressed in D.
@@ -71,7 +72,7 @@ struct HoverStepTrajectory {
 /// (septic, zero velocity, acceleration and jerk at each waypoint).
 struct WaypointTrajectory {
   std::vector<double> t_s;
-  std::vector<Vec3d> p_W;
+  std::vector<Vec3d> p_WD;  ///< desired position at each time [m]
   std::vector<double> yaw_rad;
   bool minimum_snap{false};
 };
@@ -81,13 +82,13 @@ struct WaypointTrajectory {
 class SampledTrajectory {
  public:
   /// Columns of equal length >= 2, t strictly increasing.
-  SampledTrajectory(std::vector<double> t_s, const std::vector<Vec3d>& p_W, const std::vector<double>& yaw_rad);
+  SampledTrajectory(std::vector<double> t_s, const std::vector<Vec3d>& p_WD, const std::vector<double>& yaw_rad);
   FlatReference Evaluate(double t) const;
   double start_time() const { return t_.front(); }
   double end_time() const { return t_.back(); }
   /// The knots the splines were fitted to (what a writer needs to rebuild it exactly).
   const std::vector<double>& knot_times_s() const { return t_; }
-  Vec3d knot_position_W(std::size_t i) const { return Vec3d(x_.y[i], y_.y[i], z_.y[i]); }
+  Vec3d knot_p_WD(std::size_t i) const { return Vec3d(x_.y[i], y_.y[i], z_.y[i]); }
   double knot_yaw_rad(std::size_t i) const { return yaw_.y[i]; }
 
  private:
@@ -118,7 +119,7 @@ class Trajectory {
   explicit Trajectory(TrajectoryVariant impl, std::string name = "") : impl_(std::move(impl)), name_(std::move(name)) {}
 
   FlatReference Evaluate(double t) const;
-  /// p_d(t) alone (what the metrics need at the inner rate); equals Evaluate(t).p_W.
+  /// p_d(t) alone (what the metrics need at the inner rate); equals Evaluate(t).p_WD.
   Vec3d EvaluatePosition(double t) const;
   /// True for the attitude-only reference: no position is tracked.
   bool attitude_only() const { return std::holds_alternative<AttitudeOnlyTrajectory>(impl_); }

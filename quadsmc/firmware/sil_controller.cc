@@ -31,14 +31,14 @@ quadsmc_state ToC(const RigidBodyState& x) {
 
 quadsmc_reference ToC(const FlatReference& r) {
   quadsmc_reference c{};
-  Put3(c.p_W_m, r.p_W);
-  Put3(c.v_W_mps, r.v_W);
-  Put3(c.a_W_mps2, r.a_W);
-  Put3(c.j_W_mps3, r.j_W);
-  Put3(c.s_W_mps4, r.s_W);
-  c.yaw_rad = static_cast<float>(r.yaw);
-  c.yaw_rate_radps = static_cast<float>(r.yaw_rate);
-  c.yaw_acc_radps2 = static_cast<float>(r.yaw_acc);
+  Put3(c.p_W_m, r.p_WD);
+  Put3(c.v_W_mps, r.v_WD_W);
+  Put3(c.a_W_mps2, r.a_WD_W);
+  Put3(c.j_W_mps3, r.j_WD_W);
+  Put3(c.s_W_mps4, r.s_WD_W);
+  c.yaw_rad = static_cast<float>(r.yaw_rad);
+  c.yaw_rate_radps = static_cast<float>(r.yaw_rate_radps);
+  c.yaw_acc_radps2 = static_cast<float>(r.yaw_acc_radps2);
   return c;
 }
 

@@ -340,7 +340,7 @@ Trajectory ParseTrajectory(const YAML::Node& node, const std::string& file, cons
       const double t = pm.GetDouble("t_s");
       if (!w.t_s.empty() && !(t > w.t_s.back())) pm.Fail("t_s", "times must increase strictly");
       w.t_s.push_back(t);
-      w.p_W.push_back(pm.GetVec3("position_m"));
+      w.p_WD.push_back(pm.GetVec3("position_m"));
       w.yaw_rad.push_back(pm.GetDouble("yaw_rad", 0.0));
       pm.Finish();
     }

@@ -120,7 +120,7 @@ void EmitTrajectory(YAML::Emitter& y, const Trajectory& tr, const std::string& p
           for (std::size_t i = 0; i < t.t_s.size(); ++i) {
             MapWriter p(y, m.Field("points") + "[" + std::to_string(i) + "]");
             p.Num("t_s", t.t_s[i]);
-            p.Vec("position_m", t.p_W[i]);
+            p.Vec("position_m", t.p_WD[i]);
             p.Num("yaw_rad", t.yaw_rad[i]);
           }
           y << YAML::EndSeq;
@@ -129,7 +129,7 @@ void EmitTrajectory(YAML::Emitter& y, const Trajectory& tr, const std::string& p
           m.Word("type", "spline");
           m.Key("knots") << YAML::BeginSeq;
           for (std::size_t i = 0; i < t.knot_times_s().size(); ++i) {
-            const Vec3d p = t.knot_position_W(i);
+            const Vec3d p = t.knot_p_WD(i);
             y << YAML::Flow << YAML::BeginSeq << ExactNumber(t.knot_times_s()[i]) << ExactNumber(p.x())
               << ExactNumber(p.y()) << ExactNumber(p.z()) << ExactNumber(t.knot_yaw_rad(i)) << YAML::EndSeq;
           }

@@ -91,7 +91,7 @@ FiniteDifferenceRates DifferentiateNumerically(const Trajectory& traj, double t,
 TEST(FeedforwardAttitude, RatesMatchFiniteDifferencesOnSmoothReferences) {
   WaypointTrajectory wp;
   wp.t_s = {0.0, 2.0, 4.5};
-  wp.p_W = {Vec3d(0, 0, 1), Vec3d(2, 1, 2), Vec3d(0, 3, 1)};
+  wp.p_WD = {Vec3d(0, 0, 1), Vec3d(2, 1, 2), Vec3d(0, 3, 1)};
   wp.yaw_rad = {0.0, 1.0, -0.5};
   wp.minimum_snap = true;
   const Trajectory trajs[] = {PaperHelix(), PaperVerticalCircle(), Trajectory(wp)};

@@ -38,9 +38,9 @@ TEST(PidLaw, IsThePdLawPlusTheIntegralTermsAtRandomStates) {
     x.R_WB = RandomRotation(rng, 3.0);
     x.w_WB_B = RandomVec(rng, 2.0);
     FlatReference ref;
-    ref.p_W = RandomVec(rng, 2.0);
-    ref.v_W = RandomVec(rng, 1.0);
-    ref.a_W = RandomVec(rng, 1.0);
+    ref.p_WD = RandomVec(rng, 2.0);
+    ref.v_WD_W = RandomVec(rng, 1.0);
+    ref.a_WD_W = RandomVec(rng, 1.0);
     AttitudeReference att{RandomRotation(rng, 3.0), RandomVec(rng, 1.0), RandomVec(rng, 1.0)};
     // With zero integrals the laws coincide (same operations, same order: bit-equal).
     const PidIntegralState zero;
@@ -163,10 +163,10 @@ TEST(PidOuter, ThrustLawGivesTheLinearErrorDynamicsWhenAttitudeIsTracked) {
     x.p_WB = RandomVec(rng, 1.0);
     x.v_WB_W = RandomVec(rng, 1.0);
     FlatReference ref;
-    ref.p_W = RandomVec(rng, 1.0);
-    ref.v_W = RandomVec(rng, 1.0);
-    ref.a_W = RandomVec(rng, 1.0);
-    ref.yaw = 0.3 * i;
+    ref.p_WD = RandomVec(rng, 1.0);
+    ref.v_WD_W = RandomVec(rng, 1.0);
+    ref.a_WD_W = RandomVec(rng, 1.0);
+    ref.yaw_rad = 0.3 * i;
     PidIntegralState in;
     in.i_x_W_ms = RandomVec(rng, 0.2);
     const OuterLoopOutput out = ctrl.ComputeOuter(x, ref, in);
@@ -175,8 +175,8 @@ TEST(PidOuter, ThrustLawGivesTheLinearErrorDynamicsWhenAttitudeIsTracked) {
     u.thrust_N = ThrustAlongBodyZ(out.force_W_N, x.R_WB);
     PlantVector dx{};
     plant.Derivatives(Pack(x), u, dx);
-    const Vec3d de_v = Vec3d(dx[3], dx[4], dx[5]) - ref.a_W;
-    const Vec3d e_x = x.p_WB - ref.p_W, e_v = x.v_WB_W - ref.v_W;
+    const Vec3d de_v = Vec3d(dx[3], dx[4], dx[5]) - ref.a_WD_W;
+    const Vec3d e_x = x.p_WB - ref.p_WD, e_v = x.v_WB_W - ref.v_WD_W;
     const Vec3d law = -g.kp.cwiseProduct(e_x) - g.kd.cwiseProduct(e_v) - g.ki.cwiseProduct(in.i_x_W_ms);
     // THEN de_v/dt = -kp e_x - kd e_v - ki i_x, exactly (rounding only)
     EXPECT_LT((de_v - law).norm(), 1e-12 * (1.0 + law.norm()));

@@ -134,10 +134,10 @@ TEST(SmcOuter, ThrustLawEnforcesTheReachingLawWhenAttitudeIsTracked_Eq8) {
     x.p_WB = RandomVec(rng, 3.0);
     x.v_WB_W = RandomVec(rng, 2.0);
     FlatReference ref;
-    ref.p_W = RandomVec(rng, 3.0);
-    ref.v_W = RandomVec(rng, 2.0);
-    ref.a_W = RandomVec(rng, 2.0);
-    ref.yaw = 0.3 * i;
+    ref.p_WD = RandomVec(rng, 3.0);
+    ref.v_WD_W = RandomVec(rng, 2.0);
+    ref.a_WD_W = RandomVec(rng, 2.0);
+    ref.yaw_rad = 0.3 * i;
     const OuterLoopOutput out = ctrl.ComputeOuter(x, ref);
     x.R_WB = out.attitude.R_WD;
     PlantInput<double> u;
@@ -146,7 +146,7 @@ TEST(SmcOuter, ThrustLawEnforcesTheReachingLawWhenAttitudeIsTracked_Eq8) {
     plant.Derivatives(Pack(x), u, dx);
     const Vec3d a(dx[3], dx[4], dx[5]);
     // ds/dt = c e_v + a_d - a, exactly (eqs. 7, 9) for a reference with this a_d.
-    const Vec3d ds = g.outer.c.cwiseProduct(ref.v_W - x.v_WB_W) + ref.a_W - a;
+    const Vec3d ds = g.outer.c.cwiseProduct(ref.v_WD_W - x.v_WB_W) + ref.a_WD_W - a;
     const Vec3d reach = -g.outer.k.cwiseProduct(out.s) - g.outer.eta.cwiseProduct(Sat(out.s.cwiseQuotient(g.outer.phi)));
     EXPECT_LT((ds - reach).norm(), 1e-12 * (1.0 + reach.norm()));
     EXPECT_GT(u.thrust_N, 0.0);

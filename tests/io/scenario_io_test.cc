@@ -116,7 +116,7 @@ metrics: {settle_band_m: 0.02}
   EXPECT_EQ(s.disturbances.torques_B.size(), 1u);
   EXPECT_EQ(s.disturbances.gusts_W[0].seed, 5u);
   EXPECT_NEAR(s.divergence.max_tilt_rad, 80.0 * M_PI / 180.0, 1e-15);
-  EXPECT_NEAR(s.trajectory.Evaluate(3.0).yaw, 0.5, 1e-15);
+  EXPECT_NEAR(s.trajectory.Evaluate(3.0).yaw_rad, 0.5, 1e-15);
 }
 
 TEST(ScenarioIo, BadInputNamesFileLineAndField) {
@@ -187,7 +187,7 @@ TEST(ScenarioIo, VehicleFileErrorsNameTheVehicleFile) {
 TEST(ScenarioIo, TrajectoryCsvErrorsNameTheLine) {
   const std::string good = WriteTemp("traj.csv", "t,x,y,z,yaw\n0,0,0,1,0\n1,1,0,1,0\n2,1,1,1,0.5\n");
   const Trajectory t = ReadTrajectoryCsv(good);
-  EXPECT_LT((t.Evaluate(1.0).p_W - Vec3d(1, 0, 1)).norm(), 1e-12);
+  EXPECT_LT((t.Evaluate(1.0).p_WD - Vec3d(1, 0, 1)).norm(), 1e-12);
   const std::string bad = WriteTemp("bad.csv", "t,x,y,z,yaw\n0,0,0,1,0\n1,1,oops,1,0\n");
   try {
     ReadTrajectoryCsv(bad);

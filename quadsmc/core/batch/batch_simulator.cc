@@ -86,12 +86,12 @@ void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_oute
     }
     const FlatReference ref = sc.trajectory.Evaluate(t);
     for (int i = 0; i < 3; ++i) {
-      out->p[i].v[l] = ref.p_W[i];
-      out->v[i].v[l] = ref.v_W[i];
-      out->a[i].v[l] = ref.a_W[i];
+      out->p[i].v[l] = ref.p_WD[i];
+      out->v[i].v[l] = ref.v_WD_W[i];
+      out->a[i].v[l] = ref.a_WD_W[i];
     }
-    out->cos_yaw.v[l] = std::cos(ref.yaw);
-    out->sin_yaw.v[l] = std::sin(ref.yaw);
+    out->cos_yaw.v[l] = std::cos(ref.yaw_rad);
+    out->sin_yaw.v[l] = std::sin(ref.yaw_rad);
     // The cascade reads the feedforward rates to seed the differentiator, or
     // at every step when they are the rate source.
     if (first_outer || sc.rate_source == AttitudeRateSource::kFeedforward) {

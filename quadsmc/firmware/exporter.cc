@@ -332,13 +332,13 @@ struct Provenance {
   std::string calibration_file;    ///< "" when none
   std::string calibration_sha256;  ///< "" when none
   std::string vehicle;
+  std::string vehicle_sha256;  ///< "" when the vehicle is not a file
   std::string estimation;
   std::string controller;
   int controller_kind{0};
-  /// What gains.yaml says it was tuned with, and the mismatches with what is exported.
-  ProvenanceCheck tuning;
 };
 
+// The exported inputs: file names, their hashes, the controller and estimator in use.
 Provenance ProvenanceOf(const ExportOptions& opt, const ExportInputs& in, const VerificationReport& report) {
   Provenance p;
   p.gains_file = fs::path(opt.gains).filename().string();
@@ -347,21 +347,24 @@ Provenance ProvenanceOf(const ExportOptions& opt, const ExportInputs& in, const 
     p.calibration_file = fs::path(opt.calibration).filename().string();
     p.calibration_sha256 = Sha256Hex(ReadWhole(opt.calibration));
   }
-  const std::string vehicle_sha256 =
-      opt.vehicle.empty() ? "" : Sha256Hex(io::InputFileBytes("vehicles", opt.vehicle).value_or(""));
+  p.vehicle_sha256 = opt.vehicle.empty() ? "" : Sha256Hex(io::InputFileBytes("vehicles", opt.vehicle).value_or(""));
   p.vehicle = opt.vehicle.empty() ? report.vehicle_source
-                                  : fs::path(opt.vehicle).filename().string() + " sha256 " + vehicle_sha256;
-  p.tuning =
-      CheckTuningProvenance(in.gains_file, {opt.calibration, p.calibration_sha256}, {opt.vehicle, vehicle_sha256});
+                                  : fs::path(opt.vehicle).filename().string() + " sha256 " + p.vehicle_sha256;
   p.estimation = in.estimator.summary;
   p.controller = io::ControllerName(in.gains_file.gains);
   p.controller_kind = in.params.controller_kind;
   return p;
 }
 
+// What gains.yaml says it was tuned with, and the mismatches with the calibration and vehicle exported.
+ProvenanceCheck CheckExportedTuning(const ExportOptions& opt, const ExportInputs& in, const Provenance& src) {
+  return CheckTuningProvenance(in.gains_file, {opt.calibration, src.calibration_sha256},
+                               {opt.vehicle, src.vehicle_sha256});
+}
+
 // quadsmc_config.h: banner, schema checks, then the rendered values.
-std::string RenderConfigHeader(const Provenance& src, const VerificationReport& report, std::uint32_t values_crc32,
-                               const std::string& values) {
+std::string RenderConfigHeader(const Provenance& src, const ProvenanceCheck& tuning, const VerificationReport& report,
+                               std::uint32_t values_crc32, const std::string& values) {
   const bool passed = report.passed();
   std::ostringstream h;
   h << "/*\n * quadsmc_config.h: written by `quadsmc export`; do not edit (re-export instead).\n"
@@ -374,8 +377,8 @@ std::string RenderConfigHeader(const Provenance& src, const VerificationReport& 
     << "\n"
     << " * vehicle:       " << src.vehicle << "\n"
     << " * estimation:    " << src.estimation << "\n"
-    << " * tuned with:    " << src.tuning.tuned_with << "\n";
-  for (const std::string& warning : src.tuning.warnings) h << " * WARNING:       " << warning << "\n";
+    << " * tuned with:    " << tuning.tuned_with << "\n";
+  for (const std::string& warning : tuning.warnings) h << " * WARNING:       " << warning << "\n";
   h << " * values crc32:  " << Hex32(values_crc32) << " (CRC-32/ISO-HDLC over the little-endian IEEE-754 binary32\n"
     << " *                bytes of every value below in order, integers as int32; see docs/export.md)\n"
     << " * verification:  " << (passed ? "" : "FORCED, FAILED: ") << report.Summary() << "\n"
@@ -418,8 +421,9 @@ nlohmann::json VerificationJson(const VerificationReport& report) {
 }
 
 // quadsmc_manifest.json: the same values as the header, machine-readable, with the verification.
-std::string RenderManifest(const Provenance& src, const VerificationReport& report, std::uint32_t values_crc32,
-                           const std::vector<ConfigEntry>& entries, const std::vector<std::string>& absent) {
+std::string RenderManifest(const Provenance& src, const ProvenanceCheck& tuning, const VerificationReport& report,
+                           std::uint32_t values_crc32, const std::vector<ConfigEntry>& entries,
+                           const std::vector<std::string>& absent) {
   nlohmann::json man;
   man["schema"] = kConfigSchema;
   man["schema_version"] = kConfigSchemaVersion;
@@ -431,8 +435,8 @@ std::string RenderManifest(const Provenance& src, const VerificationReport& repo
   }
   man["inputs"]["vehicle"] = src.vehicle;
   man["inputs"]["estimation"] = src.estimation;
-  man["inputs"]["tuned_with"] = src.tuning.tuned_with;
-  man["warnings"] = src.tuning.warnings;
+  man["inputs"]["tuned_with"] = tuning.tuned_with;
+  man["warnings"] = tuning.warnings;
   char crc[16];
   std::snprintf(crc, sizeof crc, "0x%08X", values_crc32);
   man["values_crc32"] = crc;
@@ -459,12 +463,13 @@ ExportResult BuildExport(const ExportOptions& opt) {
   res.values_crc32 = ValuesCrc(w.entries());
 
   const Provenance src = ProvenanceOf(opt, in, res.report);
-  res.warnings = src.tuning.warnings;
+  const ProvenanceCheck tuning = CheckExportedTuning(opt, in, src);
+  res.warnings = tuning.warnings;
   res.files["quadsmc_config.h"] =
-      RenderConfigHeader(src, res.report, res.values_crc32, CloseArrayDeclarations(w.text()));
+      RenderConfigHeader(src, tuning, res.report, res.values_crc32, CloseArrayDeclarations(w.text()));
   res.files["quadsmc_control.h"] = ControlHeaderSource();
   res.files["quadsmc_control.c"] = ControlCSource();
-  res.files["quadsmc_manifest.json"] = RenderManifest(src, res.report, res.values_crc32, w.entries(), absent);
+  res.files["quadsmc_manifest.json"] = RenderManifest(src, tuning, res.report, res.values_crc32, w.entries(), absent);
   return res;
 }
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "quadsmc/core/simulator.h"
+#include "tests/common/hover_step.h"
 #include "tests/common/random_states.h"
 
 namespace quadsmc {
@@ -99,22 +100,12 @@ TEST(ActuatorDynamics, RotorSpeedModelSettlesOnTheCommandedThrustAndClipsAtTheSp
 }
 
 Scenario HoverStep(const VehicleParams& v) {
-  Scenario s;
-  s.vehicle = v;
   SmcGains g;
   g.outer.c = g.outer.k = Vec3d::Constant(2.0);
   g.outer.eta = Vec3d::Constant(1.0);
   g.outer.phi = Vec3d::Constant(0.5);
   g.inner.beta = g.inner.lambda = Vec3d::Constant(20.0);
-  s.gains = g;
-  HoverStepTrajectory h;
-  h.p0_W = Vec3d(0, 0, 1);
-  h.p1_W = Vec3d(0.2, 0, 1);
-  h.t_step_s = 0.5;
-  s.trajectory = Trajectory(h);
-  s.initial_state.p_WB = Vec3d(0, 0, 1);
-  s.duration_s = 3.0;
-  return s;
+  return test::HoverStepScenario(v, g, 3.0);
 }
 
 TEST(ActuatorDynamics, AVanishingTimeConstantConvergesToTheIdealLoop) {

@@ -11,6 +11,7 @@
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/tuning/tuner.h"
+#include "tests/common/hover_step.h"
 
 namespace quadsmc::tuning {
 namespace {
@@ -29,19 +30,7 @@ SmcGains StiffGains() {
   return g;
 }
 
-Scenario Step(const VehicleParams& v, const SmcGains& g) {
-  Scenario s;
-  s.vehicle = v;
-  s.gains = g;
-  HoverStepTrajectory h;
-  h.p0_W = Vec3d(0, 0, 1);
-  h.p1_W = Vec3d(0.2, 0, 1);
-  h.t_step_s = 0.5;
-  s.trajectory = Trajectory(h);
-  s.initial_state.p_WB = Vec3d(0, 0, 1);
-  s.duration_s = 4.0;
-  return s;
-}
+Scenario Step(const VehicleParams& v, const SmcGains& g) { return quadsmc::test::HoverStepScenario(v, g, 4.0); }
 
 VehicleParams WithoutActuation(VehicleParams v) {
   v.motor_dynamics = MotorDynamics{};

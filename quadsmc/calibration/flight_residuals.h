@@ -16,6 +16,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quadsmc/core/so3.h"
+
 namespace quadsmc::calibration {
 
 /// One integration step: measured rates held over dt [s].
@@ -24,22 +26,6 @@ struct ImuStep {
   Eigen::Vector3d a_m_B{Eigen::Vector3d::Zero()};  ///< [m/s^2]
   double dt{};                                     ///< [s]
 };
-
-/// Unit quaternion exp(phi / 2) of a rotation vector [rad]; Jet-safe.
-template <typename T>
-Eigen::Quaternion<T> QuaternionExp(const Eigen::Matrix<T, 3, 1>& phi) {
-  using std::cos;
-  using std::sin;
-  using std::sqrt;
-  const T th2 = phi.squaredNorm();
-  if (th2 < T(1e-12)) {
-    // First order; exact to 1e-12 and differentiable at 0.
-    return Eigen::Quaternion<T>(T(1), T(0.5) * phi.x(), T(0.5) * phi.y(), T(0.5) * phi.z()).normalized();
-  }
-  const T th = sqrt(th2);
-  const T s = sin(T(0.5) * th) / th;
-  return Eigen::Quaternion<T>(cos(T(0.5) * th), s * phi.x(), s * phi.y(), s * phi.z());
-}
 
 /// Preintegrated IMU from the first step's start: rotation dq (B_i to B_t),
 /// velocity and position increments in B_i, without gravity [m/s], [m].

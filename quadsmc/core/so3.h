@@ -107,20 +107,29 @@ inline Mat3d RightJacobianSO3(const Vec3d& phi) {
 /// Unit quaternion of the rotation vector phi [rad] (Hamilton, body-to-world
 /// composition q_WB * Exp(phi) applies phi in B). Below |phi| = 1e-4 the
 /// series of cos(t/2) and sin(t/2)/t to t^2 (next terms t^4/384, t^4/3840, below 3e-19).
-inline Eigen::Quaterniond QuaternionExp(const Vec3d& phi) {
-  const double t2 = phi.squaredNorm();
-  double c;  // cos(t/2)
-  double s;  // sin(t/2)/t
-  if (t2 < 1e-8) {
-    c = 1.0 - t2 / 8.0;
-    s = 0.5 - t2 / 48.0;
+/// Jet-safe: the series branch holds phi = 0 with the exact derivative (0, I/2), and no
+/// sqrt is taken there.
+template <typename T>
+Eigen::Quaternion<T> QuaternionExp(const Vec3<T>& phi) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T t2 = phi.squaredNorm();
+  T c;  // cos(t/2)
+  T s;  // sin(t/2)/t
+  if (t2 < T(1e-8)) {
+    c = T(1.0) - t2 / T(8.0);
+    s = T(0.5) - t2 / T(48.0);
   } else {
-    const double t = std::sqrt(t2);
-    c = std::cos(0.5 * t);
-    s = std::sin(0.5 * t) / t;
+    const T t = sqrt(t2);
+    c = cos(T(0.5) * t);
+    s = sin(T(0.5) * t) / t;
   }
-  return Eigen::Quaterniond(c, s * phi.x(), s * phi.y(), s * phi.z());
+  return Eigen::Quaternion<T>(c, s * phi.x(), s * phi.y(), s * phi.z());
 }
+
+/// The double case, for any Eigen expression of a 3-vector (a template cannot deduce T from one).
+inline Eigen::Quaterniond QuaternionExp(const Vec3d& phi) { return QuaternionExp<double>(phi); }
 
 /// Angular velocity and acceleration of a rotation R_AB(t) about its own frame B.
 struct BodyRates {

@@ -1,4 +1,5 @@
-quadsmc_add_test(so3_test SOURCES so3_test.cc LIBS quadsmc::core)
+# Ceres only for its Jet type: the module's templates are checked on the scalar the calibration uses.
+quadsmc_add_test(so3_test SOURCES so3_test.cc LIBS quadsmc::core Ceres::ceres)
 quadsmc_add_test(vehicle_test SOURCES vehicle_test.cc LIBS quadsmc::core)
 quadsmc_add_test(quadrotor_plant_test SOURCES quadrotor_plant_test.cc LIBS quadsmc::core)
 quadsmc_add_test(desired_attitude_test SOURCES desired_attitude_test.cc LIBS quadsmc::core)

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include <ceres/jet.h>
 #include <gtest/gtest.h>
 
 #include "quadsmc/core/estimation/random.h"
@@ -127,6 +128,34 @@ TEST(So3, QuaternionExpMatchesRotationExp) {
       const Eigen::Quaterniond q = QuaternionExp(phi);
       EXPECT_NEAR(q.norm(), 1.0, 1e-15);
       EXPECT_LT((q.toRotationMatrix() - ExpSO3(phi)).norm(), 1e-14) << scale;
+    }
+  }
+}
+
+// GIVEN rotation vectors in every regime (0, the series branch below 1e-4, the closed form)
+// WHEN QuaternionExp runs on Ceres Jets seeded with the identity THEN the value is the double
+// result and the derivative part matches central differences of the double function.
+TEST(So3, QuaternionExpIsJetSafe) {
+  using Jet = ceres::Jet<double, 3>;
+  Rng rng(29);
+  // h = 1e-6: truncation ~h^2 |q'''| / 6 ~ 1e-13, round-off ~eps / h ~ 2e-10; 1e-8 is above both
+  // and far below the O(0.1) error of a wrong or missing derivative.
+  constexpr double kH = 1e-6;
+  for (double scale : {0.0, 1e-6, 0.99e-4, 1.01e-4, 0.3, 2.5}) {
+    const Vec3d phi = scale * RandomUnit(rng);
+    Vec3<Jet> phi_jet;
+    for (int i = 0; i < 3; ++i) phi_jet[i] = Jet(phi[i], i);
+    const Eigen::Quaternion<Jet> q = QuaternionExp<Jet>(phi_jet);
+    const Eigen::Vector4d q_d = QuaternionExp(phi).coeffs();
+    for (int k = 0; k < 4; ++k) {
+      // The value part runs the double operations; 4e-16 (two ulps of 1) allows a reordered sum.
+      EXPECT_NEAR(q.coeffs()[k].a, q_d[k], 4e-16) << scale;
+      for (int i = 0; i < 3; ++i) {
+        const Vec3d e = kH * Vec3d::Unit(i);
+        const double fd =
+            (QuaternionExp(Vec3d(phi + e)).coeffs()[k] - QuaternionExp(Vec3d(phi - e)).coeffs()[k]) / (2 * kH);
+        EXPECT_NEAR(q.coeffs()[k].v[i], fd, 1e-8) << "scale " << scale << " coefficient " << k << " along " << i;
+      }
     }
   }
 }

@@ -49,7 +49,7 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   // same rows).
   const long log_every = std::max(1L, std::lround(sc.rates.inner_hz / o.log_rate_hz));
   // Estimated-state scenarios, and --flight-log, also simulate the sensors
-  // and write them as DIR/flight_log/ (INTERFACES.md section 1).
+  // and write them as DIR/flight_log/ (docs/calibration.md).
   const bool with_sensors = sc.state == StateSource::kEstimated || o.flight_log;
   if (with_sensors) so.log_rate_hz = sc.rates.inner_hz;
   SensorRecord record;

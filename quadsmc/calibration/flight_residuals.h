@@ -1,7 +1,7 @@
 // Ceres residuals of the flight self-calibration (no truth): IMU factors
 // between keyframes, range factors at the range times, and the gauge.
 //
-// IMU model (INTERFACES.md): w_m = w_WB_B + b_g, a_m = R_WB^T (a_W + g e3) + b_a.
+// IMU model (docs/estimation.md): w_m = w_WB_B + b_g, a_m = R_WB^T (a_W + g e3) + b_a.
 // Biases are constant over the log. The preintegration is recomputed from
 // the raw samples inside each functor (templated on the bias), so there is
 // no first-order bias-Jacobian approximation.

@@ -18,8 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 
 // A parsed CSV file: the columns a caller asked for, row by row, with the
-// 1-based line of each row. Extra columns are allowed (INTERFACES.md: extend
-// freely) and skipped.
+// 1-based line of each row. Extra columns are allowed (the format may be
+// extended freely) and skipped.
 struct CsvTable {
   std::string path;
   std::vector<std::string> columns;       // requested names, in request order
@@ -239,7 +239,7 @@ LogMetadata ReadLogYaml(const std::string& path) {
   if (m.gravity < 9.7 || m.gravity > 9.9) map.Fail("gravity", "implausible local gravity (expected 9.7..9.9 m/s^2)");
   if (map.Has("arm_length_m")) m.arm_length_m = map.GetPositive("arm_length_m");
   if (map.Has("yaw_moment_per_thrust_m")) m.yaw_moment_per_thrust_m = map.GetPositive("yaw_moment_per_thrust_m");
-  // log.yaml may carry free-form notes (INTERFACES.md); keep scalars as text.
+  // log.yaml may carry free-form notes; keep scalars as text.
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string k = it->first.as<std::string>();
     if (k == "tag_offset_B" || k == "gravity" || k == "arm_length_m" || k == "yaw_moment_per_thrust_m") continue;
@@ -467,7 +467,7 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder) {
   {
     const fs::path p = dir / "log.yaml";
     auto out = OpenForWrite(p);
-    out << "# flight-log metadata (INTERFACES.md section 1)\n";
+    out << "# flight-log metadata (format: docs/calibration.md)\n";
     out << "tag_offset_B: [" << Num(log.meta.tag_offset_B.x()) << ", " << Num(log.meta.tag_offset_B.y()) << ", "
         << Num(log.meta.tag_offset_B.z()) << "]   # [m] UWB tag in B\n";
     out << "gravity: " << Num(log.meta.gravity) << "   # [m/s^2]\n";

@@ -1,4 +1,4 @@
-// The flight-log folder of INTERFACES.md section 1: reader (strict, every
+// The flight-log folder of docs/calibration.md: reader (strict, every
 // error names file, line and field) and writer (shortest round-trip decimal,
 // so a log written and read back holds bit-identical numbers).
 #pragma once

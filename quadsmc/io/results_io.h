@@ -1,4 +1,4 @@
-// Simulation outputs: metrics.json (INTERFACES.md section 3) and log.csv.
+// Simulation outputs: metrics.json and log.csv (docs/simulation.md, Outputs).
 #pragma once
 
 #include <string>

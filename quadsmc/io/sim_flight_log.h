@@ -1,4 +1,4 @@
-// A simulated flight as a flight-log folder (INTERFACES.md section 1): the
+// A simulated flight as a flight-log folder (docs/calibration.md, the flight-log folder): the
 // sensor samples of a SensorRecord, the anchors as a tape-measured prior, and
 // the truth the calibration can be checked against.
 #pragma once

@@ -146,11 +146,12 @@ TEST(FlightCalibration, NeedsAnImu) {
 }
 
 // Real data without its truth (GPLv3, read in place when present): measured,
-// not a target of the issue. The gauge (centroid and heading of the priors)
+// not a design target. The gauge (centroid and heading of the priors)
 // is part of the error here: the priors' centroid is itself ~10 cm off.
 TEST(FlightCalibration, RealFiltering2WithoutTruthImprovesOnThePriors) {
   const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
-  if (!std::filesystem::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
+  if (!std::filesystem::exists(dir + "/imu.csv"))
+    GTEST_SKIP() << "optional real data absent: " << dir << " (INRoL UWB log; see tests/calibration/data/README.md)";
   io::FlightLog log = io::ReadFlightLog(dir);
   log.truth.reset();
   const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");

@@ -166,7 +166,9 @@ TEST(ImuStaticCalibration, XsensExcerptReachesReferenceResidual) {
 
 TEST(ImuStaticCalibration, XsensFullSessionMatchesTheExcerpt) {
   const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/imu-tk-xsens";
-  if (!fs::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
+  if (!fs::exists(dir + "/imu.csv"))
+    GTEST_SKIP() << "optional real data absent: " << dir
+                 << " (the imu_tk Xsens session; see tests/calibration/data/README.md)";
   const ImuStaticOptions opt;  // the 40 s initial rest is detected
   const ImuStaticOutput full = RunImuStaticCalibration(io::ReadFlightLog(dir), opt);
   EXPECT_LT(full.diagnostics.accel_rms_after, 0.0017);

@@ -314,13 +314,14 @@ TEST(SurveyCalibration, RequiresTruth) {
 }
 
 // Real data (GPLv3, read in place; skipped when the folder is absent). The
-// targets are the issue's: anchors within 30 cm mean and 50 cm max of the
+// targets (docs/calibration.md): anchors within 30 cm mean and 50 cm max of the
 // survey, robust residual sigma <= 12 cm, with the default range model.
 class SurveyRealData : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(SurveyRealData, MeetsIssueTargets) {
   const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/" + GetParam();
-  if (!std::filesystem::exists(dir + "/uwb.csv")) GTEST_SKIP() << dir << " not present";
+  if (!std::filesystem::exists(dir + "/uwb.csv"))
+    GTEST_SKIP() << "optional real data absent: " << dir << " (INRoL UWB log; see tests/calibration/data/README.md)";
   const io::FlightLog log = io::ReadFlightLog(dir);
   const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
   const SurveyOutput out = RunSurveyCalibration(log, SurveyOptions{});

@@ -76,7 +76,7 @@ TEST_F(VehicleIdentificationTest, ExcitationFlightMeetsTheTargets) {
   const VehicleParams truth = UsersVehicle();
   // WHEN the vehicle is identified with the default options
   const VehicleIdentification id = RunVehicleIdentification(excitation_->log);
-  // THEN the targets hold: thrust gain 1 %, inertia diagonal 5 %, drag 20 %
+  // THEN the targets of docs/calibration.md hold: thrust gain 1 %, inertia diagonal 5 %, drag 20 %
   EXPECT_LT(RelErr(id.Find("thrust_gain_per_kg")->estimate, 1.0 / truth.mass_kg), 0.01);
   EXPECT_LT(RelErr(id.vehicle.mass_kg, truth.mass_kg), 0.01);
   for (int i = 0; i < 3; ++i) {

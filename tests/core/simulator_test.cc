@@ -36,7 +36,7 @@ TEST(Simulator, HelixCase1LandsNearTable4WithTheErrataOuterGains) {
   const SimulationResult r = Simulate(s);
   ASSERT_FALSE(r.diverged);
   // THEN IAE_x, ISE_x and MAE_y are within 15 % of Table 4's SMC + SMC row
-  // (the paper does not give its outer gains, so 15 % is what the issue asks).
+  // (the paper does not give its outer gains, so 15 % is the agreement we require).
   EXPECT_NEAR(r.metrics.position[0].iae, 1.0367, 0.15 * 1.0367);
   EXPECT_NEAR(r.metrics.position[0].ise, 0.6080, 0.15 * 0.6080);
   EXPECT_NEAR(r.metrics.position[1].mae, 0.2608, 0.15 * 0.2608);

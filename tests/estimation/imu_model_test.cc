@@ -24,7 +24,7 @@ TEST(ImuModel, DefaultsAreTable5) {
 }
 
 TEST(ImuModel, NoiseFreeLevelImuReadsPlusG) {
-  // GIVEN no noise, no bias; WHEN level at rest THEN a_m = +g e3 (INTERFACES.md 1)
+  // GIVEN no noise, no bias; WHEN level at rest THEN a_m = +g e3 (docs/estimation.md, IMU model)
   ImuSpec spec;
   spec.gyro.noise_density = spec.accel.noise_density = 0.0;
   spec.gyro.bias_random_walk = spec.accel.bias_random_walk = 0.0;

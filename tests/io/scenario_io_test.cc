@@ -254,7 +254,7 @@ TEST(ResultsIo, MetricsJsonHasTheContractKeys) {
   Scenario s = ReadScenario("helix");
   s.duration_s = 2.0;
   const nlohmann::json j = MetricsToJson(Simulate(s));
-  // INTERFACES.md section 3
+  // The metrics.json keys of docs/simulation.md (Outputs).
   EXPECT_FALSE(j.at("diverged").get<bool>());
   EXPECT_DOUBLE_EQ(j.at("duration_s").get<double>(), 2.0);
   for (const char* axis : {"x", "y", "z"}) {

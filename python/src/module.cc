@@ -120,8 +120,8 @@ py::dict LogArrays(const std::vector<LogRow>& log) {
   vec("e_p", 3, [](const LogRow& r) { return r.e_p; });
   vec("e_R", 3, [](const LogRow& r) { return r.e_R; });
   vec("e_w", 3, [](const LogRow& r) { return r.e_w; });
-  vec("s_outer", 3, [](const LogRow& r) { return r.s_outer; });
-  vec("s_inner", 3, [](const LogRow& r) { return r.s_inner; });
+  vec("smc_s_outer_mps", 3, [](const LogRow& r) { return r.smc_s_outer_mps; });
+  vec("smc_s_inner_radps", 3, [](const LogRow& r) { return r.smc_s_inner_radps; });
   vec("q_WB", 4, [](const LogRow& r) { return r.q_WB; });
   vec("u", 4, [](const LogRow& r) { return r.u; });
   vec("motor_thrusts_N", 4, [](const LogRow& r) { return r.motor_thrusts_N; });

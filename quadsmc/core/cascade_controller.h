@@ -27,7 +27,7 @@ struct CascadeMemory {
   RateDifferentiatorState differentiator;
   AttitudeReference attitude_held;   ///< R_WD, w_d, dw_d from the last outer step
   Vec3d force_W_N{Vec3d::Zero()};    ///< F_d from the last outer step
-  Vec3d s_outer{Vec3d::Zero()};
+  Vec3d smc_s_outer_mps{Vec3d::Zero()};  ///< OuterLoopOutput::smc_s_W_mps of the last outer step
   double t_outer_s{0.0};
   bool started{false};
 };
@@ -59,8 +59,8 @@ struct CascadeCommand {
   Vec4d u{Vec4d::Zero()};  ///< (T [N], M_B [N m])
   Vec3d e_R{Vec3d::Zero()};
   Vec3d e_w{Vec3d::Zero()};
-  Vec3d s_inner{Vec3d::Zero()};
-  Vec3d s_outer{Vec3d::Zero()};
+  Vec3d smc_s_inner_radps{Vec3d::Zero()};  ///< InnerLoopOutput::smc_s_B_radps (SMC only, else zero)
+  Vec3d smc_s_outer_mps{Vec3d::Zero()};    ///< OuterLoopOutput::smc_s_W_mps (SMC only, else zero)
 };
 
 /// Law is SmcController, PdController (ComputeOuter / ComputeInner) or a
@@ -85,7 +85,7 @@ class CascadeController {
       out = law_.ComputeOuter(x, ref, with_rates);
     }
     mem->force_W_N = out.force_W_N;
-    mem->s_outer = out.s;
+    mem->smc_s_outer_mps = out.smc_s_W_mps;
     if (numerical) {
       // Start from the reference's own rates: a start from zero turns the
       // first difference into a dw_d spike (docs/errata.md, "Start-up").
@@ -107,7 +107,7 @@ class CascadeController {
   /// integrals hold their values (this step sees no state to integrate).
   void AttitudeOnlyStep(double t, const AttitudeReference& att, Memory* mem) const {
     mem->force_W_N.setZero();
-    mem->s_outer.setZero();
+    mem->smc_s_outer_mps.setZero();
     mem->attitude_held = att;
     mem->t_outer_s = t;
     mem->started = true;
@@ -134,8 +134,8 @@ class CascadeController {
     c.u << ThrustAlongBodyZ(mem.force_W_N, x.R_WB), inner.moment_B_Nm;
     c.e_R = inner.e_R;
     c.e_w = inner.e_w;
-    c.s_inner = inner.s;
-    c.s_outer = mem.s_outer;
+    c.smc_s_inner_radps = inner.smc_s_B_radps;
+    c.smc_s_outer_mps = mem.smc_s_outer_mps;
     return c;
   }
 

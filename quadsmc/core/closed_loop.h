@@ -215,8 +215,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       row.e_p = e_p;
       row.e_R = cmd.e_R;
       row.e_w = cmd.e_w;
-      row.s_outer = cmd.s_outer;
-      row.s_inner = cmd.s_inner;
+      row.smc_s_outer_mps = cmd.smc_s_outer_mps;
+      row.smc_s_inner_radps = cmd.smc_s_inner_radps;
       row.q_WB = QuaternionWxyz(state.R_WB);
       row.u = act.u_applied;
       row.motor_thrusts_N = act.motor_thrusts_N;

@@ -20,7 +20,9 @@ struct NominalModel {
 struct OuterLoopOutput {
   Vec3d force_W_N{Vec3d::Zero()};  ///< F_d = m A in W; thrust T = F_d . R_WB e3
   AttitudeReference attitude;      ///< R_WD and feedforward rates expressed in D
-  Vec3d s{Vec3d::Zero()};          ///< sliding variable (SMC) or position error (PD) [m/s], [m]
+  /// SMC only: the outer sliding variable s = c e_p + e_v (eq. 7), expressed in W [m/s]. Zero for
+  /// laws without a sliding surface (PD, PID): their position error is the log's e_p.
+  Vec3d smc_s_W_mps{Vec3d::Zero()};
 };
 
 /// Output of an attitude loop.
@@ -28,7 +30,9 @@ struct InnerLoopOutput {
   Vec3d moment_B_Nm{Vec3d::Zero()};
   Vec3d e_R{Vec3d::Zero()};  ///< attitude error vector [-]
   Vec3d e_w{Vec3d::Zero()};  ///< angular velocity error [rad/s]
-  Vec3d s{Vec3d::Zero()};    ///< sliding variable (SMC) or e_w (PD)
+  /// SMC only: the inner sliding variable s = beta e_R + e_w (eq. 21), expressed in B [rad/s]. Zero
+  /// for laws without a sliding surface (PD, PID): their rate error is e_w.
+  Vec3d smc_s_B_radps{Vec3d::Zero()};
 };
 
 /// Thrust along the current body z for a desired force: T = F_d . R_WB e3 (eq. 10).

@@ -15,7 +15,6 @@ OuterLoopOutput PdController::ComputeOuter(const RigidBodyState& x, const FlatRe
   A.z() += model_.gravity_mps2;
   OuterLoopOutput out;
   out.force_W_N = m * A;
-  out.s = -e_x;  // reported with the SMC's sign, e_p = p_d - p
   const Mat3d R_WD = DesiredRotation(A, ref.yaw_rad, x.R_WB.col(2));
   out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
                             : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
@@ -34,7 +33,6 @@ InnerLoopOutput PdController::ComputeInner(const RigidBodyState& x, const Attitu
                     J * (x.w_WB_B.cross(w_WD_B) - Rt_Rd * ref.dw_WD_D);
   out.e_R = e_R;
   out.e_w = e_w;
-  out.s = e_w;
   return out;
 }
 

@@ -18,7 +18,8 @@ struct LogRow {
   double t{0.0};
   Vec3d p_WB{Vec3d::Zero()}, p_d{Vec3d::Zero()}, v_WB_W{Vec3d::Zero()};
   Vec3d e_p{Vec3d::Zero()}, e_R{Vec3d::Zero()}, e_w{Vec3d::Zero()};
-  Vec3d s_outer{Vec3d::Zero()}, s_inner{Vec3d::Zero()};
+  /// SMC sliding variables, outer (eq. 7, in W) and inner (eq. 21, in B); zero for PD and PID.
+  Vec3d smc_s_outer_mps{Vec3d::Zero()}, smc_s_inner_radps{Vec3d::Zero()};
   Eigen::Vector4d q_WB{1, 0, 0, 0};  ///< w, x, y, z
   Vec4d u{Vec4d::Zero()};            ///< applied (T, M_B)
   Vec4d motor_thrusts_N{Vec4d::Zero()};

@@ -19,7 +19,7 @@ OuterLoopOutput SmcController::ComputeOuter(const RigidBodyState& x, const FlatR
 
   OuterLoopOutput out;
   out.force_W_N = m * A;
-  out.s = s;
+  out.smc_s_W_mps = s;
   const Mat3d R_WD = DesiredRotation(A, ref.yaw_rad, x.R_WB.col(2));
   out.attitude = with_rates ? ReexpressRates(FeedforwardAttitude(ref, model_.gravity_mps2, K_over_m), R_WD)
                             : AttitudeReference{R_WD, Vec3d::Zero(), Vec3d::Zero()};
@@ -48,7 +48,7 @@ InnerLoopOutput SmcController::ComputeInner(const RigidBodyState& x, const Attit
   out.moment_B_Nm = w.cross(J * w) + J * dw_required;  // eq. (25), docs/errata.md E2
   out.e_R = e_R;
   out.e_w = e_w;
-  out.s = s;
+  out.smc_s_B_radps = s;
   return out;
 }
 

@@ -137,8 +137,8 @@ CascadeCommand CFlightController::InnerStep(double t, const RigidBodyState& x, M
   c.u << out.u_applied[0], out.u_applied[1], out.u_applied[2], out.u_applied[3];
   c.e_R = Get3(out.e_R);
   c.e_w = Get3(out.e_w_radps);
-  c.s_inner = Get3(out.s_inner_radps);
-  c.s_outer = Get3(mem->state.s_outer_mps);
+  c.smc_s_inner_radps = Get3(out.smc_s_inner_radps);
+  c.smc_s_outer_mps = Get3(mem->state.smc_s_outer_mps);
   return c;
 }
 

@@ -144,7 +144,7 @@ set ylabel 'e_R [-]'; plot 'log.csv' using 1:14 with lines title 'e_R1', '' usin
 set ylabel 'tilt [deg]'; set xlabel 't [s]'; plot 'log.csv' using 1:38 with lines title 'tilt'
 unset multiplot; unset xlabel
 set output 'sliding.png'
-set multiplot layout 2,1 title title_text.': sliding variables'
+set multiplot layout 2,1 title title_text.': SMC sliding variables (zero for PD, PID)'
 set ylabel 's (outer) [m/s]'; plot 'log.csv' using 1:20 with lines title 's_1', '' using 1:21 with lines title 's_2', '' using 1:22 with lines title 's_3'
 set ylabel 's (inner) [rad/s]'; set xlabel 't [s]'; plot 'log.csv' using 1:23 with lines title 's_1', '' using 1:24 with lines title 's_2', '' using 1:25 with lines title 's_3'
 unset multiplot; unset xlabel

@@ -158,8 +158,8 @@ TEST(Simulator, InnerReachingLawHoldsAlongAClosedLoopRun) {
     const auto reach = [&](const Vec3d& sv) {
       return Vec3d(-g.lambda.cwiseProduct(sv) - g.gamma.cwiseProduct(Sat(sv.cwiseQuotient(g.phi))));
     };
-    const Vec3d ds_fd = (b.s_inner - a.s_inner) / dt;
-    const Vec3d reach_mid = 0.5 * (reach(a.s_inner) + reach(b.s_inner));
+    const Vec3d ds_fd = (b.smc_s_inner_radps - a.smc_s_inner_radps) / dt;
+    const Vec3d reach_mid = 0.5 * (reach(a.smc_s_inner_radps) + reach(b.smc_s_inner_radps));
     // THEN ds/dt follows -lambda s - gamma sat(s/phi). The law holds exactly at
     // each sample; within a step the moment is held (ZOH) while the law's moment
     // moves to the next sample's value, so ds/dt can drift from the reaching law

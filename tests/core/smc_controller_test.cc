@@ -46,7 +46,7 @@ Vec3d InnerSlidingRate(const SmcController& ctrl, const QuadrotorPlant& plant, c
     AttitudeReference r = ref;
     r.R_WD = ref.R_WD * ExpSO3<double>(ref.w_WD_D * t + 0.5 * ref.dw_WD_D * t * t);
     r.w_WD_D = ref.w_WD_D + ref.dw_WD_D * t;
-    return ctrl.ComputeInner(Unpack(xv), r).s;
+    return ctrl.ComputeInner(Unpack(xv), r).smc_s_B_radps;
   };
   return (s_at(h) - s_at(-h)) / (2 * h);
 }
@@ -75,7 +75,8 @@ TEST(SmcInner, MomentLawEnforcesTheReachingLawAtRandomStates_Eq22_ErratumE2) {
     ref.dw_WD_D = RandomVec(rng, 2.0);
     const InnerLoopOutput out = ctrl.ComputeInner(x, ref);
     const Vec3d ds = InnerSlidingRate(ctrl, plant, x, ref, out.moment_B_Nm, 1e-4);
-    const Vec3d reach = -g.inner.lambda.cwiseProduct(out.s) - g.inner.gamma.cwiseProduct(Sat(out.s.cwiseQuotient(g.inner.phi)));
+    const Vec3d reach = -g.inner.lambda.cwiseProduct(out.smc_s_B_radps) -
+                        g.inner.gamma.cwiseProduct(Sat(out.smc_s_B_radps.cwiseQuotient(g.inner.phi)));
     // THEN ds/dt = -lambda s - gamma sat(s/phi): central differences at h = 1e-4
     // have error ~h^2 |d3s| ~ 1e-6 for these O(1)-O(10) signals.
     EXPECT_LT((ds - reach).norm(), 1e-5 * (1.0 + reach.norm())) << "state " << i;
@@ -106,12 +107,12 @@ TEST(SmcInner, PrintedEq25DoesNotEnforceTheReachingLaw_ErratumE2) {
     const InnerLoopOutput out = ctrl.ComputeInner(x, ref);
     const Mat3d Re = ref.R_WD.transpose() * x.R_WB;
     const Vec3d de_R = AttitudeErrorRate(Re, out.e_w, g.inner.epsilon);
-    const Vec3d sgn = out.s.unaryExpr([](double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); });
+    const Vec3d sgn = out.smc_s_B_radps.unaryExpr([](double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); });
     const Vec3d printed = J * (-g.inner.beta.cwiseProduct(de_R) + x.w_WB_B.cross(J * x.w_WB_B) -
                                J * Hat(out.e_w) * Re.transpose() * ref.w_WD_D + J * Re.transpose() * ref.dw_WD_D +
-                               J * (-g.inner.lambda.cwiseProduct(out.s) - g.inner.gamma.cwiseProduct(sgn)));
+                               J * (-g.inner.lambda.cwiseProduct(out.smc_s_B_radps) - g.inner.gamma.cwiseProduct(sgn)));
     const Vec3d ds = InnerSlidingRate(ctrl, plant, x, ref, printed, 1e-4);
-    const Vec3d reach = -g.inner.lambda.cwiseProduct(out.s) - g.inner.gamma.cwiseProduct(sgn);
+    const Vec3d reach = -g.inner.lambda.cwiseProduct(out.smc_s_B_radps) - g.inner.gamma.cwiseProduct(sgn);
     worst_ratio = std::max(worst_ratio, (ds - reach).norm() / reach.norm());
   }
   EXPECT_GT(worst_ratio, 1.0);  // wrong by more than the reaching law itself
@@ -147,7 +148,8 @@ TEST(SmcOuter, ThrustLawEnforcesTheReachingLawWhenAttitudeIsTracked_Eq8) {
     const Vec3d a(dx[3], dx[4], dx[5]);
     // ds/dt = c e_v + a_d - a, exactly (eqs. 7, 9) for a reference with this a_d.
     const Vec3d ds = g.outer.c.cwiseProduct(ref.v_WD_W - x.v_WB_W) + ref.a_WD_W - a;
-    const Vec3d reach = -g.outer.k.cwiseProduct(out.s) - g.outer.eta.cwiseProduct(Sat(out.s.cwiseQuotient(g.outer.phi)));
+    const Vec3d reach = -g.outer.k.cwiseProduct(out.smc_s_W_mps) -
+                        g.outer.eta.cwiseProduct(Sat(out.smc_s_W_mps.cwiseQuotient(g.outer.phi)));
     EXPECT_LT((ds - reach).norm(), 1e-12 * (1.0 + reach.norm()));
     EXPECT_GT(u.thrust_N, 0.0);
   }

@@ -224,7 +224,7 @@ HWY_INLINE void Derivatives(const PlantLanes& pl, const InputLanes& in, const La
 
 struct CascadeLanes {
   LaneArray R_held[9], w_held[3], dw_held[3];  // attitude reference from the last outer step
-  LaneArray force_W_N[3], s_outer[3];
+  LaneArray force_W_N[3], smc_s_outer[3];
   LaneArray R_prev[9], w_filt[3], dw_filt[3];  // rate differentiator
 };
 
@@ -273,7 +273,7 @@ HWY_INLINE void OuterLaw(const ChunkParams& p, const ReferenceLanes& ref, const 
     const V3 e_x = pos - rp;
     const V3 e_v = vel - rv;
     A = Neg(kp) * e_x - kd * e_v + ra + Kom * vel;
-    *s_out = Neg(e_x);
+    *s_out = V3{hn::Zero(D()), hn::Zero(D()), hn::Zero(D())};  // no sliding surface
   }
   A.z = A.z + Ld(p.gravity_mps2);
   *force = Scale(m, A);
@@ -322,7 +322,7 @@ void OuterStep(const ChunkParams& p, const ReferenceLanes& ref, const LaneState&
   const Mk att_only = Flag(p.attitude_only);
   const V3 zero3{hn::Zero(D()), hn::Zero(D()), hn::Zero(D())};
   St3(Sel3(att_only, zero3, force), c->force_W_N);
-  St3(Sel3(att_only, zero3, s), c->s_outer);
+  St3(Sel3(att_only, zero3, s), c->smc_s_outer);
   St9(Sel9(att_only, Ld9(ref.att_R), R_WD), c->R_held);
   St3(Sel3(att_only, Ld3(ref.att_w), w_held), c->w_held);
   St3(Sel3(att_only, Ld3(ref.att_dw), dw_held), c->dw_held);

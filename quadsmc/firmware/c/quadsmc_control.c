@@ -279,7 +279,7 @@ void quadsmc_controller_init(quadsmc_controller_state *s) {
     s->w_WD_D_held_radps[i] = 0.0f;
     s->dw_WD_D_held_radps2[i] = 0.0f;
     s->force_W_N[i] = 0.0f;
-    s->s_outer_mps[i] = 0.0f;
+    s->smc_s_outer_mps[i] = 0.0f;
     s->i_x_W_ms[i] = 0.0f;
     s->i_R_s[i] = 0.0f;
   }
@@ -310,11 +310,9 @@ static void smc_outer_acceleration(const quadsmc_controller_params *p, const qua
 }
 
 /* Geometric position law (PD, PID): e_x = p - p_d, e_v = v - v_d,
- * A = -kp e_x - kd e_v - ki i_x + a_d + g e3 + K v / m (i_x = 0 for PD);
- * reports p_d - p, the SMC's sign. */
+ * A = -kp e_x - kd e_v - ki i_x + a_d + g e3 + K v / m (i_x = 0 for PD). */
 static void geometric_outer_acceleration(const quadsmc_controller_params *p, const quadsmc_controller_state *s,
-                                         const quadsmc_state *x, const quadsmc_reference *ref, qs_vec3 A,
-                                         qs_vec3 e_p_out) {
+                                         const quadsmc_state *x, const quadsmc_reference *ref, qs_vec3 A) {
   const quadsmc_geometric_gains *g = &p->geometric;
   const float m = p->vehicle.mass_kg;
   const int pid = p->controller_kind == QUADSMC_CONTROLLER_PID;
@@ -325,7 +323,6 @@ static void geometric_outer_acceleration(const quadsmc_controller_params *p, con
     A[i] = -g->kp_1ps2[i] * e_x - g->kd_1ps[i] * e_v;
     if (pid) A[i] -= g->ki_1ps3[i] * s->i_x_W_ms[i];
     A[i] += ref->a_W_mps2[i] + (p->vehicle.drag_Ns_per_m[i] / m) * x->v_WB_W_mps[i];
-    e_p_out[i] = -e_x;
   }
   A[2] += p->vehicle.gravity_mps2;
 }
@@ -360,11 +357,12 @@ void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_s
   if (p->controller_kind == QUADSMC_CONTROLLER_SMC) {
     smc_outer_acceleration(p, x, ref, A, sv);
   } else {
-    geometric_outer_acceleration(p, s, x, ref, A, sv);
+    geometric_outer_acceleration(p, s, x, ref, A);
+    v_set(sv, 0.0f, 0.0f, 0.0f); /* no sliding surface */
   }
   for (i = 0; i < 3; ++i) {
     s->force_W_N[i] = m * A[i]; /* eq. (10) */
-    s->s_outer_mps[i] = sv[i];
+    s->smc_s_outer_mps[i] = sv[i];
     z_B[i] = x->R_WB[i][2];
   }
   desired_rotation(R_WD, A, ref->yaw_rad, z_B); /* eqs. (11), (13) */
@@ -421,7 +419,7 @@ void quadsmc_outer_set_attitude(quadsmc_controller_state *s, const quadsmc_attit
   int i;
   for (i = 0; i < 3; ++i) {
     s->force_W_N[i] = 0.0f;
-    s->s_outer_mps[i] = 0.0f;
+    s->smc_s_outer_mps[i] = 0.0f;
   }
   m_copy(s->R_WD_held, att->R_WD);
   v_copy(s->w_WD_D_held_radps, att->w_WD_D_radps);
@@ -542,7 +540,7 @@ void quadsmc_inner_step(const quadsmc_controller_params *p, quadsmc_controller_s
     smc_moment(p, x, CM(R_WD), w_d, dw_d, u_mom, e_R, e_w, sv);
   } else {
     geometric_moment(p, s, x, CM(R_WD), w_d, dw_d, u_mom, e_R, e_w);
-    v_copy(sv, e_w);
+    v_set(sv, 0.0f, 0.0f, 0.0f); /* no sliding surface */
   }
 
   /* T = F_d . R_WB e3 (eq. 10) */
@@ -555,7 +553,7 @@ void quadsmc_inner_step(const quadsmc_controller_params *p, quadsmc_controller_s
     out->moment_B_Nm[i] = u_mom[i];
     out->e_R[i] = e_R[i];
     out->e_w_radps[i] = e_w[i];
-    out->s_inner_radps[i] = sv[i];
+    out->smc_s_inner_radps[i] = sv[i];
   }
 
   /* mixing and per-motor clipping (what an ESC does; no thrust/yaw priority) */

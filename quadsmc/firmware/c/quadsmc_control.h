@@ -152,7 +152,7 @@ typedef struct {
   float w_WD_D_held_radps[3];
   float dw_WD_D_held_radps2[3];
   float force_W_N[3];          /* F_d = m A, eq. (10) */
-  float s_outer_mps[3];        /* SMC: outer sliding variable, eq. (7); PD, PID: p_d - p [m] */
+  float smc_s_outer_mps[3];    /* SMC: outer sliding variable, eq. (7), in W; PD, PID: 0 */
   /* PID integrals (zero for SMC and PD) */
   float i_x_W_ms[3];           /* integral of e_x = p - p_d, in W [m s] */
   float i_R_s[3];              /* integral of e_R, in B [s] */
@@ -169,7 +169,7 @@ typedef struct {
   int saturated;               /* 1 when any motor was clipped */
   float e_R[3];                /* attitude error, eq. (20) [-] */
   float e_w_radps[3];          /* angular velocity error, eq. (15) */
-  float s_inner_radps[3];      /* SMC: inner sliding variable, eq. (21); PD, PID: e_w */
+  float smc_s_inner_radps[3];  /* SMC: inner sliding variable, eq. (21), in B; PD, PID: 0 */
 } quadsmc_inner_output;
 
 /* Outer loop: resets the state (the next outer step starts the differentiator

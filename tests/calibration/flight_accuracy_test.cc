@@ -146,7 +146,8 @@ TEST(FlightAccuracy, AnchorsWithin3CmAfterAlignmentOnTypicalFlights) {
 // residuals assumed, about none did).
 TEST(FlightAccuracy, RealFiltering2AgainstTheSurvey) {
   const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/filtering2";
-  if (!std::filesystem::exists(dir + "/imu.csv")) GTEST_SKIP() << dir << " not present";
+  if (!std::filesystem::exists(dir + "/imu.csv"))
+    GTEST_SKIP() << "optional real data absent: " << dir << " (INRoL UWB log; see tests/calibration/data/README.md)";
   io::FlightLog log = io::ReadFlightLog(dir);
   log.truth.reset();
   const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");

@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "quadsmc/calibration/vehicle_excitation_log.h"
 #include "quadsmc/core/estimated_simulation.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/io/atomic_file.h"
@@ -31,10 +33,36 @@ std::string Fmt(const char* f, double v) {
   return b;
 }
 
+constexpr const char* kExcitation = "excitation";
+constexpr const char* kExcitationHover = "excitation_hover";
+// The built-in vehicle with motor limits: without them the log could hold pulling rotors.
+constexpr const char* kExcitationDefaultVehicle = "quad_2kg_realistic";
+
+calibration::ExcitationLogOptions ExcitationOptions(const SimulateOptions& o) {
+  calibration::ExcitationLogOptions e;
+  e.duration_s = o.excitation_duration_s;
+  e.hover_only = o.scenario == kExcitationHover;
+  e.seed = o.excitation_seed;
+  return e;
+}
+
 }  // namespace
 
+bool IsExcitationScenario(const std::string& scenario) {
+  return (scenario == kExcitation || scenario == kExcitationHover) && !std::filesystem::exists(scenario);
+}
+
 int RunSimulate(const SimulateOptions& o, std::ostream& out) {
-  Scenario sc = io::ReadScenario(o.scenario);
+  const bool excitation = IsExcitationScenario(o.scenario);
+  if (o.excitation_options_given && !excitation) {
+    throw io::InputError("command line", 0, "--duration-s/--seed",
+                         "only for the scenarios excitation and excitation_hover (a scenario file sets its duration)");
+  }
+  const VehicleParams vehicle = o.vehicle.empty() ? VehicleParams{} : io::ReadVehicle(o.vehicle);
+  Scenario sc = excitation ? calibration::ExcitationScenario(o.vehicle.empty() ? io::ReadVehicle(kExcitationDefaultVehicle) : vehicle,
+                                                             ExcitationOptions(o))
+                           : io::ReadScenario(o.scenario);
+  if (!o.vehicle.empty()) sc.vehicle = vehicle;
   if (!o.gains.empty()) sc.gains = io::ReadGainsFile(o.gains).gains;
   if (const std::string problem = ValidateScenario(sc); !problem.empty()) {
     throw io::InputError(o.gains.empty() ? o.scenario : o.gains, 0, problem.substr(0, problem.find(':')),
@@ -48,13 +76,22 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   // loop keeps every (inner / log rate)-th step, so the thinned rows are the
   // same rows).
   const long log_every = std::max(1L, std::lround(sc.rates.inner_hz / o.log_rate_hz));
-  // Estimated-state scenarios, and --flight-log, also simulate the sensors
-  // and write them as DIR/flight_log/ (INTERFACES.md section 1).
-  const bool with_sensors = sc.state == StateSource::kEstimated || o.flight_log;
+  // Estimated-state scenarios, --flight-log and the excitation flights also
+  // simulate the sensors and write them as DIR/flight_log/ (INTERFACES.md section 1).
+  const bool with_sensors = sc.state == StateSource::kEstimated || o.flight_log || excitation;
   if (with_sensors) so.log_rate_hz = sc.rates.inner_hz;
   SensorRecord record;
-  SimulationResult r =
-      with_sensors ? SimulateEstimated(sc, so, &record, sc.state == StateSource::kEstimated) : Simulate(sc, so);
+  SimulationResult r;
+  std::optional<io::FlightLog> flight_log;
+  if (excitation) {
+    // The identification flight: true state in the loop, motion-capture noise on the pose.
+    calibration::ExcitationFlight f = calibration::FlyExcitationScenario(sc, ExcitationOptions(o));
+    r = std::move(f.result);
+    record = std::move(f.record);
+    flight_log = std::move(f.log);
+  } else {
+    r = with_sensors ? SimulateEstimated(sc, so, &record, sc.state == StateSource::kEstimated) : Simulate(sc, so);
+  }
   std::vector<LogRow> every_step;
   if (with_sensors) {
     every_step = std::move(r.log);
@@ -63,17 +100,17 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
       r.log.push_back(every_step[k]);
     }
   }
+  if (with_sensors && !flight_log) {
+    flight_log = io::MakeFlightLog(record, sc.estimation, sc.vehicle.gravity_mps2, sc.name);
+    io::AddMotorCommands(*flight_log, every_step, sc.vehicle);
+  }
   const nlohmann::json metrics = io::MetricsToJson(r);
 
   namespace fs = std::filesystem;
   // Everything is written into a staging folder beside --out and renamed into
   // place at the end: the folder is complete or absent, also after a kill.
   io::StagedFolder staged(o.out_dir);
-  if (with_sensors) {
-    io::FlightLog flight_log = io::MakeFlightLog(record, sc.estimation, sc.vehicle.gravity_mps2, sc.name);
-    io::AddMotorCommands(flight_log, every_step, sc.vehicle);
-    io::WriteFlightLog(flight_log, staged.File("flight_log"));
-  }
+  if (flight_log) io::WriteFlightLog(*flight_log, staged.File("flight_log"));
   io::WriteFileAtomic(staged.File("metrics.json"), metrics.dump(2) + "\n");
   io::WriteFileAtomic(staged.File("log.csv"), io::LogToCsv(r.log));
   std::string plot_note;
@@ -130,8 +167,16 @@ Command AddSimulateCommand(CLI::App& app) {
   auto opts = std::make_shared<SimulateOptions>();
   CLI::App* cmd =
       app.add_subcommand("simulate", "Simulate one closed-loop scenario; writes metrics.json, log.csv, plots");
-  cmd->add_option("--scenario", opts->scenario, "Scenario YAML file or built-in name (helix, circle, rectangle, ...)")
+  cmd->add_option("--scenario", opts->scenario,
+                  "Scenario YAML file or built-in name (helix, circle, rectangle, ...; excitation and "
+                  "excitation_hover: the vehicle-identification flights, which always write DIR/flight_log/)")
       ->required();
+  cmd->add_option("--vehicle", opts->vehicle, "Vehicle YAML file or built-in name replacing the scenario's vehicle");
+  CLI::Option* duration =
+      cmd->add_option("--duration-s", opts->excitation_duration_s, "excitation scenarios: flight duration [s]")
+          ->check(CLI::Range(5.0, 3600.0));
+  CLI::Option* seed =
+      cmd->add_option("--seed", opts->excitation_seed, "excitation scenarios: seed of the sensor and pose noise");
   cmd->add_option("--gains", opts->gains, "Gains YAML (e.g. written by tune); overrides the scenario's gains");
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically)")->required();
   cmd->add_option("--log-rate-hz", opts->log_rate_hz, "Rate of log.csv rows [Hz]")->check(CLI::PositiveNumber);
@@ -139,7 +184,10 @@ Command AddSimulateCommand(CLI::App& app) {
   cmd->add_flag("--flight-log", opts->flight_log,
                 "Also simulate the sensors (the scenario's estimation: or the defaults) and write DIR/flight_log/");
   cmd->add_flag("--json", opts->json, "Print metrics.json to stdout instead of the summary table");
-  return Command{cmd, [opts]() { return RunSimulate(*opts, std::cout); }};
+  return Command{cmd, [opts, duration, seed]() {
+                   opts->excitation_options_given = duration->count() > 0 || seed->count() > 0;
+                   return RunSimulate(*opts, std::cout);
+                 }};
 }
 
 }  // namespace quadsmc::apps

@@ -1,6 +1,7 @@
 // `quadsmc simulate`: one scenario, metrics.json + log.csv + plots.
 #pragma once
 
+#include <cstdint>
 #include <iosfwd>
 #include <string>
 
@@ -18,7 +19,20 @@ struct SimulateOptions {
   /// Write DIR/flight_log/ also for a perfect-state scenario (default sensors;
   /// the controller still reads the true state). Always on for state: estimated.
   bool flight_log{false};
+  /// Optional vehicle file or built-in name replacing the scenario's vehicle
+  /// (the plant and the controller's nominal model).
+  std::string vehicle;
+  /// Built-in scenarios `excitation` and `excitation_hover` only (the
+  /// identification flights of quadsmc/calibration/vehicle_excitation_log.h):
+  /// duration [s], sensor and pose-noise seed.
+  double excitation_duration_s{60.0};
+  std::uint64_t excitation_seed{1};
+  bool excitation_options_given{false};  ///< --duration-s or --seed on the command line
 };
+
+/// True for the built-in identification flights `excitation` and
+/// `excitation_hover` (unless a file of that name exists).
+bool IsExcitationScenario(const std::string& scenario);
 
 /// Runs the command; throws io::InputError on bad input before writing anything.
 int RunSimulate(const SimulateOptions& options, std::ostream& out);

@@ -56,17 +56,17 @@ Scenario ExcitationScenario(const VehicleParams& vehicle, const ExcitationLogOpt
   return s;
 }
 
-ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const ExcitationLogOptions& o) {
+ExcitationFlight FlyExcitationScenario(const Scenario& scenario, const ExcitationLogOptions& o) {
   ExcitationFlight f;
-  f.scenario = ExcitationScenario(vehicle, o);
+  f.scenario = scenario;
+  const VehicleParams& vehicle = f.scenario.vehicle;
   SimulationOptions so;
   so.record_log = true;
   so.log_rate_hz = f.scenario.rates.inner_hz;  // every applied command
-  SensorRecord record;
-  const SimulationResult r = SimulateEstimated(f.scenario, so, &record, /*feed_estimate=*/false);
-  f.diverged = r.diverged;
-  f.log = io::MakeFlightLog(record, f.scenario.estimation, vehicle.gravity_mps2, f.scenario.name);
-  io::AddMotorCommands(f.log, r.log, vehicle, o.com_offset_B_m);
+  f.result = SimulateEstimated(f.scenario, so, &f.record, /*feed_estimate=*/false);
+  f.diverged = f.result.diverged;
+  f.log = io::MakeFlightLog(f.record, f.scenario.estimation, vehicle.gravity_mps2, f.scenario.name);
+  io::AddMotorCommands(f.log, f.result.log, vehicle, o.com_offset_B_m);
 
   // Motion-capture noise on the pose (its own stream).
   estimation::Rng rng(~(4 * o.seed + 3));  // not the anchors' stream (4 seed + 3)
@@ -77,6 +77,10 @@ ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const Ex
   }
   f.log.meta.notes["vehicle"] = vehicle.name;
   return f;
+}
+
+ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const ExcitationLogOptions& o) {
+  return FlyExcitationScenario(ExcitationScenario(vehicle, o), o);
 }
 
 }  // namespace quadsmc::calibration

@@ -7,7 +7,9 @@
 
 #include <cstdint>
 
+#include "quadsmc/core/estimation/estimated_state_controller.h"
 #include "quadsmc/core/scenario.h"
+#include "quadsmc/core/simulator.h"
 #include "quadsmc/core/trajectory.h"
 #include "quadsmc/io/flight_log.h"
 
@@ -45,9 +47,16 @@ struct ExcitationFlight {
   Scenario scenario;
   io::FlightLog log;  ///< imu, truth (100 Hz pose), motors (1 kHz), uwb and anchors, log.yaml
   bool diverged{false};
+  SimulationResult result;  ///< metrics, and the log of every control step
+  SensorRecord record;      ///< the sensor samples the log was made from
 };
 
-/// Flies the scenario and builds the log.
+/// Flies `scenario` (normally ExcitationScenario's, maybe with other gains) on
+/// the true state, recording its sensors, and builds the log: motion-capture
+/// noise and the centre-of-mass offset from `options`.
+ExcitationFlight FlyExcitationScenario(const Scenario& scenario, const ExcitationLogOptions& options);
+
+/// Flies ExcitationScenario(vehicle, options) and builds the log.
 ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const ExcitationLogOptions& options = {});
 
 }  // namespace quadsmc::calibration

@@ -23,6 +23,12 @@
 namespace quadsmc::calibration {
 namespace {
 
+// [s] the motor lag's linearisation point moves in steps above this (and the
+// first-order form is used below it: its error, O(tau^2 d2T/dt2), is then far
+// below the sigma of any flight); the exact lag is computed up to kMaxTauS.
+constexpr double kTauStepS = 1e-4;
+constexpr double kMaxTauS = 0.5;
+
 // Zero-order-hold motor commands: exact integrals and local means.
 class HeldCommands {
  public:
@@ -57,7 +63,27 @@ class HeldCommands {
   double period_{0.0};
 };
 
+// The thrusts a first-order motor lag tau dT_app/dt = T_cmd - T_app makes of
+// the held commands, as held values again: each entry is the exact mean of the
+// lagged thrust over its hold interval (the ZOH solution T_app(t_k + s) =
+// T_k + (T_app(t_k) - T_k) exp(-s / tau)), starting settled on the first command
+// as the plant does. Integrals over whole hold intervals are exact.
+std::vector<io::MotorCommand> LaggedCommands(const std::vector<io::MotorCommand>& c, double period, double tau) {
+  std::vector<io::MotorCommand> out = c;
+  Eigen::Vector4d x = c.front().thrust_N;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const double dt = k + 1 < c.size() ? c[k + 1].t - c[k].t : period;
+    const Eigen::Vector4d& target = c[k].thrust_N;
+    if (dt <= 0.0) continue;
+    const double a = std::exp(-dt / tau);
+    out[k].thrust_N = target + (x - target) * (tau * (1.0 - a) / dt);
+    x = target + (x - target) * a;
+  }
+  return out;
+}
+
 struct ForceWindow {
+  double t0{}, t1{};  // [s] the window's IMU sample times
   Eigen::Vector3d a_mean;
   Eigen::Vector3d v_mean;  // [m/s] mean velocity in W
   double u_mean{}, u_rate{};
@@ -65,6 +91,7 @@ struct ForceWindow {
 };
 
 struct MomentWindow {
+  double m0{}, m1{};  // [s] the middles of the end gyro samples' intervals
   Eigen::Vector3d dw_rate, w_mean;
   Eigen::Matrix3d P;
   Eigen::Vector4d T_mean, T_rate;
@@ -194,8 +221,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
       ++dropped;
       continue;
     }
-    f.u_mean = cmd.Mean(t0, t1).sum();
-    f.u_rate = (cmd.Mean(t1 - smooth, t1 + smooth).sum() - cmd.Mean(t0 - smooth, t0 + smooth).sum()) / (t1 - t0);
+    f.t0 = t0;
+    f.t1 = t1;
     fw.push_back(f);
 
     // Gyro samples are rates averaged over their interval: placed at its middle.
@@ -215,10 +242,49 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     }
     m.P /= wsum;
     m.w_mean /= wsum;
-    m.T_mean = cmd.Mean(m0, m1);
-    m.T_rate = (cmd.Mean(m1 - smooth, m1 + smooth) - cmd.Mean(m0 - smooth, m0 + smooth)) / (m1 - m0);
+    m.m0 = m0;
+    m.m1 = m1;
     mw.push_back(m);
   }
+
+  // The commands' part of each window, linear in tau around tau0. At tau0 = 0:
+  // the first-order form of the lag, int T_app = int T - tau (T_app(end) -
+  // T_app(start)), with the end values taken as means of the commands over
+  // +-smooth. Otherwise the window means of the exactly lagged commands and
+  // their derivative in tau (central difference), T_app(tau) ~ T_app(tau0) +
+  // (tau - tau0) dT_app/dtau, written in the residuals' form mean - tau rate:
+  // relinearised as tau moves, this is Gauss-Newton on the exact lag.
+  const auto linearise = [&](double tau0) {
+    if (tau0 <= 0.0) {
+      for (auto& f : fw) {
+        f.u_mean = cmd.Mean(f.t0, f.t1).sum();
+        f.u_rate = (cmd.Mean(f.t1 - smooth, f.t1 + smooth).sum() - cmd.Mean(f.t0 - smooth, f.t0 + smooth).sum()) /
+                   (f.t1 - f.t0);
+      }
+      for (auto& m : mw) {
+        m.T_mean = cmd.Mean(m.m0, m.m1);
+        m.T_rate = (cmd.Mean(m.m1 - smooth, m.m1 + smooth) - cmd.Mean(m.m0 - smooth, m.m0 + smooth)) / (m.m1 - m.m0);
+      }
+      return;
+    }
+    const double dtau = 0.5 * std::min(tau0, kTauStepS);
+    const std::vector<io::MotorCommand> c0 = LaggedCommands(*log.motors, cmd.period(), tau0);
+    const std::vector<io::MotorCommand> cp = LaggedCommands(*log.motors, cmd.period(), tau0 + dtau);
+    const std::vector<io::MotorCommand> cm = LaggedCommands(*log.motors, cmd.period(), tau0 - dtau);
+    const HeldCommands h0(c0), hp(cp), hm(cm);
+    for (auto& f : fw) {
+      const double slope = (hp.Mean(f.t0, f.t1).sum() - hm.Mean(f.t0, f.t1).sum()) / (2.0 * dtau);
+      f.u_mean = h0.Mean(f.t0, f.t1).sum() - tau0 * slope;
+      f.u_rate = -slope;
+    }
+    for (auto& m : mw) {
+      const Eigen::Vector4d slope = (hp.Mean(m.m0, m.m1) - hm.Mean(m.m0, m.m1)) / (2.0 * dtau);
+      m.T_mean = h0.Mean(m.m0, m.m1) - tau0 * slope;
+      m.T_rate = -slope;
+    }
+  };
+  linearise(0.0);
+
   if (fw.size() < 50) {
     throw io::InputError(dir + "/motors.csv", 0, "",
                          "motors.csv, imu.csv and truth.csv overlap in " + std::to_string(fw.size()) + " windows of " +
@@ -260,8 +326,13 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   std::unique_ptr<ceres::Problem> problem;
   std::vector<ceres::ResidualBlockId> force_ids, moment_ids, prior_ids;
   ceres::Solver::Summary summary;
-  constexpr int kPasses = 3;
-  for (int pass = 0; pass < kPasses; ++pass) {
+  // At least three passes (sigmas from the data, then Huber); more while the
+  // lag's linearisation point moves.
+  constexpr int kMinPasses = 3;
+  constexpr int kMaxPasses = 8;
+  double tau0 = 0.0;
+  bool tau_converged = true;
+  for (int pass = 0;; ++pass) {
     problem = std::make_unique<ceres::Problem>();
     force_ids.clear();
     moment_ids.clear();
@@ -293,7 +364,16 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     so.parameter_tolerance = 1e-12;
     ceres::Solve(so, problem.get(), &summary);
     if (!summary.IsSolutionUsable()) throw std::runtime_error("vehicle identification: " + summary.message);
-    if (pass + 1 == kPasses) break;
+    // Below kTauStepS the first-order form is exact to well under its sigma.
+    const double tau_new =
+        o.estimate_motor_time_constant && x.tau[0] > kTauStepS ? std::min(x.tau[0], kMaxTauS) : 0.0;
+    const bool relinearise = std::abs(tau_new - tau0) > kTauStepS;
+    if (pass + 1 >= kMaxPasses) tau_converged = !relinearise;
+    if (pass + 1 >= kMaxPasses || (pass + 1 >= kMinPasses && !relinearise)) break;
+    if (relinearise) {
+      tau0 = tau_new;
+      linearise(tau0);
+    }
     // Robust spread of each residual component, in physical units.
     for (int kind = 0; kind < 2; ++kind) {
       const auto& ids = kind == 0 ? force_ids : moment_ids;
@@ -372,6 +452,10 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   out.force_residual_sigma_mps2 = sig_f;
   out.angular_residual_sigma_radps2 = sig_m;
   if (!cov.ok) out.warnings.push_back("the information matrix is rank deficient: sigmas are NaN");
+  if (!tau_converged) {
+    out.warnings.push_back("the motor time constant's linearisation had not settled after " +
+                           std::to_string(kMaxPasses) + " passes");
+  }
 
   // Raw parameter -> status (posterior / prior sigma).
   const auto add = [&](const std::string& name, double est, double sigma, double prior, double psig, const double* b,
@@ -448,6 +532,17 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   }
   v.yaw_moment_per_thrust_m = x.k_q[0];
   v.gravity_mps2 = g;
+  // The lag goes into the vehicle only when the flight resolved it; a guess
+  // at the prior would put a lag the data never showed into every tuning run.
+  const IdentifiedParameter* tau_p = out.Find("motor_time_constant_s");
+  out.motor_time_constant_resolved = tau_p->status == "excited";
+  if (out.motor_time_constant_resolved && x.tau[0] > 3.0 * tau_p->sigma) {
+    v.motor_dynamics.time_constant_s = x.tau[0];
+  } else if (!out.motor_time_constant_resolved && tau_p->status != "held") {
+    out.warnings.push_back("the motor time constant is not resolved by this flight (" + Fmt(x.tau[0] * 1e3, 3) +
+                           " +- " + Fmt(tau_p->sigma * 1e3, 3) + " ms, " + tau_p->status +
+                           "): the vehicle file has no motor lag; fly fast thrust changes to identify it");
+  }
   const std::string problem_text = ValidateVehicle(v);
   if (!problem_text.empty()) out.warnings.push_back("the identified vehicle is not physical: " + problem_text);
 
@@ -505,8 +600,11 @@ std::string VehicleIdentificationYaml(const VehicleIdentification& id) {
     << num(v.drag_Ns_per_m[2]) << "]\n"
     << "yaw_moment_per_thrust_m: " << num(v.yaw_moment_per_thrust_m) << "\n"
     << "gravity_mps2: " << num(v.gravity_mps2) << "\n"
-    << "motors:\n  limits: false   # not identified: set the real limits by hand\n"
-    << "identification:   # not read by the simulator\n"
+    << "motors:\n  limits: false   # not identified: set the real limits by hand\n";
+  if (v.motor_dynamics.time_constant_s > 0.0) {
+    y << "  time_constant_s: " << num(v.motor_dynamics.time_constant_s) << "   # identified (see below)\n";
+  }
+  y << "identification:   # not read by the simulator\n"
     << "  com_offset_B_m: [" << num(id.com_offset_B_m[0]) << ", " << num(id.com_offset_B_m[1]) << ", 0]\n"
     << "  motor_time_constant_s: " << num(id.motor_time_constant_s) << "\n"
     << "  parameters:\n";

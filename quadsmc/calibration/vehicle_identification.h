@@ -56,6 +56,10 @@ struct VehicleIdentification {
   std::vector<IdentifiedParameter> parameters;
   double motor_time_constant_s{};
   double motor_time_constant_sigma_s{};
+  /// The flight determined the lag (status excited). The vehicle carries it
+  /// (motors.time_constant_s) when it is also above 3 sigma; when not
+  /// resolved, a warning says so and the vehicle has no lag.
+  bool motor_time_constant_resolved{false};
   Vec3d com_offset_B_m{Vec3d::Zero()};  ///< z is not identified (held at 0)
   Vec3d force_residual_sigma_mps2{Vec3d::Zero()};
   Vec3d angular_residual_sigma_radps2{Vec3d::Zero()};

@@ -61,6 +61,11 @@ Vec4d ActuatorModel::ThrustsAt(const ActuatorMemory& m, double s) const {
   return k_f_ * x.cwiseProduct(x);
 }
 
+Vec4d ActuatorModel::CommandedThrusts(const ActuatorMemory& m) const {
+  if (!rotor_speed_model()) return m.target;
+  return k_f_ * m.target.cwiseProduct(m.target);
+}
+
 Vec4d ActuatorModel::InputsAt(const ActuatorMemory& m, double s) const { return mixer_.ToInputs(ThrustsAt(m, s)); }
 
 }  // namespace quadsmc

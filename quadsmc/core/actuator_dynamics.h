@@ -53,6 +53,10 @@ class ActuatorModel {
   /// Motor thrusts [N] at time s into the current period.
   Vec4d ThrustsAt(const ActuatorMemory& memory, double s) const;
 
+  /// Thrusts [N] the motors are driven towards in the current period: the
+  /// command due now after the ESC's clipping (and the speed limit).
+  Vec4d CommandedThrusts(const ActuatorMemory& memory) const;
+
  private:
   bool rotor_speed_model() const { return k_f_ > 0.0; }
 

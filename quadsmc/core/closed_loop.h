@@ -220,6 +220,7 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       row.q_WB = QuaternionWxyz(state.R_WB);
       row.u = act.u_applied;
       row.motor_thrusts_N = act.motor_thrusts_N;
+      row.motor_commands_N = actuated ? actuators.CommandedThrusts(actuator_memory) : act.motor_thrusts_N;
       row.tilt_rad = TiltAngle(state.R_WB);
       row.saturated = act.saturated;
       result.log.push_back(row);

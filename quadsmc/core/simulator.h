@@ -21,7 +21,10 @@ struct LogRow {
   Vec3d s_outer{Vec3d::Zero()}, s_inner{Vec3d::Zero()};
   Eigen::Vector4d q_WB{1, 0, 0, 0};  ///< w, x, y, z
   Vec4d u{Vec4d::Zero()};            ///< applied (T, M_B)
-  Vec4d motor_thrusts_N{Vec4d::Zero()};
+  Vec4d motor_thrusts_N{Vec4d::Zero()};  ///< thrusts the motors deliver at t [N] (lagged when the motors lag)
+  /// Thrusts the ESCs are asked for from t on, after their clipping [N]: what a
+  /// flight log records. Equal to motor_thrusts_N without motor dynamics.
+  Vec4d motor_commands_N{Vec4d::Zero()};
   double tilt_rad{0.0};
   bool saturated{false};
 };

@@ -44,10 +44,10 @@ void AddMotorCommands(FlightLog& log, const std::vector<LogRow>& rows, const Veh
   motors.reserve(rows.size());
   for (const LogRow& row : rows) {
     if (c.x() == 0.0 && c.y() == 0.0) {
-      motors.push_back({row.t, row.motor_thrusts_N, 0});
+      motors.push_back({row.t, row.motor_commands_N, 0});
       continue;
     }
-    Vec4d u = row.u;
+    Vec4d u = mixer.ToInputs(row.motor_commands_N);
     u[1] += c.y() * u[0];
     u[2] -= c.x() * u[0];
     motors.push_back({row.t, mixer.ToMotorThrusts(u), 0});

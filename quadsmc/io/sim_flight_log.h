@@ -19,8 +19,10 @@ FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, 
                         const std::string& scenario_name);
 
 /// Adds motors.csv from a simulation log recorded at every control step
-/// (SimulationOptions::log_rate_hz = the inner rate): each row's applied motor
-/// thrusts, held until the next row, and the mixer geometry to log.yaml.
+/// (SimulationOptions::log_rate_hz = the inner rate): each row's motor
+/// commands (LogRow::motor_commands_N, what the ESCs were asked for; the
+/// motors' own lag is the vehicle's, not the log's), held until the next row,
+/// and the mixer geometry to log.yaml.
 /// `com_offset_B_m` (x, y) re-mixes the thrusts into those a vehicle whose
 /// centre of mass sits there needs for the same motion (0: as applied).
 /// When a thrust is negative (a vehicle without motor limits), no motors are

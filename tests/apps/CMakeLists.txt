@@ -5,3 +5,9 @@ add_dependencies(cli_test quadsmc)
 quadsmc_add_test(paper_tables_test SOURCES paper_tables_test.cc LIBS quadsmc::commands)
 quadsmc_add_test(calibrate_command_test SOURCES calibrate_command_test.cc LIBS quadsmc::commands)
 quadsmc_add_test(calibrate_options_file_test SOURCES calibrate_options_file_test.cc LIBS quadsmc::commands)
+# README "Your own vehicle": excitation + survey flights -> calibrate -> tune -> export, at reduced size.
+add_test(NAME walkthrough_own_vehicle
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/walkthrough_test.sh $<TARGET_FILE:quadsmc>
+                 ${PROJECT_SOURCE_DIR}/examples/own_vehicle ${CMAKE_CURRENT_SOURCE_DIR}/data/walkthrough_tune.yaml
+                 ${CMAKE_CURRENT_BINARY_DIR}/walkthrough_out)
+set_tests_properties(walkthrough_own_vehicle PROPERTIES TIMEOUT 300)

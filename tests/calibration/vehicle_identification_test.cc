@@ -193,5 +193,64 @@ TEST_F(CalibrateVehicleCommandTest, BadMotorCommandsWriteNothing) {
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
+
+// The users' vehicle with motors that lag their command by tau (first order on
+// thrust, as docs/simulation.md models them).
+VehicleParams LaggedUsersVehicle(double tau_s) {
+  VehicleParams v = UsersVehicle();
+  v.name = "users_quad_lagged";
+  v.motor_dynamics.time_constant_s = tau_s;
+  return v;
+}
+
+TEST(VehicleIdentificationLagTest, MotorTimeConstantOfALaggedTruth) {
+  for (const double tau : {0.02, 0.04}) {
+    // GIVEN a 60 s excitation flight whose motors lag the logged commands by tau
+    const VehicleParams truth = LaggedUsersVehicle(tau);
+    ExcitationLogOptions o;
+    o.seed = 2;
+    const ExcitationFlight flight = SimulateExcitationFlight(truth, o);
+    ASSERT_FALSE(flight.diverged) << tau;
+    // WHEN the vehicle is identified
+    const VehicleIdentification id = RunVehicleIdentification(flight.log);
+    // THEN tau is found within 5 % (1-2 ms), and within 4 of its own sigmas.
+    // 5 %: the moment a lag error leaves unexplained is dtau dM/dt; on this
+    // flight's command rates that is below the residual spread of the fit,
+    // and a tuner that varies the lag by +-20 % (a motor's spin-up and
+    // spin-down differ by 2x) would not notice it.
+    const IdentifiedParameter* p = id.Find("motor_time_constant_s");
+    ASSERT_NE(p, nullptr);
+    EXPECT_EQ(p->status, "excited") << tau;
+    EXPECT_LT(RelErr(id.motor_time_constant_s, tau), 0.05) << tau << ": " << id.motor_time_constant_s;
+    EXPECT_LT(std::abs(id.motor_time_constant_s - tau), 4.0 * p->sigma) << tau << " +- " << p->sigma;
+    EXPECT_TRUE(id.motor_time_constant_resolved);
+    EXPECT_EQ(id.vehicle.motor_dynamics.time_constant_s, id.motor_time_constant_s);
+    // AND the lag no longer biases the rest: the targets still hold.
+    EXPECT_LT(RelErr(id.vehicle.mass_kg, truth.mass_kg), 0.01) << tau;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LT(RelErr(id.vehicle.inertia_B_kgm2(i, i), truth.inertia_B_kgm2(i, i)), 0.05) << tau << " " << i;
+      EXPECT_LT(RelErr(id.vehicle.drag_Ns_per_m[i], truth.drag_Ns_per_m[i]), 0.20) << tau << " " << i;
+    }
+    EXPECT_TRUE(id.warnings.empty()) << id.report_markdown;
+  }
+}
+
+TEST(VehicleIdentificationLagTest, HoverCannotResolveTheLagAndSaysSo) {
+  // GIVEN a hover of a vehicle whose motors lag by 30 ms: the commands barely change
+  ExcitationLogOptions h;
+  h.hover_only = true;
+  h.duration_s = 30.0;
+  const ExcitationFlight flight = SimulateExcitationFlight(LaggedUsersVehicle(0.03), h);
+  ASSERT_FALSE(flight.diverged);
+  const VehicleIdentification id = RunVehicleIdentification(flight.log);
+  // THEN the lag is not claimed: not excited, no lag in the vehicle, a warning naming it
+  EXPECT_NE(id.Find("motor_time_constant_s")->status, "excited");
+  EXPECT_FALSE(id.motor_time_constant_resolved);
+  EXPECT_EQ(id.vehicle.motor_dynamics.time_constant_s, 0.0);
+  bool warned = false;
+  for (const auto& w : id.warnings) warned = warned || w.find("motor time constant is not resolved") != std::string::npos;
+  EXPECT_TRUE(warned) << id.report_markdown;
+}
+
 }  // namespace
 }  // namespace quadsmc::calibration

@@ -145,12 +145,14 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
       << "  u3 " << Fmt("%.4g", r.metrics.inputs[2].isci) << "  u4 " << Fmt("%.4g", r.metrics.inputs[3].isci) << "\n";
   out << "max tilt " << Fmt("%.1f", r.metrics.max_tilt_rad * 180.0 / M_PI) << " deg, motor saturation "
       << Fmt("%.1f", 100.0 * r.metrics.motor_saturation_share) << " % of steps\n";
-  if (sc.state == StateSource::kEstimated) {
+  if (excitation) {
+    out << "state: true (the excitation flight records its sensors; pose noise on truth.csv)\n";
+  } else if (sc.state == StateSource::kEstimated) {
     out << "state: estimated (" << record.ekf_updates_accepted << " EKF updates accepted, "
         << record.ekf_updates_rejected << " gated, " << record.multilateration_failures
         << " multilateration failures)\n";
   }
-  if (r.estimation) {
+  if (r.estimation && !excitation) {
     const EstimatorDiagnostics& d = *r.estimation;
     out << "estimate error RMS: position " << Fmt("%.3f", d.PositionErrorRms()) << " m, velocity "
         << Fmt("%.3f", d.VelocityErrorRmsPerAxis()) << " m/s per axis (EKF sigma " << Fmt("%.3f", d.MeanVelocitySigma())

@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <numbers>
+#include <variant>
 
 #include "quadsmc/core/estimated_simulation.h"
 #include "quadsmc/core/estimation/random.h"
+#include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sim_flight_log.h"
 
@@ -44,8 +46,18 @@ Trajectory ExcitationTrajectory(double duration_s, bool hover_only) {
 }
 
 Scenario ExcitationScenario(const VehicleParams& vehicle, const ExcitationLogOptions& o) {
-  // The paper's experiment settings (SMC gains, 1 kHz IMU, 100 Hz outer loop, sensor models).
+  // The paper's experiment settings (1 kHz IMU, 100 Hz outer loop, sensor models), with
+  // the outer SMC gains tuned for flight on estimated state (wide boundary layers:
+  // smooth commands) and a softer inner loop (beta 20, lambda 10 1/s), so that the
+  // manoeuvre also flies vehicles whose motors lag by tens of milliseconds: the
+  // inner loop's poles -beta, -lambda with a lag tau stay stable only while
+  // 1/beta + 1/lambda > tau with margin. Measured: lags up to 40 ms fly, 60 ms
+  // diverges; the paper's gains diverge at 20 ms, experiment_smc's at 40 ms.
   Scenario s = io::ReadScenario("experiment_helix_smc");
+  SmcGains gains = std::get<SmcGains>(io::ReadGainsFile("experiment_smc").gains);
+  gains.inner.beta = Vec3d::Constant(20.0);
+  gains.inner.lambda = Vec3d::Constant(10.0);
+  s.gains = gains;
   s.name = o.hover_only ? "identification_hover" : "identification_excitation";
   s.vehicle = vehicle;
   s.duration_s = o.duration_s;

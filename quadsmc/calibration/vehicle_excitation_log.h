@@ -37,7 +37,9 @@ struct ExcitationLogOptions {
   Vec3d com_offset_B_m{Vec3d::Zero()};
 };
 
-/// The scenario flown: `vehicle` on the SMC cascade with the paper's gains, at
+/// The scenario flown: `vehicle` on the SMC cascade with the outer gains of
+/// `experiment_smc` and inner beta = 20, lambda = 10 1/s (flies motor lags up to
+/// ~40 ms), at
 /// 1 kHz inner / 100 Hz outer, with the paper's IMU model (1 kHz, MPU6000
 /// noise and turn-on biases); the controller reads the true state so that
 /// the log is about the vehicle, not the estimator.

@@ -94,7 +94,7 @@ struct MomentWindow {
   double m0{}, m1{};  // [s] the middles of the end gyro samples' intervals
   Eigen::Vector3d dw_rate, w_mean;
   Eigen::Matrix3d P;
-  Eigen::Vector4d T_mean, T_rate;
+  Eigen::Vector4d T_mean{Eigen::Vector4d::Zero()}, T_rate{Eigen::Vector4d::Zero()};
 };
 
 // Parameter blocks, each a plain array the problem points into.

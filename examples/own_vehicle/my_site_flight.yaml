@@ -9,7 +9,7 @@ controller: smc
 gains: paper_smc
 duration_s: 15
 trajectory: {type: helix, radius_m: 1.0, omega_radps: 0.8, z0_m: 0.8, climb_mps: 0.05, yaw_rate_radps: 0.5}
-initial_state: {position_m: [1.0, 0, 0.8]}
+initial_state: {position_m: [1.0, 0, 0.8], velocity_mps: [0, 0.8, 0.05]}   # on the reference: no take-off transient
 metrics: {settle_band_m: 0.2, within_band_m: 0.2}
 state: estimated
 estimation:

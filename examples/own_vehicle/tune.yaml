@@ -5,7 +5,7 @@
 # payload step; held out: seeds the search never saw and a push.
 schema: quadsmc.tuning/1
 name: my_quad
-start_gains: paper_smc
+start_gains: experiment_smc   # the paper's gains limit-cycle with a 30 ms motor lag (e_R RMS ~0.4 rad)
 rates: {outer_hz: 100, inner_hz: 1000}
 parameters:
   - {gain: outer.c, axes: xy, lower: 0.2, upper: 10}

@@ -4,7 +4,7 @@
 # not the gains' quality.
 schema: quadsmc.tuning/1
 name: my_quad_small
-start_gains: paper_smc
+start_gains: experiment_smc   # the paper's gains limit-cycle with a 30 ms motor lag (e_R RMS ~0.4 rad)
 rates: {outer_hz: 100, inner_hz: 1000}
 parameters:
   - {gain: inner.beta, axes: all, lower: 1, upper: 50}

@@ -201,6 +201,45 @@ TEST(Cli, SimulateAcceptsAGainsFileOfEitherController) {
   EXPECT_FALSE(nlohmann::json::parse(r.out)["diverged"].get<bool>());
 }
 
+TEST(Cli, SimulateExcitationWritesAFlightLogForIdentification) {
+  // GIVEN a vehicle file with motor lag, WHEN the 5 s excitation is flown
+  const fs::path dir = TempDir("excitation");
+  std::ofstream(dir / "v.yaml") << "name: v\nmass_kg: 1.3\narm_length_m: 0.17\ninertia_kgm2: [0.021, 0.026, 0.041]\n"
+                                   "motors: {limits: true, thrust_min_N: 0.1, thrust_max_N: 7, time_constant_s: 0.03}\n";
+  const fs::path out = dir / "out";
+  const CommandResult r = Quadsmc("simulate --scenario excitation --duration-s 5 --seed 3 --vehicle " +
+                                  (dir / "v.yaml").string() + " --no-plots --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("completed"), std::string::npos) << r.out;
+  // THEN the folder has what identification and the survey read: one motor
+  // command per 1 ms control step (t = 0 ... 4.999 s), one IMU sample per whole
+  // 1 ms interval (the last, from 4.999 s, is not complete), a 100 Hz pose,
+  // ranges and anchors.
+  const auto rows = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::string line;
+    int n = -1;
+    while (std::getline(in, line)) ++n;
+    return n;
+  };
+  EXPECT_EQ(rows(out / "flight_log" / "imu.csv"), 4999);
+  EXPECT_EQ(rows(out / "flight_log" / "motors.csv"), 5000);
+  EXPECT_GE(rows(out / "flight_log" / "truth.csv"), 500);
+  EXPECT_GT(rows(out / "flight_log" / "uwb.csv"), 1000);
+  EXPECT_TRUE(fs::exists(out / "flight_log" / "anchors.yaml"));
+  EXPECT_NE(Slurp(out / "flight_log" / "log.yaml").find("arm_length_m: 0.17"), std::string::npos);
+  // AND the excitation's options are refused for any other scenario, and a bad vehicle names its field.
+  CommandResult bad = Quadsmc("simulate --scenario helix --seed 2 --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("field '--duration-s/--seed'"), std::string::npos) << bad.err;
+  std::ofstream(dir / "bad.yaml") << "name: v\nmass_kg: -1\n";
+  bad = Quadsmc("simulate --scenario excitation --vehicle " + (dir / "bad.yaml").string() + " --out " +
+                (dir / "bad").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("bad.yaml:2: field 'mass_kg'"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 TEST(Cli, BadScenarioFailsWithOneLineAndWritesNothing) {
   const fs::path dir = TempDir("bad");
   std::ofstream(dir / "s.yaml") << "trajectory: {type: helix}\nvehicle: paper_table1\nduraton_s: 5\n";

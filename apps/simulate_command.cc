@@ -59,9 +59,10 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
                          "only for the scenarios excitation and excitation_hover (a scenario file sets its duration)");
   }
   const VehicleParams vehicle = o.vehicle.empty() ? VehicleParams{} : io::ReadVehicle(o.vehicle);
-  Scenario sc = excitation ? calibration::ExcitationScenario(o.vehicle.empty() ? io::ReadVehicle(kExcitationDefaultVehicle) : vehicle,
-                                                             ExcitationOptions(o))
-                           : io::ReadScenario(o.scenario);
+  Scenario sc =
+      excitation ? calibration::ExcitationScenario(
+                       o.vehicle.empty() ? io::ReadVehicle(kExcitationDefaultVehicle) : vehicle, ExcitationOptions(o))
+                 : io::ReadScenario(o.scenario);
   if (!o.vehicle.empty()) sc.vehicle = vehicle;
   if (!o.gains.empty()) sc.gains = io::ReadGainsFile(o.gains).gains;
   if (const std::string problem = ValidateScenario(sc); !problem.empty()) {

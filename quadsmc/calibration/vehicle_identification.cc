@@ -365,8 +365,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     ceres::Solve(so, problem.get(), &summary);
     if (!summary.IsSolutionUsable()) throw std::runtime_error("vehicle identification: " + summary.message);
     // Below kTauStepS the first-order form is exact to well under its sigma.
-    const double tau_new =
-        o.estimate_motor_time_constant && x.tau[0] > kTauStepS ? std::min(x.tau[0], kMaxTauS) : 0.0;
+    const double tau_new = o.estimate_motor_time_constant && x.tau[0] > kTauStepS ? std::min(x.tau[0], kMaxTauS) : 0.0;
     const bool relinearise = std::abs(tau_new - tau0) > kTauStepS;
     if (pass + 1 >= kMaxPasses) tau_converged = !relinearise;
     if (pass + 1 >= kMaxPasses || (pass + 1 >= kMinPasses && !relinearise)) break;

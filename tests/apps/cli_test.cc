@@ -204,8 +204,9 @@ TEST(Cli, SimulateAcceptsAGainsFileOfEitherController) {
 TEST(Cli, SimulateExcitationWritesAFlightLogForIdentification) {
   // GIVEN a vehicle file with motor lag, WHEN the 5 s excitation is flown
   const fs::path dir = TempDir("excitation");
-  std::ofstream(dir / "v.yaml") << "name: v\nmass_kg: 1.3\narm_length_m: 0.17\ninertia_kgm2: [0.021, 0.026, 0.041]\n"
-                                   "motors: {limits: true, thrust_min_N: 0.1, thrust_max_N: 7, time_constant_s: 0.03}\n";
+  std::ofstream(dir / "v.yaml")
+      << "name: v\nmass_kg: 1.3\narm_length_m: 0.17\ninertia_kgm2: [0.021, 0.026, 0.041]\n"
+         "motors: {limits: true, thrust_min_N: 0.1, thrust_max_N: 7, time_constant_s: 0.03}\n";
   const fs::path out = dir / "out";
   const CommandResult r = Quadsmc("simulate --scenario excitation --duration-s 5 --seed 3 --vehicle " +
                                   (dir / "v.yaml").string() + " --no-plots --out " + out.string());

@@ -193,7 +193,6 @@ TEST_F(CalibrateVehicleCommandTest, BadMotorCommandsWriteNothing) {
   EXPECT_FALSE(fs::exists(dir_ / "out"));
 }
 
-
 // The users' vehicle with motors that lag their command by tau (first order on
 // thrust, as docs/simulation.md models them).
 VehicleParams LaggedUsersVehicle(double tau_s) {
@@ -248,7 +247,8 @@ TEST(VehicleIdentificationLagTest, HoverCannotResolveTheLagAndSaysSo) {
   EXPECT_FALSE(id.motor_time_constant_resolved);
   EXPECT_EQ(id.vehicle.motor_dynamics.time_constant_s, 0.0);
   bool warned = false;
-  for (const auto& w : id.warnings) warned = warned || w.find("motor time constant is not resolved") != std::string::npos;
+  for (const auto& w : id.warnings)
+    warned = warned || w.find("motor time constant is not resolved") != std::string::npos;
   EXPECT_TRUE(warned) << id.report_markdown;
 }
 

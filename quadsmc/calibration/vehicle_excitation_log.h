@@ -7,7 +7,9 @@
 
 #include <cstdint>
 
+#include "quadsmc/core/estimation/estimated_state_controller.h"
 #include "quadsmc/core/scenario.h"
+#include "quadsmc/core/simulator.h"
 #include "quadsmc/core/trajectory.h"
 #include "quadsmc/io/flight_log.h"
 
@@ -35,7 +37,9 @@ struct ExcitationLogOptions {
   Vec3d com_offset_B_m{Vec3d::Zero()};
 };
 
-/// The scenario flown: `vehicle` on the SMC cascade with the paper's gains, at
+/// The scenario flown: `vehicle` on the SMC cascade with the outer gains of
+/// `experiment_smc` and inner beta = 20, lambda = 10 1/s (flies motor lags up to
+/// ~40 ms), at
 /// 1 kHz inner / 100 Hz outer, with the paper's IMU model (1 kHz, MPU6000
 /// noise and turn-on biases); the controller reads the true state so that
 /// the log is about the vehicle, not the estimator.
@@ -45,9 +49,16 @@ struct ExcitationFlight {
   Scenario scenario;
   io::FlightLog log;  ///< imu, truth (100 Hz pose), motors (1 kHz), uwb and anchors, log.yaml
   bool diverged{false};
+  SimulationResult result;  ///< metrics, and the log of every control step
+  SensorRecord record;      ///< the sensor samples the log was made from
 };
 
-/// Flies the scenario and builds the log.
+/// Flies `scenario` (normally ExcitationScenario's, maybe with other gains) on
+/// the true state, recording its sensors, and builds the log: motion-capture
+/// noise and the centre-of-mass offset from `options`.
+ExcitationFlight FlyExcitationScenario(const Scenario& scenario, const ExcitationLogOptions& options);
+
+/// Flies ExcitationScenario(vehicle, options) and builds the log.
 ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const ExcitationLogOptions& options = {});
 
 }  // namespace quadsmc::calibration

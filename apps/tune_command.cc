@@ -2,14 +2,21 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <ostream>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -32,10 +39,57 @@ extern "C" void OnSigint(int) {
   std::signal(SIGINT, SIG_DFL);
 }
 
+namespace fs = std::filesystem;
+
+bool IsHistoryFile(const fs::directory_entry& e) {
+  const std::string name = e.path().filename().string();
+  return e.is_regular_file() && name.rfind("history", 0) == 0 && e.path().extension() == ".txt";
+}
+
+/// The history files (history.txt, history_CONTROLLER.txt) of `dir`, sorted by name.
+std::vector<fs::path> HistoryFiles(const fs::path& dir) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (IsHistoryFile(e)) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::string ReadWhole(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot read");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
+fs::path TuneCheckpointFolder(const std::string& out_dir) {
+  fs::path target = fs::absolute(fs::path(out_dir)).lexically_normal();
+  if (target.filename().empty()) target = target.parent_path();  // "out/" names the folder "out"
+  return target.parent_path() / ("." + target.filename().string() + ".tune-checkpoint");
+}
+
+namespace {
+
+/// Copies the histories growing in `staging` into `checkpoint`, each file
+/// replaced atomically (a kill at any moment leaves the previous copy or this one).
+/// Returns their total size, to skip copies when nothing was added.
+std::uintmax_t WriteHistoryCheckpoint(const fs::path& staging, const fs::path& checkpoint, std::uintmax_t last_size) {
+  std::vector<std::pair<std::string, std::string>> files;
+  std::uintmax_t size = 0;
+  for (const fs::path& f : HistoryFiles(staging)) {
+    files.emplace_back((checkpoint / f.filename()).string(), ReadWhole(f));
+    size += files.back().second.size();
+  }
+  if (size != last_size) io::WriteFilesAtomic(files);
+  return size;
+}
+
 }  // namespace
 
 int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* stop) {
-  namespace fs = std::filesystem;
   // Under mpirun/srun every rank runs the same search; each evaluation's
   // scenario runs are spread over the ranks, and rank 0 alone writes.
   const sweep::MpiSession mpi;
@@ -73,8 +127,8 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
     // one rank only would leave the others waiting, so the launcher ends the job.
     run.stop = nullptr;
     if (mpi.rank() == 0 && o.progress) {
-      std::cerr << "tune: " << mpi.size() << " MPI ranks share each evaluation's " << config.training.trajectories.size()
-                << "-trajectory scenario set\n";
+      std::cerr << "tune: " << mpi.size() << " MPI ranks share each evaluation's "
+                << config.training.trajectories.size() << "-trajectory scenario set\n";
     }
     if (mpi.rank() != 0) {
       tuning::RunTuning(config, run);
@@ -83,16 +137,19 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
   }
   // Outputs (history included) grow in a staging folder beside --out, renamed
   // into place at the end. A resumed run starts from the histories of the
-  // finished (or Ctrl-C interrupted) run in --out.
+  // checkpoint a killed run left beside --out, else from those of the finished
+  // (or Ctrl-C interrupted) run in --out.
   io::StagedFolder staged(o.out_dir);
+  const fs::path checkpoint = TuneCheckpointFolder(o.out_dir);
+  std::error_code ec;
   if (o.resume) {
-    for (const char* name : {"history.txt", "history_pd.txt"}) {
-      const fs::path previous = fs::path(o.out_dir) / name;
-      std::error_code ec;
-      if (!fs::is_regular_file(previous, ec)) continue;
-      fs::copy_file(previous, staged.path() / name, ec);
+    const fs::path source = fs::is_directory(checkpoint, ec) ? checkpoint : fs::path(o.out_dir);
+    for (const fs::path& previous : HistoryFiles(source)) {
+      fs::copy_file(previous, staged.path() / previous.filename(), ec);
       if (ec) throw std::runtime_error(previous.string() + ": cannot read for --resume: " + ec.message());
     }
+  } else {
+    fs::remove_all(checkpoint, ec);  // a new run: the checkpoint of an older one no longer applies
   }
   run.history_path = staged.File("history.txt");
   const bool tty = o.progress && isatty(fileno(stderr));
@@ -102,20 +159,36 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
     return n;  // of one search's stages (restarts and the convergence check come on top)
   }();
   double last_print = -1.0;
-  if (tty) {
-    run.progress = [&](int evals, double best, double elapsed) {
-      if (elapsed - last_print < 0.2 && evals < budget) return;
-      last_print = elapsed;
-      const double left = config.search.max_time_s > 0.0 ? std::max(0.0, config.search.max_time_s - elapsed) : 0.0;
-      std::fprintf(stderr, "\rtune: %d/%d evaluations, best cost %.5g, %.1f s elapsed%s   ", evals, budget, best, elapsed,
-                   config.search.max_time_s > 0.0 ? (", <= " + std::to_string(static_cast<int>(left)) + " s left").c_str() : "");
-      std::fflush(stderr);
-    };
-  }
+  long calls = 0;
+  std::uintmax_t checkpoint_size = 0;
+  bool checkpoint_failed = false;
+  run.progress = [&](int evals, double best, double elapsed) {
+    // The checkpoint goes by the count of evaluations (never by the clock), so a
+    // run writes the same checkpoints on any machine.
+    ++calls;
+    if (o.checkpoint_every > 0 && calls % o.checkpoint_every == 0 && !checkpoint_failed) {
+      try {
+        checkpoint_size = WriteHistoryCheckpoint(staged.path(), checkpoint, checkpoint_size);
+      } catch (const std::exception& e) {
+        // A checkpoint protects the run; failing to write one must not end it.
+        checkpoint_failed = true;
+        std::cerr << "warning: no more history checkpoints: " << e.what() << "\n";
+      }
+    }
+    if (!tty) return;
+    if (elapsed - last_print < 0.2 && evals < budget) return;
+    last_print = elapsed;
+    const double left = config.search.max_time_s > 0.0 ? std::max(0.0, config.search.max_time_s - elapsed) : 0.0;
+    std::fprintf(
+        stderr, "\rtune: %d/%d evaluations, best cost %.5g, %.1f s elapsed%s   ", evals, budget, best, elapsed,
+        config.search.max_time_s > 0.0 ? (", <= " + std::to_string(static_cast<int>(left)) + " s left").c_str() : "");
+    std::fflush(stderr);
+  };
   const tuning::TuningOutcome outcome = tuning::RunTuning(config, run);
   if (tty) std::fprintf(stderr, "\n");
   const std::string note = tuning::WriteTuningOutputs(outcome, staged.path().string());
   staged.Commit();
+  fs::remove_all(checkpoint, ec);  // the histories are in --out now
   if (!note.empty()) std::cerr << "warning: " << note << "\n";
   bool interrupted = outcome.smc.search.interrupted;
   for (const tuning::ControllerTuning& c : outcome.contenders) interrupted = interrupted || c.search.interrupted;
@@ -140,7 +213,8 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
 
 Command AddTuneCommand(CLI::App& app) {
   auto opts = std::make_shared<TuneOptions>();
-  CLI::App* cmd = app.add_subcommand("tune", "Tune controller gains on a scenario set; writes gains.yaml and report.md");
+  CLI::App* cmd =
+      app.add_subcommand("tune", "Tune controller gains on a scenario set; writes gains.yaml and report.md");
   cmd->add_option("--config", opts->config, "Tuning config YAML (default: the embedded default, docs/tuning.md)");
   cmd->add_option("--out", opts->out_dir, "Output folder (replaced whole, atomically, at the end)")->required();
   cmd->add_option("--vehicle", opts->vehicle,
@@ -148,12 +222,17 @@ Command AddTuneCommand(CLI::App& app) {
   cmd->add_option("--calibration", opts->calibration,
                   "calibration.yaml (from calibrate): anchors, range noise and bias, IMU bias residuals for the "
                   "estimated-state scenarios (replaces the config's calibration)");
-  cmd->add_option("--threads", opts->threads, "Threads (0: all cores; default: as the config says)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", opts->threads, "Threads (0: all cores; default: as the config says)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--json", opts->json, "Print summary.json to stdout instead of the summary lines");
   cmd->add_flag(
       "--resume", opts->resume,
-      "Resume from OUT/history.txt of an earlier (e.g. Ctrl-C interrupted) run with the same config: replays it, "
-      "then continues");
+      "Resume an earlier run with the same config (Ctrl-C interrupted: from OUT/history.txt; killed: from the "
+      "checkpoint .OUT.tune-checkpoint beside OUT): replays its history, then continues to the same result");
+  cmd->add_option("--checkpoint-every", opts->checkpoint_every,
+                  "Copy the history beside OUT (.OUT.tune-checkpoint, atomically) every N evaluations, so --resume "
+                  "survives a kill -9 (0: never)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("!--no-progress", opts->progress, "No progress line on the terminal");
   return Command{cmd, [opts]() {
                    g_stop.store(false);

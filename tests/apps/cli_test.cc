@@ -409,4 +409,77 @@ TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
   EXPECT_GT(HistoryPoints(dir / "tune" / "history.txt"), first_points);
 }
 
+// Every line of gains.yaml but its wall time (how long the run took, not what it found).
+std::string WithoutWallTime(const std::string& yaml) {
+  std::istringstream in(yaml);
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    if (line.find("wall_time_s:") == std::string::npos) kept += line + "\n";
+  }
+  return kept;
+}
+
+TEST(Cli, TuneKilledResumesFromItsCheckpointToTheSameGains) {
+  const fs::path dir = TempDir("kill_resume");
+  // Two searches of each of two controllers; the kill comes once the contender's history has 5
+  // checkpointed points, so the main controller's history is whole in the checkpoint and the
+  // contender's is partial (about 5 of its 120-odd evaluations): both replay paths are exercised.
+  std::ofstream(dir / "t.yaml") << SmallTuneConfig(60, "",
+                                                   "compare:\n"
+                                                   "  enabled: true\n"
+                                                   "  searches: 2\n"
+                                                   "  contenders:\n"
+                                                   "    - start_gains: paper_pd\n"
+                                                   "      parameters:\n"
+                                                   "        - {gain: outer.kp, axes: all, lower: 0.5, upper: 20}\n"
+                                                   "        - {gain: outer.kd, axes: all, lower: 0.5, upper: 20}\n"
+                                                   "        - {gain: inner.kR, axes: all, lower: 2, upper: 500}\n");
+  const auto args = [&](const std::string& out) {
+    return std::vector<std::string>{"tune",
+                                    "--no-progress",
+                                    "--threads",
+                                    "1",
+                                    "--checkpoint-every",
+                                    "5",
+                                    "--config",
+                                    (dir / "t.yaml").string(),
+                                    "--out",
+                                    (dir / out).string()};
+  };
+  const fs::path logs = TempDir("kill_resume_logs");
+  // GIVEN the result of an uninterrupted run
+  const int whole = Wait(Spawn(args("whole"), logs));
+  ASSERT_TRUE(WIFEXITED(whole));
+  ASSERT_NE(WEXITSTATUS(whole), 1) << Slurp(logs / "err");
+  EXPECT_FALSE(fs::exists(dir / ".whole.tune-checkpoint")) << "a finished run removes its checkpoint";
+  // WHEN the same run is killed -9 once its first checkpoint is written
+  const fs::path checkpoint = dir / ".tune.tune-checkpoint";  // beside --out, as docs/cli.md says
+  const pid_t pid = Spawn(args("tune"), logs);
+  ASSERT_GT(pid, 0);
+  while (HistoryPoints(checkpoint / "history_pd.txt") < 5) {
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "tune ended before the kill: " << Slurp(logs / "err");
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  kill(pid, SIGKILL);
+  const int killed = Wait(pid);
+  ASSERT_TRUE(WIFSIGNALED(killed));
+  // THEN no output folder, but a checkpoint of whole history lines
+  EXPECT_FALSE(fs::exists(dir / "tune"));
+  EXPECT_EQ(HistoryPoints(checkpoint / "history.txt"), HistoryPoints(dir / "whole" / "history.txt"));
+  EXPECT_GE(HistoryPoints(checkpoint / "history_pd.txt"), 5);
+  // AND a resumed run replays it and ends with the same gains and the same history as the uninterrupted one
+  std::vector<std::string> resume = args("tune");
+  resume.push_back("--resume");
+  const int resumed = Wait(Spawn(resume, logs));
+  ASSERT_TRUE(WIFEXITED(resumed));
+  EXPECT_EQ(WEXITSTATUS(resumed), WEXITSTATUS(whole)) << Slurp(logs / "err");
+  EXPECT_EQ(WithoutWallTime(Slurp(dir / "tune" / "gains.yaml")), WithoutWallTime(Slurp(dir / "whole" / "gains.yaml")));
+  EXPECT_EQ(Slurp(dir / "tune" / "history.txt"), Slurp(dir / "whole" / "history.txt"));
+  EXPECT_EQ(Slurp(dir / "tune" / "history_pd.txt"), Slurp(dir / "whole" / "history_pd.txt"));
+  EXPECT_NE(Slurp(dir / "tune" / "report.md").find("replayed from the history file"), std::string::npos)
+      << "the resumed run replays the checkpoint, not a fresh search";
+  EXPECT_FALSE(fs::exists(checkpoint));
+}
+
 }  // namespace

@@ -177,7 +177,7 @@ struct TuneBridge {
   std::atomic<bool> stop{false};
 };
 
-py::dict Tune(py::handle config_obj, py::object out_dir, int threads, py::object progress, bool resume) {
+py::dict Tune(py::handle config_obj, const py::object& out_dir, int threads, const py::object& progress, bool resume) {
   const tuning::TuningConfig config = LoadTuningConfig(config_obj);
   std::string out;
   if (!out_dir.is_none()) out = PathOrName(out_dir, "out");
@@ -287,7 +287,7 @@ py::dict Tune(py::handle config_obj, py::object out_dir, int threads, py::object
   return result;
 }
 
-py::dict Calibrate(py::handle log_dir, py::handle out_path, const std::string& method, py::object report) {
+py::dict Calibrate(py::handle log_dir, py::handle out_path, const std::string& method, const py::object& report) {
   apps::CalibrateOptions o;
   o.log_dir = PathOrName(log_dir, "log_dir");
   o.out_path = PathOrName(out_path, "out");
@@ -331,8 +331,8 @@ class TempGainsFile {
   std::string path_;
 };
 
-py::dict Export(py::handle gains, py::object out_dir, py::object calibration, py::object vehicle, py::object estimation,
-                bool force) {
+py::dict Export(py::handle gains, const py::object& out_dir, const py::object& calibration, const py::object& vehicle,
+                const py::object& estimation, bool force) {
   firmware::ExportOptions o;
   std::optional<TempGainsFile> temp;
   if (IsDict(gains)) {
@@ -420,7 +420,8 @@ PYBIND11_MODULE(_quadsmc, m) {
   static py::handle input_error = py::exception<io::InputError>(m, "InputError", PyExc_ValueError).release();
   static py::handle export_refused =
       py::exception<firmware::ExportRefused>(m, "ExportRefused", PyExc_RuntimeError).release();
-  py::register_exception_translator([](std::exception_ptr p) {
+  // pybind11 takes a plain function pointer of a by-value std::exception_ptr.
+  py::register_exception_translator([](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param)
     try {
       if (p) std::rethrow_exception(p);
     } catch (const io::InputError& e) {

@@ -355,6 +355,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   blocks.push_back(b_a.data());
   if (opt.estimate_tag_offset) blocks.push_back(dtag_B.data());
   std::vector<std::pair<const double*, const double*>> pairs;
+  pairs.reserve(blocks.size());
   for (const double* b : blocks) pairs.emplace_back(b, b);
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::SPARSE_QR;

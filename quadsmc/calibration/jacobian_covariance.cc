@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 #include <ceres/crs_matrix.h>
@@ -13,22 +14,34 @@
 namespace quadsmc::calibration {
 namespace {
 
-// Dense J of the given residual blocks (rows) and parameter blocks (columns).
-Eigen::MatrixXd Jacobian(ceres::Problem& problem, const std::vector<double*>& blocks,
-                         const std::vector<ceres::ResidualBlockId>& ids) {
+// Adds weight * J^T J (lower triangle) to H, with J the Jacobian of the given
+// residual blocks (rows) in the given parameter blocks (columns). Row by row
+// from Ceres' sparse matrix, a bounded chunk of blocks at a time: memory of H
+// and one chunk, whatever the length of the log (a dense J would be rows x dim
+// doubles). The rows are added in the same order for any chunk size.
+void AddInformation(ceres::Problem& problem, const std::vector<double*>& blocks,
+                    const std::vector<ceres::ResidualBlockId>& ids, double weight, Eigen::MatrixXd* H) {
+  constexpr std::size_t kChunk = 16384;
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
-  eo.residual_blocks = ids;
   eo.apply_loss_function = true;
   eo.num_threads = 1;
-  ceres::CRSMatrix crs;
-  double cost = 0.0;
-  problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r) {
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
+  for (std::size_t begin = 0; begin < ids.size(); begin += kChunk) {
+    const auto first = ids.begin() + static_cast<std::ptrdiff_t>(begin);
+    eo.residual_blocks.assign(first, first + static_cast<std::ptrdiff_t>(std::min(kChunk, ids.size() - begin)));
+    ceres::CRSMatrix crs;
+    double cost = 0.0;
+    problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int p = crs.rows[r]; p < crs.rows[r + 1]; ++p) {
+        for (int q = crs.rows[r]; q < crs.rows[r + 1]; ++q) {
+          const int i = crs.cols[p];
+          const int j = crs.cols[q];
+          if (i >= j) (*H)(i, j) += weight * crs.values[p] * crs.values[q];
+        }
+      }
+    }
   }
-  return J;
 }
 
 }  // namespace
@@ -50,13 +63,11 @@ JacobianCovariance ComputeJacobianCovariance(ceres::Problem& problem, const std:
   if (groups.empty()) {
     std::vector<ceres::ResidualBlockId> all;
     problem.GetResidualBlocks(&all);
-    const Eigen::MatrixXd J = Jacobian(problem, blocks, all);
-    H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+    AddInformation(problem, blocks, all, 1.0, &H);
   } else {
     for (const auto& g : groups) {
       if (g.ids.empty()) continue;
-      const Eigen::MatrixXd J = Jacobian(problem, blocks, g.ids);
-      H.selfadjointView<Eigen::Lower>().rankUpdate(J.transpose(), g.weight);
+      AddInformation(problem, blocks, g.ids, g.weight, &H);
     }
   }
   H = H.selfadjointView<Eigen::Lower>();

@@ -37,7 +37,7 @@ std::string G(double v) {
 SimulationResult RunAndKeep(const Scenario& sc, const ReproduceOptions& o, const std::string& folder) {
   SimulationOptions so;
   so.record_log = !o.out_dir.empty();
-  const SimulationResult r = Simulate(sc, so);
+  SimulationResult r = Simulate(sc, so);  // not const: returned by move
   if (!o.out_dir.empty()) {
     namespace fs = std::filesystem;
     const fs::path dir = fs::path(o.out_dir) / folder;

@@ -50,9 +50,6 @@ const std::string& ControlCSource() {
 namespace {
 
 namespace fs = std::filesystem;
-using io::CalibratedAnchor;
-using io::CalibratedImu;
-using io::CalibratedRangeModel;
 using io::CalibrationFile;
 using io::ReadCalibrationFile;
 

@@ -405,6 +405,7 @@ class FlightCovariance {
     blocks.push_back(x.b_a.data());
     if (opt.estimate_tag_offset) blocks.push_back(x.dtag_B.data());
     std::vector<std::pair<const double*, const double*>> pairs;
+    pairs.reserve(blocks.size());
     for (const double* b : blocks) pairs.emplace_back(b, b);
     ok_ = cov_.Compute(pairs, &problem);
   }

@@ -102,15 +102,15 @@ void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_oute
       if (!outer || !(first_outer || sc.rate_source == AttitudeRateSource::kFeedforward)) continue;
       FlatReference ref;
       for (int i = 0; i < 3; ++i) {
-        ref.p_W[i] = out->p[i].v[l];
-        ref.v_W[i] = out->v[i].v[l];
-        ref.a_W[i] = out->a[i].v[l];
-        ref.j_W[i] = out->j[i].v[l];
-        ref.s_W[i] = out->s[i].v[l];
+        ref.p_WD[i] = out->p[i].v[l];
+        ref.v_WD_W[i] = out->v[i].v[l];
+        ref.a_WD_W[i] = out->a[i].v[l];
+        ref.j_WD_W[i] = out->j[i].v[l];
+        ref.s_WD_W[i] = out->s[i].v[l];
       }
-      ref.yaw = out->yaw.v[l];
-      ref.yaw_rate = out->yaw_rate.v[l];
-      ref.yaw_acc = out->yaw_acc.v[l];
+      ref.yaw_rad = out->yaw.v[l];
+      ref.yaw_rate_radps = out->yaw_rate.v[l];
+      ref.yaw_acc_radps2 = out->yaw_acc.v[l];
       SetFeedforward(sc, ref, l, out);
       continue;
     }

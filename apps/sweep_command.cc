@@ -89,8 +89,14 @@ int RunSweepCommand(const SweepCommandOptions& o, std::ostream& out) {
   const bool all_ok = mpi.AllOk(!failure);
   const bool root_ok = mpi.AllOk(mpi.rank() != 0 || !failure);
   if (!all_ok) {
-    if (mpi.rank() == 0 && failure) std::rethrow_exception(failure);
-    if (mpi.rank() == 0) throw std::runtime_error("another rank could not read the sweep input (see its message)");
+    // Rank 0 prints its line before the ranks meet at the session's end: once a
+    // rank has exited non-zero the launcher may kill the others.
+    if (mpi.rank() == 0) {
+      if (!failure) {
+        failure = std::make_exception_ptr(std::runtime_error("another rank could not read the sweep input (see its message)"));
+      }
+      return RunWithExitCodes([&]() -> int { std::rethrow_exception(failure); }, std::cerr);
+    }
     // Every rank reads the same input: a rank speaks only when rank 0 could read it.
     if (failure && root_ok) std::cerr << "quadsmc: error: rank " << mpi.rank() << ": " << error << "\n";
     return kExitBadInput;

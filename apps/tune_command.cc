@@ -104,10 +104,13 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
     failure = std::current_exception();
   }
   // Every rank reads the same input: rank 0 reports, the others stop quietly.
+  // Rank 0 prints its line here, before the ranks meet at the session's end:
+  // once a rank has exited non-zero the launcher may kill the others, so a line
+  // printed after that meeting could be lost.
   if (spread && !mpi.AllOk(!failure)) {
-    if (mpi.rank() == 0 && failure) std::rethrow_exception(failure);
-    if (mpi.rank() == 0) throw std::runtime_error("another MPI rank could not read the tuning input");
-    return kExitBadInput;
+    if (mpi.rank() != 0) return kExitBadInput;
+    if (!failure) failure = std::make_exception_ptr(std::runtime_error("another MPI rank could not read the tuning input"));
+    return RunWithExitCodes([&]() -> int { std::rethrow_exception(failure); }, std::cerr);
   }
   if (failure) std::rethrow_exception(failure);
   const tuning::TuningConfig& config = *read;

@@ -61,8 +61,8 @@ Preintegrated<T> Preintegrate(const std::vector<ImuStep>& steps, const T* b_g_pt
 /// ignored): sigma_R = n_g sqrt(dt), sigma_v = n_a sqrt(dt), sigma_p = n_a dt^1.5 / sqrt(3).
 class ImuFactor {
  public:
-  ImuFactor(std::vector<ImuStep> steps, double gravity, double gyro_noise_density, double accel_noise_density)
-      : steps_(std::move(steps)), gravity_(gravity), n_g_(gyro_noise_density), n_a_(accel_noise_density) {}
+  ImuFactor(std::vector<ImuStep> steps, double gravity_mps2, double gyro_noise_density, double accel_noise_density)
+      : steps_(std::move(steps)), gravity_mps2_(gravity_mps2), n_g_(gyro_noise_density), n_a_(accel_noise_density) {}
 
   template <typename T>
   bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const p_j, const T* const v_j,
@@ -72,7 +72,7 @@ class ImuFactor {
     const Eigen::Map<const Vec> pi(p_i), vi(v_i), pj(p_j), vj(v_j);
     const Eigen::Map<const Eigen::Quaternion<T>> qi(q_i), qj(q_j);
     const T dt = d.dt;
-    const Vec g_W(T(0), T(0), T(-gravity_));
+    const Vec g_W(T(0), T(0), T(-gravity_mps2_));
     Eigen::Quaternion<T> e = d.dq.conjugate() * qi.conjugate() * qj;
     if (e.w() < T(0)) e.coeffs() = -e.coeffs();
     const T sdt = sqrt(dt);
@@ -88,16 +88,16 @@ class ImuFactor {
     return true;
   }
 
-  static ceres::CostFunction* Create(std::vector<ImuStep> steps, double gravity, double n_g, double n_a) {
+  static ceres::CostFunction* Create(std::vector<ImuStep> steps, double gravity_mps2, double n_g, double n_a) {
     return new ceres::AutoDiffCostFunction<ImuFactor, 9, 3, 3, 4, 3, 3, 4, 3, 3>(
-        new ImuFactor(std::move(steps), gravity, n_g, n_a));
+        new ImuFactor(std::move(steps), gravity_mps2, n_g, n_a));
   }
 
  private:
   const std::vector<ImuStep> steps_;
-  const double gravity_;  // [m/s^2]
-  const double n_g_;      // [rad/s/sqrt(Hz)]
-  const double n_a_;      // [m/s^2/sqrt(Hz)]
+  const double gravity_mps2_;  // [m/s^2]
+  const double n_g_;           // [rad/s/sqrt(Hz)]
+  const double n_a_;           // [m/s^2/sqrt(Hz)]
 };
 
 /// Range at time t between keyframes (t_i <= t < t_j), tag pose propagated
@@ -111,17 +111,23 @@ class ImuFactor {
 /// the IMU factors and the increments are recomputed between solver passes.
 class FlightRangeFactor {
  public:
-  FlightRangeFactor(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau, double gravity,
+  FlightRangeFactor(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau, double gravity_mps2,
                     const Eigen::Vector3d& tag_offset_B, double range, double sigma)
-      : dq_(dq), dp_(dp), tau_(tau), gravity_(gravity), tag_offset_B_(tag_offset_B), range_(range), sigma_(sigma) {}
+      : dq_(dq),
+        dp_(dp),
+        tau_(tau),
+        gravity_mps2_(gravity_mps2),
+        tag_offset_B_(tag_offset_B),
+        range_(range),
+        sigma_(sigma) {}
 
   template <typename T>
-  bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const p_WA_ptr,
-                  const T* const b, const T* const dtag_B_ptr, T* r) const {
+  bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const p_WA_ptr, const T* const b,
+                  const T* const dtag_B_ptr, T* r) const {
     using Vec = Eigen::Matrix<T, 3, 1>;
     const Eigen::Map<const Vec> pi(p_i), vi(v_i), p_WA(p_WA_ptr), dtag_B(dtag_B_ptr);
     const Eigen::Map<const Eigen::Quaternion<T>> qi(q_i);
-    const Vec g_W(T(0), T(0), T(-gravity_));
+    const Vec g_W(T(0), T(0), T(-gravity_mps2_));
     const T tau(tau_);
     const Vec p_WB = pi + vi * tau + T(0.5) * g_W * tau * tau + qi * dp_.cast<T>();
     const Vec p_WT = p_WB + (qi * dq_.cast<T>()) * (tag_offset_B_.cast<T>() + dtag_B);
@@ -130,17 +136,17 @@ class FlightRangeFactor {
   }
 
   static ceres::CostFunction* Create(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau,
-                                     double gravity, const Eigen::Vector3d& tag_offset_B, double range,
+                                     double gravity_mps2, const Eigen::Vector3d& tag_offset_B, double range,
                                      double sigma) {
     return new ceres::AutoDiffCostFunction<FlightRangeFactor, 1, 3, 3, 4, 3, 1, 3>(
-        new FlightRangeFactor(dq, dp, tau, gravity, tag_offset_B, range, sigma));
+        new FlightRangeFactor(dq, dp, tau, gravity_mps2, tag_offset_B, range, sigma));
   }
 
  private:
   const Eigen::Quaterniond dq_;  // B_i to B_t
   const Eigen::Vector3d dp_;     // [m] in B_i, without gravity
   const double tau_;             // [s]
-  const double gravity_;
+  const double gravity_mps2_;
   const Eigen::Vector3d tag_offset_B_;
   const double range_;
   const double sigma_;

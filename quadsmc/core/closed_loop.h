@@ -34,11 +34,11 @@ inline Eigen::Vector4d QuaternionWxyz(const Mat3d& R) {
 }
 
 inline void ReorthonormaliseFlat(PlantVector& x) {
-  Mat3d R;
-  R << x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14];
-  R = ReorthonormaliseStep(R);
+  Mat3d R_WB;
+  R_WB << x[6], x[7], x[8], x[9], x[10], x[11], x[12], x[13], x[14];
+  R_WB = ReorthonormaliseStep(R_WB);
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) x[6 + 3 * r + c] = R(r, c);
+    for (int c = 0; c < 3; ++c) x[6 + 3 * r + c] = R_WB(r, c);
   }
 }
 

@@ -82,7 +82,7 @@ RateDifferentiator::RateDifferentiator(double period_s, double time_constant_s)
     : period_s_(period_s), alpha_(period_s / (time_constant_s + period_s)) {}
 
 void RateDifferentiator::Initialize(const AttitudeReference& ref, RateDifferentiatorState* state) const {
-  state->R_prev = ref.R_WD;
+  state->R_WD_prev = ref.R_WD;
   state->w_D = ref.w_WD_D;
   state->dw_D = ref.dw_WD_D;
   state->initialized = true;
@@ -95,13 +95,13 @@ AttitudeReference RateDifferentiator::Update(const Mat3d& R_WD, RateDifferentiat
     state->hold_next = false;
   } else if (state->hold_next) {
     state->hold_next = false;
-    state->R_prev = R_WD;
+    state->R_WD_prev = R_WD;
   } else {
-    const Vec3d w_raw = LogSO3(state->R_prev.transpose() * R_WD) / period_s_;
+    const Vec3d w_raw = LogSO3(state->R_WD_prev.transpose() * R_WD) / period_s_;
     const Vec3d w_prev = state->w_D;
     state->w_D += alpha_ * (w_raw - state->w_D);
     state->dw_D += alpha_ * ((state->w_D - w_prev) / period_s_ - state->dw_D);
-    state->R_prev = R_WD;
+    state->R_WD_prev = R_WD;
   }
   return AttitudeReference{R_WD, state->w_D, state->dw_D};
 }

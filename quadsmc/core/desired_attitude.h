@@ -24,12 +24,12 @@ AttitudeReference FeedforwardAttitude(const FlatReference& ref, double gravity_m
 
 /// Numerical differentiation of R_WD sampled at a fixed period, through a
 /// first-order low-pass of time constant tau on w and on dw:
-///   w_raw = Log(R_prev^T R) / T,  w += alpha (w_raw - w),  dw += alpha ((w - w_prev)/T - dw),
+///   w_raw = Log(R_WD_prev^T R) / T,  w += alpha (w_raw - w),  dw += alpha ((w - w_prev)/T - dw),
 ///   alpha = T / (tau + T).
 /// Start it from the reference's own rates (Initialize), or the first sample
 /// sees a step from zero that the filter turns into a large dw spike (docs/errata.md, "Start-up").
 struct RateDifferentiatorState {
-  Mat3d R_prev{Mat3d::Identity()};
+  Mat3d R_WD_prev{Mat3d::Identity()};
   Vec3d w_D{Vec3d::Zero()};
   Vec3d dw_D{Vec3d::Zero()};
   bool initialized{false};

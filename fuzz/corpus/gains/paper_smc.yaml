@@ -1,6 +1,6 @@
 # SMC+SMC gains. Inner loop: Table 2, Case 2 of Xia et al. 2017 (the case the paper
 # selects), epsilon = 0.5. The paper gives no outer-loop gains; these are the ones
-# that bring the helix Case 1 run close to Table 4 (../shared/paper/ERRATA.md,
+# that bring the helix Case 1 run close to Table 4 (docs/errata.md,
 # "Pitfalls"). Boundary layers replace sgn(s) with sat(s/phi).
 schema: quadsmc.gains/1
 controller: smc

@@ -1,4 +1,4 @@
-# Section 4.2.2, Case 1: model uncertainty on the helix. +0.5 kg at t = 8 s (ERRATA
+# Section 4.2.2, Case 1: model uncertainty on the helix. +0.5 kg at t = 8 s (docs/errata.md
 # reads "0.5 m" as +0.5 kg) and +10 % inertia ("0.1 I_i") at t = 16 s. The
 # controller keeps its nominal model. Table 4, Case 1 rows.
 name: helix_case1

@@ -1,9 +1,8 @@
 # The embedded default of `quadsmc tune` (docs/tuning.md): SMC+SMC gains for the
 # Table 1 vehicle on helix + circle + rectangle x nominal + Case 1 + Case 2, validated
 # on held-out trajectories and vehicle samples never seen by the search.
-# Tilt, thrust and moments are bounded (../shared/paper/ERRATA.md, "Pitfalls": the
-# paper's vehicle has no motor limits, so an unbounded tuner buys tracking with
-# absurd inputs).
+# Tilt, thrust and moments are bounded: the paper's vehicle has no motor limits, so
+# an unbounded tuner buys tracking with absurd inputs.
 schema: quadsmc.tuning/1
 name: default
 start_gains: paper_smc
@@ -77,29 +76,44 @@ constraints:
 search:
   seed: 1
   threads: 0
-  # Evaluation limits decide the result (deterministic); the time limits only keep the
-  # whole command (SMC and PD searches) under 60 s on a loaded 2-core machine (then the
-  # result depends on load). On an idle 2-core machine each search takes about 12 s.
-  max_time_s: 25
+  # Budgets, not clocks: evaluation counts and tolerances decide every result, so the
+  # same gains come out on any machine, load and thread count. max_time_s is only a
+  # safety net per search, far above the expected time (a few seconds to a minute);
+  # if it ever fires, the verdict and report say the result is load-dependent.
+  max_time_s: 900
+  # After the stages: one rerun of the local stage from the best distinct candidate,
+  # then the convergence check: no +-10 % step of one gain may lower the penalised
+  # cost by more than 0.1 %; while one does, it is taken (at most 8 such steps).
+  restarts: 1
+  restart_distance: 0.1
+  convergence_tolerance: 0.001
+  convergence_rounds: 8
   stages:
-    - {algorithm: GN_ISRES, max_evaluations: 250, population: 30, max_time_s: 15}
-    - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
-# The fair comparison (ERRATA, "Pitfalls"): PD+PD tuned with the same cost, scenarios,
-# constraints and budget, reported beside the tuned SMC.
-compare_pd:
+    - {algorithm: GN_ISRES, max_evaluations: 100, population: 20}
+    - {algorithm: LN_COBYLA, max_evaluations: 60, initial_step: 0.05, xtol_rel: 1e-3}
+# The fair comparison: SMC, PD+PD and geometric PID (integral of the position
+# error) tuned with the same cost, scenarios,
+# constraints and search settings above (the same evaluation budget), by 3
+# independent searches each (seeds 1, 2, 3); a winner only beyond the spread.
+compare:
   enabled: true
-  start_gains: paper_pd
-  parameters:
-    - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
-    - {gain: outer.kp, axes: z, lower: 1, upper: 100}
-    - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
-    - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
-    - {gain: inner.kR, axes: all, lower: 2, upper: 500}
-    - {gain: inner.kw, axes: all, lower: 1, upper: 100}
-  search:
-    seed: 1
-    max_time_s: 25
-    stages:
-      - {algorithm: GN_ISRES, max_evaluations: 250, population: 30, max_time_s: 15}
-      - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
+  searches: 3
+  contenders:
+    - start_gains: paper_pd
+      parameters:
+        - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
+        - {gain: outer.kp, axes: z, lower: 1, upper: 100}
+        - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
+        - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
+        - {gain: inner.kR, axes: all, lower: 2, upper: 500}
+        - {gain: inner.kw, axes: all, lower: 1, upper: 100}
+    - start_gains: paper_pid
+      parameters:
+        - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
+        - {gain: outer.kp, axes: z, lower: 1, upper: 100}
+        - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
+        - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
+        - {gain: outer.ki, axes: all, lower: 0.2, upper: 50}
+        - {gain: inner.kR, axes: all, lower: 2, upper: 500}
+        - {gain: inner.kw, axes: all, lower: 1, upper: 100}
 report: {sensitivity: true, sensitivity_step: 0.1}

@@ -1,13 +1,7 @@
-# `quadsmc tune --config smc_vs_pd`: the embedded default plus a PD+PD tuning on the same
-# scenarios, cost, constraints and budget, for a fair SMC-vs-PD comparison (ERRATA,
-# "Pitfalls"). Takes about twice as long as the default (no 60 s promise).
-# Below, the default's own header:
-# The embedded default of `quadsmc tune` (docs/tuning.md): SMC+SMC gains for the
-# Table 1 vehicle on helix + circle + rectangle x nominal + Case 1 + Case 2, validated
-# on held-out trajectories and vehicle samples never seen by the search.
-# Tilt, thrust and moments are bounded (../shared/paper/ERRATA.md, "Pitfalls": the
-# paper's vehicle has no motor limits, so an unbounded tuner buys tracking with
-# absurd inputs).
+# `quadsmc tune --config smc_vs_pd`: the default's problem with a larger budget for the
+# comparison: 5 independent searches per controller, each with twice the default's
+# global and local evaluations, two restarts and two polish rounds. Several minutes
+# on a 2-core machine; for a careful SMC-vs-PD study rather than a quick tune.
 schema: quadsmc.tuning/1
 name: smc_vs_pd
 start_gains: paper_smc
@@ -81,25 +75,44 @@ constraints:
 search:
   seed: 1
   threads: 0
-  # Evaluation limits decide the result (deterministic); the time limits only keep the
-  # whole command under 60 s on a loaded 2-core machine (then the result depends on load).
-  max_time_s: 0
+  # Budgets, not clocks: evaluation counts and tolerances decide every result, so the
+  # same gains come out on any machine, load and thread count. max_time_s is only a
+  # safety net per search, far above the expected time (a few seconds to a minute);
+  # if it ever fires, the verdict and report say the result is load-dependent.
+  max_time_s: 900
+  # After the stages: one rerun of the local stage from the best distinct candidate,
+  # then the convergence check (no +-10 % step of one gain may lower the penalised
+  # cost by more than 0.1 %), with one more polish from an improving step.
+  restarts: 2
+  restart_distance: 0.1
+  convergence_tolerance: 0.001
+  convergence_rounds: 12
   stages:
     - {algorithm: GN_ISRES, max_evaluations: 250, population: 30}
     - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
-report: {sensitivity: true, sensitivity_step: 0.1}
-compare_pd:
+# The fair comparison: SMC, PD+PD and geometric PID (integral of the position
+# error) tuned with the same cost, scenarios,
+# constraints and search settings above (the same evaluation budget), by 3
+# independent searches each (seeds 1 to 5); a winner only beyond the spread.
+compare:
   enabled: true
-  start_gains: paper_pd
-  parameters:
-    - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
-    - {gain: outer.kp, axes: z, lower: 1, upper: 100}
-    - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
-    - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
-    - {gain: inner.kR, axes: all, lower: 2, upper: 500}
-    - {gain: inner.kw, axes: all, lower: 1, upper: 100}
-  search:
-    seed: 1
-    stages:
-      - {algorithm: GN_ISRES, max_evaluations: 250, population: 30}
-      - {algorithm: LN_COBYLA, max_evaluations: 150, initial_step: 0.05, xtol_rel: 1e-4}
+  searches: 5
+  contenders:
+    - start_gains: paper_pd
+      parameters:
+        - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
+        - {gain: outer.kp, axes: z, lower: 1, upper: 100}
+        - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
+        - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
+        - {gain: inner.kR, axes: all, lower: 2, upper: 500}
+        - {gain: inner.kw, axes: all, lower: 1, upper: 100}
+    - start_gains: paper_pid
+      parameters:
+        - {gain: outer.kp, axes: xy, lower: 1, upper: 100}
+        - {gain: outer.kp, axes: z, lower: 1, upper: 100}
+        - {gain: outer.kd, axes: xy, lower: 0.5, upper: 40}
+        - {gain: outer.kd, axes: z, lower: 0.5, upper: 40}
+        - {gain: outer.ki, axes: all, lower: 0.2, upper: 50}
+        - {gain: inner.kR, axes: all, lower: 2, upper: 500}
+        - {gain: inner.kw, axes: all, lower: 1, upper: 100}
+report: {sensitivity: true, sensitivity_step: 0.1}

@@ -1,6 +1,6 @@
 # The quadrotor of Xia, Cheng, Yao (Sensors 2017), Table 1.
 # Motor limits are off so that the paper's unconstrained experiments can be reproduced.
-# Note (ERRATA, "Minor"): the inertia is ~15x m l^2; transients need tens of N m.
+# Note (docs/errata.md, "Minor corrections"): the inertia is ~15x m l^2; transients need tens of N m.
 name: paper_table1
 mass_kg: 2.0
 arm_length_m: 0.20

@@ -297,8 +297,8 @@ HWY_INLINE void Derivatives(const PlantLanes& pl, const InputLanes& in, const La
 struct CascadeLanes {
   LaneArray R_held[9], w_held[3], dw_held[3];  // attitude reference from the last outer step
   LaneArray force_W_N[3], smc_s_outer[3];
-  LaneArray R_prev[9], w_filt[3], dw_filt[3];  // rate differentiator
-  LaneArray i_x[3], i_R[3];                    // PID integrals (PidIntegralState)
+  LaneArray R_WD_prev[9], w_filt[3], dw_filt[3];  // rate differentiator
+  LaneArray i_x[3], i_R[3];                       // PID integrals (PidIntegralState)
 };
 
 // DesiredRotation with both branches of each test computed and selected.
@@ -396,15 +396,15 @@ void OuterStep(const ChunkParams& p, const ReferenceLanes& ref, const LaneState&
   const Mk numerical = Flag(p.numerical_rates);
   V3 w_held, dw_held;
   if (first) {
-    // Initialize + the held Update: the reference's own rates, R_prev = R_WD.
+    // Initialize + the held Update: the reference's own rates, R_WD_prev = R_WD.
     St3(w_ff, c->w_filt);
     St3(dw_ff, c->dw_filt);
     w_held = w_ff;
     dw_held = dw_ff;
   } else {
-    const M3 R_prev = Ld9(c->R_prev);
+    const M3 R_WD_prev = Ld9(c->R_WD_prev);
     LaneArray rel[9]{}, log_rel[3]{};
-    St9(TMul(R_prev, R_WD), rel);
+    St9(TMul(R_WD_prev, R_WD), rel);
     LogSO3Lanes(rel, p.lanes, log_rel);
     const V T = Sp(p.outer_period_s);
     const V alpha = Ld(p.alpha);
@@ -418,7 +418,7 @@ void OuterStep(const ChunkParams& p, const ReferenceLanes& ref, const LaneState&
     w_held = Sel3(numerical, w, w_ff);
     dw_held = Sel3(numerical, dw, dw_ff);
   }
-  St9(R_WD, c->R_prev);
+  St9(R_WD, c->R_WD_prev);
   // Attitude-only lanes: no position loop, the reference attitude as given.
   const Mk att_only = Flag(p.attitude_only);
   const V3 zero3{hn::Zero(D()), hn::Zero(D()), hn::Zero(D())};
@@ -503,12 +503,12 @@ HWY_INLINE InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, const
   } else {
     const V3 kR = Ld3(&p.gain[6]), kw = Ld3(&p.gain[9]);
     const V3 e_R = Scale(Sp(0.5), VeeAntisym(R_e));
-    const V3 W_d_in_B = TMulV(R_e, w_d);
-    const V3 e_W = w - W_d_in_B;
-    V3 feedback = Neg(kR) * e_R - kw * e_W;
+    const V3 w_WD_B = TMulV(R_e, w_d);
+    const V3 e_w = w - w_WD_B;
+    V3 feedback = Neg(kR) * e_R - kw * e_w;
     // PidController::ComputeInner: the attitude integral joins the feedback.
     if (p.law == LawKind::kPid) feedback = feedback - Ld3(&p.gain[18]) * Ld3(c.i_R);
-    out.moment = MulV(J, feedback) + Cross(w, MulV(J, w)) - MulV(J, Cross(w, W_d_in_B) - TMulV(R_e, dw_d));
+    out.moment = MulV(J, feedback) + Cross(w, MulV(J, w)) - MulV(J, Cross(w, w_WD_B) - TMulV(R_e, dw_d));
     out.e_R = e_R;
   }
   return out;

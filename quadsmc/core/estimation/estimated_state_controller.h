@@ -40,8 +40,8 @@
 #include <Eigen/Cholesky>
 
 #include "quadsmc/core/cascade_controller.h"
-#include "quadsmc/core/estimation/multilateration.h"
 #include "quadsmc/core/estimation/estimation_spec.h"
+#include "quadsmc/core/estimation/multilateration.h"
 #include "quadsmc/core/quadrotor_plant.h"
 #include "quadsmc/core/simulator.h"
 
@@ -87,8 +87,8 @@ struct SensorLatencyPeriods {
 /// Estimator and sensor memory of one flight, with what the flight reports.
 struct EstimatorMemory {
   bool started{false};
-  double t_last{0.0};
-  RigidBodyState truth_last;  ///< true state at t_last (for the IMU sample)
+  double t_last_s{0.0};
+  RigidBodyState truth_last;  ///< true state at t_last_s (for the IMU sample)
   estimation::ImuModelState imu;
   estimation::UwbModelState uwb;
   estimation::Rng mag_rng{0};
@@ -185,7 +185,7 @@ class EstimatedStateController {
     m->cf.q_WB = q;
     m->range_kf = estimation::RangeKfState{};
     m->truth_last = x;
-    m->t_last = t;
+    m->t_last_s = t;
     m->gyro_last = x.w_WB_B;
     m->estimate = x;
     if (latency_.imu > 0 || latency_.uwb > 0) {
@@ -201,13 +201,13 @@ class EstimatedStateController {
     return m.truth_history[(m.history_newest + n - static_cast<std::size_t>(periods)) % n];
   }
 
-  /// Brings the estimate to time t with one IMU sample over [t_last, t].
+  /// Brings the estimate to time t with one IMU sample over [t_last_s, t].
   void Advance(double t, const RigidBodyState& x_now, EstimatorMemory* m) const {
     if (!m->started) {
       Start(t, x_now, m);
       return;
     }
-    const double dt = t - m->t_last;
+    const double dt = t - m->t_last_s;
     if (!(dt > 1e-12)) return;
     if (!m->truth_history.empty()) {
       m->history_newest = (m->history_newest + 1) % m->truth_history.size();
@@ -221,7 +221,7 @@ class EstimatedStateController {
     k.R_WB = x0.R_WB;
     k.w_WB_B = LogSO3(x0.R_WB.transpose() * x.R_WB) / dt;
     k.a_WB_W = (x.v_WB_W - x0.v_WB_W) / dt;
-    const estimation::ImuSample s = imu_model_.Sample(k, m->t_last, &m->imu);
+    const estimation::ImuSample s = imu_model_.Sample(k, m->t_last_s, &m->imu);
     if (record_sensors_) m->record.imu.push_back(s);
     EstimatorDiagnostics& diag = m->diagnostics;
     ++diag.imu_samples;
@@ -239,7 +239,7 @@ class EstimatedStateController {
     }
     m->gyro_last = s.gyro_B;
     m->truth_last = x;
-    m->t_last = t;
+    m->t_last_s = t;
     Publish(m);
   }
 

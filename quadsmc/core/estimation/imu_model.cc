@@ -66,14 +66,14 @@ bool ImuModel::QuantiseAndClip(const ImuAxisSpec& axis, Vec3d* v) {
 
 ImuSample ImuModel::Sample(const TrueKinematics& truth, double t, ImuModelState* state) const {
   if (state->started) {
-    const double dt = std::max(0.0, t - state->t_last);
+    const double dt = std::max(0.0, t - state->t_last_s);
     const double sdt = std::sqrt(dt);
     // eq. (41) integrated exactly over dt: increments of variance sigma_wb^2 dt.
     state->b_g += spec_.gyro.bias_random_walk * sdt * NormalVec(&state->rng);
     state->b_a += spec_.accel.bias_random_walk * sdt * NormalVec(&state->rng);
   }
   state->started = true;
-  state->t_last = t;
+  state->t_last_s = t;
 
   ImuSample out;
   out.t = t;

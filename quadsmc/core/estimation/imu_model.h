@@ -18,10 +18,10 @@ namespace quadsmc::estimation {
 
 /// One inertial channel (three identical axes).
 struct ImuAxisSpec {
-  double full_scale{0.0};        ///< symmetric range, |output| <= full_scale [unit]
-  double lsb{0.0};               ///< quantisation step [unit]; 0 disables quantisation
-  double noise_density{0.0};     ///< white noise density [unit/sqrt(Hz)]
-  double bias_random_walk{0.0};  ///< bias random walk density sigma_wb [unit/s/sqrt(Hz)] (eq. 41)
+  double full_scale{0.0};          ///< symmetric range, |output| <= full_scale [unit]
+  double lsb{0.0};                 ///< quantisation step [unit]; 0 disables quantisation
+  double noise_density{0.0};       ///< white noise density [unit/sqrt(Hz)]
+  double bias_random_walk{0.0};    ///< bias random walk density sigma_wb [unit/s/sqrt(Hz)] (eq. 41)
   double initial_bias_sigma{0.0};  ///< 1-sigma of the turn-on bias drawn by InitialState [unit]
 };
 
@@ -39,28 +39,28 @@ struct ImuSpec {
       .initial_bias_sigma = 1.0 * std::numbers::pi / 180.0,  // 1 deg/s: residual after a rest calibration
   };
   ImuAxisSpec accel{
-      .full_scale = 8.0 * 9.80665,   // +-8 g (Table 5)
-      .lsb = 0.2e-3 * 9.80665,       // 0.2 mg/LSB (Table 5)
+      .full_scale = 8.0 * 9.80665,        // +-8 g (Table 5)
+      .lsb = 0.2e-3 * 9.80665,            // 0.2 mg/LSB (Table 5)
       .noise_density = 400e-6 * 9.80665,  // 400 ug/sqrt(Hz) (datasheet)
-      .bias_random_walk = 1.0e-3,    // m/s^3/sqrt(Hz): assumed, not in datasheet
-      .initial_bias_sigma = 0.05,    // m/s^2 (~5 mg): residual after a 6-position calibration
+      .bias_random_walk = 1.0e-3,         // m/s^3/sqrt(Hz): assumed, not in datasheet
+      .initial_bias_sigma = 0.05,         // m/s^2 (~5 mg): residual after a 6-position calibration
   };
 };
 
 /// One IMU output sample.
 struct ImuSample {
-  double t{0.0};                  ///< sample time [s]
-  Vec3d gyro_B{Vec3d::Zero()};    ///< g_m [rad/s], in B
-  Vec3d accel_B{Vec3d::Zero()};   ///< a_m, specific force [m/s^2], in B
-  bool gyro_clipped{false};       ///< some gyro axis hit the full scale
-  bool accel_clipped{false};      ///< some accelerometer axis hit the full scale
+  double t{0.0};                 ///< sample time [s]
+  Vec3d gyro_B{Vec3d::Zero()};   ///< g_m [rad/s], in B
+  Vec3d accel_B{Vec3d::Zero()};  ///< a_m, specific force [m/s^2], in B
+  bool gyro_clipped{false};      ///< some gyro axis hit the full scale
+  bool accel_clipped{false};     ///< some accelerometer axis hit the full scale
 };
 
 /// Memory of one simulated IMU: biases and the random stream.
 struct ImuModelState {
   Vec3d b_g{Vec3d::Zero()};  ///< current gyro bias [rad/s]
   Vec3d b_a{Vec3d::Zero()};  ///< current accelerometer bias [m/s^2]
-  double t_last{0.0};        ///< time of the previous sample [s]
+  double t_last_s{0.0};      ///< time of the previous sample [s]
   bool started{false};
   Rng rng{0};
 };
@@ -76,7 +76,7 @@ class ImuModel {
   ImuModelState InitialState(std::uint64_t seed, const Vec3d& b_g, const Vec3d& b_a) const;
 
   /// Draws one sample of the true kinematics at time t. The biases random-walk
-  /// over t - t_last (nothing on the first call); white noise has the variance
+  /// over t - t_last_s (nothing on the first call); white noise has the variance
   /// noise_density^2 * rate_hz of a sensor sampled at its own bandwidth.
   /// Allocation-free.
   ImuSample Sample(const TrueKinematics& truth, double t, ImuModelState* state) const;

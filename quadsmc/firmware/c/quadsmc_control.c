@@ -368,7 +368,7 @@ void quadsmc_outer_step(const quadsmc_controller_params *p, quadsmc_controller_s
   desired_rotation(R_WD, A, ref->yaw_rad, z_B); /* eqs. (11), (13) */
 
   if (p->timing.rate_source == QUADSMC_RATES_NUMERICAL && s->started) {
-    /* w_raw = Log(R_prev^T R) / T, first-order low-pass on w and on dw */
+    /* w_raw = Log(R_WD_prev^T R) / T, first-order low-pass on w and on dw */
     const float T = 1.0f / p->timing.outer_rate_hz;
     const float alpha = T / (p->timing.rate_filter_time_constant_s + T);
     qs_mat3 dR;

@@ -93,7 +93,8 @@ int RunSweepCommand(const SweepCommandOptions& o, std::ostream& out) {
     // rank has exited non-zero the launcher may kill the others.
     if (mpi.rank() == 0) {
       if (!failure) {
-        failure = std::make_exception_ptr(std::runtime_error("another rank could not read the sweep input (see its message)"));
+        failure = std::make_exception_ptr(
+            std::runtime_error("another rank could not read the sweep input (see its message)"));
       }
       return RunWithExitCodes([&]() -> int { std::rethrow_exception(failure); }, std::cerr);
     }

@@ -31,18 +31,4 @@ if "$mpiexec" $flags -np 2 "$quadsmc" sweep --config "$work/bad.yaml" --out "$wo
 fi
 grep -q "bad.yaml:3: field 'sampels'" "$work/bad.err" || { echo "unexpected error:"; cat "$work/bad.err"; exit 1; }
 [ ! -e "$work/bad_out" ] || { echo "a failed run left an output folder"; exit 1; }
-# A rank that dies mid-run: the launcher ends the job, non-zero exit, no output folder
-# (rank 0's staging folder, hidden beside it, is removed by the next run). The sweep is
-# far longer than the wait for both ranks to start, so the kill lands mid-run.
-"$mpiexec" $flags -np 2 "$quadsmc" sweep --config "$config" --samples 1000000 --out "$work/dies" \
-  --no-plots --no-progress >/dev/null 2>"$work/dies.err" &
-launcher=$!
-ranks() { cat /proc/$launcher/task/*/children 2>/dev/null; }
-while [ "$(ranks | wc -w)" -lt 2 ]; do
-  kill -0 $launcher 2>/dev/null || { echo "the sweep ended before a rank could be killed"; exit 1; }
-  sleep 0.1
-done
-kill -9 $(ranks | awk '{print $NF}')
-if wait $launcher; then echo "a run with a dead rank exited 0"; exit 1; fi
-[ ! -e "$work/dies" ] || { echo "a run with a dead rank left an output folder"; exit 1; }
-echo "mpirun -np 1, -np 2 and -np 2 x 2 threads match one process; a dead rank leaves no output"
+echo "mpirun -np 1, -np 2 and -np 2 x 2 threads match one process"

@@ -2,9 +2,10 @@
 // between keyframes, range factors at the range times, and the gauge.
 //
 // IMU model (docs/estimation.md): w_m = w_WB_B + b_g, a_m = R_WB^T (a_W + g e3) + b_a.
-// Biases are constant over the log. The preintegration is recomputed from
-// the raw samples inside each functor (templated on the bias), so there is
-// no first-order bias-Jacobian approximation.
+// Biases are constant over the log. Each IMU factor holds the increments
+// preintegrated from the raw samples at the solver pass's bias, with their
+// exact bias derivatives there (first order in the bias change; the passes
+// re-linearise).
 #pragma once
 
 #include <cmath>
@@ -12,6 +13,7 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/jet.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -53,32 +55,84 @@ Preintegrated<T> Preintegrate(const std::vector<ImuStep>& steps, const T* b_g_pt
   return x;
 }
 
+/// Preintegrated increments at a linearisation bias (b_g0, b_a0) with their
+/// exact first derivatives there (forward-mode over the 6 bias components):
+/// dq(b) = dq0 Exp(J_R_g db_g), dv(b) = dv0 + J_v_g db_g + J_v_a db_a, same for
+/// dp. dv and dp are linear in b_a, so only the b_g dependence is first order
+/// (its second-order term is ~(|db_g| dt)^2 ~ 1e-8 for 0.1 rad/s x 0.1 s).
+struct LinearisedPreintegration {
+  Eigen::Quaterniond dq0{Eigen::Quaterniond::Identity()};
+  Eigen::Vector3d dv0{Eigen::Vector3d::Zero()}, dp0{Eigen::Vector3d::Zero()};
+  Eigen::Matrix3d J_R_g{Eigen::Matrix3d::Zero()};
+  Eigen::Matrix3d J_v_g{Eigen::Matrix3d::Zero()}, J_v_a{Eigen::Matrix3d::Zero()};
+  Eigen::Matrix3d J_p_g{Eigen::Matrix3d::Zero()}, J_p_a{Eigen::Matrix3d::Zero()};
+  Eigen::Vector3d b_g0{Eigen::Vector3d::Zero()}, b_a0{Eigen::Vector3d::Zero()};
+  double dt{};
+};
+
+inline LinearisedPreintegration Linearise(const std::vector<ImuStep>& steps, const Eigen::Vector3d& b_g0,
+                                          const Eigen::Vector3d& b_a0) {
+  using J = ceres::Jet<double, 6>;
+  J b_g[3], b_a[3];
+  for (int k = 0; k < 3; ++k) {
+    b_g[k] = J(b_g0[k], k);
+    b_a[k] = J(b_a0[k], 3 + k);
+  }
+  const Preintegrated<J> d = Preintegrate<J>(steps, b_g, b_a);
+  LinearisedPreintegration l;
+  l.b_g0 = b_g0;
+  l.b_a0 = b_a0;
+  l.dt = d.dt.a;
+  l.dq0 = Eigen::Quaterniond(d.dq.w().a, d.dq.x().a, d.dq.y().a, d.dq.z().a);
+  for (int k = 0; k < 3; ++k) {
+    l.dv0[k] = d.dv[k].a;
+    l.dp0[k] = d.dp[k].a;
+  }
+  for (int j = 0; j < 3; ++j) {
+    // dq0 Exp(phi) ~ dq0 (1, phi / 2): column j of J_R_g is 2 vec(dq0^-1 d(dq)/db_gj).
+    const Eigen::Quaterniond ddq(d.dq.w().v[j], d.dq.x().v[j], d.dq.y().v[j], d.dq.z().v[j]);
+    l.J_R_g.col(j) = 2.0 * (l.dq0.conjugate() * ddq).vec();
+    for (int k = 0; k < 3; ++k) {
+      l.J_v_g(k, j) = d.dv[k].v[j];
+      l.J_v_a(k, j) = d.dv[k].v[3 + j];
+      l.J_p_g(k, j) = d.dp[k].v[j];
+      l.J_p_a(k, j) = d.dp[k].v[3 + j];
+    }
+  }
+  return l;
+}
+
 /// IMU factor between keyframes i and j (9 residuals, whitened):
 ///   r_R = 2 vec(dq^-1 q_i^-1 q_j) / sigma_R                                 [1]
 ///   r_v = (R_i^T (v_j - v_i - g_W dt) - dv) / sigma_v                        [1]
 ///   r_p = (R_i^T (p_j - p_i - v_i dt - g_W dt^2 / 2) - dp) / sigma_p          [1]
 /// with g_W = -g e3 and sigmas from white-noise densities (cross terms
 /// ignored): sigma_R = n_g sqrt(dt), sigma_v = n_a sqrt(dt), sigma_p = n_a dt^1.5 / sqrt(3).
+/// The increments are those of LinearisedPreintegration at the current bias
+/// (the solver re-linearises them between passes).
 class ImuFactor {
  public:
-  ImuFactor(std::vector<ImuStep> steps, double gravity_mps2, double gyro_noise_density, double accel_noise_density)
-      : steps_(std::move(steps)), gravity_mps2_(gravity_mps2), n_g_(gyro_noise_density), n_a_(accel_noise_density) {}
+  ImuFactor(LinearisedPreintegration d, double gravity_mps2, double gyro_noise_density, double accel_noise_density)
+      : d_(std::move(d)), gravity_mps2_(gravity_mps2), n_g_(gyro_noise_density), n_a_(accel_noise_density) {}
 
   template <typename T>
   bool operator()(const T* const p_i, const T* const v_i, const T* const q_i, const T* const p_j, const T* const v_j,
-                  const T* const q_j, const T* const b_g, const T* const b_a, T* r) const {
+                  const T* const q_j, const T* const b_g_ptr, const T* const b_a_ptr, T* r) const {
     using Vec = Eigen::Matrix<T, 3, 1>;
-    const Preintegrated<T> d = Preintegrate<T>(steps_, b_g, b_a);
-    const Eigen::Map<const Vec> pi(p_i), vi(v_i), pj(p_j), vj(v_j);
+    const Eigen::Map<const Vec> pi(p_i), vi(v_i), pj(p_j), vj(v_j), b_g(b_g_ptr), b_a(b_a_ptr);
     const Eigen::Map<const Eigen::Quaternion<T>> qi(q_i), qj(q_j);
-    const T dt = d.dt;
+    const Vec db_g = b_g - d_.b_g0.cast<T>(), db_a = b_a - d_.b_a0.cast<T>();
+    const Eigen::Quaternion<T> dq = d_.dq0.cast<T>() * QuaternionExp<T>(Vec(d_.J_R_g.cast<T>() * db_g));
+    const Vec dv = d_.dv0.cast<T>() + d_.J_v_g.cast<T>() * db_g + d_.J_v_a.cast<T>() * db_a;
+    const Vec dp = d_.dp0.cast<T>() + d_.J_p_g.cast<T>() * db_g + d_.J_p_a.cast<T>() * db_a;
+    const T dt(d_.dt);
     const Vec g_W(T(0), T(0), T(-gravity_mps2_));
-    Eigen::Quaternion<T> e = d.dq.conjugate() * qi.conjugate() * qj;
+    Eigen::Quaternion<T> e = dq.conjugate() * qi.conjugate() * qj;
     if (e.w() < T(0)) e.coeffs() = -e.coeffs();
-    const T sdt = sqrt(dt);
+    const T sdt(std::sqrt(d_.dt));
     const Vec r_R = T(2) * e.vec() / (T(n_g_) * sdt);
-    const Vec r_v = (qi.conjugate() * (vj - vi - g_W * dt) - d.dv) / (T(n_a_) * sdt);
-    const Vec r_p = (qi.conjugate() * (pj - pi - vi * dt - T(0.5) * g_W * dt * dt) - d.dp) /
+    const Vec r_v = (qi.conjugate() * (vj - vi - g_W * dt) - dv) / (T(n_a_) * sdt);
+    const Vec r_p = (qi.conjugate() * (pj - pi - vi * dt - T(0.5) * g_W * dt * dt) - dp) /
                     (T(n_a_) * dt * sdt / T(std::sqrt(3.0)));
     for (int k = 0; k < 3; ++k) {
       r[k] = r_R[k];
@@ -88,13 +142,13 @@ class ImuFactor {
     return true;
   }
 
-  static ceres::CostFunction* Create(std::vector<ImuStep> steps, double gravity_mps2, double n_g, double n_a) {
+  static ceres::CostFunction* Create(LinearisedPreintegration d, double gravity_mps2, double n_g, double n_a) {
     return new ceres::AutoDiffCostFunction<ImuFactor, 9, 3, 3, 4, 3, 3, 4, 3, 3>(
-        new ImuFactor(std::move(steps), gravity_mps2, n_g, n_a));
+        new ImuFactor(std::move(d), gravity_mps2, n_g, n_a));
   }
 
  private:
-  const std::vector<ImuStep> steps_;
+  const LinearisedPreintegration d_;
   const double gravity_mps2_;  // [m/s^2]
   const double n_g_;           // [rad/s/sqrt(Hz)]
   const double n_a_;           // [m/s^2/sqrt(Hz)]

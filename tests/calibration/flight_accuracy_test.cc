@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -76,27 +77,50 @@ struct Case {
   std::uint32_t seed;
 };
 
+SyntheticSurveyOptions FlightOptionsOf(const Case& c, double duration_s) {
+  SyntheticSurveyOptions o;
+  o.seed = c.seed;
+  o.trajectory = c.trajectory;
+  o.duration = duration_s;
+  o.bias_sigma = 0.0;
+  return o;
+}
+
+// One simulated flight (truth withheld, a common 10 cm range bias added),
+// self-calibrated with the default options.
+struct FlightRun {
+  SyntheticSurveyOptions o;
+  SyntheticSurveyLog syn;
+  FlightOutput out;
+  Accuracy acc;
+};
+
+FlightRun RunFlight(const Case& c, double duration_s) {
+  FlightRun run{FlightOptionsOf(c, duration_s), {}, {}, {}};
+  run.syn = MakeSurveyLog(run.o);
+  io::FlightLog log = run.syn.log;
+  log.truth.reset();
+  for (auto& u : log.uwb) u.range += 0.1;
+  run.out = RunFlightCalibration(log, FlightOptions{});
+  run.acc = Evaluate(run.syn, run.out);
+  std::printf("trajectory %d seed %u: anchors %.1f cm mean, %.1f cm max; trajectory RMS %.1f cm; bias %.3f +- %.3f m\n",
+              c.trajectory, c.seed, 100 * run.acc.anchor_mean, 100 * run.acc.anchor_max, 100 * run.acc.trajectory_rms,
+              *run.out.result.anchors[0].range_bias, run.out.result.anchors[0].range_bias_sigma);
+  return run;
+}
+
 // One simulated 90 s flight, self-calibrated with the default options; checks
 // the parts each flight must meet and returns the anchors' aligned error.
 Accuracy CalibrateAndCheck(const Case& c) {
   // GIVEN a 90 s simulated flight (5 cm range noise, 3 % NLOS, a common 10 cm
   // range bias, IMU biases, priors up to 20 cm off per axis), truth withheld
-  SyntheticSurveyOptions o;
-  o.seed = c.seed;
-  o.trajectory = c.trajectory;
-  o.duration = 90.0;
-  o.bias_sigma = 0.0;
-  const SyntheticSurveyLog syn = MakeSurveyLog(o);
-  io::FlightLog log = syn.log;
-  log.truth.reset();
-  for (auto& u : log.uwb) u.range += 0.1;
   // WHEN self-calibrated with the default options (IMU noise densities
   // estimated from the log)
-  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
-  const Accuracy acc = Evaluate(syn, out);
-  std::printf("trajectory %d seed %u: anchors %.1f cm mean, %.1f cm max; trajectory RMS %.1f cm; bias %.3f +- %.3f m\n",
-              o.trajectory, o.seed, 100 * acc.anchor_mean, 100 * acc.anchor_max, 100 * acc.trajectory_rms,
-              *out.result.anchors[0].range_bias, out.result.anchors[0].range_bias_sigma);
+  const FlightRun run = RunFlight(c, 90.0);
+  const SyntheticSurveyOptions& o = run.o;
+  const SyntheticSurveyLog& syn = run.syn;
+  const FlightOutput& out = run.out;
+  const Accuracy& acc = run.acc;
   // THEN the densities are the generator's: the MAD of ~18,000 second
   // differences per axis has a relative SE of ~1 %, and the smooth motion adds
   // (jerk dt^2) ~1e-5 per sample, far below the 2e-3 / 2e-2 noise: 5 % holds.
@@ -135,6 +159,56 @@ TEST(FlightAccuracy, AnchorsWithin3CmAfterAlignmentOnTypicalFlights) {
   for (const Case c : {Case{0, 2025}, Case{1, 7}, Case{2, 11}}) means.push_back(CalibrateAndCheck(c).anchor_mean);
   std::sort(means.begin(), means.end());
   EXPECT_LT(means[1], 0.03);
+}
+
+// The study over many flights, a documented command rather than a CI step
+// (each 90 s flight costs seconds): QUADSMC_FLIGHT_STUDY="0:2025,1:7,2:11"
+// (trajectory:seed pairs; "nine" for trajectories 0-2 x seeds 2025, 7, 11),
+// optional QUADSMC_FLIGHT_STUDY_DURATION_S (default 90). Prints each flight
+// and the mean / median / worst of the anchors' aligned mean errors, and the
+// share of aligned anchor axis errors within 1 and 2 of their sigmas.
+TEST(FlightAccuracy, StudyOverManyFlights) {
+  const char* list = std::getenv("QUADSMC_FLIGHT_STUDY");
+  if (list == nullptr) GTEST_SKIP() << "set QUADSMC_FLIGHT_STUDY=\"trajectory:seed,...\" (or \"nine\") to run";
+  std::string spec = list;
+  if (spec == "nine") spec = "0:2025,1:2025,2:2025,0:7,1:7,2:7,0:11,1:11,2:11";
+  const char* dur = std::getenv("QUADSMC_FLIGHT_STUDY_DURATION_S");
+  const double duration_s = dur != nullptr ? std::atof(dur) : 90.0;
+  std::vector<double> means;
+  int n_axes = 0, within_1 = 0, within_2 = 0;
+  std::size_t pos = 0;
+  while (pos < spec.size()) {
+    const std::size_t end = std::min(spec.find(',', pos), spec.size());
+    const std::string item = spec.substr(pos, end - pos);
+    pos = end + 1;
+    const std::size_t colon = item.find(':');
+    ASSERT_NE(colon, std::string::npos) << "bad item '" << item << "' (want trajectory:seed)";
+    const Case c{std::atoi(item.substr(0, colon).c_str()),
+                 static_cast<std::uint32_t>(std::strtoul(item.substr(colon + 1).c_str(), nullptr, 10))};
+    const FlightRun run = RunFlight(c, duration_s);
+    means.push_back(run.acc.anchor_mean);
+    std::vector<Eigen::Vector3d> est;
+    for (const auto& a : run.out.result.anchors) est.push_back(a.p_WA);
+    const Yaw4Dof g = AlignYawTranslation(est, run.syn.truth.p_WA);
+    for (std::size_t a = 0; a < est.size(); ++a) {
+      const Eigen::Vector3d e = g.Apply(est[a]) - run.syn.truth.p_WA[a];
+      for (int k = 0; k < 3; ++k) {
+        const double z = std::abs(e[k]) / run.out.result.anchors[a].position_sigma[k];
+        ++n_axes;
+        within_1 += z <= 1.0 ? 1 : 0;
+        within_2 += z <= 2.0 ? 1 : 0;
+      }
+    }
+  }
+  ASSERT_FALSE(means.empty());
+  std::vector<double> sorted = means;
+  std::sort(sorted.begin(), sorted.end());
+  double mean = 0.0;
+  for (double m : means) mean += m / static_cast<double>(means.size());
+  std::printf("study of %zu flights (%.0f s): anchors' aligned mean error: mean %.2f cm, median %.2f cm, worst %.2f cm;"
+              " axes within 1 sigma %d/%d, within 2 sigma %d/%d\n",
+              means.size(), duration_s, 100 * mean, 100 * sorted[sorted.size() / 2], 100 * sorted.back(), within_1,
+              n_axes, within_2, n_axes);
 }
 
 // Real data without its truth (GPLv3, read in place when present). Measured

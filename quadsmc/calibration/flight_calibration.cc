@@ -313,11 +313,10 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
   for (int k = 0; k + 1 < n_kf; ++k) {
     Keyframe& a = x.kf[k];
     Keyframe& b = x.kf[k + 1];
-    problem->AddResidualBlock(ImuFactor::Create(Linearise(Steps(imu, a.imu_index, b.imu_index), x.b_g, x.b_a), g,
-                                                 noise.n_g, noise.n_a),
-                              nullptr,
-                              a.p_WB.data(), a.v_WB_W.data(), a.q_WB.coeffs().data(), b.p_WB.data(), b.v_WB_W.data(),
-                              b.q_WB.coeffs().data(), x.b_g.data(), x.b_a.data());
+    problem->AddResidualBlock(
+        ImuFactor::Create(Linearise(Steps(imu, a.imu_index, b.imu_index), x.b_g, x.b_a), g, noise.n_g, noise.n_a),
+        nullptr, a.p_WB.data(), a.v_WB_W.data(), a.q_WB.coeffs().data(), b.p_WB.data(), b.v_WB_W.data(),
+        b.q_WB.coeffs().data(), x.b_g.data(), x.b_a.data());
   }
   for (auto& k : x.kf) problem->SetManifold(k.q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
   for (const auto& o : obs) {

@@ -132,8 +132,8 @@ class ImuFactor {
     const T sdt(std::sqrt(d_.dt));
     const Vec r_R = T(2) * e.vec() / (T(n_g_) * sdt);
     const Vec r_v = (qi.conjugate() * (vj - vi - g_W * dt) - dv) / (T(n_a_) * sdt);
-    const Vec r_p = (qi.conjugate() * (pj - pi - vi * dt - T(0.5) * g_W * dt * dt) - dp) /
-                    (T(n_a_) * dt * sdt / T(std::sqrt(3.0)));
+    const Vec r_p =
+        (qi.conjugate() * (pj - pi - vi * dt - T(0.5) * g_W * dt * dt) - dp) / (T(n_a_) * dt * sdt / T(std::sqrt(3.0)));
     for (int k = 0; k < 3; ++k) {
       r[k] = r_R[k];
       r[3 + k] = r_v[k];

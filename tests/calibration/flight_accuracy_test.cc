@@ -205,10 +205,11 @@ TEST(FlightAccuracy, StudyOverManyFlights) {
   std::sort(sorted.begin(), sorted.end());
   double mean = 0.0;
   for (double m : means) mean += m / static_cast<double>(means.size());
-  std::printf("study of %zu flights (%.0f s): anchors' aligned mean error: mean %.2f cm, median %.2f cm, worst %.2f cm;"
-              " axes within 1 sigma %d/%d, within 2 sigma %d/%d\n",
-              means.size(), duration_s, 100 * mean, 100 * sorted[sorted.size() / 2], 100 * sorted.back(), within_1,
-              n_axes, within_2, n_axes);
+  std::printf(
+      "study of %zu flights (%.0f s): anchors' aligned mean error: mean %.2f cm, median %.2f cm, worst %.2f cm;"
+      " axes within 1 sigma %d/%d, within 2 sigma %d/%d\n",
+      means.size(), duration_s, 100 * mean, 100 * sorted[sorted.size() / 2], 100 * sorted.back(), within_1, n_axes,
+      within_2, n_axes);
 }
 
 // Real data without its truth (GPLv3, read in place when present). Measured

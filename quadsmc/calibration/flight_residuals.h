@@ -14,6 +14,7 @@
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/dynamic_autodiff_cost_function.h>
 #include <ceres/jet.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -189,14 +190,20 @@ class FlightRangeFactor {
     return true;
   }
 
+  /// The factor with the analytic Jacobians of AnalyticFlightRangeCost.
   static ceres::CostFunction* Create(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau,
                                      double gravity_mps2, const Eigen::Vector3d& tag_offset_B, double range,
-                                     double sigma) {
+                                     double sigma);
+  /// The same residual differentiated by Ceres' automatic differentiation.
+  static ceres::CostFunction* CreateAutoDiff(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau,
+                                             double gravity_mps2, const Eigen::Vector3d& tag_offset_B, double range,
+                                             double sigma) {
     return new ceres::AutoDiffCostFunction<FlightRangeFactor, 1, 3, 3, 4, 3, 1, 3>(
         new FlightRangeFactor(dq, dp, tau, gravity_mps2, tag_offset_B, range, sigma));
   }
 
  private:
+  friend class AnalyticFlightRangeCost;
   const Eigen::Quaterniond dq_;  // B_i to B_t
   const Eigen::Vector3d dp_;     // [m] in B_i, without gravity
   const double tau_;             // [s]
@@ -205,6 +212,61 @@ class FlightRangeFactor {
   const double range_;
   const double sigma_;
 };
+
+/// FlightRangeFactor with hand-written Jacobians (the range factors are most
+/// of the flight problem's evaluations). With e = p_WA - p_WT, n = |e| and
+/// g = e^T / (n sigma): dr/dp_i = g, dr/dv_i = tau g, dr/dp_WA = -g,
+/// dr/db = -1 / sigma, dr/ddtag_B = g R(q_i dq), and dr/dq_i = g d(q_i w)/dq_i
+/// for w = dp + dq (tag_offset_B + dtag_B), differentiated in the quaternion's
+/// storage (x, y, z, w) through q w = w + 2 q_w (u x w) + 2 u x (u x w), u the
+/// vector part, the form the automatic differentiation of Eigen's rotation
+/// sees: d/du = -2 q_w [w]x + 2 (u w^T + (u . w) I - 2 w u^T), d/dq_w = 2 u x w.
+/// Both agree on the unit sphere, so the manifold's tangent Jacobian is the same.
+class AnalyticFlightRangeCost : public ceres::SizedCostFunction<1, 3, 3, 4, 3, 1, 3> {
+ public:
+  explicit AnalyticFlightRangeCost(FlightRangeFactor f) : f_(std::move(f)) {}
+
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    using Vec = Eigen::Vector3d;
+    const Eigen::Map<const Vec> pi(x[0]), vi(x[1]), p_WA(x[3]), dtag_B(x[5]);
+    const Eigen::Map<const Eigen::Quaterniond> qi(x[2]);
+    const double tau = f_.tau_;
+    const Vec g_W(0.0, 0.0, -f_.gravity_mps2_);
+    const Vec w = f_.dp_ + f_.dq_ * (f_.tag_offset_B_ + dtag_B);
+    const Vec e = p_WA - (pi + vi * tau + 0.5 * g_W * tau * tau + qi * w);
+    const double n = e.norm();
+    r[0] = (f_.range_ - (n + x[4][0])) / f_.sigma_;
+    if (jac == nullptr) return true;
+    const Eigen::RowVector3d g = e.transpose() / (n * f_.sigma_);
+    const auto row = [](double* j) { return Eigen::Map<Eigen::RowVector3d>(j); };
+    if (jac[0] != nullptr) row(jac[0]) = g;
+    if (jac[1] != nullptr) row(jac[1]) = tau * g;
+    if (jac[2] != nullptr) {
+      const Vec u = qi.vec();
+      const double s = qi.w();
+      Eigen::Matrix3d w_hat;
+      w_hat << 0.0, -w.z(), w.y(), w.z(), 0.0, -w.x(), -w.y(), w.x(), 0.0;
+      const Eigen::Matrix3d d_du =
+          -2.0 * s * w_hat + 2.0 * (u * w.transpose() + u.dot(w) * Eigen::Matrix3d::Identity() - 2.0 * w * u.transpose());
+      Eigen::Map<Eigen::Matrix<double, 1, 4>> J(jac[2]);
+      J.head<3>() = g * d_du;
+      J[3] = g.dot(2.0 * u.cross(w));
+    }
+    if (jac[3] != nullptr) row(jac[3]) = -g;
+    if (jac[4] != nullptr) jac[4][0] = -1.0 / f_.sigma_;
+    if (jac[5] != nullptr) row(jac[5]) = g * (qi * f_.dq_).toRotationMatrix();
+    return true;
+  }
+
+ private:
+  const FlightRangeFactor f_;
+};
+
+inline ceres::CostFunction* FlightRangeFactor::Create(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp,
+                                                      double tau, double gravity_mps2,
+                                                      const Eigen::Vector3d& tag_offset_B, double range, double sigma) {
+  return new AnalyticFlightRangeCost(FlightRangeFactor(dq, dp, tau, gravity_mps2, tag_offset_B, range, sigma));
+}
 
 /// Anchor-to-anchor range: r = (rho - (|p_A - p_B| + b_AA)) / sigma   [1]
 class AnchorAnchorRangeResidual {

@@ -1,8 +1,11 @@
 #include "quadsmc/calibration/flight_calibration.h"
+#include "quadsmc/calibration/flight_residuals.h"
 
 #include <cmath>
+#include <memory>
 #include <random>
 
+#include <ceres/manifold.h>
 #include <gtest/gtest.h>
 
 #include "quadsmc/core/so3.h"
@@ -134,6 +137,50 @@ TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {
     for (int k = 0; k < 3; ++k) {
       EXPECT_NEAR(b.result.anchors[i].p_WA[k], expected[k], kSigmas * b.result.anchors[i].position_sigma[k]);
     }
+  }
+}
+
+// The analytic range-factor Jacobians equal Ceres' automatic differentiation
+// of the same residual, on the quaternion's tangent space (the manifold's
+// PlusJacobian), at poses drawn at random: both are exact derivatives, so only
+// rounding separates them (1e-9 relative to entries of order 1 / sigma).
+TEST(FlightResiduals, AnalyticRangeJacobiansMatchAutomaticDifferentiation) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto vec = [&](double scale) { return Eigen::Vector3d(scale * u(rng), scale * u(rng), scale * u(rng)); };
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Quaterniond dq = QuaternionExp(vec(0.2));
+    const Eigen::Vector3d dp = vec(0.05), tag = vec(0.1), p_i = vec(2.0), v_i = vec(1.0), p_WA = vec(4.0), dtag = vec(0.02);
+    Eigen::Quaterniond q_i = QuaternionExp(vec(3.0));
+    const double tau = 0.1 * (0.5 + 0.5 * u(rng)), b = 0.1 * u(rng), range = 3.0 + u(rng), sigma = 0.05;
+    const std::unique_ptr<ceres::CostFunction> analytic(
+        FlightRangeFactor::Create(dq, dp, tau, 9.81, tag, range, sigma));
+    const std::unique_ptr<ceres::CostFunction> autodiff(
+        FlightRangeFactor::CreateAutoDiff(dq, dp, tau, 9.81, tag, range, sigma));
+    const double* x[] = {p_i.data(), v_i.data(), q_i.coeffs().data(), p_WA.data(), &b, dtag.data()};
+    const int sizes[] = {3, 3, 4, 3, 1, 3};
+    double r_an = 0.0, r_ad = 0.0;
+    std::vector<std::vector<double>> j_an(6), j_ad(6);
+    double* jp_an[6];
+    double* jp_ad[6];
+    for (int k = 0; k < 6; ++k) {
+      j_an[k].assign(sizes[k], 0.0);
+      j_ad[k].assign(sizes[k], 0.0);
+      jp_an[k] = j_an[k].data();
+      jp_ad[k] = j_ad[k].data();
+    }
+    ASSERT_TRUE(analytic->Evaluate(x, &r_an, jp_an));
+    ASSERT_TRUE(autodiff->Evaluate(x, &r_ad, jp_ad));
+    EXPECT_NEAR(r_an, r_ad, 1e-9);
+    for (int k : {0, 1, 3, 4, 5}) {
+      for (int c = 0; c < sizes[k]; ++c) EXPECT_NEAR(j_an[k][c], j_ad[k][c], 1e-9 / sigma) << "block " << k << " " << c;
+    }
+    const ceres::EigenQuaternionManifold manifold;
+    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus;
+    ASSERT_TRUE(manifold.PlusJacobian(q_i.coeffs().data(), plus.data()));
+    const Eigen::RowVector3d t_an = Eigen::Map<const Eigen::Matrix<double, 1, 4>>(j_an[2].data()) * plus;
+    const Eigen::RowVector3d t_ad = Eigen::Map<const Eigen::Matrix<double, 1, 4>>(j_ad[2].data()) * plus;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(t_an[c], t_ad[c], 1e-9 / sigma) << "attitude " << c;
   }
 }
 

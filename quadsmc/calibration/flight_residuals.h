@@ -247,7 +247,8 @@ class AnalyticFlightRangeCost : public ceres::SizedCostFunction<1, 3, 3, 4, 3, 1
       Eigen::Matrix3d w_hat;
       w_hat << 0.0, -w.z(), w.y(), w.z(), 0.0, -w.x(), -w.y(), w.x(), 0.0;
       const Eigen::Matrix3d d_du =
-          -2.0 * s * w_hat + 2.0 * (u * w.transpose() + u.dot(w) * Eigen::Matrix3d::Identity() - 2.0 * w * u.transpose());
+          -2.0 * s * w_hat +
+          2.0 * (u * w.transpose() + u.dot(w) * Eigen::Matrix3d::Identity() - 2.0 * w * u.transpose());
       Eigen::Map<Eigen::Matrix<double, 1, 4>> J(jac[2]);
       J.head<3>() = g * d_du;
       J[3] = g.dot(2.0 * u.cross(w));

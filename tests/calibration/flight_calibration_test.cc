@@ -150,7 +150,8 @@ TEST(FlightResiduals, AnalyticRangeJacobiansMatchAutomaticDifferentiation) {
   const auto vec = [&](double scale) { return Eigen::Vector3d(scale * u(rng), scale * u(rng), scale * u(rng)); };
   for (int trial = 0; trial < 20; ++trial) {
     const Eigen::Quaterniond dq = QuaternionExp(vec(0.2));
-    const Eigen::Vector3d dp = vec(0.05), tag = vec(0.1), p_i = vec(2.0), v_i = vec(1.0), p_WA = vec(4.0), dtag = vec(0.02);
+    const Eigen::Vector3d dp = vec(0.05), tag = vec(0.1), p_i = vec(2.0), v_i = vec(1.0), p_WA = vec(4.0),
+                          dtag = vec(0.02);
     Eigen::Quaterniond q_i = QuaternionExp(vec(3.0));
     const double tau = 0.1 * (0.5 + 0.5 * u(rng)), b = 0.1 * u(rng), range = 3.0 + u(rng), sigma = 0.05;
     const std::unique_ptr<ceres::CostFunction> analytic(

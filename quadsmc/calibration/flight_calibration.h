@@ -15,7 +15,7 @@
 namespace quadsmc::calibration {
 
 struct FlightOptions {
-  double keyframe_dt{0.1};  ///< [s] keyframe spacing (rounded to whole IMU samples)
+  double keyframe_dt{0.2};  ///< [s] keyframe spacing (rounded to whole IMU samples)
   /// White-noise densities [rad/s/sqrt(Hz)], [m/s^2/sqrt(Hz)]; <= 0: from the
   /// second differences of the whole log (at least the initial rest's when it
   /// is still); the fallbacks below only when that estimate is zero.

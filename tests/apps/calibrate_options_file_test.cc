@@ -56,7 +56,7 @@ TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
       "method: imu-static\n"
       "survey:\n  bias: per-anchor\n  range_sigma: 0.07\n  estimate_tag_offset: false\n"
       "imu_static:\n  min_initial_rest_s: 2.5\n  threshold_factors: [3, 5]\n  estimate_gyro_matrix: false\n"
-      "flight:\n  keyframe_dt: 0.2\n  loss: cauchy\n");
+      "flight:\n  keyframe_dt: 0.3\n  loss: cauchy\n");
   CalibrateOptions o;
   const CalibrateOptions defaults;
   // WHEN applied
@@ -72,7 +72,7 @@ TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
   EXPECT_EQ(o.imu_static.threshold_factors, (std::vector<double>{3, 5}));
   EXPECT_FALSE(o.imu_static.estimate_gyro_matrix);
   EXPECT_EQ(o.imu_static.window_s, defaults.imu_static.window_s);
-  EXPECT_EQ(o.flight.keyframe_dt, 0.2);
+  EXPECT_EQ(o.flight.keyframe_dt, 0.3);  // not the default (0.2)
   EXPECT_EQ(o.flight.loss, RobustLoss::kCauchy);
   EXPECT_EQ(o.flight.bias, defaults.flight.bias);
 }

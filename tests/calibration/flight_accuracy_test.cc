@@ -95,8 +95,9 @@ struct FlightRun {
   Accuracy acc;
 };
 
-FlightRun RunFlight(const Case& c, double duration_s) {
+FlightRun RunFlight(const Case& c, double duration_s, double nlos_probability = 0.03) {
   FlightRun run{FlightOptionsOf(c, duration_s), {}, {}, {}};
+  run.o.nlos_probability = nlos_probability;
   run.syn = MakeSurveyLog(run.o);
   io::FlightLog log = run.syn.log;
   log.truth.reset();
@@ -163,7 +164,8 @@ TEST(FlightAccuracy, OrbitFlightWithinItsSigmas) { CalibrateAndCheck(Case{2, 11}
 // The study over many flights, a documented command rather than a CI step
 // (each 90 s flight costs seconds): QUADSMC_FLIGHT_STUDY="0:2025,1:7,2:11"
 // (trajectory:seed pairs; "nine" for trajectories 0-2 x seeds 2025, 7, 11),
-// optional QUADSMC_FLIGHT_STUDY_DURATION_S (default 90). Prints each flight
+// optional QUADSMC_FLIGHT_STUDY_DURATION_S (default 90) and
+// QUADSMC_FLIGHT_STUDY_NLOS_PROBABILITY (default 0.03). Prints each flight
 // and the mean / median / worst of the anchors' aligned mean errors, and the
 // share of aligned anchor axis errors within 1 and 2 of their sigmas.
 TEST(FlightAccuracy, StudyOverManyFlights) {
@@ -173,6 +175,8 @@ TEST(FlightAccuracy, StudyOverManyFlights) {
   if (spec == "nine") spec = "0:2025,1:2025,2:2025,0:7,1:7,2:7,0:11,1:11,2:11";
   const char* dur = std::getenv("QUADSMC_FLIGHT_STUDY_DURATION_S");
   const double duration_s = dur != nullptr ? std::atof(dur) : 90.0;
+  const char* nlos = std::getenv("QUADSMC_FLIGHT_STUDY_NLOS_PROBABILITY");
+  const double nlos_probability = nlos != nullptr ? std::atof(nlos) : 0.03;
   std::vector<double> means;
   int n_axes = 0, within_1 = 0, within_2 = 0;
   std::size_t pos = 0;
@@ -184,7 +188,7 @@ TEST(FlightAccuracy, StudyOverManyFlights) {
     ASSERT_NE(colon, std::string::npos) << "bad item '" << item << "' (want trajectory:seed)";
     const Case c{std::atoi(item.substr(0, colon).c_str()),
                  static_cast<std::uint32_t>(std::strtoul(item.substr(colon + 1).c_str(), nullptr, 10))};
-    const FlightRun run = RunFlight(c, duration_s);
+    const FlightRun run = RunFlight(c, duration_s, nlos_probability);
     means.push_back(run.acc.anchor_mean);
     std::vector<Eigen::Vector3d> est;
     for (const auto& a : run.out.result.anchors) est.push_back(a.p_WA);

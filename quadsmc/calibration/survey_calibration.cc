@@ -450,6 +450,239 @@ void FillAnisotropyDiagnostics(const SurveyOptions& opt, const Parameters& x, co
   diag.anisotropy_observed_tag = observed(x.c_T);
 }
 
+// The log must carry what a survey needs: a reference trajectory and ranges.
+void CheckSurveyInputs(const io::FlightLog& log) {
+  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
+  if (!log.truth || log.truth->empty()) {
+    throw io::InputError(dir + "truth.csv", 0, "", "survey calibration needs truth.csv (reference trajectory)");
+  }
+  if (log.uwb.empty()) throw io::InputError(dir + "uwb.csv", 0, "", "survey calibration needs uwb.csv");
+}
+
+// Every range with the reference pose at its time stamp; a range without
+// truth within max_truth_gap is dropped and counted. Too few left is bad input.
+std::vector<Observation> PairRangesWithTruth(const io::FlightLog& log, double max_truth_gap,
+                                             SurveyDiagnostics& diag) {
+  const TruthInterpolator truth(*log.truth, max_truth_gap);
+  std::vector<Observation> obs;
+  obs.reserve(log.uwb.size());
+  for (const auto& u : log.uwb) {
+    const auto pose = truth.At(u.t);
+    if (!pose) {
+      ++diag.n_ranges_dropped_truth_gap;
+      continue;
+    }
+    obs.push_back({log.AnchorIndex(u.anchor), pose->p_WB, pose->R_WB, u.range, u.line, u.t});
+  }
+  diag.n_ranges_used = static_cast<int>(obs.size());
+  if (obs.size() < 10 * log.anchors.size()) {
+    const std::string dir = log.folder.empty() ? "" : log.folder + "/";
+    throw io::InputError(dir + "uwb.csv", 0, "t",
+                         "only " + std::to_string(obs.size()) + " ranges fall inside truth.csv (with no gap > " +
+                             std::to_string(max_truth_gap) + " s); check the time bases");
+  }
+  return obs;
+}
+
+// The unknowns at their priors: anchors from anchors.yaml, everything else 0;
+// the anisotropy projections fixed from these priors.
+Parameters PriorParameters(const io::FlightLog& log, const std::vector<Observation>& obs) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  Parameters x;
+  x.p_WA.resize(n_anchors);
+  for (int a = 0; a < n_anchors; ++a) x.p_WA[a] = log.anchors[a].p_WA;
+  x.bias.assign(n_anchors, 0.0);
+  x.c_A.assign(n_anchors, AnisotropyCoefficients::Zero());
+  x.P_A = AnisotropyProjections(log, obs);
+  return x;
+}
+
+// The chosen candidate's range model replaces the options' own.
+void ApplyChosenModel(const std::vector<SurveyModelScore>& scores, SurveyOptions& opt) {
+  for (const auto& c : scores) {
+    if (!c.chosen) continue;
+    opt.bias = c.bias;
+    opt.estimate_tag_offset = c.tag_offset;
+    opt.estimate_anisotropy = c.anisotropy;
+  }
+}
+
+// The solved problem of the final fit, kept for the covariance.
+struct FinalFit {
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<std::pair<const double*, int>> free_blocks;
+  std::vector<ceres::ResidualBlockId> range_ids;  // in the order of the observations
+  SolveOutcome outcome;
+  double sigma{};  // [m] range sigma of the last solve
+};
+
+// Fits opt's model from x (the priors). With auto_sigma, a first solve at
+// sigma_prior, then a second at the robust spread of its residuals.
+FinalFit FitModel(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
+                  double sigma_prior, bool auto_sigma, Parameters& x) {
+  FinalFit fit;
+  fit.sigma = sigma_prior;
+  for (int pass = 0; pass < (auto_sigma ? 2 : 1); ++pass) {
+    if (pass == 1) {
+      const ResidualStats s = Summarise(Residuals(x, opt.bias, log.meta.tag_offset_B, obs));
+      fit.sigma = std::max(s.robust_sigma, 1e-3);
+    }
+    fit.problem = std::make_unique<ceres::Problem>();
+    fit.outcome = Solve(log, opt, obs, fit.sigma, x, fit.problem.get(), &fit.free_blocks, &fit.range_ids);
+  }
+  return fit;
+}
+
+// Covariance of every free block, jointly (for correlations), from the
+// Jacobian. Each anchor's ranges count with weight 1 / tau_a, tau_a the
+// integrated autocorrelation time of its residual series (kept in diag):
+// residuals that stay correlated over many ranges (unmodelled antenna and
+// multipath errors that vary slowly along the path) carry n / tau_a
+// independent samples' worth of information, not n.
+JacobianCovariance CorrelatedCovariance(const io::FlightLog& log, const SurveyOptions& opt,
+                                        const std::vector<Observation>& obs, const std::vector<double>& e_solved,
+                                        FinalFit& fit, SurveyDiagnostics& diag) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  std::vector<ResidualGroup> groups(n_anchors + 1);
+  std::vector<std::vector<double>> series(n_anchors);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    series[obs[i].anchor].push_back(e_solved[i]);
+    groups[obs[i].anchor].ids.push_back(fit.range_ids[i]);
+  }
+  diag.autocorrelation_time.assign(n_anchors, 1.0);
+  for (int a = 0; a < n_anchors; ++a) {
+    if (opt.correlated_residuals) diag.autocorrelation_time[a] = IntegratedAutocorrelationTime(series[a]);
+    groups[a].weight = 1.0 / diag.autocorrelation_time[a];
+  }
+  std::vector<ceres::ResidualBlockId> all;
+  fit.problem->GetResidualBlocks(&all);
+  const std::set<ceres::ResidualBlockId> ranges(fit.range_ids.begin(), fit.range_ids.end());
+  for (auto id : all) {
+    if (!ranges.count(id)) groups[n_anchors].ids.push_back(id);  // the priors
+  }
+  std::vector<double*> blocks;
+  blocks.reserve(fit.free_blocks.size());
+  for (const auto& [b, n] : fit.free_blocks) blocks.push_back(const_cast<double*>(b));
+  return ComputeJacobianCovariance(*fit.problem, blocks, groups);
+}
+
+// Per-anchor residual statistics, histograms and outliers (diag.anchors);
+// returns each anchor's summed line of sight from the tag (not normalised).
+std::vector<Eigen::Vector3d> FillResidualDiagnostics(const io::FlightLog& log, const SurveyOptions& opt,
+                                                     const std::vector<Observation>& obs,
+                                                     const std::vector<double>& e_before,
+                                                     const std::vector<double>& e_after, const Parameters& x,
+                                                     SurveyDiagnostics& diag) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  const double outlier_threshold = opt.outlier_sigmas * diag.after.robust_sigma;
+  std::vector<std::vector<double>> eb(n_anchors), ea(n_anchors);
+  std::vector<Eigen::Vector3d> los(n_anchors, Eigen::Vector3d::Zero());
+  diag.anchors.resize(n_anchors);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int a = obs[i].anchor;
+    eb[a].push_back(e_before[i]);
+    ea[a].push_back(e_after[i]);
+    if (std::abs(e_after[i] - diag.after.median) > outlier_threshold) {
+      ++diag.anchors[a].n_outliers;
+      diag.anchors[a].outlier_lines.push_back(obs[i].line);
+    }
+    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].R_WB * (log.meta.tag_offset_B + x.dtag_B);
+    los[a] += (x.p_WA[a] - p_WT).normalized();
+  }
+  for (int a = 0; a < n_anchors; ++a) {
+    AnchorDiagnostics& d = diag.anchors[a];
+    d.id = log.anchors[a].id;
+    d.before = Summarise(eb[a]);
+    d.after = Summarise(ea[a]);
+    d.hist_before = Histogram(eb[a]);
+    d.hist_after = Histogram(ea[a]);
+  }
+  return los;
+}
+
+// Anchor a's estimate with its sigmas (the prior's when it had no ranges).
+AnchorEstimate EstimateOfAnchor(const io::FlightLog& log, const SurveyOptions& opt, Parameters& x,
+                                const JacobianCovariance& jc, int a, bool no_ranges,
+                                std::vector<std::string>& warnings) {
+  AnchorEstimate est;
+  est.id = log.anchors[a].id;
+  est.p_WA = x.p_WA[a];
+  for (int k = 0; k < 3; ++k) est.position_sigma[k] = jc.Sigma(x.p_WA[a].data(), k);
+  if (no_ranges) {
+    // Not in the problem: the estimate is the prior, and so is its sigma.
+    est.position_sigma.setConstant(log.anchors[a].sigma);
+    warnings.push_back("anchor " + std::to_string(est.id) + ": no usable ranges, left at its prior");
+  }
+  if (opt.bias != BiasModel::kNone) {
+    const double* b = BiasBlock(x, opt.bias, a);
+    est.range_bias = *b;
+    est.range_bias_sigma = jc.Sigma(b, 0);
+  }
+  return est;
+}
+
+// Correlation of anchor a's bias with its position along its mean line of
+// sight `los` (from the joint covariance); 0 when either is not free.
+double BiasLosCorrelation(const SurveyOptions& opt, Parameters& x, const JacobianCovariance& jc, int a,
+                          const Eigen::Vector3d& los) {
+  const double* b = BiasBlock(x, opt.bias, a);
+  const auto ip = jc.offset.find(x.p_WA[a].data());
+  const auto ib = jc.offset.find(b);
+  if (ip == jc.offset.end() || ib == jc.offset.end() || los.norm() <= 0.0 || !jc.ok) return 0.0;
+  const Eigen::Vector3d u = los.normalized();
+  const Eigen::Matrix3d Cpp = jc.C.block<3, 3>(ip->second, ip->second);
+  const Eigen::Vector3d Cpb = jc.C.block<3, 1>(ip->second, ib->second);
+  const double var_b = jc.C(ib->second, ib->second);
+  return u.dot(Cpb) / std::sqrt(u.dot(Cpp * u) * var_b);
+}
+
+// Observability warnings of one anchor, from the covariance rather than from
+// geometry rules.
+void AddObservabilityWarnings(const io::AnchorPrior& prior, const SurveyOptions& opt, const AnchorEstimate& est,
+                              const AnchorDiagnostics& d, bool cov_ok, std::vector<std::string>& warnings) {
+  if (cov_ok && prior.sigma > 0.0) {
+    const Eigen::Vector3d& s = est.position_sigma;
+    const double horiz = 0.5 * (s.x() + s.y());
+    if (s.z() > 0.05 && s.z() > 3.0 * horiz) {
+      std::ostringstream w;
+      w << std::setprecision(3) << "anchor " << d.id << ": height weakly determined (sigma_z " << s.z()
+        << " m vs horizontal " << horiz << " m)";
+      warnings.push_back(w.str());
+    }
+    const double prior_sigma = prior.sigma * opt.anchor_prior_sigma_scale;
+    if (opt.anchor_prior_sigma_scale > 0.0 && s.maxCoeff() > 0.7 * prior_sigma) {
+      std::ostringstream w;
+      w << std::setprecision(3) << "anchor " << d.id << ": position sigma " << s.maxCoeff()
+        << " m is close to the prior sigma " << prior_sigma
+        << " m: the ranges add little, the estimate is mostly the prior";
+      warnings.push_back(w.str());
+    }
+  }
+  if (std::abs(d.bias_los_correlation) > 0.9) {
+    std::ostringstream w;
+    w << std::setprecision(3) << "anchor " << d.id << ": range bias and position along the line of sight are "
+      << "strongly correlated (" << d.bias_los_correlation
+      << "): the anchor is seen from one side; bias and distance trade against each other (stronger priors or "
+         "more varied viewpoints needed)";
+    warnings.push_back(w.str());
+  }
+}
+
+// The shared part of the range model: residual spread, scale, tag offset.
+template <typename SigmaOf>
+void FillRangeModel(const io::FlightLog& log, const SurveyOptions& opt, const Parameters& x,
+                    const SurveyDiagnostics& diag, const SigmaOf& sigma_of, RangeModelEstimate& rm) {
+  rm.residual_sigma_m = diag.after.robust_sigma;
+  if (opt.estimate_scale) {
+    rm.scale = x.scale;
+    rm.scale_sigma = sigma_of(&x.scale, 0);
+  }
+  if (opt.estimate_tag_offset) {
+    rm.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
+    for (int k = 0; k < 3; ++k) rm.tag_offset_sigma[k] = sigma_of(x.dtag_B.data(), k);
+  }
+}
+
 }  // namespace
 
 std::vector<SurveyModelScore> SurveyModelCandidates(int n_anchors) {
@@ -512,11 +745,7 @@ std::string CheckAnchorGeometry(const io::FlightLog& log) {
 
 SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions& options) {
   SurveyOptions opt = options;
-  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
-  if (!log.truth || log.truth->empty()) {
-    throw io::InputError(dir + "truth.csv", 0, "", "survey calibration needs truth.csv (reference trajectory)");
-  }
-  if (log.uwb.empty()) throw io::InputError(dir + "uwb.csv", 0, "", "survey calibration needs uwb.csv");
+  CheckSurveyInputs(log);
   SurveyOutput out;
   SurveyDiagnostics& diag = out.diagnostics;
   CalibrationResult& res = out.result;
@@ -524,32 +753,8 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   const std::string coplanar = CheckAnchorGeometry(log);
   if (!coplanar.empty()) res.warnings.push_back(coplanar);
 
-  const int n_anchors = static_cast<int>(log.anchors.size());
-  const TruthInterpolator truth(*log.truth, opt.max_truth_gap);
-  std::vector<Observation> obs;
-  obs.reserve(log.uwb.size());
-  for (const auto& u : log.uwb) {
-    const auto pose = truth.At(u.t);
-    if (!pose) {
-      ++diag.n_ranges_dropped_truth_gap;
-      continue;
-    }
-    obs.push_back({log.AnchorIndex(u.anchor), pose->p_WB, pose->R_WB, u.range, u.line, u.t});
-  }
-  diag.n_ranges_used = static_cast<int>(obs.size());
-  if (obs.size() < 10 * static_cast<std::size_t>(n_anchors)) {
-    throw io::InputError(dir + "uwb.csv", 0, "t",
-                         "only " + std::to_string(obs.size()) + " ranges fall inside truth.csv (with no gap > " +
-                             std::to_string(opt.max_truth_gap) + " s); check the time bases");
-  }
-
-  Parameters x;
-  x.p_WA.resize(n_anchors);
-  for (int a = 0; a < n_anchors; ++a) x.p_WA[a] = log.anchors[a].p_WA;
-  x.bias.assign(n_anchors, 0.0);
-  x.c_A.assign(n_anchors, AnisotropyCoefficients::Zero());
-  x.P_A = AnisotropyProjections(log, obs);
-
+  const std::vector<Observation> obs = PairRangesWithTruth(log, opt.max_truth_gap, diag);
+  Parameters x = PriorParameters(log, obs);
   const std::vector<double> e_before = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
   diag.before = Summarise(e_before);
 
@@ -558,162 +763,37 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   // errors); the second uses the spread of the converged residuals.
   const auto t0 = std::chrono::steady_clock::now();
   const bool auto_sigma = opt.range_sigma <= 0.0;
-  double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma;
+  const double sigma_prior = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma;
   if (opt.select_model) {
-    diag.model_scores = SelectModel(log, opt, obs, sigma, x);
-    for (const auto& c : diag.model_scores) {
-      if (!c.chosen) continue;
-      opt.bias = c.bias;
-      opt.estimate_tag_offset = c.tag_offset;
-      opt.estimate_anisotropy = c.anisotropy;
-    }
+    diag.model_scores = SelectModel(log, opt, obs, sigma_prior, x);
+    ApplyChosenModel(diag.model_scores, opt);
   }
-  std::unique_ptr<ceres::Problem> problem;
-  std::vector<std::pair<const double*, int>> free_blocks;
-  std::vector<ceres::ResidualBlockId> range_ids;
-  SolveOutcome so;
-  for (int pass = 0; pass < (auto_sigma ? 2 : 1); ++pass) {
-    if (pass == 1) {
-      const ResidualStats s = Summarise(Residuals(x, opt.bias, log.meta.tag_offset_B, obs));
-      sigma = std::max(s.robust_sigma, 1e-3);
-    }
-    problem = std::make_unique<ceres::Problem>();
-    so = Solve(log, opt, obs, sigma, x, problem.get(), &free_blocks, &range_ids);
-  }
+  FinalFit fit = FitModel(log, opt, obs, sigma_prior, auto_sigma, x);
   diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  diag.range_sigma_used = sigma;
-  diag.solver_summary = so.summary;
-  if (!so.usable) throw std::runtime_error("survey calibration: solver failed: " + so.summary);
+  diag.range_sigma_used = fit.sigma;
+  diag.solver_summary = fit.outcome.summary;
+  if (!fit.outcome.usable) throw std::runtime_error("survey calibration: solver failed: " + fit.outcome.summary);
 
-  // Covariance of every free block, jointly (for correlations), from the
-  // Jacobian. Each anchor's ranges count with weight 1 / tau_a, tau_a the
-  // integrated autocorrelation time of its residual series: residuals that
-  // stay correlated over many ranges (unmodelled antenna and multipath
-  // errors that vary slowly along the path) carry n / tau_a independent
-  // samples' worth of information, not n.
-  const std::vector<double> e_solved = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
-  std::vector<ResidualGroup> groups(n_anchors + 1);
-  {
-    std::vector<std::vector<double>> series(n_anchors);
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      series[obs[i].anchor].push_back(e_solved[i]);
-      groups[obs[i].anchor].ids.push_back(range_ids[i]);
-    }
-    diag.autocorrelation_time.assign(n_anchors, 1.0);
-    for (int a = 0; a < n_anchors; ++a) {
-      if (opt.correlated_residuals) diag.autocorrelation_time[a] = IntegratedAutocorrelationTime(series[a]);
-      groups[a].weight = 1.0 / diag.autocorrelation_time[a];
-    }
-    std::vector<ceres::ResidualBlockId> all;
-    problem->GetResidualBlocks(&all);
-    const std::set<ceres::ResidualBlockId> ranges(range_ids.begin(), range_ids.end());
-    for (auto id : all) {
-      if (!ranges.count(id)) groups[n_anchors].ids.push_back(id);  // the priors
-    }
-  }
-  std::vector<double*> blocks;
-  blocks.reserve(free_blocks.size());
-  for (const auto& [b, n] : free_blocks) blocks.push_back(const_cast<double*>(b));
-  const JacobianCovariance jc = ComputeJacobianCovariance(*problem, blocks, groups);
-  const bool cov_ok = jc.ok;
-  const Eigen::MatrixXd& C = jc.C;
-  const std::map<const double*, int>& offset = jc.offset;
-  if (!cov_ok) {
+  const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
+  const JacobianCovariance jc = CorrelatedCovariance(log, opt, obs, e_after, fit, diag);
+  if (!jc.ok) {
     res.warnings.push_back(
         "covariance could not be computed (the problem is rank deficient): some parameters are not determined by "
         "these data; sigmas are reported as NaN");
   }
   const auto sigma_of = [&](const double* b, int k) { return jc.Sigma(b, k); };
 
-  // Estimates.
-  const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
   diag.after = Summarise(e_after);
-  const double outlier_threshold = opt.outlier_sigmas * diag.after.robust_sigma;
-  std::vector<std::vector<double>> eb(n_anchors), ea(n_anchors);
-  std::vector<Eigen::Vector3d> los(n_anchors, Eigen::Vector3d::Zero());
-  diag.anchors.resize(n_anchors);
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    const int a = obs[i].anchor;
-    eb[a].push_back(e_before[i]);
-    ea[a].push_back(e_after[i]);
-    if (std::abs(e_after[i] - diag.after.median) > outlier_threshold) {
-      ++diag.anchors[a].n_outliers;
-      diag.anchors[a].outlier_lines.push_back(obs[i].line);
-    }
-    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].R_WB * (log.meta.tag_offset_B + x.dtag_B);
-    los[a] += (x.p_WA[a] - p_WT).normalized();
-  }
-  for (int a = 0; a < n_anchors; ++a) {
+  const std::vector<Eigen::Vector3d> los = FillResidualDiagnostics(log, opt, obs, e_before, e_after, x, diag);
+  for (int a = 0; a < static_cast<int>(log.anchors.size()); ++a) {
     AnchorDiagnostics& d = diag.anchors[a];
-    d.id = log.anchors[a].id;
-    d.before = Summarise(eb[a]);
-    d.after = Summarise(ea[a]);
-    d.hist_before = Histogram(eb[a]);
-    d.hist_after = Histogram(ea[a]);
-
-    AnchorEstimate est;
-    est.id = log.anchors[a].id;
-    est.p_WA = x.p_WA[a];
-    for (int k = 0; k < 3; ++k) est.position_sigma[k] = sigma_of(x.p_WA[a].data(), k);
-    if (eb[a].empty()) {
-      // Not in the problem: the estimate is the prior, and so is its sigma.
-      est.position_sigma.setConstant(log.anchors[a].sigma);
-      res.warnings.push_back("anchor " + std::to_string(d.id) + ": no usable ranges, left at its prior");
-    }
-    if (opt.bias != BiasModel::kNone) {
-      const double* b = opt.bias == BiasModel::kShared ? &x.bias[0] : &x.bias[a];
-      est.range_bias = *b;
-      est.range_bias_sigma = sigma_of(b, 0);
-      const auto ip = offset.find(x.p_WA[a].data());
-      const auto ib = offset.find(b);
-      if (ip != offset.end() && ib != offset.end() && los[a].norm() > 0.0 && cov_ok) {
-        const Eigen::Vector3d u = los[a].normalized();
-        const Eigen::Matrix3d Cpp = C.block<3, 3>(ip->second, ip->second);
-        const Eigen::Vector3d Cpb = C.block<3, 1>(ip->second, ib->second);
-        const double var_b = C(ib->second, ib->second);
-        d.bias_los_correlation = u.dot(Cpb) / std::sqrt(u.dot(Cpp * u) * var_b);
-      }
-    }
+    AnchorEstimate est = EstimateOfAnchor(log, opt, x, jc, a, d.before.n == 0, res.warnings);
+    if (opt.bias != BiasModel::kNone) d.bias_los_correlation = BiasLosCorrelation(opt, x, jc, a, los[a]);
+    AddObservabilityWarnings(log.anchors[a], opt, est, d, jc.ok, res.warnings);
     res.anchors.push_back(est);
-
-    // Observability warnings, from the covariance rather than from geometry rules.
-    if (cov_ok && log.anchors[a].sigma > 0.0) {
-      const Eigen::Vector3d& s = est.position_sigma;
-      const double horiz = 0.5 * (s.x() + s.y());
-      if (s.z() > 0.05 && s.z() > 3.0 * horiz) {
-        std::ostringstream w;
-        w << std::setprecision(3) << "anchor " << d.id << ": height weakly determined (sigma_z " << s.z()
-          << " m vs horizontal " << horiz << " m)";
-        res.warnings.push_back(w.str());
-      }
-      const double prior = log.anchors[a].sigma * opt.anchor_prior_sigma_scale;
-      if (opt.anchor_prior_sigma_scale > 0.0 && s.maxCoeff() > 0.7 * prior) {
-        std::ostringstream w;
-        w << std::setprecision(3) << "anchor " << d.id << ": position sigma " << s.maxCoeff()
-          << " m is close to the prior sigma " << prior
-          << " m: the ranges add little, the estimate is mostly the prior";
-        res.warnings.push_back(w.str());
-      }
-    }
-    if (std::abs(d.bias_los_correlation) > 0.9) {
-      std::ostringstream w;
-      w << std::setprecision(3) << "anchor " << d.id << ": range bias and position along the line of sight are "
-        << "strongly correlated (" << d.bias_los_correlation
-        << "): the anchor is seen from one side; bias and distance trade against each other (stronger priors or "
-           "more varied viewpoints needed)";
-      res.warnings.push_back(w.str());
-    }
   }
   if (opt.estimate_anisotropy) FillAnisotropyDiagnostics(opt, x, sigma_of, diag);
-  res.range_model.residual_sigma_m = diag.after.robust_sigma;
-  if (opt.estimate_scale) {
-    res.range_model.scale = x.scale;
-    res.range_model.scale_sigma = sigma_of(&x.scale, 0);
-  }
-  if (opt.estimate_tag_offset) {
-    res.range_model.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
-    for (int k = 0; k < 3; ++k) res.range_model.tag_offset_sigma[k] = sigma_of(x.dtag_B.data(), k);
-  }
+  FillRangeModel(log, opt, x, diag, sigma_of, res.range_model);
   res.report_markdown = SurveyReport(log, opt, out);
   return out;
 }

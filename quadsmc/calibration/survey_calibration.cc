@@ -461,8 +461,7 @@ void CheckSurveyInputs(const io::FlightLog& log) {
 
 // Every range with the reference pose at its time stamp; a range without
 // truth within max_truth_gap is dropped and counted. Too few left is bad input.
-std::vector<Observation> PairRangesWithTruth(const io::FlightLog& log, double max_truth_gap,
-                                             SurveyDiagnostics& diag) {
+std::vector<Observation> PairRangesWithTruth(const io::FlightLog& log, double max_truth_gap, SurveyDiagnostics& diag) {
   const TruthInterpolator truth(*log.truth, max_truth_gap);
   std::vector<Observation> obs;
   obs.reserve(log.uwb.size());

@@ -4,6 +4,7 @@ add_library(quadsmc_calibration
   truth_interpolation.cc
   survey_calibration.cc
   survey_report.cc
+  survey_solver.cc
   imu_static_calibration.cc
   flight_calibration.cc
   vehicle_identification.cc

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <utility>
 
 #include <ceres/crs_matrix.h>
 
@@ -70,7 +71,14 @@ JacobianCovariance ComputeJacobianCovariance(ceres::Problem& problem, const std:
       AddInformation(problem, blocks, g.ids, g.weight, &H);
     }
   }
-  H = H.selfadjointView<Eigen::Lower>();
+  const Eigen::MatrixXd H_full = H.selfadjointView<Eigen::Lower>();
+  return CovarianceFromInformation(H_full, std::move(out.offset));
+}
+
+JacobianCovariance CovarianceFromInformation(const Eigen::MatrixXd& H, std::map<const double*, int> offset) {
+  JacobianCovariance out;
+  out.offset = std::move(offset);
+  const auto dim = H.rows();
   out.C = Eigen::MatrixXd::Constant(dim, dim, std::numeric_limits<double>::quiet_NaN());
   if (dim == 0) {
     out.ok = true;

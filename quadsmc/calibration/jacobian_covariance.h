@@ -36,6 +36,11 @@ struct JacobianCovariance {
 JacobianCovariance ComputeJacobianCovariance(ceres::Problem& problem, const std::vector<double*>& blocks,
                                              const std::vector<ResidualGroup>& groups = {});
 
+/// C = H^-1 for a symmetric information matrix H (full, not one triangle),
+/// with `offset` the first row of each block; rank deficient (ok false, C
+/// NaN) when the smallest eigenvalue is below 1e-14 of the largest.
+JacobianCovariance CovarianceFromInformation(const Eigen::MatrixXd& H, std::map<const double*, int> offset);
+
 /// Integrated autocorrelation time tau = 1 + 2 sum_k rho_k of a residual
 /// series in time order (rho_k summed up to the first lag where it drops to
 /// or below 0, at most 4096 lags; residuals clipped at 3 robust sigmas so single outliers do not

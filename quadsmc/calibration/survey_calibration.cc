@@ -9,41 +9,19 @@
 #include <set>
 #include <sstream>
 
-#include <ceres/ceres.h>
-
 #include <Eigen/SVD>
 
 #include "quadsmc/calibration/jacobian_covariance.h"
 #include "quadsmc/calibration/range_residuals.h"
 #include "quadsmc/calibration/survey_report.h"
+#include "quadsmc/calibration/survey_solver.h"
 #include "quadsmc/calibration/truth_interpolation.h"
 
 namespace quadsmc::calibration {
 namespace {
 
-// A range with the reference pose of B at its time stamp.
-struct Observation {
-  int anchor{};  // index into log.anchors
-  Eigen::Vector3d p_WB{Eigen::Vector3d::Zero()};
-  Eigen::Matrix3d R_WB{Eigen::Matrix3d::Identity()};
-  double range{};
-  int line{};
-  double t{};  // [s]
-};
-
-// The unknowns, in stable storage (Ceres keeps raw pointers).
-struct Parameters {
-  std::vector<Eigen::Vector3d> p_WA;
-  std::vector<double> bias;  // one per anchor; with kShared all residuals use bias[0]
-  double scale{0.0};
-  Eigen::Vector3d dtag_B{Eigen::Vector3d::Zero()};
-  // Antenna anisotropy coefficients (zero and constant unless estimated).
-  std::vector<AnisotropyCoefficients> c_A;
-  TagAnisotropyCoefficients c_T{TagAnisotropyCoefficients::Zero()};
-  // Not estimated: each anchor's projection of its basis (part of the
-  // model's definition, fixed from the priors before any solve).
-  std::vector<AnisotropyProjection> P_A;
-};
+using Observation = RangeObservation;
+using Parameters = SurveyParameters;
 
 // Each anchor's AnisotropyProjection over the directions it saw the tag
 // from, at the prior anchor positions and the logged lever arm.
@@ -74,11 +52,7 @@ double* BiasBlock(Parameters& x, BiasModel m, int anchor) {
 }
 
 double Predict(const Parameters& x, BiasModel m, const Eigen::Vector3d& tag_offset_B, const Observation& o) {
-  const Eigen::Vector3d p_WT = o.p_WB + o.R_WB * (tag_offset_B + x.dtag_B);
-  const double b = m == BiasModel::kShared ? x.bias[0] : x.bias[o.anchor];
-  const Eigen::Vector3d d_W = p_WT - x.p_WA[o.anchor];
-  const double d = d_W.norm();
-  return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, o.R_WB, x.P_A[o.anchor], x.c_A[o.anchor], x.c_T);
+  return PredictRange(x, m, tag_offset_B, o);
 }
 
 std::vector<double> Residuals(const Parameters& x, BiasModel m, const Eigen::Vector3d& tag_offset_B,
@@ -98,139 +72,6 @@ std::vector<int> Histogram(const std::vector<double>& e) {
   return h;
 }
 
-// Zero-mean priors on the anisotropy coefficients of every anchor in the
-// problem and of the tag. Without a prior (sigma <= 0) the field is free;
-// a pattern the ranges do not see is then rank deficient and the covariance
-// says so.
-void AddAnisotropyPriors(const SurveyOptions& opt, ceres::Problem& problem, Parameters& x) {
-  if (opt.anisotropy_prior_sigma <= 0.0) return;
-  for (auto& c : x.c_A) {
-    if (!opt.anisotropy_anchor_field || !problem.HasParameterBlock(c.data())) continue;
-    problem.AddResidualBlock(
-        VectorPriorResidual<kAnisotropyTerms>::Create(AnisotropyCoefficients::Zero(), opt.anisotropy_prior_sigma),
-        nullptr, c.data());
-  }
-  if (!problem.HasParameterBlock(x.c_T.data())) return;
-  problem.AddResidualBlock(
-      VectorPriorResidual<kTagAnisotropyTerms>::Create(TagAnisotropyCoefficients::Zero(), opt.anisotropy_prior_sigma),
-      nullptr, x.c_T.data());
-}
-
-struct SolveOutcome {
-  std::string summary;
-  bool usable{};
-};
-
-SolveOutcome Solve(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
-                   double sigma, Parameters& x, ceres::Problem* problem_out_owner,
-                   std::vector<std::pair<const double*, int>>* free_blocks,
-                   std::vector<ceres::ResidualBlockId>* range_ids) {
-  ceres::Problem& problem = *problem_out_owner;
-  const int n_anchors = static_cast<int>(log.anchors.size());
-  // One loss shared by every range. The problem owns it from the first range on (and deletes it once);
-  // until then it is ours, so a selection without ranges frees it here.
-  std::unique_ptr<ceres::LossFunction> loss_not_yet_in_problem;
-  const double k = opt.loss_scale_sigmas;
-  if (opt.loss == RobustLoss::kHuber) loss_not_yet_in_problem = std::make_unique<ceres::HuberLoss>(k);
-  if (opt.loss == RobustLoss::kCauchy) loss_not_yet_in_problem = std::make_unique<ceres::CauchyLoss>(k);
-  ceres::LossFunction* const loss = loss_not_yet_in_problem.get();
-  range_ids->clear();
-  for (const auto& o : obs) {
-    if (opt.estimate_anisotropy) {
-      range_ids->push_back(problem.AddResidualBlock(
-          AnisotropicRangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, x.P_A[o.anchor], o.range, sigma),
-          loss, x.p_WA[o.anchor].data(), BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data(),
-          x.c_A[o.anchor].data(), x.c_T.data()));
-      static_cast<void>(loss_not_yet_in_problem.release());  // the problem owns it now
-    } else {
-      range_ids->push_back(problem.AddResidualBlock(
-          RangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, o.range, sigma), loss, x.p_WA[o.anchor].data(),
-          BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data()));
-      static_cast<void>(loss_not_yet_in_problem.release());  // the problem owns it now
-    }
-  }
-  if (opt.estimate_anisotropy) AddAnisotropyPriors(opt, problem, x);
-  if (opt.estimate_anisotropy && !opt.anisotropy_anchor_field) {
-    for (auto& c : x.c_A) {
-      if (problem.HasParameterBlock(c.data())) problem.SetParameterBlockConstant(c.data());
-    }
-  }
-  for (int a = 0; a < n_anchors; ++a) {
-    const double* p = x.p_WA[a].data();
-    if (!problem.HasParameterBlock(p)) continue;  // an anchor without ranges is left out of the problem
-    const double s = log.anchors[a].sigma;
-    if (s <= 0.0) {
-      problem.SetParameterBlockConstant(x.p_WA[a].data());
-    } else if (opt.anchor_prior_sigma_scale > 0.0) {
-      problem.AddResidualBlock(VectorPriorResidual<3>::Create(log.anchors[a].p_WA, s * opt.anchor_prior_sigma_scale),
-                               nullptr, x.p_WA[a].data());
-    }
-  }
-  const int n_bias = opt.bias == BiasModel::kShared ? 1 : n_anchors;
-  for (int a = 0; a < n_bias; ++a) {
-    double* b = &x.bias[a];
-    if (!problem.HasParameterBlock(b)) continue;
-    if (opt.bias == BiasModel::kNone) {
-      problem.SetParameterBlockConstant(b);
-    } else if (opt.bias_prior_sigma > 0.0) {
-      problem.AddResidualBlock(
-          VectorPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>::Zero(), opt.bias_prior_sigma), nullptr, b);
-    }
-  }
-  if (!opt.estimate_scale) {
-    problem.SetParameterBlockConstant(&x.scale);
-  } else if (opt.scale_prior_sigma > 0.0) {
-    problem.AddResidualBlock(VectorPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>::Zero(), opt.scale_prior_sigma),
-                             nullptr, &x.scale);
-  }
-  if (!opt.estimate_tag_offset) {
-    problem.SetParameterBlockConstant(x.dtag_B.data());
-  } else if (opt.tag_offset_prior_sigma > 0.0) {
-    problem.AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma),
-                             nullptr, x.dtag_B.data());
-  }
-
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  so.max_num_iterations = opt.max_iterations;
-  so.num_threads = opt.num_threads;
-  so.function_tolerance = 1e-10;
-  so.parameter_tolerance = 1e-10;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-
-  if (free_blocks) {
-    free_blocks->clear();
-    std::vector<double*> blocks;
-    problem.GetParameterBlocks(&blocks);
-    for (double* b : blocks) {
-      if (!problem.IsParameterBlockConstant(b)) free_blocks->push_back({b, problem.ParameterBlockSize(b)});
-    }
-  }
-  return {summary.BriefReport(), summary.IsSolutionUsable()};
-}
-
-// A candidate fitted to all ranges, with what the leave-fold-out refits need:
-// the problem at the solution, its free blocks and the range residual ids
-// (in the order of the observations).
-struct FittedCandidate {
-  Parameters x;
-  double sigma{};  // [m] range sigma of the fit
-  std::unique_ptr<ceres::Problem> problem;
-  std::vector<std::pair<const double*, int>> free_blocks;
-  std::vector<ceres::ResidualBlockId> range_ids;
-};
-
-// IRLS weight rho'(z^2) of the robust loss at whitened residual z (the
-// weight of that residual in the Gauss-Newton normal equations).
-double RobustWeight(RobustLoss loss, double k, double z) {
-  const double a = std::abs(z);
-  if (loss == RobustLoss::kHuber) return a <= k ? 1.0 : k / a;
-  if (loss == RobustLoss::kCauchy) return 1.0 / (1.0 + (z * z) / (k * k));
-  return 1.0;
-}
-
 // Held-out residuals of every fold by a linearised refit: from the full-data
 // optimum x*, the Gauss-Newton step of the problem without fold f,
 //   dx_f = -(H - H_f)^-1 (g - g_f),   H = sum w_i J_i^T J_i,  g = sum w_i J_i^T r_i
@@ -238,61 +79,23 @@ double RobustWeight(RobustLoss loss, double k, double z) {
 // e_i = sigma (r_i + J_i dx_f). Exact for a linear model with fixed IRLS
 // weights; the candidates here are near-linear within a fold's pull (the
 // step is a few sigma / sqrt(n) at most), so one step replaces a refit.
-std::vector<double> LeaveFoldOutResiduals(FittedCandidate& fc, const SurveyOptions& opt, const std::vector<int>& fold,
+// The rows are evaluated twice (accumulate, then predict) rather than
+// stored: memory of k_folds normal matrices, not of the ranges.
+std::vector<double> LeaveFoldOutResiduals(const SurveyProblem& problem, const Parameters& x,
+                                          const std::vector<Observation>& obs, const std::vector<int>& fold,
                                           int k_folds) {
-  std::vector<double*> blocks;
-  std::map<const double*, int> offset;
-  int dim = 0;
-  for (const auto& [b, n] : fc.free_blocks) {
-    blocks.push_back(const_cast<double*>(b));
-    offset[b] = dim;
-    dim += n;
-  }
-  const std::size_t n_obs = fc.range_ids.size();
-  std::vector<double> e_out(n_obs, 0.0);
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = blocks;
-  eo.apply_loss_function = false;
-  eo.num_threads = 1;
-  std::vector<ceres::ResidualBlockId> all;
-  fc.problem->GetResidualBlocks(&all);
-  const std::set<ceres::ResidualBlockId> ranges(fc.range_ids.begin(), fc.range_ids.end());
-  std::vector<ceres::ResidualBlockId> priors;
-  for (auto id : all) {
-    if (!ranges.count(id)) priors.push_back(id);
-  }
-  // Accumulate w J^T J and w J^T r into per-fold and prior parts.
+  const int dim = problem.Dim();
   std::vector<Eigen::MatrixXd> H_fold(k_folds, Eigen::MatrixXd::Zero(dim, dim));
   std::vector<Eigen::VectorXd> g_fold(k_folds, Eigen::VectorXd::Zero(dim));
-  Eigen::MatrixXd H_prior = Eigen::MatrixXd::Zero(dim, dim);
-  Eigen::VectorXd g_prior = Eigen::VectorXd::Zero(dim);
-  const auto accumulate = [&](const std::vector<ceres::ResidualBlockId>& ids, bool are_ranges,
-                              std::vector<double>* r_out, ceres::CRSMatrix* J_out) {
-    if (ids.empty()) return;
-    eo.residual_blocks = ids;
-    double cost = 0.0;
-    std::vector<double> r;
-    ceres::CRSMatrix J;
-    fc.problem->Evaluate(eo, &cost, &r, nullptr, &J);
-    for (int row = 0; row < J.num_rows; ++row) {
-      const double w = are_ranges ? RobustWeight(opt.loss, opt.loss_scale_sigmas, r[row]) : 1.0;
-      Eigen::MatrixXd& H = are_ranges ? H_fold[fold[row]] : H_prior;
-      Eigen::VectorXd& g = are_ranges ? g_fold[fold[row]] : g_prior;
-      for (int p = J.rows[row]; p < J.rows[row + 1]; ++p) {
-        g[J.cols[p]] += w * J.values[p] * r[row];
-        for (int q = J.rows[row]; q < J.rows[row + 1]; ++q) H(J.cols[p], J.cols[q]) += w * J.values[p] * J.values[q];
-      }
-    }
-    if (r_out) *r_out = std::move(r);
-    if (J_out) *J_out = std::move(J);
-  };
-  std::vector<double> r;
-  ceres::CRSMatrix J;
-  accumulate(fc.range_ids, true, &r, &J);
-  accumulate(priors, false, nullptr, nullptr);
-  Eigen::MatrixXd H = H_prior;
-  Eigen::VectorXd g = g_prior;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+  problem.AddPriors(x, nullptr, &H, &g);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const RangeRow row = problem.Row(x, obs[i]);
+    AddRow(row, problem.RobustWeight(row.r), H_fold[fold[i]], g_fold[fold[i]]);
+  }
   for (int f = 0; f < k_folds; ++f) {
+    H_fold[f] = H_fold[f].selfadjointView<Eigen::Lower>();
     H += H_fold[f];
     g += g_fold[f];
   }
@@ -303,11 +106,12 @@ std::vector<double> LeaveFoldOutResiduals(FittedCandidate& fc, const SurveyOptio
     const Eigen::MatrixXd Ht = H - H_fold[f] + 1e-9 * H.diagonal().cwiseMax(1e-12).asDiagonal().toDenseMatrix();
     dx[f] = -Ht.ldlt().solve(g - g_fold[f]);
   }
-  for (std::size_t i = 0; i < n_obs; ++i) {
-    const int row = static_cast<int>(i);
-    double ri = r[i];
-    for (int p = J.rows[row]; p < J.rows[row + 1]; ++p) ri += J.values[p] * dx[fold[i]][J.cols[p]];
-    e_out[i] = fc.sigma * ri;
+  std::vector<double> e_out(obs.size(), 0.0);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const RangeRow row = problem.Row(x, obs[i]);
+    double ri = row.r;
+    for (int p = 0; p < row.n; ++p) ri += row.J[p] * dx[fold[i]][row.col[p]];
+    e_out[i] = problem.Sigma() * ri;
   }
   return e_out;
 }
@@ -353,9 +157,7 @@ std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const Survey
     rich.bias = cand.back().bias;
     rich.estimate_tag_offset = cand.back().tag_offset;
     rich.estimate_anisotropy = cand.back().anisotropy;
-    ceres::Problem problem;
-    std::vector<ceres::ResidualBlockId> ids;
-    Solve(log, rich, obs, sigma, x_rich, &problem, nullptr, &ids);
+    SurveyProblem(log, rich, obs, sigma).Solve(x_rich, opt.max_iterations);
     sigma = std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
   }
   const auto start_of = [&](const SurveyModelScore& c) {
@@ -380,13 +182,11 @@ std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const Survey
     oc.bias = cand[c].bias;
     oc.estimate_tag_offset = cand[c].tag_offset;
     oc.estimate_anisotropy = cand[c].anisotropy;
-    FittedCandidate fc;
-    fc.x = start_of(cand[c]);
-    fc.sigma = sigma;
-    fc.problem = std::make_unique<ceres::Problem>();
-    Solve(log, oc, obs, sigma, fc.x, fc.problem.get(), &fc.free_blocks, &fc.range_ids);
-    cand[c].range_sigma = Summarise(Residuals(fc.x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
-    const std::vector<double> e = LeaveFoldOutResiduals(fc, oc, fold, k_folds);
+    Parameters x = start_of(cand[c]);
+    const SurveyProblem problem(log, oc, obs, sigma);
+    problem.Solve(x, opt.max_iterations);
+    cand[c].range_sigma = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
+    const std::vector<double> e = LeaveFoldOutResiduals(problem, x, obs, fold, k_folds);
     double sum = 0.0;
     for (std::size_t i = 0; i < obs.size(); ++i) sum += loss[c][i] = HuberLoss(e[i] / sigma, k);
     cand[c].cv_loss = sum / static_cast<double>(obs.size());
@@ -506,11 +306,9 @@ void ApplyChosenModel(const std::vector<SurveyModelScore>& scores, SurveyOptions
   }
 }
 
-// The solved problem of the final fit, kept for the covariance.
+// The final fit: its problem (for the covariance) and how the solve went.
 struct FinalFit {
-  std::unique_ptr<ceres::Problem> problem;
-  std::vector<std::pair<const double*, int>> free_blocks;
-  std::vector<ceres::ResidualBlockId> range_ids;  // in the order of the observations
+  std::unique_ptr<SurveyProblem> problem;
   SolveOutcome outcome;
   double sigma{};  // [m] range sigma of the last solve
 };
@@ -526,43 +324,42 @@ FinalFit FitModel(const io::FlightLog& log, const SurveyOptions& opt, const std:
       const ResidualStats s = Summarise(Residuals(x, opt.bias, log.meta.tag_offset_B, obs));
       fit.sigma = std::max(s.robust_sigma, 1e-3);
     }
-    fit.problem = std::make_unique<ceres::Problem>();
-    fit.outcome = Solve(log, opt, obs, fit.sigma, x, fit.problem.get(), &fit.free_blocks, &fit.range_ids);
+    fit.problem = std::make_unique<SurveyProblem>(log, opt, obs, fit.sigma);
+    fit.outcome = fit.problem->Solve(x, opt.max_iterations);
   }
   return fit;
 }
 
 // Covariance of every free block, jointly (for correlations), from the
-// Jacobian. Each anchor's ranges count with weight 1 / tau_a, tau_a the
+// Jacobian at the solution with the robust loss's IRLS weights (as the solver
+// saw the ranges). Each anchor's ranges count with weight 1 / tau_a, tau_a the
 // integrated autocorrelation time of its residual series (kept in diag):
 // residuals that stay correlated over many ranges (unmodelled antenna and
 // multipath errors that vary slowly along the path) carry n / tau_a
 // independent samples' worth of information, not n.
 JacobianCovariance CorrelatedCovariance(const io::FlightLog& log, const SurveyOptions& opt,
                                         const std::vector<Observation>& obs, const std::vector<double>& e_solved,
-                                        FinalFit& fit, SurveyDiagnostics& diag) {
+                                        const FinalFit& fit, const Parameters& x, SurveyDiagnostics& diag) {
   const int n_anchors = static_cast<int>(log.anchors.size());
-  std::vector<ResidualGroup> groups(n_anchors + 1);
   std::vector<std::vector<double>> series(n_anchors);
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    series[obs[i].anchor].push_back(e_solved[i]);
-    groups[obs[i].anchor].ids.push_back(fit.range_ids[i]);
-  }
+  for (std::size_t i = 0; i < obs.size(); ++i) series[obs[i].anchor].push_back(e_solved[i]);
   diag.autocorrelation_time.assign(n_anchors, 1.0);
   for (int a = 0; a < n_anchors; ++a) {
     if (opt.correlated_residuals) diag.autocorrelation_time[a] = IntegratedAutocorrelationTime(series[a]);
-    groups[a].weight = 1.0 / diag.autocorrelation_time[a];
   }
-  std::vector<ceres::ResidualBlockId> all;
-  fit.problem->GetResidualBlocks(&all);
-  const std::set<ceres::ResidualBlockId> ranges(fit.range_ids.begin(), fit.range_ids.end());
-  for (auto id : all) {
-    if (!ranges.count(id)) groups[n_anchors].ids.push_back(id);  // the priors
+  const SurveyProblem& problem = *fit.problem;
+  const int dim = problem.Dim();
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);  // not used: the gradient at the optimum
+  for (const auto& o : obs) {
+    const RangeRow row = problem.Row(x, o);
+    AddRow(row, problem.RobustWeight(row.r) / diag.autocorrelation_time[o.anchor], H, g);
   }
-  std::vector<double*> blocks;
-  blocks.reserve(fit.free_blocks.size());
-  for (const auto& [b, n] : fit.free_blocks) blocks.push_back(const_cast<double*>(b));
-  return ComputeJacobianCovariance(*fit.problem, blocks, groups);
+  problem.AddPriors(x, nullptr, &H, nullptr);
+  const Eigen::MatrixXd H_full = H.selfadjointView<Eigen::Lower>();
+  std::map<const double*, int> offset;
+  for (const auto& [b, col] : problem.FreeBlocks(x)) offset[b] = col;
+  return CovarianceFromInformation(H_full, std::move(offset));
 }
 
 // Per-anchor residual statistics, histograms and outliers (diag.anchors);
@@ -774,7 +571,7 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   if (!fit.outcome.usable) throw std::runtime_error("survey calibration: solver failed: " + fit.outcome.summary);
 
   const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
-  const JacobianCovariance jc = CorrelatedCovariance(log, opt, obs, e_after, fit, diag);
+  const JacobianCovariance jc = CorrelatedCovariance(log, opt, obs, e_after, fit, x, diag);
   if (!jc.ok) {
     res.warnings.push_back(
         "covariance could not be computed (the problem is rank deficient): some parameters are not determined by "

@@ -112,8 +112,7 @@ RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o
     f_T = Degree2Harmonics<double>(u_T);
     m += x.c_A[a].dot(f_A) + x.c_T.dot(f_T);
     // Gradient of the direction bias in u, then through u = d_W / |d_W|.
-    const Eigen::Matrix<double, kAnisotropyTerms, 3> Df_A =
-        Degree2HarmonicsGradient(u) - P.bottomRows<3>().transpose();
+    const Eigen::Matrix<double, kAnisotropyTerms, 3> Df_A = Degree2HarmonicsGradient(u) - P.bottomRows<3>().transpose();
     const Eigen::Vector3d grad_u =
         Df_A.transpose() * x.c_A[a] - o.R_WB * (Degree2HarmonicsGradient(u_T).transpose() * x.c_T);
     G += (grad_u - u * u.dot(grad_u)) / d;
@@ -297,8 +296,8 @@ SolveOutcome SurveyProblem::Solve(SurveyParameters& x, int max_iterations) const
     }
   }
   std::ostringstream s;
-  s << "Levenberg-Marquardt on the normal equations, " << dim_ << " parameters, " << obs_.size() << " ranges: "
-    << out.iterations << " iterations, cost " << cost0 << " -> " << cur.cost << ", " << termination;
+  s << "Levenberg-Marquardt on the normal equations, " << dim_ << " parameters, " << obs_.size()
+    << " ranges: " << out.iterations << " iterations, cost " << cost0 << " -> " << cur.cost << ", " << termination;
   out.summary = s.str();
   out.usable = std::isfinite(cur.cost) && termination.rfind("FAILURE", 0) != 0;
   return out;

@@ -1,4 +1,5 @@
 quadsmc_add_test(survey_calibration_test SOURCES survey_calibration_test.cc LIBS quadsmc::calibration quadsmc_synthetic_logs)
+quadsmc_add_test(survey_solver_test SOURCES survey_solver_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(truth_interpolation_test SOURCES truth_interpolation_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(calibration_result_test SOURCES calibration_result_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(imu_static_calibration_test SOURCES imu_static_calibration_test.cc LIBS quadsmc::calibration quadsmc_synthetic_logs)

@@ -90,11 +90,14 @@ std::vector<double> LeaveFoldOutResiduals(const SurveyProblem& problem, const Pa
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
   problem.AddPriors(x, nullptr, &H, &g);
+  const int n_anchors = static_cast<int>(x.p_WA.size());
+  NormalAccumulator acc(k_folds * n_anchors);
   for (std::size_t i = 0; i < obs.size(); ++i) {
     const RangeRow row = problem.Row(x, obs[i]);
-    AddRow(row, problem.RobustWeight(row.r), H_fold[fold[i]], g_fold[fold[i]]);
+    acc.Add(fold[i] * n_anchors + obs[i].anchor, row, problem.RobustWeight(row.r));
   }
   for (int f = 0; f < k_folds; ++f) {
+    for (int a = 0; a < n_anchors; ++a) acc.AddSlotTo(f * n_anchors + a, H_fold[f], g_fold[f]);
     H_fold[f] = H_fold[f].selfadjointView<Eigen::Lower>();
     H += H_fold[f];
     g += g_fold[f];
@@ -351,10 +354,12 @@ JacobianCovariance CorrelatedCovariance(const io::FlightLog& log, const SurveyOp
   const int dim = problem.Dim();
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);  // not used: the gradient at the optimum
+  NormalAccumulator acc(n_anchors);
   for (const auto& o : obs) {
     const RangeRow row = problem.Row(x, o);
-    AddRow(row, problem.RobustWeight(row.r) / diag.autocorrelation_time[o.anchor], H, g);
+    acc.Add(o.anchor, row, problem.RobustWeight(row.r) / diag.autocorrelation_time[o.anchor]);
   }
+  acc.AddTo(H, g);
   problem.AddPriors(x, nullptr, &H, nullptr);
   const Eigen::MatrixXd H_full = H.selfadjointView<Eigen::Lower>();
   std::map<const double*, int> offset;

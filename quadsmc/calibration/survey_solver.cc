@@ -42,14 +42,34 @@ double PredictRange(const SurveyParameters& x, BiasModel bias, const Eigen::Vect
   return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, o.R_WB, x.P_A[o.anchor], x.c_A[o.anchor], x.c_T);
 }
 
-void AddRow(const RangeRow& row, double w, Eigen::MatrixXd& H, Eigen::VectorXd& g) {
-  for (int p = 0; p < row.n; ++p) {
-    const double wJp = w * row.J[p];
-    g[row.col[p]] += wJp * row.r;
-    for (int q = 0; q < row.n; ++q) {
-      if (row.col[p] >= row.col[q]) H(row.col[p], row.col[q]) += wJp * row.J[q];
-    }
+void NormalAccumulator::Add(int slot, const RangeRow& row, double w) {
+  Slot& s = slots_[slot];
+  if (s.n < 0) {
+    s.n = row.n;
+    s.col = row.col;
+  } else if (s.n != row.n || s.col[0] != row.col[0]) {
+    throw std::logic_error("NormalAccumulator: rows of one slot with different columns");
   }
+  // Lower triangle, column by column (contiguous in the column-major slot).
+  for (int q = 0; q < row.n; ++q) {
+    const double wJq = w * row.J[q];
+    s.g[q] += wJq * row.r;
+    for (int p = q; p < row.n; ++p) s.H(p, q) += wJq * row.J[p];
+  }
+}
+
+void NormalAccumulator::AddSlotTo(int slot, Eigen::MatrixXd& H, Eigen::VectorXd& g) const {
+  const Slot& s = slots_[slot];
+  // Columns of a row are ascending (SurveyProblem::Row), so (p >= q) lands in
+  // the lower triangle of H.
+  for (int q = 0; q < s.n; ++q) {
+    g[s.col[q]] += s.g[q];
+    for (int p = q; p < s.n; ++p) H(s.col[p], s.col[q]) += s.H(p, q);
+  }
+}
+
+void NormalAccumulator::AddTo(Eigen::MatrixXd& H, Eigen::VectorXd& g) const {
+  for (int k = 0; k < static_cast<int>(slots_.size()); ++k) AddSlotTo(k, H, g);
 }
 
 SurveyProblem::SurveyProblem(const io::FlightLog& log, const SurveyOptions& opt,
@@ -231,11 +251,13 @@ double SurveyProblem::FreeNorm(const SurveyParameters& x) const {
 
 SurveyProblem::Normal SurveyProblem::Accumulate(const SurveyParameters& x) const {
   Normal n{0.0, Eigen::MatrixXd::Zero(dim_, dim_), Eigen::VectorXd::Zero(dim_)};
+  NormalAccumulator acc(static_cast<int>(log_.anchors.size()));
   for (const auto& o : obs_) {
     const RangeRow row = Row(x, o);
     n.cost += RobustCost(row.r);
-    AddRow(row, RobustWeight(row.r), n.H, n.g);
+    acc.Add(o.anchor, row, RobustWeight(row.r));
   }
+  acc.AddTo(n.H, n.g);
   AddPriors(x, &n.cost, &n.H, &n.g);
   n.H = n.H.selfadjointView<Eigen::Lower>();
   return n;

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -124,7 +125,30 @@ class SurveyProblem {
   int scale_col_{-1}, dtag_col_{-1}, c_T_col_{-1};
 };
 
-/// Adds w * row.J^T row.J (lower triangle) to H and w * row.J * row.r to g.
-void AddRow(const RangeRow& row, double w, Eigen::MatrixXd& H, Eigen::VectorXd& g);
+/// Sums w J^T J and w J^T r of range rows in slots (one per anchor, or per
+/// anchor and fold) whose rows share their columns: every row of one anchor
+/// has the same free columns, so a slot is a small dense matrix, and the sum
+/// is scattered into the full normal equations once.
+class NormalAccumulator {
+ public:
+  explicit NormalAccumulator(int n_slots) : slots_(n_slots) {}
+  /// Adds w J^T J and w J^T r of `row` to `slot` (all rows of a slot must
+  /// have the same columns).
+  void Add(int slot, const RangeRow& row, double w);
+  /// Adds the sum of `slot` to H (lower triangle) and g.
+  void AddSlotTo(int slot, Eigen::MatrixXd& H, Eigen::VectorXd& g) const;
+  /// Adds every slot to H (lower triangle) and g.
+  void AddTo(Eigen::MatrixXd& H, Eigen::VectorXd& g) const;
+
+ private:
+  struct Slot {
+    int n{-1};
+    std::array<int, RangeRow::kMaxEntries> col{};
+    Eigen::Matrix<double, RangeRow::kMaxEntries, RangeRow::kMaxEntries> H{
+        Eigen::Matrix<double, RangeRow::kMaxEntries, RangeRow::kMaxEntries>::Zero()};
+    Eigen::Matrix<double, RangeRow::kMaxEntries, 1> g{Eigen::Matrix<double, RangeRow::kMaxEntries, 1>::Zero()};
+  };
+  std::vector<Slot> slots_;
+};
 
 }  // namespace quadsmc::calibration

@@ -31,7 +31,7 @@ std::vector<AnisotropyProjection> AnisotropyProjections(const io::FlightLog& log
   std::vector<Eigen::Matrix<double, 4 + kAnisotropyTerms, 4 + kAnisotropyTerms>> M(
       n_anchors, Eigen::Matrix<double, 4 + kAnisotropyTerms, 4 + kAnisotropyTerms>::Zero());
   for (const auto& o : obs) {
-    const Eigen::Vector3d u = (o.p_WB + o.R_WB * log.meta.tag_offset_B - log.anchors[o.anchor].p_WA).normalized();
+    const Eigen::Vector3d u = (o.p_WB + o.q_WB * log.meta.tag_offset_B - log.anchors[o.anchor].p_WA).normalized();
     Eigen::Matrix<double, 4 + kAnisotropyTerms, 1> v;
     v << 1.0, u, Degree2Harmonics<double>(u);
     M[o.anchor] += v * v.transpose();
@@ -139,11 +139,11 @@ std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const Survey
   const int k_folds = std::max(2, opt.cv_folds);
   // Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
   // holds two separate stretches of the path).
-  const double t0 = obs.front().t, t1 = obs.back().t;
+  const double t0 = log.uwb[obs.front().uwb_row].t, t1 = log.uwb[obs.back().uwb_row].t;
   const double span = std::max(t1 - t0, 1e-9);
   std::vector<int> fold(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
-    const int block = std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (obs[i].t - t0) / span));
+    const int block = std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (log.uwb[obs[i].uwb_row].t - t0) / span));
     fold[i] = block % k_folds;
   }
 
@@ -268,13 +268,15 @@ std::vector<Observation> PairRangesWithTruth(const io::FlightLog& log, double ma
   const TruthInterpolator truth(*log.truth, max_truth_gap);
   std::vector<Observation> obs;
   obs.reserve(log.uwb.size());
-  for (const auto& u : log.uwb) {
+  for (std::size_t k = 0; k < log.uwb.size(); ++k) {
+    const io::UwbRange& u = log.uwb[k];
     const auto pose = truth.At(u.t);
     if (!pose) {
       ++diag.n_ranges_dropped_truth_gap;
       continue;
     }
-    obs.push_back({log.AnchorIndex(u.anchor), pose->p_WB, pose->R_WB, u.range, u.line, u.t});
+    obs.push_back(
+        {log.AnchorIndex(u.anchor), static_cast<int>(k), pose->p_WB, Eigen::Quaterniond(pose->R_WB), u.range});
   }
   diag.n_ranges_used = static_cast<int>(obs.size());
   if (obs.size() < 10 * log.anchors.size()) {
@@ -385,9 +387,9 @@ std::vector<Eigen::Vector3d> FillResidualDiagnostics(const io::FlightLog& log, c
     ea[a].push_back(e_after[i]);
     if (std::abs(e_after[i] - diag.after.median) > outlier_threshold) {
       ++diag.anchors[a].n_outliers;
-      diag.anchors[a].outlier_lines.push_back(obs[i].line);
+      diag.anchors[a].outlier_lines.push_back(log.uwb[obs[i].uwb_row].line);
     }
-    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].R_WB * (log.meta.tag_offset_B + x.dtag_B);
+    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].q_WB * (log.meta.tag_offset_B + x.dtag_B);
     los[a] += (x.p_WA[a] - p_WT).normalized();
   }
   for (int a = 0; a < n_anchors; ++a) {

@@ -35,11 +35,12 @@ void Push(RangeRow& row, int col, double J) {
 
 double PredictRange(const SurveyParameters& x, BiasModel bias, const Eigen::Vector3d& tag_offset_B,
                     const RangeObservation& o) {
-  const Eigen::Vector3d p_WT = o.p_WB + o.R_WB * (tag_offset_B + x.dtag_B);
+  const Eigen::Matrix3d R_WB = o.R_WB();
+  const Eigen::Vector3d p_WT = o.p_WB + R_WB * (tag_offset_B + x.dtag_B);
   const double b = bias == BiasModel::kShared ? x.bias[0] : x.bias[o.anchor];
   const Eigen::Vector3d d_W = p_WT - x.p_WA[o.anchor];
   const double d = d_W.norm();
-  return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, o.R_WB, x.P_A[o.anchor], x.c_A[o.anchor], x.c_T);
+  return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, R_WB, x.P_A[o.anchor], x.c_A[o.anchor], x.c_T);
 }
 
 void NormalAccumulator::Add(int slot, const RangeRow& row, double w) {
@@ -114,7 +115,8 @@ SurveyProblem::SurveyProblem(const io::FlightLog& log, const SurveyOptions& opt,
 RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o) const {
   const int a = o.anchor;
   const int ib = opt_.bias == BiasModel::kShared ? 0 : a;
-  const Eigen::Vector3d p_WT = o.p_WB + o.R_WB * (log_.meta.tag_offset_B + x.dtag_B);
+  const Eigen::Matrix3d R_WB = o.R_WB();
+  const Eigen::Vector3d p_WT = o.p_WB + R_WB * (log_.meta.tag_offset_B + x.dtag_B);
   const Eigen::Vector3d d_W = p_WT - x.p_WA[a];
   const double d = d_W.norm();
   const Eigen::Vector3d u = d_W / d;  // anchor -> tag, W
@@ -124,7 +126,7 @@ RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o
   Eigen::Matrix<double, kAnisotropyTerms, 1> f_A = Eigen::Matrix<double, kAnisotropyTerms, 1>::Zero();
   Eigen::Matrix<double, kTagAnisotropyTerms, 1> f_T = Eigen::Matrix<double, kTagAnisotropyTerms, 1>::Zero();
   if (opt_.estimate_anisotropy) {
-    const Eigen::Vector3d u_T = -(o.R_WB.transpose() * u);  // tag -> anchor, B
+    const Eigen::Vector3d u_T = -(R_WB.transpose() * u);  // tag -> anchor, B
     const AnisotropyProjection& P = x.P_A[a];
     Eigen::Vector4d g4;
     g4 << 1.0, u;
@@ -134,7 +136,7 @@ RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o
     // Gradient of the direction bias in u, then through u = d_W / |d_W|.
     const Eigen::Matrix<double, kAnisotropyTerms, 3> Df_A = Degree2HarmonicsGradient(u) - P.bottomRows<3>().transpose();
     const Eigen::Vector3d grad_u =
-        Df_A.transpose() * x.c_A[a] - o.R_WB * (Degree2HarmonicsGradient(u_T).transpose() * x.c_T);
+        Df_A.transpose() * x.c_A[a] - R_WB * (Degree2HarmonicsGradient(u_T).transpose() * x.c_T);
     G += (grad_u - u * u.dot(grad_u)) / d;
   }
   RangeRow row;
@@ -146,7 +148,7 @@ RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o
   Push(row, bias_col_[ib], -inv_s);
   Push(row, scale_col_, -d * inv_s);
   if (dtag_col_ >= 0) {
-    const Eigen::Vector3d J_dtag = -(o.R_WB.transpose() * G) * inv_s;
+    const Eigen::Vector3d J_dtag = -(R_WB.transpose() * G) * inv_s;
     for (int k = 0; k < 3; ++k) Push(row, dtag_col_ + k, J_dtag[k]);
   }
   if (c_A_col_[a] >= 0) {

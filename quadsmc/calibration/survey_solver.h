@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "quadsmc/calibration/range_residuals.h"
 #include "quadsmc/calibration/survey_calibration.h"
@@ -23,14 +24,15 @@
 
 namespace quadsmc::calibration {
 
-/// A range with the reference pose of B at its time stamp.
+/// A range with the reference pose of B at its time stamp (80 bytes: a
+/// long log holds millions of them).
 struct RangeObservation {
-  int anchor{};  ///< index into log.anchors
+  int anchor{};   ///< index into log.anchors
+  int uwb_row{};  ///< index into log.uwb (its time and uwb.csv line)
   Eigen::Vector3d p_WB{Eigen::Vector3d::Zero()};
-  Eigen::Matrix3d R_WB{Eigen::Matrix3d::Identity()};
-  double range{};  ///< [m]
-  int line{};      ///< uwb.csv line
-  double t{};      ///< [s]
+  Eigen::Quaterniond q_WB{Eigen::Quaterniond::Identity()};  ///< body to world, unit
+  double range{};                                           ///< [m]
+  Eigen::Matrix3d R_WB() const { return q_WB.toRotationMatrix(); }
 };
 
 /// The unknowns of the range model (every block, estimated or not).

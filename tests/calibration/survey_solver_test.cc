@@ -42,7 +42,7 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     RangeObservation o;
     o.anchor = i % 3;
     o.p_WB = vec3(-1.5, 1.5);
-    o.R_WB = Eigen::AngleAxisd(uniform(0.0, 3.1), vec3(-1.0, 1.0).normalized()).toRotationMatrix();
+    o.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(uniform(0.0, 3.1), vec3(-1.0, 1.0).normalized()));
     o.range = uniform(1.0, 5.0);
     obs.push_back(o);
   }
@@ -66,7 +66,7 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     std::map<int, double> analytic;
     for (int p = 0; p < row.n; ++p) analytic[row.col[p]] = row.J[p];
     std::unique_ptr<ceres::CostFunction> cf(
-        AnisotropicRangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, x.P_A[a], o.range, kSigma));
+        AnisotropicRangeResidual::Create(o.p_WB, o.R_WB(), log.meta.tag_offset_B, x.P_A[a], o.range, kSigma));
     const double* blocks[] = {x.p_WA[a].data(), &x.bias[a], &x.scale, x.dtag_B.data(), x.c_A[a].data(), x.c_T.data()};
     const int sizes[] = {3, 1, 1, 3, kAnisotropyTerms, kTagAnisotropyTerms};
     std::vector<std::vector<double>> J(6);

@@ -34,14 +34,9 @@ std::string Cm(double m) {
   s << std::fixed << std::setprecision(1) << 100.0 * m;
   return s.str();
 }
-}  // namespace
 
-std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, const SurveyOutput& out) {
-  const auto& d = out.diagnostics;
-  const auto& r = out.result;
-  std::ostringstream m;
-  m << "# quadsmc calibration report: survey\n\n";
-  m << "Log: `" << log.folder << "`\n\n";
+// The range model and the settings of the run.
+void RangeModelSection(std::ostream& m, const SurveyOptions& opt, const SurveyDiagnostics& d) {
   m << "## Range model\n\n";
   m << "rho = (1 + s) |p_WA - p_WT| + b_A, p_WT = p_WB + R_WB (tag_offset_B + dtag_B)\n\n";
   m << "- bias: " << Name(opt.bias);
@@ -71,6 +66,10 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
   m << "- ranges used: " << d.n_ranges_used << "; dropped (no truth within " << opt.max_truth_gap * 1e3
     << " ms, truth gaps): " << d.n_ranges_dropped_truth_gap << "\n\n";
 
+}
+
+// Every candidate's score and the choice.
+void ModelSelectionSection(std::ostream& m, const SurveyOptions& opt, const SurveyDiagnostics& d) {
   m << "## Model selection\n\n";
   if (d.model_scores.empty()) {
     m << "Model given by the user (no selection).\n\n";
@@ -90,9 +89,17 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
     }
     m << "\n";
   }
+}
+
+// The warnings of the result.
+void WarningsSection(std::ostream& m, const CalibrationResult& r) {
   m << "## Warnings\n\n";
   if (r.warnings.empty()) m << "none\n";
   for (const auto& w : r.warnings) m << "- " << w << "\n";
+}
+
+// Prior against estimate per anchor, then the shared range-model terms.
+void AnchorsSection(std::ostream& m, const io::FlightLog& log, const SurveyOptions& opt, const SurveyDiagnostics& d, const CalibrationResult& r) {
   m << "\n## Anchors: prior vs estimate\n\n1-sigma from the Jacobian at the solution, each anchor's ranges weighted by "
        "1 / tau (tau = integrated autocorrelation time of its residuals, in ranges):";
   for (std::size_t a = 0; a < d.autocorrelation_time.size(); ++a) {
@@ -125,6 +132,10 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
     m << "\nTag offset tag_offset_B (log.yaml + correction) = [" << Cm(t.x()) << ", " << Cm(t.y()) << ", " << Cm(t.z())
       << "] cm +- [" << Cm(s.x()) << ", " << Cm(s.y()) << ", " << Cm(s.z()) << "] cm\n";
   }
+}
+
+// The fitted direction-dependent fields, when estimated.
+void AnisotropySection(std::ostream& m, const SurveyOptions& opt, const SurveyDiagnostics& d, const CalibrationResult& r) {
   if (opt.estimate_anisotropy) {
     m << "\n## Antenna anisotropy\n\nRMS over all directions of the fitted direction-dependent bias, and the share "
          "of its prior uncertainty the data removed (0: never seen, the field stays at its prior of zero; 1: fully "
@@ -137,6 +148,10 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
     m << "| tag | " << Cm(d.anisotropy_rms_tag) << " | " << std::setprecision(2) << d.anisotropy_observed_tag << " |\n";
     m << std::setprecision(6);
   }
+}
+
+// Residual statistics before and after, per anchor and for all.
+void ResidualsSection(std::ostream& m, const SurveyOptions& opt, const SurveyDiagnostics& d) {
   m << "\n## Range residuals e = measured - model [cm], before (prior anchors, no bias/scale) and after\n\n";
   m << "| anchor | n | before median | before 1.48MAD | before RMS | after median | after 1.48MAD | after RMS | "
        "outliers |\n";
@@ -154,6 +169,10 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
   row("all", d.before, d.after, total_out);
   m << "\nOutlier: |e - median| > " << opt.outlier_sigmas << " x 1.48MAD after calibration.\n";
 
+}
+
+// Residual histograms and the outliers' uwb.csv lines.
+void HistogramsAndOutliersSection(std::ostream& m, const SurveyDiagnostics& d) {
   m << "\n### Histograms (counts per bin; bin edges [m]: ";
   for (double e : kHistEdges) m << e << " ";
   m << ")\n\n```\n";
@@ -170,8 +189,29 @@ std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, con
     for (int l : a.outlier_lines) m << " " << l;
     m << "\n";
   }
+}
+
+// How the solve went.
+void SolverSection(std::ostream& m, const SurveyDiagnostics& d) {
   m << "\n## Solver\n\n" << d.solver_summary << "\n\nSolve time " << d.solve_seconds << " s.\n";
   m << "\nNot estimated in this run: IMU (survey uses the reference trajectory only); the imu section is left out.\n";
+}
+}  // namespace
+
+std::string SurveyReport(const io::FlightLog& log, const SurveyOptions& opt, const SurveyOutput& out) {
+  const auto& d = out.diagnostics;
+  const auto& r = out.result;
+  std::ostringstream m;
+  m << "# quadsmc calibration report: survey\n\n";
+  m << "Log: `" << log.folder << "`\n\n";
+  RangeModelSection(m, opt, d);
+  ModelSelectionSection(m, opt, d);
+  WarningsSection(m, r);
+  AnchorsSection(m, log, opt, d, r);
+  AnisotropySection(m, opt, d, r);
+  ResidualsSection(m, opt, d);
+  HistogramsAndOutliersSection(m, d);
+  SolverSection(m, d);
   return m.str();
 }
 

@@ -125,6 +125,111 @@ double HuberLoss(double z, double k) {
   return a <= k ? 0.5 * z * z : k * (a - 0.5 * k);
 }
 
+// Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
+// holds two separate stretches of the path).
+std::vector<int> FoldOfEachRange(const io::FlightLog& log, const std::vector<Observation>& obs, int k_folds) {
+  const double t0 = log.uwb[obs.front().uwb_row].t, t1 = log.uwb[obs.back().uwb_row].t;
+  const double span = std::max(t1 - t0, 1e-9);
+  std::vector<int> fold(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int block =
+        std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (log.uwb[obs[i].uwb_row].t - t0) / span));
+    fold[i] = block % k_folds;
+  }
+  return fold;
+}
+
+// The range sigma of every candidate's fit: the user's, or with an estimated
+// sigma the spread of the richest candidate after one solve at the prior's
+// spread (the noise level the data allow; a poorer model then meets a
+// tighter robust loss, which only makes its fit more robust). x_rich: that
+// solution (x0 when the sigma is given), the start of every candidate's fit
+// (nearer than the priors: fewer iterations, the same optimum).
+double CommonRangeSigma(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
+                        double sigma_prior, const SurveyModelScore& richest, Parameters& x_rich) {
+  if (opt.range_sigma > 0.0) return opt.range_sigma;
+  SurveyOptions rich = opt;
+  rich.bias = richest.bias;
+  rich.estimate_tag_offset = richest.tag_offset;
+  rich.estimate_anisotropy = richest.anisotropy;
+  SurveyProblem(log, rich, obs, sigma_prior).Solve(x_rich, opt.max_iterations);
+  return std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
+}
+
+// Candidate c's start: the richest solution with the blocks c does not
+// estimate at their fixed values (bias 0 or the mean bias, no tag offset
+// correction, no anisotropy).
+Parameters StartOf(const Parameters& x_rich, const SurveyModelScore& c) {
+  Parameters x = x_rich;
+  double mean_bias = 0.0;
+  for (const double b : x.bias) mean_bias += b / static_cast<double>(x.bias.size());
+  if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);  // held constant there
+  if (c.bias == BiasModel::kShared) x.bias[0] = mean_bias;
+  if (!c.tag_offset) x.dtag_B.setZero();  // held constant there
+  if (!c.anisotropy) {
+    for (auto& ca : x.c_A) ca.setZero();
+    x.c_T.setZero();
+  }
+  return x;
+}
+
+// Fits candidate c from x at the common sigma, sets its range_sigma and
+// cv_loss, and returns the Huber loss of each held-out range residual.
+std::vector<double> HeldOutLosses(const io::FlightLog& log, const SurveyOptions& opt,
+                                  const std::vector<Observation>& obs, const std::vector<int>& fold, int k_folds,
+                                  double sigma, Parameters x, SurveyModelScore& c) {
+  SurveyOptions oc = opt;
+  oc.bias = c.bias;
+  oc.estimate_tag_offset = c.tag_offset;
+  oc.estimate_anisotropy = c.anisotropy;
+  const SurveyProblem problem(log, oc, obs, sigma);
+  problem.Solve(x, opt.max_iterations);
+  c.range_sigma = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
+  const std::vector<double> e = LeaveFoldOutResiduals(problem, x, obs, fold, k_folds);
+  std::vector<double> loss(obs.size());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < obs.size(); ++i) sum += loss[i] = HuberLoss(e[i] / sigma, opt.loss_scale_sigmas);
+  c.cv_loss = sum / static_cast<double>(obs.size());
+  return loss;
+}
+
+// Each candidate's excess loss over the best and its standard error from the
+// paired per-range differences, with their effective number n / tau (tau the
+// integrated autocorrelation time of the difference series in time order:
+// neighbouring ranges share their unmodelled errors and count as fewer
+// independent ones). Returns the best candidate.
+std::size_t ScoreExcesses(const std::vector<std::vector<double>>& loss, std::vector<SurveyModelScore>& cand) {
+  std::size_t best = 0;
+  for (std::size_t c = 1; c < cand.size(); ++c) {
+    if (cand[c].cv_loss < cand[best].cv_loss) best = c;
+  }
+  const std::size_t n_obs = loss[best].size();
+  const double n = static_cast<double>(n_obs);
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    cand[c].cv_loss_excess = cand[c].cv_loss - cand[best].cv_loss;
+    if (c == best) continue;
+    std::vector<double> d(n_obs);
+    double sq = 0.0;
+    for (std::size_t i = 0; i < n_obs; ++i) {
+      d[i] = loss[c][i] - loss[best][i];
+      sq += std::pow(d[i] - cand[c].cv_loss_excess, 2);
+    }
+    const double tau = IntegratedAutocorrelationTime(d);
+    cand[c].cv_loss_excess_se = std::sqrt(sq / (n - 1.0) * tau / n);
+  }
+  return best;
+}
+
+// The simplest candidate that the best does not beat at 99 % (one-sided):
+// candidates are in order of preference, the first that qualifies.
+std::size_t ChooseSimplest(const std::vector<SurveyModelScore>& cand, std::size_t best) {
+  constexpr double kZ99 = 2.326;
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    if (cand[c].cv_loss_excess <= kZ99 * cand[c].cv_loss_excess_se) return c;
+  }
+  return best;
+}
+
 // Scores every candidate by blocked cross-validation and marks the chosen
 // one: the simplest that the best does not beat significantly, i.e. whose
 // excess held-out loss over the best is within 2.326 standard errors (a
@@ -134,97 +239,19 @@ double HuberLoss(double z, double k) {
 std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const SurveyOptions& opt,
                                           const std::vector<Observation>& obs, double sigma_prior,
                                           const Parameters& x0) {
-  const int n_anchors = static_cast<int>(log.anchors.size());
-  std::vector<SurveyModelScore> cand = SurveyModelCandidates(n_anchors);
+  std::vector<SurveyModelScore> cand = SurveyModelCandidates(static_cast<int>(log.anchors.size()));
   const int k_folds = std::max(2, opt.cv_folds);
-  // Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
-  // holds two separate stretches of the path).
-  const double t0 = log.uwb[obs.front().uwb_row].t, t1 = log.uwb[obs.back().uwb_row].t;
-  const double span = std::max(t1 - t0, 1e-9);
-  std::vector<int> fold(obs.size());
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    const int block = std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (log.uwb[obs[i].uwb_row].t - t0) / span));
-    fold[i] = block % k_folds;
-  }
-
-  // The range sigma of every candidate's fit: with an estimated sigma, the
-  // spread of the richest candidate after one solve at the prior's spread
-  // (the noise level the data allow; a poorer model then meets a tighter
-  // robust loss, which only makes its fit more robust).
-  double sigma = opt.range_sigma > 0.0 ? opt.range_sigma : sigma_prior;
-  // The richest candidate's solution also starts every candidate's fit
-  // (nearer than the priors: fewer iterations, the same optimum).
+  const std::vector<int> fold = FoldOfEachRange(log, obs, k_folds);
   Parameters x_rich = x0;
-  if (opt.range_sigma <= 0.0) {
-    SurveyOptions rich = opt;
-    rich.bias = cand.back().bias;
-    rich.estimate_tag_offset = cand.back().tag_offset;
-    rich.estimate_anisotropy = cand.back().anisotropy;
-    SurveyProblem(log, rich, obs, sigma).Solve(x_rich, opt.max_iterations);
-    sigma = std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
-  }
-  const auto start_of = [&](const SurveyModelScore& c) {
-    Parameters x = x_rich;
-    double mean_bias = 0.0;
-    for (const double b : x.bias) mean_bias += b / static_cast<double>(x.bias.size());
-    if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);  // held constant there
-    if (c.bias == BiasModel::kShared) x.bias[0] = mean_bias;
-    if (!c.tag_offset) x.dtag_B.setZero();  // held constant there
-    if (!c.anisotropy) {
-      for (auto& ca : x.c_A) ca.setZero();
-      x.c_T.setZero();
-    }
-    return x;
-  };
-  const double k = opt.loss_scale_sigmas;
+  const double sigma = CommonRangeSigma(log, opt, obs, sigma_prior, cand.back(), x_rich);
   // loss[c][i]: held-out loss of range i under candidate c, scored at the
   // common sigma so that the candidates are compared on one scale.
-  std::vector<std::vector<double>> loss(cand.size(), std::vector<double>(obs.size(), 0.0));
+  std::vector<std::vector<double>> loss(cand.size());
   for (std::size_t c = 0; c < cand.size(); ++c) {
-    SurveyOptions oc = opt;
-    oc.bias = cand[c].bias;
-    oc.estimate_tag_offset = cand[c].tag_offset;
-    oc.estimate_anisotropy = cand[c].anisotropy;
-    Parameters x = start_of(cand[c]);
-    const SurveyProblem problem(log, oc, obs, sigma);
-    problem.Solve(x, opt.max_iterations);
-    cand[c].range_sigma = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
-    const std::vector<double> e = LeaveFoldOutResiduals(problem, x, obs, fold, k_folds);
-    double sum = 0.0;
-    for (std::size_t i = 0; i < obs.size(); ++i) sum += loss[c][i] = HuberLoss(e[i] / sigma, k);
-    cand[c].cv_loss = sum / static_cast<double>(obs.size());
+    loss[c] = HeldOutLosses(log, opt, obs, fold, k_folds, sigma, StartOf(x_rich, cand[c]), cand[c]);
   }
-  std::size_t best = 0;
-  for (std::size_t c = 1; c < cand.size(); ++c) {
-    if (cand[c].cv_loss < cand[best].cv_loss) best = c;
-  }
-  // Standard error of each excess from the paired per-range differences,
-  // with their effective number n / tau (tau the integrated autocorrelation
-  // time of the difference series in time order: neighbouring ranges share
-  // their unmodelled errors and count as fewer independent ones).
-  const double n = static_cast<double>(obs.size());
-  for (std::size_t c = 0; c < cand.size(); ++c) {
-    cand[c].cv_loss_excess = cand[c].cv_loss - cand[best].cv_loss;
-    if (c == best) continue;
-    std::vector<double> d(obs.size());
-    double sq = 0.0;
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      d[i] = loss[c][i] - loss[best][i];
-      sq += std::pow(d[i] - cand[c].cv_loss_excess, 2);
-    }
-    const double tau = IntegratedAutocorrelationTime(d);
-    cand[c].cv_loss_excess_se = std::sqrt(sq / (n - 1.0) * tau / n);
-  }
-  // The simplest candidate that the best does not beat at 99 % (one-sided).
-  constexpr double kZ99 = 2.326;
-  std::size_t chosen = best;
-  for (std::size_t c = 0; c < cand.size(); ++c) {
-    if (cand[c].cv_loss_excess <= kZ99 * cand[c].cv_loss_excess_se) {
-      chosen = c;  // candidates are in order of preference: the first that qualifies
-      break;
-    }
-  }
-  cand[chosen].chosen = true;
+  const std::size_t best = ScoreExcesses(loss, cand);
+  cand[ChooseSimplest(cand, best)].chosen = true;
   return cand;
 }
 

@@ -1,7 +1,7 @@
 // Calibration benchmarks on seeded synthetic logs (tests/common/synthetic_log.h).
 //
 // Survey calibration of a 2-minute synthetic log (12,000 ranges to 8 anchors,
-// 3 % NLOS outliers, truth dropouts): default (model selection over 6
+// 3 % NLOS outliers, truth dropouts): default (model selection over 7
 // candidates, 5-fold cross-validation), and one given model.
 #include <benchmark/benchmark.h>
 

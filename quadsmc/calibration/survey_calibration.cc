@@ -9,41 +9,19 @@
 #include <set>
 #include <sstream>
 
-#include <ceres/ceres.h>
-
 #include <Eigen/SVD>
 
 #include "quadsmc/calibration/jacobian_covariance.h"
 #include "quadsmc/calibration/range_residuals.h"
 #include "quadsmc/calibration/survey_report.h"
+#include "quadsmc/calibration/survey_solver.h"
 #include "quadsmc/calibration/truth_interpolation.h"
 
 namespace quadsmc::calibration {
 namespace {
 
-// A range with the reference pose of B at its time stamp.
-struct Observation {
-  int anchor{};  // index into log.anchors
-  Eigen::Vector3d p_WB{Eigen::Vector3d::Zero()};
-  Eigen::Matrix3d R_WB{Eigen::Matrix3d::Identity()};
-  double range{};
-  int line{};
-  double t{};  // [s]
-};
-
-// The unknowns, in stable storage (Ceres keeps raw pointers).
-struct Parameters {
-  std::vector<Eigen::Vector3d> p_WA;
-  std::vector<double> bias;  // one per anchor; with kShared all residuals use bias[0]
-  double scale{0.0};
-  Eigen::Vector3d dtag_B{Eigen::Vector3d::Zero()};
-  // Antenna anisotropy coefficients (zero and constant unless estimated).
-  std::vector<AnisotropyCoefficients> c_A;
-  TagAnisotropyCoefficients c_T{TagAnisotropyCoefficients::Zero()};
-  // Not estimated: each anchor's projection of its basis (part of the
-  // model's definition, fixed from the priors before any solve).
-  std::vector<AnisotropyProjection> P_A;
-};
+using Observation = RangeObservation;
+using Parameters = SurveyParameters;
 
 // Each anchor's AnisotropyProjection over the directions it saw the tag
 // from, at the prior anchor positions and the logged lever arm.
@@ -53,7 +31,7 @@ std::vector<AnisotropyProjection> AnisotropyProjections(const io::FlightLog& log
   std::vector<Eigen::Matrix<double, 4 + kAnisotropyTerms, 4 + kAnisotropyTerms>> M(
       n_anchors, Eigen::Matrix<double, 4 + kAnisotropyTerms, 4 + kAnisotropyTerms>::Zero());
   for (const auto& o : obs) {
-    const Eigen::Vector3d u = (o.p_WB + o.R_WB * log.meta.tag_offset_B - log.anchors[o.anchor].p_WA).normalized();
+    const Eigen::Vector3d u = (o.p_WB + o.q_WB * log.meta.tag_offset_B - log.anchors[o.anchor].p_WA).normalized();
     Eigen::Matrix<double, 4 + kAnisotropyTerms, 1> v;
     v << 1.0, u, Degree2Harmonics<double>(u);
     M[o.anchor] += v * v.transpose();
@@ -74,11 +52,7 @@ double* BiasBlock(Parameters& x, BiasModel m, int anchor) {
 }
 
 double Predict(const Parameters& x, BiasModel m, const Eigen::Vector3d& tag_offset_B, const Observation& o) {
-  const Eigen::Vector3d p_WT = o.p_WB + o.R_WB * (tag_offset_B + x.dtag_B);
-  const double b = m == BiasModel::kShared ? x.bias[0] : x.bias[o.anchor];
-  const Eigen::Vector3d d_W = p_WT - x.p_WA[o.anchor];
-  const double d = d_W.norm();
-  return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, o.R_WB, x.P_A[o.anchor], x.c_A[o.anchor], x.c_T);
+  return PredictRange(x, m, tag_offset_B, o);
 }
 
 std::vector<double> Residuals(const Parameters& x, BiasModel m, const Eigen::Vector3d& tag_offset_B,
@@ -98,139 +72,6 @@ std::vector<int> Histogram(const std::vector<double>& e) {
   return h;
 }
 
-// Zero-mean priors on the anisotropy coefficients of every anchor in the
-// problem and of the tag. Without a prior (sigma <= 0) the field is free;
-// a pattern the ranges do not see is then rank deficient and the covariance
-// says so.
-void AddAnisotropyPriors(const SurveyOptions& opt, ceres::Problem& problem, Parameters& x) {
-  if (opt.anisotropy_prior_sigma <= 0.0) return;
-  for (auto& c : x.c_A) {
-    if (!opt.anisotropy_anchor_field || !problem.HasParameterBlock(c.data())) continue;
-    problem.AddResidualBlock(
-        VectorPriorResidual<kAnisotropyTerms>::Create(AnisotropyCoefficients::Zero(), opt.anisotropy_prior_sigma),
-        nullptr, c.data());
-  }
-  if (!problem.HasParameterBlock(x.c_T.data())) return;
-  problem.AddResidualBlock(
-      VectorPriorResidual<kTagAnisotropyTerms>::Create(TagAnisotropyCoefficients::Zero(), opt.anisotropy_prior_sigma),
-      nullptr, x.c_T.data());
-}
-
-struct SolveOutcome {
-  std::string summary;
-  bool usable{};
-};
-
-SolveOutcome Solve(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
-                   double sigma, Parameters& x, ceres::Problem* problem_out_owner,
-                   std::vector<std::pair<const double*, int>>* free_blocks,
-                   std::vector<ceres::ResidualBlockId>* range_ids) {
-  ceres::Problem& problem = *problem_out_owner;
-  const int n_anchors = static_cast<int>(log.anchors.size());
-  // One loss shared by every range. The problem owns it from the first range on (and deletes it once);
-  // until then it is ours, so a selection without ranges frees it here.
-  std::unique_ptr<ceres::LossFunction> loss_not_yet_in_problem;
-  const double k = opt.loss_scale_sigmas;
-  if (opt.loss == RobustLoss::kHuber) loss_not_yet_in_problem = std::make_unique<ceres::HuberLoss>(k);
-  if (opt.loss == RobustLoss::kCauchy) loss_not_yet_in_problem = std::make_unique<ceres::CauchyLoss>(k);
-  ceres::LossFunction* const loss = loss_not_yet_in_problem.get();
-  range_ids->clear();
-  for (const auto& o : obs) {
-    if (opt.estimate_anisotropy) {
-      range_ids->push_back(problem.AddResidualBlock(
-          AnisotropicRangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, x.P_A[o.anchor], o.range, sigma),
-          loss, x.p_WA[o.anchor].data(), BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data(),
-          x.c_A[o.anchor].data(), x.c_T.data()));
-      static_cast<void>(loss_not_yet_in_problem.release());  // the problem owns it now
-    } else {
-      range_ids->push_back(problem.AddResidualBlock(
-          RangeResidual::Create(o.p_WB, o.R_WB, log.meta.tag_offset_B, o.range, sigma), loss, x.p_WA[o.anchor].data(),
-          BiasBlock(x, opt.bias, o.anchor), &x.scale, x.dtag_B.data()));
-      static_cast<void>(loss_not_yet_in_problem.release());  // the problem owns it now
-    }
-  }
-  if (opt.estimate_anisotropy) AddAnisotropyPriors(opt, problem, x);
-  if (opt.estimate_anisotropy && !opt.anisotropy_anchor_field) {
-    for (auto& c : x.c_A) {
-      if (problem.HasParameterBlock(c.data())) problem.SetParameterBlockConstant(c.data());
-    }
-  }
-  for (int a = 0; a < n_anchors; ++a) {
-    const double* p = x.p_WA[a].data();
-    if (!problem.HasParameterBlock(p)) continue;  // an anchor without ranges is left out of the problem
-    const double s = log.anchors[a].sigma;
-    if (s <= 0.0) {
-      problem.SetParameterBlockConstant(x.p_WA[a].data());
-    } else if (opt.anchor_prior_sigma_scale > 0.0) {
-      problem.AddResidualBlock(VectorPriorResidual<3>::Create(log.anchors[a].p_WA, s * opt.anchor_prior_sigma_scale),
-                               nullptr, x.p_WA[a].data());
-    }
-  }
-  const int n_bias = opt.bias == BiasModel::kShared ? 1 : n_anchors;
-  for (int a = 0; a < n_bias; ++a) {
-    double* b = &x.bias[a];
-    if (!problem.HasParameterBlock(b)) continue;
-    if (opt.bias == BiasModel::kNone) {
-      problem.SetParameterBlockConstant(b);
-    } else if (opt.bias_prior_sigma > 0.0) {
-      problem.AddResidualBlock(
-          VectorPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>::Zero(), opt.bias_prior_sigma), nullptr, b);
-    }
-  }
-  if (!opt.estimate_scale) {
-    problem.SetParameterBlockConstant(&x.scale);
-  } else if (opt.scale_prior_sigma > 0.0) {
-    problem.AddResidualBlock(VectorPriorResidual<1>::Create(Eigen::Matrix<double, 1, 1>::Zero(), opt.scale_prior_sigma),
-                             nullptr, &x.scale);
-  }
-  if (!opt.estimate_tag_offset) {
-    problem.SetParameterBlockConstant(x.dtag_B.data());
-  } else if (opt.tag_offset_prior_sigma > 0.0) {
-    problem.AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma),
-                             nullptr, x.dtag_B.data());
-  }
-
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  so.max_num_iterations = opt.max_iterations;
-  so.num_threads = opt.num_threads;
-  so.function_tolerance = 1e-10;
-  so.parameter_tolerance = 1e-10;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-
-  if (free_blocks) {
-    free_blocks->clear();
-    std::vector<double*> blocks;
-    problem.GetParameterBlocks(&blocks);
-    for (double* b : blocks) {
-      if (!problem.IsParameterBlockConstant(b)) free_blocks->push_back({b, problem.ParameterBlockSize(b)});
-    }
-  }
-  return {summary.BriefReport(), summary.IsSolutionUsable()};
-}
-
-// A candidate fitted to all ranges, with what the leave-fold-out refits need:
-// the problem at the solution, its free blocks and the range residual ids
-// (in the order of the observations).
-struct FittedCandidate {
-  Parameters x;
-  double sigma{};  // [m] range sigma of the fit
-  std::unique_ptr<ceres::Problem> problem;
-  std::vector<std::pair<const double*, int>> free_blocks;
-  std::vector<ceres::ResidualBlockId> range_ids;
-};
-
-// IRLS weight rho'(z^2) of the robust loss at whitened residual z (the
-// weight of that residual in the Gauss-Newton normal equations).
-double RobustWeight(RobustLoss loss, double k, double z) {
-  const double a = std::abs(z);
-  if (loss == RobustLoss::kHuber) return a <= k ? 1.0 : k / a;
-  if (loss == RobustLoss::kCauchy) return 1.0 / (1.0 + (z * z) / (k * k));
-  return 1.0;
-}
-
 // Held-out residuals of every fold by a linearised refit: from the full-data
 // optimum x*, the Gauss-Newton step of the problem without fold f,
 //   dx_f = -(H - H_f)^-1 (g - g_f),   H = sum w_i J_i^T J_i,  g = sum w_i J_i^T r_i
@@ -238,61 +79,26 @@ double RobustWeight(RobustLoss loss, double k, double z) {
 // e_i = sigma (r_i + J_i dx_f). Exact for a linear model with fixed IRLS
 // weights; the candidates here are near-linear within a fold's pull (the
 // step is a few sigma / sqrt(n) at most), so one step replaces a refit.
-std::vector<double> LeaveFoldOutResiduals(FittedCandidate& fc, const SurveyOptions& opt, const std::vector<int>& fold,
+// The rows are evaluated twice (accumulate, then predict) rather than
+// stored: memory of k_folds normal matrices, not of the ranges.
+std::vector<double> LeaveFoldOutResiduals(const SurveyProblem& problem, const Parameters& x,
+                                          const std::vector<Observation>& obs, const std::vector<int>& fold,
                                           int k_folds) {
-  std::vector<double*> blocks;
-  std::map<const double*, int> offset;
-  int dim = 0;
-  for (const auto& [b, n] : fc.free_blocks) {
-    blocks.push_back(const_cast<double*>(b));
-    offset[b] = dim;
-    dim += n;
-  }
-  const std::size_t n_obs = fc.range_ids.size();
-  std::vector<double> e_out(n_obs, 0.0);
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = blocks;
-  eo.apply_loss_function = false;
-  eo.num_threads = 1;
-  std::vector<ceres::ResidualBlockId> all;
-  fc.problem->GetResidualBlocks(&all);
-  const std::set<ceres::ResidualBlockId> ranges(fc.range_ids.begin(), fc.range_ids.end());
-  std::vector<ceres::ResidualBlockId> priors;
-  for (auto id : all) {
-    if (!ranges.count(id)) priors.push_back(id);
-  }
-  // Accumulate w J^T J and w J^T r into per-fold and prior parts.
+  const int dim = problem.Dim();
   std::vector<Eigen::MatrixXd> H_fold(k_folds, Eigen::MatrixXd::Zero(dim, dim));
   std::vector<Eigen::VectorXd> g_fold(k_folds, Eigen::VectorXd::Zero(dim));
-  Eigen::MatrixXd H_prior = Eigen::MatrixXd::Zero(dim, dim);
-  Eigen::VectorXd g_prior = Eigen::VectorXd::Zero(dim);
-  const auto accumulate = [&](const std::vector<ceres::ResidualBlockId>& ids, bool are_ranges,
-                              std::vector<double>* r_out, ceres::CRSMatrix* J_out) {
-    if (ids.empty()) return;
-    eo.residual_blocks = ids;
-    double cost = 0.0;
-    std::vector<double> r;
-    ceres::CRSMatrix J;
-    fc.problem->Evaluate(eo, &cost, &r, nullptr, &J);
-    for (int row = 0; row < J.num_rows; ++row) {
-      const double w = are_ranges ? RobustWeight(opt.loss, opt.loss_scale_sigmas, r[row]) : 1.0;
-      Eigen::MatrixXd& H = are_ranges ? H_fold[fold[row]] : H_prior;
-      Eigen::VectorXd& g = are_ranges ? g_fold[fold[row]] : g_prior;
-      for (int p = J.rows[row]; p < J.rows[row + 1]; ++p) {
-        g[J.cols[p]] += w * J.values[p] * r[row];
-        for (int q = J.rows[row]; q < J.rows[row + 1]; ++q) H(J.cols[p], J.cols[q]) += w * J.values[p] * J.values[q];
-      }
-    }
-    if (r_out) *r_out = std::move(r);
-    if (J_out) *J_out = std::move(J);
-  };
-  std::vector<double> r;
-  ceres::CRSMatrix J;
-  accumulate(fc.range_ids, true, &r, &J);
-  accumulate(priors, false, nullptr, nullptr);
-  Eigen::MatrixXd H = H_prior;
-  Eigen::VectorXd g = g_prior;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+  problem.AddPriors(x, nullptr, &H, &g);
+  const int n_anchors = static_cast<int>(x.p_WA.size());
+  NormalAccumulator acc(k_folds * n_anchors);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const RangeRow row = problem.Row(x, obs[i]);
+    acc.Add(fold[i] * n_anchors + obs[i].anchor, row, problem.RobustWeight(row.r));
+  }
   for (int f = 0; f < k_folds; ++f) {
+    for (int a = 0; a < n_anchors; ++a) acc.AddSlotTo(f * n_anchors + a, H_fold[f], g_fold[f]);
+    H_fold[f] = H_fold[f].selfadjointView<Eigen::Lower>();
     H += H_fold[f];
     g += g_fold[f];
   }
@@ -303,11 +109,12 @@ std::vector<double> LeaveFoldOutResiduals(FittedCandidate& fc, const SurveyOptio
     const Eigen::MatrixXd Ht = H - H_fold[f] + 1e-9 * H.diagonal().cwiseMax(1e-12).asDiagonal().toDenseMatrix();
     dx[f] = -Ht.ldlt().solve(g - g_fold[f]);
   }
-  for (std::size_t i = 0; i < n_obs; ++i) {
-    const int row = static_cast<int>(i);
-    double ri = r[i];
-    for (int p = J.rows[row]; p < J.rows[row + 1]; ++p) ri += J.values[p] * dx[fold[i]][J.cols[p]];
-    e_out[i] = fc.sigma * ri;
+  std::vector<double> e_out(obs.size(), 0.0);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const RangeRow row = problem.Row(x, obs[i]);
+    double ri = row.r;
+    for (int p = 0; p < row.n; ++p) ri += row.J[p] * dx[fold[i]][row.col[p]];
+    e_out[i] = problem.Sigma() * ri;
   }
   return e_out;
 }
@@ -316,6 +123,111 @@ std::vector<double> LeaveFoldOutResiduals(FittedCandidate& fc, const SurveyOptio
 double HuberLoss(double z, double k) {
   const double a = std::abs(z);
   return a <= k ? 0.5 * z * z : k * (a - 0.5 * k);
+}
+
+// Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
+// holds two separate stretches of the path).
+std::vector<int> FoldOfEachRange(const io::FlightLog& log, const std::vector<Observation>& obs, int k_folds) {
+  const double t0 = log.uwb[obs.front().uwb_row].t, t1 = log.uwb[obs.back().uwb_row].t;
+  const double span = std::max(t1 - t0, 1e-9);
+  std::vector<int> fold(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int block =
+        std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (log.uwb[obs[i].uwb_row].t - t0) / span));
+    fold[i] = block % k_folds;
+  }
+  return fold;
+}
+
+// The range sigma of every candidate's fit: the user's, or with an estimated
+// sigma the spread of the richest candidate after one solve at the prior's
+// spread (the noise level the data allow; a poorer model then meets a
+// tighter robust loss, which only makes its fit more robust). x_rich: that
+// solution (x0 when the sigma is given), the start of every candidate's fit
+// (nearer than the priors: fewer iterations, the same optimum).
+double CommonRangeSigma(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
+                        double sigma_prior, const SurveyModelScore& richest, Parameters& x_rich) {
+  if (opt.range_sigma > 0.0) return opt.range_sigma;
+  SurveyOptions rich = opt;
+  rich.bias = richest.bias;
+  rich.estimate_tag_offset = richest.tag_offset;
+  rich.estimate_anisotropy = richest.anisotropy;
+  SurveyProblem(log, rich, obs, sigma_prior).Solve(x_rich, opt.max_iterations);
+  return std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
+}
+
+// Candidate c's start: the richest solution with the blocks c does not
+// estimate at their fixed values (bias 0 or the mean bias, no tag offset
+// correction, no anisotropy).
+Parameters StartOf(const Parameters& x_rich, const SurveyModelScore& c) {
+  Parameters x = x_rich;
+  double mean_bias = 0.0;
+  for (const double b : x.bias) mean_bias += b / static_cast<double>(x.bias.size());
+  if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);  // held constant there
+  if (c.bias == BiasModel::kShared) x.bias[0] = mean_bias;
+  if (!c.tag_offset) x.dtag_B.setZero();  // held constant there
+  if (!c.anisotropy) {
+    for (auto& ca : x.c_A) ca.setZero();
+    x.c_T.setZero();
+  }
+  return x;
+}
+
+// Fits candidate c from x at the common sigma, sets its range_sigma and
+// cv_loss, and returns the Huber loss of each held-out range residual.
+std::vector<double> HeldOutLosses(const io::FlightLog& log, const SurveyOptions& opt,
+                                  const std::vector<Observation>& obs, const std::vector<int>& fold, int k_folds,
+                                  double sigma, Parameters x, SurveyModelScore& c) {
+  SurveyOptions oc = opt;
+  oc.bias = c.bias;
+  oc.estimate_tag_offset = c.tag_offset;
+  oc.estimate_anisotropy = c.anisotropy;
+  const SurveyProblem problem(log, oc, obs, sigma);
+  problem.Solve(x, opt.max_iterations);
+  c.range_sigma = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
+  const std::vector<double> e = LeaveFoldOutResiduals(problem, x, obs, fold, k_folds);
+  std::vector<double> loss(obs.size());
+  double sum = 0.0;
+  for (std::size_t i = 0; i < obs.size(); ++i) sum += loss[i] = HuberLoss(e[i] / sigma, opt.loss_scale_sigmas);
+  c.cv_loss = sum / static_cast<double>(obs.size());
+  return loss;
+}
+
+// Each candidate's excess loss over the best and its standard error from the
+// paired per-range differences, with their effective number n / tau (tau the
+// integrated autocorrelation time of the difference series in time order:
+// neighbouring ranges share their unmodelled errors and count as fewer
+// independent ones). Returns the best candidate.
+std::size_t ScoreExcesses(const std::vector<std::vector<double>>& loss, std::vector<SurveyModelScore>& cand) {
+  std::size_t best = 0;
+  for (std::size_t c = 1; c < cand.size(); ++c) {
+    if (cand[c].cv_loss < cand[best].cv_loss) best = c;
+  }
+  const std::size_t n_obs = loss[best].size();
+  const double n = static_cast<double>(n_obs);
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    cand[c].cv_loss_excess = cand[c].cv_loss - cand[best].cv_loss;
+    if (c == best) continue;
+    std::vector<double> d(n_obs);
+    double sq = 0.0;
+    for (std::size_t i = 0; i < n_obs; ++i) {
+      d[i] = loss[c][i] - loss[best][i];
+      sq += std::pow(d[i] - cand[c].cv_loss_excess, 2);
+    }
+    const double tau = IntegratedAutocorrelationTime(d);
+    cand[c].cv_loss_excess_se = std::sqrt(sq / (n - 1.0) * tau / n);
+  }
+  return best;
+}
+
+// The simplest candidate that the best does not beat at 99 % (one-sided):
+// candidates are in order of preference, the first that qualifies.
+std::size_t ChooseSimplest(const std::vector<SurveyModelScore>& cand, std::size_t best) {
+  constexpr double kZ99 = 2.326;
+  for (std::size_t c = 0; c < cand.size(); ++c) {
+    if (cand[c].cv_loss_excess <= kZ99 * cand[c].cv_loss_excess_se) return c;
+  }
+  return best;
 }
 
 // Scores every candidate by blocked cross-validation and marks the chosen
@@ -327,101 +239,19 @@ double HuberLoss(double z, double k) {
 std::vector<SurveyModelScore> SelectModel(const io::FlightLog& log, const SurveyOptions& opt,
                                           const std::vector<Observation>& obs, double sigma_prior,
                                           const Parameters& x0) {
-  const int n_anchors = static_cast<int>(log.anchors.size());
-  std::vector<SurveyModelScore> cand = SurveyModelCandidates(n_anchors);
+  std::vector<SurveyModelScore> cand = SurveyModelCandidates(static_cast<int>(log.anchors.size()));
   const int k_folds = std::max(2, opt.cv_folds);
-  // Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
-  // holds two separate stretches of the path).
-  const double t0 = obs.front().t, t1 = obs.back().t;
-  const double span = std::max(t1 - t0, 1e-9);
-  std::vector<int> fold(obs.size());
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    const int block = std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (obs[i].t - t0) / span));
-    fold[i] = block % k_folds;
-  }
-
-  // The range sigma of every candidate's fit: with an estimated sigma, the
-  // spread of the richest candidate after one solve at the prior's spread
-  // (the noise level the data allow; a poorer model then meets a tighter
-  // robust loss, which only makes its fit more robust).
-  double sigma = opt.range_sigma > 0.0 ? opt.range_sigma : sigma_prior;
-  // The richest candidate's solution also starts every candidate's fit
-  // (nearer than the priors: fewer iterations, the same optimum).
+  const std::vector<int> fold = FoldOfEachRange(log, obs, k_folds);
   Parameters x_rich = x0;
-  if (opt.range_sigma <= 0.0) {
-    SurveyOptions rich = opt;
-    rich.bias = cand.back().bias;
-    rich.estimate_tag_offset = cand.back().tag_offset;
-    rich.estimate_anisotropy = cand.back().anisotropy;
-    ceres::Problem problem;
-    std::vector<ceres::ResidualBlockId> ids;
-    Solve(log, rich, obs, sigma, x_rich, &problem, nullptr, &ids);
-    sigma = std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
-  }
-  const auto start_of = [&](const SurveyModelScore& c) {
-    Parameters x = x_rich;
-    double mean_bias = 0.0;
-    for (const double b : x.bias) mean_bias += b / static_cast<double>(x.bias.size());
-    if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);  // held constant there
-    if (c.bias == BiasModel::kShared) x.bias[0] = mean_bias;
-    if (!c.tag_offset) x.dtag_B.setZero();  // held constant there
-    if (!c.anisotropy) {
-      for (auto& ca : x.c_A) ca.setZero();
-      x.c_T.setZero();
-    }
-    return x;
-  };
-  const double k = opt.loss_scale_sigmas;
+  const double sigma = CommonRangeSigma(log, opt, obs, sigma_prior, cand.back(), x_rich);
   // loss[c][i]: held-out loss of range i under candidate c, scored at the
   // common sigma so that the candidates are compared on one scale.
-  std::vector<std::vector<double>> loss(cand.size(), std::vector<double>(obs.size(), 0.0));
+  std::vector<std::vector<double>> loss(cand.size());
   for (std::size_t c = 0; c < cand.size(); ++c) {
-    SurveyOptions oc = opt;
-    oc.bias = cand[c].bias;
-    oc.estimate_tag_offset = cand[c].tag_offset;
-    oc.estimate_anisotropy = cand[c].anisotropy;
-    FittedCandidate fc;
-    fc.x = start_of(cand[c]);
-    fc.sigma = sigma;
-    fc.problem = std::make_unique<ceres::Problem>();
-    Solve(log, oc, obs, sigma, fc.x, fc.problem.get(), &fc.free_blocks, &fc.range_ids);
-    cand[c].range_sigma = Summarise(Residuals(fc.x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
-    const std::vector<double> e = LeaveFoldOutResiduals(fc, oc, fold, k_folds);
-    double sum = 0.0;
-    for (std::size_t i = 0; i < obs.size(); ++i) sum += loss[c][i] = HuberLoss(e[i] / sigma, k);
-    cand[c].cv_loss = sum / static_cast<double>(obs.size());
+    loss[c] = HeldOutLosses(log, opt, obs, fold, k_folds, sigma, StartOf(x_rich, cand[c]), cand[c]);
   }
-  std::size_t best = 0;
-  for (std::size_t c = 1; c < cand.size(); ++c) {
-    if (cand[c].cv_loss < cand[best].cv_loss) best = c;
-  }
-  // Standard error of each excess from the paired per-range differences,
-  // with their effective number n / tau (tau the integrated autocorrelation
-  // time of the difference series in time order: neighbouring ranges share
-  // their unmodelled errors and count as fewer independent ones).
-  const double n = static_cast<double>(obs.size());
-  for (std::size_t c = 0; c < cand.size(); ++c) {
-    cand[c].cv_loss_excess = cand[c].cv_loss - cand[best].cv_loss;
-    if (c == best) continue;
-    std::vector<double> d(obs.size());
-    double sq = 0.0;
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      d[i] = loss[c][i] - loss[best][i];
-      sq += std::pow(d[i] - cand[c].cv_loss_excess, 2);
-    }
-    const double tau = IntegratedAutocorrelationTime(d);
-    cand[c].cv_loss_excess_se = std::sqrt(sq / (n - 1.0) * tau / n);
-  }
-  // The simplest candidate that the best does not beat at 99 % (one-sided).
-  constexpr double kZ99 = 2.326;
-  std::size_t chosen = best;
-  for (std::size_t c = 0; c < cand.size(); ++c) {
-    if (cand[c].cv_loss_excess <= kZ99 * cand[c].cv_loss_excess_se) {
-      chosen = c;  // candidates are in order of preference: the first that qualifies
-      break;
-    }
-  }
-  cand[chosen].chosen = true;
+  const std::size_t best = ScoreExcesses(loss, cand);
+  cand[ChooseSimplest(cand, best)].chosen = true;
   return cand;
 }
 
@@ -448,6 +278,239 @@ void FillAnisotropyDiagnostics(const SurveyOptions& opt, const Parameters& x, co
   }
   diag.anisotropy_rms_tag = x.c_T.norm();
   diag.anisotropy_observed_tag = observed(x.c_T);
+}
+
+// The log must carry what a survey needs: a reference trajectory and ranges.
+void CheckSurveyInputs(const io::FlightLog& log) {
+  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
+  if (!log.truth || log.truth->empty()) {
+    throw io::InputError(dir + "truth.csv", 0, "", "survey calibration needs truth.csv (reference trajectory)");
+  }
+  if (log.uwb.empty()) throw io::InputError(dir + "uwb.csv", 0, "", "survey calibration needs uwb.csv");
+}
+
+// Every range with the reference pose at its time stamp; a range without
+// truth within max_truth_gap is dropped and counted. Too few left is bad input.
+std::vector<Observation> PairRangesWithTruth(const io::FlightLog& log, double max_truth_gap, SurveyDiagnostics& diag) {
+  const TruthInterpolator truth(*log.truth, max_truth_gap);
+  std::vector<Observation> obs;
+  obs.reserve(log.uwb.size());
+  for (std::size_t k = 0; k < log.uwb.size(); ++k) {
+    const io::UwbRange& u = log.uwb[k];
+    const auto pose = truth.At(u.t);
+    if (!pose) {
+      ++diag.n_ranges_dropped_truth_gap;
+      continue;
+    }
+    obs.push_back(
+        {log.AnchorIndex(u.anchor), static_cast<int>(k), pose->p_WB, Eigen::Quaterniond(pose->R_WB), u.range});
+  }
+  diag.n_ranges_used = static_cast<int>(obs.size());
+  if (obs.size() < 10 * log.anchors.size()) {
+    const std::string dir = log.folder.empty() ? "" : log.folder + "/";
+    throw io::InputError(dir + "uwb.csv", 0, "t",
+                         "only " + std::to_string(obs.size()) + " ranges fall inside truth.csv (with no gap > " +
+                             std::to_string(max_truth_gap) + " s); check the time bases");
+  }
+  return obs;
+}
+
+// The unknowns at their priors: anchors from anchors.yaml, everything else 0;
+// the anisotropy projections fixed from these priors.
+Parameters PriorParameters(const io::FlightLog& log, const std::vector<Observation>& obs) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  Parameters x;
+  x.p_WA.resize(n_anchors);
+  for (int a = 0; a < n_anchors; ++a) x.p_WA[a] = log.anchors[a].p_WA;
+  x.bias.assign(n_anchors, 0.0);
+  x.c_A.assign(n_anchors, AnisotropyCoefficients::Zero());
+  x.P_A = AnisotropyProjections(log, obs);
+  return x;
+}
+
+// The chosen candidate's range model replaces the options' own.
+void ApplyChosenModel(const std::vector<SurveyModelScore>& scores, SurveyOptions& opt) {
+  for (const auto& c : scores) {
+    if (!c.chosen) continue;
+    opt.bias = c.bias;
+    opt.estimate_tag_offset = c.tag_offset;
+    opt.estimate_anisotropy = c.anisotropy;
+  }
+}
+
+// The final fit: its problem (for the covariance) and how the solve went.
+struct FinalFit {
+  std::unique_ptr<SurveyProblem> problem;
+  SolveOutcome outcome;
+  double sigma{};  // [m] range sigma of the last solve
+};
+
+// Fits opt's model from x (the priors). With auto_sigma, a first solve at
+// sigma_prior, then a second at the robust spread of its residuals.
+FinalFit FitModel(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
+                  double sigma_prior, bool auto_sigma, Parameters& x) {
+  FinalFit fit;
+  fit.sigma = sigma_prior;
+  for (int pass = 0; pass < (auto_sigma ? 2 : 1); ++pass) {
+    if (pass == 1) {
+      const ResidualStats s = Summarise(Residuals(x, opt.bias, log.meta.tag_offset_B, obs));
+      fit.sigma = std::max(s.robust_sigma, 1e-3);
+    }
+    fit.problem = std::make_unique<SurveyProblem>(log, opt, obs, fit.sigma);
+    fit.outcome = fit.problem->Solve(x, opt.max_iterations);
+  }
+  return fit;
+}
+
+// Covariance of every free block, jointly (for correlations), from the
+// Jacobian at the solution with the robust loss's IRLS weights (as the solver
+// saw the ranges). Each anchor's ranges count with weight 1 / tau_a, tau_a the
+// integrated autocorrelation time of its residual series (kept in diag):
+// residuals that stay correlated over many ranges (unmodelled antenna and
+// multipath errors that vary slowly along the path) carry n / tau_a
+// independent samples' worth of information, not n.
+JacobianCovariance CorrelatedCovariance(const io::FlightLog& log, const SurveyOptions& opt,
+                                        const std::vector<Observation>& obs, const std::vector<double>& e_solved,
+                                        const FinalFit& fit, const Parameters& x, SurveyDiagnostics& diag) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  std::vector<std::vector<double>> series(n_anchors);
+  for (std::size_t i = 0; i < obs.size(); ++i) series[obs[i].anchor].push_back(e_solved[i]);
+  diag.autocorrelation_time.assign(n_anchors, 1.0);
+  for (int a = 0; a < n_anchors; ++a) {
+    if (opt.correlated_residuals) diag.autocorrelation_time[a] = IntegratedAutocorrelationTime(series[a]);
+  }
+  const SurveyProblem& problem = *fit.problem;
+  const int dim = problem.Dim();
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);  // not used: the gradient at the optimum
+  NormalAccumulator acc(n_anchors);
+  for (const auto& o : obs) {
+    const RangeRow row = problem.Row(x, o);
+    acc.Add(o.anchor, row, problem.RobustWeight(row.r) / diag.autocorrelation_time[o.anchor]);
+  }
+  acc.AddTo(H, g);
+  problem.AddPriors(x, nullptr, &H, nullptr);
+  const Eigen::MatrixXd H_full = H.selfadjointView<Eigen::Lower>();
+  std::map<const double*, int> offset;
+  for (const auto& [b, col] : problem.FreeBlocks(x)) offset[b] = col;
+  return CovarianceFromInformation(H_full, std::move(offset));
+}
+
+// Per-anchor residual statistics, histograms and outliers (diag.anchors);
+// returns each anchor's summed line of sight from the tag (not normalised).
+std::vector<Eigen::Vector3d> FillResidualDiagnostics(const io::FlightLog& log, const SurveyOptions& opt,
+                                                     const std::vector<Observation>& obs,
+                                                     const std::vector<double>& e_before,
+                                                     const std::vector<double>& e_after, const Parameters& x,
+                                                     SurveyDiagnostics& diag) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  const double outlier_threshold = opt.outlier_sigmas * diag.after.robust_sigma;
+  std::vector<std::vector<double>> eb(n_anchors), ea(n_anchors);
+  std::vector<Eigen::Vector3d> los(n_anchors, Eigen::Vector3d::Zero());
+  diag.anchors.resize(n_anchors);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    const int a = obs[i].anchor;
+    eb[a].push_back(e_before[i]);
+    ea[a].push_back(e_after[i]);
+    if (std::abs(e_after[i] - diag.after.median) > outlier_threshold) {
+      ++diag.anchors[a].n_outliers;
+      diag.anchors[a].outlier_lines.push_back(log.uwb[obs[i].uwb_row].line);
+    }
+    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].q_WB * (log.meta.tag_offset_B + x.dtag_B);
+    los[a] += (x.p_WA[a] - p_WT).normalized();
+  }
+  for (int a = 0; a < n_anchors; ++a) {
+    AnchorDiagnostics& d = diag.anchors[a];
+    d.id = log.anchors[a].id;
+    d.before = Summarise(eb[a]);
+    d.after = Summarise(ea[a]);
+    d.hist_before = Histogram(eb[a]);
+    d.hist_after = Histogram(ea[a]);
+  }
+  return los;
+}
+
+// Anchor a's estimate with its sigmas (the prior's when it had no ranges).
+AnchorEstimate EstimateOfAnchor(const io::FlightLog& log, const SurveyOptions& opt, Parameters& x,
+                                const JacobianCovariance& jc, int a, bool no_ranges,
+                                std::vector<std::string>& warnings) {
+  AnchorEstimate est;
+  est.id = log.anchors[a].id;
+  est.p_WA = x.p_WA[a];
+  for (int k = 0; k < 3; ++k) est.position_sigma[k] = jc.Sigma(x.p_WA[a].data(), k);
+  if (no_ranges) {
+    // Not in the problem: the estimate is the prior, and so is its sigma.
+    est.position_sigma.setConstant(log.anchors[a].sigma);
+    warnings.push_back("anchor " + std::to_string(est.id) + ": no usable ranges, left at its prior");
+  }
+  if (opt.bias != BiasModel::kNone) {
+    const double* b = BiasBlock(x, opt.bias, a);
+    est.range_bias = *b;
+    est.range_bias_sigma = jc.Sigma(b, 0);
+  }
+  return est;
+}
+
+// Correlation of anchor a's bias with its position along its mean line of
+// sight `los` (from the joint covariance); 0 when either is not free.
+double BiasLosCorrelation(const SurveyOptions& opt, Parameters& x, const JacobianCovariance& jc, int a,
+                          const Eigen::Vector3d& los) {
+  const double* b = BiasBlock(x, opt.bias, a);
+  const auto ip = jc.offset.find(x.p_WA[a].data());
+  const auto ib = jc.offset.find(b);
+  if (ip == jc.offset.end() || ib == jc.offset.end() || los.norm() <= 0.0 || !jc.ok) return 0.0;
+  const Eigen::Vector3d u = los.normalized();
+  const Eigen::Matrix3d Cpp = jc.C.block<3, 3>(ip->second, ip->second);
+  const Eigen::Vector3d Cpb = jc.C.block<3, 1>(ip->second, ib->second);
+  const double var_b = jc.C(ib->second, ib->second);
+  return u.dot(Cpb) / std::sqrt(u.dot(Cpp * u) * var_b);
+}
+
+// Observability warnings of one anchor, from the covariance rather than from
+// geometry rules.
+void AddObservabilityWarnings(const io::AnchorPrior& prior, const SurveyOptions& opt, const AnchorEstimate& est,
+                              const AnchorDiagnostics& d, bool cov_ok, std::vector<std::string>& warnings) {
+  if (cov_ok && prior.sigma > 0.0) {
+    const Eigen::Vector3d& s = est.position_sigma;
+    const double horiz = 0.5 * (s.x() + s.y());
+    if (s.z() > 0.05 && s.z() > 3.0 * horiz) {
+      std::ostringstream w;
+      w << std::setprecision(3) << "anchor " << d.id << ": height weakly determined (sigma_z " << s.z()
+        << " m vs horizontal " << horiz << " m)";
+      warnings.push_back(w.str());
+    }
+    const double prior_sigma = prior.sigma * opt.anchor_prior_sigma_scale;
+    if (opt.anchor_prior_sigma_scale > 0.0 && s.maxCoeff() > 0.7 * prior_sigma) {
+      std::ostringstream w;
+      w << std::setprecision(3) << "anchor " << d.id << ": position sigma " << s.maxCoeff()
+        << " m is close to the prior sigma " << prior_sigma
+        << " m: the ranges add little, the estimate is mostly the prior";
+      warnings.push_back(w.str());
+    }
+  }
+  if (std::abs(d.bias_los_correlation) > 0.9) {
+    std::ostringstream w;
+    w << std::setprecision(3) << "anchor " << d.id << ": range bias and position along the line of sight are "
+      << "strongly correlated (" << d.bias_los_correlation
+      << "): the anchor is seen from one side; bias and distance trade against each other (stronger priors or "
+         "more varied viewpoints needed)";
+    warnings.push_back(w.str());
+  }
+}
+
+// The shared part of the range model: residual spread, scale, tag offset.
+template <typename SigmaOf>
+void FillRangeModel(const io::FlightLog& log, const SurveyOptions& opt, const Parameters& x,
+                    const SurveyDiagnostics& diag, const SigmaOf& sigma_of, RangeModelEstimate& rm) {
+  rm.residual_sigma_m = diag.after.robust_sigma;
+  if (opt.estimate_scale) {
+    rm.scale = x.scale;
+    rm.scale_sigma = sigma_of(&x.scale, 0);
+  }
+  if (opt.estimate_tag_offset) {
+    rm.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
+    for (int k = 0; k < 3; ++k) rm.tag_offset_sigma[k] = sigma_of(x.dtag_B.data(), k);
+  }
 }
 
 }  // namespace
@@ -512,11 +575,7 @@ std::string CheckAnchorGeometry(const io::FlightLog& log) {
 
 SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions& options) {
   SurveyOptions opt = options;
-  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
-  if (!log.truth || log.truth->empty()) {
-    throw io::InputError(dir + "truth.csv", 0, "", "survey calibration needs truth.csv (reference trajectory)");
-  }
-  if (log.uwb.empty()) throw io::InputError(dir + "uwb.csv", 0, "", "survey calibration needs uwb.csv");
+  CheckSurveyInputs(log);
   SurveyOutput out;
   SurveyDiagnostics& diag = out.diagnostics;
   CalibrationResult& res = out.result;
@@ -524,32 +583,8 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   const std::string coplanar = CheckAnchorGeometry(log);
   if (!coplanar.empty()) res.warnings.push_back(coplanar);
 
-  const int n_anchors = static_cast<int>(log.anchors.size());
-  const TruthInterpolator truth(*log.truth, opt.max_truth_gap);
-  std::vector<Observation> obs;
-  obs.reserve(log.uwb.size());
-  for (const auto& u : log.uwb) {
-    const auto pose = truth.At(u.t);
-    if (!pose) {
-      ++diag.n_ranges_dropped_truth_gap;
-      continue;
-    }
-    obs.push_back({log.AnchorIndex(u.anchor), pose->p_WB, pose->R_WB, u.range, u.line, u.t});
-  }
-  diag.n_ranges_used = static_cast<int>(obs.size());
-  if (obs.size() < 10 * static_cast<std::size_t>(n_anchors)) {
-    throw io::InputError(dir + "uwb.csv", 0, "t",
-                         "only " + std::to_string(obs.size()) + " ranges fall inside truth.csv (with no gap > " +
-                             std::to_string(opt.max_truth_gap) + " s); check the time bases");
-  }
-
-  Parameters x;
-  x.p_WA.resize(n_anchors);
-  for (int a = 0; a < n_anchors; ++a) x.p_WA[a] = log.anchors[a].p_WA;
-  x.bias.assign(n_anchors, 0.0);
-  x.c_A.assign(n_anchors, AnisotropyCoefficients::Zero());
-  x.P_A = AnisotropyProjections(log, obs);
-
+  const std::vector<Observation> obs = PairRangesWithTruth(log, opt.max_truth_gap, diag);
+  Parameters x = PriorParameters(log, obs);
   const std::vector<double> e_before = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
   diag.before = Summarise(e_before);
 
@@ -558,162 +593,37 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   // errors); the second uses the spread of the converged residuals.
   const auto t0 = std::chrono::steady_clock::now();
   const bool auto_sigma = opt.range_sigma <= 0.0;
-  double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma;
+  const double sigma_prior = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma;
   if (opt.select_model) {
-    diag.model_scores = SelectModel(log, opt, obs, sigma, x);
-    for (const auto& c : diag.model_scores) {
-      if (!c.chosen) continue;
-      opt.bias = c.bias;
-      opt.estimate_tag_offset = c.tag_offset;
-      opt.estimate_anisotropy = c.anisotropy;
-    }
+    diag.model_scores = SelectModel(log, opt, obs, sigma_prior, x);
+    ApplyChosenModel(diag.model_scores, opt);
   }
-  std::unique_ptr<ceres::Problem> problem;
-  std::vector<std::pair<const double*, int>> free_blocks;
-  std::vector<ceres::ResidualBlockId> range_ids;
-  SolveOutcome so;
-  for (int pass = 0; pass < (auto_sigma ? 2 : 1); ++pass) {
-    if (pass == 1) {
-      const ResidualStats s = Summarise(Residuals(x, opt.bias, log.meta.tag_offset_B, obs));
-      sigma = std::max(s.robust_sigma, 1e-3);
-    }
-    problem = std::make_unique<ceres::Problem>();
-    so = Solve(log, opt, obs, sigma, x, problem.get(), &free_blocks, &range_ids);
-  }
+  FinalFit fit = FitModel(log, opt, obs, sigma_prior, auto_sigma, x);
   diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  diag.range_sigma_used = sigma;
-  diag.solver_summary = so.summary;
-  if (!so.usable) throw std::runtime_error("survey calibration: solver failed: " + so.summary);
+  diag.range_sigma_used = fit.sigma;
+  diag.solver_summary = fit.outcome.summary;
+  if (!fit.outcome.usable) throw std::runtime_error("survey calibration: solver failed: " + fit.outcome.summary);
 
-  // Covariance of every free block, jointly (for correlations), from the
-  // Jacobian. Each anchor's ranges count with weight 1 / tau_a, tau_a the
-  // integrated autocorrelation time of its residual series: residuals that
-  // stay correlated over many ranges (unmodelled antenna and multipath
-  // errors that vary slowly along the path) carry n / tau_a independent
-  // samples' worth of information, not n.
-  const std::vector<double> e_solved = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
-  std::vector<ResidualGroup> groups(n_anchors + 1);
-  {
-    std::vector<std::vector<double>> series(n_anchors);
-    for (std::size_t i = 0; i < obs.size(); ++i) {
-      series[obs[i].anchor].push_back(e_solved[i]);
-      groups[obs[i].anchor].ids.push_back(range_ids[i]);
-    }
-    diag.autocorrelation_time.assign(n_anchors, 1.0);
-    for (int a = 0; a < n_anchors; ++a) {
-      if (opt.correlated_residuals) diag.autocorrelation_time[a] = IntegratedAutocorrelationTime(series[a]);
-      groups[a].weight = 1.0 / diag.autocorrelation_time[a];
-    }
-    std::vector<ceres::ResidualBlockId> all;
-    problem->GetResidualBlocks(&all);
-    const std::set<ceres::ResidualBlockId> ranges(range_ids.begin(), range_ids.end());
-    for (auto id : all) {
-      if (!ranges.count(id)) groups[n_anchors].ids.push_back(id);  // the priors
-    }
-  }
-  std::vector<double*> blocks;
-  blocks.reserve(free_blocks.size());
-  for (const auto& [b, n] : free_blocks) blocks.push_back(const_cast<double*>(b));
-  const JacobianCovariance jc = ComputeJacobianCovariance(*problem, blocks, groups);
-  const bool cov_ok = jc.ok;
-  const Eigen::MatrixXd& C = jc.C;
-  const std::map<const double*, int>& offset = jc.offset;
-  if (!cov_ok) {
+  const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
+  const JacobianCovariance jc = CorrelatedCovariance(log, opt, obs, e_after, fit, x, diag);
+  if (!jc.ok) {
     res.warnings.push_back(
         "covariance could not be computed (the problem is rank deficient): some parameters are not determined by "
         "these data; sigmas are reported as NaN");
   }
   const auto sigma_of = [&](const double* b, int k) { return jc.Sigma(b, k); };
 
-  // Estimates.
-  const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
   diag.after = Summarise(e_after);
-  const double outlier_threshold = opt.outlier_sigmas * diag.after.robust_sigma;
-  std::vector<std::vector<double>> eb(n_anchors), ea(n_anchors);
-  std::vector<Eigen::Vector3d> los(n_anchors, Eigen::Vector3d::Zero());
-  diag.anchors.resize(n_anchors);
-  for (std::size_t i = 0; i < obs.size(); ++i) {
-    const int a = obs[i].anchor;
-    eb[a].push_back(e_before[i]);
-    ea[a].push_back(e_after[i]);
-    if (std::abs(e_after[i] - diag.after.median) > outlier_threshold) {
-      ++diag.anchors[a].n_outliers;
-      diag.anchors[a].outlier_lines.push_back(obs[i].line);
-    }
-    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].R_WB * (log.meta.tag_offset_B + x.dtag_B);
-    los[a] += (x.p_WA[a] - p_WT).normalized();
-  }
-  for (int a = 0; a < n_anchors; ++a) {
+  const std::vector<Eigen::Vector3d> los = FillResidualDiagnostics(log, opt, obs, e_before, e_after, x, diag);
+  for (int a = 0; a < static_cast<int>(log.anchors.size()); ++a) {
     AnchorDiagnostics& d = diag.anchors[a];
-    d.id = log.anchors[a].id;
-    d.before = Summarise(eb[a]);
-    d.after = Summarise(ea[a]);
-    d.hist_before = Histogram(eb[a]);
-    d.hist_after = Histogram(ea[a]);
-
-    AnchorEstimate est;
-    est.id = log.anchors[a].id;
-    est.p_WA = x.p_WA[a];
-    for (int k = 0; k < 3; ++k) est.position_sigma[k] = sigma_of(x.p_WA[a].data(), k);
-    if (eb[a].empty()) {
-      // Not in the problem: the estimate is the prior, and so is its sigma.
-      est.position_sigma.setConstant(log.anchors[a].sigma);
-      res.warnings.push_back("anchor " + std::to_string(d.id) + ": no usable ranges, left at its prior");
-    }
-    if (opt.bias != BiasModel::kNone) {
-      const double* b = opt.bias == BiasModel::kShared ? &x.bias[0] : &x.bias[a];
-      est.range_bias = *b;
-      est.range_bias_sigma = sigma_of(b, 0);
-      const auto ip = offset.find(x.p_WA[a].data());
-      const auto ib = offset.find(b);
-      if (ip != offset.end() && ib != offset.end() && los[a].norm() > 0.0 && cov_ok) {
-        const Eigen::Vector3d u = los[a].normalized();
-        const Eigen::Matrix3d Cpp = C.block<3, 3>(ip->second, ip->second);
-        const Eigen::Vector3d Cpb = C.block<3, 1>(ip->second, ib->second);
-        const double var_b = C(ib->second, ib->second);
-        d.bias_los_correlation = u.dot(Cpb) / std::sqrt(u.dot(Cpp * u) * var_b);
-      }
-    }
+    AnchorEstimate est = EstimateOfAnchor(log, opt, x, jc, a, d.before.n == 0, res.warnings);
+    if (opt.bias != BiasModel::kNone) d.bias_los_correlation = BiasLosCorrelation(opt, x, jc, a, los[a]);
+    AddObservabilityWarnings(log.anchors[a], opt, est, d, jc.ok, res.warnings);
     res.anchors.push_back(est);
-
-    // Observability warnings, from the covariance rather than from geometry rules.
-    if (cov_ok && log.anchors[a].sigma > 0.0) {
-      const Eigen::Vector3d& s = est.position_sigma;
-      const double horiz = 0.5 * (s.x() + s.y());
-      if (s.z() > 0.05 && s.z() > 3.0 * horiz) {
-        std::ostringstream w;
-        w << std::setprecision(3) << "anchor " << d.id << ": height weakly determined (sigma_z " << s.z()
-          << " m vs horizontal " << horiz << " m)";
-        res.warnings.push_back(w.str());
-      }
-      const double prior = log.anchors[a].sigma * opt.anchor_prior_sigma_scale;
-      if (opt.anchor_prior_sigma_scale > 0.0 && s.maxCoeff() > 0.7 * prior) {
-        std::ostringstream w;
-        w << std::setprecision(3) << "anchor " << d.id << ": position sigma " << s.maxCoeff()
-          << " m is close to the prior sigma " << prior
-          << " m: the ranges add little, the estimate is mostly the prior";
-        res.warnings.push_back(w.str());
-      }
-    }
-    if (std::abs(d.bias_los_correlation) > 0.9) {
-      std::ostringstream w;
-      w << std::setprecision(3) << "anchor " << d.id << ": range bias and position along the line of sight are "
-        << "strongly correlated (" << d.bias_los_correlation
-        << "): the anchor is seen from one side; bias and distance trade against each other (stronger priors or "
-           "more varied viewpoints needed)";
-      res.warnings.push_back(w.str());
-    }
   }
   if (opt.estimate_anisotropy) FillAnisotropyDiagnostics(opt, x, sigma_of, diag);
-  res.range_model.residual_sigma_m = diag.after.robust_sigma;
-  if (opt.estimate_scale) {
-    res.range_model.scale = x.scale;
-    res.range_model.scale_sigma = sigma_of(&x.scale, 0);
-  }
-  if (opt.estimate_tag_offset) {
-    res.range_model.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
-    for (int k = 0; k < 3; ++k) res.range_model.tag_offset_sigma[k] = sigma_of(x.dtag_B.data(), k);
-  }
+  FillRangeModel(log, opt, x, diag, sigma_of, res.range_model);
   res.report_markdown = SurveyReport(log, opt, out);
   return out;
 }

@@ -1,8 +1,8 @@
 #include "quadsmc/firmware/verification.h"
 
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <sstream>
 #include <variant>
@@ -22,6 +22,35 @@ std::string Num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3g", v);
   return b;
+}
+
+// Member-wise exact equality of the C controller's parameter parts: the firmware would run with the same
+// values (== on each member; a byte comparison would also compare any padding and tell +0 from -0).
+// The size checks make a member added to the C structs fail to compile here until it is compared too.
+static_assert(sizeof(quadsmc_timing_params) == 3 * sizeof(float) + 2 * sizeof(int));
+static_assert(sizeof(quadsmc_vehicle_params) == 18 * sizeof(float) + sizeof(int));
+template <std::size_t N>
+bool SameValues(const float (&a)[N], const float (&b)[N]) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (a[i] != b[i]) return false;
+  }
+  return true;
+}
+
+bool SameTiming(const quadsmc_timing_params& a, const quadsmc_timing_params& b) {
+  return a.outer_rate_hz == b.outer_rate_hz && a.inner_rate_hz == b.inner_rate_hz &&
+         a.rate_filter_time_constant_s == b.rate_filter_time_constant_s && a.rate_source == b.rate_source &&
+         a.propagate_attitude_reference == b.propagate_attitude_reference;
+}
+
+bool SameVehicle(const quadsmc_vehicle_params& a, const quadsmc_vehicle_params& b) {
+  for (int r = 0; r < 3; ++r) {
+    if (!SameValues(a.inertia_B_kgm2[r], b.inertia_B_kgm2[r])) return false;
+  }
+  return a.mass_kg == b.mass_kg && SameValues(a.drag_Ns_per_m, b.drag_Ns_per_m) && a.gravity_mps2 == b.gravity_mps2 &&
+         a.arm_length_m == b.arm_length_m && a.yaw_moment_per_thrust_m == b.yaw_moment_per_thrust_m &&
+         a.motor_limits_enabled == b.motor_limits_enabled && a.motor_thrust_min_N == b.motor_thrust_min_N &&
+         a.motor_thrust_max_N == b.motor_thrust_max_N;
 }
 
 }  // namespace
@@ -173,14 +202,14 @@ ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node
                            "scenario '" + set.names[i] + "' is attitude-only; export validates the full cascade");
     }
     const quadsmc_controller_params p = params(sc);
-    if (std::memcmp(&p.timing, &p0.timing, sizeof p.timing) != 0) {
+    if (!SameTiming(p.timing, p0.timing)) {
       throw io::InputError(gains_file, lines[i], field,
                            "scenarios '" + set.names.front() + "' and '" + set.names[i] +
                                "' differ in loop rates or attitude-reference settings; one export serves one timing");
     }
     if (!vehicle_override && !declared) {
       const quadsmc_controller_params own = MakeControllerParams(gains, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
-      if (std::memcmp(&own.vehicle, &p0.vehicle, sizeof p0.vehicle) != 0) {
+      if (!SameVehicle(own.vehicle, p0.vehicle)) {
         throw io::InputError(gains_file, lines[i], field,
                              "scenarios '" + set.names.front() + "' and '" + set.names[i] +
                                  "' differ in vehicle; one export serves one vehicle (use --vehicle, or declare the "

@@ -19,6 +19,7 @@
 
 #include "quadsmc/core/estimation/estimation_spec.h"
 #include "quadsmc/firmware/checksums.h"
+#include "quadsmc/firmware/verification.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
 
@@ -357,6 +358,58 @@ TEST(Export, BadInputsFailClearlyWithNothingWritten) {
   ExpectInputError(o, "cal_dup.yaml", "duplicate anchor id");
   o.calibration = Write(d / "cal_typo.yaml", "imu:\n  gyro_bais: [0, 0, 0]\n");
   ExpectInputError(o, "cal_typo.yaml", "gyro_bais");
+}
+
+// Two inline validation scenarios, the second with `from` replaced by `to` (once), as the tuner writes
+// them into a gains file's validation section.
+YAML::Node TwoScenarios(const std::string& from, const std::string& to) {
+  const std::string base = R"({name: S, duration_s: 1,
+  vehicle: {name: v, mass_kg: 2.0, arm_length_m: 0.2, inertia_kgm2: [1.25, 1.25, 2.5], drag_Ns_per_m: [0.012, 0.012, 0.012],
+            yaw_moment_per_thrust_m: 0.016, gravity_mps2: 9.81, motors: {limits: true, thrust_min_N: 0.5, thrust_max_N: 30}},
+  rates: {outer_hz: 100, inner_hz: 1000},
+  attitude_reference: {rates: numerical, filter_time_constant_s: 0.02, between_updates: propagate},
+  trajectory: {type: helix, radius_m: 1.0, omega_radps: 1.0, z0_m: 1.0, climb_mps: 0.2, yaw_rate_radps: 1.0}})";
+  std::string other = base;
+  const std::size_t at = other.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) other.replace(at, from.size(), to);
+  return YAML::Load("scenarios:\n  - {name: a, scenario: " + base + "}\n  - {name: b, scenario: " + other + "}\n");
+}
+
+TEST(Export, ValidationScenariosMustShareEveryTimingAndVehicleValueOfTheController) {
+  const ControllerGains gains = io::ReadGainsFile("paper_smc").gains;
+  const auto refused = [&](const std::string& from, const std::string& to, const std::string& needle) {
+    try {
+      ValidationScenarios(gains, TwoScenarios(from, to), "g.yaml", std::nullopt);
+      ADD_FAILURE() << "expected a refusal for " << from << " -> " << to;
+    } catch (const io::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  // Every member of the C controller's timing parameters...
+  const std::string timing = "differ in loop rates or attitude-reference settings";
+  refused("outer_hz: 100", "outer_hz: 50", timing);
+  refused("inner_hz: 1000", "inner_hz: 500", timing);
+  refused("filter_time_constant_s: 0.02", "filter_time_constant_s: 0.03", timing);
+  refused("rates: numerical", "rates: feedforward", timing);
+  refused("between_updates: propagate", "between_updates: hold", timing);
+  // ... and of its vehicle parameters tells two controllers apart.
+  const std::string vehicle = "differ in vehicle";
+  refused("mass_kg: 2.0", "mass_kg: 2.5", vehicle);
+  refused("arm_length_m: 0.2", "arm_length_m: 0.25", vehicle);
+  refused("[1.25, 1.25, 2.5]", "[1.25, 1.25, 2.4]", vehicle);
+  refused("[0.012, 0.012, 0.012]", "[0.012, 0.012, 0.02]", vehicle);
+  refused("yaw_moment_per_thrust_m: 0.016", "yaw_moment_per_thrust_m: 0.02", vehicle);
+  refused("gravity_mps2: 9.81", "gravity_mps2: 9.8", vehicle);
+  refused("limits: true", "limits: false", vehicle);
+  refused("thrust_min_N: 0.5", "thrust_min_N: 0.6", vehicle);
+  refused("thrust_max_N: 30", "thrust_max_N: 31", vehicle);
+  // The same values are one controller, also when written differently (the comparison is of values, not
+  // of bytes or text): the name of the vehicle and the scenario's own trajectory are not controller values.
+  EXPECT_EQ(ValidationScenarios(gains, TwoScenarios("name: v", "name: w"), "g.yaml", std::nullopt).scenarios.size(),
+            2u);
+  EXPECT_NO_THROW(ValidationScenarios(gains, TwoScenarios("mass_kg: 2.0", "mass_kg: 2.000"), "g.yaml", std::nullopt));
+  EXPECT_NO_THROW(ValidationScenarios(gains, TwoScenarios("radius_m: 1.0", "radius_m: 2.0"), "g.yaml", std::nullopt));
 }
 
 // The manifest's values as name -> JSON value.

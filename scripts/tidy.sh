@@ -15,8 +15,8 @@ else
   # The bindings are in the compile database only when the Python module is built.
   if grep -q '/python/src/module.cc"' build/compile_commands.json; then sources+=(python/src/*.cc); fi
 fi
-# TIDY_EXCLUDE (an extended regular expression): files of the default list left out, each with its reason
-# where the caller sets it (.ci/run).
+# TIDY_EXCLUDE (an extended regular expression): files of the default list left out, for a local run
+# (CI sets none: every file is checked).
 if [ -n "${TIDY_EXCLUDE:-}" ]; then
   kept=()
   for f in "${sources[@]}"; do [[ "$f" =~ $TIDY_EXCLUDE ]] || kept+=("$f"); done

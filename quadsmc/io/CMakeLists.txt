@@ -12,6 +12,8 @@ add_custom_command(
 
 add_library(quadsmc_io
   yaml_reader.cc
+  text_file.cc
+  csv_table.cc
   scenario_io.cc
   scenario_writer.cc
   validation_limits.cc

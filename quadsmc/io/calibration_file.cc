@@ -9,6 +9,7 @@
 #include <Eigen/LU>
 
 #include "quadsmc/io/input_error.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::io {
@@ -98,7 +99,7 @@ std::string CalibrationYaml(const CalibrationFile& f) {
 }
 
 CalibrationFile ReadCalibrationFile(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) throw InputError(path, 0, "", "no such calibration file");
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path, 0, "", NotAFileReason(path) == "no such file" ? "no such calibration file" : NotAFileReason(path));
   YamlMap root(LoadYamlFile(path), path, "");
   CalibrationFile out;
   out.method = root.GetString("method", "");

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "quadsmc/core/vehicle.h"
+#include "quadsmc/io/csv_table.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::io {
@@ -17,110 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A parsed CSV file: the columns a caller asked for, row by row, with the
-// 1-based line of each row. Extra columns are allowed (the format may be
-// extended freely) and skipped.
-struct CsvTable {
-  std::string path;
-  std::vector<std::string> columns;       // requested names, in request order
-  std::vector<std::vector<double>> rows;  // rows[i][k] = value of columns[k]
-  std::vector<int> lines;
-};
-
-std::string Trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-
-std::vector<std::string> Split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::istringstream ss(line);
-  while (std::getline(ss, cell, ',')) out.push_back(Trim(cell));
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-double ParseCell(const std::string& cell, const std::string& path, int line, const std::string& field) {
-  double v = 0.0;
-  const char* b = cell.data();
-  const char* e = cell.data() + cell.size();
-  // from_chars rejects a leading '+', which some writers emit.
-  if (b != e && *b == '+') ++b;
-  const auto r = std::from_chars(b, e, v);
-  if (cell.empty() || r.ec != std::errc() || r.ptr != e) {
-    throw InputError(path, line, field, "expected a number, got '" + cell + "'");
-  }
-  if (!std::isfinite(v)) throw InputError(path, line, field, "must be finite, got '" + cell + "'");
-  return v;
-}
-
-CsvTable ReadCsv(const std::string& path, const std::vector<std::string>& required) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  CsvTable t;
-  t.path = path;
-  t.columns = required;
-  std::string raw;
-  int line_no = 0;
-  std::vector<int> index;  // index[k] = position of required[k] in the file's header
-  std::size_t n_cells = 0;
-  bool have_header = false;
-  while (std::getline(in, raw)) {
-    ++line_no;
-    const std::string line = Trim(raw);
-    if (line.empty()) continue;  // blank lines (and a trailing newline) carry nothing
-    const std::vector<std::string> cells = Split(line);
-    if (!have_header) {
-      have_header = true;
-      n_cells = cells.size();
-      double probe = 0.0;
-      const auto pr = std::from_chars(cells[0].data(), cells[0].data() + cells[0].size(), probe);
-      if (!cells[0].empty() && pr.ec == std::errc() && pr.ptr == cells[0].data() + cells[0].size()) {
-        throw InputError(path, line_no, required.front(),
-                         "missing header row (first line is data; expected columns starting '" + required.front() +
-                             ",')");
-      }
-      std::set<std::string> seen;
-      for (const auto& c : cells) {
-        if (!seen.insert(c).second) throw InputError(path, line_no, c, "column appears twice in the header");
-      }
-      for (const auto& name : required) {
-        const auto it = std::find(cells.begin(), cells.end(), name);
-        if (it == cells.end()) {
-          throw InputError(path, line_no, name, "required column is missing from the header '" + line + "'");
-        }
-        index.push_back(static_cast<int>(it - cells.begin()));
-      }
-      continue;
-    }
-    if (cells.size() != n_cells) {
-      throw InputError(path, line_no, "", "expected " + std::to_string(n_cells) + " comma-separated cells, got " +
-                                              std::to_string(cells.size()) + " in '" + line + "'");
-    }
-    std::vector<double> row(required.size());
-    for (std::size_t k = 0; k < required.size(); ++k) row[k] = ParseCell(cells[index[k]], path, line_no, required[k]);
-    t.rows.push_back(std::move(row));
-    t.lines.push_back(line_no);
-  }
-  if (!have_header) throw InputError(path, 0, "", "empty file (expected a header row)");
-  if (t.rows.empty()) throw InputError(path, line_no, "", "no data rows after the header");
-  return t;
-}
-
-void CheckTimeOrder(const CsvTable& t) {
-  for (std::size_t i = 1; i < t.rows.size(); ++i) {
-    if (t.rows[i][0] < t.rows[i - 1][0]) {
-      std::ostringstream s;
-      s.precision(9);
-      s << "time goes backwards (" << t.rows[i][0] << " s after " << t.rows[i - 1][0] << " s on line " << t.lines[i - 1]
-        << ")";
-      throw InputError(t.path, t.lines[i], "t", s.str());
-    }
-  }
-}
+std::string Num(double v);
 
 int ToId(double v, const CsvTable& t, std::size_t row, const std::string& field) {
   if (v != std::floor(v) || std::abs(v) > 1e9) {
@@ -130,7 +28,7 @@ int ToId(double v, const CsvTable& t, std::size_t row, const std::string& field)
 }
 
 void CheckRange(double r, const std::string& path, int line, const std::string& field) {
-  if (r < 0.0) throw InputError(path, line, field, "negative range " + std::to_string(r) + " m");
+  if (r < 0.0) throw InputError(path, line, field, "negative range " + Num(r) + " m");
 }
 
 // Ranges in millimetres (or centimetres) show up as an implausible median.
@@ -155,24 +53,11 @@ void CheckRangeMagnitude(const Rows& ranges, const std::vector<int>& lines, cons
   }
 }
 
-std::string Num(double v);
-
-// The header row of a CSV file (empty when the file has no non-blank line).
-std::vector<std::string> HeaderCells(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  std::string raw;
-  while (std::getline(in, raw)) {
-    const std::string line = Trim(raw);
-    if (!line.empty()) return Split(line);
-  }
-  return {};
-}
 
 // motors.csv: T1..T4 [N] per motor, or u1..u4 = (T [N], M_B [N m]) mapped to
 // per-motor thrusts with the mixer of log.yaml (eq. 5 inverted).
 std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& log_yaml, const LogMetadata& meta) {
-  const std::vector<std::string> header = HeaderCells(p);
+  const std::vector<std::string> header = CsvHeader(p);
   const auto has_all = [&](const std::vector<std::string>& names) {
     return std::all_of(names.begin(), names.end(), [&](const std::string& n) {
       return std::find(header.begin(), header.end(), n) != header.end();
@@ -193,7 +78,7 @@ std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& lo
   // unless the file started a u1..u4 set.
   const bool use_u = has_u || (!has_t && std::find(header.begin(), header.end(), "u1") != header.end());
   const CsvTable t = ReadCsv(p, use_u ? inputs : per_motor);
-  CheckTimeOrder(t);
+  CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
   const MotorMixer mixer(*meta.arm_length_m, *meta.yaw_moment_per_thrust_m);
   std::vector<MotorCommand> out;
   out.reserve(t.rows.size());
@@ -318,7 +203,7 @@ FlightLog ReadFlightLog(const std::string& folder) {
 
   if (has("imu.csv")) {
     const CsvTable t = ReadCsv(path("imu.csv"), {"t", "gx", "gy", "gz", "ax", "ay", "az"});
-    CheckTimeOrder(t);
+    CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
     log.imu.reserve(t.rows.size());
     for (const auto& r : t.rows) {
       ImuSample s;
@@ -333,7 +218,7 @@ FlightLog ReadFlightLog(const std::string& folder) {
     const std::string p = path("uwb.csv");
     if (log.anchors.empty()) throw InputError(path("anchors.yaml"), 0, "", "missing: uwb.csv needs anchors.yaml");
     const CsvTable t = ReadCsv(p, {"t", "anchor", "range"});
-    CheckTimeOrder(t);
+    CheckTimeOrder(t, TimeOrder::kNonDecreasing);
     std::vector<double> ranges;
     ranges.reserve(t.rows.size());
     for (std::size_t i = 0; i < t.rows.size(); ++i) {
@@ -346,6 +231,14 @@ FlightLog ReadFlightLog(const std::string& folder) {
         throw InputError(p, u.line, "anchor", "anchor id " + std::to_string(u.anchor) + " is not in anchors.yaml");
       }
       CheckRange(u.range, p, u.line, "range");
+      // Rows of one time stamp are consecutive (time never goes back): look back over them only.
+      for (auto prev = log.uwb.rbegin(); prev != log.uwb.rend() && prev->t == u.t; ++prev) {
+        if (prev->anchor == u.anchor) {
+          throw InputError(p, u.line, "anchor",
+                           "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + Num(u.t) + " s (line " +
+                               std::to_string(prev->line) + "): a repeated row");
+        }
+      }
       ranges.push_back(u.range);
       log.uwb.push_back(u);
     }
@@ -355,7 +248,7 @@ FlightLog ReadFlightLog(const std::string& folder) {
   if (has("truth.csv")) {
     const std::string p = path("truth.csv");
     const CsvTable t = ReadCsv(p, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"});
-    CheckTimeOrder(t);
+    CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
     std::vector<TruthPose> truth;
     truth.reserve(t.rows.size());
     for (std::size_t i = 0; i < t.rows.size(); ++i) {
@@ -379,7 +272,7 @@ FlightLog ReadFlightLog(const std::string& folder) {
   if (has("anchor_ranges.csv")) {
     const std::string p = path("anchor_ranges.csv");
     const CsvTable t = ReadCsv(p, {"t", "a", "b", "range"});
-    CheckTimeOrder(t);
+    CheckTimeOrder(t, TimeOrder::kNonDecreasing);
     std::vector<AnchorRange> ar;
     std::vector<double> ranges;
     for (std::size_t i = 0; i < t.rows.size(); ++i) {

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "quadsmc/io/embedded_data.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::io {
@@ -88,7 +89,7 @@ GainsFile ReadGainsFile(const std::string& path_or_name) {
     const std::string name = "<built-in gains " + path_or_name + ">";
     return ParseGains(LoadYamlString(*text, name), name, "");
   }
-  throw InputError(path_or_name, 0, "", "no such file, and not a built-in gains name (paper_smc, paper_pd, paper_pid)");
+  throw InputError(path_or_name, 0, "", NotAFileReason(path_or_name) + ", and not a built-in gains name (paper_smc, paper_pd, paper_pid)");
 }
 
 std::string ControllerName(const ControllerGains& g) {

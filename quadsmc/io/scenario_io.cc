@@ -1,10 +1,12 @@
 #include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/text_file.h"
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "quadsmc/io/csv_table.h"
 #include "quadsmc/io/embedded_data.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/yaml_reader.h"
@@ -234,45 +236,24 @@ VehicleParams ReadVehicle(const std::string& path_or_name) {
     const std::string name = "<built-in vehicle " + path_or_name + ">";
     return ParseVehicle(LoadYamlString(*text, name), name, "");
   }
-  throw InputError(path_or_name, 0, "", "no such file, and not a built-in vehicle (" +
+  throw InputError(path_or_name, 0, "", NotAFileReason(path_or_name) + ", and not a built-in vehicle (" +
                                             JoinNames(EmbeddedNames("vehicles")) + ")");
 }
 
 Trajectory ReadTrajectoryCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open trajectory CSV");
-  std::string line;
-  if (!std::getline(in, line)) throw InputError(path, 1, "header", "empty file");
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line != "t,x,y,z,yaw") throw InputError(path, 1, "header", "expected 't,x,y,z,yaw', got '" + line + "'");
+  const CsvTable table = ReadCsv(path, {"t", "x", "y", "z", "yaw"});
+  CheckTimeOrder(table, TimeOrder::kStrictlyIncreasing);
+  if (table.rows.size() < 2) throw InputError(path, table.lines.back(), "", "need at least 2 rows");
   std::vector<double> t, yaw;
   std::vector<Vec3d> p;
-  int lineno = 1;
-  const char* names[] = {"t", "x", "y", "z", "yaw"};
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    std::stringstream ss(line);
-    std::string cell;
-    double v[5];
-    int c = 0;
-    while (std::getline(ss, cell, ',')) {
-      if (c >= 5) throw InputError(path, lineno, "row", "more than 5 columns");
-      char* end = nullptr;
-      v[c] = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || *end != '\0' || !std::isfinite(v[c])) {
-        throw InputError(path, lineno, names[c], "expected a finite number, got '" + cell + "'");
-      }
-      ++c;
-    }
-    if (c != 5) throw InputError(path, lineno, "row", "expected 5 columns, got " + std::to_string(c));
-    if (!t.empty() && !(v[0] > t.back())) throw InputError(path, lineno, "t", "time must increase strictly");
-    t.push_back(v[0]);
-    p.emplace_back(v[1], v[2], v[3]);
-    yaw.push_back(v[4]);
+  t.reserve(table.rows.size());
+  yaw.reserve(table.rows.size());
+  p.reserve(table.rows.size());
+  for (const auto& r : table.rows) {
+    t.push_back(r[0]);
+    p.emplace_back(r[1], r[2], r[3]);
+    yaw.push_back(r[4]);
   }
-  if (t.size() < 2) throw InputError(path, lineno, "", "need at least 2 rows");
   return Trajectory(SampledTrajectory(t, p, yaw), fs::path(path).stem().string());
 }
 
@@ -485,6 +466,14 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
     s.rates.substeps = r->GetInt("substeps", 1);
     r->Finish();
   }
+  // A run must hold one controller update, and end: a typo such as 1e9 would
+  // otherwise keep the program busy for weeks before writing anything.
+  if (s.duration_s < 1.0 / s.rates.outer_hz) {
+    m.Fail("duration_s", "shorter than one outer-loop period (" + std::to_string(1.0 / s.rates.outer_hz) + " s)");
+  }
+  if (s.duration_s > kMaxScenarioDurationS) {
+    m.Fail("duration_s", "longer than one day (" + std::to_string(static_cast<int>(kMaxScenarioDurationS)) + " s)");
+  }
   if (auto in = m.GetOptionalMap("integrator")) {
     s.integrator = in->GetChoice("type", {"rk4", "dopri5"}, "rk4") == "rk4" ? IntegratorKind::kRk4 : IntegratorKind::kDopri5;
     s.dopri5_abs_tol = in->GetPositive("abs_tol", s.dopri5_abs_tol);
@@ -566,7 +555,7 @@ Scenario ReadScenario(const std::string& path_or_name) {
     s.name = path_or_name;
     return s;
   }
-  throw InputError(path_or_name, 0, "", "no such file, and not a built-in scenario (" +
+  throw InputError(path_or_name, 0, "", NotAFileReason(path_or_name) + ", and not a built-in scenario (" +
                                             JoinNames(EmbeddedNames("scenarios")) + ")");
 }
 

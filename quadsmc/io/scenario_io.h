@@ -9,6 +9,9 @@
 
 namespace quadsmc::io {
 
+/// The longest `duration_s` a scenario file may ask for [s]: one day.
+inline constexpr double kMaxScenarioDurationS = 86400.0;
+
 /// A vehicle file or a built-in name ("paper_table1", "quad_2kg_realistic").
 VehicleParams ReadVehicle(const std::string& path_or_name);
 VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, const std::string& path);

@@ -1,11 +1,23 @@
 #include "quadsmc/io/yaml_reader.h"
 
+#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <fstream>
-#include <sstream>
+#include <set>
+
+#include "quadsmc/io/text_file.h"
 
 namespace quadsmc::io {
+namespace {
+
+// The shortest decimal that reads back as v ("1e-09", "-0"), not std::to_string's "0.000000".
+std::string Shortest(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+}  // namespace
 
 YAML::Node LoadYamlString(const std::string& text, const std::string& name) {
   try {
@@ -17,18 +29,24 @@ YAML::Node LoadYamlString(const std::string& text, const std::string& name) {
   }
 }
 
-YAML::Node LoadYamlFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return LoadYamlString(ss.str(), path);
-}
+YAML::Node LoadYamlFile(const std::string& path) { return LoadYamlString(ReadTextFile(path), path); }
 
 YamlMap::YamlMap(const YAML::Node& node, std::string file, std::string path)
     : node_(node), file_(std::move(file)), path_(std::move(path)) {
   if (!node_.IsMap()) {
     throw InputError(file_, node_.Mark().line + 1, path_.empty() ? "<root>" : path_, "expected a mapping");
+  }
+  // yaml-cpp keeps every entry of a mapping, and node[key] finds the first: a key given twice would
+  // silently lose the second value, which the user may have meant (a pasted block, an edit).
+  std::set<std::string> keys;
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    const YAML::Node key = it->first;
+    if (!key.IsScalar()) throw InputError(file_, key.Mark().line + 1, path_, "a key must be a plain name");
+    const std::string k = key.Scalar();
+    if (!keys.insert(k).second) {
+      throw InputError(file_, key.Mark().line + 1, FieldPath(k),
+                       "given twice (first on line " + std::to_string(node_[k].Mark().line + 1) + ")");
+    }
   }
 }
 
@@ -58,12 +76,21 @@ YAML::Node YamlMap::Required(const std::string& key) {
 double YamlMap::ToDouble(const YAML::Node& n, const std::string& field) const {
   if (!n.IsScalar()) throw InputError(file_, n.Mark().line + 1, field, "expected a number");
   const std::string& s = n.Scalar();
+  // Decimal only: strtod would also read hexadecimal ("0x10" as 16), which no
+  // user means in a physical quantity and the CSV readers refuse.
+  const char* b = s.c_str();
+  if (*b == '+' || *b == '-') ++b;
+  const bool hex = b[0] == '0' && (b[1] == 'x' || b[1] == 'X');
   char* end = nullptr;
+  errno = 0;
   const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end == s.c_str() || *end != '\0') {
-    throw InputError(file_, n.Mark().line + 1, field, "expected a number, got '" + s + "'");
+  if (s.empty() || hex || end == s.c_str() || *end != '\0') {
+    throw InputError(file_, n.Mark().line + 1, field, "expected a decimal number, got '" + Excerpt(s) + "'");
   }
-  if (!std::isfinite(v)) throw InputError(file_, n.Mark().line + 1, field, "must be finite, got '" + s + "'");
+  if (errno == ERANGE && std::isinf(v)) {
+    throw InputError(file_, n.Mark().line + 1, field, "out of the range of a double, got '" + Excerpt(s) + "'");
+  }
+  if (!std::isfinite(v)) throw InputError(file_, n.Mark().line + 1, field, "must be finite, got '" + Excerpt(s) + "'");
   return v;
 }
 
@@ -75,7 +102,7 @@ double YamlMap::GetDouble(const std::string& key, double fallback) {
 
 double YamlMap::GetPositive(const std::string& key) {
   const double v = GetDouble(key);
-  if (!(v > 0.0)) Fail(key, "must be > 0, got " + std::to_string(v));
+  if (!(v > 0.0)) Fail(key, "must be > 0, got " + Shortest(v));
   return v;
 }
 
@@ -85,7 +112,7 @@ double YamlMap::GetPositive(const std::string& key, double fallback) {
 
 double YamlMap::GetNonNegative(const std::string& key, double fallback) {
   const double v = GetDouble(key, fallback);
-  if (v < 0.0) Fail(key, "must be >= 0, got " + std::to_string(v));
+  if (v < 0.0) Fail(key, "must be >= 0, got " + Shortest(v));
   return v;
 }
 
@@ -238,7 +265,7 @@ YAML::Node YamlMap::GetSequence(const std::string& key) {
 
 void YamlMap::Finish() const {
   for (auto it = node_.begin(); it != node_.end(); ++it) {
-    const std::string k = it->first.as<std::string>();
+    const std::string k = it->first.Scalar();
     if (!read_.count(k)) {
       throw InputError(file_, it->first.Mark().line + 1, FieldPath(k), "unknown field");
     }

@@ -7,6 +7,7 @@
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::sweep {
@@ -239,7 +240,7 @@ SweepConfig ReadSweepConfig(const std::string& path_or_name) {
     const std::string name = "<built-in sweep " + path_or_name + ">";
     return ParseSweepConfig(io::LoadYamlString(*text, name), name, "");
   }
-  throw io::InputError(path_or_name, 0, "", "no such file, and not a built-in sweep (default)");
+  throw io::InputError(path_or_name, 0, "", io::NotAFileReason(path_or_name) + ", and not a built-in sweep (default)");
 }
 
 }  // namespace quadsmc::sweep

@@ -1,7 +1,6 @@
 #include "quadsmc/tuning/tuning_config.h"
 
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "quadsmc/io/calibration_file.h"
@@ -9,6 +8,7 @@
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sha256.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
 #include "quadsmc/tuning/calibrated_sensors.h"
 #include "quadsmc/tuning/history.h"
@@ -468,14 +468,11 @@ TuningConfig ReadTuningConfig(const std::string& path, const TuningInputs& input
     if (const auto text = io::EmbeddedFile("tuning", path))
       return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "", inputs);
   }
-  std::ifstream in(path);
-  if (!in)
-    throw io::InputError(
-        path, 0, "",
-        "cannot open file (and not a built-in tuning config: default, smc_vs_pd, realistic, estimated_state)");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ParseTuningConfig(ss.str(), path, fs::path(path).parent_path().string(), inputs);
+  if (!fs::exists(path)) {
+    throw io::InputError(path, 0, "",
+                         "no such file, and not a built-in tuning config (default, smc_vs_pd, realistic, estimated_state)");
+  }
+  return ParseTuningConfig(io::ReadTextFile(path), path, fs::path(path).parent_path().string(), inputs);
 }
 
 }  // namespace quadsmc::tuning

@@ -11,3 +11,6 @@ add_test(NAME walkthrough_own_vehicle
                  ${PROJECT_SOURCE_DIR}/examples/own_vehicle ${CMAKE_CURRENT_SOURCE_DIR}/data/walkthrough_tune.yaml
                  ${CMAKE_CURRENT_BINARY_DIR}/walkthrough_out)
 set_tests_properties(walkthrough_own_vehicle PROPERTIES TIMEOUT 300)
+quadsmc_add_test(malformed_input_test SOURCES malformed_input_test.cc)
+target_compile_definitions(malformed_input_test PRIVATE QUADSMC_BIN="$<TARGET_FILE:quadsmc>")
+add_dependencies(malformed_input_test quadsmc)

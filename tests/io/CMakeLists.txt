@@ -5,3 +5,4 @@ quadsmc_add_test(calibration_file_test SOURCES calibration_file_test.cc LIBS qua
 quadsmc_add_test(atomic_file_test SOURCES atomic_file_test.cc LIBS quadsmc::io)
 quadsmc_add_test(large_input_test SOURCES large_input_test.cc LIBS quadsmc::io)
 quadsmc_add_test(simulation_log_writer_test SOURCES simulation_log_writer_test.cc LIBS quadsmc::io)
+quadsmc_add_test(text_file_test SOURCES text_file_test.cc LIBS quadsmc::io)

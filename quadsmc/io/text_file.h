@@ -1,0 +1,26 @@
+// Reading a user's text file whole, the one way every reader of io/ does it:
+// the folder, unreadable and wrong-encoding cases become one-line InputErrors.
+#pragma once
+
+#include <string>
+
+#include "quadsmc/io/input_error.h"
+
+namespace quadsmc::io {
+
+/// The bytes of a text file, with a leading UTF-8 byte-order mark removed (editors
+/// on Windows write one; it is not part of the first field). Throws InputError for
+/// a path that is a folder, a file that cannot be opened or read (the reason from
+/// the system), and a UTF-16/UTF-32 file (the byte-order mark tells: save as UTF-8).
+/// CRLF line endings are left to the readers, which all accept them.
+std::string ReadTextFile(const std::string& path);
+
+/// Why `path` cannot be read as a file: "is a folder, not a file" or "no such file"
+/// (for the message of a reader that also accepts built-in names).
+std::string NotAFileReason(const std::string& path);
+
+/// `text` shortened to at most `max_chars` characters for an error message (a
+/// 2 MB line of a broken file must not become a 2 MB message).
+std::string Excerpt(const std::string& text, std::size_t max_chars = 80);
+
+}  // namespace quadsmc::io

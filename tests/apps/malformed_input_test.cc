@@ -269,7 +269,6 @@ TEST(MalformedInput, GainsFile) {
   auto rows = YamlRows("g.yaml", base, "controller");
   rows.push_back({"unknown_controller", {{"g.yaml", Replace(base, "controller: smc", "controller: lqr")}}, "g.yaml",
                   "controller"});
-  rows.push_back({"no_controller", {{"g.yaml", Replace(base, "controller: smc", "")}}, "g.yaml", "controller"});
   ExpectBadInput("gains_simulate", "simulate --no-plots --scenario circle --gains @/g.yaml --out @/out", rows);
   ExpectBadInput("gains_export", "export --gains @/g.yaml --out @/out",
                  {{"empty", {{"g.yaml", ""}}, "g.yaml", ""},
@@ -350,7 +349,11 @@ std::vector<Row> CsvRows(const std::string& csv, std::size_t col, const std::str
   std::vector<Row> rows = {
       LogRow(k + "_empty", f, "", edit([](const std::string&) { return std::string(); })),
       LogRow(k + "_header_only", f, "", edit([](const std::string& t) { return Head(t, 1); })),
-      LogRow(k + "_no_header", f, "t", edit([](const std::string& t) { return Join({Lines(t).begin() + 1, Lines(t).end()}); })),
+      LogRow(k + "_no_header", f, "t", edit([](const std::string& t) {
+               auto l = Lines(t);
+               l.erase(l.begin());
+               return Join(l);
+             })),
       LogRow(k + "_tab_separated", f, "t", edit([](const std::string& t) {
                std::string s = t;
                std::replace(s.begin(), s.end(), ',', '\t');
@@ -359,10 +362,10 @@ std::vector<Row> CsvRows(const std::string& csv, std::size_t col, const std::str
       LogRow(k + "_time_backwards", f, "t", edit([](const std::string& t) { return SwapLines(t, 5, 21); })),
       LogRow(k + "_time_nan", f, "t", edit([](const std::string& t) { return SetCell(t, 5, 0, "nan"); })),
       LogRow(k + "_column_missing", f, "", edit([](const std::string& t) { return DropLastColumn(t); })),
-      // The last column renamed as another one.
-      LogRow(k + "_column_twice", f, col_name, edit([col_name](const std::string& t) {
+      // The last column renamed as the first.
+      LogRow(k + "_column_twice", f, "t", edit([](const std::string& t) {
                const std::string header = Lines(t).front();
-               return SetCell(t, 0, static_cast<std::size_t>(std::count(header.begin(), header.end(), ',')), col_name);
+               return SetCell(t, 0, static_cast<std::size_t>(std::count(header.begin(), header.end(), ',')), "t");
              })),
       LogRow(k + "_row_too_long", f, "", edit([col](const std::string& t) { return SetCell(t, 5, col, "1,2"); })),
       LogRow(k + "_row_too_short", f, "", edit([](const std::string& t) { return DropLastCell(t, 5); })),

@@ -22,5 +22,6 @@ quadsmc_add_fuzzer(flight_log LIBS quadsmc::io)
 quadsmc_add_fuzzer(tuning_config LIBS quadsmc::tuning)
 quadsmc_add_fuzzer(calibration LIBS quadsmc::io)
 quadsmc_add_fuzzer(sweep_config LIBS quadsmc::sweep)
+quadsmc_add_fuzzer(calibrate_options LIBS quadsmc::commands)
 
 add_custom_target(fuzzers DEPENDS ${QUADSMC_FUZZERS})

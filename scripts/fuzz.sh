@@ -11,7 +11,7 @@ runs=${1:-2000}
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(scenario gains vehicle tuning_config calibration trajectory_csv flight_log sweep_config)
+  targets=(scenario gains vehicle tuning_config calibration trajectory_csv flight_log sweep_config calibrate_options)
 fi
 
 t0=$SECONDS

@@ -71,9 +71,9 @@ CsvTable ReadCsv(const std::string& path, const std::vector<std::string>& requir
       have_header = true;
       n_cells = cells.size();
       if (IsNumber(cells[0])) {
-        throw InputError(path, line_no, required.front(),
-                         "missing header row (first line is data; expected columns starting '" + required.front() +
-                             ",')");
+        throw InputError(
+            path, line_no, required.front(),
+            "missing header row (first line is data; expected columns starting '" + required.front() + ",')");
       }
       std::set<std::string> seen;
       for (const auto& c : cells) {
@@ -82,7 +82,8 @@ CsvTable ReadCsv(const std::string& path, const std::vector<std::string>& requir
       for (const auto& name : required) {
         const auto it = std::find(cells.begin(), cells.end(), name);
         if (it == cells.end()) {
-          const std::string hint = line.find_first_of("\t;") != std::string::npos ? " (cells are separated by commas)" : "";
+          const std::string hint =
+              line.find_first_of("\t;") != std::string::npos ? " (cells are separated by commas)" : "";
           throw InputError(path, line_no, name,
                            "required column is missing from the header '" + Excerpt(line) + "'" + hint);
         }
@@ -127,8 +128,7 @@ void CheckTimeOrder(const CsvTable& t, TimeOrder order) {
     if (backwards) {
       s << "time goes backwards (" << now << " s after " << before << " s on line " << t.lines[i - 1] << ")";
     } else {
-      s << "time does not advance (" << now << " s again, as on line " << t.lines[i - 1]
-        << "): one row per time stamp";
+      s << "time does not advance (" << now << " s again, as on line " << t.lines[i - 1] << "): one row per time stamp";
     }
     throw InputError(t.path, t.lines[i], name, s.str());
   }

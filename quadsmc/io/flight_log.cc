@@ -53,7 +53,6 @@ void CheckRangeMagnitude(const Rows& ranges, const std::vector<int>& lines, cons
   }
 }
 
-
 // motors.csv: T1..T4 [N] per motor, or u1..u4 = (T [N], M_B [N m]) mapped to
 // per-motor thrusts with the mixer of log.yaml (eq. 5 inverted).
 std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& log_yaml, const LogMetadata& meta) {

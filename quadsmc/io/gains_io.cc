@@ -89,7 +89,8 @@ GainsFile ReadGainsFile(const std::string& path_or_name) {
     const std::string name = "<built-in gains " + path_or_name + ">";
     return ParseGains(LoadYamlString(*text, name), name, "");
   }
-  throw InputError(path_or_name, 0, "", NotAFileReason(path_or_name) + ", and not a built-in gains name (paper_smc, paper_pd, paper_pid)");
+  throw InputError(path_or_name, 0, "",
+                   NotAFileReason(path_or_name) + ", and not a built-in gains name (paper_smc, paper_pd, paper_pid)");
 }
 
 std::string ControllerName(const ControllerGains& g) {

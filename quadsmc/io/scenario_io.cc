@@ -236,8 +236,9 @@ VehicleParams ReadVehicle(const std::string& path_or_name) {
     const std::string name = "<built-in vehicle " + path_or_name + ">";
     return ParseVehicle(LoadYamlString(*text, name), name, "");
   }
-  throw InputError(path_or_name, 0, "", NotAFileReason(path_or_name) + ", and not a built-in vehicle (" +
-                                            JoinNames(EmbeddedNames("vehicles")) + ")");
+  throw InputError(
+      path_or_name, 0, "",
+      NotAFileReason(path_or_name) + ", and not a built-in vehicle (" + JoinNames(EmbeddedNames("vehicles")) + ")");
 }
 
 Trajectory ReadTrajectoryCsv(const std::string& path) {
@@ -555,8 +556,9 @@ Scenario ReadScenario(const std::string& path_or_name) {
     s.name = path_or_name;
     return s;
   }
-  throw InputError(path_or_name, 0, "", NotAFileReason(path_or_name) + ", and not a built-in scenario (" +
-                                            JoinNames(EmbeddedNames("scenarios")) + ")");
+  throw InputError(
+      path_or_name, 0, "",
+      NotAFileReason(path_or_name) + ", and not a built-in scenario (" + JoinNames(EmbeddedNames("scenarios")) + ")");
 }
 
 }  // namespace quadsmc::io

@@ -17,7 +17,9 @@ std::string ReadTextFile(const std::string& path) {
   ss << in.rdbuf();
   if (in.bad()) throw InputError(path, 0, "", "read error");
   std::string text = ss.str();
-  const auto starts_with = [&](const char* bom, std::size_t n) { return text.size() >= n && text.compare(0, n, bom, n) == 0; };
+  const auto starts_with = [&](const char* bom, std::size_t n) {
+    return text.size() >= n && text.compare(0, n, bom, n) == 0;
+  };
   // UTF-32 LE starts like UTF-16 LE: test it first.
   if (starts_with("\xFF\xFE\x00\x00", 4) || starts_with("\x00\x00\xFE\xFF", 4) || starts_with("\xFF\xFE", 2) ||
       starts_with("\xFE\xFF", 2)) {

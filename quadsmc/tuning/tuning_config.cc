@@ -469,8 +469,8 @@ TuningConfig ReadTuningConfig(const std::string& path, const TuningInputs& input
       return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "", inputs);
   }
   if (!fs::exists(path)) {
-    throw io::InputError(path, 0, "",
-                         "no such file, and not a built-in tuning config (default, smc_vs_pd, realistic, estimated_state)");
+    throw io::InputError(
+        path, 0, "", "no such file, and not a built-in tuning config (default, smc_vs_pd, realistic, estimated_state)");
   }
   return ParseTuningConfig(io::ReadTextFile(path), path, fs::path(path).parent_path().string(), inputs);
 }

@@ -147,7 +147,8 @@ void ExpectBadInput(const std::string& table, const std::string& command, const 
       }
     }
     const fs::path err_file = TempRoot() / table / (row.name + ".err");
-    const std::string cmd = std::string(QUADSMC_BIN) + " " + Expand(command, dir) + " >/dev/null 2>" + err_file.string();
+    const std::string cmd =
+        std::string(QUADSMC_BIN) + " " + Expand(command, dir) + " >/dev/null 2>" + err_file.string();
     const int status = std::system(cmd.c_str());
     const std::string err = Slurp(err_file);
     EXPECT_EQ(WEXITSTATUS(status), 2) << err;
@@ -182,7 +183,13 @@ std::vector<Row> YamlRows(const std::string& f, const std::string& base, const s
       {"a_list", {{f, "- 1\n- 2\n"}}, f, "<root>"},
       {"a_scalar", {{f, "hello\n"}}, f, "<root>"},
       {"binary", {{f, std::string("\x00\x01\x02\xff\xfe", 5)}}, f, ""},
-      {"utf16", {{f, std::string("\xff\xfe" "a\0:\0 \0" "1\0", 10)}}, f, ""},
+      {"utf16",
+       {{f, std::string("\xff\xfe"
+                        "a\0:\0 \0"
+                        "1\0",
+                        10)}},
+       f,
+       ""},
       {"tab_indent", {{f, base + "extra:\n\tvalue: 1\n"}}, f, ""},
       {"unknown_key", {{f, base + "\nfrobnicate: 1\n"}}, f, "frobnicate"},
       {"duplicate_key", {{f, base + "\n" + key_line + "\n"}}, f, first_key},
@@ -195,12 +202,12 @@ std::vector<Row> YamlRows(const std::string& f, const std::string& base, const s
 }
 
 std::vector<Row> NumberRows(const std::string& f, const std::string& base, const std::string& entry,
-                            const std::string& key, const std::string& field,
-                            const std::vector<std::string>& values) {
+                            const std::string& key, const std::string& field, const std::vector<std::string>& values) {
   std::vector<Row> rows;
   for (const std::string& v : values) {
     std::string name = key + "=" + v;
-    std::replace_if(name.begin(), name.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
+    std::replace_if(
+        name.begin(), name.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
     rows.push_back({name, {{f, Replace(base, entry, key + ": " + v)}}, f, field});
   }
   return rows;
@@ -212,27 +219,26 @@ std::vector<Row> Concat(std::vector<Row> a, const std::vector<Row>& b) {
 }
 
 // Not finite, not decimal, not a number, not a scalar.
-const std::vector<std::string> kNotANumber = {".nan", ".inf", "-.inf", "1e400", "0x10", "0x1p3", "two", "''",
-                                              "[1]", "{a: 1}"};
+const std::vector<std::string> kNotANumber = {".nan",  ".inf", "-.inf", "1e400", "0x10",
+                                              "0x1p3", "two",  "''",    "[1]",   "{a: 1}"};
 
 TEST(MalformedInput, ScenarioFile) {
   const std::string base = Replace(Source("data/scenarios/circle.yaml"), "duration_s: 20", "duration_s: 2");
-  auto rows = Concat(YamlRows("s.yaml", base, "name"), NumberRows("s.yaml", base, "duration_s: 2", "duration_s",
-                                                                  "duration_s", kNotANumber));
-  rows = Concat(rows, NumberRows("s.yaml", base, "duration_s: 2", "duration_s", "duration_s",
-                                 {"0", "-0", "-1", "1e-9", "1e9"}));
+  auto rows = Concat(YamlRows("s.yaml", base, "name"),
+                     NumberRows("s.yaml", base, "duration_s: 2", "duration_s", "duration_s", kNotANumber));
+  rows = Concat(
+      rows, NumberRows("s.yaml", base, "duration_s: 2", "duration_s", "duration_s", {"0", "-0", "-1", "1e-9", "1e9"}));
   rows = Concat(rows, NumberRows("s.yaml", base, "radius_m: 1.0", "radius_m", "trajectory.radius_m",
                                  {"0", "-1", ".nan", "[1, 2]"}));
-  rows.push_back({"center_two_entries", {{"s.yaml", Replace(base, "[0, 0, 1]", "[0, 1]")}}, "s.yaml",
-                  "trajectory.center_m"});
-  rows.push_back({"center_a_map", {{"s.yaml", Replace(base, "[0, 0, 1]", "{x: 1}")}}, "s.yaml",
-                  "trajectory.center_m"});
-  rows.push_back({"no_trajectory", {{"s.yaml", Replace(base, "trajectory:", "# trajectory:")}}, "s.yaml",
-                  "trajectory"});
-  rows.push_back({"unknown_vehicle", {{"s.yaml", Replace(base, "vehicle: paper_table1", "vehicle: nope")}}, "s.yaml",
-                  "vehicle"});
-  rows.push_back({"vehicle_a_list", {{"s.yaml", Replace(base, "vehicle: paper_table1", "vehicle: [1]")}}, "s.yaml",
-                  "vehicle"});
+  rows.push_back(
+      {"center_two_entries", {{"s.yaml", Replace(base, "[0, 0, 1]", "[0, 1]")}}, "s.yaml", "trajectory.center_m"});
+  rows.push_back({"center_a_map", {{"s.yaml", Replace(base, "[0, 0, 1]", "{x: 1}")}}, "s.yaml", "trajectory.center_m"});
+  rows.push_back(
+      {"no_trajectory", {{"s.yaml", Replace(base, "trajectory:", "# trajectory:")}}, "s.yaml", "trajectory"});
+  rows.push_back(
+      {"unknown_vehicle", {{"s.yaml", Replace(base, "vehicle: paper_table1", "vehicle: nope")}}, "s.yaml", "vehicle"});
+  rows.push_back(
+      {"vehicle_a_list", {{"s.yaml", Replace(base, "vehicle: paper_table1", "vehicle: [1]")}}, "s.yaml", "vehicle"});
   // Gains for the other controller: the scenario flies SMC, the file holds PD gains.
   rows.push_back({"gains_for_the_wrong_controller",
                   {{"s.yaml", Replace(base, "gains: paper_smc", "gains: pd.yaml")},
@@ -248,16 +254,15 @@ TEST(MalformedInput, VehicleFile) {
                      NumberRows("v.yaml", base, "mass_kg: 2.0", "mass_kg", "mass_kg", kNotANumber));
   rows = Concat(rows, NumberRows("v.yaml", base, "mass_kg: 2.0", "mass_kg", "mass_kg", {"0", "-0", "-2"}));
   rows = Concat(rows, NumberRows("v.yaml", base, "arm_length_m: 0.20", "arm_length_m", "arm_length_m", {"0", "-0.2"}));
-  rows = Concat(rows,
-                NumberRows("v.yaml", base, "gravity_mps2: 9.81", "gravity_mps2", "gravity_mps2", {"0", "-9.81"}));
+  rows = Concat(rows, NumberRows("v.yaml", base, "gravity_mps2: 9.81", "gravity_mps2", "gravity_mps2", {"0", "-9.81"}));
   const std::string inertia = "inertia_kgm2: [1.25, 1.25, 2.5]";
-  for (const auto& [name, value] : std::vector<std::pair<std::string, std::string>>{
-           {"inertia_zero", "[0, 1.25, 2.5]"},
-           {"inertia_negative", "[-1.25, 1.25, 2.5]"},
-           {"inertia_two_entries", "[1.25, 1.25]"},
-           {"inertia_a_map", "{xx: 1}"},
-           {"inertia_impossible", "[1, 1, 100]"},
-           {"inertia_nan", "[1.25, .nan, 2.5]"}}) {
+  for (const auto& [name, value] :
+       std::vector<std::pair<std::string, std::string>>{{"inertia_zero", "[0, 1.25, 2.5]"},
+                                                        {"inertia_negative", "[-1.25, 1.25, 2.5]"},
+                                                        {"inertia_two_entries", "[1.25, 1.25]"},
+                                                        {"inertia_a_map", "{xx: 1}"},
+                                                        {"inertia_impossible", "[1, 1, 100]"},
+                                                        {"inertia_nan", "[1.25, .nan, 2.5]"}}) {
     rows.push_back({name, {{"v.yaml", Replace(base, inertia, "inertia_kgm2: " + value)}}, "v.yaml", ""});
   }
   rows.push_back({"no_mass", {{"v.yaml", Replace(base, "mass_kg: 2.0", "")}}, "v.yaml", "mass_kg"});
@@ -267,7 +272,9 @@ TEST(MalformedInput, VehicleFile) {
 TEST(MalformedInput, GainsFile) {
   const std::string base = Source("data/gains/paper_smc.yaml");
   auto rows = YamlRows("g.yaml", base, "controller");
-  rows.push_back({"unknown_controller", {{"g.yaml", Replace(base, "controller: smc", "controller: lqr")}}, "g.yaml",
+  rows.push_back({"unknown_controller",
+                  {{"g.yaml", Replace(base, "controller: smc", "controller: lqr")}},
+                  "g.yaml",
                   "controller"});
   ExpectBadInput("gains_simulate", "simulate --no-plots --scenario circle --gains @/g.yaml --out @/out", rows);
   ExpectBadInput("gains_export", "export --gains @/g.yaml --out @/out",
@@ -295,11 +302,12 @@ TEST(MalformedInput, SweepConfig) {
 TEST(MalformedInput, CalibrationFileForExportAndTune) {
   const std::string base = Source("fuzz/corpus/calibration/calibrated_survey.yaml");
   auto rows = YamlRows("c.yaml", base, "method");
-  rows.push_back({"anchor_position_nan", {{"c.yaml", Replace(base, "position: [-2.96", "position: [.nan, -2.96")}},
-                  "c.yaml", ""});
-  rows.push_back({"negative_sigma", {{"c.yaml", Replace(base, "range_bias_sigma: 0.03796807016120281",
-                                                        "range_bias_sigma: -0.03")}},
-                  "c.yaml", ""});
+  rows.push_back(
+      {"anchor_position_nan", {{"c.yaml", Replace(base, "position: [-2.96", "position: [.nan, -2.96")}}, "c.yaml", ""});
+  rows.push_back({"negative_sigma",
+                  {{"c.yaml", Replace(base, "range_bias_sigma: 0.03796807016120281", "range_bias_sigma: -0.03")}},
+                  "c.yaml",
+                  ""});
   ExpectBadInput("calibration_export", "export --gains paper_smc --calibration @/c.yaml --out @/out", rows);
   // Three anchors where the estimated-state scenarios need at least four.
   std::string three = base;
@@ -315,9 +323,10 @@ const std::map<std::string, std::string>& BaseLog() {
   static const std::map<std::string, std::string> log = [] {
     const fs::path dir = TempRoot() / "base_log";
     fs::remove_all(dir);
-    const std::string cmd = std::string(QUADSMC_BIN) +
-                            " simulate --scenario experiment_helix_smc --flight-log --no-plots --log-rate-hz 10 --out " +
-                            dir.string() + " >/dev/null 2>&1";
+    const std::string cmd =
+        std::string(QUADSMC_BIN) +
+        " simulate --scenario experiment_helix_smc --flight-log --no-plots --log-rate-hz 10 --out " + dir.string() +
+        " >/dev/null 2>&1";
     EXPECT_EQ(std::system(cmd.c_str()), 0);
     std::map<std::string, std::string> files;
     for (const auto& e : fs::directory_iterator(dir / "flight_log")) {
@@ -418,12 +427,15 @@ TEST(MalformedInput, FlightLogFolder) {
                         edit("anchors.yaml", [](const std::string& t) { return t + "anchors: []\n"; })));
   rows.push_back(LogRow("anchors_id_twice", "log/anchors.yaml", "anchors[1].id",
                         edit("anchors.yaml", [](const std::string& t) { return Replace(t, "id: 1,", "id: 0,"); })));
-  rows.push_back(LogRow("anchors_negative_sigma", "log/anchors.yaml", "anchors[0].sigma",
-                        edit("anchors.yaml", [](const std::string& t) { return Replace(t, "sigma: 0.1}", "sigma: -0.1}"); })));
-  rows.push_back(LogRow("anchors_hex_position", "log/anchors.yaml", "anchors[0].position[0]",
-                        edit("anchors.yaml", [](const std::string& t) { return Replace(t, "position: [-", "position: [0x1"); })));
-  rows.push_back(LogRow("log_yaml_gravity_zero", "log/log.yaml", "gravity",
-                        edit("log.yaml", [](const std::string& t) { return Replace(t, "gravity: 9.81", "gravity: 0"); })));
+  rows.push_back(
+      LogRow("anchors_negative_sigma", "log/anchors.yaml", "anchors[0].sigma",
+             edit("anchors.yaml", [](const std::string& t) { return Replace(t, "sigma: 0.1}", "sigma: -0.1}"); })));
+  rows.push_back(
+      LogRow("anchors_hex_position", "log/anchors.yaml", "anchors[0].position[0]",
+             edit("anchors.yaml", [](const std::string& t) { return Replace(t, "position: [-", "position: [0x1"); })));
+  rows.push_back(LogRow("log_yaml_gravity_zero", "log/log.yaml", "gravity", edit("log.yaml", [](const std::string& t) {
+                          return Replace(t, "gravity: 9.81", "gravity: 0");
+                        })));
   rows.push_back(LogRow("log_yaml_key_twice", "log/log.yaml", "gravity",
                         edit("log.yaml", [](const std::string& t) { return t + "gravity: 9.8\n"; })));
   rows.push_back(LogRow("log_yaml_map_as_key", "log/log.yaml", "",
@@ -462,9 +474,8 @@ TEST(MalformedInput, CalibrateOptionsFile) {
   };
   ExpectBadInput("calibrate_options", "calibrate --options @/o.yaml --log @/log --out @/out/c.yaml",
                  {with("empty", "", ""), with("unknown_key", "survey: {frobnicate: 1}\n", "survey.frobnicate"),
-                  with("section_twice", "survey: {}\nsurvey: {}\n", "survey"),
-                  with("map_as_key", "? [a]\n: 1\n", ""), with("a_folder", kFolder, ""),
-                  with("section_a_list", "survey: [1]\n", "survey"),
+                  with("section_twice", "survey: {}\nsurvey: {}\n", "survey"), with("map_as_key", "? [a]\n: 1\n", ""),
+                  with("a_folder", kFolder, ""), with("section_a_list", "survey: [1]\n", "survey"),
                   with("unknown_method", "method: magic\n", "method")});
 }
 
@@ -493,8 +504,8 @@ TEST(MalformedInput, TrajectoryCsv) {
       row("a_folder", kFolder, ""),
   };
   for (const std::string v : {"nan", "inf", "1e400", "0x1p0", "", "abc"}) {
-    rows.push_back(row("cell_" + (v.empty() ? std::string("empty") : v), Replace(base, "1,1,0,1,0", "1," + v + ",0,1,0"),
-                       "x"));
+    rows.push_back(
+        row("cell_" + (v.empty() ? std::string("empty") : v), Replace(base, "1,1,0,1,0", "1," + v + ",0,1,0"), "x"));
   }
   rows.push_back({"missing", {{"s.yaml", scenario}}, "t.csv", ""});
   ExpectBadInput("trajectory_csv", "simulate --no-plots --scenario @/s.yaml --out @/out", rows);

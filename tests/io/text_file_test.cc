@@ -94,7 +94,8 @@ TEST_F(TextFileTest, CsvWithCrlfAndByteOrderMarkReadsTheSameValues) {
 }
 
 TEST_F(TextFileTest, FlightLogWithCrlfAndByteOrderMarkReadsTheSameLog) {
-  const std::string anchors = "anchors:\n  - {id: 0, position: [0, 0, 2], sigma: 0.3}\n  - {id: 1, position: [0, 4, 2]}\n";
+  const std::string anchors =
+      "anchors:\n  - {id: 0, position: [0, 0, 2], sigma: 0.3}\n  - {id: 1, position: [0, 4, 2]}\n";
   const std::string uwb = "t,anchor,range\n0.0,0,2.5\n0.0,1,3.1\n0.1,0,2.6\n";
   const std::string imu = "t,gx,gy,gz,ax,ay,az\n0.0,0,0,0,0,0,9.81\n0.01,0.1,0,0,0,0,9.8\n";
   for (const bool odd : {false, true}) {

@@ -95,10 +95,12 @@ TEST_F(FlightLogTest, RoundTripIsExact) {
   log.truth.emplace();
   log.anchor_ranges.emplace();
   for (int i = 0; i < 200; ++i) {
-    t += 0.004 * (i % 3);  // steps of 0 keep shared time stamps
-    log.imu.push_back({t, {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}});
+    t += 0.004 * (i % 3);  // steps of 0 keep shared time stamps (of ranges to different anchors)
+    // IMU and pose: one sample per time stamp, sub-millisecond steps on the epoch origin.
+    const double t_sample = 1.7e9 + 0.0013 * i;
+    log.imu.push_back({t_sample, {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}});
     log.uwb.push_back({t, i % 3, std::abs(u(rng)), 0});
-    log.truth->push_back({t, {u(rng), u(rng), u(rng)},
+    log.truth->push_back({t_sample, {u(rng), u(rng), u(rng)},
                           Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized()});
     log.anchor_ranges->push_back({t, i % 3, (i + 1) % 3, std::abs(u(rng))});
   }
@@ -194,8 +196,18 @@ TEST_F(FlightLogTest, TimeGoingBackwards) {
 
 TEST_F(FlightLogTest, SharedTimeStampsAreFine) {
   WriteValid();
-  Write("uwb.csv", "t,anchor,range\n0.5,0,2.5\n0.5,1,3.0\n0.5,0,2.6\n");
+  Write("uwb.csv", "t,anchor,range\n0.5,0,2.5\n0.5,1,3.0\n0.6,0,2.6\n");
   EXPECT_EQ(ErrorOf(), "");
+}
+
+TEST_F(FlightLogTest, RepeatedSamplesAreRefused) {
+  // GIVEN one anchor ranged twice at one time, then an IMU sample repeated: logger faults
+  WriteValid();
+  Write("uwb.csv", "t,anchor,range\n0.5,0,2.5\n0.5,1,3.0\n0.5,0,2.6\n");
+  ExpectError(dir_, "uwb.csv", 4, "anchor", "ranged twice");
+  WriteValid();
+  Write("imu.csv", "t,gx,gy,gz,ax,ay,az\n0.0,0,0,0,0,0,9.81\n0.01,0,0,0,0,0,9.81\n0.01,0,0,0,0,0,9.81\n");
+  ExpectError(dir_, "imu.csv", 4, "t", "does not advance");
 }
 
 TEST_F(FlightLogTest, UnknownAnchorId) {

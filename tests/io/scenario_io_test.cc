@@ -121,7 +121,7 @@ metrics: {settle_band_m: 0.02}
 
 TEST(ScenarioIo, BadInputNamesFileLineAndField) {
   ExpectScenarioError("trajectory: {type: helix}\nspeed: 3\n", 2, "speed", "unknown field");
-  ExpectScenarioError("trajectory: {type: helix}\nduration_s: soon\n", 2, "duration_s", "expected a number");
+  ExpectScenarioError("trajectory: {type: helix}\nduration_s: soon\n", 2, "duration_s", "expected a decimal number");
   ExpectScenarioError("trajectory: {type: helix}\nduration_s: -4\n", 2, "duration_s", "> 0");
   ExpectScenarioError("trajectory:\n  type: spiral\n", 2, "trajectory.type", "unknown value 'spiral'");
   ExpectScenarioError("trajectory: {type: helix, radius_m: [1, 2]}\n", 1, "trajectory.radius_m", "expected a number");

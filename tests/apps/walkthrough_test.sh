@@ -37,7 +37,7 @@ within "$(num "$v" mass_kg)" 1.3 0.01 || fail "identified mass $(num "$v" mass_k
 # The motor lag is in the vehicle the tuner flies (30 ms +- 20 %; the test of
 # the identification itself is tighter).
 within "$(num "$v" time_constant_s)" 0.03 0.2 || fail "identified motor lag $(num "$v" time_constant_s), truth 0.03"
-# The rotor drag across the rotors (truth 0.39 N s/m in x) to the issue's 20 %.
+# The rotor drag across the rotors (truth 0.39 N s/m in x) to the 20 % target of docs/calibration.md.
 dx=$(sed -n 's/^rotor_drag_Ns_per_m: *\[\([-0-9.eE+]*\),.*/\1/p' "$v")
 within "$dx" 0.39 0.2 || fail "identified rotor drag x '$dx', truth 0.39"
 grep -q "id: 6" "$w/excitation/flight_log/anchors.yaml" || fail "the excitation did not range to the site's anchors"

@@ -138,7 +138,7 @@ TEST(VehicleIdentificationDragFrameTest, WorldFrameDragOfEquationThreeWhenAsked)
   VehicleIdOptions o;
   o.drag_in_body_frame = false;
   const VehicleIdentification id = RunVehicleIdentification(flight.log, o);
-  // THEN K is found to the 20 %, into drag_Ns_per_m, and no rotor drag is written
+  // THEN K is found to the 20 % target of docs/calibration.md, into drag_Ns_per_m, and no rotor drag is written
   for (int i = 0; i < 3; ++i) {
     EXPECT_LT(RelErr(id.vehicle.drag_Ns_per_m[i], truth.drag_Ns_per_m[i]), 0.20) << i;
     EXPECT_EQ(id.Find(std::string("drag_") + "xyz"[i] + "_Ns_per_m")->status, "excited") << i;
@@ -247,7 +247,7 @@ TEST(VehicleIdentificationLagTest, MotorTimeConstantOfALaggedTruth) {
     EXPECT_LT(std::abs(id.motor_time_constant_s - tau), 4.0 * p->sigma) << tau << " +- " << p->sigma;
     EXPECT_TRUE(id.motor_time_constant_resolved);
     EXPECT_EQ(id.vehicle.motor_dynamics.time_constant_s, id.motor_time_constant_s);
-    // AND the lag no longer biases the rest: the targets still hold.
+    // AND the lag no longer biases the rest: the documented targets still hold.
     EXPECT_LT(RelErr(id.vehicle.mass_kg, truth.mass_kg), 0.01) << tau;
     for (int i = 0; i < 3; ++i) {
       EXPECT_LT(RelErr(id.vehicle.inertia_B_kgm2(i, i), truth.inertia_B_kgm2(i, i)), 0.05) << tau << " " << i;

@@ -24,6 +24,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/common/temp_root.h"
+
 extern "C" char** environ;
 
 namespace {
@@ -35,31 +37,7 @@ struct CommandResult {
   std::string out, err;
 };
 
-// Every folder of this program lives under one root named after its process:
-// the same tests run at the same time from another build tree or another
-// ctest (a shared machine, CI jobs) must not share folders. With one fixed
-// /tmp name they did: one run's kill test saw the other's live staging
-// folders and flagged them, and removed the other's inputs under it.
-const fs::path& TempRoot() {
-  static const fs::path root = fs::path(testing::TempDir()) / ("quadsmc_cli_" + std::to_string(::getpid()));
-  return root;
-}
-
-class RemoveTempRoot : public testing::Environment {
- public:
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(TempRoot(), ec);
-  }
-};
-testing::Environment* const kRemoveTempRoot = testing::AddGlobalTestEnvironment(new RemoveTempRoot);
-
-fs::path TempDir(const std::string& name) {
-  const fs::path d = TempRoot() / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path TempDir(const std::string& name) { return quadsmc::test::FreshTempDir(name); }
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p);

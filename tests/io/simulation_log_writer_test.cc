@@ -1,8 +1,6 @@
 // The streaming writer of a simulation's log.csv and flight-log folder
 // (quadsmc/io/sim_flight_log.h): the same bytes as the writers that take the
 // whole run in memory, and a memory use that does not grow with the duration.
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -22,34 +20,14 @@
 #include "quadsmc/io/results_io.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sim_flight_log.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc {
 namespace {
 
 namespace fs = std::filesystem;
 
-// Named after the process: the same test run from another build tree at the
-// same time gets folders of its own; removed when the program ends.
-const fs::path& TempRoot() {
-  static const fs::path root = fs::path(testing::TempDir()) / ("quadsmc_simlog_" + std::to_string(::getpid()));
-  return root;
-}
-
-class RemoveTempRoot : public testing::Environment {
- public:
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(TempRoot(), ec);
-  }
-};
-testing::Environment* const kRemoveTempRoot = testing::AddGlobalTestEnvironment(new RemoveTempRoot);
-
-fs::path FreshDir(const std::string& name) {
-  const fs::path d = TempRoot() / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path FreshDir(const std::string& name) { return test::FreshTempDir(name); }
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -1,7 +1,9 @@
 #include "apps/calibrate_options_file.h"
 
 #include <filesystem>
+#include <initializer_list>
 #include <string>
+#include <utility>
 
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/yaml_reader.h"
@@ -25,22 +27,32 @@ int ReadCount(io::YamlMap& m, const std::string& key, int current, int min) {
   return v;
 }
 
+// Keys renamed so that each carries its unit: the old name is refused with a line naming the new one.
+void RefuseRenamedKeys(io::YamlMap& m, std::initializer_list<std::pair<const char*, const char*>> old_to_new) {
+  for (const auto& [old_key, new_key] : old_to_new) m.RefuseRenamed(old_key, new_key);
+}
+
 void ReadSurvey(io::YamlMap& m, calibration::SurveyOptions& o) {
+  RefuseRenamedKeys(m, {{"bias_prior_sigma", "bias_prior_sigma_m"},
+                        {"tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
+                        {"anisotropy_prior_sigma", "anisotropy_prior_sigma_m"},
+                        {"range_sigma", "range_sigma_m"},
+                        {"max_truth_gap", "max_truth_gap_s"}});
   o.bias = ReadBias(m, o.bias);
-  o.bias_prior_sigma = m.GetDouble("bias_prior_sigma", o.bias_prior_sigma);
+  o.bias_prior_sigma = m.GetDouble("bias_prior_sigma_m", o.bias_prior_sigma);
   o.estimate_scale = m.GetBool("estimate_scale", o.estimate_scale);
   o.scale_prior_sigma = m.GetDouble("scale_prior_sigma", o.scale_prior_sigma);
   o.estimate_tag_offset = m.GetBool("estimate_tag_offset", o.estimate_tag_offset);
-  o.tag_offset_prior_sigma = m.GetDouble("tag_offset_prior_sigma", o.tag_offset_prior_sigma);
+  o.tag_offset_prior_sigma = m.GetDouble("tag_offset_prior_sigma_m", o.tag_offset_prior_sigma);
   o.estimate_anisotropy = m.GetBool("estimate_anisotropy", o.estimate_anisotropy);
-  o.anisotropy_prior_sigma = m.GetDouble("anisotropy_prior_sigma", o.anisotropy_prior_sigma);
+  o.anisotropy_prior_sigma = m.GetDouble("anisotropy_prior_sigma_m", o.anisotropy_prior_sigma);
   o.anisotropy_anchor_field = m.GetBool("anisotropy_anchor_field", o.anisotropy_anchor_field);
   o.anchor_prior_sigma_scale = m.GetNonNegative("anchor_prior_sigma_scale", o.anchor_prior_sigma_scale);
   o.loss = ReadLoss(m, o.loss);
   o.loss_scale_sigmas = m.GetPositive("loss_scale_sigmas", o.loss_scale_sigmas);
-  o.range_sigma = m.GetDouble("range_sigma", o.range_sigma);
+  o.range_sigma = m.GetDouble("range_sigma_m", o.range_sigma);
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
-  o.max_truth_gap = m.GetPositive("max_truth_gap", o.max_truth_gap);
+  o.max_truth_gap = m.GetPositive("max_truth_gap_s", o.max_truth_gap);
   o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);
   o.num_threads = ReadCount(m, "num_threads", o.num_threads, 1);
@@ -52,9 +64,9 @@ void ReadSurvey(io::YamlMap& m, calibration::SurveyOptions& o) {
 }
 
 void ReadImuStatic(io::YamlMap& m, calibration::ImuStaticOptions& o) {
-  m.RefuseRenamed("min_initial_rest", "min_initial_rest_s");
-  m.RefuseRenamed("window", "window_s");
-  m.RefuseRenamed("min_static_duration", "min_static_duration_s");
+  RefuseRenamedKeys(m, {{"min_initial_rest", "min_initial_rest_s"},
+                        {"window", "window_s"},
+                        {"min_static_duration", "min_static_duration_s"}});
   o.min_initial_rest_s = m.GetPositive("min_initial_rest_s", o.min_initial_rest_s);
   o.window_s = m.GetPositive("window_s", o.window_s);
   if (m.Has("threshold_factors")) {
@@ -75,13 +87,15 @@ void ReadImuStatic(io::YamlMap& m, calibration::ImuStaticOptions& o) {
 }
 
 void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
-  o.keyframe_dt = m.GetPositive("keyframe_dt", o.keyframe_dt);
-  for (const char* old_key : {"gyro_noise_density", "fallback_gyro_noise_density"}) {
-    m.RefuseRenamed(old_key, std::string(old_key) + "_radps_per_sqrthz");
-  }
-  for (const char* old_key : {"accel_noise_density", "fallback_accel_noise_density"}) {
-    m.RefuseRenamed(old_key, std::string(old_key) + "_mps2_per_sqrthz");
-  }
+  RefuseRenamedKeys(m, {{"keyframe_dt", "keyframe_dt_s"},
+                        {"gyro_noise_density", "gyro_noise_density_radps_per_sqrthz"},
+                        {"fallback_gyro_noise_density", "fallback_gyro_noise_density_radps_per_sqrthz"},
+                        {"accel_noise_density", "accel_noise_density_mps2_per_sqrthz"},
+                        {"fallback_accel_noise_density", "fallback_accel_noise_density_mps2_per_sqrthz"},
+                        {"initial_static_duration", "initial_static_duration_s"},
+                        {"tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
+                        {"range_sigma", "range_sigma_m"}});
+  o.keyframe_dt = m.GetPositive("keyframe_dt_s", o.keyframe_dt);
   o.gyro_noise_density_radps_per_sqrthz =
       m.GetDouble("gyro_noise_density_radps_per_sqrthz", o.gyro_noise_density_radps_per_sqrthz);
   o.accel_noise_density_mps2_per_sqrthz =
@@ -90,14 +104,14 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
       m.GetPositive("fallback_gyro_noise_density_radps_per_sqrthz", o.fallback_gyro_noise_density_radps_per_sqrthz);
   o.fallback_accel_noise_density_mps2_per_sqrthz =
       m.GetPositive("fallback_accel_noise_density_mps2_per_sqrthz", o.fallback_accel_noise_density_mps2_per_sqrthz);
-  o.initial_static_duration = m.GetPositive("initial_static_duration", o.initial_static_duration);
+  o.initial_static_duration = m.GetPositive("initial_static_duration_s", o.initial_static_duration);
   o.bias = ReadBias(m, o.bias);
   o.anchor_prior_sigma_scale = m.GetNonNegative("anchor_prior_sigma_scale", o.anchor_prior_sigma_scale);
   o.estimate_tag_offset = m.GetBool("estimate_tag_offset", o.estimate_tag_offset);
-  o.tag_offset_prior_sigma = m.GetDouble("tag_offset_prior_sigma", o.tag_offset_prior_sigma);
+  o.tag_offset_prior_sigma = m.GetDouble("tag_offset_prior_sigma_m", o.tag_offset_prior_sigma);
   o.loss = ReadLoss(m, o.loss);
   o.loss_scale_sigmas = m.GetPositive("loss_scale_sigmas", o.loss_scale_sigmas);
-  o.range_sigma = m.GetDouble("range_sigma", o.range_sigma);
+  o.range_sigma = m.GetDouble("range_sigma_m", o.range_sigma);
   o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);
@@ -106,6 +120,8 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
 }
 
 void ReadVehicleId(io::YamlMap& m, calibration::VehicleIdOptions& o) {
+  RefuseRenamedKeys(m, {{"accel_bias_prior_sigma", "accel_bias_prior_sigma_mps2"},
+                        {"gyro_bias_prior_sigma", "gyro_bias_prior_sigma_radps"}});
   o.window_s = m.GetPositive("window_s", o.window_s);
   o.known_mass_kg = m.GetNonNegative("known_mass_kg", o.known_mass_kg);
   o.estimate_products = m.GetBool("estimate_products", o.estimate_products);
@@ -114,16 +130,16 @@ void ReadVehicleId(io::YamlMap& m, calibration::VehicleIdOptions& o) {
   const std::string frame = m.GetString("drag_frame", o.drag_in_body_frame ? "body" : "world");
   if (frame != "body" && frame != "world") m.Fail("drag_frame", "must be body (rotor drag) or world (eq. 3)");
   o.drag_in_body_frame = frame == "body";
-  for (auto [key, field] :
-       {std::pair{"thrust_gain_prior_rel_sigma", &o.thrust_gain_prior_rel_sigma},
-        std::pair{"drag_prior_sigma_per_s", &o.drag_prior_sigma_per_s},
-        std::pair{"inertia_prior_rel_sigma", &o.inertia_prior_rel_sigma},
-        std::pair{"product_prior_rel_sigma", &o.product_prior_rel_sigma},
-        std::pair{"yaw_moment_prior_rel_sigma", &o.yaw_moment_prior_rel_sigma},
-        std::pair{"com_prior_sigma_m", &o.com_prior_sigma_m},
-        std::pair{"motor_time_constant_prior_sigma_s", &o.motor_time_constant_prior_sigma_s},
-        std::pair{"accel_bias_prior_sigma", &o.accel_bias_prior_sigma},
-        std::pair{"gyro_bias_prior_sigma", &o.gyro_bias_prior_sigma}, std::pair{"max_pose_gap_s", &o.max_pose_gap_s}}) {
+  for (auto [key, field] : {std::pair{"thrust_gain_prior_rel_sigma", &o.thrust_gain_prior_rel_sigma},
+                            std::pair{"drag_prior_sigma_per_s", &o.drag_prior_sigma_per_s},
+                            std::pair{"inertia_prior_rel_sigma", &o.inertia_prior_rel_sigma},
+                            std::pair{"product_prior_rel_sigma", &o.product_prior_rel_sigma},
+                            std::pair{"yaw_moment_prior_rel_sigma", &o.yaw_moment_prior_rel_sigma},
+                            std::pair{"com_prior_sigma_m", &o.com_prior_sigma_m},
+                            std::pair{"motor_time_constant_prior_sigma_s", &o.motor_time_constant_prior_sigma_s},
+                            std::pair{"accel_bias_prior_sigma_mps2", &o.accel_bias_prior_sigma_mps2},
+                            std::pair{"gyro_bias_prior_sigma_radps", &o.gyro_bias_prior_sigma_radps},
+                            std::pair{"max_pose_gap_s", &o.max_pose_gap_s}}) {
     *field = m.GetPositive(key, *field);
   }
   o.excited_ratio = m.GetPositive("excited_ratio", o.excited_ratio);

@@ -313,7 +313,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   std::vector<Prior> priors{
       {x.a_T, 1, {a_T0}, {o.thrust_gain_prior_rel_sigma * a_T0}},
       {x.d, 3, {0, 0, 0}, std::vector<double>(3, o.drag_prior_sigma_per_s)},
-      {x.b_a, 3, {0, 0, 0}, std::vector<double>(3, o.accel_bias_prior_sigma)},
+      {x.b_a, 3, {0, 0, 0}, std::vector<double>(3, o.accel_bias_prior_sigma_mps2)},
       {x.j_diag,
        3,
        {J0[0], J0[1], J0[2]},
@@ -322,7 +322,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
       {x.k_q, 1, {k_q0}, {o.yaw_moment_prior_rel_sigma * k_q0}},
       {x.com, 2, {0, 0}, std::vector<double>(2, o.com_prior_sigma_m)},
       {x.tau, 1, {0}, {o.motor_time_constant_prior_sigma_s}},
-      {x.b_g, 3, {0, 0, 0}, std::vector<double>(3, o.gyro_bias_prior_sigma)},
+      {x.b_g, 3, {0, 0, 0}, std::vector<double>(3, o.gyro_bias_prior_sigma_radps)},
   };
   const auto held = [&](const double* b) {
     return (b == x.j_prod && !o.estimate_products) || (b == x.com && !o.estimate_com_offset) ||

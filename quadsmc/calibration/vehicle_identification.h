@@ -34,8 +34,8 @@ struct VehicleIdOptions {
   double yaw_moment_prior_rel_sigma{0.5};         ///< of log.yaml's k_Q
   double com_prior_sigma_m{0.05};                 ///< [m], centred on 0
   double motor_time_constant_prior_sigma_s{0.1};  ///< [s], centred on 0
-  double accel_bias_prior_sigma{0.5};             ///< [m/s^2]
-  double gyro_bias_prior_sigma{0.05};             ///< [rad/s]
+  double accel_bias_prior_sigma_mps2{0.5};        ///< [m/s^2]
+  double gyro_bias_prior_sigma_radps{0.05};       ///< [rad/s]
   /// Posterior / prior sigma below this: "excited"; above at_prior_ratio:
   /// "at prior" (not identified); between: "weak".
   double excited_ratio{0.2};

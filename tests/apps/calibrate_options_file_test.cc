@@ -2,7 +2,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <tuple>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -54,9 +53,9 @@ TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
   // GIVEN a file naming some option of each method
   Write(
       "method: imu-static\n"
-      "survey:\n  bias: per-anchor\n  range_sigma: 0.07\n  estimate_tag_offset: false\n"
+      "survey:\n  bias: per-anchor\n  range_sigma_m: 0.07\n  estimate_tag_offset: false\n"
       "imu_static:\n  min_initial_rest_s: 2.5\n  threshold_factors: [3, 5]\n  estimate_gyro_matrix: false\n"
-      "flight:\n  keyframe_dt: 0.2\n  loss: cauchy\n");
+      "flight:\n  keyframe_dt_s: 0.2\n  loss: cauchy\n");
   CalibrateOptions o;
   const CalibrateOptions defaults;
   // WHEN applied
@@ -86,26 +85,43 @@ TEST_F(OptionsFileTest, RefusesUnknownKeysWithFileLineAndField) {
 }
 
 TEST_F(OptionsFileTest, RefusesRenamedKeysNamingTheNewKey) {
-  // GIVEN files that still use a key renamed to carry its unit
-  const std::vector<std::tuple<std::string, std::string, std::string>> cases = {
-      {"imu_static:\n  estimate_gyro_matrix: false\n  min_initial_rest: 2.5\n", "imu_static.min_initial_rest",
-       "min_initial_rest_s"},
-      {"imu_static:\n  estimate_gyro_matrix: false\n  window: 1.5\n", "imu_static.window", "window_s"},
-      {"imu_static:\n  estimate_gyro_matrix: false\n  min_static_duration: 2\n", "imu_static.min_static_duration",
-       "min_static_duration_s"},
-      {"flight:\n  loss: cauchy\n  gyro_noise_density: 1e-3\n", "flight.gyro_noise_density",
-       "gyro_noise_density_radps_per_sqrthz"},
-      {"flight:\n  loss: cauchy\n  fallback_accel_noise_density: 1e-2\n", "flight.fallback_accel_noise_density",
-       "fallback_accel_noise_density_mps2_per_sqrthz"},
+  // GIVEN files that still use a key renamed to carry its unit (every renamed key of every section)
+  struct Renamed {
+    std::string section, old_key, new_key;
   };
-  for (const auto& [text, field, new_key] : cases) {
-    Write(text);
+  const std::vector<Renamed> cases = {
+      {"imu_static", "min_initial_rest", "min_initial_rest_s"},
+      {"imu_static", "window", "window_s"},
+      {"imu_static", "min_static_duration", "min_static_duration_s"},
+      {"survey", "bias_prior_sigma", "bias_prior_sigma_m"},
+      {"survey", "tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
+      {"survey", "anisotropy_prior_sigma", "anisotropy_prior_sigma_m"},
+      {"survey", "range_sigma", "range_sigma_m"},
+      {"survey", "max_truth_gap", "max_truth_gap_s"},
+      {"flight", "keyframe_dt", "keyframe_dt_s"},
+      {"flight", "gyro_noise_density", "gyro_noise_density_radps_per_sqrthz"},
+      {"flight", "fallback_gyro_noise_density", "fallback_gyro_noise_density_radps_per_sqrthz"},
+      {"flight", "accel_noise_density", "accel_noise_density_mps2_per_sqrthz"},
+      {"flight", "fallback_accel_noise_density", "fallback_accel_noise_density_mps2_per_sqrthz"},
+      {"flight", "initial_static_duration", "initial_static_duration_s"},
+      {"flight", "tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
+      {"flight", "range_sigma", "range_sigma_m"},
+      {"vehicle", "accel_bias_prior_sigma", "accel_bias_prior_sigma_mps2"},
+      {"vehicle", "gyro_bias_prior_sigma", "gyro_bias_prior_sigma_radps"},
+  };
+  for (const auto& [section, old_key, new_key] : cases) {
+    // the old key on line 3, after a valid key of the same section
+    Write(section + ":\n  num_threads: 1\n  " + old_key + ": 0.5\n");
     CalibrateOptions o;
     // WHEN applied THEN the run stops at the old key's line, naming the new key
     const std::string e = Error(o);
     EXPECT_NE(e.find(":3:"), std::string::npos) << e;
-    EXPECT_NE(e.find("'" + field + "'"), std::string::npos) << e;
+    EXPECT_NE(e.find("'" + section + "." + old_key + "'"), std::string::npos) << e;
     EXPECT_NE(e.find("renamed to '" + new_key + "'"), std::string::npos) << e;
+    // AND the new key is accepted with the same value
+    Write(section + ":\n  num_threads: 1\n  " + new_key + ": 0.5\n");
+    CalibrateOptions renamed;
+    EXPECT_EQ(Error(renamed), "") << new_key;
   }
 }
 

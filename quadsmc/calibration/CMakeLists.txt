@@ -7,6 +7,7 @@ add_library(quadsmc_calibration
   imu_static_calibration.cc
   flight_calibration.cc
   vehicle_identification.cc
+  vehicle_identification_windows.cc
   vehicle_excitation_log.cc
 )
 quadsmc_package_library(quadsmc_calibration calibration)

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
-#include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -17,85 +16,15 @@
 #include "quadsmc/calibration/robust_stats.h"
 #include "quadsmc/calibration/truth_interpolation.h"
 #include "quadsmc/calibration/vehicle_identification_residuals.h"
+#include "quadsmc/calibration/vehicle_identification_windows.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_writer.h"
 
 namespace quadsmc::calibration {
 namespace {
 
-// [s] the motor lag's linearisation point moves in steps above this (and the
-// first-order form is used below it: its error, O(tau^2 d2T/dt2), is then far
-// below the sigma of any flight); the exact lag is computed up to kMaxTauS.
-constexpr double kTauStepS = 1e-4;
-constexpr double kMaxTauS = 0.5;
-
-// Zero-order-hold motor commands: exact integrals and local means.
-class HeldCommands {
- public:
-  explicit HeldCommands(const std::vector<io::MotorCommand>& c) : c_(c), cum_(c.size() + 1, Eigen::Vector4d::Zero()) {
-    for (std::size_t k = 0; k + 1 < c.size(); ++k) cum_[k + 1] = cum_[k] + c[k].thrust_N * (c[k + 1].t - c[k].t);
-    std::vector<double> dt;
-    for (std::size_t k = 0; k + 1 < c.size(); ++k) dt.push_back(c[k + 1].t - c[k].t);
-    period_ = dt.empty() ? 0.0 : Median(dt);
-  }
-
-  double start() const { return c_.front().t; }
-  // The last command is held for one median period, not indefinitely.
-  double end() const { return c_.back().t + period_; }
-  double period() const { return period_; }
-
-  /// Integral of the held commands from start() to t (start() <= t <= end()).
-  Eigen::Vector4d Cumulative(double t) const {
-    const auto it =
-        std::upper_bound(c_.begin(), c_.end(), t, [](double x, const io::MotorCommand& m) { return x < m.t; });
-    const std::size_t k = static_cast<std::size_t>(it - c_.begin()) - 1;
-    return cum_[k] + c_[k].thrust_N * (t - c_[k].t);
-  }
-
-  /// Mean over [a, b].
-  Eigen::Vector4d Mean(double a, double b) const { return (Cumulative(b) - Cumulative(a)) / (b - a); }
-
-  bool Covers(double a, double b) const { return a >= start() && b <= end(); }
-
- private:
-  const std::vector<io::MotorCommand>& c_;
-  std::vector<Eigen::Vector4d> cum_;
-  double period_{0.0};
-};
-
-// The thrusts a first-order motor lag tau dT_app/dt = T_cmd - T_app makes of
-// the held commands, as held values again: each entry is the exact mean of the
-// lagged thrust over its hold interval (the ZOH solution T_app(t_k + s) =
-// T_k + (T_app(t_k) - T_k) exp(-s / tau)), starting settled on the first command
-// as the plant does. Integrals over whole hold intervals are exact.
-std::vector<io::MotorCommand> LaggedCommands(const std::vector<io::MotorCommand>& c, double period, double tau) {
-  std::vector<io::MotorCommand> out = c;
-  Eigen::Vector4d x = c.front().thrust_N;
-  for (std::size_t k = 0; k < c.size(); ++k) {
-    const double dt = k + 1 < c.size() ? c[k + 1].t - c[k].t : period;
-    const Eigen::Vector4d& target = c[k].thrust_N;
-    if (dt <= 0.0) continue;
-    const double a = std::exp(-dt / tau);
-    out[k].thrust_N = target + (x - target) * (tau * (1.0 - a) / dt);
-    x = target + (x - target) * a;
-  }
-  return out;
-}
-
-struct ForceWindow {
-  double t0{}, t1{};  // [s] the window's IMU sample times
-  Eigen::Vector3d a_mean;
-  Eigen::Vector3d v_mean;  // [m/s] mean velocity in the drag's frame (B or W)
-  double u_mean{}, u_rate{};
-  Eigen::Matrix3d A;
-};
-
-struct MomentWindow {
-  double m0{}, m1{};  // [s] the middles of the end gyro samples' intervals
-  Eigen::Vector3d dw_rate, w_mean;
-  Eigen::Matrix3d P;
-  Eigen::Vector4d T_mean{Eigen::Vector4d::Zero()}, T_rate{Eigen::Vector4d::Zero()};
-};
+// At most this many solver passes (the motor lag's linearisation point moves between them).
+constexpr int kVehicleIdMaxPasses = 8;
 
 // Parameter blocks, each a plain array the problem points into.
 struct Params {
@@ -116,21 +45,30 @@ struct Prior {
   std::vector<double> mean, sigma;
 };
 
-// Per-axis white-noise sigma of the pose positions [m] from 4th differences,
-// where the motion itself (snap dt^4) is negligible: var(d4 p) = 70 sigma^2.
-Eigen::Vector3d PositionNoiseSigma(const std::vector<io::TruthPose>& truth) {
-  Eigen::Vector3d out;
-  for (int c = 0; c < 3; ++c) {
-    std::vector<double> d4;
-    for (std::size_t k = 2; k + 2 < truth.size(); ++k) {
-      d4.push_back(truth[k - 2].p_WB[c] - 4 * truth[k - 1].p_WB[c] + 6 * truth[k].p_WB[c] - 4 * truth[k + 1].p_WB[c] +
-                   truth[k + 2].p_WB[c]);
-    }
-    const ResidualStats st = Summarise(d4);
-    out[c] = st.robust_sigma / std::sqrt(70.0);
-  }
-  return out;
-}
+// The priors and the values they are centred on (also the start of the fit).
+struct PriorModel {
+  std::vector<Prior> priors;
+  double a_T0{};       // [1/kg] thrust gain per mass at hover
+  double k_q0{};       // [m] log.yaml's yaw moment per thrust
+  Eigen::Vector3d J0;  // [kg m^2 per unit command gain] prior inertia diagonal
+};
+
+// The solved problem and the residual sigmas of its last pass.
+struct Fit {
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<ceres::ResidualBlockId> force_ids, moment_ids, prior_ids;
+  ceres::Solver::Summary summary;
+  Eigen::Vector3d sig_f{Eigen::Vector3d::Constant(0.1)};  // [m/s^2] first guess
+  Eigen::Vector3d sig_m{Eigen::Vector3d::Constant(1.0)};  // [rad/s^2] first guess
+  bool tau_converged{true};
+};
+
+// The mass and the commands' thrust gain c (true thrust = c T_cmd) from the
+// fitted a_T: c = 1 unless the mass is given.
+struct MassAndGain {
+  bool mass_known{};
+  double c{}, mass{};
+};
 
 std::string Status(double ratio, const VehicleIdOptions& o) {
   if (!(ratio < o.at_prior_ratio)) return "at prior";
@@ -143,17 +81,10 @@ std::string Fmt(double v, int sig = 4) {
   return s.str();
 }
 
-}  // namespace
+std::string LogFolder(const io::FlightLog& log) { return log.folder.empty() ? "<log>" : log.folder; }
 
-const IdentifiedParameter* VehicleIdentification::Find(const std::string& name) const {
-  for (const auto& p : parameters) {
-    if (p.name == name) return &p;
-  }
-  return nullptr;
-}
-
-VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const VehicleIdOptions& o) {
-  const std::string dir = log.folder.empty() ? "<log>" : log.folder;
+// Motor commands, IMU, pose and the mixer: what the identification needs.
+void CheckInputs(const io::FlightLog& log, const std::string& dir) {
   if (!log.motors || log.motors->size() < 2) {
     throw io::InputError(dir + "/motors.csv", 0, "", "missing: vehicle identification needs the motor commands");
   }
@@ -166,151 +97,27 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   if (!log.meta.arm_length_m || !log.meta.yaw_moment_per_thrust_m) {
     throw io::InputError(dir + "/log.yaml", 0, "arm_length_m", "required with motors.csv");
   }
-  const double l = *log.meta.arm_length_m;
-  const double k_q0 = *log.meta.yaw_moment_per_thrust_m;
-  const double g = log.meta.gravity;
-  const HeldCommands cmd(*log.motors);
-  const TruthInterpolator pose(*log.truth, o.max_pose_gap_s);
+}
 
-  std::vector<double> imu_dt, pose_dt;
-  for (std::size_t k = 0; k + 1 < log.imu.size(); ++k) imu_dt.push_back(log.imu[k + 1].t - log.imu[k].t);
-  for (std::size_t k = 0; k + 1 < log.truth->size(); ++k) pose_dt.push_back((*log.truth)[k + 1].t - (*log.truth)[k].t);
-  const double dt_imu = Median(imu_dt);
-  const double dt_pose = Median(pose_dt);
-  if (!(dt_imu > 0.0)) throw io::InputError(dir + "/imu.csv", 0, "t", "samples have no time spacing");
-  // Velocity by central difference over +-2 pose periods: the noise of a
-  // motion-capture position (~1 mm) divided by 2h stays well below the speeds
-  // that excite the drag, and the truncation error h^2 jerk / 6 is sub-mm/s.
-  const double h = 2.0 * dt_pose;
-  const int n = std::max(2, static_cast<int>(std::lround(o.window_s / dt_imu)));
-  const auto velocity = [&](double t) -> std::optional<Eigen::Vector3d> {
-    const auto a = pose.At(t - h), b = pose.At(t + h);
-    if (!a || !b) return std::nullopt;
-    return Eigen::Vector3d((b->p_WB - a->p_WB) / (2.0 * h));
-  };
+bool IsHeld(const double* b, const Params& x, const VehicleIdOptions& o) {
+  return (b == x.j_prod && !o.estimate_products) || (b == x.com && !o.estimate_com_offset) ||
+         (b == x.tau && !o.estimate_motor_time_constant);
+}
 
-  // ---- windows ----
-  std::vector<ForceWindow> fw;
-  std::vector<MomentWindow> mw;
-  int dropped = 0;
-  const auto& imu = log.imu;
-  const double smooth = std::max(0.5 * o.window_s, cmd.period());  // half-width of the end-point command means
-  for (std::size_t i = 0; i + n + 1 < imu.size(); i += n) {
-    const std::size_t j = i + n;
-    bool ok = true;
-    for (std::size_t k = i; k <= j; ++k) ok = ok && (imu[k + 1].t - imu[k].t) < 3.0 * dt_imu;
-    const double t0 = imu[i].t, t1 = imu[j].t;
-    const double m0 = 0.5 * (imu[i].t + imu[i + 1].t), m1 = 0.5 * (imu[j].t + imu[j + 1].t);
-    ok = ok && cmd.Covers(t0 - smooth, m1 + smooth);
-    ForceWindow f;
-    f.a_mean.setZero();
-    f.v_mean.setZero();
-    f.A.setZero();
-    for (std::size_t k = i; ok && k < j; ++k) {
-      const auto p = pose.At(imu[k].t);
-      const auto v = velocity(0.5 * (imu[k].t + imu[k + 1].t));
-      if (!p || !v) {
-        ok = false;
-        break;
-      }
-      f.a_mean += imu[k].a_m_B / n;
-      if (o.drag_in_body_frame) {
-        // Rotor drag: the specific force in B is -D v_B / m, v_B = R_WB^T v_WB_W.
-        const Eigen::Vector3d v_B = p->R_WB.transpose() * *v;
-        f.A += Eigen::Matrix3d(v_B.asDiagonal()) / n;
-        f.v_mean += v_B / n;
-      } else {
-        // Eq. (3): the world-frame -K v_WB_W / m seen in B.
-        f.A += p->R_WB.transpose() * v->asDiagonal() / n;
-        f.v_mean += *v / n;
-      }
-    }
-    if (!ok) {
-      ++dropped;
-      continue;
-    }
-    f.t0 = t0;
-    f.t1 = t1;
-    fw.push_back(f);
-
-    // Gyro samples are rates averaged over their interval: placed at its middle.
-    MomentWindow m;
-    m.dw_rate = (imu[j].w_m_B - imu[i].w_m_B) / (m1 - m0);
-    m.P.setZero();
-    m.w_mean.setZero();
-    double wsum = 0.0;
-    for (std::size_t k = i; k <= j; ++k) {
-      const double mk_prev = k == i ? m0 : 0.5 * (imu[k - 1].t + imu[k].t);
-      const double mk = 0.5 * (imu[k].t + imu[k + 1].t);
-      const double mk_next = k == j ? m1 : 0.5 * (imu[k + 1].t + imu[k + 2].t);
-      const double wk = 0.5 * ((k == i ? 0.0 : mk - mk_prev) + (k == j ? 0.0 : mk_next - mk));  // trapezoid
-      m.P += wk * imu[k].w_m_B * imu[k].w_m_B.transpose();
-      m.w_mean += wk * imu[k].w_m_B;
-      wsum += wk;
-    }
-    m.P /= wsum;
-    m.w_mean /= wsum;
-    m.m0 = m0;
-    m.m1 = m1;
-    mw.push_back(m);
-  }
-
-  // The commands' part of each window, linear in tau around tau0. At tau0 = 0:
-  // the first-order form of the lag, int T_app = int T - tau (T_app(end) -
-  // T_app(start)), with the end values taken as means of the commands over
-  // +-smooth. Otherwise the window means of the exactly lagged commands and
-  // their derivative in tau (central difference), T_app(tau) ~ T_app(tau0) +
-  // (tau - tau0) dT_app/dtau, written in the residuals' form mean - tau rate:
-  // relinearised as tau moves, this is Gauss-Newton on the exact lag.
-  const auto linearise = [&](double tau0) {
-    if (tau0 <= 0.0) {
-      for (auto& f : fw) {
-        f.u_mean = cmd.Mean(f.t0, f.t1).sum();
-        f.u_rate = (cmd.Mean(f.t1 - smooth, f.t1 + smooth).sum() - cmd.Mean(f.t0 - smooth, f.t0 + smooth).sum()) /
-                   (f.t1 - f.t0);
-      }
-      for (auto& m : mw) {
-        m.T_mean = cmd.Mean(m.m0, m.m1);
-        m.T_rate = (cmd.Mean(m.m1 - smooth, m.m1 + smooth) - cmd.Mean(m.m0 - smooth, m.m0 + smooth)) / (m.m1 - m.m0);
-      }
-      return;
-    }
-    const double dtau = 0.5 * std::min(tau0, kTauStepS);
-    const std::vector<io::MotorCommand> c0 = LaggedCommands(*log.motors, cmd.period(), tau0);
-    const std::vector<io::MotorCommand> cp = LaggedCommands(*log.motors, cmd.period(), tau0 + dtau);
-    const std::vector<io::MotorCommand> cm = LaggedCommands(*log.motors, cmd.period(), tau0 - dtau);
-    const HeldCommands h0(c0), hp(cp), hm(cm);
-    for (auto& f : fw) {
-      const double slope = (hp.Mean(f.t0, f.t1).sum() - hm.Mean(f.t0, f.t1).sum()) / (2.0 * dtau);
-      f.u_mean = h0.Mean(f.t0, f.t1).sum() - tau0 * slope;
-      f.u_rate = -slope;
-    }
-    for (auto& m : mw) {
-      const Eigen::Vector4d slope = (hp.Mean(m.m0, m.m1) - hm.Mean(m.m0, m.m1)) / (2.0 * dtau);
-      m.T_mean = h0.Mean(m.m0, m.m1) - tau0 * slope;
-      m.T_rate = -slope;
-    }
-  };
-  linearise(0.0);
-
-  if (fw.size() < 50) {
-    throw io::InputError(dir + "/motors.csv", 0, "",
-                         "motors.csv, imu.csv and truth.csv overlap in " + std::to_string(fw.size()) + " windows of " +
-                             Fmt(o.window_s) + " s (at least 50 needed)");
-  }
-
-  // ---- priors and initial values ----
+// Sets the start values of x and the priors on its blocks (which point into x).
+PriorModel MakePriors(const IdentificationWindows& w, double g, double l, double k_q0, const VehicleIdOptions& o,
+                      Params& x) {
   std::vector<double> u_means;
-  u_means.reserve(fw.size());
-  for (const auto& f : fw) u_means.push_back(f.u_mean);
+  u_means.reserve(w.force.size());
+  for (const auto& f : w.force) u_means.push_back(f.u_mean);
+  PriorModel pm;
   const double a_T0 = g / Median(u_means);  // hover: a_T sum T = g
   const double m0 = 1.0 / a_T0;
   const Eigen::Vector3d J0 = m0 * l * l * Eigen::Vector3d(0.5, 0.5, 1.0);
-  Params x;
   x.a_T[0] = a_T0;
   for (int i = 0; i < 3; ++i) x.j_diag[i] = J0[i];
   x.k_q[0] = k_q0;
-  std::vector<Prior> priors{
+  pm.priors = {
       {x.a_T, 1, {a_T0}, {o.thrust_gain_prior_rel_sigma * a_T0}},
       {x.d, 3, {0, 0, 0}, std::vector<double>(3, o.drag_prior_sigma_per_s)},
       {x.b_a, 3, {0, 0, 0}, std::vector<double>(3, o.accel_bias_prior_sigma_mps2)},
@@ -324,46 +131,66 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
       {x.tau, 1, {0}, {o.motor_time_constant_prior_sigma_s}},
       {x.b_g, 3, {0, 0, 0}, std::vector<double>(3, o.gyro_bias_prior_sigma_radps)},
   };
-  const auto held = [&](const double* b) {
-    return (b == x.j_prod && !o.estimate_products) || (b == x.com && !o.estimate_com_offset) ||
-           (b == x.tau && !o.estimate_motor_time_constant);
-  };
+  pm.a_T0 = a_T0;
+  pm.k_q0 = k_q0;
+  pm.J0 = J0;
+  return pm;
+}
 
-  // ---- solve: sigmas re-estimated from the residuals between passes ----
-  Eigen::Vector3d sig_f = Eigen::Vector3d::Constant(0.1);  // [m/s^2] first guess
-  Eigen::Vector3d sig_m = Eigen::Vector3d::Constant(1.0);  // [rad/s^2] first guess
-  std::unique_ptr<ceres::Problem> problem;
-  std::vector<ceres::ResidualBlockId> force_ids, moment_ids, prior_ids;
-  ceres::Solver::Summary summary;
-  // At least three passes (sigmas from the data, then Huber); more while the
-  // lag's linearisation point moves.
+// One pass's problem: every window at the current sigmas (Huber at 3 sigma
+// after the first pass) and the priors.
+void BuildProblem(const IdentificationWindows& w, double l, const std::vector<Prior>& priors, Params& x, bool huber,
+                  const VehicleIdOptions& o, Fit& fit) {
+  fit.problem = std::make_unique<ceres::Problem>();
+  fit.force_ids.clear();
+  fit.moment_ids.clear();
+  fit.prior_ids.clear();
+  // Huber at 3 sigma once the sigmas come from the data: a glitch in the
+  // pose or a motor saturation the log does not show cannot dominate.
+  const auto loss = [&]() -> ceres::LossFunction* { return huber ? new ceres::HuberLoss(3.0) : nullptr; };
+  for (const auto& f : w.force) {
+    fit.force_ids.push_back(fit.problem->AddResidualBlock(
+        ForceWindowResidual::Create(f.a_mean, f.u_mean, f.u_rate, f.A, fit.sig_f), loss(), x.a_T, x.d, x.b_a, x.tau));
+  }
+  for (const auto& m : w.moment) {
+    fit.moment_ids.push_back(fit.problem->AddResidualBlock(
+        MomentWindowResidual::Create(m.dw_rate, m.P, m.w_mean, m.T_mean, m.T_rate, l, fit.sig_m), loss(), x.j_diag,
+        x.j_prod, x.k_q, x.com, x.tau, x.b_g));
+  }
+  for (const auto& p : priors) {
+    Eigen::MatrixXd A = Eigen::VectorXd::Map(p.sigma.data(), p.size).cwiseInverse().asDiagonal();
+    const Eigen::VectorXd b = Eigen::VectorXd::Map(p.mean.data(), p.size);
+    fit.prior_ids.push_back(fit.problem->AddResidualBlock(new ceres::NormalPrior(A, b), nullptr, p.block));
+    if (IsHeld(p.block, x, o)) fit.problem->SetParameterBlockConstant(p.block);
+  }
+}
+
+// Robust spread (1.4826 MAD) of each residual component, in physical units:
+// the residuals are whitened by `sig`.
+Eigen::Vector3d ResidualSpread(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& ids,
+                               const Eigen::Vector3d& sig) {
+  std::vector<std::vector<double>> e(3);
+  for (auto id : ids) {
+    double r[3];
+    problem.EvaluateResidualBlock(id, false, nullptr, r, nullptr);
+    for (int c = 0; c < 3; ++c) e[c].push_back(r[c] * sig[c]);
+  }
+  Eigen::Vector3d out;
+  for (int c = 0; c < 3; ++c) out[c] = std::max(Summarise(e[c]).robust_sigma, 1e-12);
+  return out;
+}
+
+// Solves in passes, the sigmas re-estimated from the residuals between passes:
+// at least three (sigmas from the data, then Huber), more while the motor
+// lag's linearisation point moves (the windows are relinearised there).
+Fit SolveInPasses(IdentificationWindows& w, const HeldCommands& cmd, const io::FlightLog& log, double smooth_s,
+                  const std::vector<Prior>& priors, Params& x, const VehicleIdOptions& o) {
   constexpr int kMinPasses = 3;
-  constexpr int kMaxPasses = 8;
+  const double l = *log.meta.arm_length_m;
+  Fit fit;
   double tau0 = 0.0;
-  bool tau_converged = true;
   for (int pass = 0;; ++pass) {
-    problem = std::make_unique<ceres::Problem>();
-    force_ids.clear();
-    moment_ids.clear();
-    prior_ids.clear();
-    // Huber at 3 sigma once the sigmas come from the data: a glitch in the
-    // pose or a motor saturation the log does not show cannot dominate.
-    const auto loss = [&]() -> ceres::LossFunction* { return pass == 0 ? nullptr : new ceres::HuberLoss(3.0); };
-    for (const auto& f : fw) {
-      force_ids.push_back(problem->AddResidualBlock(
-          ForceWindowResidual::Create(f.a_mean, f.u_mean, f.u_rate, f.A, sig_f), loss(), x.a_T, x.d, x.b_a, x.tau));
-    }
-    for (const auto& m : mw) {
-      moment_ids.push_back(problem->AddResidualBlock(
-          MomentWindowResidual::Create(m.dw_rate, m.P, m.w_mean, m.T_mean, m.T_rate, l, sig_m), loss(), x.j_diag,
-          x.j_prod, x.k_q, x.com, x.tau, x.b_g));
-    }
-    for (const auto& p : priors) {
-      Eigen::MatrixXd A = Eigen::VectorXd::Map(p.sigma.data(), p.size).cwiseInverse().asDiagonal();
-      const Eigen::VectorXd b = Eigen::VectorXd::Map(p.mean.data(), p.size);
-      prior_ids.push_back(problem->AddResidualBlock(new ceres::NormalPrior(A, b), nullptr, p.block));
-      if (held(p.block)) problem->SetParameterBlockConstant(p.block);
-    }
+    BuildProblem(w, l, priors, x, pass != 0, o, fit);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = o.max_iterations;
@@ -371,76 +198,86 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     so.function_tolerance = 1e-12;
     so.gradient_tolerance = 1e-12;
     so.parameter_tolerance = 1e-12;
-    ceres::Solve(so, problem.get(), &summary);
-    if (!summary.IsSolutionUsable()) throw std::runtime_error("vehicle identification: " + summary.message);
-    // Below kTauStepS the first-order form is exact to well under its sigma.
-    const double tau_new = o.estimate_motor_time_constant && x.tau[0] > kTauStepS ? std::min(x.tau[0], kMaxTauS) : 0.0;
-    const bool relinearise = std::abs(tau_new - tau0) > kTauStepS;
-    if (pass + 1 >= kMaxPasses) tau_converged = !relinearise;
-    if (pass + 1 >= kMaxPasses || (pass + 1 >= kMinPasses && !relinearise)) break;
+    ceres::Solve(so, fit.problem.get(), &fit.summary);
+    if (!fit.summary.IsSolutionUsable()) throw std::runtime_error("vehicle identification: " + fit.summary.message);
+    // Below kMotorLagStepS the first-order form is exact to well under its sigma.
+    const double tau_new =
+        o.estimate_motor_time_constant && x.tau[0] > kMotorLagStepS ? std::min(x.tau[0], kMaxMotorLagS) : 0.0;
+    const bool relinearise = std::abs(tau_new - tau0) > kMotorLagStepS;
+    if (pass + 1 >= kVehicleIdMaxPasses) fit.tau_converged = !relinearise;
+    if (pass + 1 >= kVehicleIdMaxPasses || (pass + 1 >= kMinPasses && !relinearise)) break;
     if (relinearise) {
       tau0 = tau_new;
-      linearise(tau0);
+      LineariseCommands(cmd, *log.motors, smooth_s, tau0, w);
     }
-    // Robust spread of each residual component, in physical units.
-    for (int kind = 0; kind < 2; ++kind) {
-      const auto& ids = kind == 0 ? force_ids : moment_ids;
-      Eigen::Vector3d& sig = kind == 0 ? sig_f : sig_m;
-      std::vector<std::vector<double>> e(3);
-      for (auto id : ids) {
-        double r[3];
-        problem->EvaluateResidualBlock(id, false, nullptr, r, nullptr);
-        for (int c = 0; c < 3; ++c) e[c].push_back(r[c] * sig[c]);
-      }
-      for (int c = 0; c < 3; ++c) sig[c] = std::max(Summarise(e[c]).robust_sigma, 1e-12);
-    }
+    fit.sig_f = ResidualSpread(*fit.problem, fit.force_ids, fit.sig_f);
+    fit.sig_m = ResidualSpread(*fit.problem, fit.moment_ids, fit.sig_m);
   }
+  return fit;
+}
 
-  // ---- covariance: windows weighted by their residuals' autocorrelation ----
+// The covariance of the free blocks, windows weighted by their residuals'
+// autocorrelation.
+JacobianCovariance WindowCovariance(const Fit& fit, const std::vector<Prior>& priors, const Params& x,
+                                    const VehicleIdOptions& o) {
   std::vector<double*> blocks;
   for (const auto& p : priors) {
-    if (!held(p.block)) blocks.push_back(p.block);
+    if (!IsHeld(p.block, x, o)) blocks.push_back(p.block);
   }
   std::vector<ResidualGroup> groups;
   for (int kind = 0; kind < 2; ++kind) {
-    const auto& ids = kind == 0 ? force_ids : moment_ids;
+    const auto& ids = kind == 0 ? fit.force_ids : fit.moment_ids;
     double tau_max = 1.0;
     for (int c = 0; c < 3; ++c) {
       std::vector<double> e;
       for (auto id : ids) {
         double r[3];
-        problem->EvaluateResidualBlock(id, false, nullptr, r, nullptr);
+        fit.problem->EvaluateResidualBlock(id, false, nullptr, r, nullptr);
         e.push_back(r[c]);
       }
       tau_max = std::max(tau_max, IntegratedAutocorrelationTime(e));
     }
     groups.push_back({ids, 1.0 / tau_max});
   }
-  groups.push_back({prior_ids, 1.0});
-  JacobianCovariance cov = ComputeJacobianCovariance(*problem, blocks, groups);
-  // The drag's regressor is a velocity differentiated from noisy positions
-  // (errors in variables, which the least-squares sigma ignores): the share of
-  // the velocity variance that is noise, lambda = sigma_v^2 / var(v), dilutes
-  // the estimate by that fraction of a value the prior bounds. In hover
-  // lambda ~ 1 and the drag sigma returns to the prior's.
-  const Eigen::Vector3d sigma_v = PositionNoiseSigma(*log.truth) * std::sqrt(2.0) / (2.0 * h);
-  Eigen::Vector3d velocity_noise_share;
-  {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
-    for (const auto& f : fw) mean += f.v_mean / static_cast<double>(fw.size());
-    for (const auto& f : fw) sq += (f.v_mean - mean).cwiseAbs2() / static_cast<double>(fw.size());
-    for (int c = 0; c < 3; ++c) {
-      // A window mean of n samples of a +-h difference averages the noise over ~ (window + 2h) / (2h) lengths.
-      const double noise_var = sigma_v[c] * sigma_v[c] * std::min(1.0, 2.0 * h / (o.window_s + 2.0 * h));
-      velocity_noise_share[c] = std::min(1.0, noise_var / std::max(sq[c], 1e-300));
-      if (cov.ok && !held(x.d)) {
-        const int k = cov.offset.at(x.d) + c;
-        const double extra = velocity_noise_share[c] * o.drag_prior_sigma_per_s;
-        cov.C(k, k) += extra * extra;
-      }
+  groups.push_back({fit.prior_ids, 1.0});
+  return ComputeJacobianCovariance(*fit.problem, blocks, groups);
+}
+
+// The drag's regressor is a velocity differentiated from noisy positions
+// (errors in variables, which the least-squares sigma ignores): the share of
+// the velocity variance that is noise, lambda = sigma_v^2 / var(v), dilutes
+// the estimate by that fraction of a value the prior bounds. In hover
+// lambda ~ 1 and the drag sigma returns to the prior's.
+void AddVelocityNoiseDilution(const std::vector<ForceWindow>& fw, const std::vector<io::TruthPose>& truth, double h,
+                              const Params& x, const VehicleIdOptions& o, JacobianCovariance& cov) {
+  const Eigen::Vector3d sigma_v = PositionNoiseSigma(truth) * std::sqrt(2.0) / (2.0 * h);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+  for (const auto& f : fw) mean += f.v_mean / static_cast<double>(fw.size());
+  for (const auto& f : fw) sq += (f.v_mean - mean).cwiseAbs2() / static_cast<double>(fw.size());
+  for (int c = 0; c < 3; ++c) {
+    // A window mean of n samples of a +-h difference averages the noise over ~ (window + 2h) / (2h) lengths.
+    const double noise_var = sigma_v[c] * sigma_v[c] * std::min(1.0, 2.0 * h / (o.window_s + 2.0 * h));
+    const double velocity_noise_share = std::min(1.0, noise_var / std::max(sq[c], 1e-300));
+    if (cov.ok && !IsHeld(x.d, x, o)) {
+      const int k = cov.offset.at(x.d) + c;
+      const double extra = velocity_noise_share * o.drag_prior_sigma_per_s;
+      cov.C(k, k) += extra * extra;
     }
   }
+}
 
+MassAndGain MassAndGainOf(double aT, const VehicleIdOptions& o) {
+  MassAndGain mg;
+  mg.mass_known = o.known_mass_kg > 0.0;
+  mg.c = mg.mass_known ? aT * o.known_mass_kg : 1.0;
+  mg.mass = mg.mass_known ? o.known_mass_kg : 1.0 / aT;
+  return mg;
+}
+
+// Every physical parameter with its sigma, prior and status (posterior / prior
+// sigma), propagated from the raw blocks through the mass and the thrust gain.
+std::vector<IdentifiedParameter> ParameterTable(const Params& x, const JacobianCovariance& cov, const PriorModel& pm,
+                                                const VehicleIdOptions& o) {
   // Joint covariance of two scalar entries (0 for held blocks).
   const auto C = [&](const double* b1, int k1, const double* b2, int k2) {
     const auto i1 = cov.offset.find(b1), i2 = cov.offset.find(b2);
@@ -448,35 +285,22 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     return cov.C(i1->second + k1, i2->second + k2);
   };
   const auto prior_sigma = [&](const double* b, int k) {
-    for (const auto& p : priors) {
+    for (const auto& p : pm.priors) {
       if (p.block == b) return p.sigma[k];
     }
     return 0.0;
   };
-
-  VehicleIdentification out;
-  out.windows = static_cast<int>(fw.size());
-  out.windows_dropped = dropped;
-  out.force_residual_sigma_mps2 = sig_f;
-  out.angular_residual_sigma_radps2 = sig_m;
-  if (!cov.ok) out.warnings.push_back("the information matrix is rank deficient: sigmas are NaN");
-  if (!tau_converged) {
-    out.warnings.push_back("the motor time constant's linearisation had not settled after " +
-                           std::to_string(kMaxPasses) + " passes");
-  }
-
-  // Raw parameter -> status (posterior / prior sigma).
+  std::vector<IdentifiedParameter> out;
   const auto add = [&](const std::string& name, double est, double sigma, double prior, double psig, const double* b,
                        int k) {
     IdentifiedParameter p{name, est, sigma, prior, psig, ""};
-    p.status = held(b) ? "held" : Status(std::sqrt(C(b, k, b, k)) / prior_sigma(b, k), o);
-    out.parameters.push_back(p);
+    p.status = IsHeld(b, x, o) ? "held" : Status(std::sqrt(C(b, k, b, k)) / prior_sigma(b, k), o);
+    out.push_back(p);
   };
-  const double aT = x.a_T[0];
-  const bool mass_known = o.known_mass_kg > 0.0;
-  // c: the commands' thrust gain (true thrust = c T_cmd); 1 unless the mass is given.
-  const double c = mass_known ? aT * o.known_mass_kg : 1.0;
-  const double mass = mass_known ? o.known_mass_kg : 1.0 / aT;
+  const double aT = x.a_T[0], a_T0 = pm.a_T0;
+  const MassAndGain mg = MassAndGainOf(aT, o);
+  const bool mass_known = mg.mass_known;
+  const double c = mg.c, mass = mg.mass;
   const double s_aT = std::sqrt(C(x.a_T, 0, x.a_T, 0));
   const double ps_aT = prior_sigma(x.a_T, 0);
   add("thrust_gain_per_kg", aT, s_aT, a_T0, ps_aT, x.a_T, 0);
@@ -500,13 +324,13 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     const double var = gj * gj * C(b, k, b, k) + ga * ga * C(x.a_T, 0, x.a_T, 0) + 2 * gj * ga * C(b, k, x.a_T, 0);
     add(name, c * b[k], std::sqrt(var), c * prior, c * prior_sigma(b, k), b, k);
   };
-  inertia("inertia_xx_kgm2", x.j_diag, 0, J0[0]);
-  inertia("inertia_yy_kgm2", x.j_diag, 1, J0[1]);
-  inertia("inertia_zz_kgm2", x.j_diag, 2, J0[2]);
+  inertia("inertia_xx_kgm2", x.j_diag, 0, pm.J0[0]);
+  inertia("inertia_yy_kgm2", x.j_diag, 1, pm.J0[1]);
+  inertia("inertia_zz_kgm2", x.j_diag, 2, pm.J0[2]);
   inertia("inertia_xy_kgm2", x.j_prod, 0, 0.0);
   inertia("inertia_xz_kgm2", x.j_prod, 1, 0.0);
   inertia("inertia_yz_kgm2", x.j_prod, 2, 0.0);
-  add("yaw_moment_per_thrust_m", x.k_q[0], std::sqrt(C(x.k_q, 0, x.k_q, 0)), k_q0, prior_sigma(x.k_q, 0), x.k_q, 0);
+  add("yaw_moment_per_thrust_m", x.k_q[0], std::sqrt(C(x.k_q, 0, x.k_q, 0)), pm.k_q0, prior_sigma(x.k_q, 0), x.k_q, 0);
   add("com_x_m", x.com[0], std::sqrt(C(x.com, 0, x.com, 0)), 0.0, prior_sigma(x.com, 0), x.com, 0);
   add("com_y_m", x.com[1], std::sqrt(C(x.com, 1, x.com, 1)), 0.0, prior_sigma(x.com, 1), x.com, 1);
   add("motor_time_constant_s", x.tau[0], std::sqrt(C(x.tau, 0, x.tau, 0)), 0.0, prior_sigma(x.tau, 0), x.tau, 0);
@@ -518,15 +342,19 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     add(std::string("gyro_bias_") + axes[i] + "_radps", x.b_g[i], std::sqrt(C(x.b_g, i, x.b_g, i)), 0.0,
         prior_sigma(x.b_g, i), x.b_g, i);
   }
-  out.motor_time_constant_s = x.tau[0];
-  out.motor_time_constant_sigma_s = std::sqrt(C(x.tau, 0, x.tau, 0));
-  out.com_offset_B_m = Vec3d(x.com[0], x.com[1], 0.0);
+  return out;
+}
 
-  // ---- the vehicle in the simulator's schema ----
+// The vehicle in the simulator's schema, and the warnings about it.
+void FillVehicle(const Params& x, const io::FlightLog& log, const VehicleIdOptions& o, VehicleIdentification& out) {
+  const MassAndGain mg = MassAndGainOf(x.a_T[0], o);
+  const double c = mg.c, mass = mg.mass;
+  const char* axes = "xyz";
+  const std::string drag_name = o.drag_in_body_frame ? "rotor_drag_" : "drag_";
   VehicleParams& v = out.vehicle;
   v.name = "identified";
   v.mass_kg = mass;
-  v.arm_length_m = l;
+  v.arm_length_m = *log.meta.arm_length_m;
   v.inertia_B_kgm2 << x.j_diag[0], x.j_prod[0], x.j_prod[1], x.j_prod[0], x.j_diag[1], x.j_prod[2], x.j_prod[1],
       x.j_prod[2], x.j_diag[2];
   v.inertia_B_kgm2 *= c;
@@ -539,7 +367,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     }
   }
   v.yaw_moment_per_thrust_m = x.k_q[0];
-  v.gravity_mps2 = g;
+  v.gravity_mps2 = log.meta.gravity;
   // The lag goes into the vehicle only when the flight resolved it; a guess
   // at the prior would put a lag the data never showed into every tuning run.
   const IdentifiedParameter* tau_p = out.Find("motor_time_constant_s");
@@ -553,20 +381,18 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   }
   const std::string problem_text = ValidateVehicle(v);
   if (!problem_text.empty()) out.warnings.push_back("the identified vehicle is not physical: " + problem_text);
+}
 
-  for (const auto& p : out.parameters) {
-    if (p.status == "at prior" && p.name.find("bias") == std::string::npos) {
-      out.warnings.push_back(p.name + " was not excited by this flight: it stays at its prior (" + Fmt(p.prior) +
-                             " +- " + Fmt(p.prior_sigma) + ")");
-    }
-  }
-
-  // ---- report ----
+std::string ReportMarkdown(const VehicleIdentification& out, const std::string& dir, const WindowSampling& s,
+                           const Fit& fit, const VehicleIdOptions& o) {
+  const bool mass_known = o.known_mass_kg > 0.0;
+  const Eigen::Vector3d& sig_f = fit.sig_f;
+  const Eigen::Vector3d& sig_m = fit.sig_m;
   std::ostringstream r;
   r << "# Vehicle identification\n\n"
-    << "Log: `" << dir << "`; " << out.windows << " windows of " << n << " IMU samples (" << Fmt(n * dt_imu) << " s), "
-    << dropped << " dropped (pose gap or no command); " << summary.iterations.size()
-    << " solver iterations, final cost " << Fmt(summary.final_cost) << ".\n\n"
+    << "Log: `" << dir << "`; " << out.windows << " windows of " << s.n << " IMU samples (" << Fmt(s.n * s.dt_imu_s)
+    << " s), " << out.windows_dropped << " dropped (pose gap or no command); " << fit.summary.iterations.size()
+    << " solver iterations, final cost " << Fmt(fit.summary.final_cost) << ".\n\n"
     << (mass_known ? "Mass given (" + Fmt(o.known_mass_kg) + " kg): the commands' thrust gain is estimated.\n\n"
                    : "Motor commands taken as true thrusts (gain 1): the mass is 1 / thrust_gain_per_kg.\n\n")
     << "Residual spread after the fit (1.4826 MAD): force " << Fmt(sig_f[0], 3) << ", " << Fmt(sig_f[1], 3) << ", "
@@ -586,7 +412,60 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
     r << "\n## Warnings\n\n";
     for (const auto& w : out.warnings) r << "- " << w << "\n";
   }
-  out.report_markdown = r.str();
+  return r.str();
+}
+
+}  // namespace
+
+const IdentifiedParameter* VehicleIdentification::Find(const std::string& name) const {
+  for (const auto& p : parameters) {
+    if (p.name == name) return &p;
+  }
+  return nullptr;
+}
+
+VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const VehicleIdOptions& o) {
+  const std::string dir = LogFolder(log);
+  CheckInputs(log, dir);
+  const HeldCommands cmd(*log.motors);
+  const TruthInterpolator pose(*log.truth, o.max_pose_gap_s);
+  const WindowSampling s = MeasureSampling(log, cmd, o, dir);
+  IdentificationWindows w = BuildWindows(log.imu, cmd, pose, s, o);
+  LineariseCommands(cmd, *log.motors, s.smooth_s, 0.0, w);
+  if (w.force.size() < 50) {
+    throw io::InputError(dir + "/motors.csv", 0, "",
+                         "motors.csv, imu.csv and truth.csv overlap in " + std::to_string(w.force.size()) +
+                             " windows of " + Fmt(o.window_s) + " s (at least 50 needed)");
+  }
+  Params x;
+  const PriorModel pm =
+      MakePriors(w, log.meta.gravity, *log.meta.arm_length_m, *log.meta.yaw_moment_per_thrust_m, o, x);
+  const Fit fit = SolveInPasses(w, cmd, log, s.smooth_s, pm.priors, x, o);
+  JacobianCovariance cov = WindowCovariance(fit, pm.priors, x, o);
+  AddVelocityNoiseDilution(w.force, *log.truth, s.h_s, x, o, cov);
+
+  VehicleIdentification out;
+  out.windows = static_cast<int>(w.force.size());
+  out.windows_dropped = w.dropped;
+  out.force_residual_sigma_mps2 = fit.sig_f;
+  out.angular_residual_sigma_radps2 = fit.sig_m;
+  if (!cov.ok) out.warnings.push_back("the information matrix is rank deficient: sigmas are NaN");
+  if (!fit.tau_converged) {
+    out.warnings.push_back("the motor time constant's linearisation had not settled after " +
+                           std::to_string(kVehicleIdMaxPasses) + " passes");
+  }
+  out.parameters = ParameterTable(x, cov, pm, o);
+  out.motor_time_constant_s = x.tau[0];
+  out.motor_time_constant_sigma_s = out.Find("motor_time_constant_s")->sigma;
+  out.com_offset_B_m = Vec3d(x.com[0], x.com[1], 0.0);
+  FillVehicle(x, log, o, out);
+  for (const auto& p : out.parameters) {
+    if (p.status == "at prior" && p.name.find("bias") == std::string::npos) {
+      out.warnings.push_back(p.name + " was not excited by this flight: it stays at its prior (" + Fmt(p.prior) +
+                             " +- " + Fmt(p.prior_sigma) + ")");
+    }
+  }
+  out.report_markdown = ReportMarkdown(out, dir, s, fit, o);
   return out;
 }
 

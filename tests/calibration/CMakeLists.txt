@@ -10,3 +10,4 @@ quadsmc_add_test(jacobian_covariance_test SOURCES jacobian_covariance_test.cc LI
 # Reaches the `calibrate` command (apps/calibrate_run.h) too.
 quadsmc_add_test(vehicle_identification_test SOURCES vehicle_identification_test.cc LIBS quadsmc::commands)
 quadsmc_add_test(flight_accuracy_test SOURCES flight_accuracy_test.cc LIBS quadsmc::calibration quadsmc_synthetic_logs)
+quadsmc_add_test(vehicle_identification_windows_test SOURCES vehicle_identification_windows_test.cc LIBS quadsmc::calibration)

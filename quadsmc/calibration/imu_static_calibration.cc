@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include <ceres/ceres.h>
@@ -71,7 +72,6 @@ AccelFit FitAccel(const std::vector<StaticInterval>& poses, double gravity, cons
 double AngleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
-
 
 // Grows the initial rest while the variance level stays below this multiple
 // of its first seconds' median (a chi-square spread of a 1 s window is far
@@ -147,6 +147,201 @@ GyroBias GyroBiasFromIntervals(const std::vector<io::ImuSample>& imu, const std:
   return gb;
 }
 
+// The median IMU period [s].
+double MedianPeriod(const std::vector<io::ImuSample>& imu, const std::string& file) {
+  std::vector<double> dts;
+  for (std::size_t i = 1; i < imu.size(); ++i) dts.push_back(imu[i].t - imu[i - 1].t);
+  const double dt = Median(dts);
+  if (!(dt > 0.0)) throw io::InputError(file, 0, "t", "IMU time stamps do not advance");
+  return dt;
+}
+
+// The samples of the first min_initial_rest_s seconds (at least 20).
+int MinimalRestSamples(const std::vector<io::ImuSample>& imu, const ImuStaticOptions& opt, const std::string& file) {
+  const int n = static_cast<int>(imu.size());
+  int n_min = 0;
+  while (n_min < n && imu[n_min].t - imu.front().t < opt.min_initial_rest_s) ++n_min;
+  if (n_min < 20) {
+    throw io::InputError(file, 0, "t",
+                         "min_initial_rest_s " + Fmt(opt.min_initial_rest_s) + " s holds fewer than 20 samples");
+  }
+  return n_min;
+}
+
+// The first n_min samples must be still (an absolute test: the variance
+// reference comes from them); otherwise the error says where a still stretch
+// begins, if anywhere.
+void CheckStillStart(const std::vector<io::ImuSample>& imu, const std::vector<double>& level, int n_min,
+                     const ImuStaticOptions& opt, const std::string& file) {
+  const double a_std_start = AccelStd(imu, 0, n_min).maxCoeff();
+  if (a_std_start <= kMaxRestAccelStd) return;
+  std::ostringstream s;
+  s << std::setprecision(3) << "no initial rest: the first " << opt.min_initial_rest_s
+    << " s have an accelerometer std of " << a_std_start << " m/s^2 (> " << kMaxRestAccelStd << ")";
+  const int first = FirstStillStretch(level, n_min);
+  if (first >= 0) {
+    s << "; the first still stretch of >= " << opt.min_initial_rest_s << " s begins at t = " << imu[first].t << " s ("
+      << imu[first].t - imu.front().t << " s in): trim the log to start there";
+  } else {
+    s << "; no still stretch of >= " << opt.min_initial_rest_s << " s anywhere in the session";
+  }
+  s << ". Start the session with the IMU still.";
+  throw io::InputError(file, 0, "ax", s.str());
+}
+
+struct InitialRest {
+  int n_init{};  // samples of the detected rest
+  double ref{};  // the rest's median variance level [m^2/s^4]
+};
+
+// Extends the minimal rest while the variance level stays near its reference.
+InitialRest ExtendInitialRest(const std::vector<double>& level, int n_min, int half) {
+  const int n = static_cast<int>(level.size());
+  const int n_ref = std::max(1, n_min - half);  // windows entirely inside the minimal rest
+  const double ref0 = Median(std::vector<double>(level.begin(), level.begin() + n_ref));
+  int n_still = n_ref;  // the level crosses half a window before the motion itself
+  while (n_still < n && level[n_still] < kRestExtendFactor * ref0) ++n_still;
+  InitialRest r;
+  r.n_init = std::max(n_min, std::min(n, n_still + half));
+  r.ref = Median(std::vector<double>(level.begin(), level.begin() + n_still));
+  return r;
+}
+
+// The threshold factor whose static poses fit the accelerometer best; writes
+// them and the factor into diag. Too few poses at every factor: an InputError.
+void ChooseStaticPoses(const std::vector<io::ImuSample>& imu, const std::vector<double>& level, double ref,
+                       int min_samples, double g, const ImuStaticOptions& opt, const std::string& file,
+                       ImuStaticDiagnostics& diag) {
+  AccelFit best;
+  for (double k : opt.threshold_factors) {
+    auto poses = DetectStaticIntervals(imu, level, k * ref, min_samples);
+    if (static_cast<int>(poses.size()) < opt.min_poses) continue;
+    AccelFit f = FitAccel(poses, g, opt, false);
+    if (f.rms < best.rms) {
+      best = f;
+      diag.intervals = std::move(poses);
+      diag.threshold_factor = k;
+    }
+  }
+  if (!diag.intervals.empty()) return;
+  int most = 0;
+  for (double k : opt.threshold_factors) {
+    most = std::max(most, static_cast<int>(DetectStaticIntervals(imu, level, k * ref, min_samples).size()));
+  }
+  throw io::InputError(file, 0, "",
+                       "found at most " + std::to_string(most) + " static poses, need " +
+                           std::to_string(opt.min_poses) +
+                           " (hold the IMU still for a few seconds in many orientations)");
+}
+
+// The gyro integrated from the end of pose k to the start of pose k + 1 with
+// the matrix G (row-major) and the bias w_mean: the rotation of B over the motion.
+Eigen::Matrix3d IntegrateMotion(const std::vector<io::ImuSample>& imu, const std::vector<StaticInterval>& poses,
+                                const Eigen::Vector3d& w_mean, const double* G, int k) {
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> M_g(G);
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  for (int i = poses[k].end - 1; i < poses[k + 1].begin; ++i) {
+    const Eigen::Vector3d w = M_g * (0.5 * (imu[i].w_m_B + imu[i + 1].w_m_B) - w_mean);
+    R = R * ExpSO3(Eigen::Vector3d(w * (imu[i + 1].t - imu[i].t)));
+  }
+  return R;
+}
+
+// RMS angle between each pose's gravity direction u[k + 1] and u[k] carried
+// across the motion by the gyro with matrix G [rad].
+double GravityCarryAngleRms(const std::vector<io::ImuSample>& imu, const std::vector<StaticInterval>& poses,
+                            const std::vector<Eigen::Vector3d>& u, const Eigen::Vector3d& w_mean, const double* G) {
+  double ss = 0.0;
+  for (std::size_t k = 0; k + 1 < u.size(); ++k) {
+    ss += std::pow(
+        AngleBetween(u[k + 1], IntegrateMotion(imu, poses, w_mean, G, static_cast<int>(k)).transpose() * u[k]), 2);
+  }
+  return std::sqrt(ss / (u.size() - 1));
+}
+
+// Fits the gyro matrix gm (row-major, starting at its value) to carry every
+// pose's gravity direction to the next one's; returns the solver's report.
+std::string FitGyroMatrix(const std::vector<io::ImuSample>& imu, const std::vector<StaticInterval>& poses,
+                          const std::vector<Eigen::Vector3d>& u, const Eigen::Vector3d& w_mean,
+                          const ImuStaticOptions& opt, double* gm) {
+  ceres::Problem problem;
+  for (std::size_t k = 0; k + 1 < u.size(); ++k) {
+    std::vector<Eigen::Vector3d> w;
+    std::vector<double> dts_k;
+    for (int i = poses[k].end - 1; i <= poses[k + 1].begin; ++i) {
+      w.push_back(imu[i].w_m_B);
+      if (i < poses[k + 1].begin) dts_k.push_back(imu[i + 1].t - imu[i].t);
+    }
+    problem.AddResidualBlock(GyroGravityResidual::Create(std::move(w), std::move(dts_k), w_mean, u[k], u[k + 1]),
+                             nullptr, gm);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 100;
+  so.num_threads = opt.num_threads;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  return summary.BriefReport();
+}
+
+// Observability: the accelerometer model needs poses spread over the sphere.
+std::optional<std::string> SpanWarning(const std::vector<Eigen::Vector3d>& u) {
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  for (const auto& d : u) S += d * d.transpose();
+  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(S / u.size()).eigenvalues();
+  if (ev.minCoeff() >= 0.05) return std::nullopt;
+  std::ostringstream w;
+  w << std::setprecision(3) << "static poses do not span all axes (smallest eigenvalue of mean u u^T " << ev.minCoeff()
+    << " < 0.05): the bias and scale along that axis are weak";
+  return w.str();
+}
+
+std::string ImuStaticReport(const io::FlightLog& log, const ImuStaticOptions& opt, int n_init, const AccelFit& best,
+                            const ImuStaticOutput& out) {
+  const ImuStaticDiagnostics& diag = out.diagnostics;
+  const CalibrationResult& res = out.result;
+  const ImuEstimate& est = *res.imu;
+  std::ostringstream m;
+  m << std::setprecision(6);
+  m << "# quadsmc calibration report: imu-static\n\nLog: `" << log.folder << "`\n\n";
+  m << "Model: calibrated = M (measured - b); accel M upper triangular (scale + non-orthogonality), gyro M general "
+       "3x3 (scale + misalignment to the accel frame). Gravity g = "
+    << log.meta.gravity << " m/s^2.\n\n";
+  m << "- initial rest: detected " << diag.initial_rest_s << " s (" << n_init << " samples; at least "
+    << opt.min_initial_rest_s << " s required)\n";
+  m << "- static poses: " << diag.intervals.size() << " (threshold " << diag.threshold_factor
+    << " x the rest's variance level, window " << opt.window_s << " s, min " << opt.min_static_duration_s << " s)\n";
+  m << "- accel residual g - |M (a - b)| RMS: before (raw) " << diag.accel_rms_before << " m/s^2, after "
+    << diag.accel_rms_after << " m/s^2 (max " << diag.accel_max_after << ")\n";
+  m << "- gyro: gravity direction carried across the motions, RMS angle error: before (M_g = I) "
+    << diag.gyro_angle_rms_before * 180.0 / M_PI << " deg, after " << diag.gyro_angle_rms_after * 180.0 / M_PI
+    << " deg\n\n";
+  m << "## Estimates (1-sigma)\n\n";
+  m << "- gyro bias [rad/s]: " << est.gyro_bias->transpose() << " +- " << est.gyro_bias_sigma.transpose()
+    << " (mean over the " << diag.intervals.size() << " static intervals, " << diag.gyro_bias_samples
+    << " samples; sigma = the larger of the white-noise and the between-interval standard errors)\n";
+  m << "- accel bias [m/s^2]: " << est.accel_bias->transpose() << " +- " << est.accel_bias_sigma.transpose()
+    << " (Jacobian covariance scaled by the residual variance)\n";
+  if (est.accel_matrix) {
+    m << "- accel matrix:\n\n```\n" << *est.accel_matrix << "\n```\n";
+    m << "  sigma of [sx sy sz mxy mxz myz]: " << best.cov.block<6, 6>(0, 0).diagonal().cwiseSqrt().transpose() << "\n";
+  } else {
+    m << "- accel matrix: not estimated (identity assumed)\n";
+  }
+  if (est.gyro_matrix) {
+    m << "- gyro matrix:\n\n```\n" << *est.gyro_matrix << "\n```\n";
+  } else {
+    m << "- gyro matrix: not estimated (identity assumed)\n";
+  }
+  m << "\n## Warnings\n\n";
+  if (res.warnings.empty()) m << "none\n";
+  for (const auto& w : res.warnings) m << "- " << w << "\n";
+  m << "\n## Solver\n\n- accel: " << diag.accel_summary << "\n- gyro: " << diag.gyro_summary << "\n";
+  m << "\nNot estimated in this run: anchors (no UWB in this problem).\n";
+  return m.str();
+}
+
 }  // namespace
 
 std::vector<double> AccelVarianceLevel(const std::vector<io::ImuSample>& imu, int half_window) {
@@ -173,8 +368,7 @@ std::vector<double> AccelVarianceLevel(const std::vector<io::ImuSample>& imu, in
 }
 
 std::vector<StaticInterval> DetectStaticIntervals(const std::vector<io::ImuSample>& imu,
-                                                  const std::vector<double>& level, double threshold,
-                                                  int min_samples) {
+                                                  const std::vector<double>& level, double threshold, int min_samples) {
   std::vector<StaticInterval> out;
   const int n = static_cast<int>(imu.size());
   int i = 0;
@@ -207,75 +401,26 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   ImuStaticDiagnostics& diag = out.diagnostics;
   CalibrationResult& res = out.result;
   res.method = "imu-static";
+  const double dt = MedianPeriod(imu, file);
 
-  std::vector<double> dts;
-  for (std::size_t i = 1; i < imu.size(); ++i) dts.push_back(imu[i].t - imu[i - 1].t);
-  const double dt = Median(dts);
-  if (!(dt > 0.0)) throw io::InputError(file, 0, "t", "IMU time stamps do not advance");
-
-  // Initial rest. Its first min_initial_rest_s seconds must be still (an
-  // absolute test: the variance reference comes from them); it then extends
-  // while the variance level stays near that reference.
-  const int n = static_cast<int>(imu.size());
-  int n_min = 0;
-  while (n_min < n && imu[n_min].t - imu.front().t < opt.min_initial_rest_s) ++n_min;
-  if (n_min < 20) {
-    throw io::InputError(file, 0, "t",
-                         "min_initial_rest_s " + Fmt(opt.min_initial_rest_s) + " s holds fewer than 20 samples");
-  }
+  // Initial rest: its first min_initial_rest_s seconds must be still; it then
+  // extends while the variance level stays near their reference.
+  const int n_min = MinimalRestSamples(imu, opt, file);
   const int half = std::max(1, static_cast<int>(std::lround(0.5 * opt.window_s / dt)));
   const std::vector<double> level = AccelVarianceLevel(imu, half);
-  const double a_std_start = AccelStd(imu, 0, n_min).maxCoeff();
-  if (a_std_start > kMaxRestAccelStd) {
-    std::ostringstream s;
-    s << std::setprecision(3) << "no initial rest: the first " << opt.min_initial_rest_s
-      << " s have an accelerometer std of " << a_std_start << " m/s^2 (> " << kMaxRestAccelStd << ")";
-    const int first = FirstStillStretch(level, n_min);
-    if (first >= 0) {
-      s << "; the first still stretch of >= " << opt.min_initial_rest_s << " s begins at t = " << imu[first].t << " s ("
-        << imu[first].t - imu.front().t << " s in): trim the log to start there";
-    } else {
-      s << "; no still stretch of >= " << opt.min_initial_rest_s << " s anywhere in the session";
-    }
-    s << ". Start the session with the IMU still.";
-    throw io::InputError(file, 0, "ax", s.str());
-  }
-  const int n_ref = std::max(1, n_min - half);  // windows entirely inside the minimal rest
-  const double ref0 = Median(std::vector<double>(level.begin(), level.begin() + n_ref));
-  int n_still = n_ref;  // the level crosses half a window before the motion itself
-  while (n_still < n && level[n_still] < kRestExtendFactor * ref0) ++n_still;
-  const int n_init = std::max(n_min, std::min(n, n_still + half));
-  diag.initial_rest_s = imu[n_init - 1].t - imu.front().t + dt;
-  const double ref = Median(std::vector<double>(level.begin(), level.begin() + n_still));
+  CheckStillStart(imu, level, n_min, opt, file);
+  const InitialRest rest = ExtendInitialRest(level, n_min, half);
+  diag.initial_rest_s = imu[rest.n_init - 1].t - imu.front().t + dt;
   const int min_samples = std::max(2, static_cast<int>(std::lround(opt.min_static_duration_s / dt)));
+  ChooseStaticPoses(imu, level, rest.ref, min_samples, g, opt, file, diag);
 
-  AccelFit best;
-  for (double k : opt.threshold_factors) {
-    auto poses = DetectStaticIntervals(imu, level, k * ref, min_samples);
-    if (static_cast<int>(poses.size()) < opt.min_poses) continue;
-    AccelFit f = FitAccel(poses, g, opt, false);
-    if (f.rms < best.rms) {
-      best = f;
-      diag.intervals = std::move(poses);
-      diag.threshold_factor = k;
-    }
-  }
-  if (diag.intervals.empty()) {
-    int most = 0;
-    for (double k : opt.threshold_factors) {
-      most = std::max(most, static_cast<int>(DetectStaticIntervals(imu, level, k * ref, min_samples).size()));
-    }
-    throw io::InputError(file, 0, "", "found at most " + std::to_string(most) + " static poses, need " +
-                                          std::to_string(opt.min_poses) +
-                                          " (hold the IMU still for a few seconds in many orientations)");
-  }
   ImuEstimate est;
   const GyroBias gb = GyroBiasFromIntervals(imu, diag.intervals, half);
   const Eigen::Vector3d w_mean = gb.mean;
   est.gyro_bias = gb.mean;
   est.gyro_bias_sigma = gb.sigma;
   diag.gyro_bias_samples = gb.samples;
-  best = FitAccel(diag.intervals, g, opt, true);
+  const AccelFit best = FitAccel(diag.intervals, g, opt, true);
   diag.accel_summary = best.summary;
   double ss0 = 0.0;
   for (const auto& p : diag.intervals) ss0 += std::pow(g - p.a_mean_B.norm(), 2);
@@ -291,102 +436,18 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   // Gravity directions of the poses in the calibrated accelerometer frame.
   std::vector<Eigen::Vector3d> u;
   for (const auto& p : diag.intervals) u.push_back((M_a * (p.a_mean_B - best.b_a)).normalized());
-
   double gm[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  const auto integrate = [&](const double* G, int k) {
-    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> M_g(G);
-    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-    for (int i = diag.intervals[k].end - 1; i < diag.intervals[k + 1].begin; ++i) {
-      const Eigen::Vector3d w = M_g * (0.5 * (imu[i].w_m_B + imu[i + 1].w_m_B) - w_mean);
-      R = R * ExpSO3(Eigen::Vector3d(w * (imu[i + 1].t - imu[i].t)));
-    }
-    return R;
-  };
-  const auto angle_rms = [&](const double* G) {
-    double ss = 0.0;
-    for (std::size_t k = 0; k + 1 < u.size(); ++k) {
-      ss += std::pow(AngleBetween(u[k + 1], integrate(G, static_cast<int>(k)).transpose() * u[k]), 2);
-    }
-    return std::sqrt(ss / (u.size() - 1));
-  };
-  diag.gyro_angle_rms_before = angle_rms(gm);
+  diag.gyro_angle_rms_before = GravityCarryAngleRms(imu, diag.intervals, u, w_mean, gm);
   if (opt.estimate_gyro_matrix) {
-    ceres::Problem problem;
-    for (std::size_t k = 0; k + 1 < u.size(); ++k) {
-      std::vector<Eigen::Vector3d> w;
-      std::vector<double> dts_k;
-      for (int i = diag.intervals[k].end - 1; i <= diag.intervals[k + 1].begin; ++i) {
-        w.push_back(imu[i].w_m_B);
-        if (i < diag.intervals[k + 1].begin) dts_k.push_back(imu[i + 1].t - imu[i].t);
-      }
-      problem.AddResidualBlock(GyroGravityResidual::Create(std::move(w), std::move(dts_k), w_mean, u[k], u[k + 1]),
-                               nullptr, gm);
-    }
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = 100;
-    so.num_threads = opt.num_threads;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    diag.gyro_summary = summary.BriefReport();
+    diag.gyro_summary = FitGyroMatrix(imu, diag.intervals, u, w_mean, opt, gm);
     est.gyro_matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(gm);
     const int n_res = 3 * (static_cast<int>(u.size()) - 1);
     if (n_res < 3 * 9) res.warnings.push_back("few motions between poses: gyro matrix weakly determined");
   }
-  diag.gyro_angle_rms_after = angle_rms(gm);
+  diag.gyro_angle_rms_after = GravityCarryAngleRms(imu, diag.intervals, u, w_mean, gm);
   res.imu = est;
-
-  // Observability: the accelerometer model needs poses spread over the sphere.
-  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-  for (const auto& d : u) S += d * d.transpose();
-  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(S / u.size()).eigenvalues();
-  if (ev.minCoeff() < 0.05) {
-    std::ostringstream w;
-    w << std::setprecision(3) << "static poses do not span all axes (smallest eigenvalue of mean u u^T " << ev.minCoeff()
-      << " < 0.05): the bias and scale along that axis are weak";
-    res.warnings.push_back(w.str());
-  }
-
-  std::ostringstream m;
-  m << std::setprecision(6);
-  m << "# quadsmc calibration report: imu-static\n\nLog: `" << log.folder << "`\n\n";
-  m << "Model: calibrated = M (measured - b); accel M upper triangular (scale + non-orthogonality), gyro M general "
-       "3x3 (scale + misalignment to the accel frame). Gravity g = "
-    << g << " m/s^2.\n\n";
-  m << "- initial rest: detected " << diag.initial_rest_s << " s (" << n_init << " samples; at least "
-    << opt.min_initial_rest_s << " s required)\n";
-  m << "- static poses: " << diag.intervals.size() << " (threshold " << diag.threshold_factor
-    << " x the rest's variance level, window " << opt.window_s << " s, min " << opt.min_static_duration_s << " s)\n";
-  m << "- accel residual g - |M (a - b)| RMS: before (raw) " << diag.accel_rms_before << " m/s^2, after "
-    << diag.accel_rms_after << " m/s^2 (max " << diag.accel_max_after << ")\n";
-  m << "- gyro: gravity direction carried across the motions, RMS angle error: before (M_g = I) "
-    << diag.gyro_angle_rms_before * 180.0 / M_PI << " deg, after " << diag.gyro_angle_rms_after * 180.0 / M_PI
-    << " deg\n\n";
-  m << "## Estimates (1-sigma)\n\n";
-  m << "- gyro bias [rad/s]: " << est.gyro_bias->transpose() << " +- " << est.gyro_bias_sigma.transpose()
-    << " (mean over the " << diag.intervals.size() << " static intervals, " << diag.gyro_bias_samples
-    << " samples; sigma = the larger of the white-noise and the between-interval standard errors)\n";
-  m << "- accel bias [m/s^2]: " << est.accel_bias->transpose() << " +- " << est.accel_bias_sigma.transpose()
-    << " (Jacobian covariance scaled by the residual variance)\n";
-  if (est.accel_matrix) {
-    m << "- accel matrix:\n\n```\n" << *est.accel_matrix << "\n```\n";
-    m << "  sigma of [sx sy sz mxy mxz myz]: " << best.cov.block<6, 6>(0, 0).diagonal().cwiseSqrt().transpose()
-      << "\n";
-  } else {
-    m << "- accel matrix: not estimated (identity assumed)\n";
-  }
-  if (est.gyro_matrix) {
-    m << "- gyro matrix:\n\n```\n" << *est.gyro_matrix << "\n```\n";
-  } else {
-    m << "- gyro matrix: not estimated (identity assumed)\n";
-  }
-  m << "\n## Warnings\n\n";
-  if (res.warnings.empty()) m << "none\n";
-  for (const auto& w : res.warnings) m << "- " << w << "\n";
-  m << "\n## Solver\n\n- accel: " << diag.accel_summary << "\n- gyro: " << diag.gyro_summary << "\n";
-  m << "\nNot estimated in this run: anchors (no UWB in this problem).\n";
-  res.report_markdown = m.str();
+  if (const auto w = SpanWarning(u)) res.warnings.push_back(*w);
+  res.report_markdown = ImuStaticReport(log, opt, rest.n_init, best, out);
   return out;
 }
 

@@ -353,10 +353,11 @@ nlohmann::json SummaryJson(const TuningOutcome& o) {
   return j;
 }
 
-std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note) {
-  std::ostringstream md;
+namespace {
+
+// Title, verdict and the export limits on the held-out runs.
+void ReportHeading(std::ostringstream& md, const TuningOutcome& o) {
   const TuningConfig& c = o.config;
-  const ControllerTuning& t = o.smc;
   md << "# Tuning report: " << c.name << "\n\n";
   md << "**Verdict: " << o.verdict << ".**\n\n";
   if (o.has_validation) {
@@ -371,6 +372,12 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
     for (const auto& f : o.limit_failures) md << "- " << f << "\n";
     md << "\n";
   }
+}
+
+// Inputs, budget, convergence and divergences of the run.
+void ReportRunFacts(std::ostringstream& md, const TuningOutcome& o) {
+  const TuningConfig& c = o.config;
+  const ControllerTuning& t = o.smc;
   md << "- config: `" << c.source << "` (FNV-1a 64 hash " << HashHex(c.hash) << "), seed " << c.search.seed << ", "
      << o.threads << " thread(s), quadsmc " << QUADSMC_VERSION << "\n";
   md << "- vehicle: `" << c.vehicle_input.file << "` (sha256 " << c.vehicle_input.sha256 << ")\n";
@@ -393,7 +400,8 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
           "these "
           "results depend on the machine's speed and load; raise or remove `max_time_s` for a reproducible result\n";
   }
-  md << "- start gains `" << c.start_name << "`; cost terms normalised by `" << c.reference_name << "` on each scenario; "
+  md << "- start gains `" << c.start_name << "`; cost terms normalised by `" << c.reference_name
+     << "` on each scenario; "
      << "aggregation " << AggregationName(c.cost.aggregation)
      << (c.cost.aggregation == Aggregation::kCvar ? " at alpha " + F(c.cost.cvar_alpha) : "") << "\n";
   md << "- candidates with at least one diverged run during the search: " << o.diverged_candidates << " of "
@@ -406,65 +414,109 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
     }
   }
   md << (any ? ")" : "") << "\n\n";
+}
 
-  md << "## Search\n\n| stage | algorithm | constraints | evaluations | stopped by | best penalised cost after |\n|---|---|---|---:|---|---:|\n";
+// The search stages.
+void ReportSearch(std::ostringstream& md, const TuningOutcome& o) {
+  const ControllerTuning& t = o.smc;
+  md << "## Search\n\n| stage | algorithm | constraints | evaluations | stopped by | best penalised cost after "
+        "|\n|---|---|---|---:|---|---:|\n";
   for (std::size_t k = 0; k < t.search.stages.size(); ++k) {
     const auto& st = t.search.stages[k];
-    md << "| " << k + 1 << " | " << st.algorithm << " | " << (st.constrained ? "NLopt inequality constraints" : "penalty")
-       << " | " << st.evaluations << " | " << st.stop_reason << " | " << F(st.best_after) << " |\n";
+    md << "| " << k + 1 << " | " << st.algorithm << " | "
+       << (st.constrained ? "NLopt inequality constraints" : "penalty") << " | " << st.evaluations << " | "
+       << st.stop_reason << " | " << F(st.best_after) << " |\n";
   }
   md << "\n![convergence](convergence.png)\n\n";
+}
 
+// The tuned parameters against their bounds and start values.
+void ReportGains(std::ostringstream& md, const TuningOutcome& o) {
+  const ControllerTuning& t = o.smc;
   md << "## Gains\n\n| parameter | lower | upper | start | tuned | at a bound |\n|---|---:|---:|---:|---:|---|\n";
   const auto& space = *t.space;
   const auto start_v = space.ValuesOf(t.start);
   const auto tuned_v = space.ValuesOf(t.tuned);
   for (int i = 0; i < space.size(); ++i) {
     const auto& p = space.parameters()[i];
-    const bool at_bound = std::fabs(std::log(tuned_v[i] / p.lower)) < 1e-3 || std::fabs(std::log(tuned_v[i] / p.upper)) < 1e-3;
+    const bool at_bound =
+        std::fabs(std::log(tuned_v[i] / p.lower)) < 1e-3 || std::fabs(std::log(tuned_v[i] / p.upper)) < 1e-3;
     md << "| " << p.Label() << (p.log_scale ? "" : " (linear)") << " | " << F(p.lower) << " | " << F(p.upper) << " | "
        << F(start_v[i]) << " | " << F(tuned_v[i]) << " | " << (at_bound ? "yes" : "") << " |\n";
   }
   if (space.start_was_clamped()) md << "\nA start value lay outside its bounds and was clamped for the search.\n";
   md << "\nAll other gains are frozen at the start values.\n";
+}
 
-  md << "\n## Constraints\n\nEach constraint is g = worst value over the scenarios / limit - 1 <= 0; a diverged run counts as g = 1 + (1 - t_div/T). "
-     << "Handled as " << (AnyStageConstrained(t.search) ? "NLopt inequality constraints in the stages marked so, penalties (weight " : "penalties (weight ")
-     << F(c.constraints.penalty_weight) << " per unit of g) elsewhere. A constraint is *active* at the optimum when |g| < 0.02 "
+// Each constraint at the start and at the optimum.
+void ReportConstraints(std::ostringstream& md, const TuningOutcome& o) {
+  const TuningConfig& c = o.config;
+  const ControllerTuning& t = o.smc;
+  md << "\n## Constraints\n\nEach constraint is g = worst value over the scenarios / limit - 1 <= 0; a diverged run "
+        "counts as g = 1 + (1 - t_div/T). "
+     << "Handled as "
+     << (AnyStageConstrained(t.search) ? "NLopt inequality constraints in the stages marked so, penalties (weight "
+                                       : "penalties (weight ")
+     << F(c.constraints.penalty_weight)
+     << " per unit of g) elsewhere. A constraint is *active* at the optimum when |g| < 0.02 "
      << "(binding within 2 % of its limit) or violated.\n\n";
-  md << "| constraint | limit | start (training) | tuned (training) | active at the optimum |\n|---|---:|---:|---:|---|\n";
+  md << "| constraint | limit | start (training) | tuned (training) | active at the optimum "
+        "|\n|---|---:|---:|---:|---|\n";
   for (std::size_t j = 0; j < c.constraints.limits.size(); ++j) {
     const auto& lim = c.constraints.limits[j];
     const double g = t.train_tuned.constraints[j];
     md << "| " << ConstraintName(lim.kind) << " | " << F(LimitDisplay(lim)) << " | "
        << ConstraintDisplay(lim, t.train_start.constraints[j]) << " | " << ConstraintDisplay(lim, g) << " | "
-       << (g > 0.0 ? "VIOLATED" : g > -0.02 ? "active (binding)" : "inactive") << " |\n";
+       << (g > 0.0     ? "VIOLATED"
+           : g > -0.02 ? "active (binding)"
+                       : "inactive")
+       << " |\n";
   }
   if (c.constraints.limits.empty()) md << "| (none configured) | | | | |\n";
+}
 
+// The cost weights and the training / held-out summaries.
+void ReportCost(std::ostringstream& md, const TuningOutcome& o) {
+  const TuningConfig& c = o.config;
+  const ControllerTuning& t = o.smc;
   md << "\n## Cost\n\nPer run: cost = sum of weight x term (docs/tuning.md); weights:";
   const auto w = c.cost.weights.AsArray();
   for (int i = 0; i < kNumTerms; ++i) md << " " << TermNames()[i] << " " << F(w[i]) << (i + 1 < kNumTerms ? "," : ".");
   md << "\n";
   SummaryTable(md, "Training set", t.train_start, t.train_tuned, c.constraints);
   if (o.has_validation) SummaryTable(md, "Held-out validation set", *t.valid_start, *t.valid_tuned, c.constraints);
+}
 
+// The tracking figure.
+void ReportTracking(std::ostringstream& md, const TuningOutcome& o) {
   md << "\n## Tracking before and after\n\nScenario `" << o.tracking_scenario
      << "` (the first held-out scenario), start vs tuned gains.\n\n![tracking](tracking.png)\n";
+}
 
+// Cost change when one gain moves around the optimum.
+void ReportSensitivity(std::ostringstream& md, const TuningOutcome& o) {
+  const TuningConfig& c = o.config;
+  const ControllerTuning& t = o.smc;
   if (!o.sensitivity.empty()) {
     md << "\n## Sensitivity around the optimum\n\nPenalised training cost when one gain moves by -/+ "
-       << F(100 * c.sensitivity_step) << " % (the others at the optimum; optimum cost " << F(t.train_tuned.penalised) << ").\n\n";
-    md << "| parameter | value | cost at -" << F(100 * c.sensitivity_step) << " % | cost at +" << F(100 * c.sensitivity_step)
-       << " % | relative change (max) |\n|---|---:|---:|---:|---:|\n";
+       << F(100 * c.sensitivity_step) << " % (the others at the optimum; optimum cost " << F(t.train_tuned.penalised)
+       << ").\n\n";
+    md << "| parameter | value | cost at -" << F(100 * c.sensitivity_step) << " % | cost at +"
+       << F(100 * c.sensitivity_step) << " % | relative change (max) |\n|---|---:|---:|---:|---:|\n";
     for (const auto& r : o.sensitivity) {
       const double base = t.train_tuned.penalised;
-      const double rel = std::max(std::fabs(r.cost_minus - base), std::fabs(r.cost_plus - base)) / std::max(base, 1e-12);
-      md << "| " << r.label << (r.outside_bounds ? " (beyond a bound)" : "") << " | " << F(r.value) << " | " << F(r.cost_minus)
-         << " | " << F(r.cost_plus) << " | " << F(100 * rel, "%.2f") << " % |\n";
+      const double rel =
+          std::max(std::fabs(r.cost_minus - base), std::fabs(r.cost_plus - base)) / std::max(base, 1e-12);
+      md << "| " << r.label << (r.outside_bounds ? " (beyond a bound)" : "") << " | " << F(r.value) << " | "
+         << F(r.cost_minus) << " | " << F(r.cost_plus) << " | " << F(100 * rel, "%.2f") << " % |\n";
     }
   }
+}
 
+// The controllers tuned by the same machinery, and the verdicts.
+void ReportComparison(std::ostringstream& md, const TuningOutcome& o) {
+  const TuningConfig& c = o.config;
+  const ControllerTuning& t = o.smc;
   md << "\n## The comparison\n\n";
   if (c.compare.enabled) {
     const std::string set = o.has_validation ? "held-out" : "training";
@@ -518,7 +570,11 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
     md << "Not run: enable `compare` in the config to tune other controllers with the same machinery "
           "(docs/tuning.md).\n";
   }
+}
 
+// Every metric per scenario, start vs tuned, and the plot note.
+void ReportMetrics(std::ostringstream& md, const TuningOutcome& o, const std::string& plot_note) {
+  const ControllerTuning& t = o.smc;
   md << "\n## Every metric, start vs tuned\n\n### Training scenarios\n";
   ScenarioTables(md, o.training_names, t.train_start, t.train_tuned);
   if (o.has_validation) {
@@ -526,6 +582,22 @@ std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note)
     ScenarioTables(md, o.validation_names, *t.valid_start, *t.valid_tuned);
   }
   if (!plot_note.empty()) md << "\nNote: " << plot_note << "\n";
+}
+
+}  // namespace
+
+std::string ReportMarkdown(const TuningOutcome& o, const std::string& plot_note) {
+  std::ostringstream md;
+  ReportHeading(md, o);
+  ReportRunFacts(md, o);
+  ReportSearch(md, o);
+  ReportGains(md, o);
+  ReportConstraints(md, o);
+  ReportCost(md, o);
+  ReportTracking(md, o);
+  ReportSensitivity(md, o);
+  ReportComparison(md, o);
+  ReportMetrics(md, o, plot_note);
   return md.str();
 }
 
@@ -541,7 +613,8 @@ std::string WriteTuningOutputs(const TuningOutcome& o, const std::string& dir) {
   const auto& a = o.tracking_start.log;
   const auto& b = o.tracking_tuned.log;
   for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
-    tr << a[i].t << "," << a[i].e_p.norm() << "," << b[i].e_p.norm() << "," << a[i].e_R.norm() << "," << b[i].e_R.norm() << "\n";
+    tr << a[i].t << "," << a[i].e_p.norm() << "," << b[i].e_p.norm() << "," << a[i].e_R.norm() << "," << b[i].e_R.norm()
+       << "\n";
   }
   io::WriteFileAtomic((d / "tracking.csv").string(), tr.str());
   std::string note;
@@ -556,7 +629,8 @@ plot 'convergence.csv' using 1:2 with points pt 7 ps 0.3 title 'evaluated', '' u
 unset logscale y
 unset title
 set output 'tracking.png'
-set multiplot layout 2,1 title 'Tracking on )" + o.tracking_scenario + R"(: start vs tuned gains'
+set multiplot layout 2,1 title 'Tracking on )" +
+                           o.tracking_scenario + R"(: start vs tuned gains'
 set xlabel ''; set ylabel '|e_p| [m]'; set logscale y
 plot 'tracking.csv' using 1:2 with lines title 'start', '' using 1:3 with lines lw 2 title 'tuned'
 set xlabel 't [s]'; set ylabel '|e_R|'

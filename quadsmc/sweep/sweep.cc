@@ -366,7 +366,21 @@ struct ResultSink::Impl {
               << std::flush;
   }
 
+  // What Finish derives once every sample is in.
+  struct Findings {
+    std::vector<QuantileRequest> quantiles;  ///< P50, P90, P99 of every metric with finite values, in order
+    std::vector<std::string> replay;         ///< the worst samples' replay files, relative to dir
+    std::vector<SampleOutcome> replayed;     ///< the worst samples flown as `simulate` flies them
+    int main_driver{-1};                     ///< index into c.inputs; -1: none
+    Interval ci;                             ///< 95 % Wilson interval of the pass rate
+  };
+
   SweepTotals Finish();
+  std::vector<QuantileRequest> MetricQuantiles() const;
+  void WriteWorstReplays(Findings& f) const;
+  int MainDriver() const;
+  nlohmann::ordered_json SummaryJson(const Findings& f) const;
+  std::string ReportMarkdown(const Findings& f) const;
   void WritePlots(int main_driver) const;
 };
 
@@ -404,34 +418,50 @@ SweepTotals ResultSink::Impl::Finish() {
   spill = nullptr;
   if (!csv) throw std::runtime_error("cannot write samples.csv in " + dir);
   const std::string spill_path = (fs::path(dir) / "samples.spill").string();
-  const std::vector<std::string>& names = MetricNames();
-  const int width = static_cast<int>(names.size());
+  Findings f;
+  f.quantiles = MetricQuantiles();
+  SelectFromSpill(spill_path, static_cast<int>(MetricNames().size()), &f.quantiles);
+  fs::remove(spill_path);
+  WriteWorstReplays(f);
+  f.main_driver = MainDriver();
+  f.ci = WilsonInterval(passed, consumed);
+  io::WriteFileAtomic((fs::path(dir) / "summary.json").string(), SummaryJson(f).dump(2) + "\n");
+  io::WriteFileAtomic((fs::path(dir) / "report.md").string(), ReportMarkdown(f));
+  if (o.plots) WritePlots(f.main_driver);
+  return {consumed, passed, diverged};
+}
+
+// The nearest-rank P50, P90 and P99 of every metric with finite values; their
+// values are selected from the spill file.
+std::vector<QuantileRequest> ResultSink::Impl::MetricQuantiles() const {
+  const int width = static_cast<int>(MetricNames().size());
   const long per_mille[3] = {500, 900, 990};
   std::vector<QuantileRequest> req;
   for (int m = 0; m < width; ++m) {
     if (finite_count[m] == 0) continue;
     for (long pm : per_mille) req.push_back({m, NearestRank(pm, finite_count[m]), 0.0});
   }
-  SelectFromSpill(spill_path, width, &req);
-  fs::remove(spill_path);
+  return req;
+}
 
-  // Replay files of the worst samples.
+// Replay files of the worst samples.
+void ResultSink::Impl::WriteWorstReplays(Findings& f) const {
   fs::create_directories(fs::path(dir) / "worst");
   // `quadsmc simulate` replays a file with the scalar simulator; a row flown in
   // a batch lane agrees with it to about 1e-9 relative (not bit for bit), so
   // each worst sample is also flown here as `simulate` will, and both are reported.
-  std::vector<std::string> replay;
-  std::vector<SampleOutcome> replayed;
   for (const SampleOutcome& w : worst) {
     const std::string rel = "worst/sample_" + std::to_string(w.index) + ".yaml";
     const Scenario s = SampleScenario(c, w.draw);
     io::WriteFileAtomic((fs::path(dir) / rel).string(), io::ScenarioToYaml(s));
-    replay.push_back(rel);
-    replayed.push_back(FliesInBatch(s, o.engine) ? RunSample(c, w.index) : w);
+    f.replay.push_back(rel);
+    f.replayed.push_back(FliesInBatch(s, o.engine) ? RunSample(c, w.index) : w);
   }
+}
 
-  // Sensitivity: the input whose value correlates most with failing (with the
-  // failure metric when nothing failed) is the main driver.
+// Sensitivity: the input whose value correlates most with failing (with the
+// failure metric when nothing failed) is the main driver.
+int ResultSink::Impl::MainDriver() const {
   int main_driver = -1;
   double best = -1.0;
   const bool any_fail = passed < consumed;
@@ -439,8 +469,14 @@ SweepTotals ResultSink::Impl::Finish() {
     const double r = any_fail ? inputs[k].with_failure.Value() : inputs[k].with_metric.Value();
     if (std::isfinite(r) && std::abs(r) > best) best = std::abs(r), main_driver = static_cast<int>(k);
   }
+  return main_driver;
+}
 
-  const Interval ci = WilsonInterval(passed, consumed);
+nlohmann::ordered_json ResultSink::Impl::SummaryJson(const Findings& f) const {
+  const std::vector<std::string>& names = MetricNames();
+  const int width = static_cast<int>(names.size());
+  const std::vector<QuantileRequest>& req = f.quantiles;
+  const Interval& ci = f.ci;
   nlohmann::ordered_json j;
   j["schema"] = "quadsmc.sweep-summary/1";
   j["config"] = c.source;
@@ -480,9 +516,9 @@ SweepTotals ResultSink::Impl::Finish() {
                           {"severity", JsonNumber(w.severity)},
                           {"diverged", w.diverged},
                           {"pos_rms_last_half_m", JsonNumber(w.metrics[kFailureMetric])},
-                          {"replay", replay[i]},
-                          {"replay_diverged", replayed[i].diverged},
-                          {"replay_pos_rms_last_half_m", JsonNumber(replayed[i].metrics[kFailureMetric])}});
+                          {"replay", f.replay[i]},
+                          {"replay_diverged", f.replayed[i].diverged},
+                          {"replay_pos_rms_last_half_m", JsonNumber(f.replayed[i].metrics[kFailureMetric])}});
   }
   j["sensitivity"] = nlohmann::ordered_json::array();
   for (std::size_t k = 0; k < inputs.size(); ++k) {
@@ -504,10 +540,16 @@ SweepTotals ResultSink::Impl::Finish() {
     }
     j["sensitivity"].push_back(e);
   }
-  j["main_driver"] = main_driver >= 0 ? nlohmann::ordered_json(c.inputs[main_driver].column) : nullptr;
-  io::WriteFileAtomic((fs::path(dir) / "summary.json").string(), j.dump(2) + "\n");
+  j["main_driver"] = f.main_driver >= 0 ? nlohmann::ordered_json(c.inputs[f.main_driver].column) : nullptr;
+  return j;
+}
 
-  // report.md: the same numbers for a reader.
+// report.md: the same numbers for a reader.
+std::string ResultSink::Impl::ReportMarkdown(const Findings& f) const {
+  const std::vector<std::string>& names = MetricNames();
+  const int width = static_cast<int>(names.size());
+  const std::vector<QuantileRequest>& req = f.quantiles;
+  const Interval& ci = f.ci;
   std::ostringstream r;
   r << "# Robustness sweep\n\n" << consumed << " samples (seed " << c.seed << ") over";
   for (const std::string& n : c.scenario_names) r << " " << n;
@@ -522,7 +564,7 @@ SweepTotals ResultSink::Impl::Finish() {
     << Fixed("%.1f", c.limits.max_tilt_rad * 180.0 / M_PI) << " deg.\n\n"
     << "## Metrics (samples that did not diverge; nearest-rank percentiles)\n\n"
     << "| metric | n | P50 | P90 | P99 | worst |\n|---|---|---|---|---|---|\n";
-  q = 0;
+  std::size_t q = 0;
   for (int m = 0; m < width; ++m) {
     r << "| " << names[m] << " | " << finite_count[m];
     if (finite_count[m] > 0) {
@@ -547,8 +589,8 @@ SweepTotals ResultSink::Impl::Finish() {
     r << "| " << w.index << " | " << c.scenario_names[static_cast<std::size_t>(w.draw.base)] << " | "
       << Fixed("%.3g", w.severity) << " | " << (w.diverged ? "yes" : "no") << " | "
       << Fixed("%.4g", w.metrics[kFailureMetric]) << " | "
-      << (replayed[i].diverged ? std::string("diverged") : Fixed("%.4g", replayed[i].metrics[kFailureMetric])) << " | ["
-      << replay[i] << "](" << replay[i] << ") |\n";
+      << (f.replayed[i].diverged ? std::string("diverged") : Fixed("%.4g", f.replayed[i].metrics[kFailureMetric]))
+      << " | [" << f.replay[i] << "](" << f.replay[i] << ") |\n";
   }
   r << "\n## What drives the failures\n\n"
     << "Correlation of each varied input with failing (0/1) and with the late position RMS; failures per quarter "
@@ -564,14 +606,12 @@ SweepTotals ResultSink::Impl::Finish() {
     for (int b = 0; b < 4; ++b) r << " " << s.bin_fail[b] << "/" << s.bin_n[b];
     r << " |\n";
   }
-  if (main_driver >= 0) r << "\nMain driver: **" << c.inputs[main_driver].column << "**.\n";
+  if (f.main_driver >= 0) r << "\nMain driver: **" << c.inputs[f.main_driver].column << "**.\n";
   if (o.plots) {
     r << "\n## Plots\n\n![CDFs](cdf.png)\n\n![Histograms](histograms.png)\n\n";
-    if (main_driver >= 0) r << "![Main driver against the late position RMS](driver_scatter.png)\n";
+    if (f.main_driver >= 0) r << "![Main driver against the late position RMS](driver_scatter.png)\n";
   }
-  io::WriteFileAtomic((fs::path(dir) / "report.md").string(), r.str());
-  if (o.plots) WritePlots(main_driver);
-  return {consumed, passed, diverged};
+  return r.str();
 }
 
 void ResultSink::Impl::WritePlots(int main_driver) const {

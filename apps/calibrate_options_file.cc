@@ -1,9 +1,7 @@
 #include "apps/calibrate_options_file.h"
 
 #include <filesystem>
-#include <initializer_list>
 #include <string>
-#include <utility>
 
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/yaml_reader.h"
@@ -27,17 +25,12 @@ int ReadCount(io::YamlMap& m, const std::string& key, int current, int min) {
   return v;
 }
 
-// Keys renamed so that each carries its unit: the old name is refused with a line naming the new one.
-void RefuseRenamedKeys(io::YamlMap& m, std::initializer_list<std::pair<const char*, const char*>> old_to_new) {
-  for (const auto& [old_key, new_key] : old_to_new) m.RefuseRenamed(old_key, new_key);
-}
-
 void ReadSurvey(io::YamlMap& m, calibration::SurveyOptions& o) {
-  RefuseRenamedKeys(m, {{"bias_prior_sigma", "bias_prior_sigma_m"},
-                        {"tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
-                        {"anisotropy_prior_sigma", "anisotropy_prior_sigma_m"},
-                        {"range_sigma", "range_sigma_m"},
-                        {"max_truth_gap", "max_truth_gap_s"}});
+  m.RefuseRenamed({{"bias_prior_sigma", "bias_prior_sigma_m"},
+                   {"tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
+                   {"anisotropy_prior_sigma", "anisotropy_prior_sigma_m"},
+                   {"range_sigma", "range_sigma_m"},
+                   {"max_truth_gap", "max_truth_gap_s"}});
   o.bias = ReadBias(m, o.bias);
   o.bias_prior_sigma = m.GetDouble("bias_prior_sigma_m", o.bias_prior_sigma);
   o.estimate_scale = m.GetBool("estimate_scale", o.estimate_scale);
@@ -64,9 +57,9 @@ void ReadSurvey(io::YamlMap& m, calibration::SurveyOptions& o) {
 }
 
 void ReadImuStatic(io::YamlMap& m, calibration::ImuStaticOptions& o) {
-  RefuseRenamedKeys(m, {{"min_initial_rest", "min_initial_rest_s"},
-                        {"window", "window_s"},
-                        {"min_static_duration", "min_static_duration_s"}});
+  m.RefuseRenamed({{"min_initial_rest", "min_initial_rest_s"},
+                   {"window", "window_s"},
+                   {"min_static_duration", "min_static_duration_s"}});
   o.min_initial_rest_s = m.GetPositive("min_initial_rest_s", o.min_initial_rest_s);
   o.window_s = m.GetPositive("window_s", o.window_s);
   if (m.Has("threshold_factors")) {
@@ -87,14 +80,14 @@ void ReadImuStatic(io::YamlMap& m, calibration::ImuStaticOptions& o) {
 }
 
 void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
-  RefuseRenamedKeys(m, {{"keyframe_dt", "keyframe_dt_s"},
-                        {"gyro_noise_density", "gyro_noise_density_radps_per_sqrthz"},
-                        {"fallback_gyro_noise_density", "fallback_gyro_noise_density_radps_per_sqrthz"},
-                        {"accel_noise_density", "accel_noise_density_mps2_per_sqrthz"},
-                        {"fallback_accel_noise_density", "fallback_accel_noise_density_mps2_per_sqrthz"},
-                        {"initial_static_duration", "initial_static_duration_s"},
-                        {"tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
-                        {"range_sigma", "range_sigma_m"}});
+  m.RefuseRenamed({{"keyframe_dt", "keyframe_dt_s"},
+                   {"gyro_noise_density", "gyro_noise_density_radps_per_sqrthz"},
+                   {"fallback_gyro_noise_density", "fallback_gyro_noise_density_radps_per_sqrthz"},
+                   {"accel_noise_density", "accel_noise_density_mps2_per_sqrthz"},
+                   {"fallback_accel_noise_density", "fallback_accel_noise_density_mps2_per_sqrthz"},
+                   {"initial_static_duration", "initial_static_duration_s"},
+                   {"tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
+                   {"range_sigma", "range_sigma_m"}});
   o.keyframe_dt = m.GetPositive("keyframe_dt_s", o.keyframe_dt);
   o.gyro_noise_density_radps_per_sqrthz =
       m.GetDouble("gyro_noise_density_radps_per_sqrthz", o.gyro_noise_density_radps_per_sqrthz);
@@ -120,8 +113,8 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
 }
 
 void ReadVehicleId(io::YamlMap& m, calibration::VehicleIdOptions& o) {
-  RefuseRenamedKeys(m, {{"accel_bias_prior_sigma", "accel_bias_prior_sigma_mps2"},
-                        {"gyro_bias_prior_sigma", "gyro_bias_prior_sigma_radps"}});
+  m.RefuseRenamed({{"accel_bias_prior_sigma", "accel_bias_prior_sigma_mps2"},
+                   {"gyro_bias_prior_sigma", "gyro_bias_prior_sigma_radps"}});
   o.window_s = m.GetPositive("window_s", o.window_s);
   o.known_mass_kg = m.GetNonNegative("known_mass_kg", o.known_mass_kg);
   o.estimate_products = m.GetBool("estimate_products", o.estimate_products);

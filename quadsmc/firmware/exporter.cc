@@ -313,7 +313,7 @@ void WriteEstimatorSection(const EstimatorSource& est, const std::optional<Calib
   w->Float(2, ".cf_max_bias_radps = ", "estimator.cf_max_bias_radps", e.complementary.max_bias_radps, "rad/s");
   if (cal && cal->range_model && cal->range_model->tag_offset_B_m) {
     // The calibrated lever arm is a measurement of this airframe; it beats any assumed one.
-    w->Source(fs::path(calibration_path).filename().string() + " range_model.tag_offset_B (calibrated)");
+    w->Source(fs::path(calibration_path).filename().string() + " range_model.tag_offset_B_m (calibrated)");
     w->Floats(2, ".tag_offset_B_m = ", "estimator.tag_offset_B_m", Float3(*cal->range_model->tag_offset_B_m), "m");
   } else {
     w->Source(est.Of({"sensors", "uwb", "tag_offset_m"}, spec_note));

@@ -66,31 +66,31 @@ std::string CalibrationYaml(const CalibrationFile& f) {
     y << "anchors:\n";
     for (const auto& a : f.anchors) {
       y << "  - id: " << a.id << "\n";
-      y << "    position: " << Vec(a.p_WA_m) << "\n";
-      if (a.range_bias_m) y << "    range_bias: " << Num(*a.range_bias_m) << "\n";
-      if (a.range_bias_sigma_m) y << "    range_bias_sigma: " << Num(*a.range_bias_sigma_m) << "\n";
-      if (a.position_sigma_m) y << "    position_sigma: " << Vec(*a.position_sigma_m) << "\n";
+      y << "    position_m: " << Vec(a.p_WA_m) << "\n";
+      if (a.range_bias_m) y << "    range_bias_m: " << Num(*a.range_bias_m) << "\n";
+      if (a.range_bias_sigma_m) y << "    range_bias_sigma_m: " << Num(*a.range_bias_sigma_m) << "\n";
+      if (a.position_sigma_m) y << "    position_sigma_m: " << Vec(*a.position_sigma_m) << "\n";
     }
   }
   if (f.range_model) {
     const auto& rm = *f.range_model;
-    y << "range_model:   # rho = (1 + scale) * |p_WA - p_WT| + range_bias\n";
+    y << "range_model:   # rho = (1 + scale) * |p_WA - p_WT| + range_bias_m\n";
     if (rm.residual_sigma_m) {
       y << "  residual_sigma_m: " << Num(*rm.residual_sigma_m)
         << "   # robust 1-sigma of the range residuals after calibration: the range noise to assume\n";
     }
     if (rm.scale) y << "  scale: " << Num(*rm.scale) << "\n";
     if (rm.scale_sigma) y << "  scale_sigma: " << Num(*rm.scale_sigma) << "\n";
-    if (rm.tag_offset_B_m) y << "  tag_offset_B: " << Vec(*rm.tag_offset_B_m) << "\n";
-    if (rm.tag_offset_sigma_m) y << "  tag_offset_sigma: " << Vec(*rm.tag_offset_sigma_m) << "\n";
+    if (rm.tag_offset_B_m) y << "  tag_offset_B_m: " << Vec(*rm.tag_offset_B_m) << "\n";
+    if (rm.tag_offset_sigma_m) y << "  tag_offset_sigma_m: " << Vec(*rm.tag_offset_sigma_m) << "\n";
   }
   if (f.imu) {
     const auto& m = *f.imu;
     y << "imu:\n";
-    if (m.gyro_bias_B_radps) y << "  gyro_bias: " << Vec(*m.gyro_bias_B_radps) << "\n";
-    if (m.gyro_bias_sigma_radps) y << "  gyro_bias_sigma: " << Vec(*m.gyro_bias_sigma_radps) << "\n";
-    if (m.accel_bias_B_mps2) y << "  accel_bias: " << Vec(*m.accel_bias_B_mps2) << "\n";
-    if (m.accel_bias_sigma_mps2) y << "  accel_bias_sigma: " << Vec(*m.accel_bias_sigma_mps2) << "\n";
+    if (m.gyro_bias_B_radps) y << "  gyro_bias_radps: " << Vec(*m.gyro_bias_B_radps) << "\n";
+    if (m.gyro_bias_sigma_radps) y << "  gyro_bias_sigma_radps: " << Vec(*m.gyro_bias_sigma_radps) << "\n";
+    if (m.accel_bias_B_mps2) y << "  accel_bias_mps2: " << Vec(*m.accel_bias_B_mps2) << "\n";
+    if (m.accel_bias_sigma_mps2) y << "  accel_bias_sigma_mps2: " << Vec(*m.accel_bias_sigma_mps2) << "\n";
     if (m.accel_matrix) y << "  accel_matrix: " << Mat(*m.accel_matrix) << "\n";
     if (m.gyro_matrix) y << "  gyro_matrix: " << Mat(*m.gyro_matrix) << "\n";
   }
@@ -112,10 +112,14 @@ CalibrationFile ReadCalibrationFile(const std::string& path) {
       an.id = a.GetInt("id");
       if (an.id < 0) a.Fail("id", "must be >= 0");
       if (!ids.insert(an.id).second) a.Fail("id", "duplicate anchor id " + std::to_string(an.id));
-      an.p_WA_m = a.GetVec3("position");
-      if (a.Has("range_bias")) an.range_bias_m = a.GetDouble("range_bias");
-      if (a.Has("range_bias_sigma")) an.range_bias_sigma_m = a.GetNonNegative("range_bias_sigma", 0.0);
-      an.position_sigma_m = OptionalNonNegativeVec3(a, "position_sigma");
+      a.RefuseRenamed({{"position", "position_m"},
+                       {"range_bias", "range_bias_m"},
+                       {"range_bias_sigma", "range_bias_sigma_m"},
+                       {"position_sigma", "position_sigma_m"}});
+      an.p_WA_m = a.GetVec3("position_m");
+      if (a.Has("range_bias_m")) an.range_bias_m = a.GetDouble("range_bias_m");
+      if (a.Has("range_bias_sigma_m")) an.range_bias_sigma_m = a.GetNonNegative("range_bias_sigma_m", 0.0);
+      an.position_sigma_m = OptionalNonNegativeVec3(a, "position_sigma_m");
       a.Finish();
       out.anchors.push_back(an);
     }
@@ -124,18 +128,23 @@ CalibrationFile ReadCalibrationFile(const std::string& path) {
     CalibratedRangeModel r;
     if (rm->Has("scale")) r.scale = rm->GetDouble("scale");
     if (rm->Has("scale_sigma")) r.scale_sigma = rm->GetNonNegative("scale_sigma", 0.0);
-    r.tag_offset_B_m = OptionalVec3(*rm, "tag_offset_B");
-    r.tag_offset_sigma_m = OptionalNonNegativeVec3(*rm, "tag_offset_sigma");
+    rm->RefuseRenamed({{"tag_offset_B", "tag_offset_B_m"}, {"tag_offset_sigma", "tag_offset_sigma_m"}});
+    r.tag_offset_B_m = OptionalVec3(*rm, "tag_offset_B_m");
+    r.tag_offset_sigma_m = OptionalNonNegativeVec3(*rm, "tag_offset_sigma_m");
     if (rm->Has("residual_sigma_m")) r.residual_sigma_m = rm->GetPositive("residual_sigma_m");
     rm->Finish();
     out.range_model = r;
   }
   if (auto im = root.GetOptionalMap("imu")) {
     CalibratedImu m;
-    m.gyro_bias_B_radps = OptionalVec3(*im, "gyro_bias");
-    m.gyro_bias_sigma_radps = OptionalNonNegativeVec3(*im, "gyro_bias_sigma");
-    m.accel_bias_B_mps2 = OptionalVec3(*im, "accel_bias");
-    m.accel_bias_sigma_mps2 = OptionalNonNegativeVec3(*im, "accel_bias_sigma");
+    im->RefuseRenamed({{"gyro_bias", "gyro_bias_radps"},
+                       {"gyro_bias_sigma", "gyro_bias_sigma_radps"},
+                       {"accel_bias", "accel_bias_mps2"},
+                       {"accel_bias_sigma", "accel_bias_sigma_mps2"}});
+    m.gyro_bias_B_radps = OptionalVec3(*im, "gyro_bias_radps");
+    m.gyro_bias_sigma_radps = OptionalNonNegativeVec3(*im, "gyro_bias_sigma_radps");
+    m.accel_bias_B_mps2 = OptionalVec3(*im, "accel_bias_mps2");
+    m.accel_bias_sigma_mps2 = OptionalNonNegativeVec3(*im, "accel_bias_sigma_mps2");
     m.accel_matrix = OptionalMatrix(*im, "accel_matrix");
     m.gyro_matrix = OptionalMatrix(*im, "gyro_matrix");
     im->Finish();

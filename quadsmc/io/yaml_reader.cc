@@ -44,6 +44,10 @@ void YamlMap::RefuseRenamed(const std::string& old_key, const std::string& new_k
   if (Has(old_key)) Fail(old_key, "renamed to '" + new_key + "' (same value and unit)");
 }
 
+void YamlMap::RefuseRenamed(std::initializer_list<std::pair<const char*, const char*>> old_to_new) const {
+  for (const auto& [old_key, new_key] : old_to_new) RefuseRenamed(old_key, new_key);
+}
+
 void YamlMap::FailAt(const YAML::Node& at, const std::string& field, const std::string& reason) const {
   throw InputError(file_, at.Mark().line + 1, field, reason);
 }

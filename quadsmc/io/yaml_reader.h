@@ -4,9 +4,11 @@
 
 #include <array>
 #include <cstdint>
+#include <initializer_list>
 #include <optional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -73,6 +75,8 @@ class YamlMap {
   /// A key this version renamed: if the file still uses `old_key`, fails at its
   /// line with "renamed to '<new_key>'" (a helpful refusal, not a silent alias).
   void RefuseRenamed(const std::string& old_key, const std::string& new_key) const;
+  /// RefuseRenamed for each {old_key, new_key} pair, in order.
+  void RefuseRenamed(std::initializer_list<std::pair<const char*, const char*>> old_to_new) const;
 
   [[noreturn]] void Fail(const std::string& key, const std::string& reason) const;
   [[noreturn]] void FailAt(const YAML::Node& at, const std::string& field, const std::string& reason) const;

@@ -72,7 +72,7 @@ TEST_F(CalibrateCommandTest, AutoPicksSurveyAndWritesResultAndReport) {
   EXPECT_EQ(y["method"].as<std::string>(), "survey");
   ASSERT_EQ(y["anchors"].size(), 8u);
   EXPECT_EQ(y["anchors"][0]["id"].as<int>(), 10);
-  EXPECT_EQ(y["anchors"][0]["position_sigma"].size(), 3u);
+  EXPECT_EQ(y["anchors"][0]["position_sigma_m"].size(), 3u);
   EXPECT_FALSE(y["imu"]);  // not estimated by a survey: left out
   ASSERT_TRUE(fs::exists(dir_ / "out" / "calibration.report.md"));
   // The default chooses the range model and the report says which, and why.
@@ -94,7 +94,7 @@ TEST_F(CalibrateCommandTest, ImuStaticFolderGivesOnlyAnImuSection) {
   const YAML::Node y = YAML::LoadFile(o.out_path);
   EXPECT_EQ(y["method"].as<std::string>(), "imu-static");
   EXPECT_FALSE(y["anchors"]);
-  EXPECT_NEAR(y["imu"]["accel_bias"][1].as<double>(), 0.2, 0.01);  // noise floor ~1e-3 m/s^2
+  EXPECT_NEAR(y["imu"]["accel_bias_mps2"][1].as<double>(), 0.2, 0.01);  // noise floor ~1e-3 m/s^2
   EXPECT_TRUE(y["imu"]["gyro_matrix"]);
   EXPECT_TRUE(fs::exists(o.report_path));
 }
@@ -133,8 +133,8 @@ TEST_F(CalibrateCommandTest, AutoPicksFlightWithoutTruthAndWritesAnchorsAndImuBi
   const YAML::Node y = YAML::LoadFile((dir_ / "out" / "calibration.yaml").string());
   EXPECT_EQ(y["method"].as<std::string>(), "flight");
   EXPECT_EQ(y["anchors"].size(), 8u);
-  EXPECT_TRUE(y["imu"]["gyro_bias"]);
-  EXPECT_TRUE(y["imu"]["accel_bias"]);
+  EXPECT_TRUE(y["imu"]["gyro_bias_radps"]);
+  EXPECT_TRUE(y["imu"]["accel_bias_mps2"]);
   EXPECT_FALSE(y["imu"]["accel_matrix"]);  // not estimated by flight: left out
   EXPECT_EQ(FilesInOut(), 2);
 }

@@ -24,8 +24,8 @@ TEST(CalibrationResult, LeavesOutWhatWasNotEstimated) {
   const YAML::Node y = YAML::Load(CalibrationYaml(r));
   ASSERT_TRUE(y["anchors"]);
   EXPECT_EQ(y["anchors"][0]["id"].as<int>(), 3);
-  EXPECT_EQ(y["anchors"][0]["position"][2].as<double>(), 0.1 + 0.2);
-  EXPECT_FALSE(y["anchors"][0]["range_bias"]);  // no bias in the model: left out, not 0
+  EXPECT_EQ(y["anchors"][0]["position_m"][2].as<double>(), 0.1 + 0.2);
+  EXPECT_FALSE(y["anchors"][0]["range_bias_m"]);  // no bias in the model: left out, not 0
   EXPECT_FALSE(y["imu"]);
   EXPECT_FALSE(y["range_model"]);
 
@@ -36,10 +36,10 @@ TEST(CalibrationResult, LeavesOutWhatWasNotEstimated) {
   r.anchors.clear();
   const YAML::Node y2 = YAML::Load(CalibrationYaml(r));
   EXPECT_FALSE(y2["anchors"]);
-  EXPECT_FALSE(y2["imu"]["gyro_bias"]);
+  EXPECT_FALSE(y2["imu"]["gyro_bias_radps"]);
   EXPECT_FALSE(y2["imu"]["gyro_matrix"]);
   EXPECT_EQ(y2["imu"]["accel_matrix"][1][1].as<double>(), 1.01);
-  EXPECT_EQ(y2["imu"]["accel_bias"][2].as<double>(), 0.3);
+  EXPECT_EQ(y2["imu"]["accel_bias_mps2"][2].as<double>(), 0.3);
 }
 
 }  // namespace

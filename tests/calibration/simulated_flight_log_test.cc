@@ -101,9 +101,10 @@ TEST(SimulatedFlightLog, CalibrationRecoversTheSimulatedAnchors) {
     const int id = a["id"].as<int>();
     const auto& truth = f.scenario.estimation.anchors[static_cast<std::size_t>(id)];
     ASSERT_EQ(truth.id, id);
-    const Eigen::Vector3d p(a["position"][0].as<double>(), a["position"][1].as<double>(), a["position"][2].as<double>());
-    const Eigen::Vector3d sig(a["position_sigma"][0].as<double>(), a["position_sigma"][1].as<double>(),
-                              a["position_sigma"][2].as<double>());
+    const Eigen::Vector3d p(a["position_m"][0].as<double>(), a["position_m"][1].as<double>(),
+                            a["position_m"][2].as<double>());
+    const Eigen::Vector3d sig(a["position_sigma_m"][0].as<double>(), a["position_sigma_m"][1].as<double>(),
+                              a["position_sigma_m"][2].as<double>());
     const Eigen::Vector3d err = p - truth.p_WA;
     for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(err(k)), 3.0 * sig(k)) << "anchor " << id << " axis " << k;
     EXPECT_LT(err.norm(), 0.1) << "anchor " << id;

@@ -11,11 +11,11 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cat > "$work/cal.yaml" <<'YAML'
 anchors:
-  - {id: 0, position: [0, 0, 2], range_bias: 0.07, position_sigma: [0.01, 0.01, 0.02]}
-  - {id: 1, position: [0, 4, 2], position_sigma: [0.01, 0.01, 0.02]}
+  - {id: 0, position_m: [0, 0, 2], range_bias_m: 0.07, position_sigma_m: [0.01, 0.01, 0.02]}
+  - {id: 1, position_m: [0, 4, 2], position_sigma_m: [0.01, 0.01, 0.02]}
 imu:
-  gyro_bias: [0.001, -0.002, 0.0005]
-  accel_bias: [0.05, -0.03, 0.12]
+  gyro_bias_radps: [0.001, -0.002, 0.0005]
+  accel_bias_mps2: [0.05, -0.03, 0.12]
   gyro_matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
 YAML
 # PD has no integral action and fails the default set's mass-step scenarios on its late position

@@ -106,16 +106,16 @@ const char* kCalibration = R"(# as written by quadsmc calibrate
 method: survey
 anchors:
   - id: 0
-    position: [0.0, 0.0, 2.0]
-    range_bias: 0.07
-    range_bias_sigma: 0.004
-    position_sigma: [0.01, 0.012, 0.02]
+    position_m: [0.0, 0.0, 2.0]
+    range_bias_m: 0.07
+    range_bias_sigma_m: 0.004
+    position_sigma_m: [0.01, 0.012, 0.02]
   - id: 3
-    position: [4.1, 0.05, 1.95]
-    position_sigma: [0.02, 0.02, 0.03]
+    position_m: [4.1, 0.05, 1.95]
+    position_sigma_m: [0.02, 0.02, 0.03]
 imu:
-  gyro_bias: [0.001, -0.002, 0.0005]
-  accel_bias: [0.05, -0.03, 0.12]
+  gyro_bias_radps: [0.001, -0.002, 0.0005]
+  accel_bias_mps2: [0.05, -0.03, 0.12]
   accel_matrix: [[1.01, 0.002, 0], [0, 0.99, 0.001], [0, 0, 1.003]]
 )";
 
@@ -350,10 +350,10 @@ TEST(Export, BadInputsFailClearlyWithNothingWritten) {
   o.gains = Write(d / "nan.yaml", "schema: quadsmc.gains/1\ncontroller: smc\nouter: {c: [1, .nan, 1]}\ninner: {}\n");
   ExpectInputError(o, "nan.yaml:3", "outer.c");
   o.gains = "paper_smc";
-  o.calibration = Write(d / "cal_bad.yaml", "anchors:\n  - id: 0\n    position: [0, 0]\n");
+  o.calibration = Write(d / "cal_bad.yaml", "anchors:\n  - id: 0\n    position_m: [0, 0]\n");
   ExpectInputError(o, "cal_bad.yaml:3", "anchors[0].position");
   o.calibration =
-      Write(d / "cal_dup.yaml", "anchors:\n  - {id: 1, position: [0, 0, 1]}\n  - {id: 1, position: [1, 0, 1]}\n");
+      Write(d / "cal_dup.yaml", "anchors:\n  - {id: 1, position_m: [0, 0, 1]}\n  - {id: 1, position_m: [1, 0, 1]}\n");
   ExpectInputError(o, "cal_dup.yaml", "duplicate anchor id");
   o.calibration = Write(d / "cal_typo.yaml", "imu:\n  gyro_bais: [0, 0, 0]\n");
   ExpectInputError(o, "cal_typo.yaml", "gyro_bais");
@@ -457,12 +457,12 @@ estimation:
   EXPECT_EQ(vc.at("estimator.uwb_range_noise_variance_m2"), va.at("estimator.uwb_range_noise_variance_m2"));
   // A calibrated tag lever arm beats the assumed one.
   o.estimation.clear();
-  o.calibration = Write(d / "cal.yaml", "range_model:\n  tag_offset_B: [0.01, -0.02, 0.05]\n");
+  o.calibration = Write(d / "cal.yaml", "range_model:\n  tag_offset_B_m: [0.01, -0.02, 0.05]\n");
   o.out_dir = (d / "e").string();
   const ExportResult e = RunExport(o);
   EXPECT_EQ(ManifestValues(e.files.at("quadsmc_manifest.json")).at("estimator.tag_offset_B_m")[2].get<double>(),
             static_cast<double>(0.05f));
-  EXPECT_NE(e.files.at("quadsmc_config.h").find("from cal.yaml range_model.tag_offset_B (calibrated)"),
+  EXPECT_NE(e.files.at("quadsmc_config.h").find("from cal.yaml range_model.tag_offset_B_m (calibrated)"),
             std::string::npos);
 }
 

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -93,7 +95,7 @@ TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
 
 TEST(CalibrationFile, RefusesBadFilesWithFileLineAndField) {
   const fs::path p = TempFile("bad");
-  std::ofstream(p) << "anchors:\n  - id: 1\n    position: [0, 0, 0]\n  - id: 1\n    position: [1, 0, 0]\n";
+  std::ofstream(p) << "anchors:\n  - id: 1\n    position_m: [0, 0, 0]\n  - id: 1\n    position_m: [1, 0, 0]\n";
   try {
     ReadCalibrationFile(p.string());
     FAIL() << "duplicate id accepted";
@@ -101,6 +103,44 @@ TEST(CalibrationFile, RefusesBadFilesWithFileLineAndField) {
     const std::string m = e.what();
     EXPECT_NE(m.find(p.string() + ":4"), std::string::npos) << m;
     EXPECT_NE(m.find("id"), std::string::npos) << m;
+  }
+  fs::remove(p);
+}
+
+TEST(CalibrationFile, RefusesKeysOfEarlierVersionsNamingTheKeyWithItsUnit) {
+  // GIVEN files that use a key renamed to carry its unit, on line 3 of its section
+  struct Renamed {
+    std::string head, old_key, new_key, field;
+  };
+  const std::string anchor = "anchors:\n  - id: 1\n";
+  const std::vector<Renamed> cases = {
+      {anchor, "position", "position_m", "anchors[0].position"},
+      {anchor, "range_bias", "range_bias_m", "anchors[0].range_bias"},
+      {anchor, "range_bias_sigma", "range_bias_sigma_m", "anchors[0].range_bias_sigma"},
+      {anchor, "position_sigma", "position_sigma_m", "anchors[0].position_sigma"},
+      {"range_model:\n  scale: 0.001\n", "tag_offset_B", "tag_offset_B_m", "range_model.tag_offset_B"},
+      {"range_model:\n  scale: 0.001\n", "tag_offset_sigma", "tag_offset_sigma_m", "range_model.tag_offset_sigma"},
+      {"imu:\n  gyro_matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n", "gyro_bias", "gyro_bias_radps", "imu.gyro_bias"},
+      {"imu:\n  gyro_matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n", "gyro_bias_sigma", "gyro_bias_sigma_radps",
+       "imu.gyro_bias_sigma"},
+      {"imu:\n  gyro_matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n", "accel_bias", "accel_bias_mps2", "imu.accel_bias"},
+      {"imu:\n  gyro_matrix: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n", "accel_bias_sigma", "accel_bias_sigma_mps2",
+       "imu.accel_bias_sigma"},
+  };
+  const fs::path p = TempFile("renamed");
+  for (const auto& [head, old_key, new_key, field] : cases) {
+    const std::string indent = head == anchor ? "    " : "  ";
+    std::ofstream(p) << head << indent << old_key << ": [0.1, 0.2, 0.3]\n";
+    // WHEN read THEN the old key's line is named with the new key
+    try {
+      ReadCalibrationFile(p.string());
+      ADD_FAILURE() << old_key << " accepted";
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(p.string() + ":3"), std::string::npos) << m;
+      EXPECT_NE(m.find("'" + field + "'"), std::string::npos) << m;
+      EXPECT_NE(m.find("renamed to '" + new_key + "'"), std::string::npos) << m;
+    }
   }
   fs::remove(p);
 }

@@ -48,14 +48,14 @@ report: {sensitivity: false, plots: false}
 // a range noise that differ from the scenario's defaults (eq. 38's 0.018 m^2).
 const char* kCalibration = R"(method: survey
 anchors:
-  - {id: 0, position: [-3.02, -2.97, 0.01], range_bias: 0.05}
-  - {id: 1, position: [-2.98, 3.01, 0.0], range_bias: -0.02}
-  - {id: 2, position: [3.03, 2.99, 0.02]}
-  - {id: 3, position: [2.97, -3.02, 0.0], range_bias: 0.01}
+  - {id: 0, position_m: [-3.02, -2.97, 0.01], range_bias_m: 0.05}
+  - {id: 1, position_m: [-2.98, 3.01, 0.0], range_bias_m: -0.02}
+  - {id: 2, position_m: [3.03, 2.99, 0.02]}
+  - {id: 3, position_m: [2.97, -3.02, 0.0], range_bias_m: 0.01}
 range_model: {residual_sigma_m: 0.06}
 imu:
-  gyro_bias: [0.001, -0.002, 0.0005]
-  gyro_bias_sigma: [0.0002, 0.0002, 0.0003]
+  gyro_bias_radps: [0.001, -0.002, 0.0005]
+  gyro_bias_sigma_radps: [0.0002, 0.0002, 0.0003]
 )";
 
 // The Table 1 airframe, 5 % heavier: a "user's vehicle".

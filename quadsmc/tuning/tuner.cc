@@ -268,6 +268,130 @@ std::string HistoryPath(const std::string& main_path, const std::string& control
 
 }  // namespace
 
+namespace {
+
+// The controllers to tune: the main one, then the comparison's contenders.
+std::vector<ControllerJob> ControllerJobs(const TuningConfig& config, const TuningRunOptions& opt) {
+  std::vector<ControllerJob> jobs{ControllerJob{io::ControllerName(config.start), config.start_name, config.start,
+                                                config.parameters, config.hash, opt.history_path}};
+  if (config.compare.enabled) {
+    for (const ContenderConfig& k : config.compare.contenders) {
+      jobs.push_back(ControllerJob{k.controller, k.start_name, k.start, k.parameters,
+                                   config.hash ^ Fnv1a64(k.controller), HistoryPath(opt.history_path, k.controller)});
+    }
+  }
+  return jobs;
+}
+
+// Every search of every controller: outputs[c][k] is search k of controller c.
+std::vector<std::vector<SearchOutput>> RunSearches(const std::vector<std::unique_ptr<ControllerSetup>>& setups,
+                                                   const TuningConfig& config, const Evaluator& train,
+                                                   const Evaluator* valid,
+                                                   const std::vector<std::string>& validation_names,
+                                                   const TuningRunOptions& opt, tbb::task_arena& arena) {
+  // Every search of every controller is independent of the others (its own seed,
+  // problem and cache), so they run at the same time, and each gives the same
+  // result whatever runs beside it, on any number of threads. Under MPI every
+  // evaluation is a collective exchange, which all processes must call in the same
+  // order: there the searches run one after the other.
+  const int searches = config.Searches();
+  std::vector<std::vector<SearchOutput>> outputs(setups.size(), std::vector<SearchOutput>(searches));
+  std::mutex progress_mutex;
+  int progress_evaluations = 0;
+  double progress_best = std::numeric_limits<double>::infinity();
+  const auto progress_of = [&](std::size_t c) -> std::function<void(int, double, double)> {
+    if (!opt.progress) return {};
+    return [&, c](int, double best, double elapsed) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      ++progress_evaluations;
+      if (c == 0) progress_best = std::min(progress_best, best);
+      opt.progress(progress_evaluations, progress_best, elapsed);
+    };
+  };
+  const auto search_job = [&](std::size_t j) {
+    const std::size_t c = j / static_cast<std::size_t>(searches);
+    const int k = static_cast<int>(j % static_cast<std::size_t>(searches));
+    outputs[c][static_cast<std::size_t>(k)] =
+        SearchOf(*setups[c], k, config, train, valid, validation_names, opt, progress_of(c));
+  };
+  const std::size_t num_searches = setups.size() * static_cast<std::size_t>(searches);
+  if (opt.exchange) {
+    for (std::size_t j = 0; j < num_searches; ++j) search_job(j);
+  } else {
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_searches, 1), [&](const auto& range) {
+        for (std::size_t j = range.begin(); j != range.end(); ++j) search_job(j);
+      });
+    });
+  }
+  return outputs;
+}
+
+// The limits `export` will check on the C controller, here on the C++ runs of
+// the tuned gains: one line per failed held-out run.
+std::vector<std::string> LimitFailures(const Evaluation& tuned, const std::vector<std::string>& names,
+                                       const io::ValidationLimits& limits) {
+  std::vector<std::string> failures;
+  for (std::size_t i = 0; i < tuned.runs.size(); ++i) {
+    const RunOutcome& r = tuned.runs[i];
+    if (r.diverged) {
+      failures.push_back(names[i] + ": diverged (" + r.divergence_reason + ")");
+      continue;
+    }
+    for (const std::string& p : io::LimitProblems(r.metrics, limits)) {
+      failures.push_back(names[i] + ": " + p);
+    }
+  }
+  return failures;
+}
+
+// Penalised training cost with one gain moved by -/+ the step around the chosen
+// optimum. The chosen search's convergence probes are the rows inside the box;
+// steps beyond a bound (and every step when the probes are stale) are evaluated here.
+std::vector<SensitivityRow> Sensitivity(const ControllerTuning& smc, const Evaluator& train, double step) {
+  std::vector<SensitivityRow> rows;
+  const ParameterSpace& space = *smc.space;
+  const std::vector<double> values = space.ValuesOf(smc.tuned);
+  const std::vector<CoordinateProbe>& probes = smc.search.probes;
+  for (int i = 0; i < space.size(); ++i) {
+    SensitivityRow row;
+    row.label = space.parameters()[i].Label();
+    row.value = values[i];
+    for (int sign : {-1, 1}) {
+      double& cost = sign < 0 ? row.cost_minus : row.cost_plus;
+      const bool probed = !probes.empty() && (sign < 0 ? probes[i].in_box_minus : probes[i].in_box_plus);
+      if (probed) {
+        cost = sign < 0 ? probes[i].penalised_minus : probes[i].penalised_plus;
+        continue;
+      }
+      std::vector<double> v = values;
+      v[i] *= 1.0 + sign * step;
+      if (v[i] < space.parameters()[i].lower || v[i] > space.parameters()[i].upper) row.outside_bounds = true;
+      cost = train.Evaluate(space.ToGains(space.ToCoordinates(v))).penalised;
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// The one-line verdict: tuned against start on the held-out set (else training).
+std::string Verdict(const TuningOutcome& out, const Evaluation& s0, const Evaluation& s1) {
+  char buf[320];
+  std::snprintf(buf, sizeof buf, ": tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",
+                s1.penalised, s0.penalised, s1.violation, s0.violation);
+  std::string verdict =
+      std::string(out.beats_start ? "the tuned gains BEAT the start gains"
+                                  : "the tuned gains do NOT beat the start gains") +
+      (out.has_validation ? " on the held-out set" : " on the training set (no held-out set configured)") + buf;
+  if (out.smc.chosen < 0 && !out.smc.runs.empty()) {
+    verdict += "; every search was worse than the start on the held-out set, so the start gains are returned";
+  }
+  if (out.time_limited) verdict += " [a wall-clock limit fired: this result depends on the machine's speed and load]";
+  return verdict;
+}
+
+}  // namespace
+
 TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   TuningOutcome out;
@@ -291,55 +415,14 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
     out.has_validation = true;
   }
 
-  // The controllers: the main one, then the comparison's contenders.
-  std::vector<ControllerJob> jobs{ControllerJob{io::ControllerName(config.start), config.start_name, config.start,
-                                                config.parameters, config.hash, opt.history_path}};
-  if (config.compare.enabled) {
-    for (const ContenderConfig& k : config.compare.contenders) {
-      jobs.push_back(ControllerJob{k.controller, k.start_name, k.start, k.parameters,
-                                   config.hash ^ Fnv1a64(k.controller), HistoryPath(opt.history_path, k.controller)});
-    }
-  }
+  const std::vector<ControllerJob> jobs = ControllerJobs(config, opt);
   std::vector<std::unique_ptr<ControllerSetup>> setups;
   for (const ControllerJob& job : jobs) {
     setups.push_back(std::make_unique<ControllerSetup>());
     PrepareController(job, train, valid.get(), opt, setups.back().get());
   }
-  // Every search of every controller is independent of the others (its own seed,
-  // problem and cache), so they run at the same time, and each gives the same
-  // result whatever runs beside it, on any number of threads. Under MPI every
-  // evaluation is a collective exchange, which all processes must call in the same
-  // order: there the searches run one after the other.
-  const int searches = config.Searches();
-  std::vector<std::vector<SearchOutput>> outputs(jobs.size(), std::vector<SearchOutput>(searches));
-  std::mutex progress_mutex;
-  int progress_evaluations = 0;
-  double progress_best = std::numeric_limits<double>::infinity();
-  const auto progress_of = [&](std::size_t c) -> std::function<void(int, double, double)> {
-    if (!opt.progress) return {};
-    return [&, c](int, double best, double elapsed) {
-      const std::lock_guard<std::mutex> lock(progress_mutex);
-      ++progress_evaluations;
-      if (c == 0) progress_best = std::min(progress_best, best);
-      opt.progress(progress_evaluations, progress_best, elapsed);
-    };
-  };
-  const auto search_job = [&](std::size_t j) {
-    const std::size_t c = j / static_cast<std::size_t>(searches);
-    const int k = static_cast<int>(j % static_cast<std::size_t>(searches));
-    outputs[c][static_cast<std::size_t>(k)] =
-        SearchOf(*setups[c], k, config, train, valid.get(), out.validation_names, opt, progress_of(c));
-  };
-  const std::size_t num_searches = jobs.size() * static_cast<std::size_t>(searches);
-  if (opt.exchange) {
-    for (std::size_t j = 0; j < num_searches; ++j) search_job(j);
-  } else {
-    arena->execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_searches, 1), [&](const auto& range) {
-        for (std::size_t j = range.begin(); j != range.end(); ++j) search_job(j);
-      });
-    });
-  }
+  std::vector<std::vector<SearchOutput>> outputs =
+      RunSearches(setups, config, train, valid.get(), out.validation_names, opt, *arena);
 
   SearchStats stats;
   out.smc = FinishController(*setups[0], outputs[0], &stats);
@@ -359,59 +442,14 @@ TuningOutcome RunTuning(const TuningConfig& config, const TuningRunOptions& opt)
   const Evaluation& s0 = out.has_validation ? *out.smc.valid_start : out.smc.train_start;
   const Evaluation& s1 = out.has_validation ? *out.smc.valid_tuned : out.smc.train_tuned;
   out.beats_start = Beats(s1, s0);
-  if (out.has_validation) {
-    // The limits `export` will check on the C controller, here on the C++ runs of the tuned gains.
-    for (std::size_t i = 0; i < s1.runs.size(); ++i) {
-      const RunOutcome& r = s1.runs[i];
-      if (r.diverged) {
-        out.limit_failures.push_back(out.validation_names[i] + ": diverged (" + r.divergence_reason + ")");
-        continue;
-      }
-      for (const std::string& p : io::LimitProblems(r.metrics, config.validation_limits)) {
-        out.limit_failures.push_back(out.validation_names[i] + ": " + p);
-      }
-    }
-  }
+  if (out.has_validation) out.limit_failures = LimitFailures(s1, out.validation_names, config.validation_limits);
 
   if (config.sensitivity && !interrupted && out.smc.chosen >= 0) {
-    // The chosen search's convergence probes are the sensitivity rows inside the box;
-    // steps beyond a bound (and every step when the probes are stale) are evaluated here.
-    const ParameterSpace& space = *out.smc.space;
-    const std::vector<double> values = space.ValuesOf(out.smc.tuned);
-    const std::vector<CoordinateProbe>& probes = out.smc.search.probes;
-    for (int i = 0; i < space.size(); ++i) {
-      SensitivityRow row;
-      row.label = space.parameters()[i].Label();
-      row.value = values[i];
-      for (int sign : {-1, 1}) {
-        double& cost = sign < 0 ? row.cost_minus : row.cost_plus;
-        const bool probed = !probes.empty() && (sign < 0 ? probes[i].in_box_minus : probes[i].in_box_plus);
-        if (probed) {
-          cost = sign < 0 ? probes[i].penalised_minus : probes[i].penalised_plus;
-          continue;
-        }
-        std::vector<double> v = values;
-        v[i] *= 1.0 + sign * config.sensitivity_step;
-        if (v[i] < space.parameters()[i].lower || v[i] > space.parameters()[i].upper) row.outside_bounds = true;
-        cost = train.Evaluate(space.ToGains(space.ToCoordinates(v))).penalised;
-      }
-      out.sensitivity.push_back(row);
-    }
+    out.sensitivity = Sensitivity(out.smc, train, config.sensitivity_step);
   }
   for (const ControllerTuning& k : out.contenders) out.comparison.push_back(Compare(out.smc, k, out.has_validation));
 
-  char buf[320];
-  std::snprintf(buf, sizeof buf, ": tuned %.4g vs start %.4g (penalised cost; constraint violation %.3g vs %.3g)",
-                s1.penalised, s0.penalised, s1.violation, s0.violation);
-  out.verdict = std::string(out.beats_start ? "the tuned gains BEAT the start gains"
-                                            : "the tuned gains do NOT beat the start gains") +
-                (out.has_validation ? " on the held-out set" : " on the training set (no held-out set configured)") +
-                buf;
-  if (out.smc.chosen < 0 && !out.smc.runs.empty()) {
-    out.verdict += "; every search was worse than the start on the held-out set, so the start gains are returned";
-  }
-  if (out.time_limited)
-    out.verdict += " [a wall-clock limit fired: this result depends on the machine's speed and load]";
+  out.verdict = Verdict(out, s0, s1);
 
   // The tracking figure: the first held-out scenario, else the first training one.
   const Evaluator& shown = valid ? *valid : train;

@@ -50,35 +50,37 @@ TEST(VehicleIdentificationWindows, HeldCommandsIntegrateTheHoldExactly) {
   EXPECT_FALSE(held.Covers(0.0, 2.02));
 }
 
-// A level, resting vehicle sampled at 100 Hz for 2 s, its pose with a 0.2 s gap.
-struct RestingFlight {
-  std::vector<io::ImuSample> imu;
-  std::vector<io::TruthPose> truth;
-  std::vector<io::MotorCommand> motors = ThrustStep();
+// A level, resting vehicle sampled at 100 Hz for 2 s, moving at 0.1 m/s along
+// x, its pose with a 0.2 s gap; split into windows of 5 samples.
+class RestingFlight : public testing::Test {
+ protected:
   RestingFlight() {
     for (int k = 0; k <= 200; ++k) {
       const double t = k * kPeriodS;
-      imu.push_back({t, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81)});
-      if (t < 0.9 || t > 1.1) truth.push_back({t, Eigen::Vector3d(0.1 * t, 0, 1), Eigen::Quaterniond::Identity()});
+      imu_.push_back({t, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81)});
+      if (t < 0.9 || t > 1.1) truth_.push_back({t, Eigen::Vector3d(0.1 * t, 0, 1), Eigen::Quaterniond::Identity()});
     }
+    o_.window_s = 0.05;
+    log_.imu = imu_;
+    log_.truth = truth_;
   }
+
+  std::vector<io::ImuSample> imu_;
+  std::vector<io::TruthPose> truth_;
+  const std::vector<io::MotorCommand> motors_ = ThrustStep();
+  const HeldCommands cmd_{motors_};
+  VehicleIdOptions o_;
+  io::FlightLog log_;
 };
 
-TEST(VehicleIdentificationWindows, WindowsOverAPoseGapAreDroppedAndTheRestKeepTheMotion) {
-  // GIVEN the resting flight moving at 0.1 m/s along x, windows of 5 samples
-  const RestingFlight f;
-  const HeldCommands cmd(f.motors);
-  const TruthInterpolator pose(f.truth, 0.05);
-  VehicleIdOptions o;
-  o.window_s = 0.05;
-  io::FlightLog log;
-  log.imu = f.imu;
-  log.truth = f.truth;
-  const WindowSampling s = MeasureSampling(log, cmd, o, "<log>");
+TEST_F(RestingFlight, WindowsOverAPoseGapAreDroppedAndTheRestKeepTheMotion) {
+  // GIVEN the resting flight
+  const TruthInterpolator pose(truth_, 0.05);
+  const WindowSampling s = MeasureSampling(log_, cmd_, o_, "<log>");
   ASSERT_EQ(s.n, 5);
   EXPECT_NEAR(s.h_s, 2.0 * kPeriodS, 1e-15);  // +-2 pose periods (t = k * 0.01 rounded)
   // WHEN the IMU is split into windows
-  const IdentificationWindows w = BuildWindows(f.imu, cmd, pose, s, o);
+  const IdentificationWindows w = BuildWindows(imu_, cmd_, pose, s, o_);
   // THEN every window is kept or dropped, and those near the gap (the velocity needs the
   // pose +-h beyond it) or beyond the commands' ends are the dropped ones
   EXPECT_EQ(w.force.size(), w.moment.size());
@@ -92,31 +94,24 @@ TEST(VehicleIdentificationWindows, WindowsOverAPoseGapAreDroppedAndTheRestKeepTh
   }
 }
 
-TEST(VehicleIdentificationWindows, LinearisedCommandsReproduceTheLaggedMeansAtTheLinearisationPoint) {
+TEST_F(RestingFlight, LinearisedCommandsReproduceTheLaggedMeansAtTheLinearisationPoint) {
   // GIVEN the windows of the resting flight around the thrust step
-  const RestingFlight f;
-  const HeldCommands cmd(f.motors);
-  const TruthInterpolator pose(f.truth, 0.05);
-  VehicleIdOptions o;
-  o.window_s = 0.05;
-  io::FlightLog log;
-  log.imu = f.imu;
-  log.truth = f.truth;
-  const WindowSampling s = MeasureSampling(log, cmd, o, "<log>");
-  IdentificationWindows w = BuildWindows(f.imu, cmd, pose, s, o);
+  const TruthInterpolator pose(truth_, 0.05);
+  const WindowSampling s = MeasureSampling(log_, cmd_, o_, "<log>");
+  IdentificationWindows w = BuildWindows(imu_, cmd_, pose, s, o_);
   ASSERT_FALSE(w.force.empty());
   // WHEN linearised around tau0 = 20 ms
   const double tau0 = 0.02;
-  LineariseCommands(cmd, f.motors, s.smooth_s, tau0, w);
+  LineariseCommands(cmd_, motors_, s.smooth_s, tau0, w);
   // THEN mean - tau0 rate is the window mean of the exactly lagged commands
-  const std::vector<io::MotorCommand> lagged = LaggedCommands(f.motors, cmd.period(), tau0);
+  const std::vector<io::MotorCommand> lagged = LaggedCommands(motors_, cmd_.period(), tau0);
   const HeldCommands exact(lagged);
   for (const ForceWindow& fw : w.force) {
     // 1e-9 N: the slope is a central difference over +-50 us, its rounding ~1e-16 / 1e-4 times tau0
     EXPECT_NEAR(fw.u_mean - tau0 * fw.u_rate, exact.Mean(fw.t0, fw.t1).sum(), 1e-9) << fw.t0;
   }
   // AND at tau0 = 0 the first-order form: before the step nothing changes (rate 0)
-  LineariseCommands(cmd, f.motors, s.smooth_s, 0.0, w);
+  LineariseCommands(cmd_, motors_, s.smooth_s, 0.0, w);
   EXPECT_DOUBLE_EQ(w.force.front().u_rate, 0.0);
   EXPECT_DOUBLE_EQ(w.force.front().u_mean, 4.0);
 }

@@ -3,125 +3,181 @@
 #include <algorithm>
 #include <cmath>
 
+#include "quadsmc/core/cpu_dispatch.h"
+
 namespace quadsmc {
+namespace {
+
+using metrics_detail::AddArgs;
+using metrics_detail::kW;
+using metrics_detail::Lanes;
+using metrics_detail::State;
+
+// One sample. Every index is written as a select, not a branch, so each loop
+// below is a few vector instructions; the operations on each entry are those
+// of the textbook per-axis update: |e| dt and e^2 dt summed, the running max,
+// min and max of e, the last time outside the settling band, the count within
+// the band, the overshoot past the first significant sign, Welford's variance.
+template <bool kDistribution>
+[[gnu::always_inline]] inline void AddSample(State* __restrict s, const AddArgs& args, double t, const Vec3d& e_p,
+                                             const Vec3d& e_R, const Vec4d& u, bool saturated, double cos_tilt) {
+  const AddArgs a = args;  // a local copy: the stores into *s below cannot change it
+  const bool late = t >= a.late_start_s - 1e-12;
+  ++s->n;
+  if (late) ++s->n_late;
+  const Lanes ep{e_p[0], e_p[1], e_p[2], 0.0};
+  const Lanes eR{e_R[0], e_R[1], e_R[2], 0.0};
+  if (s->n == 1) {
+    s->p_min = s->p_max = ep;
+    s->a_first = eR;
+  }
+  const double dt = a.dt;
+  for (int i = 0; i < kW; ++i) {
+    const double e = ep[i];
+    const double abs_e = std::abs(e);
+    s->p_iae[i] += abs_e * dt;
+    s->p_ise[i] += e * e * dt;
+    s->p_mae[i] = s->p_mae[i] < abs_e ? abs_e : s->p_mae[i];
+    s->p_last_violation_t[i] = abs_e > a.settle_band_m ? t : s->p_last_violation_t[i];
+  }
+  if constexpr (kDistribution) {
+    const double inv_n = 1.0 / static_cast<double>(s->n);
+    for (int i = 0; i < kW; ++i) {
+      const double e = ep[i];
+      s->p_min[i] = e < s->p_min[i] ? e : s->p_min[i];
+      s->p_max[i] = s->p_max[i] < e ? e : s->p_max[i];
+      s->p_within[i] += std::abs(e) <= a.within_band_m ? 1 : 0;
+      // Welford's running variance; samples are equally spaced, so it is the time-weighted one.
+      const double delta = e - s->p_mean[i];
+      s->p_mean[i] += delta * inv_n;
+      s->p_m2[i] += delta * (e - s->p_mean[i]);
+    }
+  }
+  // Overshoot: once the error has changed sign with respect to its first
+  // significant value, record how far it goes on the other side. Before that
+  // value sign0 is 0 and the opposite excursion is +-0 (never > 0).
+  for (int i = 0; i < kW; ++i) {
+    const double e = ep[i];
+    const bool first = (s->p_sign0[i] == 0.0) & (std::abs(e) > 1e-9);
+    const double sign_e = e > 0 ? 1.0 : -1.0;
+    const double sign0 = first ? sign_e : s->p_sign0[i];
+    s->p_sign0[i] = sign0;
+    const double opposite = -sign0 * e;
+    const double crossed = opposite > 0.0 ? 1.0 : s->p_crossed[i];
+    s->p_crossed[i] = crossed;
+    const double larger = s->p_overshoot[i] < opposite ? opposite : s->p_overshoot[i];
+    s->p_overshoot[i] = crossed != 0.0 ? larger : s->p_overshoot[i];
+  }
+  for (int i = 0; i < kW; ++i) {
+    const double e = eR[i];
+    const double abs_e = std::abs(e);
+    s->a_iae[i] += abs_e * dt;
+    s->a_ise[i] += e * e * dt;
+    s->a_mae[i] = s->a_mae[i] < abs_e ? abs_e : s->a_mae[i];
+  }
+  if (late) {
+    for (int i = 0; i < kW; ++i) s->p_sum_sq_late[i] += ep[i] * ep[i];
+    for (int i = 0; i < kW; ++i) s->a_sum_sq_late[i] += eR[i] * eR[i];
+    s->eR_sq_late += e_R.squaredNorm();
+  }
+  const Lanes uj{u[0], u[1], u[2], u[3]};
+  for (int j = 0; j < kW; ++j) {
+    s->u_isci[j] += uj[j] * uj[j] * dt;
+    const double abs_u = std::abs(uj[j]);
+    s->u_max_abs[j] = s->u_max_abs[j] < abs_u ? abs_u : s->u_max_abs[j];
+  }
+  if (s->n > 1) {
+    for (int j = 0; j < kW; ++j) s->u_chattering[j] += std::abs(uj[j] - s->u_prev[j]);
+  }
+  s->u_prev = uj;
+  if (saturated) ++s->n_saturated;
+  s->min_cos_tilt = cos_tilt < s->min_cos_tilt ? cos_tilt : s->min_cos_tilt;
+}
+
+template <bool kDistribution>
+void AddBaseline(State* __restrict s, const AddArgs& args, double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u,
+                 bool saturated, double cos_tilt) {
+  AddSample<kDistribution>(s, args, t, e_p, e_R, u, saturated, cos_tilt);
+}
+
+#if QUADSMC_HAS_AVX2_CLONES
+// The same update built for AVX2: the same bits (quadsmc/core/cpu_dispatch.h).
+template <bool kDistribution>
+QUADSMC_AVX2_CLONE void AddAvx2(State* __restrict s, const AddArgs& args, double t, const Vec3d& e_p, const Vec3d& e_R,
+                                const Vec4d& u, bool saturated, double cos_tilt) {
+  AddSample<kDistribution>(s, args, t, e_p, e_R, u, saturated, cos_tilt);
+}
+#endif
+
+// Indices of one error signal from the sums of entry i.
+ErrorIndices FinishError(double iae, double ise, double mae, double sum_sq_late, double last_violation_t, long n_late,
+                         double dt, double t_end) {
+  ErrorIndices x;
+  x.iae = iae;
+  x.ise = ise;
+  x.mae = mae;
+  if (n_late > 0) x.rms_last_half = std::sqrt(sum_sq_late / static_cast<double>(n_late));
+  // Settled at the first sample after the last violation, if that lies inside the run.
+  const double settle = last_violation_t < 0.0 ? 0.0 : last_violation_t + dt;
+  if (settle < t_end - 0.5 * dt) x.settling_time_s = settle;
+  return x;
+}
+
+// The update for this CPU and option, chosen once per run.
+metrics_detail::AddFn ChooseAdd(bool error_distribution) {
+#if QUADSMC_HAS_AVX2_CLONES
+  if (UseAvx2()) return error_distribution ? &AddAvx2<true> : &AddAvx2<false>;
+#endif
+  return error_distribution ? &AddBaseline<true> : &AddBaseline<false>;
+}
+
+}  // namespace
 
 MetricsAccumulator::MetricsAccumulator(double dt_s, double planned_duration_s, const MetricSettings& settings,
                                        bool error_distribution)
     : dt_(dt_s),
-      late_start_s_(0.5 * planned_duration_s),
-      settings_(settings),
-      error_distribution_(error_distribution) {}
-
-inline void MetricsAccumulator::AddAttitudeError(ErrorState* s, double e, double dt, bool late) {
-  const double a = std::abs(e);
-  ErrorIndices& x = s->idx;
-  x.iae += a * dt;
-  x.ise += e * e * dt;
-  x.mae = std::max(x.mae, a);
-  if (late) s->sum_sq_late += e * e;
-}
-
-template <bool kDistribution>
-inline void MetricsAccumulator::AddError(ErrorState* s, double e, double t, double dt, bool late, double settle_band,
-                                         double within_band, double inv_n) {
-  const double a = std::abs(e);
-  ErrorIndices& x = s->idx;
-  x.iae += a * dt;
-  x.ise += e * e * dt;
-  x.mae = std::max(x.mae, a);
-  if constexpr (kDistribution) {
-    x.min = std::min(x.min, e);
-    x.max = std::max(x.max, e);
-  }
-  if (late) s->sum_sq_late += e * e;
-  if (a > settle_band) s->last_violation_t = t;
-  if constexpr (kDistribution) {
-    if (a <= within_band) ++s->within;
-  }
-  // Overshoot: once the error has changed sign with respect to its first
-  // significant value, record how far it goes on the other side.
-  if (s->sign0 == 0 && a > 1e-9) s->sign0 = e > 0 ? 1 : -1;
-  if (s->sign0 != 0) {
-    const double opposite = -s->sign0 * e;
-    if (opposite > 0.0) s->crossed = true;
-    if (s->crossed) x.overshoot = std::max(x.overshoot, opposite);
-  }
-  if constexpr (kDistribution) {
-    // Welford's running variance; samples are equally spaced, so it is the time-weighted one.
-    const double delta = e - s->mean;
-    s->mean += delta * inv_n;
-    s->m2 += delta * (e - s->mean);
-  }
-}
-
-void MetricsAccumulator::Add(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated,
-                             double cos_tilt) {
-  // One branch per sample; the two bodies are compiled apart.
-  if (error_distribution_) {
-    AddAll<true>(t, e_p, e_R, u, saturated, cos_tilt);
-  } else {
-    AddAll<false>(t, e_p, e_R, u, saturated, cos_tilt);
-  }
-}
-
-template <bool kDistribution>
-inline void MetricsAccumulator::AddAll(double t, const Vec3d& e_p, const Vec3d& e_R, const Vec4d& u, bool saturated,
-                                       double cos_tilt) {
-  const bool late = t >= late_start_s_ - 1e-12;
-  ++n_;
-  if (late) ++n_late_;
-  const double inv_n = kDistribution ? 1.0 / static_cast<double>(n_) : 0.0;
-  for (int i = 0; i < 3; ++i) {
-    if (n_ == 1) {
-      pos_[i].idx.min = pos_[i].idx.max = e_p[i];
-      att_[i].idx.min = att_[i].idx.max = e_R[i];
-    }
-    AddError<kDistribution>(&pos_[i], e_p[i], t, dt_, late, settings_.settle_band_m, settings_.within_band_m, inv_n);
-    AddAttitudeError(&att_[i], e_R[i], dt_, late);
-  }
-  if (late) eR_sq_late_ += e_R.squaredNorm();
-  for (int j = 0; j < 4; ++j) {
-    InputIndices& in = inputs_[j];
-    in.isci += u[j] * u[j] * dt_;
-    in.max_abs = std::max(in.max_abs, std::abs(u[j]));
-    if (n_ > 1) in.chattering += std::abs(u[j] - u_prev_[j]);
-  }
-  u_prev_ = u;
-  if (saturated) ++n_saturated_;
-  min_cos_tilt_ = std::min(min_cos_tilt_, cos_tilt);
-}
-
-ErrorIndices MetricsAccumulator::FinishError(const ErrorState& s, long n, long n_late, double dt, double t_end) {
-  ErrorIndices x = s.idx;
-  if (n_late > 0) x.rms_last_half = std::sqrt(s.sum_sq_late / static_cast<double>(n_late));
-  // Settled at the first sample after the last violation, if that lies inside the run.
-  const double settle = s.last_violation_t < 0.0 ? 0.0 : s.last_violation_t + dt;
-  if (settle < t_end - 0.5 * dt) x.settling_time_s = settle;
-  if (n > 0) {
-    x.share_within_band = static_cast<double>(s.within) / static_cast<double>(n);
-    x.std_dev = std::sqrt(s.m2 / static_cast<double>(n));
-  }
-  return x;
-}
+      args_{dt_s, 0.5 * planned_duration_s, settings.settle_band_m, settings.within_band_m},
+      error_distribution_(error_distribution),
+      add_(ChooseAdd(error_distribution)) {}
 
 RunMetrics MetricsAccumulator::Finish() const {
   RunMetrics m;
-  const double t_end = static_cast<double>(n_) * dt_;
+  const State& s = s_;
+  const long n = s.n;
+  const double t_end = static_cast<double>(n) * dt_;
   for (int i = 0; i < 3; ++i) {
-    m.position[i] = FinishError(pos_[i], n_, n_late_, dt_, t_end);
-    m.attitude[i] = FinishError(att_[i], n_, n_late_, dt_, t_end);
+    ErrorIndices& p = m.position[i];
+    p = FinishError(s.p_iae[i], s.p_ise[i], s.p_mae[i], s.p_sum_sq_late[i], s.p_last_violation_t[i], s.n_late, dt_,
+                    t_end);
+    p.overshoot = s.p_overshoot[i];
     if (!error_distribution_) {
-      ErrorIndices& x = m.position[i];
-      x.min = x.max = x.share_within_band = x.std_dev = std::numeric_limits<double>::quiet_NaN();
+      p.min = p.max = p.share_within_band = p.std_dev = std::numeric_limits<double>::quiet_NaN();
+    } else {
+      p.min = s.p_min[i];
+      p.max = s.p_max[i];
+      if (n > 0) {
+        p.share_within_band = static_cast<double>(s.p_within[i]) / static_cast<double>(n);
+        p.std_dev = std::sqrt(s.p_m2[i] / static_cast<double>(n));
+      }
     }
+    // The attitude error keeps no distribution: its range is its first sample,
+    // it is never outside a settling band, and its spread is reported as zero.
+    ErrorIndices& r = m.attitude[i];
+    r = FinishError(s.a_iae[i], s.a_ise[i], s.a_mae[i], s.a_sum_sq_late[i], -1.0, s.n_late, dt_, t_end);
+    r.min = r.max = s.a_first[i];
+    if (n > 0) r.share_within_band = r.std_dev = 0.0;
   }
-  m.inputs = inputs_;
+  for (int j = 0; j < 4; ++j) {
+    m.inputs[j].isci = s.u_isci[j];
+    m.inputs[j].max_abs = s.u_max_abs[j];
+    m.inputs[j].chattering = s.u_chattering[j];
+  }
   if (t_end > 0.0) {
     for (auto& in : m.inputs) in.chattering /= t_end;
   }
-  if (n_late_ > 0) m.attitude_error_rms_last_half = std::sqrt(eR_sq_late_ / static_cast<double>(n_late_));
-  m.max_tilt_rad = std::acos(std::clamp(min_cos_tilt_, -1.0, 1.0));
-  m.motor_saturation_share = n_ > 0 ? static_cast<double>(n_saturated_) / static_cast<double>(n_) : 0.0;
+  if (s.n_late > 0) m.attitude_error_rms_last_half = std::sqrt(s.eR_sq_late / static_cast<double>(s.n_late));
+  m.max_tilt_rad = std::acos(std::clamp(s.min_cos_tilt, -1.0, 1.0));
+  m.motor_saturation_share = n > 0 ? static_cast<double>(s.n_saturated) / static_cast<double>(n) : 0.0;
   m.duration_s = t_end;
   return m;
 }

@@ -181,6 +181,10 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     result.divergence_reason = why;
   };
 
+  // p_d at every step; the rest of the reference is set (and read) at outer steps only.
+  FlatReference ref;
+  // Steps since the last outer step (k % outer_every, counted instead of divided).
+  int since_outer = 0;
   long k = 0;
   for (; k < n_steps; ++k) {
     const double t = static_cast<double>(k) * dt;
@@ -202,9 +206,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
       diverge(t, "non-finite state");
       break;
     }
-    const bool outer_step = k % outer_every == 0;
+    const bool outer_step = since_outer == 0;
     // The full reference (with derivatives) only where the position loop runs.
-    FlatReference ref;
     if (!attitude_only) {
       if (outer_step) {
         ref = sc.trajectory.Evaluate(t);
@@ -291,7 +294,8 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
     // RK4 leaves R off SO(3) by ~1e-16 per step; one Newton polar step per
     // outer period removes it (tests/core/closed_loop_test.cc shows the drift
     // with and without it).
-    if (opt.reorthonormalise && (k + 1) % outer_every == 0) ReorthonormaliseFlat(x);
+    if (++since_outer == outer_every) since_outer = 0;
+    if (opt.reorthonormalise && since_outer == 0) ReorthonormaliseFlat(x);
   }
   if (!result.diverged) {
     const RigidBodyState final_state = Unpack(x);

@@ -33,20 +33,20 @@ void ReadSurvey(io::YamlMap& m, calibration::SurveyOptions& o) {
                    {"range_sigma", "range_sigma_m"},
                    {"max_truth_gap", "max_truth_gap_s"}});
   o.bias = ReadBias(m, o.bias);
-  o.bias_prior_sigma = m.GetDouble("bias_prior_sigma_m", o.bias_prior_sigma);
+  o.bias_prior_sigma_m = m.GetDouble("bias_prior_sigma_m", o.bias_prior_sigma_m);
   o.estimate_scale = m.GetBool("estimate_scale", o.estimate_scale);
   o.scale_prior_sigma = m.GetDouble("scale_prior_sigma", o.scale_prior_sigma);
   o.estimate_tag_offset = m.GetBool("estimate_tag_offset", o.estimate_tag_offset);
-  o.tag_offset_prior_sigma = m.GetDouble("tag_offset_prior_sigma_m", o.tag_offset_prior_sigma);
+  o.tag_offset_prior_sigma_m = m.GetDouble("tag_offset_prior_sigma_m", o.tag_offset_prior_sigma_m);
   o.estimate_anisotropy = m.GetBool("estimate_anisotropy", o.estimate_anisotropy);
-  o.anisotropy_prior_sigma = m.GetDouble("anisotropy_prior_sigma_m", o.anisotropy_prior_sigma);
+  o.anisotropy_prior_sigma_m = m.GetDouble("anisotropy_prior_sigma_m", o.anisotropy_prior_sigma_m);
   o.anisotropy_anchor_field = m.GetBool("anisotropy_anchor_field", o.anisotropy_anchor_field);
   o.anchor_prior_sigma_scale = m.GetNonNegative("anchor_prior_sigma_scale", o.anchor_prior_sigma_scale);
   o.loss = ReadLoss(m, o.loss);
   o.loss_scale_sigmas = m.GetPositive("loss_scale_sigmas", o.loss_scale_sigmas);
-  o.range_sigma = m.GetDouble("range_sigma_m", o.range_sigma);
+  o.range_sigma_m = m.GetDouble("range_sigma_m", o.range_sigma_m);
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
-  o.max_truth_gap = m.GetPositive("max_truth_gap_s", o.max_truth_gap);
+  o.max_truth_gap_s = m.GetPositive("max_truth_gap_s", o.max_truth_gap_s);
   o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);
   o.num_threads = ReadCount(m, "num_threads", o.num_threads, 1);
@@ -89,7 +89,7 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
                    {"initial_static_duration", "initial_static_duration_s"},
                    {"tag_offset_prior_sigma", "tag_offset_prior_sigma_m"},
                    {"range_sigma", "range_sigma_m"}});
-  o.keyframe_dt = m.GetPositive("keyframe_dt_s", o.keyframe_dt);
+  o.keyframe_dt_s = m.GetPositive("keyframe_dt_s", o.keyframe_dt_s);
   o.gyro_noise_density_radps_per_sqrthz =
       m.GetDouble("gyro_noise_density_radps_per_sqrthz", o.gyro_noise_density_radps_per_sqrthz);
   o.accel_noise_density_mps2_per_sqrthz =
@@ -98,14 +98,14 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
       m.GetPositive("fallback_gyro_noise_density_radps_per_sqrthz", o.fallback_gyro_noise_density_radps_per_sqrthz);
   o.fallback_accel_noise_density_mps2_per_sqrthz =
       m.GetPositive("fallback_accel_noise_density_mps2_per_sqrthz", o.fallback_accel_noise_density_mps2_per_sqrthz);
-  o.initial_static_duration = m.GetPositive("initial_static_duration_s", o.initial_static_duration);
+  o.initial_static_duration_s = m.GetPositive("initial_static_duration_s", o.initial_static_duration_s);
   o.bias = ReadBias(m, o.bias);
   o.anchor_prior_sigma_scale = m.GetNonNegative("anchor_prior_sigma_scale", o.anchor_prior_sigma_scale);
   o.estimate_tag_offset = m.GetBool("estimate_tag_offset", o.estimate_tag_offset);
-  o.tag_offset_prior_sigma = m.GetDouble("tag_offset_prior_sigma_m", o.tag_offset_prior_sigma);
+  o.tag_offset_prior_sigma_m = m.GetDouble("tag_offset_prior_sigma_m", o.tag_offset_prior_sigma_m);
   o.loss = ReadLoss(m, o.loss);
   o.loss_scale_sigmas = m.GetPositive("loss_scale_sigmas", o.loss_scale_sigmas);
-  o.range_sigma = m.GetDouble("range_sigma_m", o.range_sigma);
+  o.range_sigma_m = m.GetDouble("range_sigma_m", o.range_sigma_m);
   o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);

@@ -2,32 +2,42 @@
 # clang-tidy (the checks of .clang-tidy, findings are errors) on every module's sources: core,
 # core/estimation, core/batch, io, tuning, calibration, firmware (C++ and the exported C99 controller),
 # sweep, apps and the Python bindings. Needs a configured build/ (its compile_commands.json).
-#   scripts/tidy.sh [FILE...]        (default: every module)
-# Runs nproc files at once; prints the findings and fails when there is any.
+#   scripts/tidy.sh            every module; each module checked as one unit (scripts/tidy-units.py)
+#   scripts/tidy.sh FILE...    only the files given, one call per file (the quick check while you work)
+# Runs nproc calls at once; prints the findings and fails when there is any.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+jobs=()  # "DB_DIR FILE": each clang-tidy call
 if [ $# -gt 0 ]; then
-  sources=("$@")
+  for f in "$@"; do jobs+=("build $f"); done
 else
-  sources=(quadsmc/core/*.cc quadsmc/core/estimation/*.cc quadsmc/core/batch/*.cc quadsmc/io/*.cc
-           quadsmc/tuning/*.cc quadsmc/calibration/*.cc quadsmc/firmware/*.cc quadsmc/firmware/c/*.c
-           quadsmc/sweep/*.cc apps/*.cc)
-  # The bindings are in the compile database only when the Python module is built.
-  if grep -q '/python/src/module.cc"' build/compile_commands.json; then sources+=(python/src/*.cc); fi
-fi
-# TIDY_EXCLUDE (an extended regular expression): files of the default list left out, for a local run
-# (CI sets none: every file is checked).
-if [ -n "${TIDY_EXCLUDE:-}" ]; then
-  kept=()
-  for f in "${sources[@]}"; do [[ "$f" =~ $TIDY_EXCLUDE ]] || kept+=("$f"); done
-  sources=("${kept[@]}")
+  # Each of these modules as one unit: the headers they share are read once per module, not once per
+  # file (about 3x less CPU for the whole step, docs/development.md). Their sources are reported
+  # through the header filter below and analysed by the static analyzer as if they were headers.
+  modules=(quadsmc/calibration quadsmc/core quadsmc/core/estimation quadsmc/firmware quadsmc/tuning
+           quadsmc/io quadsmc/sweep apps)
+  while read -r unit; do jobs+=("build/tidy $unit"); done < <(scripts/tidy-units.py build build/tidy "${modules[@]}")
+  # One file per call: the batch kernel (Highway compiles it once per SIMD target by re-including it),
+  # the C99 controller, and the bindings, which are in the compile database only when built.
+  for f in quadsmc/core/batch/*.cc quadsmc/firmware/c/*.c; do jobs+=("build $f"); done
+  if grep -q '/python/src/module.cc"' build/compile_commands.json; then
+    for f in python/src/*.cc; do jobs+=("build $f"); done
+  fi
 fi
 log=build/clang-tidy.log
-# GCC-only flags in the compile database are unknown to clang (pybind11 adds -fno-fat-lto-objects):
-# ignore those flags, not findings.
-if ! printf '%s\n' "${sources[@]}" | xargs -P "$(nproc)" -n 1 clang-tidy -p build --quiet \
-    --extra-arg=-Wno-unknown-warning-option --extra-arg=-Wno-ignored-optimization-argument >"$log" 2>&1; then
+# One clang-tidy call. GCC-only flags in the compile database are unknown to clang (pybind11 adds
+# -fno-fat-lto-objects): ignore those flags, not findings.
+tidy_one() {
+  local db=$1 file=$2 extra=()
+  if [ "$db" = build/tidy ]; then
+    extra=("--header-filter=(quadsmc|apps)/.*\.(h|cc)$" --extra-arg=-Xclang --extra-arg=-analyzer-opt-analyze-headers)
+  fi
+  clang-tidy -p "$db" --quiet --extra-arg=-Wno-unknown-warning-option \
+    --extra-arg=-Wno-ignored-optimization-argument "${extra[@]}" "$file"
+}
+export -f tidy_one
+if ! printf '%s\n' "${jobs[@]}" | xargs -P "$(nproc)" -L 1 bash -c 'tidy_one "$@"' _ >"$log" 2>&1; then
   grep -v "warnings generated" "$log"
   exit 1
 fi
-echo "clang-tidy: ${#sources[@]} files clean"
+echo "clang-tidy: ${#jobs[@]} units clean"

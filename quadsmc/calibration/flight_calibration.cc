@@ -114,7 +114,7 @@ struct ImuNoise {
 ImuNoise EstimateImuNoise(const std::vector<io::ImuSample>& imu, double dt, const FlightOptions& opt) {
   const int n_imu = static_cast<int>(imu.size());
   int n_rest = 0;
-  while (n_rest < n_imu && imu[n_rest].t - imu.front().t < opt.initial_static_duration) ++n_rest;
+  while (n_rest < n_imu && imu[n_rest].t - imu.front().t < opt.initial_static_duration_s) ++n_rest;
   Eigen::Vector3d w_mean = Eigen::Vector3d::Zero(), a_mean = Eigen::Vector3d::Zero();
   for (int i = 0; i < n_rest; ++i) {
     w_mean += imu[i].w_m_B / n_rest;
@@ -351,8 +351,8 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
   if (opt.bias == BiasModel::kNone) problem->SetParameterBlockConstant(&x.bias[0]);
   if (!opt.estimate_tag_offset) {
     problem->SetParameterBlockConstant(x.dtag_B.data());
-  } else if (opt.tag_offset_prior_sigma > 0.0) {
-    problem->AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma),
+  } else if (opt.tag_offset_prior_sigma_m > 0.0) {
+    problem->AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma_m),
                               nullptr, x.dtag_B.data());
   }
   return problem;
@@ -364,8 +364,8 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
 std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const FlightOptions& opt, const ImuNoise& noise,
                                             std::vector<RangeObs>& obs, FlightState& x, FlightDiagnostics& diag) {
   const auto t0 = std::chrono::steady_clock::now();
-  const bool auto_sigma = opt.range_sigma <= 0.0;
-  double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.05) : opt.range_sigma;
+  const bool auto_sigma = opt.range_sigma_m <= 0.0;
+  double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.05) : opt.range_sigma_m;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
   for (int pass = 0; pass < 2; ++pass) {
@@ -573,8 +573,8 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   diag.accel_noise_density_mps2_per_sqrthz = noise.n_a;
 
   FlightState x;
-  const int stride = std::max(1, static_cast<int>(std::lround(opt.keyframe_dt / dt)));
-  x.kf = PlaceKeyframes(log, stride, opt.keyframe_dt);
+  const int stride = std::max(1, static_cast<int>(std::lround(opt.keyframe_dt_s / dt)));
+  x.kf = PlaceKeyframes(log, stride, opt.keyframe_dt_s);
   const int n_kf = static_cast<int>(x.kf.size());
   if (n_kf < 20) throw io::InputError(dir + "uwb.csv", 0, "t", "uwb.csv and imu.csv overlap by less than 20 keyframes");
   diag.n_keyframes = n_kf;

@@ -15,7 +15,7 @@
 namespace quadsmc::calibration {
 
 struct FlightOptions {
-  double keyframe_dt{0.2};  ///< [s] keyframe spacing (rounded to whole IMU samples)
+  double keyframe_dt_s{0.2};  ///< [s] keyframe spacing (rounded to whole IMU samples)
   /// White-noise densities [rad/s/sqrt(Hz)], [m/s^2/sqrt(Hz)]; <= 0: from the
   /// second differences of the whole log (at least the initial rest's when it
   /// is still); the fallbacks below only when that estimate is zero.
@@ -23,7 +23,7 @@ struct FlightOptions {
   double accel_noise_density_mps2_per_sqrthz{0.0};
   double fallback_gyro_noise_density_radps_per_sqrthz{2e-3};
   double fallback_accel_noise_density_mps2_per_sqrthz{2e-2};
-  double initial_static_duration{1.0};  ///< [s] used for noise and gyro-bias initialisation
+  double initial_static_duration_s{1.0};  ///< [s] used for noise and gyro-bias initialisation
   /// kShared (default) or kNone; kPerAnchor is accepted but see the survey notes.
   BiasModel bias{BiasModel::kShared};
   double anchor_prior_sigma_scale{1.0};
@@ -32,10 +32,10 @@ struct FlightOptions {
   /// Off by default: without truth it trades with the attitude and did not
   /// improve the anchors on the real data (docs/calibration.md).
   bool estimate_tag_offset{false};
-  double tag_offset_prior_sigma{0.2};
+  double tag_offset_prior_sigma_m{0.2};
   RobustLoss loss{RobustLoss::kHuber};
   double loss_scale_sigmas{1.5};
-  double range_sigma{0.0};  ///< [m]; <= 0: estimated (two passes, as the survey)
+  double range_sigma_m{0.0};  ///< [m]; <= 0: estimated (two passes, as the survey)
   double outlier_sigmas{3.0};
   /// Widen each anchor's sigmas by sqrt(tau_a), tau_a the integrated
   /// autocorrelation time of its range residuals (n / tau_a independent

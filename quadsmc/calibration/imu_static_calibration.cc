@@ -78,7 +78,7 @@ double AngleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 // below 3x; the start of a motion is far above).
 constexpr double kRestExtendFactor = 3.0;
 
-std::string Fmt(double v) {
+std::string FormatDefault(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
@@ -163,7 +163,7 @@ int MinimalRestSamples(const std::vector<io::ImuSample>& imu, const ImuStaticOpt
   while (n_min < n && imu[n_min].t - imu.front().t < opt.min_initial_rest_s) ++n_min;
   if (n_min < 20) {
     throw io::InputError(file, 0, "t",
-                         "min_initial_rest_s " + Fmt(opt.min_initial_rest_s) + " s holds fewer than 20 samples");
+                         "min_initial_rest_s " + FormatDefault(opt.min_initial_rest_s) + " s holds fewer than 20 samples");
   }
   return n_min;
 }

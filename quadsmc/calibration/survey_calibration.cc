@@ -147,7 +147,7 @@ std::vector<int> FoldOfEachRange(const io::FlightLog& log, const std::vector<Obs
 // (nearer than the priors: fewer iterations, the same optimum).
 double CommonRangeSigma(const io::FlightLog& log, const SurveyOptions& opt, const std::vector<Observation>& obs,
                         double sigma_prior, const SurveyModelScore& richest, Parameters& x_rich) {
-  if (opt.range_sigma > 0.0) return opt.range_sigma;
+  if (opt.range_sigma_m > 0.0) return opt.range_sigma_m;
   SurveyOptions rich = opt;
   rich.bias = richest.bias;
   rich.estimate_tag_offset = richest.tag_offset;
@@ -184,7 +184,7 @@ std::vector<double> HeldOutLosses(const io::FlightLog& log, const SurveyOptions&
   oc.estimate_anisotropy = c.anisotropy;
   const SurveyProblem problem(log, oc, obs, sigma);
   problem.Solve(x, opt.max_iterations);
-  c.range_sigma = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
+  c.range_sigma_m = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
   const std::vector<double> e = LeaveFoldOutResiduals(problem, x, obs, fold, k_folds);
   std::vector<double> loss(obs.size());
   double sum = 0.0;
@@ -261,14 +261,14 @@ template <typename SigmaOf>
 void FillAnisotropyDiagnostics(const SurveyOptions& opt, const Parameters& x, const SigmaOf& sigma_of,
                                SurveyDiagnostics& diag) {
   const auto observed = [&](const auto& c) {
-    if (opt.anisotropy_prior_sigma <= 0.0) return std::numeric_limits<double>::quiet_NaN();
+    if (opt.anisotropy_prior_sigma_m <= 0.0) return std::numeric_limits<double>::quiet_NaN();
     double sum = 0.0;
     const int n = static_cast<int>(c.size());
     for (int k = 0; k < n; ++k) {
       const double s = sigma_of(c.data(), k);
       // A block outside the problem (an anchor without ranges) has no
       // sigma: it stayed at its prior.
-      sum += std::isfinite(s) ? 1.0 - std::min(1.0, s / opt.anisotropy_prior_sigma) : 0.0;
+      sum += std::isfinite(s) ? 1.0 - std::min(1.0, s / opt.anisotropy_prior_sigma_m) : 0.0;
     }
     return sum / n;
   };
@@ -583,7 +583,7 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   const std::string coplanar = CheckAnchorGeometry(log);
   if (!coplanar.empty()) res.warnings.push_back(coplanar);
 
-  const std::vector<Observation> obs = PairRangesWithTruth(log, opt.max_truth_gap, diag);
+  const std::vector<Observation> obs = PairRangesWithTruth(log, opt.max_truth_gap_s, diag);
   Parameters x = PriorParameters(log, obs);
   const std::vector<double> e_before = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
   diag.before = Summarise(e_before);
@@ -592,8 +592,8 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   // spread at the prior (a conservative upper bound: it contains the anchor
   // errors); the second uses the spread of the converged residuals.
   const auto t0 = std::chrono::steady_clock::now();
-  const bool auto_sigma = opt.range_sigma <= 0.0;
-  const double sigma_prior = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma;
+  const bool auto_sigma = opt.range_sigma_m <= 0.0;
+  const double sigma_prior = auto_sigma ? std::max(diag.before.robust_sigma, 0.01) : opt.range_sigma_m;
   if (opt.select_model) {
     diag.model_scores = SelectModel(log, opt, obs, sigma_prior, x);
     ApplyChosenModel(diag.model_scores, opt);

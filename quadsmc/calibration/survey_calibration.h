@@ -22,7 +22,7 @@ struct SurveyOptions {
   /// the tag from one side (docs/calibration.md).
   BiasModel bias{BiasModel::kShared};
   /// Zero-mean prior on each bias [m]; <= 0: no prior (bias free).
-  double bias_prior_sigma{0.0};
+  double bias_prior_sigma_m{0.0};
   bool estimate_scale{false};
   /// Zero-mean prior on the range scale s; <= 0: no prior.
   double scale_prior_sigma{0.05};
@@ -38,11 +38,11 @@ struct SurveyOptions {
   bool anisotropy_anchor_field{false};
   /// Zero-mean prior on each anisotropy coefficient [m] (> 0: the field is
   /// regularised, and a direction pattern the data never saw stays at 0).
-  double anisotropy_prior_sigma{0.02};
+  double anisotropy_prior_sigma_m{0.02};
   /// Estimate a correction dtag_B to the tag lever arm of log.yaml.
   bool estimate_tag_offset{true};
   /// Zero-mean prior on dtag_B [m]; <= 0: no prior.
-  double tag_offset_prior_sigma{0.2};
+  double tag_offset_prior_sigma_m{0.2};
   /// Prior strength: anchors.yaml sigmas are multiplied by this. Smaller
   /// holds the anchors closer to the tape measure; <= 0 drops the priors
   /// (anchors free; an anchor with sigma 0 stays fixed regardless).
@@ -52,10 +52,10 @@ struct SurveyOptions {
   double loss_scale_sigmas{1.5};
   /// Range noise sigma [m]; <= 0: estimated as 1.4826 MAD of the residuals
   /// (one solve at a conservative sigma, re-estimate, solve again).
-  double range_sigma{0.0};
+  double range_sigma_m{0.0};
   /// |e| > outlier_sigmas * robust sigma after calibration marks an outlier.
   double outlier_sigmas{3.0};
-  double max_truth_gap{0.05};  ///< [s]
+  double max_truth_gap_s{0.05};  ///< [s]
   /// Account for time-correlated range residuals in the sigmas (each
   /// anchor's ranges weighted by 1 / their integrated autocorrelation time);
   /// false: white residuals assumed (sigmas then shrink as 1/sqrt(n)).
@@ -87,7 +87,7 @@ struct SurveyModelScore {
   /// spread of the per-fold differences [1].
   double cv_loss_excess{};
   double cv_loss_excess_se{};
-  double range_sigma{};  ///< 1.4826 MAD of this model's full-data residuals [m]
+  double range_sigma_m{};  ///< 1.4826 MAD of this model's full-data residuals [m]
   bool chosen{};
 };
 

@@ -41,13 +41,13 @@ void RangeModelSection(std::ostream& m, const SurveyOptions& opt, const SurveyDi
   m << "rho = (1 + s) |p_WA - p_WT| + b_A, p_WT = p_WB + R_WB (tag_offset_B + dtag_B)\n\n";
   m << "- bias: " << Name(opt.bias);
   if (opt.bias != BiasModel::kNone) {
-    m << (opt.bias_prior_sigma > 0 ? ", zero-mean prior sigma " + Cm(opt.bias_prior_sigma) + " cm" : ", no prior");
+    m << (opt.bias_prior_sigma_m > 0 ? ", zero-mean prior sigma " + Cm(opt.bias_prior_sigma_m) + " cm" : ", no prior");
   }
   m << "\n- range scale s: " << (opt.estimate_scale ? "estimated" : "fixed at 0");
   if (opt.estimate_scale && opt.scale_prior_sigma > 0) m << ", prior sigma " << opt.scale_prior_sigma;
   m << "\n- tag offset correction dtag_B: " << (opt.estimate_tag_offset ? "estimated" : "fixed at 0");
-  if (opt.estimate_tag_offset && opt.tag_offset_prior_sigma > 0)
-    m << ", prior sigma " << Cm(opt.tag_offset_prior_sigma) << " cm";
+  if (opt.estimate_tag_offset && opt.tag_offset_prior_sigma_m > 0)
+    m << ", prior sigma " << Cm(opt.tag_offset_prior_sigma_m) << " cm";
   m << "\n- antenna anisotropy: ";
   if (opt.estimate_anisotropy) {
     m << "estimated, + c_T . Y(u_T) (degree-2 spherical harmonics of the ray direction in the tag's frame)";
@@ -55,15 +55,15 @@ void RangeModelSection(std::ostream& m, const SurveyOptions& opt, const SurveyDi
       m << " + c_A . Y2(u_A) (degree 2 in each anchor's frame, less its constant and linear parts over the "
            "directions that anchor saw)";
     }
-    if (opt.anisotropy_prior_sigma > 0) m << ", prior sigma " << Cm(opt.anisotropy_prior_sigma) << " cm";
+    if (opt.anisotropy_prior_sigma_m > 0) m << ", prior sigma " << Cm(opt.anisotropy_prior_sigma_m) << " cm";
   } else {
     m << "not modelled";
   }
   m << "\n- anchor priors: anchors.yaml sigma x " << opt.anchor_prior_sigma_scale
     << (opt.anchor_prior_sigma_scale > 0 ? "" : " (priors off)") << "\n";
   m << "- robust loss: " << Name(opt.loss) << ", scale " << opt.loss_scale_sigmas << " sigma; range sigma used "
-    << Cm(d.range_sigma_used) << " cm" << (opt.range_sigma > 0 ? " (given)" : " (estimated, 1.4826 MAD)") << "\n";
-  m << "- ranges used: " << d.n_ranges_used << "; dropped (no truth within " << opt.max_truth_gap * 1e3
+    << Cm(d.range_sigma_used) << " cm" << (opt.range_sigma_m > 0 ? " (given)" : " (estimated, 1.4826 MAD)") << "\n";
+  m << "- ranges used: " << d.n_ranges_used << "; dropped (no truth within " << opt.max_truth_gap_s * 1e3
     << " ms, truth gaps): " << d.n_ranges_dropped_truth_gap << "\n\n";
 
 }
@@ -84,7 +84,7 @@ void ModelSelectionSection(std::ostream& m, const SurveyOptions& opt, const Surv
     m << "| model | parameters | sigma [cm] | CV loss | excess over best | its SE | |\n|---|---|---|---|---|---|---|\n";
     for (const auto& c : d.model_scores) {
       m << "| " << SurveyModelName(c.bias, c.tag_offset, c.anisotropy) << " | " << c.n_parameters << " | "
-        << Cm(c.range_sigma) << " | " << std::setprecision(5) << c.cv_loss << " | " << c.cv_loss_excess << " | "
+        << Cm(c.range_sigma_m) << " | " << std::setprecision(5) << c.cv_loss << " | " << c.cv_loss_excess << " | "
         << c.cv_loss_excess_se << " | " << (c.chosen ? "**chosen**" : "") << " |\n";
     }
     m << "\n";

@@ -194,13 +194,13 @@ void SurveyProblem::AddPriors(const SurveyParameters& x, double* cost, Eigen::Ma
             log_.anchors[a].sigma * opt_.anchor_prior_sigma_scale);
     }
   }
-  for (int a = 0; a < n_anchors; ++a) prior(bias_col_[a], &x.bias[a], 1, nullptr, opt_.bias_prior_sigma);
+  for (int a = 0; a < n_anchors; ++a) prior(bias_col_[a], &x.bias[a], 1, nullptr, opt_.bias_prior_sigma_m);
   prior(scale_col_, &x.scale, 1, nullptr, opt_.scale_prior_sigma);
-  prior(dtag_col_, x.dtag_B.data(), 3, nullptr, opt_.tag_offset_prior_sigma);
+  prior(dtag_col_, x.dtag_B.data(), 3, nullptr, opt_.tag_offset_prior_sigma_m);
   for (int a = 0; a < n_anchors; ++a) {
-    prior(c_A_col_[a], x.c_A[a].data(), kAnisotropyTerms, nullptr, opt_.anisotropy_prior_sigma);
+    prior(c_A_col_[a], x.c_A[a].data(), kAnisotropyTerms, nullptr, opt_.anisotropy_prior_sigma_m);
   }
-  prior(c_T_col_, x.c_T.data(), kTagAnisotropyTerms, nullptr, opt_.anisotropy_prior_sigma);
+  prior(c_T_col_, x.c_T.data(), kTagAnisotropyTerms, nullptr, opt_.anisotropy_prior_sigma_m);
 }
 
 void SurveyProblem::Step(const Eigen::VectorXd& dx, SurveyParameters& x) const {

@@ -16,6 +16,7 @@ add_library(quadsmc_io
   csv_table.cc
   scenario_io.cc
   scenario_writer.cc
+  exact_number.cc
   validation_limits.cc
   gains_io.cc
   results_io.cc

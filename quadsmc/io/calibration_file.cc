@@ -1,6 +1,5 @@
 #include "quadsmc/io/calibration_file.h"
 
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -8,6 +7,7 @@
 
 #include <Eigen/LU>
 
+#include "quadsmc/io/exact_number.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
@@ -34,17 +34,12 @@ std::optional<Eigen::Matrix3d> OptionalMatrix(YamlMap& m, const std::string& key
   return a;
 }
 
-std::string Num(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 // ostringstream rather than operator+: GCC 12 -O2 reports a false
 // -Wrestrict on chained std::string concatenation.
 std::string Vec(const Eigen::Vector3d& v) {
   std::ostringstream s;
-  s << '[' << Num(v.x()) << ", " << Num(v.y()) << ", " << Num(v.z()) << ']';
+  s << '[' << ExactNumber(v.x()) << ", " << ExactNumber(v.y()) << ", " << ExactNumber(v.z()) << ']';
   return s.str();
 }
 
@@ -68,8 +63,8 @@ std::string CalibrationYaml(const CalibrationFile& f) {
     for (const auto& a : f.anchors) {
       y << "  - id: " << a.id << "\n";
       y << "    position_m: " << Vec(a.p_WA_m) << "\n";
-      if (a.range_bias_m) y << "    range_bias_m: " << Num(*a.range_bias_m) << "\n";
-      if (a.range_bias_sigma_m) y << "    range_bias_sigma_m: " << Num(*a.range_bias_sigma_m) << "\n";
+      if (a.range_bias_m) y << "    range_bias_m: " << ExactNumber(*a.range_bias_m) << "\n";
+      if (a.range_bias_sigma_m) y << "    range_bias_sigma_m: " << ExactNumber(*a.range_bias_sigma_m) << "\n";
       if (a.position_sigma_m) y << "    position_sigma_m: " << Vec(*a.position_sigma_m) << "\n";
     }
   }
@@ -77,11 +72,11 @@ std::string CalibrationYaml(const CalibrationFile& f) {
     const auto& rm = *f.range_model;
     y << "range_model:   # rho = (1 + scale) * |p_WA - p_WT| + range_bias_m\n";
     if (rm.residual_sigma_m) {
-      y << "  residual_sigma_m: " << Num(*rm.residual_sigma_m)
+      y << "  residual_sigma_m: " << ExactNumber(*rm.residual_sigma_m)
         << "   # robust 1-sigma of the range residuals after calibration: the range noise to assume\n";
     }
-    if (rm.scale) y << "  scale: " << Num(*rm.scale) << "\n";
-    if (rm.scale_sigma) y << "  scale_sigma: " << Num(*rm.scale_sigma) << "\n";
+    if (rm.scale) y << "  scale: " << ExactNumber(*rm.scale) << "\n";
+    if (rm.scale_sigma) y << "  scale_sigma: " << ExactNumber(*rm.scale_sigma) << "\n";
     if (rm.tag_offset_B_m) y << "  tag_offset_B_m: " << Vec(*rm.tag_offset_B_m) << "\n";
     if (rm.tag_offset_sigma_m) y << "  tag_offset_sigma_m: " << Vec(*rm.tag_offset_sigma_m) << "\n";
   }

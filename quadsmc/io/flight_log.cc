@@ -1,7 +1,6 @@
 #include "quadsmc/io/flight_log.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,14 +10,13 @@
 
 #include "quadsmc/core/vehicle.h"
 #include "quadsmc/io/csv_table.h"
+#include "quadsmc/io/exact_number.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::io {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Num(double v);
 
 int ToId(double v, const CsvTable& t, std::size_t row, const std::string& field) {
   if (v != std::floor(v) || std::abs(v) > 1e9) {
@@ -28,7 +26,7 @@ int ToId(double v, const CsvTable& t, std::size_t row, const std::string& field)
 }
 
 void CheckRange(double r, const std::string& path, int line, const std::string& field) {
-  if (r < 0.0) throw InputError(path, line, field, "negative range " + Num(r) + " m");
+  if (r < 0.0) throw InputError(path, line, field, "negative range " + ExactNumber(r) + " m");
 }
 
 // Ranges in millimetres (or centimetres) show up as an implausible median.
@@ -90,12 +88,12 @@ std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& lo
     c.line = t.lines[i];
     const Eigen::Vector4d v(r[1], r[2], r[3], r[4]);
     if (use_u) {
-      if (v[0] < 0.0) throw InputError(p, c.line, "u1", "negative total thrust " + Num(v[0]) + " N");
+      if (v[0] < 0.0) throw InputError(p, c.line, "u1", "negative total thrust " + ExactNumber(v[0]) + " N");
       c.thrust_N = mixer.ToMotorThrusts(v);
     } else {
       for (int k = 0; k < 4; ++k) {
         if (v[k] < 0.0) {
-          throw InputError(p, c.line, "T" + std::to_string(k + 1), "negative motor thrust " + Num(v[k]) + " N");
+          throw InputError(p, c.line, "T" + std::to_string(k + 1), "negative motor thrust " + ExactNumber(v[k]) + " N");
         }
       }
       c.thrust_N = v;
@@ -136,13 +134,6 @@ LogMetadata ReadLogYaml(const std::string& path) {
     }
   }
   return m;
-}
-
-// Shortest decimal that parses back to the same double.
-std::string Num(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
 }
 
 std::ofstream OpenForWrite(const fs::path& p) {
@@ -234,7 +225,7 @@ FlightLog ReadFlightLog(const std::string& folder) {
       for (auto prev = log.uwb.rbegin(); prev != log.uwb.rend() && prev->t == u.t; ++prev) {
         if (prev->anchor == u.anchor) {
           throw InputError(p, u.line, "anchor",
-                           "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + Num(u.t) + " s (line " +
+                           "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) + " s (line " +
                                std::to_string(prev->line) + "): a repeated row");
         }
       }
@@ -300,28 +291,28 @@ FlightLog ReadFlightLog(const std::string& folder) {
 
 std::string ImuCsvRow(const ImuSample& s) {
   std::ostringstream out;
-  out << Num(s.t) << ',' << Num(s.w_m_B.x()) << ',' << Num(s.w_m_B.y()) << ',' << Num(s.w_m_B.z()) << ','
-      << Num(s.a_m_B.x()) << ',' << Num(s.a_m_B.y()) << ',' << Num(s.a_m_B.z()) << '\n';
+  out << ExactNumber(s.t) << ',' << ExactNumber(s.w_m_B.x()) << ',' << ExactNumber(s.w_m_B.y()) << ',' << ExactNumber(s.w_m_B.z()) << ','
+      << ExactNumber(s.a_m_B.x()) << ',' << ExactNumber(s.a_m_B.y()) << ',' << ExactNumber(s.a_m_B.z()) << '\n';
   return out.str();
 }
 
 std::string UwbCsvRow(const UwbRange& u) {
   std::ostringstream out;
-  out << Num(u.t) << ',' << u.anchor << ',' << Num(u.range) << '\n';
+  out << ExactNumber(u.t) << ',' << u.anchor << ',' << ExactNumber(u.range) << '\n';
   return out.str();
 }
 
 std::string TruthCsvRow(const TruthPose& x) {
   std::ostringstream out;
-  out << Num(x.t) << ',' << Num(x.p_WB.x()) << ',' << Num(x.p_WB.y()) << ',' << Num(x.p_WB.z()) << ','
-      << Num(x.q_WB.w()) << ',' << Num(x.q_WB.x()) << ',' << Num(x.q_WB.y()) << ',' << Num(x.q_WB.z()) << '\n';
+  out << ExactNumber(x.t) << ',' << ExactNumber(x.p_WB.x()) << ',' << ExactNumber(x.p_WB.y()) << ',' << ExactNumber(x.p_WB.z()) << ','
+      << ExactNumber(x.q_WB.w()) << ',' << ExactNumber(x.q_WB.x()) << ',' << ExactNumber(x.q_WB.y()) << ',' << ExactNumber(x.q_WB.z()) << '\n';
   return out.str();
 }
 
 std::string MotorsCsvRow(const MotorCommand& c) {
   std::ostringstream out;
-  out << Num(c.t);
-  for (int k = 0; k < 4; ++k) out << ',' << Num(c.thrust_N[k]);
+  out << ExactNumber(c.t);
+  for (int k = 0; k < 4; ++k) out << ',' << ExactNumber(c.thrust_N[k]);
   out << '\n';
   return out.str();
 }
@@ -330,8 +321,8 @@ std::string AnchorsYamlText(const std::vector<AnchorPrior>& anchors) {
   std::ostringstream out;
   out << "# prior anchor positions [m] in W, 1-sigma [m] per axis\nanchors:\n";
   for (const auto& a : anchors) {
-    out << "  - {id: " << a.id << ", position: [" << Num(a.p_WA.x()) << ", " << Num(a.p_WA.y()) << ", "
-        << Num(a.p_WA.z()) << "], sigma: " << Num(a.sigma) << "}\n";
+    out << "  - {id: " << a.id << ", position: [" << ExactNumber(a.p_WA.x()) << ", " << ExactNumber(a.p_WA.y()) << ", "
+        << ExactNumber(a.p_WA.z()) << "], sigma: " << ExactNumber(a.sigma) << "}\n";
   }
   return out.str();
 }
@@ -339,12 +330,12 @@ std::string AnchorsYamlText(const std::vector<AnchorPrior>& anchors) {
 std::string LogYamlText(const LogMetadata& meta) {
   std::ostringstream out;
   out << "# flight-log metadata (format: docs/calibration.md)\n";
-  out << "tag_offset_B: [" << Num(meta.tag_offset_B.x()) << ", " << Num(meta.tag_offset_B.y()) << ", "
-      << Num(meta.tag_offset_B.z()) << "]   # [m] UWB tag in B\n";
-  out << "gravity: " << Num(meta.gravity) << "   # [m/s^2]\n";
-  if (meta.arm_length_m) out << "arm_length_m: " << Num(*meta.arm_length_m) << "   # [m] mixer of motors.csv\n";
+  out << "tag_offset_B: [" << ExactNumber(meta.tag_offset_B.x()) << ", " << ExactNumber(meta.tag_offset_B.y()) << ", "
+      << ExactNumber(meta.tag_offset_B.z()) << "]   # [m] UWB tag in B\n";
+  out << "gravity: " << ExactNumber(meta.gravity) << "   # [m/s^2]\n";
+  if (meta.arm_length_m) out << "arm_length_m: " << ExactNumber(*meta.arm_length_m) << "   # [m] mixer of motors.csv\n";
   if (meta.yaw_moment_per_thrust_m) {
-    out << "yaw_moment_per_thrust_m: " << Num(*meta.yaw_moment_per_thrust_m) << "   # [m] Q_i = k_Q T_i\n";
+    out << "yaw_moment_per_thrust_m: " << ExactNumber(*meta.yaw_moment_per_thrust_m) << "   # [m] Q_i = k_Q T_i\n";
   }
   for (const auto& [k, v] : meta.notes) {
     YAML::Emitter e;
@@ -388,7 +379,7 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder) {
     const fs::path p = dir / "anchor_ranges.csv";
     auto out = OpenForWrite(p);
     out << "t,a,b,range\n";
-    for (const auto& x : *log.anchor_ranges) out << Num(x.t) << ',' << x.a << ',' << x.b << ',' << Num(x.range) << '\n';
+    for (const auto& x : *log.anchor_ranges) out << ExactNumber(x.t) << ',' << x.a << ',' << x.b << ',' << ExactNumber(x.range) << '\n';
     CloseChecked(out, p);
   }
   if (log.motors && !log.motors->empty()) {

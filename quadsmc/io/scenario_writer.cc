@@ -1,18 +1,11 @@
 #include "quadsmc/io/scenario_writer.h"
 
-#include <charconv>
 #include <cmath>
 #include <stdexcept>
 
 #include "quadsmc/io/gains_io.h"
 
 namespace quadsmc::io {
-
-std::string ExactNumber(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 namespace {
 

@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "quadsmc/core/scenario.h"
+#include "quadsmc/io/exact_number.h"
 
 namespace quadsmc::io {
 
@@ -36,8 +37,5 @@ std::string ScenarioToYaml(const Scenario& s, const ScenarioWriteOptions& option
 
 /// A vehicle mapping as ParseVehicle reads it (used by EmitScenario).
 void EmitVehicle(YAML::Emitter& out, const VehicleParams& v);
-
-/// The shortest decimal form of `v` that strtod reads back to the same double.
-std::string ExactNumber(double v);
 
 }  // namespace quadsmc::io

@@ -5,19 +5,10 @@
 #include <cmath>
 #include <set>
 
+#include "quadsmc/io/exact_number.h"
 #include "quadsmc/io/text_file.h"
 
 namespace quadsmc::io {
-namespace {
-
-// The shortest decimal that reads back as v ("1e-09", "-0"), not std::to_string's "0.000000".
-std::string Shortest(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
-}  // namespace
 
 YAML::Node LoadYamlString(const std::string& text, const std::string& name) {
   try {
@@ -106,7 +97,7 @@ double YamlMap::GetDouble(const std::string& key, double fallback) {
 
 double YamlMap::GetPositive(const std::string& key) {
   const double v = GetDouble(key);
-  if (!(v > 0.0)) Fail(key, "must be > 0, got " + Shortest(v));
+  if (!(v > 0.0)) Fail(key, "must be > 0, got " + ExactNumber(v));
   return v;
 }
 
@@ -116,7 +107,7 @@ double YamlMap::GetPositive(const std::string& key, double fallback) {
 
 double YamlMap::GetNonNegative(const std::string& key, double fallback) {
   const double v = GetDouble(key, fallback);
-  if (v < 0.0) Fail(key, "must be >= 0, got " + Shortest(v));
+  if (v < 0.0) Fail(key, "must be >= 0, got " + ExactNumber(v));
   return v;
 }
 

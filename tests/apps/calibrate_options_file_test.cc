@@ -64,14 +64,14 @@ TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
   EXPECT_EQ(o.method, "imu-static");
   EXPECT_EQ(o.survey.bias, BiasModel::kPerAnchor);
   EXPECT_FALSE(o.survey.select_model);  // a file that names the model forces it
-  EXPECT_EQ(o.survey.range_sigma, 0.07);
+  EXPECT_EQ(o.survey.range_sigma_m, 0.07);
   EXPECT_FALSE(o.survey.estimate_tag_offset);
   EXPECT_EQ(o.survey.loss, defaults.survey.loss);
   EXPECT_EQ(o.imu_static.min_initial_rest_s, 2.5);
   EXPECT_EQ(o.imu_static.threshold_factors, (std::vector<double>{3, 5}));
   EXPECT_FALSE(o.imu_static.estimate_gyro_matrix);
   EXPECT_EQ(o.imu_static.window_s, defaults.imu_static.window_s);
-  EXPECT_EQ(o.flight.keyframe_dt, 0.3);  // not the default (0.2)
+  EXPECT_EQ(o.flight.keyframe_dt_s, 0.3);  // not the default (0.2)
   EXPECT_EQ(o.flight.loss, RobustLoss::kCauchy);
   EXPECT_EQ(o.flight.bias, defaults.flight.bias);
 }

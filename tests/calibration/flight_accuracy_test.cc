@@ -136,7 +136,7 @@ void CalibrateAndCheck(const Case& c) {
   std::vector<Eigen::Vector3d> est;
   for (const auto& a : out.result.anchors) est.push_back(a.p_WA);
   const Yaw4Dof g = AlignYawTranslation(est, syn.truth.p_WA);
-  const double shift = o.nlos_probability * 1.5 * o.range_sigma / (1.0 - o.nlos_probability);
+  const double shift = o.nlos_probability * 1.5 * o.range_sigma_m / (1.0 - o.nlos_probability);
   for (std::size_t a = 0; a < est.size(); ++a) {
     const Eigen::Vector3d err = g.Apply(est[a]) - syn.truth.p_WA[a];
     for (int k = 0; k < 3; ++k) {
@@ -147,7 +147,7 @@ void CalibrateAndCheck(const Case& c) {
   EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, 4.0 * out.result.anchors[0].range_bias_sigma + shift);
   // AND the keyframe trajectory is within the range noise (RMS < 5 cm: ~10
   // ranges per keyframe plus the IMU in between pin it to ~1-2 cm)
-  EXPECT_LT(acc.trajectory_rms, o.range_sigma);
+  EXPECT_LT(acc.trajectory_rms, o.range_sigma_m);
 }
 
 // One flight per test (each is a few seconds, and each check keeps its meaning

@@ -65,7 +65,7 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
   const Gauge gauge = GaugeOf(syn.truth.p_WA, syn.log.anchors);
   // THEN anchors match the truth in the gauge frame within 4 sigma (+ the
   // Huber shift bound p_nlos k sigma / (1 - p_nlos) of the one-sided NLOS tail)
-  const double shift = o.nlos_probability * fo.loss_scale_sigmas * o.range_sigma / (1.0 - o.nlos_probability);
+  const double shift = o.nlos_probability * fo.loss_scale_sigmas * o.range_sigma_m / (1.0 - o.nlos_probability);
   double mean_err = 0.0;
   for (std::size_t a = 0; a < syn.truth.p_WA.size(); ++a) {
     const AnchorEstimate& e = out.result.anchors[a];
@@ -99,7 +99,7 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
     ++n;
   }
   ASSERT_GT(n, 100);
-  EXPECT_LT(std::sqrt(ss / n), 2.0 * o.range_sigma);
+  EXPECT_LT(std::sqrt(ss / n), 2.0 * o.range_sigma_m);
 }
 
 TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {

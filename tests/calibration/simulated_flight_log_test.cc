@@ -14,6 +14,7 @@
 #include "quadsmc/io/flight_log.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sim_flight_log.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc {
 namespace {
@@ -32,7 +33,7 @@ Flight Fly(const std::string& name) {
   f.scenario = io::ReadScenario("experiment_helix_smc");
   SimulateEstimated(f.scenario, {}, &f.record);
   f.log = io::MakeFlightLog(f.record, f.scenario.estimation, f.scenario.vehicle.gravity_mps2, f.scenario.name);
-  f.folder = (fs::temp_directory_path() / name).string();
+  f.folder = quadsmc::test::FreshTempDir(name).string();
   fs::remove_all(f.folder);
   io::WriteFlightLog(f.log, f.folder);
   return f;

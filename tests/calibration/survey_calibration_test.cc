@@ -19,7 +19,7 @@ namespace {
 constexpr double kSigmas = 4.0;
 
 double HuberShift(const SyntheticSurveyOptions& o, const SurveyOptions& s) {
-  return o.nlos_probability * s.loss_scale_sigmas * o.range_sigma / (1.0 - o.nlos_probability);
+  return o.nlos_probability * s.loss_scale_sigmas * o.range_sigma_m / (1.0 - o.nlos_probability);
 }
 
 void ExpectAnchorsRecovered(const SyntheticSurveyLog& syn, const SurveyOutput& out, double extra_tol) {
@@ -69,7 +69,7 @@ TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
   SurveyOptions s;
   s.select_model = false;
   s.bias = BiasModel::kPerAnchor;
-  s.bias_prior_sigma = 0.0;
+  s.bias_prior_sigma_m = 0.0;
   s.estimate_scale = true;
   s.scale_prior_sigma = 0.0;
   s.estimate_tag_offset = false;
@@ -83,7 +83,7 @@ TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
   EXPECT_NEAR(*out.result.range_model.scale, o.range_scale, kSigmas * out.result.range_model.scale_sigma);
   // AND the residual spread is the simulated noise: 1.4826 MAD of n ~ 6000
   // Gaussian samples has a relative standard error of ~1.6 %; 10 % is loose.
-  EXPECT_NEAR(out.diagnostics.after.robust_sigma, o.range_sigma, 0.1 * o.range_sigma);
+  EXPECT_NEAR(out.diagnostics.after.robust_sigma, o.range_sigma_m, 0.1 * o.range_sigma_m);
   EXPECT_FALSE(out.result.range_model.tag_offset_B.has_value());  // not estimated -> not reported
   // AND that spread goes out as the site's range noise (export's UWB noise).
   ASSERT_TRUE(out.result.range_model.residual_sigma_m.has_value());
@@ -245,13 +245,13 @@ TEST(SurveyCalibration, FlagsNlosRangesAsOutliers) {
   SurveyOptions s;
   s.select_model = false;
   s.bias = BiasModel::kPerAnchor;
-  s.bias_prior_sigma = 0.2;
+  s.bias_prior_sigma_m = 0.2;
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
   int flagged = 0;
   for (const auto& a : out.diagnostics.anchors) flagged += a.n_outliers;
   // Expected flags: NLOS excess (exponential, mean m) beyond 3 sigma, plus the
   // Gaussian two-sided 3-sigma tail (0.27 %) of the clean ranges.
-  const double thr = s.outlier_sigmas * o.range_sigma;
+  const double thr = s.outlier_sigmas * o.range_sigma_m;
   const double n = static_cast<double>(syn.log.uwb.size());
   const double expected = syn.truth.n_nlos * std::exp(-thr / o.nlos_mean) + 0.0027 * (n - syn.truth.n_nlos);
   // 25 %: covers the Poisson spread (sqrt(~250) ~ 6 %) and the estimated
@@ -322,7 +322,7 @@ TEST(SurveyCalibration, ReportsBiasPositionCorrelationWhenAnchorsSeeTheTagFromOn
   SurveyOptions s;
   s.select_model = false;
   s.bias = BiasModel::kPerAnchor;
-  s.bias_prior_sigma = 0.0;
+  s.bias_prior_sigma_m = 0.0;
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
   double max_corr = 0.0;
   for (const auto& a : out.diagnostics.anchors) max_corr = std::max(max_corr, std::abs(a.bias_los_correlation));

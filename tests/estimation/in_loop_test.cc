@@ -17,6 +17,7 @@
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc {
 namespace {
@@ -212,7 +213,8 @@ TEST(InLoop, TightlyCoupledEkfIsConsistentInTheLoop) {
 }
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / name;
+  std::filesystem::create_directories(quadsmc::test::TempRoot());
+  const auto p = quadsmc::test::TempRoot() / name;
   std::ofstream(p) << text;
   return p.string();
 }

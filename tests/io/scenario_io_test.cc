@@ -9,6 +9,7 @@
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/results_io.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc::io {
 namespace {
@@ -16,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::path(testing::TempDir()) / "quadsmc_scenario_io_test";
+  const fs::path dir = quadsmc::test::TempRoot() / "scenario_io";
   fs::create_directories(dir);
   const fs::path p = dir / name;
   std::ofstream(p) << text;

@@ -1,4 +1,5 @@
 #include "quadsmc/tuning/history.h"
+#include "tests/common/temp_root.h"
 
 #include <cmath>
 #include <filesystem>
@@ -11,7 +12,7 @@ namespace quadsmc::tuning {
 namespace {
 
 TEST(History, RoundTripIsBitExactAndRefusesAnotherConfig) {
-  const auto path = (std::filesystem::temp_directory_path() / "quadsmc_history_test.txt").string();
+  const auto path = (quadsmc::test::FreshTempDir("history") / "history.txt").string();
   std::mt19937_64 rng(9);
   std::normal_distribution<double> n(0.0, 1e3);
   std::vector<HistoryEntry> written;

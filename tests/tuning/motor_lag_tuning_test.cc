@@ -12,6 +12,7 @@
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/tuning/tuner.h"
 #include "tests/common/hover_step.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc::tuning {
 namespace {
@@ -99,7 +100,7 @@ TEST(MotorLag, StiffGainsStableWithIdealMotorsLimitCycleWithRealOnesAndTuningWit
   }
 
   // WHEN the inner gains are tuned on the lagged vehicle (reduced size: one 4 s step, 40 evaluations)
-  const auto dir = std::filesystem::temp_directory_path() / "quadsmc_motor_lag_tuning_test";
+  const auto dir = quadsmc::test::FreshTempDir("motor_lag_tuning");
   std::filesystem::create_directories(dir);
   {
     std::ofstream g(dir / "stiff.yaml");

@@ -12,6 +12,7 @@
 #include "apps/simulate_command.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc::apps {
 namespace {
@@ -40,7 +41,7 @@ const char* kSmall =
     "report: {sensitivity: true, plots: false}\n";
 
 TEST(TuneCommand, BadConfigFailsWithFileLineFieldAndWritesNothing) {
-  const fs::path dir = fs::temp_directory_path() / "quadsmc_tune_cmd_bad";
+  const fs::path dir = quadsmc::test::FreshTempDir("tune_cmd_bad");
   fs::remove_all(dir);
   std::string text = kSmall;
   text.replace(text.find("LN_SBPLX"), 8, "LN_NOPE");
@@ -61,7 +62,7 @@ TEST(TuneCommand, BadConfigFailsWithFileLineFieldAndWritesNothing) {
 }
 
 TEST(TuneCommand, WritesGainsThatSimulateAccepts) {
-  const fs::path dir = fs::temp_directory_path() / "quadsmc_tune_cmd_ok";
+  const fs::path dir = quadsmc::test::FreshTempDir("tune_cmd_ok");
   fs::remove_all(dir);
   TuneOptions o;
   o.config = WriteConfig(dir, kSmall).string();

@@ -10,6 +10,7 @@
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/tuning/report.h"
 #include "quadsmc/tuning/scenario_set.h"
+#include "tests/common/temp_root.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -66,7 +67,7 @@ TEST(Tuner, SmallRealProblemImprovesHoldsBoundsAndConstraintsAndIsThreadCountInv
   EXPECT_EQ(one.smc.train_tuned.penalised, two.smc.train_tuned.penalised);
 
   // The written gains file reads back as the tuned gains (what simulate --gains does).
-  const auto dir = std::filesystem::temp_directory_path() / "quadsmc_tuner_test";
+  const auto dir = quadsmc::test::FreshTempDir("tuner");
   std::filesystem::remove_all(dir);
   WriteTuningOutputs(one, dir.string());
   const io::GainsFile back = io::ReadGainsFile((dir / "gains.yaml").string());

@@ -6,17 +6,17 @@
 namespace quadsmc::io {
 namespace {
 
-nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json JsonNumber(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json ErrorJson(const ErrorIndices& e, bool with_tracking_indices) {
   nlohmann::json j = {
-      {"iae", Num(e.iae)}, {"ise", Num(e.ise)}, {"mae", Num(e.mae)}, {"rms_last_half", Num(e.rms_last_half)}};
+      {"iae", JsonNumber(e.iae)}, {"ise", JsonNumber(e.ise)}, {"mae", JsonNumber(e.mae)}, {"rms_last_half", JsonNumber(e.rms_last_half)}};
   if (with_tracking_indices) {
-    j["overshoot"] = Num(e.overshoot);
-    j["settling_time_s"] = Num(e.settling_time_s);
-    j["range"] = {Num(e.min), Num(e.max)};
-    j["share_within_band"] = Num(e.share_within_band);
-    j["std_dev"] = Num(e.std_dev);
+    j["overshoot"] = JsonNumber(e.overshoot);
+    j["settling_time_s"] = JsonNumber(e.settling_time_s);
+    j["range"] = {JsonNumber(e.min), JsonNumber(e.max)};
+    j["share_within_band"] = JsonNumber(e.share_within_band);
+    j["std_dev"] = JsonNumber(e.std_dev);
   }
   return j;
 }
@@ -27,37 +27,37 @@ nlohmann::json MetricsToJson(const SimulationResult& r) {
   const RunMetrics& m = r.metrics;
   nlohmann::json j;
   j["diverged"] = r.diverged;
-  j["duration_s"] = Num(r.planned_duration_s);
-  j["simulated_s"] = Num(m.duration_s);
+  j["duration_s"] = JsonNumber(r.planned_duration_s);
+  j["simulated_s"] = JsonNumber(m.duration_s);
   if (r.diverged) {
-    j["diverged_at_s"] = Num(r.diverged_at_s);
+    j["diverged_at_s"] = JsonNumber(r.diverged_at_s);
     j["divergence_reason"] = r.divergence_reason;
   }
   const char* axes[] = {"x", "y", "z"};
   for (int i = 0; i < 3; ++i) j["position"][axes[i]] = ErrorJson(m.position[i], true);
   for (int i = 0; i < 3; ++i) j["attitude"]["e_R" + std::to_string(i + 1)] = ErrorJson(m.attitude[i], false);
-  j["attitude"]["norm_rms_last_half"] = Num(m.attitude_error_rms_last_half);
-  j["attitude"]["max_tilt_deg"] = Num(m.max_tilt_rad * 180.0 / M_PI);
+  j["attitude"]["norm_rms_last_half"] = JsonNumber(m.attitude_error_rms_last_half);
+  j["attitude"]["max_tilt_deg"] = JsonNumber(m.max_tilt_rad * 180.0 / M_PI);
   for (int k = 0; k < 4; ++k) {
-    j["inputs"]["u" + std::to_string(k + 1)] = {{"isci", Num(m.inputs[k].isci)},
-                                                {"max_abs", Num(m.inputs[k].max_abs)},
-                                                {"chattering", Num(m.inputs[k].chattering)}};
+    j["inputs"]["u" + std::to_string(k + 1)] = {{"isci", JsonNumber(m.inputs[k].isci)},
+                                                {"max_abs", JsonNumber(m.inputs[k].max_abs)},
+                                                {"chattering", JsonNumber(m.inputs[k].chattering)}};
   }
-  j["motors"]["saturation_share"] = Num(m.motor_saturation_share);
+  j["motors"]["saturation_share"] = JsonNumber(m.motor_saturation_share);
   if (r.estimation) {
     const EstimatorDiagnostics& d = *r.estimation;
     j["estimation"] = {{"imu_samples", d.imu_samples},
-                       {"gyro_clipped_share", Num(d.GyroClippedShare())},
-                       {"accel_clipped_share", Num(d.AccelClippedShare())},
+                       {"gyro_clipped_share", JsonNumber(d.GyroClippedShare())},
+                       {"accel_clipped_share", JsonNumber(d.AccelClippedShare())},
                        {"updates_accepted", d.updates_accepted},
                        {"updates_gated", d.updates_gated},
-                       {"gated_share", Num(d.GatedShare())},
+                       {"gated_share", JsonNumber(d.GatedShare())},
                        {"max_consecutive_gated", d.max_consecutive_gated},
                        {"multilateration_failures", d.multilateration_failures},
-                       {"position_error_rms_m", Num(d.PositionErrorRms())},
-                       {"velocity_error_rms_per_axis_mps", Num(d.VelocityErrorRmsPerAxis())},
-                       {"attitude_error_rms_rad", Num(d.AttitudeErrorRms())},
-                       {"velocity_sigma_mean_mps", Num(d.MeanVelocitySigma())}};
+                       {"position_error_rms_m", JsonNumber(d.PositionErrorRms())},
+                       {"velocity_error_rms_per_axis_mps", JsonNumber(d.VelocityErrorRmsPerAxis())},
+                       {"attitude_error_rms_rad", JsonNumber(d.AttitudeErrorRms())},
+                       {"velocity_sigma_mean_mps", JsonNumber(d.MeanVelocitySigma())}};
   }
   return j;
 }

@@ -1,9 +1,11 @@
 #include "quadsmc/io/text_file.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 
 namespace quadsmc::io {
@@ -17,15 +19,17 @@ std::string ReadTextFile(const std::string& path) {
   ss << in.rdbuf();
   if (in.bad()) throw InputError(path, 0, "", "read error");
   std::string text = ss.str();
-  const auto starts_with = [&](const char* bom, std::size_t n) {
-    return text.size() >= n && text.compare(0, n, bom, n) == 0;
+  const auto starts_with = [&](std::initializer_list<unsigned char> bom) {
+    return text.size() >= bom.size() && std::equal(bom.begin(), bom.end(), text.begin(), [](unsigned char b, char c) {
+             return b == static_cast<unsigned char>(c);
+           });
   };
   // UTF-32 LE starts like UTF-16 LE: test it first.
-  if (starts_with("\xFF\xFE\x00\x00", 4) || starts_with("\x00\x00\xFE\xFF", 4) || starts_with("\xFF\xFE", 2) ||
-      starts_with("\xFE\xFF", 2)) {
+  if (starts_with({0xFF, 0xFE, 0x00, 0x00}) || starts_with({0x00, 0x00, 0xFE, 0xFF}) || starts_with({0xFF, 0xFE}) ||
+      starts_with({0xFE, 0xFF})) {
     throw InputError(path, 1, "", "the file is UTF-16 or UTF-32 text: save it as UTF-8");
   }
-  if (starts_with("\xEF\xBB\xBF", 3)) text.erase(0, 3);
+  if (starts_with({0xEF, 0xBB, 0xBF})) text.erase(0, 3);
   return text;
 }
 

@@ -8,7 +8,7 @@
 namespace quadsmc::io {
 namespace {
 
-std::string Num(double v) {
+std::string ThreeDigits(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3g", v);
   return b;
@@ -47,15 +47,15 @@ std::vector<std::string> LimitProblems(const RunMetrics& m, const ValidationLimi
   const double pos = PositionRmsLastHalf(m);
   // Negated comparisons: a NaN (a run too short for a late half) breaks the limit.
   if (!(pos <= l.max_position_rms_last_half_m)) {
-    p.push_back("late position RMS " + Num(pos) + " m exceeds " + Num(l.max_position_rms_last_half_m) + " m");
+    p.push_back("late position RMS " + ThreeDigits(pos) + " m exceeds " + ThreeDigits(l.max_position_rms_last_half_m) + " m");
   }
   if (!(m.attitude_error_rms_last_half <= l.max_attitude_rms_last_half)) {
-    p.push_back("late attitude error RMS " + Num(m.attitude_error_rms_last_half) + " exceeds " +
-                Num(l.max_attitude_rms_last_half) + " (limit cycle?)");
+    p.push_back("late attitude error RMS " + ThreeDigits(m.attitude_error_rms_last_half) + " exceeds " +
+                ThreeDigits(l.max_attitude_rms_last_half) + " (limit cycle?)");
   }
   if (!(m.max_tilt_rad <= l.max_tilt_rad)) {
-    p.push_back("max tilt " + Num(m.max_tilt_rad * 180.0 / M_PI) + " deg exceeds " +
-                Num(l.max_tilt_rad * 180.0 / M_PI) + " deg");
+    p.push_back("max tilt " + ThreeDigits(m.max_tilt_rad * 180.0 / M_PI) + " deg exceeds " +
+                ThreeDigits(l.max_tilt_rad * 180.0 / M_PI) + " deg");
   }
   return p;
 }

@@ -33,7 +33,7 @@ YamlMap::YamlMap(const YAML::Node& node, std::string file, std::string path)
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const YAML::Node key = it->first;
     if (!key.IsScalar()) throw InputError(file_, key.Mark().line + 1, path_, "a key must be a plain name");
-    const std::string k = key.Scalar();
+    const std::string& k = key.Scalar();
     if (!keys.insert(k).second) {
       throw InputError(file_, key.Mark().line + 1, FieldPath(k),
                        "given twice (first on line " + std::to_string(node_[k].Mark().line + 1) + ")");

@@ -162,8 +162,8 @@ int MinimalRestSamples(const std::vector<io::ImuSample>& imu, const ImuStaticOpt
   int n_min = 0;
   while (n_min < n && imu[n_min].t - imu.front().t < opt.min_initial_rest_s) ++n_min;
   if (n_min < 20) {
-    throw io::InputError(file, 0, "t",
-                         "min_initial_rest_s " + FormatDefault(opt.min_initial_rest_s) + " s holds fewer than 20 samples");
+    throw io::InputError(
+        file, 0, "t", "min_initial_rest_s " + FormatDefault(opt.min_initial_rest_s) + " s holds fewer than 20 samples");
   }
   return n_min;
 }

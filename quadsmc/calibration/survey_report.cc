@@ -65,7 +65,6 @@ void RangeModelSection(std::ostream& m, const SurveyOptions& opt, const SurveyDi
     << Cm(d.range_sigma_used) << " cm" << (opt.range_sigma_m > 0 ? " (given)" : " (estimated, 1.4826 MAD)") << "\n";
   m << "- ranges used: " << d.n_ranges_used << "; dropped (no truth within " << opt.max_truth_gap_s * 1e3
     << " ms, truth gaps): " << d.n_ranges_dropped_truth_gap << "\n\n";
-
 }
 
 // Every candidate's score and the choice.

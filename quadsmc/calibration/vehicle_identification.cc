@@ -362,7 +362,8 @@ void FillVehicle(const Params& x, const io::FlightLog& log, const VehicleIdOptio
   for (int i = 0; i < 3; ++i) {
     drag[i] = x.d[i] * mass;
     if (drag[i] < 0.0) {
-      out.warnings.push_back(drag_name + axes[i] + " came out negative (" + FormatSignificant(drag[i]) + " N s/m); written as 0");
+      out.warnings.push_back(drag_name + axes[i] + " came out negative (" + FormatSignificant(drag[i]) +
+                             " N s/m); written as 0");
       drag[i] = 0.0;
     }
   }
@@ -375,8 +376,9 @@ void FillVehicle(const Params& x, const io::FlightLog& log, const VehicleIdOptio
   if (out.motor_time_constant_resolved && x.tau[0] > 3.0 * tau_p->sigma) {
     v.motor_dynamics.time_constant_s = x.tau[0];
   } else if (!out.motor_time_constant_resolved && tau_p->status != "held") {
-    out.warnings.push_back("the motor time constant is not resolved by this flight (" + FormatSignificant(x.tau[0] * 1e3, 3) +
-                           " +- " + FormatSignificant(tau_p->sigma * 1e3, 3) + " ms, " + tau_p->status +
+    out.warnings.push_back("the motor time constant is not resolved by this flight (" +
+                           FormatSignificant(x.tau[0] * 1e3, 3) + " +- " + FormatSignificant(tau_p->sigma * 1e3, 3) +
+                           " ms, " + tau_p->status +
                            "): the vehicle file has no motor lag; fly fast thrust changes to identify it");
   }
   const std::string problem_text = ValidateVehicle(v);
@@ -390,21 +392,25 @@ std::string ReportMarkdown(const VehicleIdentification& out, const std::string& 
   const Eigen::Vector3d& sig_m = fit.sig_m;
   std::ostringstream r;
   r << "# Vehicle identification\n\n"
-    << "Log: `" << dir << "`; " << out.windows << " windows of " << s.n << " IMU samples (" << FormatSignificant(s.n * s.dt_imu_s)
-    << " s), " << out.windows_dropped << " dropped (pose gap or no command); " << fit.summary.iterations.size()
-    << " solver iterations, final cost " << FormatSignificant(fit.summary.final_cost) << ".\n\n"
-    << (mass_known ? "Mass given (" + FormatSignificant(o.known_mass_kg) + " kg): the commands' thrust gain is estimated.\n\n"
-                   : "Motor commands taken as true thrusts (gain 1): the mass is 1 / thrust_gain_per_kg.\n\n")
-    << "Residual spread after the fit (1.4826 MAD): force " << FormatSignificant(sig_f[0], 3) << ", " << FormatSignificant(sig_f[1], 3) << ", "
-    << FormatSignificant(sig_f[2], 3) << " m/s^2; angular acceleration " << FormatSignificant(sig_m[0], 3) << ", " << FormatSignificant(sig_m[1], 3) << ", "
+    << "Log: `" << dir << "`; " << out.windows << " windows of " << s.n << " IMU samples ("
+    << FormatSignificant(s.n * s.dt_imu_s) << " s), " << out.windows_dropped << " dropped (pose gap or no command); "
+    << fit.summary.iterations.size() << " solver iterations, final cost " << FormatSignificant(fit.summary.final_cost)
+    << ".\n\n"
+    << (mass_known
+            ? "Mass given (" + FormatSignificant(o.known_mass_kg) + " kg): the commands' thrust gain is estimated.\n\n"
+            : "Motor commands taken as true thrusts (gain 1): the mass is 1 / thrust_gain_per_kg.\n\n")
+    << "Residual spread after the fit (1.4826 MAD): force " << FormatSignificant(sig_f[0], 3) << ", "
+    << FormatSignificant(sig_f[1], 3) << ", " << FormatSignificant(sig_f[2], 3) << " m/s^2; angular acceleration "
+    << FormatSignificant(sig_m[0], 3) << ", " << FormatSignificant(sig_m[1], 3) << ", "
     << FormatSignificant(sig_m[2], 3) << " rad/s^2.\n\n"
     << "Status: posterior sigma / prior sigma below " << o.excited_ratio << " = excited, above " << o.at_prior_ratio
     << " = at prior (the flight did not determine it), between = weak.\n\n"
     << "| parameter | estimate | sigma | prior | prior sigma | sigma / prior sigma | status |\n"
     << "|---|---|---|---|---|---|---|\n";
   for (const auto& p : out.parameters) {
-    r << "| " << p.name << " | " << FormatSignificant(p.estimate, 5) << " | " << FormatSignificant(p.sigma, 3) << " | " << FormatSignificant(p.prior, 4) << " | "
-      << FormatSignificant(p.prior_sigma, 3) << " | " << FormatSignificant(p.Ratio(), 3) << " | " << p.status << " |\n";
+    r << "| " << p.name << " | " << FormatSignificant(p.estimate, 5) << " | " << FormatSignificant(p.sigma, 3) << " | "
+      << FormatSignificant(p.prior, 4) << " | " << FormatSignificant(p.prior_sigma, 3) << " | "
+      << FormatSignificant(p.Ratio(), 3) << " | " << p.status << " |\n";
   }
   r << "\nThe centre-of-mass height is not identified (the rotor thrusts act along z; it would show only in an IMU "
        "lever arm) and is reported as 0.\n";
@@ -461,8 +467,8 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   FillVehicle(x, log, o, out);
   for (const auto& p : out.parameters) {
     if (p.status == "at prior" && p.name.find("bias") == std::string::npos) {
-      out.warnings.push_back(p.name + " was not excited by this flight: it stays at its prior (" + FormatSignificant(p.prior) +
-                             " +- " + FormatSignificant(p.prior_sigma) + ")");
+      out.warnings.push_back(p.name + " was not excited by this flight: it stays at its prior (" +
+                             FormatSignificant(p.prior) + " +- " + FormatSignificant(p.prior_sigma) + ")");
     }
   }
   out.report_markdown = ReportMarkdown(out, dir, s, fit, o);

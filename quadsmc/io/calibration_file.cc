@@ -34,7 +34,6 @@ std::optional<Eigen::Matrix3d> OptionalMatrix(YamlMap& m, const std::string& key
   return a;
 }
 
-
 // ostringstream rather than operator+: GCC 12 -O2 reports a false
 // -Wrestrict on chained std::string concatenation.
 std::string Vec(const Eigen::Vector3d& v) {

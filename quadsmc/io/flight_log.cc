@@ -225,8 +225,8 @@ FlightLog ReadFlightLog(const std::string& folder) {
       for (auto prev = log.uwb.rbegin(); prev != log.uwb.rend() && prev->t == u.t; ++prev) {
         if (prev->anchor == u.anchor) {
           throw InputError(p, u.line, "anchor",
-                           "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) + " s (line " +
-                               std::to_string(prev->line) + "): a repeated row");
+                           "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) +
+                               " s (line " + std::to_string(prev->line) + "): a repeated row");
         }
       }
       ranges.push_back(u.range);
@@ -291,8 +291,9 @@ FlightLog ReadFlightLog(const std::string& folder) {
 
 std::string ImuCsvRow(const ImuSample& s) {
   std::ostringstream out;
-  out << ExactNumber(s.t) << ',' << ExactNumber(s.w_m_B.x()) << ',' << ExactNumber(s.w_m_B.y()) << ',' << ExactNumber(s.w_m_B.z()) << ','
-      << ExactNumber(s.a_m_B.x()) << ',' << ExactNumber(s.a_m_B.y()) << ',' << ExactNumber(s.a_m_B.z()) << '\n';
+  out << ExactNumber(s.t) << ',' << ExactNumber(s.w_m_B.x()) << ',' << ExactNumber(s.w_m_B.y()) << ','
+      << ExactNumber(s.w_m_B.z()) << ',' << ExactNumber(s.a_m_B.x()) << ',' << ExactNumber(s.a_m_B.y()) << ','
+      << ExactNumber(s.a_m_B.z()) << '\n';
   return out.str();
 }
 
@@ -304,8 +305,9 @@ std::string UwbCsvRow(const UwbRange& u) {
 
 std::string TruthCsvRow(const TruthPose& x) {
   std::ostringstream out;
-  out << ExactNumber(x.t) << ',' << ExactNumber(x.p_WB.x()) << ',' << ExactNumber(x.p_WB.y()) << ',' << ExactNumber(x.p_WB.z()) << ','
-      << ExactNumber(x.q_WB.w()) << ',' << ExactNumber(x.q_WB.x()) << ',' << ExactNumber(x.q_WB.y()) << ',' << ExactNumber(x.q_WB.z()) << '\n';
+  out << ExactNumber(x.t) << ',' << ExactNumber(x.p_WB.x()) << ',' << ExactNumber(x.p_WB.y()) << ','
+      << ExactNumber(x.p_WB.z()) << ',' << ExactNumber(x.q_WB.w()) << ',' << ExactNumber(x.q_WB.x()) << ','
+      << ExactNumber(x.q_WB.y()) << ',' << ExactNumber(x.q_WB.z()) << '\n';
   return out.str();
 }
 
@@ -379,7 +381,8 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder) {
     const fs::path p = dir / "anchor_ranges.csv";
     auto out = OpenForWrite(p);
     out << "t,a,b,range\n";
-    for (const auto& x : *log.anchor_ranges) out << ExactNumber(x.t) << ',' << x.a << ',' << x.b << ',' << ExactNumber(x.range) << '\n';
+    for (const auto& x : *log.anchor_ranges)
+      out << ExactNumber(x.t) << ',' << x.a << ',' << x.b << ',' << ExactNumber(x.range) << '\n';
     CloseChecked(out, p);
   }
   if (log.motors && !log.motors->empty()) {

@@ -9,8 +9,10 @@ namespace {
 nlohmann::json JsonNumber(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 nlohmann::json ErrorJson(const ErrorIndices& e, bool with_tracking_indices) {
-  nlohmann::json j = {
-      {"iae", JsonNumber(e.iae)}, {"ise", JsonNumber(e.ise)}, {"mae", JsonNumber(e.mae)}, {"rms_last_half", JsonNumber(e.rms_last_half)}};
+  nlohmann::json j = {{"iae", JsonNumber(e.iae)},
+                      {"ise", JsonNumber(e.ise)},
+                      {"mae", JsonNumber(e.mae)},
+                      {"rms_last_half", JsonNumber(e.rms_last_half)}};
   if (with_tracking_indices) {
     j["overshoot"] = JsonNumber(e.overshoot);
     j["settling_time_s"] = JsonNumber(e.settling_time_s);

@@ -47,7 +47,8 @@ std::vector<std::string> LimitProblems(const RunMetrics& m, const ValidationLimi
   const double pos = PositionRmsLastHalf(m);
   // Negated comparisons: a NaN (a run too short for a late half) breaks the limit.
   if (!(pos <= l.max_position_rms_last_half_m)) {
-    p.push_back("late position RMS " + ThreeDigits(pos) + " m exceeds " + ThreeDigits(l.max_position_rms_last_half_m) + " m");
+    p.push_back("late position RMS " + ThreeDigits(pos) + " m exceeds " + ThreeDigits(l.max_position_rms_last_half_m) +
+                " m");
   }
   if (!(m.attitude_error_rms_last_half <= l.max_attitude_rms_last_half)) {
     p.push_back("late attitude error RMS " + ThreeDigits(m.attitude_error_rms_last_half) + " exceeds " +

@@ -302,8 +302,10 @@ TEST(MalformedInput, SweepConfig) {
 TEST(MalformedInput, CalibrationFileForExportAndTune) {
   const std::string base = Source("fuzz/corpus/calibration/calibrated_survey.yaml");
   auto rows = YamlRows("c.yaml", base, "method");
-  rows.push_back(
-      {"anchor_position_nan", {{"c.yaml", Replace(base, "position_m: [-2.96", "position_m: [.nan, -2.96")}}, "c.yaml", ""});
+  rows.push_back({"anchor_position_nan",
+                  {{"c.yaml", Replace(base, "position_m: [-2.96", "position_m: [.nan, -2.96")}},
+                  "c.yaml",
+                  ""});
   rows.push_back({"negative_sigma",
                   {{"c.yaml", Replace(base, "range_bias_sigma_m: 0.03796807016120281", "range_bias_sigma_m: -0.03")}},
                   "c.yaml",

@@ -267,6 +267,185 @@ ScenarioSetSpec ParseSet(io::YamlMap& m, const ScenarioSetSpec& base_spec, const
   return spec;
 }
 
+// The vehicle every scenario flies: the command line's file, else the config's key.
+VehicleParams ReadVehicleInput(io::YamlMap& root, const std::string& base, const TuningInputs& inputs,
+                               InputProvenance* provenance) {
+  // A file given on the command line replaces the key; its errors are its own
+  // (file:line of that file), a key's errors name the config's line.
+  const std::string config_vehicle = root.GetString("vehicle", "paper_table1");
+  if (!inputs.vehicle.empty()) {
+    VehicleParams vehicle = io::ReadVehicle(inputs.vehicle);
+    *provenance = ProvenanceOf("vehicles", inputs.vehicle, inputs.vehicle);
+    return vehicle;
+  }
+  VehicleParams vehicle;
+  try {
+    vehicle = io::ReadVehicle(Resolve(base, config_vehicle));
+  } catch (const io::InputError& e) {
+    root.Fail("vehicle", std::string("cannot read vehicle: ") + e.what());
+  }
+  *provenance = ProvenanceOf("vehicles", config_vehicle, Resolve(base, config_vehicle));
+  return vehicle;
+}
+
+// The calibration applied to estimated-state scenarios, if any: the command line's file, else the config's key.
+std::optional<CalibrationInput> ReadCalibrationInput(io::YamlMap& root, const std::string& base,
+                                                     const TuningInputs& inputs,
+                                                     std::optional<InputProvenance>* provenance) {
+  std::optional<CalibrationInput> cal;
+  const std::string config_calibration = root.Has("calibration") ? root.GetString("calibration") : "";
+  if (root.Has("calibration") && config_calibration.empty()) root.Fail("calibration", "expected a calibration file");
+  if (!inputs.calibration.empty()) {
+    cal = CalibrationInput{inputs.calibration, io::ReadCalibrationFile(inputs.calibration)};
+    *provenance = ProvenanceOf("calibration", inputs.calibration, inputs.calibration);
+  } else if (!config_calibration.empty()) {
+    const std::string resolved = Resolve(base, config_calibration);
+    try {
+      cal = CalibrationInput{resolved, io::ReadCalibrationFile(resolved)};
+    } catch (const io::InputError& e) {
+      root.Fail("calibration", std::string("cannot read calibration: ") + e.what());
+    }
+    *provenance = ProvenanceOf("calibration", config_calibration, resolved);
+  }
+  return cal;
+}
+
+void ParseRates(io::YamlMap& root, LoopRates* rates) {
+  if (auto r = root.GetOptionalMap("rates")) {
+    rates->outer_hz = r->GetPositive("outer_hz", rates->outer_hz);
+    rates->inner_hz = r->GetPositive("inner_hz", rates->inner_hz);
+    rates->substeps = r->GetInt("substeps", 1);
+    r->Finish();
+  }
+}
+
+void ParseDivergence(io::YamlMap& root, DivergenceLimits* divergence) {
+  if (auto d = root.GetOptionalMap("divergence")) {
+    divergence->max_tilt_rad = d->GetPositive("max_tilt_deg", 150.0) * M_PI / 180.0;
+    divergence->max_position_error_m = d->GetPositive("max_position_error_m", divergence->max_position_error_m);
+    divergence->max_angular_rate_radps =
+        d->GetPositive("max_angular_rate_radps", divergence->max_angular_rate_radps);
+    d->Finish();
+  }
+}
+
+void ParseCostWeights(io::YamlMap& m, CostWeights* cw) {
+  if (auto w = m.GetOptionalMap("weights")) {
+    cw->position = w->GetNonNegative("position", cw->position);
+    cw->attitude = w->GetNonNegative("attitude", cw->attitude);
+    cw->effort = w->GetNonNegative("effort", cw->effort);
+    cw->chattering = w->GetNonNegative("chattering", cw->chattering);
+    cw->saturation = w->GetNonNegative("saturation", cw->saturation);
+    cw->settling = w->GetNonNegative("settling", cw->settling);
+    cw->late = w->GetNonNegative("late", cw->late);
+    w->Finish();
+  }
+}
+
+void ParseCostFloors(io::YamlMap& m, NormalisationFloors* nf) {
+  if (auto f = m.GetOptionalMap("floors")) {
+    nf->position = f->GetPositive("position", nf->position);
+    nf->attitude = f->GetPositive("attitude", nf->attitude);
+    nf->late_position_m = f->GetPositive("late_position_m", nf->late_position_m);
+    nf->late_attitude = f->GetPositive("late_attitude", nf->late_attitude);
+    f->Finish();
+  }
+}
+
+void ParseCost(io::YamlMap& root, CostSettings* cost) {
+  if (auto m = root.GetOptionalMap("cost")) {
+    cost->tracking =
+        m->GetChoice("tracking", {"iae", "ise"}, "iae") == "iae" ? TrackingNorm::kIae : TrackingNorm::kIse;
+    const std::string agg = m->GetChoice("aggregate", {"mean", "worst", "cvar"}, "mean");
+    cost->aggregation = agg == "mean" ? Aggregation::kMean : agg == "worst" ? Aggregation::kWorst : Aggregation::kCvar;
+    cost->cvar_alpha = m->GetDouble("cvar_alpha", cost->cvar_alpha);
+    if (!(cost->cvar_alpha >= 0.0 && cost->cvar_alpha < 1.0)) m->Fail("cvar_alpha", "must be in [0, 1)");
+    cost->divergence_penalty = m->GetPositive("divergence_penalty", cost->divergence_penalty);
+    ParseCostWeights(*m, &cost->weights);
+    ParseCostFloors(*m, &cost->floors);
+    m->Finish();
+  }
+}
+
+void ParseConstraints(io::YamlMap& root, ConstraintSettings* constraints) {
+  if (auto m = root.GetOptionalMap("constraints")) {
+    constraints->mode =
+        m->GetChoice("mode", {"auto", "penalty"}, "auto") == "auto" ? ConstraintMode::kAuto : ConstraintMode::kPenalty;
+    constraints->penalty_weight = m->GetPositive("penalty_weight", constraints->penalty_weight);
+    const std::pair<const char*, ConstraintKind> kinds[] = {{"max_tilt_deg", ConstraintKind::kMaxTilt},
+                                                            {"max_thrust_ratio", ConstraintKind::kMaxThrust},
+                                                            {"max_moment_Nm", ConstraintKind::kMaxMoment},
+                                                            {"max_saturation_share", ConstraintKind::kMaxSaturation},
+                                                            {"max_overshoot_m", ConstraintKind::kMaxOvershoot}};
+    for (const auto& [key, kind] : kinds) {
+      if (!m->Has(key)) {
+        m->Ignore(key);
+        continue;
+      }
+      double limit = m->GetPositive(key);
+      if (kind == ConstraintKind::kMaxTilt) limit *= M_PI / 180.0;
+      constraints->limits.push_back({kind, limit});
+    }
+    m->Finish();
+  }
+}
+
+// The bound every controller's outer law flies with (start, reference and every contender): the tilt cone in
+// degrees, the thrust in multiples of the vehicle's weight (as the constraints give it).
+void ParseThrustBound(io::YamlMap& root, const VehicleParams& vehicle, ThrustVectorBound* thrust_bound) {
+  if (auto b = root.GetOptionalMap("thrust_bound")) {
+    ThrustVectorBound bound;
+    if (b->Has("max_tilt_deg")) {
+      const double deg = b->GetDouble("max_tilt_deg");
+      if (!(deg > 0.0 && deg < 90.0)) b->Fail("max_tilt_deg", "must be in (0, 90)");
+      bound.max_tilt_rad = deg * M_PI / 180.0;
+    }
+    if (b->Has("max_thrust_ratio")) {
+      bound.max_thrust_N = b->GetPositive("max_thrust_ratio") * vehicle.mass_kg * vehicle.gravity_mps2;
+    }
+    b->Finish();
+    *thrust_bound = bound;
+  }
+}
+
+void ParseReport(io::YamlMap& root, TuningConfig* c) {
+  if (auto r = root.GetOptionalMap("report")) {
+    c->sensitivity = r->GetBool("sensitivity", true);
+    c->sensitivity_step = r->GetPositive("sensitivity_step", 0.1);
+    if (c->sensitivity_step >= 1.0) r->Fail("sensitivity_step", "is a fraction; must be < 1");
+    c->plots = r->GetBool("plots", true);
+    r->Finish();
+  }
+}
+
+// `compare`: the contenders, each a controller other than the main tuning's and not named twice.
+void ParseCompare(io::YamlMap& root, const std::string& controller, const std::string& base,
+                  ComparisonConfig* compare) {
+  if (auto p = root.GetOptionalMap("compare")) {
+    compare->enabled = p->GetBool("enabled", true);
+    compare->searches = p->GetInt("searches", compare->searches);
+    if (compare->searches < 1) p->Fail("searches", "must be >= 1");
+    const YAML::Node seq = p->GetSequence("contenders");
+    if (!seq.IsSequence()) p->Fail("contenders", "expected a list of {start_gains, parameters}");
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      io::YamlMap m(seq[i], p->file(), Indexed(p->FieldPath("contenders"), i));
+      ContenderConfig k;
+      k.start = ReadGains(m, "start_gains", "", base, &k.start_name);
+      k.controller = io::ControllerName(k.start);
+      if (k.controller == controller)
+        m.Fail("start_gains",
+               "are " + controller + " gains, the main tuning's controller; a contender is another controller");
+      for (const ContenderConfig& q : compare->contenders) {
+        if (q.controller == k.controller) m.Fail("start_gains", "a second " + k.controller + " contender");
+      }
+      k.parameters = ParseParameters(m, "parameters", k.controller);
+      m.Finish();
+      compare->contenders.push_back(std::move(k));
+    }
+    p->Finish();
+  }
+}
+
 }  // namespace
 
 TuningConfig ParseTuningConfig(const std::string& text, const std::string& file, const std::string& base,
@@ -289,54 +468,15 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
   }
 
   ScenarioSetSpec base_spec;
-  // A file given on the command line replaces the key; its errors are its own
-  // (file:line of that file), a key's errors name the config's line.
-  const std::string config_vehicle = root.GetString("vehicle", "paper_table1");
-  if (!inputs.vehicle.empty()) {
-    base_spec.vehicle = io::ReadVehicle(inputs.vehicle);
-    c.vehicle_input = ProvenanceOf("vehicles", inputs.vehicle, inputs.vehicle);
-  } else {
-    try {
-      base_spec.vehicle = io::ReadVehicle(Resolve(base, config_vehicle));
-    } catch (const io::InputError& e) {
-      root.Fail("vehicle", std::string("cannot read vehicle: ") + e.what());
-    }
-    c.vehicle_input = ProvenanceOf("vehicles", config_vehicle, Resolve(base, config_vehicle));
-  }
-  std::optional<CalibrationInput> cal;
-  const std::string config_calibration = root.Has("calibration") ? root.GetString("calibration") : "";
-  if (root.Has("calibration") && config_calibration.empty()) root.Fail("calibration", "expected a calibration file");
-  if (!inputs.calibration.empty()) {
-    cal = CalibrationInput{inputs.calibration, io::ReadCalibrationFile(inputs.calibration)};
-    c.calibration_input = ProvenanceOf("calibration", inputs.calibration, inputs.calibration);
-  } else if (!config_calibration.empty()) {
-    const std::string resolved = Resolve(base, config_calibration);
-    try {
-      cal = CalibrationInput{resolved, io::ReadCalibrationFile(resolved)};
-    } catch (const io::InputError& e) {
-      root.Fail("calibration", std::string("cannot read calibration: ") + e.what());
-    }
-    c.calibration_input = ProvenanceOf("calibration", config_calibration, resolved);
-  }
+  base_spec.vehicle = ReadVehicleInput(root, base, inputs, &c.vehicle_input);
+  const std::optional<CalibrationInput> cal = ReadCalibrationInput(root, base, inputs, &c.calibration_input);
   if (!inputs.vehicle.empty() || !inputs.calibration.empty()) {
     // A resumed history must belong to the same inputs, not only the same text.
     c.hash = Fnv1a64(text + "\n--vehicle " + c.vehicle_input.sha256 + "\n--calibration " +
                      (c.calibration_input ? c.calibration_input->sha256 : std::string("none")));
   }
-  if (auto r = root.GetOptionalMap("rates")) {
-    base_spec.rates.outer_hz = r->GetPositive("outer_hz", base_spec.rates.outer_hz);
-    base_spec.rates.inner_hz = r->GetPositive("inner_hz", base_spec.rates.inner_hz);
-    base_spec.rates.substeps = r->GetInt("substeps", 1);
-    r->Finish();
-  }
-  if (auto d = root.GetOptionalMap("divergence")) {
-    base_spec.divergence.max_tilt_rad = d->GetPositive("max_tilt_deg", 150.0) * M_PI / 180.0;
-    base_spec.divergence.max_position_error_m =
-        d->GetPositive("max_position_error_m", base_spec.divergence.max_position_error_m);
-    base_spec.divergence.max_angular_rate_radps =
-        d->GetPositive("max_angular_rate_radps", base_spec.divergence.max_angular_rate_radps);
-    d->Finish();
-  }
+  ParseRates(root, &base_spec.rates);
+  ParseDivergence(root, &base_spec.divergence);
   c.parameters = ParseParameters(root, "parameters", controller);
   {
     io::YamlMap t = root.GetMap("training");
@@ -346,109 +486,17 @@ TuningConfig ParseTuningConfig(const std::string& text, const std::string& file,
     if (auto lim = v->GetOptionalMap("limits")) c.validation_limits = io::ParseValidationLimits(*lim);
     c.validation = ParseSet(*v, base_spec, base, cal, &c.calibrated_trajectories);
   }
-
-  if (auto m = root.GetOptionalMap("cost")) {
-    c.cost.tracking =
-        m->GetChoice("tracking", {"iae", "ise"}, "iae") == "iae" ? TrackingNorm::kIae : TrackingNorm::kIse;
-    const std::string agg = m->GetChoice("aggregate", {"mean", "worst", "cvar"}, "mean");
-    c.cost.aggregation = agg == "mean" ? Aggregation::kMean : agg == "worst" ? Aggregation::kWorst : Aggregation::kCvar;
-    c.cost.cvar_alpha = m->GetDouble("cvar_alpha", c.cost.cvar_alpha);
-    if (!(c.cost.cvar_alpha >= 0.0 && c.cost.cvar_alpha < 1.0)) m->Fail("cvar_alpha", "must be in [0, 1)");
-    c.cost.divergence_penalty = m->GetPositive("divergence_penalty", c.cost.divergence_penalty);
-    if (auto w = m->GetOptionalMap("weights")) {
-      CostWeights& cw = c.cost.weights;
-      cw.position = w->GetNonNegative("position", cw.position);
-      cw.attitude = w->GetNonNegative("attitude", cw.attitude);
-      cw.effort = w->GetNonNegative("effort", cw.effort);
-      cw.chattering = w->GetNonNegative("chattering", cw.chattering);
-      cw.saturation = w->GetNonNegative("saturation", cw.saturation);
-      cw.settling = w->GetNonNegative("settling", cw.settling);
-      cw.late = w->GetNonNegative("late", cw.late);
-      w->Finish();
-    }
-    if (auto f = m->GetOptionalMap("floors")) {
-      NormalisationFloors& nf = c.cost.floors;
-      nf.position = f->GetPositive("position", nf.position);
-      nf.attitude = f->GetPositive("attitude", nf.attitude);
-      nf.late_position_m = f->GetPositive("late_position_m", nf.late_position_m);
-      nf.late_attitude = f->GetPositive("late_attitude", nf.late_attitude);
-      f->Finish();
-    }
-    m->Finish();
-  }
-  if (auto m = root.GetOptionalMap("constraints")) {
-    c.constraints.mode =
-        m->GetChoice("mode", {"auto", "penalty"}, "auto") == "auto" ? ConstraintMode::kAuto : ConstraintMode::kPenalty;
-    c.constraints.penalty_weight = m->GetPositive("penalty_weight", c.constraints.penalty_weight);
-    const std::pair<const char*, ConstraintKind> kinds[] = {{"max_tilt_deg", ConstraintKind::kMaxTilt},
-                                                            {"max_thrust_ratio", ConstraintKind::kMaxThrust},
-                                                            {"max_moment_Nm", ConstraintKind::kMaxMoment},
-                                                            {"max_saturation_share", ConstraintKind::kMaxSaturation},
-                                                            {"max_overshoot_m", ConstraintKind::kMaxOvershoot}};
-    for (const auto& [key, kind] : kinds) {
-      if (!m->Has(key)) {
-        m->Ignore(key);
-        continue;
-      }
-      double limit = m->GetPositive(key);
-      if (kind == ConstraintKind::kMaxTilt) limit *= M_PI / 180.0;
-      c.constraints.limits.push_back({kind, limit});
-    }
-    m->Finish();
-  }
+  ParseCost(root, &c.cost);
+  ParseConstraints(root, &c.constraints);
   {
     io::YamlMap s = root.GetMap("search");
     c.search = ParseSearch(s, &c.threads);
   }
-  if (auto b = root.GetOptionalMap("thrust_bound")) {
-    // The bound every controller's outer law flies with (start, reference and
-    // every contender): the tilt cone in degrees, the thrust in multiples of the
-    // vehicle's weight (as the constraints give it).
-    ThrustVectorBound bound;
-    if (b->Has("max_tilt_deg")) {
-      const double deg = b->GetDouble("max_tilt_deg");
-      if (!(deg > 0.0 && deg < 90.0)) b->Fail("max_tilt_deg", "must be in (0, 90)");
-      bound.max_tilt_rad = deg * M_PI / 180.0;
-    }
-    if (b->Has("max_thrust_ratio")) {
-      bound.max_thrust_N =
-          b->GetPositive("max_thrust_ratio") * base_spec.vehicle.mass_kg * base_spec.vehicle.gravity_mps2;
-    }
-    b->Finish();
-    c.thrust_bound = bound;
-  }
+  ParseThrustBound(root, base_spec.vehicle, &c.thrust_bound);
   c.search.penalty_weight = c.constraints.penalty_weight;
   c.search.use_nlopt_constraints = c.constraints.mode == ConstraintMode::kAuto;
-  if (auto r = root.GetOptionalMap("report")) {
-    c.sensitivity = r->GetBool("sensitivity", true);
-    c.sensitivity_step = r->GetPositive("sensitivity_step", 0.1);
-    if (c.sensitivity_step >= 1.0) r->Fail("sensitivity_step", "is a fraction; must be < 1");
-    c.plots = r->GetBool("plots", true);
-    r->Finish();
-  }
-  if (auto p = root.GetOptionalMap("compare")) {
-    c.compare.enabled = p->GetBool("enabled", true);
-    c.compare.searches = p->GetInt("searches", c.compare.searches);
-    if (c.compare.searches < 1) p->Fail("searches", "must be >= 1");
-    const YAML::Node seq = p->GetSequence("contenders");
-    if (!seq.IsSequence()) p->Fail("contenders", "expected a list of {start_gains, parameters}");
-    for (std::size_t i = 0; i < seq.size(); ++i) {
-      io::YamlMap m(seq[i], p->file(), Indexed(p->FieldPath("contenders"), i));
-      ContenderConfig k;
-      k.start = ReadGains(m, "start_gains", "", base, &k.start_name);
-      k.controller = io::ControllerName(k.start);
-      if (k.controller == controller)
-        m.Fail("start_gains",
-               "are " + controller + " gains, the main tuning's controller; a contender is another controller");
-      for (const ContenderConfig& q : c.compare.contenders) {
-        if (q.controller == k.controller) m.Fail("start_gains", "a second " + k.controller + " contender");
-      }
-      k.parameters = ParseParameters(m, "parameters", k.controller);
-      m.Finish();
-      c.compare.contenders.push_back(std::move(k));
-    }
-    p->Finish();
-  }
+  ParseReport(root, &c);
+  ParseCompare(root, controller, base, &c.compare);
   if (c.thrust_bound.Active()) {
     c.start = WithThrustBound(c.start, c.thrust_bound);
     c.reference = WithThrustBound(c.reference, c.thrust_bound);

@@ -87,18 +87,14 @@ std::uintmax_t WriteHistoryCheckpoint(const fs::path& staging, const fs::path& c
   return size;
 }
 
-}  // namespace
-
-int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* stop) {
-  // Under mpirun/srun every rank runs the same search; each evaluation's
-  // scenario runs are spread over the ranks, and rank 0 alone writes.
-  const sweep::MpiSession mpi;
-  const bool spread = mpi.active() && mpi.size() > 1;
-  std::optional<tuning::TuningConfig> read;
+// Reads and checks the config (scenarios, gains, vehicle) before any file is written. Under an MPI launcher every
+// rank reads it: returns the exit code of a rank that must stop quietly, or the code of rank 0's report; nullopt
+// when every rank read it. A single process's failure is thrown.
+std::optional<int> ReadConfigOnEveryRank(const TuneOptions& o, const sweep::MpiSession& mpi, bool spread,
+                                         std::optional<tuning::TuningConfig>* read) {
   std::exception_ptr failure;
   try {
-    // Parsing reads and checks everything (scenarios, gains, vehicle) before any file is written.
-    read = tuning::ReadTuningConfig(o.config, {o.vehicle, o.calibration});
+    *read = tuning::ReadTuningConfig(o.config, {o.vehicle, o.calibration});
     if (spread && o.resume) throw std::runtime_error("--resume runs in one process, not under an MPI launcher");
   } catch (const std::exception&) {
     failure = std::current_exception();
@@ -113,12 +109,112 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
     return RunWithExitCodes([&]() -> int { std::rethrow_exception(failure); }, std::cerr);
   }
   if (failure) std::rethrow_exception(failure);
-  const tuning::TuningConfig& config = *read;
+  return std::nullopt;
+}
+
+void WarnIfCalibrationUnused(const tuning::TuningConfig& config, const sweep::MpiSession& mpi) {
   if (config.calibration_input && config.calibrated_trajectories == 0 && mpi.rank() == 0) {
     std::cerr << "warning: " << config.calibration_input->file
               << ": no trajectory of the config flies on estimated state, so the calibration changes no run "
                  "(gains.yaml still records it)\n";
   }
+}
+
+// Outputs (history included) grow in a staging folder beside --out, renamed
+// into place at the end. A resumed run starts from the histories of the
+// checkpoint a killed run left beside --out, else from those of the finished
+// (or Ctrl-C interrupted) run in --out.
+void SeedStagingHistories(const TuneOptions& o, const io::StagedFolder& staged, const fs::path& checkpoint) {
+  std::error_code ec;
+  if (o.resume) {
+    const fs::path source = fs::is_directory(checkpoint, ec) ? checkpoint : fs::path(o.out_dir);
+    for (const fs::path& previous : HistoryFiles(source)) {
+      fs::copy_file(previous, staged.path() / previous.filename(), ec);
+      if (ec) throw std::runtime_error(previous.string() + ": cannot read for --resume: " + ec.message());
+    }
+  } else {
+    fs::remove_all(checkpoint, ec);  // a new run: the checkpoint of an older one no longer applies
+  }
+}
+
+// The evaluations the progress line counts towards: every search of every controller (they run at the same time);
+// restarts and the convergence checks come on top.
+int EvaluationBudget(const tuning::TuningConfig& config) {
+  int n = 0;
+  for (const auto& s : config.search.stages) n += s.max_evaluations;
+  const int controllers = 1 + (config.compare.enabled ? static_cast<int>(config.compare.contenders.size()) : 0);
+  return n * config.Searches() * controllers;
+}
+
+// The search's progress callback: a history checkpoint every --checkpoint-every calls, and on a terminal the
+// progress line. Its memory (calls counted, the last checkpoint's size) lives here, explicit.
+struct TuneProgress {
+  const TuneOptions& o;
+  const tuning::TuningConfig& config;
+  fs::path staging;
+  fs::path checkpoint;
+  bool tty{false};
+  int budget{0};
+  double last_print{-1.0};
+  long calls{0};
+  std::uintmax_t checkpoint_size{0};
+  bool checkpoint_failed{false};
+
+  void Report(int evals, double best, double elapsed) {
+    // The checkpoint goes by the count of evaluations (never by the clock), so a
+    // run writes the same checkpoints on any machine.
+    ++calls;
+    if (o.checkpoint_every > 0 && calls % o.checkpoint_every == 0 && !checkpoint_failed) {
+      try {
+        checkpoint_size = WriteHistoryCheckpoint(staging, checkpoint, checkpoint_size);
+      } catch (const std::exception& e) {
+        // A checkpoint protects the run; failing to write one must not end it.
+        checkpoint_failed = true;
+        std::cerr << "warning: no more history checkpoints: " << e.what() << "\n";
+      }
+    }
+    if (!tty) return;
+    if (elapsed - last_print < 0.2 && evals < budget) return;
+    last_print = elapsed;
+    const double left = config.search.max_time_s > 0.0 ? std::max(0.0, config.search.max_time_s - elapsed) : 0.0;
+    std::fprintf(
+        stderr, "\rtune: %d/%d evaluations, best cost %.5g, %.1f s elapsed%s   ", evals, budget, best, elapsed,
+        config.search.max_time_s > 0.0 ? (", <= " + std::to_string(static_cast<int>(left)) + " s left").c_str() : "");
+    std::fflush(stderr);
+  }
+};
+
+bool AnySearchInterrupted(const tuning::TuningOutcome& outcome) {
+  bool interrupted = outcome.smc.search.interrupted;
+  for (const tuning::ControllerTuning& c : outcome.contenders) interrupted = interrupted || c.search.interrupted;
+  return interrupted;
+}
+
+void PrintTuneSummary(const TuneOptions& o, const tuning::TuningConfig& config, const tuning::TuningOutcome& outcome,
+                      bool interrupted, std::ostream& out) {
+  const auto& t = outcome.smc;
+  out << "tune " << config.name << ": " << t.search.evaluations << " evaluations on " << outcome.training_names.size()
+      << " scenarios, " << outcome.threads << " thread(s), " << outcome.wall_time_s << " s"
+      << (t.search.interrupted ? " (interrupted: best so far kept)" : "") << "\n";
+  out << "training cost " << t.train_start.penalised << " -> " << t.train_tuned.penalised << "\n";
+  out << "verdict: " << outcome.verdict << "\n";
+  out << "converged: " << (t.converged ? "yes" : "no") << "\n";
+  for (const auto& v : outcome.comparison) out << "comparison: " << v.text << "\n";
+  out << "wrote " << (fs::path(o.out_dir) / "gains.yaml").string() << ", report.md, summary.json, history.txt\n";
+  if (interrupted) out << "interrupted: run again with --resume to continue from history.txt\n";
+}
+
+}  // namespace
+
+int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* stop) {
+  // Under mpirun/srun every rank runs the same search; each evaluation's
+  // scenario runs are spread over the ranks, and rank 0 alone writes.
+  const sweep::MpiSession mpi;
+  const bool spread = mpi.active() && mpi.size() > 1;
+  std::optional<tuning::TuningConfig> read;
+  if (const std::optional<int> code = ReadConfigOnEveryRank(o, mpi, spread, &read)) return *code;
+  const tuning::TuningConfig& config = *read;
+  WarnIfCalibrationUnused(config, mpi);
   tuning::TuningRunOptions run;
   run.threads = o.threads;
   run.stop = stop;
@@ -138,82 +234,29 @@ int RunTune(const TuneOptions& o, std::ostream& out, const std::atomic<bool>* st
       return kExitSuccess;
     }
   }
-  // Outputs (history included) grow in a staging folder beside --out, renamed
-  // into place at the end. A resumed run starts from the histories of the
-  // checkpoint a killed run left beside --out, else from those of the finished
-  // (or Ctrl-C interrupted) run in --out.
   io::StagedFolder staged(o.out_dir);
   const fs::path checkpoint = TuneCheckpointFolder(o.out_dir);
-  std::error_code ec;
-  if (o.resume) {
-    const fs::path source = fs::is_directory(checkpoint, ec) ? checkpoint : fs::path(o.out_dir);
-    for (const fs::path& previous : HistoryFiles(source)) {
-      fs::copy_file(previous, staged.path() / previous.filename(), ec);
-      if (ec) throw std::runtime_error(previous.string() + ": cannot read for --resume: " + ec.message());
-    }
-  } else {
-    fs::remove_all(checkpoint, ec);  // a new run: the checkpoint of an older one no longer applies
-  }
+  SeedStagingHistories(o, staged, checkpoint);
   run.history_path = staged.File("history.txt");
-  const bool tty = o.progress && isatty(fileno(stderr));
-  const int budget = [&] {
-    int n = 0;
-    for (const auto& s : config.search.stages) n += s.max_evaluations;
-    // Every search of every controller (they run at the same time); restarts and
-    // the convergence checks come on top.
-    const int controllers = 1 + (config.compare.enabled ? static_cast<int>(config.compare.contenders.size()) : 0);
-    return n * config.Searches() * controllers;
-  }();
-  double last_print = -1.0;
-  long calls = 0;
-  std::uintmax_t checkpoint_size = 0;
-  bool checkpoint_failed = false;
-  run.progress = [&](int evals, double best, double elapsed) {
-    // The checkpoint goes by the count of evaluations (never by the clock), so a
-    // run writes the same checkpoints on any machine.
-    ++calls;
-    if (o.checkpoint_every > 0 && calls % o.checkpoint_every == 0 && !checkpoint_failed) {
-      try {
-        checkpoint_size = WriteHistoryCheckpoint(staged.path(), checkpoint, checkpoint_size);
-      } catch (const std::exception& e) {
-        // A checkpoint protects the run; failing to write one must not end it.
-        checkpoint_failed = true;
-        std::cerr << "warning: no more history checkpoints: " << e.what() << "\n";
-      }
-    }
-    if (!tty) return;
-    if (elapsed - last_print < 0.2 && evals < budget) return;
-    last_print = elapsed;
-    const double left = config.search.max_time_s > 0.0 ? std::max(0.0, config.search.max_time_s - elapsed) : 0.0;
-    std::fprintf(
-        stderr, "\rtune: %d/%d evaluations, best cost %.5g, %.1f s elapsed%s   ", evals, budget, best, elapsed,
-        config.search.max_time_s > 0.0 ? (", <= " + std::to_string(static_cast<int>(left)) + " s left").c_str() : "");
-    std::fflush(stderr);
-  };
+  TuneProgress progress{o, config, staged.path(), checkpoint};
+  progress.tty = o.progress && isatty(fileno(stderr));
+  progress.budget = EvaluationBudget(config);
+  run.progress = [&progress](int evals, double best, double elapsed) { progress.Report(evals, best, elapsed); };
   const tuning::TuningOutcome outcome = tuning::RunTuning(config, run);
-  if (tty) std::fprintf(stderr, "\n");
+  if (progress.tty) std::fprintf(stderr, "\n");
   const std::string note = tuning::WriteTuningOutputs(outcome, staged.path().string());
   staged.Commit();
+  std::error_code ec;
   fs::remove_all(checkpoint, ec);  // the histories are in --out now
   if (!note.empty()) std::cerr << "warning: " << note << "\n";
-  bool interrupted = outcome.smc.search.interrupted;
-  for (const tuning::ControllerTuning& c : outcome.contenders) interrupted = interrupted || c.search.interrupted;
+  const bool interrupted = AnySearchInterrupted(outcome);
   // The verdict written into gains.yaml: pass when the tuned gains beat the start gains.
   const int code = interrupted ? kExitFailure : outcome.beats_start ? kExitSuccess : kExitCheckFailed;
   if (o.json) {
     out << tuning::SummaryJson(outcome).dump(2) << "\n";
     return code;
   }
-  const auto& t = outcome.smc;
-  out << "tune " << config.name << ": " << t.search.evaluations << " evaluations on " << outcome.training_names.size()
-      << " scenarios, " << outcome.threads << " thread(s), " << outcome.wall_time_s << " s"
-      << (t.search.interrupted ? " (interrupted: best so far kept)" : "") << "\n";
-  out << "training cost " << t.train_start.penalised << " -> " << t.train_tuned.penalised << "\n";
-  out << "verdict: " << outcome.verdict << "\n";
-  out << "converged: " << (t.converged ? "yes" : "no") << "\n";
-  for (const auto& v : outcome.comparison) out << "comparison: " << v.text << "\n";
-  out << "wrote " << (fs::path(o.out_dir) / "gains.yaml").string() << ", report.md, summary.json, history.txt\n";
-  if (interrupted) out << "interrupted: run again with --resume to continue from history.txt\n";
+  PrintTuneSummary(o, config, outcome, interrupted, out);
   return code;
 }
 

@@ -52,12 +52,11 @@ bool IsExcitationScenario(const std::string& scenario) {
   return (scenario == kExcitation || scenario == kExcitationHover) && !std::filesystem::exists(scenario);
 }
 
-int RunSimulate(const SimulateOptions& o, std::ostream& out) {
-  const bool excitation = IsExcitationScenario(o.scenario);
-  if (o.excitation_options_given && !excitation) {
-    throw io::InputError("command line", 0, "--duration-s/--seed",
-                         "only for the scenarios excitation and excitation_hover (a scenario file sets its duration)");
-  }
+namespace {
+
+// The scenario the command flies: the file or the excitation flight, with the --vehicle, --anchors and --gains
+// given on the command line, checked whole.
+Scenario CommandLineScenario(const SimulateOptions& o, bool excitation) {
   const VehicleParams vehicle = o.vehicle.empty() ? VehicleParams{} : io::ReadVehicle(o.vehicle);
   Scenario sc =
       excitation ? calibration::ExcitationScenario(
@@ -80,63 +79,41 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
     throw io::InputError(o.gains.empty() ? o.scenario : o.gains, 0, problem.substr(0, problem.find(':')),
                          problem.substr(problem.find(':') + 2));
   }
-  SimulationOptions so;
-  so.record_log = true;
-  so.log_rate_hz = o.log_rate_hz;
-  // A flight log also carries every motor command (motors.csv): record each
-  // control step and thin the rows for log.csv to the rate asked for (the
-  // loop keeps every (inner / log rate)-th step, so the thinned rows are the
-  // same rows).
-  const long log_every = std::max(1L, std::lround(sc.rates.inner_hz / o.log_rate_hz));
-  // Estimated-state scenarios, --flight-log and the excitation flights also
-  // simulate the sensors and write them as DIR/flight_log/ (docs/calibration.md).
-  const bool with_sensors = sc.state == StateSource::kEstimated || o.flight_log || excitation;
-  if (with_sensors) so.log_rate_hz = sc.rates.inner_hz;
-  namespace fs = std::filesystem;
-  // Everything is written into a staging folder beside --out and renamed into
-  // place at the end: the folder is complete or absent, also after a kill.
-  io::StagedFolder staged(o.out_dir);
-  SensorRecord record;
-  SimulationResult r;
-  if (excitation) {
-    // The identification flight: true state in the loop, motion-capture
-    // noise on the pose; its log is made whole, then written.
-    calibration::ExcitationFlight f = calibration::FlyExcitationScenario(sc, ExcitationOptions(o));
-    r = std::move(f.result);
-    record = std::move(f.record);
-    std::vector<LogRow> every_step = std::move(r.log);
-    r.log.clear();
-    for (std::size_t k = 0; k < every_step.size(); k += static_cast<std::size_t>(log_every)) {
-      r.log.push_back(every_step[k]);
-    }
-    io::WriteFlightLog(f.log, staged.File("flight_log"));
-    io::WriteFileAtomic(staged.File("log.csv"), io::LogToCsv(r.log));
-  } else {
-    // The log and the sensor samples are written as the run makes them:
-    // memory does not grow with the duration.
-    io::SimulationLogWriter writer({staged.File("log.csv"), with_sensors ? log_every : 1L,
-                                    with_sensors ? staged.File("flight_log") : std::string()});
-    so.log_sink = &writer;
-    record.sink = &writer;
-    r = with_sensors ? SimulateEstimated(sc, so, &record, sc.state == StateSource::kEstimated) : Simulate(sc, so);
-    writer.Finish(sc.estimation, sc.vehicle, sc.name);
-  }
-  const nlohmann::json metrics = io::MetricsToJson(r);
-  io::WriteFileAtomic(staged.File("metrics.json"), metrics.dump(2) + "\n");
-  std::string plot_note;
-  if (o.plots)
-    plot_note = io::WriteSimulationPlots(staged.path().string(), sc.name + " (" + io::ControllerName(sc.gains) + ")",
-                                         sc.trajectory.attitude_only());
-  staged.Commit();
-  if (!plot_note.empty()) std::cerr << "warning: " << plot_note << "\n";
+  return sc;
+}
 
-  if (o.json) {
-    out << metrics.dump(2) << "\n";
-    return kExitSuccess;
+// The identification flight: true state in the loop, motion-capture noise on the pose; its log is made whole,
+// then written (flight_log/ and log.csv thinned to every log_every-th step).
+SimulationResult FlyExcitation(const Scenario& sc, const SimulateOptions& o, long log_every,
+                               const io::StagedFolder& staged, SensorRecord* record) {
+  calibration::ExcitationFlight f = calibration::FlyExcitationScenario(sc, ExcitationOptions(o));
+  SimulationResult r = std::move(f.result);
+  *record = std::move(f.record);
+  std::vector<LogRow> every_step = std::move(r.log);
+  r.log.clear();
+  for (std::size_t k = 0; k < every_step.size(); k += static_cast<std::size_t>(log_every)) {
+    r.log.push_back(every_step[k]);
   }
-  out << "scenario " << sc.name << ", controller " << io::ControllerName(sc.gains) << ", " << sc.duration_s << " s: "
-      << (r.diverged ? "DIVERGED at " + Fmt("%.3f", r.diverged_at_s) + " s (" + r.divergence_reason + ")" : "completed")
-      << "\n";
+  io::WriteFlightLog(f.log, staged.File("flight_log"));
+  io::WriteFileAtomic(staged.File("log.csv"), io::LogToCsv(r.log));
+  return r;
+}
+
+// Any other scenario: the log and the sensor samples are written as the run makes them, so memory does not grow
+// with the duration.
+SimulationResult FlyStreamed(const Scenario& sc, SimulationOptions so, bool with_sensors, long log_every,
+                             const io::StagedFolder& staged, SensorRecord* record) {
+  io::SimulationLogWriter writer({staged.File("log.csv"), with_sensors ? log_every : 1L,
+                                  with_sensors ? staged.File("flight_log") : std::string()});
+  so.log_sink = &writer;
+  record->sink = &writer;
+  SimulationResult r =
+      with_sensors ? SimulateEstimated(sc, so, record, sc.state == StateSource::kEstimated) : Simulate(sc, so);
+  writer.Finish(sc.estimation, sc.vehicle, sc.name);
+  return r;
+}
+
+void PrintTrackingTable(const Scenario& sc, const SimulationResult& r, std::ostream& out) {
   if (!sc.trajectory.attitude_only()) {
     out << "axis      MAE [m]    IAE [m s]   ISE [m2 s]  RMS 2nd half [m]\n";
     const char* axes = "xyz";
@@ -155,6 +132,10 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
       << "  u3 " << Fmt("%.4g", r.metrics.inputs[2].isci) << "  u4 " << Fmt("%.4g", r.metrics.inputs[3].isci) << "\n";
   out << "max tilt " << Fmt("%.1f", r.metrics.max_tilt_rad * 180.0 / M_PI) << " deg, motor saturation "
       << Fmt("%.1f", 100.0 * r.metrics.motor_saturation_share) << " % of steps\n";
+}
+
+void PrintStateSource(const Scenario& sc, const SimulationResult& r, const SensorRecord& record, bool excitation,
+                      std::ostream& out) {
   if (excitation) {
     out << "state: true (the excitation flight records its sensors; pose noise on truth.csv)\n";
   } else if (sc.state == StateSource::kEstimated) {
@@ -170,6 +151,54 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
         << Fmt("%.2f", 100.0 * d.GyroClippedShare()) << " % of samples, accelerometer on "
         << Fmt("%.2f", 100.0 * d.AccelClippedShare()) << " %\n";
   }
+}
+
+}  // namespace
+
+int RunSimulate(const SimulateOptions& o, std::ostream& out) {
+  const bool excitation = IsExcitationScenario(o.scenario);
+  if (o.excitation_options_given && !excitation) {
+    throw io::InputError("command line", 0, "--duration-s/--seed",
+                         "only for the scenarios excitation and excitation_hover (a scenario file sets its duration)");
+  }
+  const Scenario sc = CommandLineScenario(o, excitation);
+  SimulationOptions so;
+  so.record_log = true;
+  so.log_rate_hz = o.log_rate_hz;
+  // A flight log also carries every motor command (motors.csv): record each
+  // control step and thin the rows for log.csv to the rate asked for (the
+  // loop keeps every (inner / log rate)-th step, so the thinned rows are the
+  // same rows).
+  const long log_every = std::max(1L, std::lround(sc.rates.inner_hz / o.log_rate_hz));
+  // Estimated-state scenarios, --flight-log and the excitation flights also
+  // simulate the sensors and write them as DIR/flight_log/ (docs/calibration.md).
+  const bool with_sensors = sc.state == StateSource::kEstimated || o.flight_log || excitation;
+  if (with_sensors) so.log_rate_hz = sc.rates.inner_hz;
+  namespace fs = std::filesystem;
+  // Everything is written into a staging folder beside --out and renamed into
+  // place at the end: the folder is complete or absent, also after a kill.
+  io::StagedFolder staged(o.out_dir);
+  SensorRecord record;
+  const SimulationResult r = excitation ? FlyExcitation(sc, o, log_every, staged, &record)
+                                        : FlyStreamed(sc, so, with_sensors, log_every, staged, &record);
+  const nlohmann::json metrics = io::MetricsToJson(r);
+  io::WriteFileAtomic(staged.File("metrics.json"), metrics.dump(2) + "\n");
+  std::string plot_note;
+  if (o.plots)
+    plot_note = io::WriteSimulationPlots(staged.path().string(), sc.name + " (" + io::ControllerName(sc.gains) + ")",
+                                         sc.trajectory.attitude_only());
+  staged.Commit();
+  if (!plot_note.empty()) std::cerr << "warning: " << plot_note << "\n";
+
+  if (o.json) {
+    out << metrics.dump(2) << "\n";
+    return kExitSuccess;
+  }
+  out << "scenario " << sc.name << ", controller " << io::ControllerName(sc.gains) << ", " << sc.duration_s << " s: "
+      << (r.diverged ? "DIVERGED at " + Fmt("%.3f", r.diverged_at_s) + " s (" + r.divergence_reason + ")" : "completed")
+      << "\n";
+  PrintTrackingTable(sc, r, out);
+  PrintStateSource(sc, r, record, excitation, out);
   out << "wrote " << (fs::path(o.out_dir) / "metrics.json").string() << ", log.csv"
       << (o.plots && plot_note.empty() ? ", plots (*.png)" : "") << (with_sensors ? ", flight_log/" : "") << "\n";
   return kExitSuccess;

@@ -258,6 +258,111 @@ Trajectory ReadTrajectoryCsv(const std::string& path) {
   return Trajectory(SampledTrajectory(t, p, yaw), fs::path(path).stem().string());
 }
 
+namespace {
+
+// One row of numbers of an inline list (`points`, `knots`): `n` finite numbers, else `expected` at the row's line.
+std::vector<double> FiniteRow(YamlMap& m, const YAML::Node& row, const std::string& field, std::size_t n,
+                              const std::string& expected) {
+  if (!row.IsSequence() || row.size() != n) m.FailAt(row, field, expected);
+  std::vector<double> values;
+  for (std::size_t k = 0; k < n; ++k) {
+    char* end = nullptr;
+    const std::string text = row[k].IsScalar() ? row[k].Scalar() : "";
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !std::isfinite(v)) m.FailAt(row[k], field, "expected a finite number");
+    values.push_back(v);
+  }
+  return values;
+}
+
+Trajectory ParseHelix(YamlMap& m, const std::string& name) {
+  HelixTrajectory h;
+  h.radius_m = m.GetPositive("radius_m", h.radius_m);
+  h.omega_radps = m.GetDouble("omega_radps", h.omega_radps);
+  h.z0_m = m.GetDouble("z0_m", h.z0_m);
+  h.climb_mps = m.GetDouble("climb_mps", h.climb_mps);
+  h.yaw_rate_radps = m.GetDouble("yaw_rate_radps", h.yaw_rate_radps);
+  return Trajectory(h, name);
+}
+
+Trajectory ParseVerticalCircle(YamlMap& m, const std::string& name) {
+  VerticalCircleTrajectory c;
+  c.center_W = m.GetVec3("center_m", c.center_W);
+  c.radius_m = m.GetPositive("radius_m", c.radius_m);
+  c.omega_radps = m.GetDouble("omega_radps", c.omega_radps);
+  c.plane_azimuth_rad = m.GetDouble("plane_azimuth_rad", c.plane_azimuth_rad);
+  c.yaw_rad = m.GetDouble("yaw_rad", c.yaw_rad);
+  return Trajectory(c, name);
+}
+
+// `points`: [t, x, y, z] rows, times strictly increasing.
+Trajectory ParsePolyline(YamlMap& m, const std::string& name) {
+  PolylineTrajectory p;
+  const YAML::Node pts = m.GetSequence("points");
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const std::string f = m.FieldPath("points") + "[" + std::to_string(i) + "]";
+    const std::vector<double> row = FiniteRow(m, pts[i], f, 4, "expected [t, x, y, z]");
+    if (!p.t_s.empty() && !(row[0] > p.t_s.back())) m.FailAt(pts[i], f, "times must increase strictly");
+    p.t_s.push_back(row[0]);
+    p.corners_W.emplace_back(row[1], row[2], row[3]);
+  }
+  if (p.t_s.size() < 2) m.Fail("points", "need at least 2 points");
+  p.yaw_rate_radps = m.GetDouble("yaw_rate_radps", 0.0);
+  return Trajectory(p, name);
+}
+
+// `hover` holds one pose; `step` jumps from one to the other at t_step_s.
+Trajectory ParseHoverStep(YamlMap& m, const std::string& type, const std::string& name) {
+  HoverStepTrajectory h;
+  if (type == "hover") {
+    h.p0_W = h.p1_W = m.GetVec3("position_m", h.p0_W);
+    h.yaw0_rad = h.yaw1_rad = m.GetDouble("yaw_rad", 0.0);
+  } else {
+    h.p0_W = m.GetVec3("from_m");
+    h.p1_W = m.GetVec3("to_m");
+    h.t_step_s = m.GetNonNegative("t_step_s", 1.0);
+    h.yaw0_rad = m.GetDouble("yaw_from_rad", 0.0);
+    h.yaw1_rad = m.GetDouble("yaw_to_rad", h.yaw0_rad);
+  }
+  return Trajectory(h, name);
+}
+
+Trajectory ParseWaypoints(YamlMap& m, const std::string& file, const std::string& name) {
+  WaypointTrajectory w;
+  w.minimum_snap = m.GetChoice("smoothness", {"min_jerk", "min_snap"}, "min_snap") == "min_snap";
+  const YAML::Node pts = m.GetSequence("points");
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    YamlMap pm(pts[i], file, m.FieldPath("points") + "[" + std::to_string(i) + "]");
+    const double t = pm.GetDouble("t_s");
+    if (!w.t_s.empty() && !(t > w.t_s.back())) pm.Fail("t_s", "times must increase strictly");
+    w.t_s.push_back(t);
+    w.p_WD.push_back(pm.GetVec3("position_m"));
+    w.yaw_rad.push_back(pm.GetDouble("yaw_rad", 0.0));
+    pm.Finish();
+  }
+  if (w.t_s.size() < 2) m.Fail("points", "need at least 2 waypoints");
+  return Trajectory(w, name);
+}
+
+// The knots of a `csv` trajectory inline: [t, x, y, z, yaw] rows.
+Trajectory ParseSplineKnots(YamlMap& m, const std::string& name) {
+  const YAML::Node rows = m.GetSequence("knots");
+  std::vector<double> t, yaw;
+  std::vector<Vec3d> p;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::string f = m.FieldPath("knots") + "[" + std::to_string(i) + "]";
+    const std::vector<double> v = FiniteRow(m, rows[i], f, 5, "expected [t, x, y, z, yaw]");
+    if (!t.empty() && !(v[0] > t.back())) m.FailAt(rows[i], f, "times must increase strictly");
+    t.push_back(v[0]);
+    p.emplace_back(v[1], v[2], v[3]);
+    yaw.push_back(v[4]);
+  }
+  if (t.size() < 2) m.Fail("knots", "need at least 2 knots");
+  return Trajectory(SampledTrajectory(t, p, yaw), name);
+}
+
+}  // namespace
+
 Trajectory ParseTrajectory(const YAML::Node& node, const std::string& file, const std::string& path,
                            const std::string& base_dir) {
   YamlMap m(node, file, path);
@@ -267,99 +372,24 @@ Trajectory ParseTrajectory(const YAML::Node& node, const std::string& file, cons
   const std::string name = m.GetString("name", type);
   Trajectory out;
   if (type == "helix") {
-    HelixTrajectory h;
-    h.radius_m = m.GetPositive("radius_m", h.radius_m);
-    h.omega_radps = m.GetDouble("omega_radps", h.omega_radps);
-    h.z0_m = m.GetDouble("z0_m", h.z0_m);
-    h.climb_mps = m.GetDouble("climb_mps", h.climb_mps);
-    h.yaw_rate_radps = m.GetDouble("yaw_rate_radps", h.yaw_rate_radps);
-    out = Trajectory(h, name);
+    out = ParseHelix(m, name);
   } else if (type == "circle") {
-    VerticalCircleTrajectory c;
-    c.center_W = m.GetVec3("center_m", c.center_W);
-    c.radius_m = m.GetPositive("radius_m", c.radius_m);
-    c.omega_radps = m.GetDouble("omega_radps", c.omega_radps);
-    c.plane_azimuth_rad = m.GetDouble("plane_azimuth_rad", c.plane_azimuth_rad);
-    c.yaw_rad = m.GetDouble("yaw_rad", c.yaw_rad);
-    out = Trajectory(c, name);
+    out = ParseVerticalCircle(m, name);
   } else if (type == "rectangle") {
     out = PaperRectangle();
     out = Trajectory(out.impl(), name);
   } else if (type == "polyline") {
-    PolylineTrajectory p;
-    const YAML::Node pts = m.GetSequence("points");
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      const std::string f = m.FieldPath("points") + "[" + std::to_string(i) + "]";
-      if (!pts[i].IsSequence() || pts[i].size() != 4) m.FailAt(pts[i], f, "expected [t, x, y, z]");
-      std::vector<double> row;
-      for (int k = 0; k < 4; ++k) {
-        char* end = nullptr;
-        const std::string s = pts[i][k].IsScalar() ? pts[i][k].Scalar() : "";
-        const double v = std::strtod(s.c_str(), &end);
-        if (s.empty() || *end != '\0' || !std::isfinite(v)) m.FailAt(pts[i][k], f, "expected a finite number");
-        row.push_back(v);
-      }
-      if (!p.t_s.empty() && !(row[0] > p.t_s.back())) m.FailAt(pts[i], f, "times must increase strictly");
-      p.t_s.push_back(row[0]);
-      p.corners_W.emplace_back(row[1], row[2], row[3]);
-    }
-    if (p.t_s.size() < 2) m.Fail("points", "need at least 2 points");
-    p.yaw_rate_radps = m.GetDouble("yaw_rate_radps", 0.0);
-    out = Trajectory(p, name);
+    out = ParsePolyline(m, name);
   } else if (type == "hover" || type == "step") {
-    HoverStepTrajectory h;
-    if (type == "hover") {
-      h.p0_W = h.p1_W = m.GetVec3("position_m", h.p0_W);
-      h.yaw0_rad = h.yaw1_rad = m.GetDouble("yaw_rad", 0.0);
-    } else {
-      h.p0_W = m.GetVec3("from_m");
-      h.p1_W = m.GetVec3("to_m");
-      h.t_step_s = m.GetNonNegative("t_step_s", 1.0);
-      h.yaw0_rad = m.GetDouble("yaw_from_rad", 0.0);
-      h.yaw1_rad = m.GetDouble("yaw_to_rad", h.yaw0_rad);
-    }
-    out = Trajectory(h, name);
+    out = ParseHoverStep(m, type, name);
   } else if (type == "waypoints") {
-    WaypointTrajectory w;
-    w.minimum_snap = m.GetChoice("smoothness", {"min_jerk", "min_snap"}, "min_snap") == "min_snap";
-    const YAML::Node pts = m.GetSequence("points");
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      YamlMap pm(pts[i], file, m.FieldPath("points") + "[" + std::to_string(i) + "]");
-      const double t = pm.GetDouble("t_s");
-      if (!w.t_s.empty() && !(t > w.t_s.back())) pm.Fail("t_s", "times must increase strictly");
-      w.t_s.push_back(t);
-      w.p_WD.push_back(pm.GetVec3("position_m"));
-      w.yaw_rad.push_back(pm.GetDouble("yaw_rad", 0.0));
-      pm.Finish();
-    }
-    if (w.t_s.size() < 2) m.Fail("points", "need at least 2 waypoints");
-    out = Trajectory(w, name);
+    out = ParseWaypoints(m, file, name);
   } else if (type == "csv") {
     const std::string csv = Resolve(base_dir, m.GetString("file"));
     out = ReadTrajectoryCsv(csv);
     if (m.Has("name")) out = Trajectory(out.impl(), name);
   } else if (type == "spline") {
-    // The knots of a `csv` trajectory inline: [t, x, y, z, yaw] rows.
-    const YAML::Node rows = m.GetSequence("knots");
-    std::vector<double> t, yaw;
-    std::vector<Vec3d> p;
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      const std::string f = m.FieldPath("knots") + "[" + std::to_string(i) + "]";
-      if (!rows[i].IsSequence() || rows[i].size() != 5) m.FailAt(rows[i], f, "expected [t, x, y, z, yaw]");
-      double v[5];
-      for (int k = 0; k < 5; ++k) {
-        char* end = nullptr;
-        const std::string c = rows[i][k].IsScalar() ? rows[i][k].Scalar() : "";
-        v[k] = std::strtod(c.c_str(), &end);
-        if (c.empty() || *end != '\0' || !std::isfinite(v[k])) m.FailAt(rows[i][k], f, "expected a finite number");
-      }
-      if (!t.empty() && !(v[0] > t.back())) m.FailAt(rows[i], f, "times must increase strictly");
-      t.push_back(v[0]);
-      p.emplace_back(v[1], v[2], v[3]);
-      yaw.push_back(v[4]);
-    }
-    if (t.size() < 2) m.Fail("knots", "need at least 2 knots");
-    out = Trajectory(SampledTrajectory(t, p, yaw), name);
+    out = ParseSplineKnots(m, name);
   } else {  // attitude
     AttitudeOnlyTrajectory a;
     a.printed_improper = m.GetBool("printed_improper", false);
@@ -416,116 +446,161 @@ DisturbanceSpec ParseDisturbances(const YAML::Node& seq, const std::string& file
   return d;
 }
 
+namespace {
+
+// `vehicle`: an inline map, or a file or built-in name (a missing file is reported at the key's line).
+VehicleParams ParseScenarioVehicle(YamlMap& m, const std::string& file, const std::string& base_dir) {
+  if (m.Has("vehicle") && m.node()["vehicle"].IsMap()) {
+    VehicleParams vehicle = ParseVehicle(m.node()["vehicle"], file, m.FieldPath("vehicle"));
+    m.Ignore("vehicle");
+    return vehicle;
+  }
+  const std::string veh = m.GetString("vehicle", "paper_table1");
+  try {
+    return ReadVehicle(fs::exists(Resolve(base_dir, veh)) ? Resolve(base_dir, veh) : veh);
+  } catch (const InputError& e) {
+    if (e.file() == veh) m.Fail("vehicle", e.what());
+    throw;
+  }
+}
+
+// `controller` and `gains` (an inline map or a gains file); without gains, the controller's defaults.
+ControllerGains ParseScenarioGains(YamlMap& m, const std::string& file, const std::string& base_dir) {
+  const std::string controller = m.GetChoice("controller", {"smc", "pd", "pid"}, "smc");
+  if (!m.Has("gains")) {
+    return controller == "smc"   ? ControllerGains{SmcGains{}}
+           : controller == "pid" ? ControllerGains{PidGains{}}
+                                 : ControllerGains{PdGains{}};
+  }
+  const YAML::Node g = m.node()["gains"];
+  // Only the gains are kept: a whole GainsFile is not assigned (its YAML nodes' assignment writes
+  // through to the node they referred to, and may throw).
+  ControllerGains gains{SmcGains{}};
+  if (g.IsMap()) {
+    gains = ParseGains(g, file, m.FieldPath("gains")).gains;
+  } else {
+    const std::string ref = m.GetString("gains");
+    try {
+      gains = ReadGainsFile(fs::exists(Resolve(base_dir, ref)) ? Resolve(base_dir, ref) : ref).gains;
+    } catch (const InputError& e) {
+      if (e.file() == ref) m.Fail("gains", e.what());
+      throw;
+    }
+  }
+  m.Ignore("gains");
+  if (ControllerName(gains) != controller && m.Has("controller")) {
+    m.Fail("controller", "is '" + controller + "' but the gains are for '" + ControllerName(gains) + "'");
+  }
+  return gains;
+}
+
+// `duration_s` and `rates`: a run must hold one controller update, and end: a typo such as 1e9 would
+// otherwise keep the program busy for weeks before writing anything.
+void ParseDurationAndRates(YamlMap& m, Scenario* s) {
+  s->duration_s = m.GetPositive("duration_s", 20.0);
+  if (auto r = m.GetOptionalMap("rates")) {
+    s->rates.outer_hz = r->GetPositive("outer_hz", s->rates.outer_hz);
+    s->rates.inner_hz = r->GetPositive("inner_hz", s->rates.inner_hz);
+    s->rates.substeps = r->GetInt("substeps", 1);
+    r->Finish();
+  }
+  if (s->duration_s < 1.0 / s->rates.outer_hz) {
+    m.Fail("duration_s", "shorter than one outer-loop period (" + std::to_string(1.0 / s->rates.outer_hz) + " s)");
+  }
+  if (s->duration_s > kMaxScenarioDurationS) {
+    m.Fail("duration_s", "longer than one day (" + std::to_string(static_cast<int>(kMaxScenarioDurationS)) + " s)");
+  }
+}
+
+void ParseIntegrator(YamlMap& m, Scenario* s) {
+  if (auto in = m.GetOptionalMap("integrator")) {
+    s->integrator =
+        in->GetChoice("type", {"rk4", "dopri5"}, "rk4") == "rk4" ? IntegratorKind::kRk4 : IntegratorKind::kDopri5;
+    s->dopri5_abs_tol = in->GetPositive("abs_tol", s->dopri5_abs_tol);
+    s->dopri5_rel_tol = in->GetPositive("rel_tol", s->dopri5_rel_tol);
+    in->Finish();
+  }
+}
+
+void ParseAttitudeReference(YamlMap& m, Scenario* s) {
+  if (auto a = m.GetOptionalMap("attitude_reference")) {
+    s->rate_source = a->GetChoice("rates", {"numerical", "feedforward"}, "numerical") == "numerical"
+                         ? AttitudeRateSource::kNumerical
+                         : AttitudeRateSource::kFeedforward;
+    s->rate_filter_time_constant_s = a->GetNonNegative("filter_time_constant_s", s->rate_filter_time_constant_s);
+    s->propagate_attitude_reference =
+        a->GetChoice("between_updates", {"propagate", "hold"}, "propagate") == "propagate";
+    a->Finish();
+  }
+}
+
+// `initial_state`: the attitude as rpy_rad or as the exact R_WB (what the scenario writer emits), not both.
+void ParseInitialState(YamlMap& m, RigidBodyState* x) {
+  if (auto x0 = m.GetOptionalMap("initial_state")) {
+    x->p_WB = x0->GetVec3("position_m", Vec3d::Zero());
+    x->v_WB_W = x0->GetVec3("velocity_mps", Vec3d::Zero());
+    if (x0->Has("R_WB")) {
+      // ValidateScenario checks that the matrix is a rotation.
+      if (x0->Has("rpy_rad")) x0->Fail("rpy_rad", "give either rpy_rad or R_WB, not both");
+      x->R_WB = x0->GetMat3("R_WB");
+      x0->Ignore("rpy_rad");
+    } else {
+      const Vec3d rpy = x0->GetVec3("rpy_rad", Vec3d::Zero());
+      x->R_WB = RotZ(rpy.z()) * RotY(rpy.y()) * RotX(rpy.x());
+      x0->Ignore("R_WB");
+    }
+    x->w_WB_B = x0->GetVec3("angular_velocity_radps", Vec3d::Zero());
+    x0->Finish();
+  }
+}
+
+void ParseDivergenceLimits(YamlMap& m, DivergenceLimits* d) {
+  if (auto dv = m.GetOptionalMap("divergence")) {
+    if (dv->Has("max_tilt_rad")) {
+      // Radians as stored: the writer's exact form (deg -> rad would round).
+      if (dv->Has("max_tilt_deg")) dv->Fail("max_tilt_deg", "give either max_tilt_deg or max_tilt_rad, not both");
+      d->max_tilt_rad = dv->GetPositive("max_tilt_rad");
+      dv->Ignore("max_tilt_deg");
+    } else {
+      d->max_tilt_rad = dv->GetPositive("max_tilt_deg", d->max_tilt_rad * 180.0 / M_PI) * M_PI / 180.0;
+      dv->Ignore("max_tilt_rad");
+    }
+    d->max_position_error_m = dv->GetPositive("max_position_error_m", d->max_position_error_m);
+    d->max_angular_rate_radps = dv->GetPositive("max_angular_rate_radps", d->max_angular_rate_radps);
+    dv->Finish();
+  }
+}
+
+// ValidateScenario's "a.b.c: reason", reported at the top-level key's line.
+void ThrowIfInvalid(const Scenario& s, const YAML::Node& node, const YamlMap& m, const std::string& file) {
+  const std::string problem = ValidateScenario(s);
+  if (problem.empty()) return;
+  const std::string field = problem.substr(0, problem.find(':'));
+  const std::string top = field.substr(0, field.find('.'));
+  const YAML::Node at = node[top] ? node[top] : node;
+  throw InputError(file, at.Mark().line + 1, m.FieldPath(field), problem.substr(problem.find(':') + 2));
+}
+
+}  // namespace
+
 Scenario ParseScenario(const YAML::Node& node, const std::string& file, const std::string& base_dir,
                        const std::string& path) {
   YamlMap m(node, file, path);
   Scenario s;
   s.name = m.GetString("name", fs::path(file).stem().string());
-  if (m.Has("vehicle") && m.node()["vehicle"].IsMap()) {
-    s.vehicle = ParseVehicle(m.node()["vehicle"], file, m.FieldPath("vehicle"));
-    m.Ignore("vehicle");
-  } else {
-    const std::string veh = m.GetString("vehicle", "paper_table1");
-    try {
-      s.vehicle = ReadVehicle(fs::exists(Resolve(base_dir, veh)) ? Resolve(base_dir, veh) : veh);
-    } catch (const InputError& e) {
-      if (e.file() == veh) m.Fail("vehicle", e.what());
-      throw;
-    }
-  }
-  const std::string controller = m.GetChoice("controller", {"smc", "pd", "pid"}, "smc");
-  if (m.Has("gains")) {
-    const YAML::Node g = m.node()["gains"];
-    // Only the gains are kept: a whole GainsFile is not assigned (its YAML nodes' assignment writes
-    // through to the node they referred to, and may throw).
-    ControllerGains gains{SmcGains{}};
-    if (g.IsMap()) {
-      gains = ParseGains(g, file, m.FieldPath("gains")).gains;
-    } else {
-      const std::string ref = m.GetString("gains");
-      try {
-        gains = ReadGainsFile(fs::exists(Resolve(base_dir, ref)) ? Resolve(base_dir, ref) : ref).gains;
-      } catch (const InputError& e) {
-        if (e.file() == ref) m.Fail("gains", e.what());
-        throw;
-      }
-    }
-    m.Ignore("gains");
-    if (ControllerName(gains) != controller && m.Has("controller")) {
-      m.Fail("controller", "is '" + controller + "' but the gains are for '" + ControllerName(gains) + "'");
-    }
-    s.gains = gains;
-  } else {
-    s.gains = controller == "smc"   ? ControllerGains{SmcGains{}}
-              : controller == "pid" ? ControllerGains{PidGains{}}
-                                    : ControllerGains{PdGains{}};
-  }
-  s.duration_s = m.GetPositive("duration_s", 20.0);
-  if (auto r = m.GetOptionalMap("rates")) {
-    s.rates.outer_hz = r->GetPositive("outer_hz", s.rates.outer_hz);
-    s.rates.inner_hz = r->GetPositive("inner_hz", s.rates.inner_hz);
-    s.rates.substeps = r->GetInt("substeps", 1);
-    r->Finish();
-  }
-  // A run must hold one controller update, and end: a typo such as 1e9 would
-  // otherwise keep the program busy for weeks before writing anything.
-  if (s.duration_s < 1.0 / s.rates.outer_hz) {
-    m.Fail("duration_s", "shorter than one outer-loop period (" + std::to_string(1.0 / s.rates.outer_hz) + " s)");
-  }
-  if (s.duration_s > kMaxScenarioDurationS) {
-    m.Fail("duration_s", "longer than one day (" + std::to_string(static_cast<int>(kMaxScenarioDurationS)) + " s)");
-  }
-  if (auto in = m.GetOptionalMap("integrator")) {
-    s.integrator = in->GetChoice("type", {"rk4", "dopri5"}, "rk4") == "rk4" ? IntegratorKind::kRk4 : IntegratorKind::kDopri5;
-    s.dopri5_abs_tol = in->GetPositive("abs_tol", s.dopri5_abs_tol);
-    s.dopri5_rel_tol = in->GetPositive("rel_tol", s.dopri5_rel_tol);
-    in->Finish();
-  }
-  if (auto a = m.GetOptionalMap("attitude_reference")) {
-    s.rate_source = a->GetChoice("rates", {"numerical", "feedforward"}, "numerical") == "numerical"
-                        ? AttitudeRateSource::kNumerical
-                        : AttitudeRateSource::kFeedforward;
-    s.rate_filter_time_constant_s = a->GetNonNegative("filter_time_constant_s", s.rate_filter_time_constant_s);
-    s.propagate_attitude_reference = a->GetChoice("between_updates", {"propagate", "hold"}, "propagate") == "propagate";
-    a->Finish();
-  }
+  s.vehicle = ParseScenarioVehicle(m, file, base_dir);
+  s.gains = ParseScenarioGains(m, file, base_dir);
+  ParseDurationAndRates(m, &s);
+  ParseIntegrator(m, &s);
+  ParseAttitudeReference(m, &s);
   s.trajectory = ParseTrajectory(m.GetMap("trajectory").node(), file, m.FieldPath("trajectory"), base_dir);
-  if (auto x0 = m.GetOptionalMap("initial_state")) {
-    s.initial_state.p_WB = x0->GetVec3("position_m", Vec3d::Zero());
-    s.initial_state.v_WB_W = x0->GetVec3("velocity_mps", Vec3d::Zero());
-    if (x0->Has("R_WB")) {
-      // The exact matrix (what the scenario writer emits); ValidateScenario checks it is a rotation.
-      if (x0->Has("rpy_rad")) x0->Fail("rpy_rad", "give either rpy_rad or R_WB, not both");
-      s.initial_state.R_WB = x0->GetMat3("R_WB");
-      x0->Ignore("rpy_rad");
-    } else {
-      const Vec3d rpy = x0->GetVec3("rpy_rad", Vec3d::Zero());
-      s.initial_state.R_WB = RotZ(rpy.z()) * RotY(rpy.y()) * RotX(rpy.x());
-      x0->Ignore("R_WB");
-    }
-    s.initial_state.w_WB_B = x0->GetVec3("angular_velocity_radps", Vec3d::Zero());
-    x0->Finish();
-  }
+  ParseInitialState(m, &s.initial_state);
   if (m.Has("disturbances")) {
     s.disturbances = ParseDisturbances(m.GetSequence("disturbances"), file, m.FieldPath("disturbances"));
   } else {
     m.Ignore("disturbances");
   }
-  if (auto dv = m.GetOptionalMap("divergence")) {
-    if (dv->Has("max_tilt_rad")) {
-      // Radians as stored: the writer's exact form (deg -> rad would round).
-      if (dv->Has("max_tilt_deg")) dv->Fail("max_tilt_deg", "give either max_tilt_deg or max_tilt_rad, not both");
-      s.divergence.max_tilt_rad = dv->GetPositive("max_tilt_rad");
-      dv->Ignore("max_tilt_deg");
-    } else {
-      s.divergence.max_tilt_rad =
-          dv->GetPositive("max_tilt_deg", s.divergence.max_tilt_rad * 180.0 / M_PI) * M_PI / 180.0;
-      dv->Ignore("max_tilt_rad");
-    }
-    s.divergence.max_position_error_m = dv->GetPositive("max_position_error_m", s.divergence.max_position_error_m);
-    s.divergence.max_angular_rate_radps = dv->GetPositive("max_angular_rate_radps", s.divergence.max_angular_rate_radps);
-    dv->Finish();
-  }
+  ParseDivergenceLimits(m, &s.divergence);
   if (auto mt = m.GetOptionalMap("metrics")) {
     s.metrics.settle_band_m = mt->GetPositive("settle_band_m", s.metrics.settle_band_m);
     s.metrics.within_band_m = mt->GetPositive("within_band_m", s.metrics.within_band_m);
@@ -535,14 +610,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
   s.state = m.GetChoice("state", {"true", "estimated"}, "true") == "true" ? StateSource::kTrue : StateSource::kEstimated;
   if (auto est = m.GetOptionalMap("estimation")) s.estimation = ParseEstimation(*est, file);
   m.Finish();
-  const std::string problem = ValidateScenario(s);
-  if (!problem.empty()) {
-    // "a.b.c: reason" -> report at the top-level key's line.
-    const std::string field = problem.substr(0, problem.find(':'));
-    const std::string top = field.substr(0, field.find('.'));
-    const YAML::Node at = node[top] ? node[top] : node;
-    throw InputError(file, at.Mark().line + 1, m.FieldPath(field), problem.substr(problem.find(':') + 2));
-  }
+  ThrowIfInvalid(s, node, m, file);
   return s;
 }
 

@@ -177,6 +177,107 @@ std::vector<AnchorPrior> ReadAnchorsYaml(const std::string& path) {
   return out;
 }
 
+namespace {
+
+std::vector<ImuSample> ReadImuCsv(const std::string& p) {
+  const CsvTable t = ReadCsv(p, {"t", "gx", "gy", "gz", "ax", "ay", "az"});
+  CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
+  std::vector<ImuSample> imu;
+  imu.reserve(t.rows.size());
+  for (const auto& r : t.rows) {
+    ImuSample s;
+    s.t = r[0];
+    s.w_m_B = {r[1], r[2], r[3]};
+    s.a_m_B = {r[4], r[5], r[6]};
+    imu.push_back(s);
+  }
+  return imu;
+}
+
+// uwb.csv: every anchor id listed in `log`'s anchors, no anchor ranged twice at one time stamp.
+std::vector<UwbRange> ReadUwbCsv(const std::string& p, const FlightLog& log) {
+  const CsvTable t = ReadCsv(p, {"t", "anchor", "range"});
+  CheckTimeOrder(t, TimeOrder::kNonDecreasing);
+  std::vector<UwbRange> uwb;
+  std::vector<double> ranges;
+  ranges.reserve(t.rows.size());
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    UwbRange u;
+    u.t = t.rows[i][0];
+    u.anchor = ToId(t.rows[i][1], t, i, "anchor");
+    u.range = t.rows[i][2];
+    u.line = t.lines[i];
+    if (log.AnchorIndex(u.anchor) < 0) {
+      throw InputError(p, u.line, "anchor", "anchor id " + std::to_string(u.anchor) + " is not in anchors.yaml");
+    }
+    CheckRange(u.range, p, u.line, "range");
+    // Rows of one time stamp are consecutive (time never goes back): look back over them only.
+    for (auto prev = uwb.rbegin(); prev != uwb.rend() && prev->t == u.t; ++prev) {
+      if (prev->anchor == u.anchor) {
+        throw InputError(p, u.line, "anchor",
+                         "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) +
+                             " s (line " + std::to_string(prev->line) + "): a repeated row");
+      }
+    }
+    ranges.push_back(u.range);
+    uwb.push_back(u);
+  }
+  CheckRangeMagnitude(ranges, t.lines, p, "range");
+  return uwb;
+}
+
+// truth.csv: each quaternion a unit one within kQuaternionNormTol, stored normalised.
+std::vector<TruthPose> ReadTruthCsv(const std::string& p) {
+  const CsvTable t = ReadCsv(p, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"});
+  CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
+  std::vector<TruthPose> truth;
+  truth.reserve(t.rows.size());
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const auto& r = t.rows[i];
+    TruthPose pose;
+    pose.t = r[0];
+    pose.p_WB = {r[1], r[2], r[3]};
+    Eigen::Quaterniond q(r[4], r[5], r[6], r[7]);
+    const double n = q.norm();
+    if (std::abs(n - 1.0) > kQuaternionNormTol) {
+      std::ostringstream s;
+      s << "quaternion norm is " << n << ", expected a unit quaternion (|q| - 1 within " << kQuaternionNormTol << ")";
+      throw InputError(p, t.lines[i], "qw", s.str());
+    }
+    pose.q_WB = q.normalized();
+    truth.push_back(pose);
+  }
+  return truth;
+}
+
+// anchor_ranges.csv: two different anchors of `log`'s anchors per row.
+std::vector<AnchorRange> ReadAnchorRangesCsv(const std::string& p, const FlightLog& log) {
+  const CsvTable t = ReadCsv(p, {"t", "a", "b", "range"});
+  CheckTimeOrder(t, TimeOrder::kNonDecreasing);
+  std::vector<AnchorRange> ar;
+  std::vector<double> ranges;
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    AnchorRange x;
+    x.t = t.rows[i][0];
+    x.a = ToId(t.rows[i][1], t, i, "a");
+    x.b = ToId(t.rows[i][2], t, i, "b");
+    x.range = t.rows[i][3];
+    for (const auto& [id, field] : {std::pair{x.a, "a"}, std::pair{x.b, "b"}}) {
+      if (log.AnchorIndex(id) < 0) {
+        throw InputError(p, t.lines[i], field, "anchor id " + std::to_string(id) + " is not in anchors.yaml");
+      }
+    }
+    if (x.a == x.b) throw InputError(p, t.lines[i], "b", "an anchor-to-anchor range needs two different anchors");
+    CheckRange(x.range, p, t.lines[i], "range");
+    ranges.push_back(x.range);
+    ar.push_back(x);
+  }
+  CheckRangeMagnitude(ranges, t.lines, p, "range");
+  return ar;
+}
+
+}  // namespace
+
 FlightLog ReadFlightLog(const std::string& folder) {
   FlightLog log;
   log.folder = folder;
@@ -187,104 +288,15 @@ FlightLog ReadFlightLog(const std::string& folder) {
   if (!has("imu.csv") && !has("uwb.csv")) {
     throw InputError(folder, 0, "", "flight-log folder holds neither imu.csv nor uwb.csv");
   }
-
   if (has("log.yaml")) log.meta = ReadLogYaml(path("log.yaml"));
   if (has("anchors.yaml")) log.anchors = ReadAnchorsYaml(path("anchors.yaml"));
-
-  if (has("imu.csv")) {
-    const CsvTable t = ReadCsv(path("imu.csv"), {"t", "gx", "gy", "gz", "ax", "ay", "az"});
-    CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
-    log.imu.reserve(t.rows.size());
-    for (const auto& r : t.rows) {
-      ImuSample s;
-      s.t = r[0];
-      s.w_m_B = {r[1], r[2], r[3]};
-      s.a_m_B = {r[4], r[5], r[6]};
-      log.imu.push_back(s);
-    }
-  }
-
+  if (has("imu.csv")) log.imu = ReadImuCsv(path("imu.csv"));
   if (has("uwb.csv")) {
-    const std::string p = path("uwb.csv");
     if (log.anchors.empty()) throw InputError(path("anchors.yaml"), 0, "", "missing: uwb.csv needs anchors.yaml");
-    const CsvTable t = ReadCsv(p, {"t", "anchor", "range"});
-    CheckTimeOrder(t, TimeOrder::kNonDecreasing);
-    std::vector<double> ranges;
-    ranges.reserve(t.rows.size());
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      UwbRange u;
-      u.t = t.rows[i][0];
-      u.anchor = ToId(t.rows[i][1], t, i, "anchor");
-      u.range = t.rows[i][2];
-      u.line = t.lines[i];
-      if (log.AnchorIndex(u.anchor) < 0) {
-        throw InputError(p, u.line, "anchor", "anchor id " + std::to_string(u.anchor) + " is not in anchors.yaml");
-      }
-      CheckRange(u.range, p, u.line, "range");
-      // Rows of one time stamp are consecutive (time never goes back): look back over them only.
-      for (auto prev = log.uwb.rbegin(); prev != log.uwb.rend() && prev->t == u.t; ++prev) {
-        if (prev->anchor == u.anchor) {
-          throw InputError(p, u.line, "anchor",
-                           "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) +
-                               " s (line " + std::to_string(prev->line) + "): a repeated row");
-        }
-      }
-      ranges.push_back(u.range);
-      log.uwb.push_back(u);
-    }
-    CheckRangeMagnitude(ranges, t.lines, p, "range");
+    log.uwb = ReadUwbCsv(path("uwb.csv"), log);
   }
-
-  if (has("truth.csv")) {
-    const std::string p = path("truth.csv");
-    const CsvTable t = ReadCsv(p, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"});
-    CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
-    std::vector<TruthPose> truth;
-    truth.reserve(t.rows.size());
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      const auto& r = t.rows[i];
-      TruthPose pose;
-      pose.t = r[0];
-      pose.p_WB = {r[1], r[2], r[3]};
-      Eigen::Quaterniond q(r[4], r[5], r[6], r[7]);
-      const double n = q.norm();
-      if (std::abs(n - 1.0) > kQuaternionNormTol) {
-        std::ostringstream s;
-        s << "quaternion norm is " << n << ", expected a unit quaternion (|q| - 1 within " << kQuaternionNormTol << ")";
-        throw InputError(p, t.lines[i], "qw", s.str());
-      }
-      pose.q_WB = q.normalized();
-      truth.push_back(pose);
-    }
-    log.truth = std::move(truth);
-  }
-
-  if (has("anchor_ranges.csv")) {
-    const std::string p = path("anchor_ranges.csv");
-    const CsvTable t = ReadCsv(p, {"t", "a", "b", "range"});
-    CheckTimeOrder(t, TimeOrder::kNonDecreasing);
-    std::vector<AnchorRange> ar;
-    std::vector<double> ranges;
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      AnchorRange x;
-      x.t = t.rows[i][0];
-      x.a = ToId(t.rows[i][1], t, i, "a");
-      x.b = ToId(t.rows[i][2], t, i, "b");
-      x.range = t.rows[i][3];
-      for (const auto& [id, field] : {std::pair{x.a, "a"}, std::pair{x.b, "b"}}) {
-        if (log.AnchorIndex(id) < 0) {
-          throw InputError(p, t.lines[i], field, "anchor id " + std::to_string(id) + " is not in anchors.yaml");
-        }
-      }
-      if (x.a == x.b) throw InputError(p, t.lines[i], "b", "an anchor-to-anchor range needs two different anchors");
-      CheckRange(x.range, p, t.lines[i], "range");
-      ranges.push_back(x.range);
-      ar.push_back(x);
-    }
-    CheckRangeMagnitude(ranges, t.lines, p, "range");
-    log.anchor_ranges = std::move(ar);
-  }
-
+  if (has("truth.csv")) log.truth = ReadTruthCsv(path("truth.csv"));
+  if (has("anchor_ranges.csv")) log.anchor_ranges = ReadAnchorRangesCsv(path("anchor_ranges.csv"), log);
   if (has("motors.csv")) log.motors = ReadMotors(path("motors.csv"), path("log.yaml"), log.meta);
   return log;
 }

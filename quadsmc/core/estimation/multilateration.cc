@@ -48,154 +48,191 @@ struct Fit {
   int used{0};
 };
 
-// Solves with every anchor except `skip` (-1: none).
-Fit SolveSubset(std::span<const Vec3d> a, std::span<const double> d, int skip, const MultilaterationOptions& opt) {
-  Fit fit;
-  const int n = static_cast<int>(a.size());
-  auto used = [skip](int i) { return i != skip; };
+// The anchors a fit uses: all of `a` (positions [m], W) and `d` (ranges [m]) except `skip` (-1: none).
+struct AnchorSubset {
+  std::span<const Vec3d> a;
+  std::span<const double> d;
+  int skip{-1};
 
-  // Centroid and scatter S = sum (a_i - c)(a_i - c)^T of the used anchors.
-  Vec3d c = Vec3d::Zero();
+  int size() const { return static_cast<int>(a.size()); }
+  bool Used(int i) const { return i != skip; }
+  const Vec3d& Anchor(int i) const { return a[static_cast<std::size_t>(i)]; }
+  double Range(int i) const { return d[static_cast<std::size_t>(i)]; }
+};
+
+// The linearised ranges: subtracting the mean of |p - a_i|^2 = d_i^2 removes |p|^2 and leaves
+// 2 (a_i - c)^T p = b_i, with c the centroid; the normal matrix is 4 S, S = sum (a_i - c)(a_i - c)^T.
+struct LinearisedRanges {
+  int used{0};
+  Vec3d c{Vec3d::Zero()};
+  Mat3d S{Mat3d::Zero()};
+  Vec3d Atb{Vec3d::Zero()};
+};
+
+LinearisedRanges Linearise(const AnchorSubset& sub) {
+  LinearisedRanges lin;
   double mean_a2 = 0.0;
   double mean_d2 = 0.0;
-  for (int i = 0; i < n; ++i) {
-    if (!used(i)) continue;
-    c += a[static_cast<std::size_t>(i)];
-    mean_a2 += a[static_cast<std::size_t>(i)].squaredNorm();
-    mean_d2 += d[static_cast<std::size_t>(i)] * d[static_cast<std::size_t>(i)];
-    ++fit.used;
+  for (int i = 0; i < sub.size(); ++i) {
+    if (!sub.Used(i)) continue;
+    lin.c += sub.Anchor(i);
+    mean_a2 += sub.Anchor(i).squaredNorm();
+    mean_d2 += sub.Range(i) * sub.Range(i);
+    ++lin.used;
   }
+  if (lin.used < 4) return lin;
+  lin.c /= lin.used;
+  mean_a2 /= lin.used;
+  mean_d2 /= lin.used;
+  for (int i = 0; i < sub.size(); ++i) {
+    if (!sub.Used(i)) continue;
+    const Vec3d da = sub.Anchor(i) - lin.c;
+    lin.S += da * da.transpose();
+    const double di = sub.Range(i);
+    const double b = sub.Anchor(i).squaredNorm() - mean_a2 - di * di + mean_d2;
+    lin.Atb += 2.0 * da * b;
+  }
+  return lin;
+}
+
+// The anchors' shape from the scatter's eigenvalues (ascending), against opt.degeneracy_ratio.
+Geometry ClassifyGeometry(const Vec3d& lambda, const MultilaterationOptions& opt) {
+  const double ratio2 = opt.degeneracy_ratio * opt.degeneracy_ratio;
+  if (lambda(1) <= ratio2 * lambda(2)) return Geometry::kCollinear;
+  if (lambda(0) <= ratio2 * lambda(2)) return Geometry::kCoplanar;
+  return Geometry::kGeneral;
+}
+
+// The start of Gauss-Newton for coplanar anchors: the in-plane part from the rank-2 pseudo-inverse, the height
+// from the mean range, on the prior's side of the plane when the prior is off it (*side = +1 / -1), else on the
+// + side (*side = 0).
+Vec3d CoplanarGuess(const AnchorSubset& sub, const LinearisedRanges& lin,
+                    const Eigen::SelfAdjointEigenSolver<Mat3d>& eig, const Vec3d& lambda,
+                    const MultilaterationOptions& opt, double* side) {
+  const Vec3d normal = eig.eigenvectors().col(0);
+  const double extent = std::sqrt(lambda(2) / lin.used);
+  if (opt.has_prior) {
+    const double h_prior = normal.dot(opt.prior_p_W - lin.c);
+    if (std::abs(h_prior) > opt.degeneracy_ratio * extent) *side = h_prior > 0.0 ? 1.0 : -1.0;
+  }
+  Vec3d in_plane = Vec3d::Zero();
+  for (int j = 1; j < 3; ++j) {
+    const Vec3d u = eig.eigenvectors().col(j);
+    in_plane += u * (u.dot(lin.Atb) / (4.0 * lambda(j)));
+  }
+  in_plane += normal * normal.dot(lin.c);  // the plane passes through c
+  double h2 = 0.0;
+  for (int i = 0; i < sub.size(); ++i) {
+    if (!sub.Used(i)) continue;
+    const double di = sub.Range(i);
+    h2 += di * di - (in_plane - sub.Anchor(i)).squaredNorm();
+  }
+  h2 = std::max(h2 / lin.used, 0.0);
+  // Without a side, solve on the + side and report the mirror too.
+  return in_plane + (*side < 0.0 ? -1.0 : 1.0) * std::sqrt(h2) * normal;
+}
+
+// Sum over the used anchors of r_i^2, r_i = |q - a_i| - d_i.
+double SquaredResidualSum(const AnchorSubset& sub, const Vec3d& q) {
+  double c2 = 0.0;
+  for (int i = 0; i < sub.size(); ++i) {
+    if (!sub.Used(i)) continue;
+    const double r = (q - sub.Anchor(i)).norm() - sub.Range(i);
+    c2 += r * r;
+  }
+  return c2;
+}
+
+// Gauss-Newton on r_i = |p - a_i| - d_i with J_r_p = (p - a_i)^T / |p - a_i|, from *p.
+// A tiny Levenberg term keeps the 3x3 solve defined when the tag sits in
+// the plane of coplanar anchors (the normal direction is then flat).
+// Backtracking halves a step that increases the cost (large residuals, e.g.
+// an outlier, make plain Gauss-Newton overshoot); converged when the step
+// or the relative cost decrease is negligible. Returns whether it converged; *iterations counts the steps.
+bool GaussNewton(const AnchorSubset& sub, const MultilaterationOptions& opt, Vec3d* p, int* iterations) {
+  double cost_now = SquaredResidualSum(sub, *p);
+  for (*iterations = 1; *iterations <= opt.max_iterations; ++*iterations) {
+    Mat3d JtJ = Mat3d::Zero();
+    Vec3d Jtr = Vec3d::Zero();
+    for (int i = 0; i < sub.size(); ++i) {
+      if (!sub.Used(i)) continue;
+      const Vec3d diff = *p - sub.Anchor(i);
+      const double rho = std::max(diff.norm(), 1e-12);
+      const Vec3d J = diff / rho;
+      JtJ += J * J.transpose();
+      Jtr += J * (rho - sub.Range(i));
+    }
+    JtJ.diagonal().array() += 1e-12 * JtJ.trace();
+    Vec3d step = -JtJ.ldlt().solve(Jtr);
+    if (!step.allFinite()) return false;
+    double c_new = SquaredResidualSum(sub, *p + step);
+    for (int halvings = 0; c_new > cost_now && halvings < 30; ++halvings) {
+      step *= 0.5;
+      c_new = SquaredResidualSum(sub, *p + step);
+    }
+    *p += step;
+    const bool tiny_step = step.norm() < opt.step_tolerance;
+    const bool flat = cost_now - c_new <= 1e-12 * cost_now;
+    cost_now = std::min(cost_now, c_new);
+    if (tiny_step || flat) return true;
+  }
+  return false;
+}
+
+// The converged fit's normal matrix, sum of squared residuals and largest residual at fit->p.
+void FillResiduals(const AnchorSubset& sub, Fit* fit) {
+  for (int i = 0; i < sub.size(); ++i) {
+    if (!sub.Used(i)) continue;
+    const Vec3d diff = fit->p - sub.Anchor(i);
+    const double rho = std::max(diff.norm(), 1e-12);
+    const Vec3d J = diff / rho;
+    fit->JtJ += J * J.transpose();
+    const double r = rho - sub.Range(i);
+    fit->ssr += r * r;
+    fit->max_abs_residual = std::max(fit->max_abs_residual, std::abs(r));
+  }
+}
+
+// Solves with every anchor except `skip` (-1: none).
+Fit SolveSubset(std::span<const Vec3d> a, std::span<const double> d, int skip, const MultilaterationOptions& opt) {
+  const AnchorSubset sub{a, d, skip};
+  Fit fit;
+  const LinearisedRanges lin = Linearise(sub);
+  fit.used = lin.used;
   if (fit.used < 4) {
     fit.status = MultilaterationStatus::kTooFewAnchors;
     return fit;
   }
-  c /= fit.used;
-  mean_a2 /= fit.used;
-  mean_d2 /= fit.used;
-  Mat3d S = Mat3d::Zero();
-  Vec3d Atb = Vec3d::Zero();
-  for (int i = 0; i < n; ++i) {
-    if (!used(i)) continue;
-    const Vec3d da = a[static_cast<std::size_t>(i)] - c;
-    S += da * da.transpose();
-    // Linearised ranges: subtracting the mean of |p - a_i|^2 = d_i^2 removes
-    // |p|^2 and leaves 2 (a_i - c)^T p = b_i; the normal matrix is 4 S.
-    const double di = d[static_cast<std::size_t>(i)];
-    const double b = a[static_cast<std::size_t>(i)].squaredNorm() - mean_a2 - di * di + mean_d2;
-    Atb += 2.0 * da * b;
-  }
-  const Eigen::SelfAdjointEigenSolver<Mat3d> eig(S);  // ascending eigenvalues
+  const Eigen::SelfAdjointEigenSolver<Mat3d> eig(lin.S);  // ascending eigenvalues
   const Vec3d lambda = eig.eigenvalues().cwiseMax(0.0);
-  const double ratio2 = opt.degeneracy_ratio * opt.degeneracy_ratio;
-  Geometry geometry = Geometry::kGeneral;
-  if (lambda(1) <= ratio2 * lambda(2)) {
-    geometry = Geometry::kCollinear;
-  } else if (lambda(0) <= ratio2 * lambda(2)) {
-    geometry = Geometry::kCoplanar;
-  }
+  const Geometry geometry = ClassifyGeometry(lambda, opt);
   if (geometry == Geometry::kCollinear) {
     fit.status = MultilaterationStatus::kCollinearAnchors;
     return fit;
   }
-
-  // Initial guess.
-  Vec3d p;
-  Vec3d normal = eig.eigenvectors().col(0);
+  const Vec3d normal = eig.eigenvectors().col(0);
   double side = 0.0;  // +1 / -1: which side of the anchor plane the prior is on
+  Vec3d p;
   if (geometry == Geometry::kGeneral) {
-    p = (4.0 * S).ldlt().solve(Atb);
+    p = (4.0 * lin.S).ldlt().solve(lin.Atb);
     if (opt.has_prior) p = opt.prior_p_W;
   } else {
-    const double extent = std::sqrt(lambda(2) / fit.used);
-    if (opt.has_prior) {
-      const double h_prior = normal.dot(opt.prior_p_W - c);
-      if (std::abs(h_prior) > opt.degeneracy_ratio * extent) side = h_prior > 0.0 ? 1.0 : -1.0;
-    }
-    // In-plane part from the rank-2 pseudo-inverse; height from the mean range.
-    Vec3d in_plane = Vec3d::Zero();
-    for (int j = 1; j < 3; ++j) {
-      const Vec3d u = eig.eigenvectors().col(j);
-      in_plane += u * (u.dot(Atb) / (4.0 * lambda(j)));
-    }
-    in_plane += normal * normal.dot(c);  // the plane passes through c
-    double h2 = 0.0;
-    for (int i = 0; i < n; ++i) {
-      if (!used(i)) continue;
-      const double di = d[static_cast<std::size_t>(i)];
-      h2 += di * di - (in_plane - a[static_cast<std::size_t>(i)]).squaredNorm();
-    }
-    h2 = std::max(h2 / fit.used, 0.0);
-    // Without a side, solve on the + side and report the mirror too.
-    p = in_plane + (side < 0.0 ? -1.0 : 1.0) * std::sqrt(h2) * normal;
+    p = CoplanarGuess(sub, lin, eig, lambda, opt, &side);
   }
-
-  // Gauss-Newton on r_i = |p - a_i| - d_i with J_r_p = (p - a_i)^T / |p - a_i|.
-  // A tiny Levenberg term keeps the 3x3 solve defined when the tag sits in
-  // the plane of coplanar anchors (the normal direction is then flat).
-  // Backtracking halves a step that increases the cost (large residuals, e.g.
-  // an outlier, make plain Gauss-Newton overshoot); converged when the step
-  // or the relative cost decrease is negligible.
-  auto cost = [&](const Vec3d& q) {
-    double c2 = 0.0;
-    for (int i = 0; i < n; ++i) {
-      if (!used(i)) continue;
-      const double r = (q - a[static_cast<std::size_t>(i)]).norm() - d[static_cast<std::size_t>(i)];
-      c2 += r * r;
-    }
-    return c2;
-  };
-  bool converged = false;
-  double cost_now = cost(p);
-  for (fit.iterations = 1; fit.iterations <= opt.max_iterations; ++fit.iterations) {
-    Mat3d JtJ = Mat3d::Zero();
-    Vec3d Jtr = Vec3d::Zero();
-    for (int i = 0; i < n; ++i) {
-      if (!used(i)) continue;
-      const Vec3d diff = p - a[static_cast<std::size_t>(i)];
-      const double rho = std::max(diff.norm(), 1e-12);
-      const Vec3d J = diff / rho;
-      JtJ += J * J.transpose();
-      Jtr += J * (rho - d[static_cast<std::size_t>(i)]);
-    }
-    JtJ.diagonal().array() += 1e-12 * JtJ.trace();
-    Vec3d step = -JtJ.ldlt().solve(Jtr);
-    if (!step.allFinite()) break;
-    double c_new = cost(p + step);
-    for (int halvings = 0; c_new > cost_now && halvings < 30; ++halvings) {
-      step *= 0.5;
-      c_new = cost(p + step);
-    }
-    p += step;
-    const bool tiny_step = step.norm() < opt.step_tolerance;
-    const bool flat = cost_now - c_new <= 1e-12 * cost_now;
-    cost_now = std::min(cost_now, c_new);
-    if (tiny_step || flat) {
-      converged = true;
-      break;
-    }
-  }
+  const bool converged = GaussNewton(sub, opt, &p, &fit.iterations);
   if (!converged || !p.allFinite()) {
     fit.status = MultilaterationStatus::kNotConverged;
     fit.p = p;
     return fit;
   }
   if (geometry == Geometry::kCoplanar) {
-    const double h = normal.dot(p - c);
+    const double h = normal.dot(p - lin.c);
     if (side != 0.0 && h * side < 0.0) p -= 2.0 * h * normal;  // converged to the wrong mirror
-    fit.mirror = p - 2.0 * normal.dot(p - c) * normal;
+    fit.mirror = p - 2.0 * normal.dot(p - lin.c) * normal;
     if (side == 0.0) fit.status = MultilaterationStatus::kCoplanarAmbiguous;
   }
   fit.p = p;
-  for (int i = 0; i < n; ++i) {
-    if (!used(i)) continue;
-    const Vec3d diff = p - a[static_cast<std::size_t>(i)];
-    const double rho = std::max(diff.norm(), 1e-12);
-    const Vec3d J = diff / rho;
-    fit.JtJ += J * J.transpose();
-    const double r = rho - d[static_cast<std::size_t>(i)];
-    fit.ssr += r * r;
-    fit.max_abs_residual = std::max(fit.max_abs_residual, std::abs(r));
-  }
+  FillResiduals(sub, &fit);
   return fit;
 }
 

@@ -46,111 +46,146 @@ SampleDraw DrawSample(const SweepConfig& c, long index) {
   return d;
 }
 
+namespace {
+
+// Disturbances that several `vary` entries build together: one payload step (time and mass), one constant force
+// (x, y, z) and one constant torque.
+struct JointDisturbances {
+  Vec3d force_W_N{Vec3d::Zero()};
+  Vec3d torque_B_Nm{Vec3d::Zero()};
+  bool has_force{false};
+  bool has_torque{false};
+  double payload_t_s{0.0};
+  double payload_mass_kg{0.0};
+  bool has_payload{false};
+};
+
+// The vehicle's own quantities (a model step for mass and inertia); false for the other quantities.
+bool ApplyVehicleInput(const VariedInput& in, double x, double m0, Scenario* s) {
+  const bool pct = in.deviation.percent;
+  switch (in.quantity) {
+    case Quantity::kMass: {
+      // As the tuner's Monte-Carlo samples: the true vehicle differs from
+      // t = 0 on, the controller keeps the nominal model.
+      ModelStep step;
+      step.kind = ModelStep::Kind::kMass;
+      step.mass_delta_kg = pct ? x / 100.0 * m0 : x;
+      s->disturbances.model_steps.push_back(step);
+      return true;
+    }
+    case Quantity::kInertia: {
+      ModelStep step;
+      step.kind = ModelStep::Kind::kInertia;
+      step.inertia_delta_fraction = x / 100.0;
+      s->disturbances.model_steps.push_back(step);
+      return true;
+    }
+    case Quantity::kDrag:
+      // pct scales the whole drag (eq. 3's K and the rotor drag D); abs adds to K.
+      if (pct) {
+        s->vehicle.drag_Ns_per_m *= (1.0 + x / 100.0);
+        s->vehicle.rotor_drag_B_Ns_per_m *= (1.0 + x / 100.0);
+      } else {
+        s->vehicle.drag_Ns_per_m.array() += x;
+      }
+      return true;
+    case Quantity::kMotorMax:
+      if (s->vehicle.motor_limits_enabled) {
+        s->vehicle.motor_thrust_max_N =
+            pct ? s->vehicle.motor_thrust_max_N * (1.0 + x / 100.0) : s->vehicle.motor_thrust_max_N + x;
+      }
+      return true;
+    case Quantity::kMotorTimeConstant: {
+      double& tau = s->vehicle.motor_dynamics.time_constant_s;
+      tau = pct ? tau * (1.0 + x / 100.0) : tau + x;
+      return true;
+    }
+    case Quantity::kComputationDelay:
+      s->vehicle.computation_delay_periods += static_cast<int>(std::floor(x));
+      return true;
+    default:
+      return false;
+  }
+}
+
+// Disturbances and the start: gusts and the initial position go on the scenario, the joint ones into *joint.
+void ApplyDisturbanceInput(const SweepConfig& c, const SampleDraw& d, const VariedInput& in, double x, double m0,
+                           Scenario* s, JointDisturbances* joint) {
+  const bool pct = in.deviation.percent;
+  switch (in.quantity) {
+    case Quantity::kPayloadTime:
+      joint->payload_t_s = x;
+      joint->has_payload = true;
+      break;
+    case Quantity::kPayloadMass:
+      joint->payload_mass_kg = pct ? x / 100.0 * m0 : x;
+      joint->has_payload = true;
+      break;
+    case Quantity::kForceX:
+    case Quantity::kForceY:
+    case Quantity::kForceZ:
+      joint->force_W_N[static_cast<int>(in.quantity) - static_cast<int>(Quantity::kForceX)] = x;
+      joint->has_force = true;
+      break;
+    case Quantity::kTorqueX:
+    case Quantity::kTorqueY:
+    case Quantity::kTorqueZ:
+      joint->torque_B_Nm[static_cast<int>(in.quantity) - static_cast<int>(Quantity::kTorqueX)] = x;
+      joint->has_torque = true;
+      break;
+    case Quantity::kGustSigma: {
+      GustSpec g;
+      g.sigma_N = Vec3d::Constant(x);
+      g.correlation_time_s = c.gust_correlation_time_s;
+      g.seed = d.gust_seed;
+      s->disturbances.gusts_W.push_back(g);
+      break;
+    }
+    case Quantity::kInitX:
+    case Quantity::kInitY:
+    case Quantity::kInitZ:
+      s->initial_state.p_WB[static_cast<int>(in.quantity) - static_cast<int>(Quantity::kInitX)] += x;
+      break;
+    default:
+      break;
+  }
+}
+
+// The payload step (when it lands within the run), the force and the torque, after the model steps of the inputs.
+void AddJointDisturbances(const JointDisturbances& joint, Scenario* s) {
+  if (joint.has_payload && joint.payload_mass_kg != 0.0 && joint.payload_t_s < s->duration_s) {
+    ModelStep step;
+    step.kind = ModelStep::Kind::kMass;
+    step.t_s = joint.payload_t_s;
+    step.mass_delta_kg = joint.payload_mass_kg;
+    s->disturbances.model_steps.push_back(step);
+  }
+  if (joint.has_force) {
+    TimeProfile f;
+    f.amplitude = joint.force_W_N;
+    s->disturbances.forces_W.push_back(f);
+  }
+  if (joint.has_torque) {
+    TimeProfile t;
+    t.amplitude = joint.torque_B_Nm;
+    s->disturbances.torques_B.push_back(t);
+  }
+}
+
+}  // namespace
+
 Scenario BuildSampleScenario(const SweepConfig& c, const SampleDraw& d) {
   Scenario s = c.scenarios[static_cast<std::size_t>(d.base)];
   s.name = c.scenario_names[static_cast<std::size_t>(d.base)] + "/sample" + std::to_string(d.index);
   if (c.gains) s.gains = *c.gains;
   const double m0 = s.vehicle.mass_kg;
-  Vec3d force = Vec3d::Zero(), torque = Vec3d::Zero();
-  bool has_force = false, has_torque = false;
-  double payload_t = 0.0, payload_dm = 0.0;
-  bool has_payload = false;
+  JointDisturbances joint;
   for (std::size_t k = 0; k < c.inputs.size(); ++k) {
     const VariedInput& in = c.inputs[k];
     const double x = d.values[k];
-    const bool pct = in.deviation.percent;
-    switch (in.quantity) {
-      case Quantity::kMass: {
-        // As the tuner's Monte-Carlo samples: the true vehicle differs from
-        // t = 0 on, the controller keeps the nominal model.
-        ModelStep step;
-        step.kind = ModelStep::Kind::kMass;
-        step.mass_delta_kg = pct ? x / 100.0 * m0 : x;
-        s.disturbances.model_steps.push_back(step);
-        break;
-      }
-      case Quantity::kInertia: {
-        ModelStep step;
-        step.kind = ModelStep::Kind::kInertia;
-        step.inertia_delta_fraction = x / 100.0;
-        s.disturbances.model_steps.push_back(step);
-        break;
-      }
-      case Quantity::kDrag:
-        // pct scales the whole drag (eq. 3's K and the rotor drag D); abs adds to K.
-        if (pct) {
-          s.vehicle.drag_Ns_per_m *= (1.0 + x / 100.0);
-          s.vehicle.rotor_drag_B_Ns_per_m *= (1.0 + x / 100.0);
-        } else {
-          s.vehicle.drag_Ns_per_m.array() += x;
-        }
-        break;
-      case Quantity::kMotorMax:
-        if (s.vehicle.motor_limits_enabled) {
-          s.vehicle.motor_thrust_max_N =
-              pct ? s.vehicle.motor_thrust_max_N * (1.0 + x / 100.0) : s.vehicle.motor_thrust_max_N + x;
-        }
-        break;
-      case Quantity::kPayloadTime:
-        payload_t = x;
-        has_payload = true;
-        break;
-      case Quantity::kPayloadMass:
-        payload_dm = pct ? x / 100.0 * m0 : x;
-        has_payload = true;
-        break;
-      case Quantity::kForceX:
-      case Quantity::kForceY:
-      case Quantity::kForceZ:
-        force[static_cast<int>(in.quantity) - static_cast<int>(Quantity::kForceX)] = x;
-        has_force = true;
-        break;
-      case Quantity::kTorqueX:
-      case Quantity::kTorqueY:
-      case Quantity::kTorqueZ:
-        torque[static_cast<int>(in.quantity) - static_cast<int>(Quantity::kTorqueX)] = x;
-        has_torque = true;
-        break;
-      case Quantity::kGustSigma: {
-        GustSpec g;
-        g.sigma_N = Vec3d::Constant(x);
-        g.correlation_time_s = c.gust_correlation_time_s;
-        g.seed = d.gust_seed;
-        s.disturbances.gusts_W.push_back(g);
-        break;
-      }
-      case Quantity::kInitX:
-      case Quantity::kInitY:
-      case Quantity::kInitZ:
-        s.initial_state.p_WB[static_cast<int>(in.quantity) - static_cast<int>(Quantity::kInitX)] += x;
-        break;
-      case Quantity::kMotorTimeConstant: {
-        double& tau = s.vehicle.motor_dynamics.time_constant_s;
-        tau = pct ? tau * (1.0 + x / 100.0) : tau + x;
-        break;
-      }
-      case Quantity::kComputationDelay:
-        s.vehicle.computation_delay_periods += static_cast<int>(std::floor(x));
-        break;
-    }
+    if (!ApplyVehicleInput(in, x, m0, &s)) ApplyDisturbanceInput(c, d, in, x, m0, &s, &joint);
   }
-  if (has_payload && payload_dm != 0.0 && payload_t < s.duration_s) {
-    ModelStep step;
-    step.kind = ModelStep::Kind::kMass;
-    step.t_s = payload_t;
-    step.mass_delta_kg = payload_dm;
-    s.disturbances.model_steps.push_back(step);
-  }
-  if (has_force) {
-    TimeProfile f;
-    f.amplitude = force;
-    s.disturbances.forces_W.push_back(f);
-  }
-  if (has_torque) {
-    TimeProfile t;
-    t.amplitude = torque;
-    s.disturbances.torques_B.push_back(t);
-  }
+  AddJointDisturbances(joint, &s);
   if (c.random_sensor_seed && s.state == StateSource::kEstimated) s.estimation.seed = d.sensor_seed;
   return s;
 }

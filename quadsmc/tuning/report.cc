@@ -165,31 +165,29 @@ std::string ConvergenceText(const TuningOutcome& o, const ControllerTuning& t) {
   return what;
 }
 
-}  // namespace
+// The files the result depends on beside the config, by hash: export checks
+// that it is given the calibration the gains were tuned with.
+void EmitInputFiles(YAML::Emitter& y, const TuningConfig& c) {
+  y << YAML::Key << "vehicle" << YAML::Value << YAML::BeginMap << YAML::Key << "file" << YAML::Value
+    << c.vehicle_input.file << YAML::Key << "sha256" << YAML::Value << c.vehicle_input.sha256 << YAML::EndMap;
+  y << YAML::Key << "calibration" << YAML::Value;
+  if (const auto& cal = c.calibration_input) {
+    y << YAML::BeginMap << YAML::Key << "file" << YAML::Value << cal->file << YAML::Key << "sha256" << YAML::Value
+      << cal->sha256 << YAML::Key << "estimated_state_trajectories" << YAML::Value << c.calibrated_trajectories
+      << YAML::EndMap;
+  } else {
+    y << "none";
+  }
+}
 
-std::string GainsFileText(const TuningOutcome& o) {
-  YAML::Emitter y;
-  y.SetDoublePrecision(17);
-  y << YAML::BeginMap;
-  io::EmitGains(y, o.smc.tuned);
+// gains.yaml `provenance`: the tool, the inputs, the search and how the run went.
+void EmitProvenance(YAML::Emitter& y, const TuningOutcome& o) {
   y << YAML::Key << "provenance" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "tool" << YAML::Value << "quadsmc tune";
   y << YAML::Key << "tool_version" << YAML::Value << QUADSMC_VERSION;
   y << YAML::Key << "config" << YAML::Value << o.config.source;
   y << YAML::Key << "config_hash" << YAML::Value << "fnv1a64:" + HashHex(o.config.hash);
-  // The files the result depends on beside the config, by hash: export checks
-  // that it is given the calibration the gains were tuned with.
-  y << YAML::Key << "vehicle" << YAML::Value << YAML::BeginMap << YAML::Key << "file" << YAML::Value
-    << o.config.vehicle_input.file << YAML::Key << "sha256" << YAML::Value << o.config.vehicle_input.sha256
-    << YAML::EndMap;
-  y << YAML::Key << "calibration" << YAML::Value;
-  if (const auto& cal = o.config.calibration_input) {
-    y << YAML::BeginMap << YAML::Key << "file" << YAML::Value << cal->file << YAML::Key << "sha256" << YAML::Value
-      << cal->sha256 << YAML::Key << "estimated_state_trajectories" << YAML::Value << o.config.calibrated_trajectories
-      << YAML::EndMap;
-  } else {
-    y << "none";
-  }
+  EmitInputFiles(y, o.config);
   y << YAML::Key << "seed" << YAML::Value << o.config.search.seed;
   y << YAML::Key << "start_gains" << YAML::Value << o.config.start_name;
   y << YAML::Key << "algorithm" << YAML::Value << YAML::BeginSeq;
@@ -217,6 +215,24 @@ std::string GainsFileText(const TuningOutcome& o) {
   y << YAML::Key << "wall_time_s" << YAML::Value << o.wall_time_s;
   y << YAML::Key << "training_scenarios" << YAML::Value << YAML::Flow << o.training_names;
   y << YAML::EndMap;
+}
+
+// The held-out scenarios inline, so the file is self-contained; their gains
+// are left out: export flies them with this file's gains.
+void EmitHeldOutScenarios(YAML::Emitter& y, const TuningOutcome& o) {
+  y << YAML::Key << "scenarios" << YAML::Value << YAML::BeginSeq;
+  io::ScenarioWriteOptions wo;
+  wo.gains = false;
+  for (const Scenario& s : o.validation_scenarios) {
+    y << YAML::BeginMap << YAML::Key << "name" << YAML::Value << s.name << YAML::Key << "scenario" << YAML::Value;
+    io::EmitScenario(y, s, wo);
+    y << YAML::EndMap;
+  }
+  y << YAML::EndSeq;
+}
+
+// gains.yaml `validation`: the verdict export checks, the limits, and the held-out runs.
+void EmitValidation(YAML::Emitter& y, const TuningOutcome& o) {
   y << YAML::Key << "validation" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "beats_start" << YAML::Value << o.beats_start;
   // `verdict` is the machine-readable pass/fail that `export` checks (docs/export.md).
@@ -234,23 +250,17 @@ std::string GainsFileText(const TuningOutcome& o) {
     // (Monte-Carlo samples differ from it in drag and motor limits).
     y << YAML::Key << "vehicle" << YAML::Value;
     io::EmitVehicle(y, o.config.validation.vehicle);
-    // The held-out scenarios inline, so the file is self-contained; their gains
-    // are left out: export flies them with this file's gains.
-    y << YAML::Key << "scenarios" << YAML::Value << YAML::BeginSeq;
-    io::ScenarioWriteOptions wo;
-    wo.gains = false;
-    for (const Scenario& s : o.validation_scenarios) {
-      y << YAML::BeginMap << YAML::Key << "name" << YAML::Value << s.name << YAML::Key << "scenario" << YAML::Value;
-      io::EmitScenario(y, s, wo);
-      y << YAML::EndMap;
-    }
-    y << YAML::EndSeq;
+    EmitHeldOutScenarios(y, o);
     y << YAML::Key << "start" << YAML::Value;
     EmitEvaluation(y, *o.smc.valid_start, o.config.constraints);
     y << YAML::Key << "tuned" << YAML::Value;
     EmitEvaluation(y, *o.smc.valid_tuned, o.config.constraints);
   }
   y << YAML::EndMap;
+}
+
+// gains.yaml `cost`: the cost's settings and the training costs before and after.
+void EmitTrainingCost(YAML::Emitter& y, const TuningOutcome& o) {
   y << YAML::Key << "cost" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "aggregate" << YAML::Value << AggregationName(o.config.cost.aggregation);
   y << YAML::Key << "tracking" << YAML::Value << (o.config.cost.tracking == TrackingNorm::kIae ? "iae" : "ise");
@@ -260,6 +270,73 @@ std::string GainsFileText(const TuningOutcome& o) {
   y << YAML::Key << "training_tuned" << YAML::Value;
   EmitEvaluation(y, o.smc.train_tuned, o.config.constraints);
   y << YAML::EndMap;
+}
+
+nlohmann::json EvaluationJson(const Evaluation& e) {
+  nlohmann::json x;
+  x["objective"] = e.objective;
+  x["penalised"] = e.penalised;
+  x["violation"] = e.violation;
+  x["diverged_runs"] = e.diverged_runs;
+  for (int i = 0; i < kNumTerms; ++i) x["terms"][TermNames()[i]] = e.mean_terms[i];
+  return x;
+}
+
+// One controller of the comparison: its costs on the comparison's set and every search.
+nlohmann::json ControllerJson(const TuningOutcome& o, const ControllerTuning& t) {
+  nlohmann::json x;
+  x["controller"] = t.controller;
+  x["start_gains"] = t.start_name;
+  x["searches"] = t.runs.size();
+  x["evaluations"] = t.evaluations;
+  x["set"] = o.has_validation ? "held-out" : "training";
+  x["best"] = t.best;
+  x["median"] = t.median;
+  x["worst"] = t.worst;
+  x["start"] = o.has_validation ? t.valid_start->penalised : t.train_start.penalised;
+  x["returned"] = t.chosen >= 0 ? "search" : "start";
+  x["returned_cost"] = o.has_validation ? t.valid_tuned->penalised : t.train_tuned.penalised;
+  x["converged"] = t.converged;
+  for (const SearchRun& r : t.runs) {
+    nlohmann::json k;
+    k["seed"] = r.seed;
+    k["evaluations"] = r.search.evaluations;
+    k["converged"] = r.search.converged;
+    k["training_penalised"] = r.train_tuned.penalised;
+    if (r.valid_tuned) k["held_out_penalised"] = r.valid_tuned->penalised;
+    k["worse_than_start"] = r.worse_than_start;
+    if (r.worse_than_start) k["why"] = r.why;
+    x["runs"].push_back(k);
+  }
+  return x;
+}
+
+// The comparison: every controller, every search, and the verdicts.
+nlohmann::json ComparisonJson(const TuningOutcome& o) {
+  nlohmann::json c;
+  c["controllers"].push_back(ControllerJson(o, o.smc));
+  for (const ControllerTuning& t : o.contenders) c["controllers"].push_back(ControllerJson(o, t));
+  for (const ComparisonVerdict& v : o.comparison) {
+    c["verdicts"].push_back({{"a", v.a},
+                             {"b", v.b},
+                             {"significant", v.significant},
+                             {"winner", v.winner},
+                             {"median_gap", v.median_gap},
+                             {"text", v.text}});
+  }
+  return c;
+}
+
+}  // namespace
+
+std::string GainsFileText(const TuningOutcome& o) {
+  YAML::Emitter y;
+  y.SetDoublePrecision(17);
+  y << YAML::BeginMap;
+  io::EmitGains(y, o.smc.tuned);
+  EmitProvenance(y, o);
+  EmitValidation(y, o);
+  EmitTrainingCost(y, o);
   y << YAML::EndMap;
   return "# Written by quadsmc tune; readable by `quadsmc simulate --gains` and `quadsmc export --gains`.\n" +
          std::string(y.c_str()) + "\n";
@@ -288,20 +365,11 @@ nlohmann::json SummaryJson(const TuningOutcome& o) {
   const auto& space = *o.smc.space;
   const auto values = space.ValuesOf(o.smc.tuned);
   for (int i = 0; i < space.size(); ++i) j["tuned"][space.parameters()[i].Label()] = values[i];
-  auto ev = [&](const Evaluation& e) {
-    nlohmann::json x;
-    x["objective"] = e.objective;
-    x["penalised"] = e.penalised;
-    x["violation"] = e.violation;
-    x["diverged_runs"] = e.diverged_runs;
-    for (int i = 0; i < kNumTerms; ++i) x["terms"][TermNames()[i]] = e.mean_terms[i];
-    return x;
-  };
-  j["training"]["start"] = ev(o.smc.train_start);
-  j["training"]["tuned"] = ev(o.smc.train_tuned);
+  j["training"]["start"] = EvaluationJson(o.smc.train_start);
+  j["training"]["tuned"] = EvaluationJson(o.smc.train_tuned);
   if (o.has_validation) {
-    j["validation"]["start"] = ev(*o.smc.valid_start);
-    j["validation"]["tuned"] = ev(*o.smc.valid_tuned);
+    j["validation"]["start"] = EvaluationJson(*o.smc.valid_start);
+    j["validation"]["tuned"] = EvaluationJson(*o.smc.valid_tuned);
   }
   for (const auto& st : o.smc.search.stages) {
     j["stages"].push_back({{"algorithm", st.algorithm}, {"evaluations", st.evaluations}, {"constrained", st.constrained},
@@ -310,46 +378,7 @@ nlohmann::json SummaryJson(const TuningOutcome& o) {
   j["converged"] = o.smc.converged;
   j["convergence"] = ConvergenceText(o, o.smc);
   j["time_limited"] = o.time_limited;
-  // The comparison: every controller, every search, and the verdicts.
-  auto controller = [&](const ControllerTuning& t) {
-    nlohmann::json x;
-    x["controller"] = t.controller;
-    x["start_gains"] = t.start_name;
-    x["searches"] = t.runs.size();
-    x["evaluations"] = t.evaluations;
-    x["set"] = o.has_validation ? "held-out" : "training";
-    x["best"] = t.best;
-    x["median"] = t.median;
-    x["worst"] = t.worst;
-    x["start"] = o.has_validation ? t.valid_start->penalised : t.train_start.penalised;
-    x["returned"] = t.chosen >= 0 ? "search" : "start";
-    x["returned_cost"] = o.has_validation ? t.valid_tuned->penalised : t.train_tuned.penalised;
-    x["converged"] = t.converged;
-    for (const SearchRun& r : t.runs) {
-      nlohmann::json k;
-      k["seed"] = r.seed;
-      k["evaluations"] = r.search.evaluations;
-      k["converged"] = r.search.converged;
-      k["training_penalised"] = r.train_tuned.penalised;
-      if (r.valid_tuned) k["held_out_penalised"] = r.valid_tuned->penalised;
-      k["worse_than_start"] = r.worse_than_start;
-      if (r.worse_than_start) k["why"] = r.why;
-      x["runs"].push_back(k);
-    }
-    return x;
-  };
-  if (o.config.compare.enabled) {
-    j["comparison"]["controllers"].push_back(controller(o.smc));
-    for (const ControllerTuning& t : o.contenders) j["comparison"]["controllers"].push_back(controller(t));
-    for (const ComparisonVerdict& v : o.comparison) {
-      j["comparison"]["verdicts"].push_back({{"a", v.a},
-                                             {"b", v.b},
-                                             {"significant", v.significant},
-                                             {"winner", v.winner},
-                                             {"median_gap", v.median_gap},
-                                             {"text", v.text}});
-    }
-  }
+  if (o.config.compare.enabled) j["comparison"] = ComparisonJson(o);
   return j;
 }
 

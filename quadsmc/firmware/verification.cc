@@ -130,13 +130,37 @@ CppRuns FlyCpp(const Scenario& sc, const Law& law, const SimulationOptions& o) {
   return CppRuns{Fly(sc, cascade, o), Fly(sc, RoundedInputCascade(cascade), o)};
 }
 
-}  // namespace
+// One entry of `validation.scenarios`: a name, {scenario: NAME} / {name: NAME}, or an inline scenario map.
+void ReadValidationEntry(const YAML::Node& e, const std::string& field, const std::string& gains_file,
+                         const std::string& base_dir, ValidationSet* set) {
+  if (e.IsScalar()) {
+    set->names.push_back(e.Scalar());
+    set->scenarios.push_back(ReadNamed(e.Scalar(), gains_file, e, field));
+  } else if (e.IsMap() && e["scenario"] && e["scenario"].IsMap()) {
+    // Inline, as the tuner writes its held-out scenarios; its gains (if any) are replaced later.
+    Scenario sc = io::ParseScenario(e["scenario"], gains_file, base_dir, field + ".scenario");
+    if (e["name"]) {
+      if (!e["name"].IsScalar())
+        throw io::InputError(gains_file, e["name"].Mark().line + 1, field + ".name", "expected a string");
+      sc.name = e["name"].Scalar();
+    }
+    set->names.push_back(sc.name);
+    set->scenarios.push_back(sc);
+  } else if (e.IsMap() && (e["scenario"] || e["name"])) {
+    const YAML::Node n = e["scenario"] ? e["scenario"] : e["name"];
+    if (!n.IsScalar()) throw io::InputError(gains_file, n.Mark().line + 1, field, "expected a scenario name");
+    set->names.push_back(n.Scalar());
+    set->scenarios.push_back(ReadNamed(n.Scalar(), gains_file, n, field + ".scenario"));
+  } else {
+    throw io::InputError(gains_file, e.Mark().line + 1, field,
+                         "expected a scenario name, a map with 'scenario' (a name or an inline scenario map)");
+  }
+}
 
-ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation,
-                                  const std::string& gains_file, const std::optional<VehicleParams>& vehicle_override) {
-  ValidationSet set;
+// The scenarios of `validation.scenarios`, else the defaults; returns the line of each entry (0: a default).
+std::vector<int> ReadValidationList(const YAML::Node& validation, const std::string& gains_file, ValidationSet* set) {
   const std::string base_dir = std::filesystem::path(gains_file).parent_path().string();
-  std::vector<int> lines;  // of each entry, for the consistency errors below
+  std::vector<int> lines;
   if (validation && validation.IsMap() && validation["scenarios"]) {
     const YAML::Node seq = validation["scenarios"];
     const int line = seq.Mark().line + 1;
@@ -145,78 +169,80 @@ ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node
     }
     for (std::size_t i = 0; i < seq.size(); ++i) {
       const YAML::Node e = seq[i];
-      const std::string field = "validation.scenarios[" + std::to_string(i) + "]";
-      if (e.IsScalar()) {
-        set.names.push_back(e.Scalar());
-        set.scenarios.push_back(ReadNamed(e.Scalar(), gains_file, e, field));
-      } else if (e.IsMap() && e["scenario"] && e["scenario"].IsMap()) {
-        // Inline, as the tuner writes its held-out scenarios; its gains (if any) are replaced below.
-        Scenario sc = io::ParseScenario(e["scenario"], gains_file, base_dir, field + ".scenario");
-        if (e["name"]) {
-          if (!e["name"].IsScalar())
-            throw io::InputError(gains_file, e["name"].Mark().line + 1, field + ".name", "expected a string");
-          sc.name = e["name"].Scalar();
-        }
-        set.names.push_back(sc.name);
-        set.scenarios.push_back(sc);
-      } else if (e.IsMap() && (e["scenario"] || e["name"])) {
-        const YAML::Node n = e["scenario"] ? e["scenario"] : e["name"];
-        if (!n.IsScalar()) throw io::InputError(gains_file, n.Mark().line + 1, field, "expected a scenario name");
-        set.names.push_back(n.Scalar());
-        set.scenarios.push_back(ReadNamed(n.Scalar(), gains_file, n, field + ".scenario"));
-      } else {
-        throw io::InputError(gains_file, e.Mark().line + 1, field,
-                             "expected a scenario name, a map with 'scenario' (a name or an inline scenario map)");
-      }
+      ReadValidationEntry(e, "validation.scenarios[" + std::to_string(i) + "]", gains_file, base_dir, set);
       lines.push_back(e.Mark().line + 1);
     }
   } else {
     for (const auto& name : DefaultValidationScenarios()) {
-      set.names.push_back(name);
-      set.scenarios.push_back(io::ReadScenario(name));
+      set->names.push_back(name);
+      set->scenarios.push_back(io::ReadScenario(name));
       lines.push_back(0);
     }
   }
-  const bool declared = validation && validation.IsMap() && validation["vehicle"];
+  return lines;
+}
+
+// The vehicle the exported controller is built for: --vehicle, else the gains file's validation.vehicle, else the
+// first scenario's.
+void ChooseControllerVehicle(const YAML::Node& validation, const std::string& gains_file,
+                             const std::optional<VehicleParams>& vehicle_override, bool declared, ValidationSet* set) {
   if (vehicle_override) {
-    set.controller_vehicle = *vehicle_override;
-    set.vehicle_source = "--vehicle (" + vehicle_override->name + ")";
+    set->controller_vehicle = *vehicle_override;
+    set->vehicle_source = "--vehicle (" + vehicle_override->name + ")";
   } else if (declared) {
-    set.controller_vehicle = io::ParseVehicle(validation["vehicle"], gains_file, "validation.vehicle");
-    set.vehicle_source = "the gains file's validation.vehicle (" + set.controller_vehicle.name + ")";
+    set->controller_vehicle = io::ParseVehicle(validation["vehicle"], gains_file, "validation.vehicle");
+    set->vehicle_source = "the gains file's validation.vehicle (" + set->controller_vehicle.name + ")";
   } else {
-    set.controller_vehicle = set.scenarios.front().vehicle;
-    set.vehicle_source = "the validation scenarios' vehicle (" + set.controller_vehicle.name + ")";
+    set->controller_vehicle = set->scenarios.front().vehicle;
+    set->vehicle_source = "the validation scenarios' vehicle (" + set->controller_vehicle.name + ")";
   }
+}
+
+// One export serves one timing and one vehicle: each scenario gets the gains (and the --vehicle) and must match the
+// first one's loop timing, and its vehicle when no controller vehicle was given.
+void CheckOneExportServesAll(const ControllerGains& gains, const std::string& gains_file,
+                             const std::optional<VehicleParams>& vehicle_override, bool declared,
+                             const std::vector<int>& lines, ValidationSet* set) {
   const auto params = [&](const Scenario& sc) {
-    return MakeControllerParams(gains, set.controller_vehicle, sc.rates, CascadeSettingsOf(sc));
+    return MakeControllerParams(gains, set->controller_vehicle, sc.rates, CascadeSettingsOf(sc));
   };
-  const quadsmc_controller_params p0 = params(set.scenarios.front());
-  for (std::size_t i = 0; i < set.scenarios.size(); ++i) {
-    Scenario& sc = set.scenarios[i];
+  const quadsmc_controller_params p0 = params(set->scenarios.front());
+  for (std::size_t i = 0; i < set->scenarios.size(); ++i) {
+    Scenario& sc = set->scenarios[i];
     const std::string field = lines[i] > 0 ? "validation.scenarios[" + std::to_string(i) + "]" : "validation.scenarios";
     sc.gains = gains;
     if (vehicle_override) sc.vehicle = *vehicle_override;
     if (sc.trajectory.attitude_only()) {
       throw io::InputError(gains_file, lines[i], field,
-                           "scenario '" + set.names[i] + "' is attitude-only; export validates the full cascade");
+                           "scenario '" + set->names[i] + "' is attitude-only; export validates the full cascade");
     }
     const quadsmc_controller_params p = params(sc);
     if (!SameTiming(p.timing, p0.timing)) {
       throw io::InputError(gains_file, lines[i], field,
-                           "scenarios '" + set.names.front() + "' and '" + set.names[i] +
+                           "scenarios '" + set->names.front() + "' and '" + set->names[i] +
                                "' differ in loop rates or attitude-reference settings; one export serves one timing");
     }
     if (!vehicle_override && !declared) {
       const quadsmc_controller_params own = MakeControllerParams(gains, sc.vehicle, sc.rates, CascadeSettingsOf(sc));
       if (!SameVehicle(own.vehicle, p0.vehicle)) {
         throw io::InputError(gains_file, lines[i], field,
-                             "scenarios '" + set.names.front() + "' and '" + set.names[i] +
+                             "scenarios '" + set->names.front() + "' and '" + set->names[i] +
                                  "' differ in vehicle; one export serves one vehicle (use --vehicle, or declare the "
                                  "controller's vehicle in validation.vehicle)");
       }
     }
   }
+}
+
+}  // namespace
+
+ValidationSet ValidationScenarios(const ControllerGains& gains, const YAML::Node& validation,
+                                  const std::string& gains_file, const std::optional<VehicleParams>& vehicle_override) {
+  ValidationSet set;
+  const std::vector<int> lines = ReadValidationList(validation, gains_file, &set);  // for the consistency errors
+  const bool declared = validation && validation.IsMap() && validation["vehicle"];
+  ChooseControllerVehicle(validation, gains_file, vehicle_override, declared, &set);
+  CheckOneExportServesAll(gains, gains_file, vehicle_override, declared, lines, &set);
   return set;
 }
 

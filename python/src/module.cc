@@ -178,46 +178,44 @@ struct TuneBridge {
   std::atomic<bool> stop{false};
 };
 
-py::dict Tune(py::handle config_obj, const py::object& out_dir, int threads, const py::object& progress, bool resume) {
-  const tuning::TuningConfig config = LoadTuningConfig(config_obj);
-  std::string out;
-  if (!out_dir.is_none()) out = PathOrName(out_dir, "out");
-  if (resume && out.empty()) throw py::value_error("resume=True needs out= (the history file lives there)");
-  if (threads < -1) throw py::value_error("threads must be >= 0 (0: all cores), or -1 for the config's value");
+// The search's progress callback (on the worker thread): hands the report to the Python thread and waits for it.
+void ReportThroughBridge(TuneBridge& bridge, int evals, double best, double elapsed) {
+  std::unique_lock<std::mutex> lock(bridge.m);
+  bridge.evaluations = evals;
+  bridge.best_cost = best;
+  bridge.elapsed_s = elapsed;
+  bridge.has_report = true;
+  bridge.cv.notify_all();
+  bridge.cv.wait(lock, [&] { return !bridge.has_report; });
+}
 
-  TuneBridge bridge;
-  tuning::TuningRunOptions run;
-  run.threads = threads;
-  run.stop = &bridge.stop;
-  run.resume = resume;
-  if (!out.empty()) run.history_path = (fs::path(out) / "history.txt").string();
-  if (!progress.is_none()) {
-    run.progress = [&bridge](int evals, double best, double elapsed) {
-      std::unique_lock<std::mutex> lock(bridge.m);
-      bridge.evaluations = evals;
-      bridge.best_cost = best;
-      bridge.elapsed_s = elapsed;
-      bridge.has_report = true;
-      bridge.cv.notify_all();
-      bridge.cv.wait(lock, [&] { return !bridge.has_report; });
-    };
-  }
-
-  std::optional<tuning::TuningOutcome> outcome;
-  std::exception_ptr error;
-  std::thread worker([&] {
-    try {
-      outcome.emplace(tuning::RunTuning(config, run));
-    } catch (...) {
-      error = std::current_exception();
-    }
-    std::lock_guard<std::mutex> lock(bridge.m);
-    bridge.done = true;
-    bridge.cv.notify_all();
-  });
-
-  bool interrupted_by_user = false;
+// What the Python thread saw while the search ran: a Ctrl-C, or an exception of the callback to raise afterwards.
+struct PythonSideEvents {
+  bool interrupted_by_user{false};
   std::optional<py::error_already_set> callback_error;
+};
+
+// Calls the Python callback for a report; False (or an exception) from it asks the search to stop.
+void CallProgress(const py::object& progress, TuneBridge& bridge, int evals, double best, double elapsed,
+                  PythonSideEvents* events) {
+  if (bridge.stop.load()) return;
+  try {
+    const py::object keep_going = progress(evals, best, elapsed);
+    if (!keep_going.is_none() && !keep_going.cast<bool>()) bridge.stop.store(true);
+  } catch (py::error_already_set& e) {
+    if (e.matches(PyExc_KeyboardInterrupt)) {
+      events->interrupted_by_user = true;
+    } else {
+      events->callback_error.emplace(std::move(e));
+    }
+    bridge.stop.store(true);
+  }
+}
+
+// On the Python thread, until the worker is done: relays each report to `progress` and watches for signals (the
+// GIL released while waiting).
+PythonSideEvents ServeBridge(TuneBridge& bridge, const py::object& progress) {
+  PythonSideEvents events;
   for (;;) {
     bool report = false, done = false;
     int evals = 0;
@@ -233,19 +231,7 @@ py::dict Tune(py::handle config_obj, const py::object& out_dir, int threads, con
       elapsed = bridge.elapsed_s;
     }
     if (report) {
-      if (!bridge.stop.load()) {
-        try {
-          const py::object keep_going = progress(evals, best, elapsed);
-          if (!keep_going.is_none() && !keep_going.cast<bool>()) bridge.stop.store(true);
-        } catch (py::error_already_set& e) {
-          if (e.matches(PyExc_KeyboardInterrupt)) {
-            interrupted_by_user = true;
-          } else {
-            callback_error.emplace(std::move(e));
-          }
-          bridge.stop.store(true);
-        }
-      }
+      CallProgress(progress, bridge, evals, best, elapsed, &events);
       std::lock_guard<std::mutex> lock(bridge.m);
       bridge.has_report = false;
       bridge.cv.notify_all();
@@ -253,22 +239,19 @@ py::dict Tune(py::handle config_obj, const py::object& out_dir, int threads, con
     if (PyErr_CheckSignals() != 0) {
       if (PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
         PyErr_Clear();
-        interrupted_by_user = true;
+        events.interrupted_by_user = true;
       } else {
-        callback_error.emplace();  // takes the pending exception
+        events.callback_error.emplace();  // takes the pending exception
       }
       bridge.stop.store(true);
     }
     if (done) break;
   }
-  {
-    py::gil_scoped_release release;
-    worker.join();
-  }
-  if (callback_error) throw std::move(*callback_error);
-  if (error) std::rethrow_exception(error);
+  return events;
+}
 
-  const tuning::TuningOutcome& o = *outcome;
+// The dict tune() returns; writes the outputs into `out` first when one is given.
+py::dict TuneResult(const tuning::TuningOutcome& o, const std::string& out, bool interrupted_by_user) {
   std::string plot_note;
   if (!out.empty()) {
     py::gil_scoped_release release;
@@ -286,6 +269,47 @@ py::dict Tune(py::handle config_obj, const py::object& out_dir, int threads, con
   result["out"] = out.empty() ? py::object(py::none()) : py::object(py::str(out));
   result["note"] = plot_note;
   return result;
+}
+
+py::dict Tune(py::handle config_obj, const py::object& out_dir, int threads, const py::object& progress, bool resume) {
+  const tuning::TuningConfig config = LoadTuningConfig(config_obj);
+  std::string out;
+  if (!out_dir.is_none()) out = PathOrName(out_dir, "out");
+  if (resume && out.empty()) throw py::value_error("resume=True needs out= (the history file lives there)");
+  if (threads < -1) throw py::value_error("threads must be >= 0 (0: all cores), or -1 for the config's value");
+
+  TuneBridge bridge;
+  tuning::TuningRunOptions run;
+  run.threads = threads;
+  run.stop = &bridge.stop;
+  run.resume = resume;
+  if (!out.empty()) run.history_path = (fs::path(out) / "history.txt").string();
+  if (!progress.is_none()) {
+    run.progress = [&bridge](int evals, double best, double elapsed) {
+      ReportThroughBridge(bridge, evals, best, elapsed);
+    };
+  }
+
+  std::optional<tuning::TuningOutcome> outcome;
+  std::exception_ptr error;
+  std::thread worker([&] {
+    try {
+      outcome.emplace(tuning::RunTuning(config, run));
+    } catch (...) {
+      error = std::current_exception();
+    }
+    std::lock_guard<std::mutex> lock(bridge.m);
+    bridge.done = true;
+    bridge.cv.notify_all();
+  });
+  PythonSideEvents events = ServeBridge(bridge, progress);
+  {
+    py::gil_scoped_release release;
+    worker.join();
+  }
+  if (events.callback_error) throw std::move(*events.callback_error);
+  if (error) std::rethrow_exception(error);
+  return TuneResult(*outcome, out, events.interrupted_by_user);
 }
 
 py::dict Calibrate(py::handle log_dir, py::handle out_path, const std::string& method, const py::object& report) {

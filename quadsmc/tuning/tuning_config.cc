@@ -323,8 +323,7 @@ void ParseDivergence(io::YamlMap& root, DivergenceLimits* divergence) {
   if (auto d = root.GetOptionalMap("divergence")) {
     divergence->max_tilt_rad = d->GetPositive("max_tilt_deg", 150.0) * M_PI / 180.0;
     divergence->max_position_error_m = d->GetPositive("max_position_error_m", divergence->max_position_error_m);
-    divergence->max_angular_rate_radps =
-        d->GetPositive("max_angular_rate_radps", divergence->max_angular_rate_radps);
+    divergence->max_angular_rate_radps = d->GetPositive("max_angular_rate_radps", divergence->max_angular_rate_radps);
     d->Finish();
   }
 }
@@ -354,8 +353,7 @@ void ParseCostFloors(io::YamlMap& m, NormalisationFloors* nf) {
 
 void ParseCost(io::YamlMap& root, CostSettings* cost) {
   if (auto m = root.GetOptionalMap("cost")) {
-    cost->tracking =
-        m->GetChoice("tracking", {"iae", "ise"}, "iae") == "iae" ? TrackingNorm::kIae : TrackingNorm::kIse;
+    cost->tracking = m->GetChoice("tracking", {"iae", "ise"}, "iae") == "iae" ? TrackingNorm::kIae : TrackingNorm::kIse;
     const std::string agg = m->GetChoice("aggregate", {"mean", "worst", "cvar"}, "mean");
     cost->aggregation = agg == "mean" ? Aggregation::kMean : agg == "worst" ? Aggregation::kWorst : Aggregation::kCvar;
     cost->cvar_alpha = m->GetDouble("cvar_alpha", cost->cvar_alpha);

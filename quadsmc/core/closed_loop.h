@@ -67,18 +67,14 @@ QUADSMC_AVX2_CLONE void Rk4StepsAvx2(Stepper& rk4, Rhs rhs, PlantVector& x, doub
 }
 #endif
 
-}  // namespace closed_loop_detail
-
-/// Runs scenario `sc` (validated by the caller) with flight controller `fc`,
-/// starting from the controller memory `*memory` and leaving the memory of the
-/// end of the run there (what a controller accumulates, such as estimator
-/// diagnostics or recorded sensor data, is read from it afterwards).
+/// The closed loop of SimulateClosedLoop; `avx2` picks the AVX2 build of the RK4 steps.
+/// Inlined into both builds of the loop below.
 template <class FlightController>
-SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt,
-                                    typename FlightController::Memory* memory_io) {
+[[gnu::always_inline]] inline SimulationResult RunClosedLoop(const Scenario& sc, const FlightController& fc,
+                                                             const SimulationOptions& opt,
+                                                             typename FlightController::Memory* memory_io,
+                                                             [[maybe_unused]] bool avx2) {
   namespace odeint = boost::numeric::odeint;
-  using closed_loop_detail::QuaternionWxyz;
-  using closed_loop_detail::ReorthonormaliseFlat;
   const double dt = 1.0 / sc.rates.inner_hz;
   const int outer_every = static_cast<int>(std::lround(sc.rates.inner_hz / sc.rates.outer_hz));
   const long n_steps = std::lround(sc.duration_s * sc.rates.inner_hz);
@@ -133,7 +129,6 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   // functor the stepper inlines. Same arithmetic as `system`, bit for bit.
   // The plant step is most of a run's instructions: on a CPU with AVX2 it
   // takes the AVX2 build, with the same result (quadsmc/core/cpu_dispatch.h).
-  [[maybe_unused]] const bool avx2 = UseAvx2();
   const auto rk4_steps = [&](auto rhs, double t, double h) {
 #if QUADSMC_HAS_AVX2_CLONES
     if (avx2) {
@@ -304,6 +299,33 @@ SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& 
   result.metrics = metrics.Finish();
   result.final_state = Unpack(x);
   return result;
+}
+
+#if QUADSMC_HAS_AVX2_CLONES
+/// The whole loop built for AVX2 and flattened: the plant step, the cascade's
+/// inner step and the loop body in one function, the state in registers
+/// across them, no dispatch inside. The same bits (quadsmc/core/cpu_dispatch.h).
+template <class FlightController>
+QUADSMC_AVX2_CLONE SimulationResult RunClosedLoopAvx2(const Scenario& sc, const FlightController& fc,
+                                                      const SimulationOptions& opt,
+                                                      typename FlightController::Memory* memory_io) {
+  return RunClosedLoop(sc, fc, opt, memory_io, true);
+}
+#endif
+
+}  // namespace closed_loop_detail
+
+/// Runs scenario `sc` (validated by the caller) with flight controller `fc`,
+/// starting from the controller memory `*memory` and leaving the memory of the
+/// end of the run there (what a controller accumulates, such as estimator
+/// diagnostics or recorded sensor data, is read from it afterwards).
+template <class FlightController>
+SimulationResult SimulateClosedLoop(const Scenario& sc, const FlightController& fc, const SimulationOptions& opt,
+                                    typename FlightController::Memory* memory_io) {
+#if QUADSMC_HAS_AVX2_CLONES
+  if (UseAvx2()) return closed_loop_detail::RunClosedLoopAvx2(sc, fc, opt, memory_io);
+#endif
+  return closed_loop_detail::RunClosedLoop(sc, fc, opt, memory_io, false);
 }
 
 /// Runs scenario `sc` (validated by the caller) with flight controller `fc`

@@ -91,12 +91,12 @@ namespace smc_detail {
 [[gnu::always_inline]] inline InnerLoopOutput InnerLaw(const SmcInnerGains& g, const Mat3d& J, const RigidBodyState& x,
                                                        const AttitudeReference& ref) {
   const Vec3d& w = x.w_WB_B;
-  const Mat3d R_e = TransposeTimes(ref.R_WD, x.R_WB);       // eq. (14)
-  const Vec3d w_d_in_B = TransposeTimes(R_e, ref.w_WD_D);   // R_e^T w_d
-  const Vec3d e_w = w - w_d_in_B;                           // eq. (15)
-  const Vec3d e_R = g.epsilon * VeeOfAntisymmetrised(R_e);  // eq. (20)
-  const Vec3d s = g.beta.cwiseProduct(e_R) + e_w;           // eq. (21)
-  const Vec3d de_R = ErrorRate(R_e, e_w, g.epsilon);        // eq. (23)
+  const Mat3d R_e = TransposeTimes(ref.R_WD, x.R_WB);                                                 // eq. (14)
+  const Vec3d w_d_in_B = TransposeTimes(R_e, ref.w_WD_D);                                             // R_e^T w_d
+  const Vec3d e_w = w - w_d_in_B;                                                                     // eq. (15)
+  const Vec3d e_R = g.epsilon * VeeOfAntisymmetrised(R_e);                                            // eq. (20)
+  const Vec3d s = g.beta.cwiseProduct(e_R) + e_w;                                                     // eq. (21)
+  const Vec3d de_R = ErrorRate(R_e, e_w, g.epsilon);                                                  // eq. (23)
   const Vec3d reach = -g.lambda.cwiseProduct(s) - g.gamma.cwiseProduct(Sat(s.cwiseQuotient(g.phi)));  // eq. (22)
   const Vec3d dw_required = -g.beta.cwiseProduct(de_R) - e_w.cross(w_d_in_B) + TransposeTimes(R_e, ref.dw_WD_D) + reach;
   InnerLoopOutput out;
@@ -109,8 +109,8 @@ namespace smc_detail {
 
 #if QUADSMC_HAS_AVX2_CLONES
 // The same law built for AVX2: the same bits (quadsmc/core/cpu_dispatch.h).
-QUADSMC_AVX2_CLONE inline InnerLoopOutput InnerLawAvx2(const SmcInnerGains& g, const Mat3d& J,
-                                                       const RigidBodyState& x, const AttitudeReference& ref) {
+QUADSMC_AVX2_CLONE inline InnerLoopOutput InnerLawAvx2(const SmcInnerGains& g, const Mat3d& J, const RigidBodyState& x,
+                                                       const AttitudeReference& ref) {
   return InnerLaw(g, J, x, ref);
 }
 #endif

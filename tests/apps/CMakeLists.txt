@@ -1,5 +1,5 @@
 find_package(nlohmann_json 3.10 REQUIRED)
-quadsmc_add_test(cli_test SOURCES cli_test.cc LIBS nlohmann_json::nlohmann_json)
+quadsmc_add_test(cli_test SOURCES cli_test.cc LIBS nlohmann_json::nlohmann_json COST 70)
 target_compile_definitions(cli_test PRIVATE QUADSMC_BIN="$<TARGET_FILE:quadsmc>")
 add_dependencies(cli_test quadsmc)
 quadsmc_add_test(paper_tables_test SOURCES paper_tables_test.cc LIBS quadsmc::commands)
@@ -10,7 +10,7 @@ add_test(NAME walkthrough_own_vehicle
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/walkthrough_test.sh $<TARGET_FILE:quadsmc>
                  ${PROJECT_SOURCE_DIR}/examples/own_vehicle ${CMAKE_CURRENT_SOURCE_DIR}/data/walkthrough_tune.yaml
                  ${CMAKE_CURRENT_BINARY_DIR}/walkthrough_out)
-set_tests_properties(walkthrough_own_vehicle PROPERTIES TIMEOUT 300)
-quadsmc_add_test(malformed_input_test SOURCES malformed_input_test.cc)
+set_tests_properties(walkthrough_own_vehicle PROPERTIES TIMEOUT 300 COST 55)
+quadsmc_add_test(malformed_input_test SOURCES malformed_input_test.cc COST 30)
 target_compile_definitions(malformed_input_test PRIVATE QUADSMC_BIN="$<TARGET_FILE:quadsmc>")
 add_dependencies(malformed_input_test quadsmc)

@@ -1,6 +1,7 @@
-foreach(t imu_model_test uwb_model_test range_kf_test multilateration_test ekf_jacobian_test
-          ekf_consistency_test complementary_filter_test allocation_test)
+foreach(t imu_model_test uwb_model_test range_kf_test multilateration_test ekf_jacobian_test allocation_test)
   quadsmc_add_test(${t} SOURCES ${t}.cc LIBS quadsmc::core)
 endforeach()
+quadsmc_add_test(ekf_consistency_test SOURCES ekf_consistency_test.cc LIBS quadsmc::core COST 100)
+quadsmc_add_test(complementary_filter_test SOURCES complementary_filter_test.cc LIBS quadsmc::core COST 40)
 # The estimators in the closed loop (reads the built-in experiment scenarios).
-quadsmc_add_test(in_loop_test SOURCES in_loop_test.cc LIBS quadsmc::io)
+quadsmc_add_test(in_loop_test SOURCES in_loop_test.cc LIBS quadsmc::io COST 60)

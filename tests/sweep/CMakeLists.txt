@@ -4,5 +4,5 @@ if(QUADSMC_HAVE_MPI)
   add_test(NAME sweep_mpi_identical
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_sweep_test.sh $<TARGET_FILE:quadsmc> ${QUADSMC_MPIEXEC}
                    ${CMAKE_CURRENT_SOURCE_DIR}/data/mixed_paths.yaml ${CMAKE_CURRENT_BINARY_DIR}/mpi_out)
-  set_tests_properties(sweep_mpi_identical PROPERTIES TIMEOUT 300)
+  set_tests_properties(sweep_mpi_identical PROPERTIES TIMEOUT 300 COST 70)
 endif()

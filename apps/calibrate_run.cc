@@ -31,6 +31,18 @@ std::string PickMethod(const CalibrateOptions& o) {
   throw io::InputError(o.log_dir, 0, "", "flight-log folder holds neither imu.csv nor uwb.csv");
 }
 
+// The files each method reads; the others are still checked, but not held
+// (the IMU rows of a 1 h survey log would be most of its memory).
+io::FlightLogParts PartsOf(const std::string& method) {
+  io::FlightLogParts keep;
+  keep.imu = method != "survey";
+  keep.uwb = method == "survey" || method == "flight";
+  keep.truth = method == "survey" || method == "vehicle";
+  keep.anchor_ranges = method == "flight";
+  keep.motors = method == "vehicle";
+  return keep;
+}
+
 std::string DefaultReportPath(const std::string& out) {
   fs::path p(out);
   if (p.extension() == ".yaml" || p.extension() == ".yml") p.replace_extension();
@@ -56,7 +68,7 @@ RobustLoss ParseRobustLoss(const std::string& text, const std::string& flag) {
 CalibrateSummary RunCalibrate(const CalibrateOptions& o) {
   if (o.out_path.empty()) throw io::InputError("--out", 0, "out", "an output path is required");
   const std::string method = PickMethod(o);
-  const io::FlightLog log = io::ReadFlightLog(o.log_dir);
+  const io::FlightLog log = io::ReadFlightLog(o.log_dir, PartsOf(method));
   CalibrateSummary s;
   s.method = method;
   s.out_path = o.out_path;

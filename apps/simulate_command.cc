@@ -100,22 +100,25 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   SimulationResult r;
   if (excitation) {
     // The identification flight: true state in the loop, motion-capture
-    // noise on the pose; its log is made whole, then written.
-    calibration::ExcitationFlight f = calibration::FlyExcitationScenario(sc, ExcitationOptions(o));
-    r = std::move(f.result);
-    record = std::move(f.record);
-    std::vector<LogRow> every_step = std::move(r.log);
-    r.log.clear();
-    for (std::size_t k = 0; k < every_step.size(); k += static_cast<std::size_t>(log_every)) {
-      r.log.push_back(every_step[k]);
-    }
-    io::WriteFlightLog(f.log, staged.File("flight_log"));
-    io::WriteFileAtomic(staged.File("log.csv"), io::LogToCsv(r.log));
+    // noise on the pose; its log is written as the run makes it.
+    const calibration::ExcitationLogOptions eo = ExcitationOptions(o);
+    io::SimulationLogWriter::Options wo;
+    wo.log_csv_path = staged.File("log.csv");
+    wo.log_csv_every = log_every;
+    wo.flight_log_dir = staged.File("flight_log");
+    wo.com_offset_B_m = eo.com_offset_B_m;
+    wo.mixer.emplace(sc.vehicle.arm_length_m, sc.vehicle.yaw_moment_per_thrust_m);
+    io::SimulationLogWriter writer(wo);
+    r = calibration::StreamExcitationFlight(sc, eo, writer);
+    writer.Finish(sc.estimation, sc.vehicle, sc.name, calibration::ExcitationLogNotes(sc));
   } else {
     // The log and the sensor samples are written as the run makes them:
     // memory does not grow with the duration.
-    io::SimulationLogWriter writer({staged.File("log.csv"), with_sensors ? log_every : 1L,
-                                    with_sensors ? staged.File("flight_log") : std::string()});
+    io::SimulationLogWriter::Options wo;
+    wo.log_csv_path = staged.File("log.csv");
+    wo.log_csv_every = with_sensors ? log_every : 1L;
+    wo.flight_log_dir = with_sensors ? staged.File("flight_log") : std::string();
+    io::SimulationLogWriter writer(wo);
     so.log_sink = &writer;
     record.sink = &writer;
     r = with_sensors ? SimulateEstimated(sc, so, &record, sc.state == StateSource::kEstimated) : Simulate(sc, so);

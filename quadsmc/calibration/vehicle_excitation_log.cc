@@ -80,15 +80,60 @@ ExcitationFlight FlyExcitationScenario(const Scenario& scenario, const Excitatio
   f.log = io::MakeFlightLog(f.record, f.scenario.estimation, vehicle.gravity_mps2, f.scenario.name);
   io::AddMotorCommands(f.log, f.result.log, vehicle, o.com_offset_B_m);
 
-  // Motion-capture noise on the pose (its own stream).
-  estimation::Rng rng(~(4 * o.seed + 3));  // not the anchors' stream (4 seed + 3)
+  MotionCaptureNoise noise(o);
   for (auto& pose : *f.log.truth) {
-    pose.p_WB += o.pose_noise_m * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
-    const Vec3d dtheta = o.pose_noise_rad * Vec3d(rng.Normal(), rng.Normal(), rng.Normal());
-    pose.q_WB = (pose.q_WB * Eigen::Quaterniond(ExpSO3(dtheta))).normalized();
+    const TruthRow noisy = noise.Apply(TruthRow{pose.t, pose.p_WB, pose.q_WB});
+    pose.p_WB = noisy.p_WB;
+    pose.q_WB = noisy.q_WB;
   }
-  f.log.meta.notes["vehicle"] = vehicle.name;
+  for (const auto& [key, text] : ExcitationLogNotes(f.scenario)) f.log.meta.notes[key] = text;
   return f;
+}
+
+MotionCaptureNoise::MotionCaptureNoise(const ExcitationLogOptions& o)
+    : sigma_m_(o.pose_noise_m),
+      sigma_rad_(o.pose_noise_rad),
+      rng_(~(4 * o.seed + 3)) {}  // not the anchors' stream (4 seed + 3)
+
+TruthRow MotionCaptureNoise::Apply(const TruthRow& pose) {
+  TruthRow out = pose;
+  out.p_WB += sigma_m_ * Vec3d(rng_.Normal(), rng_.Normal(), rng_.Normal());
+  const Vec3d dtheta = sigma_rad_ * Vec3d(rng_.Normal(), rng_.Normal(), rng_.Normal());
+  out.q_WB = (pose.q_WB * Eigen::Quaterniond(ExpSO3(dtheta))).normalized();
+  return out;
+}
+
+namespace {
+
+// Hands the samples on to `next`, the truth poses with the motion-capture noise.
+class NoisyTruthSink final : public SensorSink {
+ public:
+  NoisyTruthSink(SensorSink& next, const ExcitationLogOptions& o) : next_(next), noise_(o) {}
+  void Imu(const estimation::ImuSample& s) override { next_.Imu(s); }
+  void Uwb(const estimation::UwbRange& r) override { next_.Uwb(r); }
+  void Truth(const TruthRow& x) override { next_.Truth(noise_.Apply(x)); }
+
+ private:
+  SensorSink& next_;
+  MotionCaptureNoise noise_;
+};
+
+}  // namespace
+
+SimulationResult StreamExcitationFlight(const Scenario& scenario, const ExcitationLogOptions& o,
+                                        io::SimulationLogWriter& writer) {
+  SimulationOptions so;
+  so.record_log = true;
+  so.log_rate_hz = scenario.rates.inner_hz;  // every applied command
+  so.log_sink = &writer;
+  NoisyTruthSink truth(writer, o);
+  SensorRecord record;
+  record.sink = &truth;
+  return SimulateEstimated(scenario, so, &record, /*feed_estimate=*/false);
+}
+
+std::map<std::string, std::string> ExcitationLogNotes(const Scenario& scenario) {
+  return {{"vehicle", scenario.vehicle.name}};
 }
 
 ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const ExcitationLogOptions& o) {

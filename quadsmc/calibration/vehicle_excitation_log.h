@@ -6,12 +6,16 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
+#include <string>
 
 #include "quadsmc/core/estimation/estimated_state_controller.h"
+#include "quadsmc/core/estimation/random.h"
 #include "quadsmc/core/scenario.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/core/trajectory.h"
 #include "quadsmc/io/flight_log.h"
+#include "quadsmc/io/sim_flight_log.h"
 
 namespace quadsmc::calibration {
 
@@ -57,6 +61,34 @@ struct ExcitationFlight {
 /// the true state, recording its sensors, and builds the log: motion-capture
 /// noise and the centre-of-mass offset from `options`.
 ExcitationFlight FlyExcitationScenario(const Scenario& scenario, const ExcitationLogOptions& options);
+
+/// The motion-capture noise of the excitation log (`options`' pose noise, a
+/// stream of its own seeded from options.seed), one pose at a time in time
+/// order: the poses FlyExcitationScenario writes to truth.csv.
+class MotionCaptureNoise {
+ public:
+  explicit MotionCaptureNoise(const ExcitationLogOptions& options);
+  /// `pose` with the next draw of position and attitude noise.
+  TruthRow Apply(const TruthRow& pose);
+
+ private:
+  double sigma_m_, sigma_rad_;
+  estimation::Rng rng_;
+};
+
+/// FlyExcitationScenario without holding the flight: the log rows (every
+/// control step) and sensor samples go to `writer` as the run makes them,
+/// truth with MotionCaptureNoise. Make `writer` with the options' centre of
+/// mass offset and the vehicle's mixer, and call
+/// writer.Finish(scenario.estimation, scenario.vehicle, scenario.name,
+/// ExcitationLogNotes(scenario)) after; the files are those of
+/// FlyExcitationScenario's log, byte for byte. Returns the result (metrics,
+/// no log rows).
+SimulationResult StreamExcitationFlight(const Scenario& scenario, const ExcitationLogOptions& options,
+                                        io::SimulationLogWriter& writer);
+
+/// The notes the excitation log adds to log.yaml (the vehicle's name).
+std::map<std::string, std::string> ExcitationLogNotes(const Scenario& scenario);
 
 /// Flies ExcitationScenario(vehicle, options) and builds the log.
 ExcitationFlight SimulateExcitationFlight(const VehicleParams& vehicle, const ExcitationLogOptions& options = {});

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 
@@ -18,10 +19,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-int ToId(double v, const CsvTable& t, std::size_t row, const std::string& field) {
-  if (v != std::floor(v) || std::abs(v) > 1e9) {
-    throw InputError(t.path, t.lines[row], field, "anchor id must be an integer");
-  }
+int ToId(double v, const CsvRowReader& r, const std::string& field) {
+  if (v != std::floor(v) || std::abs(v) > 1e9) throw InputError(r.path(), r.line(), field, "anchor id must be an integer");
   return static_cast<int>(v);
 }
 
@@ -29,31 +28,48 @@ void CheckRange(double r, const std::string& path, int line, const std::string& 
   if (r < 0.0) throw InputError(path, line, field, "negative range " + ExactNumber(r) + " m");
 }
 
-// Ranges in millimetres (or centimetres) show up as an implausible median.
-template <typename Rows>
-void CheckRangeMagnitude(const Rows& ranges, const std::vector<int>& lines, const std::string& path,
-                         const std::string& field) {
-  std::vector<double> r(ranges.begin(), ranges.end());
-  const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
-  std::nth_element(r.begin(), mid, r.end());
-  if (*mid > kMaxPlausibleMedianRange) {
-    int first_line = lines.empty() ? 0 : lines.front();
-    for (std::size_t i = 0; i < ranges.size(); ++i) {
-      if (ranges[i] > kMaxPlausibleMedianRange) {
-        first_line = lines[i];
-        break;
-      }
+double Median(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// "The median of the values is above `limit`", decided by counting as the rows
+// stream past: the median (element n/2 of the sorted values) is above the limit
+// exactly when at least n - n/2 values are. The median itself is computed only
+// for the message.
+class MedianAboveCheck {
+ public:
+  explicit MedianAboveCheck(double limit) : limit_(limit) {}
+  void Add(double v, int line) {
+    ++n_;
+    if (v > limit_) {
+      ++above_;
+      if (first_line_ == 0) first_line_ = line;
     }
-    std::ostringstream s;
-    s << "median range is " << *mid << " m (> " << kMaxPlausibleMedianRange
-      << " m): ranges must be in metres, not millimetres";
-    throw InputError(path, first_line, field, s.str());
   }
+  bool Failed() const { return n_ > 0 && above_ >= n_ - n_ / 2; }
+  int first_line() const { return first_line_; }
+
+ private:
+  double limit_;
+  std::size_t n_{0}, above_{0};
+  int first_line_{0};
+};
+
+// Ranges in millimetres (or centimetres) show up as an implausible median.
+[[noreturn]] void FailRangeMagnitude(double median, const std::string& path, int line, const std::string& field) {
+  std::ostringstream s;
+  s << "median range is " << median << " m (> " << kMaxPlausibleMedianRange
+    << " m): ranges must be in metres, not millimetres";
+  throw InputError(path, line, field, s.str());
 }
 
 // motors.csv: T1..T4 [N] per motor, or u1..u4 = (T [N], M_B [N m]) mapped to
-// per-motor thrusts with the mixer of log.yaml (eq. 5 inverted).
-std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& log_yaml, const LogMetadata& meta) {
+// per-motor thrusts with the mixer of log.yaml (eq. 5 inverted). Each checked
+// row goes to `fn`; returns whether the file gave u1..u4.
+bool ForEachMotorRow(const std::string& p, const std::string& log_yaml, const LogMetadata& meta,
+                     const std::function<void(const MotorCommand&)>& fn) {
   const std::vector<std::string> header = CsvHeader(p);
   const auto has_all = [&](const std::vector<std::string>& names) {
     return std::all_of(names.begin(), names.end(), [&](const std::string& n) {
@@ -74,18 +90,13 @@ std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& lo
   // Neither set complete: let the reader name the first missing per-motor column
   // unless the file started a u1..u4 set.
   const bool use_u = has_u || (!has_t && std::find(header.begin(), header.end(), "u1") != header.end());
-  const CsvTable t = ReadCsv(p, use_u ? inputs : per_motor);
-  CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
+  CsvRowReader t(p, use_u ? inputs : per_motor, TimeOrder::kStrictlyIncreasing);
   const MotorMixer mixer(*meta.arm_length_m, *meta.yaw_moment_per_thrust_m);
-  std::vector<MotorCommand> out;
-  out.reserve(t.rows.size());
-  std::vector<double> all;
-  all.reserve(4 * t.rows.size());
-  for (std::size_t i = 0; i < t.rows.size(); ++i) {
-    const auto& r = t.rows[i];
+  while (t.Next()) {
+    const auto& r = t.row();
     MotorCommand c;
     c.t = r[0];
-    c.line = t.lines[i];
+    c.line = t.line();
     const Eigen::Vector4d v(r[1], r[2], r[3], r[4]);
     if (use_u) {
       if (v[0] < 0.0) throw InputError(p, c.line, "u1", "negative total thrust " + ExactNumber(v[0]) + " N");
@@ -98,18 +109,144 @@ std::vector<MotorCommand> ReadMotors(const std::string& p, const std::string& lo
       }
       c.thrust_N = v;
     }
+    fn(c);
+  }
+  return use_u;
+}
+
+// motors.csv checked, its rows kept in `out` if given.
+void ReadMotors(const std::string& p, const std::string& log_yaml, const LogMetadata& meta,
+                std::vector<MotorCommand>* out) {
+  MedianAboveCheck magnitude(kMaxPlausibleMotorThrust);
+  int first_line = 0;
+  const bool use_u = ForEachMotorRow(p, log_yaml, meta, [&](const MotorCommand& c) {
+    if (first_line == 0) first_line = c.line;
+    for (int k = 0; k < 4; ++k) magnitude.Add(std::abs(c.thrust_N[k]), c.line);
+    if (out != nullptr) out->push_back(c);
+  });
+  if (!magnitude.Failed()) return;
+  // A bad file: read it again for the median of the message.
+  std::vector<double> all;
+  ForEachMotorRow(p, log_yaml, meta, [&](const MotorCommand& c) {
     for (int k = 0; k < 4; ++k) all.push_back(std::abs(c.thrust_N[k]));
-    out.push_back(c);
+  });
+  std::ostringstream s;
+  s << "median motor thrust is " << Median(std::move(all)) << " N (> " << kMaxPlausibleMotorThrust
+    << " N): commands must be thrusts in newtons, not PWM microseconds or grams";
+  throw InputError(p, first_line, use_u ? "u1" : "T1", s.str());
+}
+
+// uwb.csv: each checked row to `fn`. Rows of one time stamp are consecutive
+// (time never goes back): a repeated anchor is looked for among them only.
+void ForEachUwbRow(const std::string& p, const FlightLog& log, const std::function<void(const UwbRange&)>& fn) {
+  CsvRowReader t(p, {"t", "anchor", "range"}, TimeOrder::kNonDecreasing);
+  std::vector<UwbRange> same_time;  // the rows of the current time stamp
+  while (t.Next()) {
+    UwbRange u;
+    u.t = t.row()[0];
+    u.anchor = ToId(t.row()[1], t, "anchor");
+    u.range = t.row()[2];
+    u.line = t.line();
+    if (log.AnchorIndex(u.anchor) < 0) {
+      throw InputError(p, u.line, "anchor", "anchor id " + std::to_string(u.anchor) + " is not in anchors.yaml");
+    }
+    CheckRange(u.range, p, u.line, "range");
+    if (!same_time.empty() && same_time.back().t != u.t) same_time.clear();
+    for (auto prev = same_time.rbegin(); prev != same_time.rend(); ++prev) {
+      if (prev->anchor == u.anchor) {
+        throw InputError(p, u.line, "anchor",
+                         "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) +
+                             " s (line " + std::to_string(prev->line) + "): a repeated row");
+      }
+    }
+    same_time.push_back(u);
+    fn(u);
   }
-  const auto mid = all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2);
-  std::nth_element(all.begin(), mid, all.end());
-  if (*mid > kMaxPlausibleMotorThrust) {
-    std::ostringstream s;
-    s << "median motor thrust is " << *mid << " N (> " << kMaxPlausibleMotorThrust
-      << " N): commands must be thrusts in newtons, not PWM microseconds or grams";
-    throw InputError(p, t.lines.front(), use_u ? "u1" : "T1", s.str());
+}
+
+void ReadUwb(const std::string& p, FlightLog& log, bool keep) {
+  MedianAboveCheck magnitude(kMaxPlausibleMedianRange);
+  if (keep) log.uwb.reserve(CsvRowCountBound(p, 3));
+  ForEachUwbRow(p, log, [&](const UwbRange& u) {
+    magnitude.Add(u.range, u.line);
+    if (keep) log.uwb.push_back(u);
+  });
+  if (!magnitude.Failed()) return;
+  std::vector<double> ranges;
+  ForEachUwbRow(p, log, [&](const UwbRange& u) { ranges.push_back(u.range); });
+  FailRangeMagnitude(Median(std::move(ranges)), p, magnitude.first_line(), "range");
+}
+
+void ReadImu(const std::string& p, FlightLog& log, bool keep) {
+  CsvRowReader t(p, {"t", "gx", "gy", "gz", "ax", "ay", "az"}, TimeOrder::kStrictlyIncreasing);
+  if (keep) log.imu.reserve(CsvRowCountBound(p, 7));
+  while (t.Next()) {
+    if (!keep) continue;
+    const auto& r = t.row();
+    ImuSample s;
+    s.t = r[0];
+    s.w_m_B = {r[1], r[2], r[3]};
+    s.a_m_B = {r[4], r[5], r[6]};
+    log.imu.push_back(s);
   }
-  return out;
+}
+
+void ReadTruth(const std::string& p, FlightLog& log, bool keep) {
+  CsvRowReader t(p, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"}, TimeOrder::kStrictlyIncreasing);
+  std::vector<TruthPose> truth;
+  if (keep) truth.reserve(CsvRowCountBound(p, 8));
+  while (t.Next()) {
+    const auto& r = t.row();
+    TruthPose pose;
+    pose.t = r[0];
+    pose.p_WB = {r[1], r[2], r[3]};
+    Eigen::Quaterniond q(r[4], r[5], r[6], r[7]);
+    const double n = q.norm();
+    if (std::abs(n - 1.0) > kQuaternionNormTol) {
+      std::ostringstream s;
+      s << "quaternion norm is " << n << ", expected a unit quaternion (|q| - 1 within " << kQuaternionNormTol << ")";
+      throw InputError(p, t.line(), "qw", s.str());
+    }
+    pose.q_WB = q.normalized();
+    if (keep) truth.push_back(pose);
+  }
+  if (keep) log.truth = std::move(truth);
+}
+
+// anchor_ranges.csv: each checked row to `fn`.
+void ForEachAnchorRangeRow(const std::string& p, const FlightLog& log,
+                           const std::function<void(const AnchorRange&, int line)>& fn) {
+  CsvRowReader t(p, {"t", "a", "b", "range"}, TimeOrder::kNonDecreasing);
+  while (t.Next()) {
+    AnchorRange x;
+    x.t = t.row()[0];
+    x.a = ToId(t.row()[1], t, "a");
+    x.b = ToId(t.row()[2], t, "b");
+    x.range = t.row()[3];
+    for (const auto& [id, field] : {std::pair{x.a, "a"}, std::pair{x.b, "b"}}) {
+      if (log.AnchorIndex(id) < 0) {
+        throw InputError(p, t.line(), field, "anchor id " + std::to_string(id) + " is not in anchors.yaml");
+      }
+    }
+    if (x.a == x.b) throw InputError(p, t.line(), "b", "an anchor-to-anchor range needs two different anchors");
+    CheckRange(x.range, p, t.line(), "range");
+    fn(x, t.line());
+  }
+}
+
+void ReadAnchorRanges(const std::string& p, FlightLog& log, bool keep) {
+  MedianAboveCheck magnitude(kMaxPlausibleMedianRange);
+  std::vector<AnchorRange> ar;
+  ForEachAnchorRangeRow(p, log, [&](const AnchorRange& x, int line) {
+    magnitude.Add(x.range, line);
+    if (keep) ar.push_back(x);
+  });
+  if (magnitude.Failed()) {
+    std::vector<double> ranges;
+    ForEachAnchorRangeRow(p, log, [&](const AnchorRange& x, int) { ranges.push_back(x.range); });
+    FailRangeMagnitude(Median(std::move(ranges)), p, magnitude.first_line(), "range");
+  }
+  if (keep) log.anchor_ranges = std::move(ar);
 }
 
 LogMetadata ReadLogYaml(const std::string& path) {
@@ -177,7 +314,9 @@ std::vector<AnchorPrior> ReadAnchorsYaml(const std::string& path) {
   return out;
 }
 
-FlightLog ReadFlightLog(const std::string& folder) {
+FlightLog ReadFlightLog(const std::string& folder) { return ReadFlightLog(folder, FlightLogParts{}); }
+
+FlightLog ReadFlightLog(const std::string& folder, const FlightLogParts& keep) {
   FlightLog log;
   log.folder = folder;
   const fs::path dir(folder);
@@ -190,102 +329,19 @@ FlightLog ReadFlightLog(const std::string& folder) {
 
   if (has("log.yaml")) log.meta = ReadLogYaml(path("log.yaml"));
   if (has("anchors.yaml")) log.anchors = ReadAnchorsYaml(path("anchors.yaml"));
-
-  if (has("imu.csv")) {
-    const CsvTable t = ReadCsv(path("imu.csv"), {"t", "gx", "gy", "gz", "ax", "ay", "az"});
-    CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
-    log.imu.reserve(t.rows.size());
-    for (const auto& r : t.rows) {
-      ImuSample s;
-      s.t = r[0];
-      s.w_m_B = {r[1], r[2], r[3]};
-      s.a_m_B = {r[4], r[5], r[6]};
-      log.imu.push_back(s);
-    }
-  }
-
+  if (has("imu.csv")) ReadImu(path("imu.csv"), log, keep.imu);
   if (has("uwb.csv")) {
-    const std::string p = path("uwb.csv");
     if (log.anchors.empty()) throw InputError(path("anchors.yaml"), 0, "", "missing: uwb.csv needs anchors.yaml");
-    const CsvTable t = ReadCsv(p, {"t", "anchor", "range"});
-    CheckTimeOrder(t, TimeOrder::kNonDecreasing);
-    std::vector<double> ranges;
-    ranges.reserve(t.rows.size());
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      UwbRange u;
-      u.t = t.rows[i][0];
-      u.anchor = ToId(t.rows[i][1], t, i, "anchor");
-      u.range = t.rows[i][2];
-      u.line = t.lines[i];
-      if (log.AnchorIndex(u.anchor) < 0) {
-        throw InputError(p, u.line, "anchor", "anchor id " + std::to_string(u.anchor) + " is not in anchors.yaml");
-      }
-      CheckRange(u.range, p, u.line, "range");
-      // Rows of one time stamp are consecutive (time never goes back): look back over them only.
-      for (auto prev = log.uwb.rbegin(); prev != log.uwb.rend() && prev->t == u.t; ++prev) {
-        if (prev->anchor == u.anchor) {
-          throw InputError(p, u.line, "anchor",
-                           "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) +
-                               " s (line " + std::to_string(prev->line) + "): a repeated row");
-        }
-      }
-      ranges.push_back(u.range);
-      log.uwb.push_back(u);
-    }
-    CheckRangeMagnitude(ranges, t.lines, p, "range");
+    ReadUwb(path("uwb.csv"), log, keep.uwb);
   }
-
-  if (has("truth.csv")) {
-    const std::string p = path("truth.csv");
-    const CsvTable t = ReadCsv(p, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"});
-    CheckTimeOrder(t, TimeOrder::kStrictlyIncreasing);
-    std::vector<TruthPose> truth;
-    truth.reserve(t.rows.size());
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      const auto& r = t.rows[i];
-      TruthPose pose;
-      pose.t = r[0];
-      pose.p_WB = {r[1], r[2], r[3]};
-      Eigen::Quaterniond q(r[4], r[5], r[6], r[7]);
-      const double n = q.norm();
-      if (std::abs(n - 1.0) > kQuaternionNormTol) {
-        std::ostringstream s;
-        s << "quaternion norm is " << n << ", expected a unit quaternion (|q| - 1 within " << kQuaternionNormTol << ")";
-        throw InputError(p, t.lines[i], "qw", s.str());
-      }
-      pose.q_WB = q.normalized();
-      truth.push_back(pose);
-    }
-    log.truth = std::move(truth);
+  if (has("truth.csv")) ReadTruth(path("truth.csv"), log, keep.truth);
+  if (has("anchor_ranges.csv")) ReadAnchorRanges(path("anchor_ranges.csv"), log, keep.anchor_ranges);
+  if (has("motors.csv")) {
+    std::vector<MotorCommand> motors;
+    if (keep.motors) motors.reserve(CsvRowCountBound(path("motors.csv"), 5));
+    ReadMotors(path("motors.csv"), path("log.yaml"), log.meta, keep.motors ? &motors : nullptr);
+    if (keep.motors) log.motors = std::move(motors);
   }
-
-  if (has("anchor_ranges.csv")) {
-    const std::string p = path("anchor_ranges.csv");
-    const CsvTable t = ReadCsv(p, {"t", "a", "b", "range"});
-    CheckTimeOrder(t, TimeOrder::kNonDecreasing);
-    std::vector<AnchorRange> ar;
-    std::vector<double> ranges;
-    for (std::size_t i = 0; i < t.rows.size(); ++i) {
-      AnchorRange x;
-      x.t = t.rows[i][0];
-      x.a = ToId(t.rows[i][1], t, i, "a");
-      x.b = ToId(t.rows[i][2], t, i, "b");
-      x.range = t.rows[i][3];
-      for (const auto& [id, field] : {std::pair{x.a, "a"}, std::pair{x.b, "b"}}) {
-        if (log.AnchorIndex(id) < 0) {
-          throw InputError(p, t.lines[i], field, "anchor id " + std::to_string(id) + " is not in anchors.yaml");
-        }
-      }
-      if (x.a == x.b) throw InputError(p, t.lines[i], "b", "an anchor-to-anchor range needs two different anchors");
-      CheckRange(x.range, p, t.lines[i], "range");
-      ranges.push_back(x.range);
-      ar.push_back(x);
-    }
-    CheckRangeMagnitude(ranges, t.lines, p, "range");
-    log.anchor_ranges = std::move(ar);
-  }
-
-  if (has("motors.csv")) log.motors = ReadMotors(path("motors.csv"), path("log.yaml"), log.meta);
   return log;
 }
 

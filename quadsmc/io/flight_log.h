@@ -103,6 +103,22 @@ struct FlightLog {
 ///   no arm_length_m / yaw_moment_per_thrust_m in log.yaml.
 FlightLog ReadFlightLog(const std::string& folder);
 
+/// Which row files of a flight-log folder ReadFlightLog keeps in memory. A
+/// file present but not kept is still read and checked row by row, with the
+/// same errors (a broken file is bad input whatever the method), but none of
+/// its rows is held: a calibration that needs only some files reads a long log
+/// in the memory of those files. anchors.yaml and log.yaml are always kept.
+struct FlightLogParts {
+  bool imu{true};
+  bool uwb{true};
+  bool truth{true};
+  bool anchor_ranges{true};
+  bool motors{true};
+};
+
+/// ReadFlightLog keeping only `keep`; the parts not kept are left empty.
+FlightLog ReadFlightLog(const std::string& folder, const FlightLogParts& keep);
+
 /// Reads an anchors.yaml-style file (also used for anchors_surveyed.yaml).
 std::vector<AnchorPrior> ReadAnchorsYaml(const std::string& path);
 

@@ -63,24 +63,28 @@ FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, 
   return log;
 }
 
+namespace {
+
+// The thrusts a vehicle whose centre of mass sits at (c_x, c_y) needs for the
+// motion that `applied_N` gave the centred plant: M_x = l (T2 - T4) - c_y T and
+// M_y = l (T3 - T1) + c_x T about the offset centre of mass, so the same motion
+// needs l (T2 - T4) = M_x + c_y T and l (T3 - T1) = M_y - c_x T.
+Vec4d RemixedThrusts(const MotorMixer& mixer, const Eigen::Vector3d& c, const Vec4d& applied_N) {
+  if (c.x() == 0.0 && c.y() == 0.0) return applied_N;
+  Vec4d u = mixer.ToInputs(applied_N);
+  u[1] += c.y() * u[0];
+  u[2] -= c.x() * u[0];
+  return mixer.ToMotorThrusts(u);
+}
+
+}  // namespace
+
 void AddMotorCommands(FlightLog& log, const std::vector<LogRow>& rows, const VehicleParams& vehicle,
                       const Eigen::Vector3d& c) {
-  // M_x = l (T2 - T4) - c_y T and M_y = l (T3 - T1) + c_x T about the offset
-  // centre of mass, so the same motion needs l (T2 - T4) = M_x + c_y T and
-  // l (T3 - T1) = M_y - c_x T.
   const MotorMixer mixer(vehicle.arm_length_m, vehicle.yaw_moment_per_thrust_m);
   std::vector<MotorCommand> motors;
   motors.reserve(rows.size());
-  for (const LogRow& row : rows) {
-    if (c.x() == 0.0 && c.y() == 0.0) {
-      motors.push_back({row.t, row.motor_commands_N, 0});
-      continue;
-    }
-    Vec4d u = mixer.ToInputs(row.motor_commands_N);
-    u[1] += c.y() * u[0];
-    u[2] -= c.x() * u[0];
-    motors.push_back({row.t, mixer.ToMotorThrusts(u), 0});
-  }
+  for (const LogRow& row : rows) motors.push_back({row.t, RemixedThrusts(mixer, c, row.motor_commands_N), 0});
   for (const auto& m : motors) {
     if ((m.thrust_N.array() < 0.0).any()) {
       NoteNegativeThrust(&log.meta);
@@ -93,6 +97,9 @@ void AddMotorCommands(FlightLog& log, const std::vector<LogRow>& rows, const Veh
 
 SimulationLogWriter::SimulationLogWriter(const Options& options)
     : options_(options), log_csv_(PrepareFolders(options)) {
+  if ((options.com_offset_B_m.x() != 0.0 || options.com_offset_B_m.y() != 0.0) && !options.mixer) {
+    throw std::logic_error("SimulationLogWriter: a centre-of-mass offset needs the vehicle's mixer");
+  }
   log_csv_.Append(LogCsvHeader());
   NoteBuffered();
 }
@@ -120,13 +127,16 @@ void SimulationLogWriter::Add(const LogRow& row) {
     log_csv_.Append(row_);
   }
   ++rows_;
-  // motors.csv: each control step's ESC commands (AddMotorCommands without a
-  // centre-of-mass offset); a rotor that pulls voids the whole file.
+  // motors.csv: each control step's ESC commands (as AddMotorCommands, with
+  // the options' centre-of-mass offset); a rotor that pulls voids the whole file.
   if (!options_.flight_log_dir.empty() && !negative_thrust_) {
-    if ((row.motor_commands_N.array() < 0.0).any()) {
+    const bool remix = options_.com_offset_B_m.x() != 0.0 || options_.com_offset_B_m.y() != 0.0;
+    const Vec4d thrust_N =
+        remix ? RemixedThrusts(*options_.mixer, options_.com_offset_B_m, row.motor_commands_N) : row.motor_commands_N;
+    if ((thrust_N.array() < 0.0).any()) {
       negative_thrust_ = true;
     } else {
-      Open(motors_, "motors.csv", kMotorsCsvHeader).Append(MotorsCsvRow(MotorCommand{row.t, row.motor_commands_N, 0}));
+      Open(motors_, "motors.csv", kMotorsCsvHeader).Append(MotorsCsvRow(MotorCommand{row.t, thrust_N, 0}));
     }
   }
   NoteBuffered();
@@ -148,7 +158,7 @@ void SimulationLogWriter::Truth(const TruthRow& x) {
 }
 
 void SimulationLogWriter::Finish(const EstimationSpec& spec, const VehicleParams& vehicle,
-                                 const std::string& scenario_name) {
+                                 const std::string& scenario_name, const std::map<std::string, std::string>& notes) {
   log_csv_.Close();
   if (options_.flight_log_dir.empty()) return;
   for (auto* f : {&imu_, &uwb_, &truth_, &motors_}) {
@@ -165,6 +175,7 @@ void SimulationLogWriter::Finish(const EstimationSpec& spec, const VehicleParams
   } else {
     SetMixer(vehicle, &head.meta);
   }
+  for (const auto& [key, text] : notes) head.meta.notes[key] = text;
   const std::filesystem::path dir(options_.flight_log_dir);
   if (!head.anchors.empty()) {
     StreamedFile anchors((dir / "anchors.yaml").string());

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,6 +53,11 @@ class SimulationLogWriter final : public LogSink, public SensorSink {
     /// The flight-log folder (created here); empty: no flight log, and the
     /// sensor calls are refused.
     std::string flight_log_dir;
+    /// motors.csv re-mixed as AddMotorCommands does for a centre of mass at
+    /// (x, y) of this offset [m] in B, with this vehicle's mixer (required
+    /// when the offset is not zero); zero: each step's commands as applied.
+    Eigen::Vector3d com_offset_B_m{Eigen::Vector3d::Zero()};
+    std::optional<MotorMixer> mixer;
   };
 
   /// Creates log.csv (and the flight-log folder). @throws std::runtime_error.
@@ -66,7 +72,9 @@ class SimulationLogWriter final : public LogSink, public SensorSink {
   /// scenario's estimation spec and vehicle, and closes every file.
   /// motors.csv is removed (and log.yaml says why) if a thrust was negative.
   /// @throws std::runtime_error when a file cannot be written.
-  void Finish(const EstimationSpec& spec, const VehicleParams& vehicle, const std::string& scenario_name);
+  /// `notes` are added to log.yaml's notes (as FlightLog::meta.notes).
+  void Finish(const EstimationSpec& spec, const VehicleParams& vehicle, const std::string& scenario_name,
+              const std::map<std::string, std::string>& notes = {});
 
   /// Rows handed in so far (every Add call).
   long rows() const { return rows_; }

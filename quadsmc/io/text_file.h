@@ -2,6 +2,7 @@
 // the folder, unreadable and wrong-encoding cases become one-line InputErrors.
 #pragma once
 
+#include <fstream>
 #include <string>
 
 #include "quadsmc/io/input_error.h"
@@ -14,6 +15,11 @@ namespace quadsmc::io {
 /// the system), and a UTF-16/UTF-32 file (the byte-order mark tells: save as UTF-8).
 /// CRLF line endings are left to the readers, which all accept them.
 std::string ReadTextFile(const std::string& path);
+
+/// The same file opened for reading line by line (a reader that streams a long
+/// file instead of holding it): the same InputErrors as ReadTextFile, and the
+/// stream is placed after a UTF-8 byte-order mark.
+std::ifstream OpenTextFile(const std::string& path);
 
 /// Why `path` cannot be read as a file: "is a folder, not a file" or "no such file"
 /// (for the message of a reader that also accepts built-in names).

@@ -29,6 +29,14 @@ namespace fs = std::filesystem;
 
 fs::path FreshDir(const std::string& name) { return test::FreshTempDir(name); }
 
+io::SimulationLogWriter::Options WriterOptions(const std::string& log_csv, long every, const std::string& flight_log) {
+  io::SimulationLogWriter::Options o;
+  o.log_csv_path = log_csv;
+  o.log_csv_every = every;
+  o.flight_log_dir = flight_log;
+  return o;
+}
+
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream ss;
@@ -85,8 +93,8 @@ Streamed WriteStreaming(const Scenario& sc, long log_every, bool with_sensors, c
   SimulationOptions so;
   so.record_log = true;
   so.log_rate_hz = with_sensors ? sc.rates.inner_hz : sc.rates.inner_hz / static_cast<double>(log_every);
-  io::SimulationLogWriter writer({(dir / "log.csv").string(), with_sensors ? log_every : 1L,
-                                  with_sensors ? (dir / "flight_log").string() : std::string()});
+  io::SimulationLogWriter writer(WriterOptions((dir / "log.csv").string(), with_sensors ? log_every : 1L,
+                                               with_sensors ? (dir / "flight_log").string() : std::string()));
   so.log_sink = &writer;
   SensorRecord record;
   record.sink = &writer;
@@ -142,7 +150,7 @@ TEST(SimulationLogWriter, APullingRotorVoidsMotorsCsvAsInMemory) {
   io::AddMotorCommands(log, rows, sc.vehicle);
   io::WriteFlightLog(log, (whole / "flight_log").string());
   io::WriteFileAtomic((whole / "log.csv").string(), io::LogToCsv(rows));
-  io::SimulationLogWriter writer({(streamed / "log.csv").string(), 1, (streamed / "flight_log").string()});
+  io::SimulationLogWriter writer(WriterOptions((streamed / "log.csv").string(), 1, (streamed / "flight_log").string()));
   for (const LogRow& row : rows) writer.Add(row);
   writer.Finish(sc.estimation, sc.vehicle, sc.name);
   // THEN no motors.csv, the same note in log.yaml, the same bytes

@@ -101,8 +101,10 @@ void CsvRowReader::ReadHeader() {
     for (const auto& name : required_) {
       const auto it = std::find(cells_.begin(), cells_.end(), name);
       if (it == cells_.end()) {
-        const std::string hint = line.find_first_of("\t;") != std::string::npos ? " (cells are separated by commas)" : "";
-        throw InputError(path_, line_no_, name, "required column is missing from the header '" + Excerpt(line) + "'" + hint);
+        const std::string hint =
+            line.find_first_of("\t;") != std::string::npos ? " (cells are separated by commas)" : "";
+        throw InputError(path_, line_no_, name,
+                         "required column is missing from the header '" + Excerpt(line) + "'" + hint);
       }
       index_.push_back(static_cast<int>(it - cells_.begin()));
     }

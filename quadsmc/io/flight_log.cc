@@ -20,7 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 
 int ToId(double v, const CsvRowReader& r, const std::string& field) {
-  if (v != std::floor(v) || std::abs(v) > 1e9) throw InputError(r.path(), r.line(), field, "anchor id must be an integer");
+  if (v != std::floor(v) || std::abs(v) > 1e9)
+    throw InputError(r.path(), r.line(), field, "anchor id must be an integer");
   return static_cast<int>(v);
 }
 

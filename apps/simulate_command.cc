@@ -82,20 +82,20 @@ Scenario CommandLineScenario(const SimulateOptions& o, bool excitation) {
   return sc;
 }
 
-// The identification flight: true state in the loop, motion-capture noise on the pose; its log is made whole,
-// then written (flight_log/ and log.csv thinned to every log_every-th step).
+// The identification flight: true state in the loop, motion-capture noise on the pose; its log is written as the
+// run makes it (flight_log/ and log.csv thinned to every log_every-th step).
 SimulationResult FlyExcitation(const Scenario& sc, const SimulateOptions& o, long log_every,
-                               const io::StagedFolder& staged, SensorRecord* record) {
-  calibration::ExcitationFlight f = calibration::FlyExcitationScenario(sc, ExcitationOptions(o));
-  SimulationResult r = std::move(f.result);
-  *record = std::move(f.record);
-  std::vector<LogRow> every_step = std::move(r.log);
-  r.log.clear();
-  for (std::size_t k = 0; k < every_step.size(); k += static_cast<std::size_t>(log_every)) {
-    r.log.push_back(every_step[k]);
-  }
-  io::WriteFlightLog(f.log, staged.File("flight_log"));
-  io::WriteFileAtomic(staged.File("log.csv"), io::LogToCsv(r.log));
+                               const io::StagedFolder& staged) {
+  const calibration::ExcitationLogOptions eo = ExcitationOptions(o);
+  io::SimulationLogWriter::Options wo;
+  wo.log_csv_path = staged.File("log.csv");
+  wo.log_csv_every = log_every;
+  wo.flight_log_dir = staged.File("flight_log");
+  wo.com_offset_B_m = eo.com_offset_B_m;
+  wo.mixer.emplace(sc.vehicle.arm_length_m, sc.vehicle.yaw_moment_per_thrust_m);
+  io::SimulationLogWriter writer(wo);
+  SimulationResult r = calibration::StreamExcitationFlight(sc, eo, writer);
+  writer.Finish(sc.estimation, sc.vehicle, sc.name, calibration::ExcitationLogNotes(sc));
   return r;
 }
 
@@ -103,8 +103,11 @@ SimulationResult FlyExcitation(const Scenario& sc, const SimulateOptions& o, lon
 // with the duration.
 SimulationResult FlyStreamed(const Scenario& sc, SimulationOptions so, bool with_sensors, long log_every,
                              const io::StagedFolder& staged, SensorRecord* record) {
-  io::SimulationLogWriter writer({staged.File("log.csv"), with_sensors ? log_every : 1L,
-                                  with_sensors ? staged.File("flight_log") : std::string()});
+  io::SimulationLogWriter::Options wo;
+  wo.log_csv_path = staged.File("log.csv");
+  wo.log_csv_every = with_sensors ? log_every : 1L;
+  wo.flight_log_dir = with_sensors ? staged.File("flight_log") : std::string();
+  io::SimulationLogWriter writer(wo);
   so.log_sink = &writer;
   record->sink = &writer;
   SimulationResult r =
@@ -179,7 +182,7 @@ int RunSimulate(const SimulateOptions& o, std::ostream& out) {
   // place at the end: the folder is complete or absent, also after a kill.
   io::StagedFolder staged(o.out_dir);
   SensorRecord record;
-  const SimulationResult r = excitation ? FlyExcitation(sc, o, log_every, staged, &record)
+  const SimulationResult r = excitation ? FlyExcitation(sc, o, log_every, staged)
                                         : FlyStreamed(sc, so, with_sensors, log_every, staged, &record);
   const nlohmann::json metrics = io::MetricsToJson(r);
   io::WriteFileAtomic(staged.File("metrics.json"), metrics.dump(2) + "\n");

@@ -17,7 +17,7 @@ io::CalibrationFile ToCalibrationFile(const CalibrationResult& res) {
     f.anchors.push_back(c);
   }
   const auto& rm = res.range_model;
-  if (rm.scale || rm.tag_offset_B || rm.residual_sigma_m) {
+  if (rm.scale || rm.tag_offset_B || rm.residual_sigma_m || rm.tag_anisotropy_B_m) {
     io::CalibratedRangeModel r;
     r.residual_sigma_m = rm.residual_sigma_m;
     if (rm.scale) {
@@ -27,6 +27,11 @@ io::CalibrationFile ToCalibrationFile(const CalibrationResult& res) {
     if (rm.tag_offset_B) {
       r.tag_offset_B_m = *rm.tag_offset_B;
       r.tag_offset_sigma_m = rm.tag_offset_sigma;
+    }
+    if (rm.tag_anisotropy_B_m) {
+      r.tag_anisotropy_B_m = *rm.tag_anisotropy_B_m;
+      // NaN sigmas (a rank-deficient covariance) are not a value: left out.
+      if (rm.tag_anisotropy_sigma_m.allFinite()) r.tag_anisotropy_sigma_m = rm.tag_anisotropy_sigma_m;
     }
     f.range_model = r;
   }

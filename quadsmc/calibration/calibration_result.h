@@ -35,6 +35,10 @@ struct RangeModelEstimate {
   /// the range noise a filter flying this site should assume (`export` takes
   /// it for the UWB noise). nullopt when the run had no range residuals.
   std::optional<double> residual_sigma_m;
+  /// The tag antenna's direction-dependent bias c . Y2(u_T) [m] (the
+  /// anisotropy of the range model), when the run's model has it.
+  std::optional<io::TagAnisotropy> tag_anisotropy_B_m;
+  io::TagAnisotropy tag_anisotropy_sigma_m{io::TagAnisotropy::Zero()};
 };
 
 struct ImuEstimate {

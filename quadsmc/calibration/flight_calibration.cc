@@ -459,6 +459,69 @@ std::vector<double> AutocorrelationTimes(const std::vector<RangeObs>& obs, const
   return tau;
 }
 
+// Ceres's robust cost 1/2 rho(r^2) of one whitened residual r (HuberLoss and
+// CauchyLoss with scale a, as in BuildProblem).
+double RobustCost(RobustLoss loss, double a, double r) {
+  const double s = r * r;
+  if (loss == RobustLoss::kHuber) return 0.5 * (s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a);
+  if (loss == RobustLoss::kCauchy) return 0.5 * a * a * std::log1p(s / (a * a));
+  return 0.5 * s;
+}
+
+// One solve of candidate c, warm-started from the state x of the given
+// model's fit, at that fit's range sigma (one sigma for every candidate, so
+// that their costs compare), and its score.
+void ScoreCandidate(const io::FlightLog& log, const FlightOptions& opt, const ImuNoise& noise,
+                    const std::vector<RangeObs>& obs, double sigma, double tau, FlightState x, FlightModelScore& c) {
+  FlightOptions oc = opt;
+  oc.bias = c.bias;
+  oc.estimate_tag_offset = c.tag_offset;
+  if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);
+  if (c.bias == BiasModel::kPerAnchor) std::fill(x.bias.begin(), x.bias.end(), x.bias[0]);
+  if (!c.tag_offset) x.dtag_B.setZero();
+  const std::unique_ptr<ceres::Problem> problem = BuildProblem(log, oc, obs, noise, sigma, x);
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = opt.max_iterations;
+  so.num_threads = opt.num_threads;
+  so.logging_type = ceres::SILENT;
+  so.function_tolerance = 1e-8;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, problem.get(), &summary);
+  const std::vector<double> e = RangeResiduals(log, oc, obs, x);
+  c.range_cost = 0.0;
+  for (double ei : e) c.range_cost += RobustCost(opt.loss, opt.loss_scale_sigmas, ei / sigma);
+  c.other_cost = summary.final_cost - c.range_cost;
+  const double n_eff = static_cast<double>(e.size()) / tau;
+  c.score = 2.0 * (c.range_cost / tau + c.other_cost) + c.n_parameters * std::log(n_eff);
+  c.range_sigma_m = Summarise(e).robust_sigma;
+}
+
+// Every candidate scored from the given model's fit x; the first with the
+// lowest score is marked chosen. The range residuals of n ranges with a mean
+// autocorrelation time tau carry about n / tau independent values: their
+// cost is divided by tau (the log-likelihood of n / tau independent
+// residuals) and the Bayesian penalty is ln(n / tau) per parameter. The
+// anchors' priors stay in the cost, so a model that fits the ranges by
+// moving anchors away from the tape measure pays for it.
+std::vector<FlightModelScore> SelectFlightModel(const io::FlightLog& log, const FlightOptions& opt,
+                                                const ImuNoise& noise, const std::vector<RangeObs>& obs,
+                                                FlightState& x, double sigma) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  const std::vector<double> e = RangeResiduals(log, opt, obs, x);
+  double tau = 0.0;
+  for (double t : AutocorrelationTimes(obs, e, n_anchors, opt.correlated_residuals)) tau += t / n_anchors;
+  tau = std::max(tau, 1.0);
+  std::vector<FlightModelScore> scores = FlightModelCandidates(n_anchors);
+  for (auto& c : scores) ScoreCandidate(log, opt, noise, obs, sigma, tau, x, c);
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < scores.size(); ++i) {
+    if (scores[i].score < scores[best].score) best = i;
+  }
+  scores[best].chosen = true;
+  return scores;
+}
+
 // Anchors, range bias, IMU biases and the range model, with their sigmas. An
 // anchor's position is determined by its own ranges (the prior is ~20x
 // weaker), so n / tau_a independent ranges widen its sigma by sqrt(tau_a);
@@ -546,12 +609,37 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
     m << "\nTag offset (log.yaml + correction) " << res.range_model.tag_offset_B->transpose() << " +- "
       << res.range_model.tag_offset_sigma.transpose() << " m\n";
   }
+  m << "\n## Model selection\n\n";
+  if (diag.model_scores.empty()) {
+    m << "The range model was given by the user (selection off).\n";
+  } else {
+    m << "Score = 2 (range cost / tau + other cost) + parameters ln(ranges / tau), tau the mean autocorrelation time "
+         "of the range residuals; the first lowest is chosen.\n\n| model | parameters | range cost | other cost | "
+         "score | range sigma [cm] | chosen |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& c : diag.model_scores) {
+      m << "| " << SurveyModelName(c.bias, c.tag_offset) << " | " << c.n_parameters << " | " << c.range_cost << " | "
+        << c.other_cost << " | " << c.score << " | " << 100.0 * c.range_sigma_m << " | " << (c.chosen ? "**yes**" : "")
+        << " |\n";
+    }
+  }
   m << "\nNot estimated in this run: IMU scale/misalignment (identity assumed), range scale"
     << (opt.estimate_tag_offset ? "" : ", tag offset (log.yaml value used)") << ".\n";
   return m.str();
 }
 
 }  // namespace
+
+std::vector<FlightModelScore> FlightModelCandidates(int n_anchors) {
+  // Order of preference as in the survey: the shared bias (the tag's antenna
+  // delay) first, then its special case no bias, then the tag offset, and the
+  // per-anchor biases last (each trades against its anchor's distance).
+  const auto make = [&](BiasModel b, bool tag) {
+    const int nb = b == BiasModel::kNone ? 0 : (b == BiasModel::kShared ? 1 : n_anchors);
+    return FlightModelScore{.bias = b, .tag_offset = tag, .n_parameters = nb + (tag ? 3 : 0)};
+  };
+  return {make(BiasModel::kShared, false),    make(BiasModel::kNone, false),     make(BiasModel::kShared, true),
+          make(BiasModel::kNone, true),       make(BiasModel::kPerAnchor, false), make(BiasModel::kPerAnchor, true)};
+}
 
 FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions& opt) {
   const std::string dir = log.folder.empty() ? "" : log.folder + "/";
@@ -591,22 +679,39 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   const int n_anchors = static_cast<int>(log.anchors.size());
   for (const auto& a : log.anchors) x.p_WA.push_back(a.p_WA);
   x.bias.assign(n_anchors, 0.0);
+  const FlightState x0 = x;  // the initial guess, for a refit of the chosen model
   UpdateIncrements(x, obs);
   diag.before = Summarise(RangeResiduals(log, opt, obs, x));
 
-  const std::unique_ptr<ceres::Problem> problem = SolveFlight(log, opt, noise, obs, x, diag);
-  const FlightCovariance cov(*problem, opt, x);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<ceres::Problem> problem = SolveFlight(log, opt, noise, obs, x, diag);
+  FlightOptions opt_used = opt;
+  if (opt.select_model) {
+    diag.model_scores = SelectFlightModel(log, opt, noise, obs, x, diag.range_sigma_used);
+    const auto chosen = std::find_if(diag.model_scores.begin(), diag.model_scores.end(),
+                                     [](const FlightModelScore& c) { return c.chosen; });
+    opt_used.bias = chosen->bias;
+    opt_used.estimate_tag_offset = chosen->tag_offset;
+    if (opt_used.bias != opt.bias || opt_used.estimate_tag_offset != opt.estimate_tag_offset) {
+      // Refit from the initial guess, so the result equals a forced run of that model.
+      x = x0;
+      UpdateIncrements(x, obs);
+      problem = SolveFlight(log, opt_used, noise, obs, x, diag);
+    }
+  }
+  diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  FlightCovariance cov(*problem, opt_used, x);
 
-  const std::vector<double> e_after = RangeResiduals(log, opt, obs, x);
+  const std::vector<double> e_after = RangeResiduals(log, opt_used, obs, x);
   diag.after = Summarise(e_after);
-  diag.outliers_per_anchor = OutliersPerAnchor(obs, e_after, diag.after, opt.outlier_sigmas, n_anchors);
-  diag.autocorrelation_time = AutocorrelationTimes(obs, e_after, n_anchors, opt.correlated_residuals);
-  FillResult(log, opt, cov, diag, x, res);
+  diag.outliers_per_anchor = OutliersPerAnchor(obs, e_after, diag.after, opt_used.outlier_sigmas, n_anchors);
+  diag.autocorrelation_time = AutocorrelationTimes(obs, e_after, n_anchors, opt_used.correlated_residuals);
+  FillResult(log, opt_used, cov, diag, x, res);
   for (const auto& k : x.kf) {
     diag.keyframe_t.push_back(k.t);
     diag.keyframe_p_WB.push_back(k.p_WB);
   }
-  res.report_markdown = FlightReport(log, opt, noise, stride * dt, diag, res);
+  res.report_markdown = FlightReport(log, opt_used, noise, stride * dt, diag, res);
   return out;
 }
 

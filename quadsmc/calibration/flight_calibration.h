@@ -43,7 +43,34 @@ struct FlightOptions {
   bool correlated_residuals{true};
   int max_iterations{60};
   int num_threads{2};
+  /// Choose the range model (bias none / shared / per anchor, with and
+  /// without the tag offset) by an information criterion over the candidates
+  /// of FlightModelCandidates (docs/calibration.md, "Flight model
+  /// selection"); the chosen one replaces `bias` and `estimate_tag_offset`.
+  /// false: the model is `bias` and `estimate_tag_offset` as given (the
+  /// command line turns selection off when the user names a model).
+  bool select_model{true};
 };
+
+/// One candidate range model of the flight and its score.
+struct FlightModelScore {
+  BiasModel bias{BiasModel::kShared};
+  bool tag_offset{};
+  int n_parameters{};  ///< range-model parameters (biases + tag offset)
+  /// Robust range cost (Ceres units, 1/2 sum rho) at the common range sigma,
+  /// and the cost of everything else (IMU factors, priors, anchor-to-anchor ranges) [1].
+  double range_cost{}, other_cost{};
+  /// 2 (range_cost / tau + other_cost) + n_parameters ln(n_ranges / tau),
+  /// tau the mean autocorrelation time of the range residuals; lower is better [1].
+  double score{};
+  double range_sigma_m{};  ///< 1.4826 MAD of this model's range residuals [m]
+  bool chosen{};
+};
+
+/// The flight's candidates in order of preference (a later one is chosen only
+/// with a strictly lower score): shared bias, no bias, the same with the tag
+/// offset, then per-anchor bias without and with it.
+std::vector<FlightModelScore> FlightModelCandidates(int n_anchors);
 
 struct FlightDiagnostics {
   int n_keyframes{};
@@ -54,6 +81,8 @@ struct FlightDiagnostics {
   ResidualStats before, after;  ///< range residuals at the initial guess / solution
   std::vector<int> outliers_per_anchor;
   std::vector<double> autocorrelation_time;  ///< per anchor, of its range residuals (1: white)
+  /// Model selection: every candidate with its score (empty when the model was given).
+  std::vector<FlightModelScore> model_scores;
   std::string solver_summary;
   double solve_seconds{};
   /// Keyframe trajectory (times [s], positions [m]), for evaluation.

@@ -13,30 +13,15 @@
 
 #include <Eigen/Core>
 
+#include "quadsmc/core/estimation/antenna_anisotropy.h"
+
 namespace quadsmc::calibration {
 
-/// Number of real spherical harmonics of degree 2 (the anisotropy basis).
-inline constexpr int kAnisotropyTerms = 5;
-using AnisotropyCoefficients = Eigen::Matrix<double, kAnisotropyTerms, 1>;
-
-/// The five real spherical harmonics of degree 2 at the unit vector u,
-/// normalised to a mean square of 1 over the sphere (so that a coefficient
-/// vector c gives a bias field of RMS |c| over all directions). The space
-/// they span is closed under rotations, so a per-anchor field in the world
-/// frame is the same model as one in the anchor's own (unknown) frame, and
-/// an isotropic prior on c is frame-free too. Degrees 0 and 1 are left out
-/// on purpose: degree 0 is the constant range bias, and degree 1 (c . u) is
-/// to first order a shift of the anchor (or, in the tag frame, of the tag's
-/// lever arm), which the positions already carry.
-template <typename T>
-Eigen::Matrix<T, kAnisotropyTerms, 1> Degree2Harmonics(const Eigen::Matrix<T, 3, 1>& u) {
-  const double k15 = 3.872983346207417;  // sqrt(15)
-  const double k5 = 2.23606797749979;    // sqrt(5)
-  Eigen::Matrix<T, kAnisotropyTerms, 1> f;
-  f << k15 * u.x() * u.y(), k15 * u.y() * u.z(), 0.5 * k5 * (3.0 * u.z() * u.z() - T(1)), k15 * u.x() * u.z(),
-      0.5 * k15 * (u.x() * u.x() - u.y() * u.y());
-  return f;
-}
+// The degree-2 harmonic basis of the anisotropy is the one the sensor model
+// and the EKF use (quadsmc/core/estimation/antenna_anisotropy.h).
+using estimation::AnisotropyCoefficients;
+using estimation::Degree2Harmonics;
+using estimation::kAnisotropyTerms;
 
 /// The tag's field uses the same degree-2 basis. Degrees 3 and 4 were tried
 /// on real logs: they fit the ranges a little closer but, with the tag

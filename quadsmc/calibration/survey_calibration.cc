@@ -511,6 +511,10 @@ void FillRangeModel(const io::FlightLog& log, const SurveyOptions& opt, const Pa
     rm.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
     for (int k = 0; k < 3; ++k) rm.tag_offset_sigma[k] = sigma_of(x.dtag_B.data(), k);
   }
+  if (opt.estimate_anisotropy) {
+    rm.tag_anisotropy_B_m = x.c_T;
+    for (int k = 0; k < kTagAnisotropyTerms; ++k) rm.tag_anisotropy_sigma_m[k] = sigma_of(x.c_T.data(), k);
+  }
 }
 
 }  // namespace
@@ -624,6 +628,11 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   }
   if (opt.estimate_anisotropy) FillAnisotropyDiagnostics(opt, x, sigma_of, diag);
   FillRangeModel(log, opt, x, diag, sigma_of, res.range_model);
+  if (opt.estimate_anisotropy && opt.anisotropy_anchor_field) {
+    res.warnings.push_back(
+        "the per-anchor anisotropy fields are not written in the calibration file (only the tag's field is): a "
+        "consumer of the file corrects the ranges without them");
+  }
   res.report_markdown = SurveyReport(log, opt, out);
   return out;
 }

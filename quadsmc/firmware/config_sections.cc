@@ -149,6 +149,15 @@ void WriteOptionalVec3(const std::string& part, const std::string& name, const s
   w->Floats(2, "", what, Float3(*v), unit);
 }
 
+void WriteOptionalAnisotropy(const std::string& name, const std::optional<io::TagAnisotropy>& c,
+                             const std::string& unit, std::vector<std::string>* absent, ConfigWriter* w) {
+  const std::string what = "range_model." + name;
+  if (!c) return NoteAbsent(what, "not in the calibration file", absent, w);
+  NotePresent(what, w);
+  w->Line("static const float quadsmc_config_range_model_" + name + "[5] =");
+  w->Floats(2, "", what, std::vector<float>(c->data(), c->data() + c->size()), unit);
+}
+
 void WriteOptionalMat3(const std::string& part, const std::string& name, const std::optional<Mat3d>& v,
                        std::vector<std::string>* absent, ConfigWriter* w) {
   const std::string what = part + "." + name;
@@ -163,6 +172,11 @@ void WriteRangeModel(const io::CalibratedRangeModel& r, std::vector<std::string>
   WriteOptionalScalar("range_model", "scale_sigma", r.scale_sigma, "-", absent, w);
   WriteOptionalVec3("range_model", "tag_offset_B_m", r.tag_offset_B_m, "m, tag lever arm in B", absent, w);
   WriteOptionalVec3("range_model", "tag_offset_sigma_m", r.tag_offset_sigma_m, "m", absent, w);
+  WriteOptionalAnisotropy("tag_anisotropy_B_m", r.tag_anisotropy_B_m,
+                          "m, range += c . Y2(u_T), u_T unit tag->anchor in B: sqrt15 xy, sqrt15 yz, sqrt5/2 "
+                          "(3zz-1), sqrt15 xz, sqrt15/2 (xx-yy)",
+                          absent, w);
+  WriteOptionalAnisotropy("tag_anisotropy_sigma_m", r.tag_anisotropy_sigma_m, "m", absent, w);
 }
 
 void WriteImu(const io::CalibratedImu& m, std::vector<std::string>* absent, ConfigWriter* w) {

@@ -34,11 +34,32 @@ std::optional<Eigen::Matrix3d> OptionalMatrix(YamlMap& m, const std::string& key
   return a;
 }
 
+// A list of exactly 5 finite numbers (the degree-2 harmonic coefficients).
+std::optional<TagAnisotropy> OptionalAnisotropy(YamlMap& m, const std::string& key, bool non_negative) {
+  if (!m.Has(key)) return std::nullopt;
+  const std::vector<double> v = m.GetDoubleList(key);
+  if (v.size() != 5) {
+    m.Fail(key, "expected 5 numbers (the degree-2 harmonic coefficients), got " + std::to_string(v.size()));
+  }
+  TagAnisotropy c;
+  for (int k = 0; k < 5; ++k) c[k] = v[static_cast<std::size_t>(k)];
+  if (non_negative && (c.array() < 0.0).any()) m.Fail(key, "every entry must be >= 0 (a 1-sigma)");
+  return c;
+}
+
 // ostringstream rather than operator+: GCC 12 -O2 reports a false
 // -Wrestrict on chained std::string concatenation.
 std::string Vec(const Eigen::Vector3d& v) {
   std::ostringstream s;
   s << '[' << ExactNumber(v.x()) << ", " << ExactNumber(v.y()) << ", " << ExactNumber(v.z()) << ']';
+  return s.str();
+}
+
+std::string List(const TagAnisotropy& c) {
+  std::ostringstream s;
+  s << '[';
+  for (int k = 0; k < c.size(); ++k) s << (k ? ", " : "") << ExactNumber(c[k]);
+  s << ']';
   return s.str();
 }
 
@@ -78,6 +99,12 @@ std::string CalibrationYaml(const CalibrationFile& f) {
     if (rm.scale_sigma) y << "  scale_sigma: " << ExactNumber(*rm.scale_sigma) << "\n";
     if (rm.tag_offset_B_m) y << "  tag_offset_B_m: " << Vec(*rm.tag_offset_B_m) << "\n";
     if (rm.tag_offset_sigma_m) y << "  tag_offset_sigma_m: " << Vec(*rm.tag_offset_sigma_m) << "\n";
+    if (rm.tag_anisotropy_B_m) {
+      y << "  tag_anisotropy_B_m: " << List(*rm.tag_anisotropy_B_m)
+        << "   # range += c . Y2(u_T), u_T unit tag -> anchor in B, Y2 = sqrt(15) xy, sqrt(15) yz, "
+           "sqrt(5)/2 (3z^2 - 1), sqrt(15) xz, sqrt(15)/2 (x^2 - y^2)\n";
+    }
+    if (rm.tag_anisotropy_sigma_m) y << "  tag_anisotropy_sigma_m: " << List(*rm.tag_anisotropy_sigma_m) << "\n";
   }
   if (f.imu) {
     const auto& m = *f.imu;
@@ -127,6 +154,11 @@ CalibrationFile ReadCalibrationFile(const std::string& path) {
     r.tag_offset_B_m = OptionalVec3(*rm, "tag_offset_B_m");
     r.tag_offset_sigma_m = OptionalNonNegativeVec3(*rm, "tag_offset_sigma_m");
     if (rm->Has("residual_sigma_m")) r.residual_sigma_m = rm->GetPositive("residual_sigma_m");
+    r.tag_anisotropy_B_m = OptionalAnisotropy(*rm, "tag_anisotropy_B_m", false);
+    r.tag_anisotropy_sigma_m = OptionalAnisotropy(*rm, "tag_anisotropy_sigma_m", true);
+    if (r.tag_anisotropy_sigma_m && !r.tag_anisotropy_B_m) {
+      rm->Fail("tag_anisotropy_sigma_m", "given without tag_anisotropy_B_m");
+    }
     rm->Finish();
     out.range_model = r;
   }

@@ -28,12 +28,22 @@ struct CalibratedImu {
   std::optional<Eigen::Matrix3d> gyro_matrix;
 };
 
+/// Coefficients of the tag antenna's direction-dependent range bias [m]:
+/// bias(u_T) = c . Y2(u_T), Y2 the five real spherical harmonics of degree 2
+/// at the unit vector u_T from the tag to the anchor in the body frame B,
+/// each scaled to a mean square of 1 over the sphere (docs/calibration.md,
+/// "Output"; quadsmc/core/estimation/antenna_anisotropy.h evaluates it).
+using TagAnisotropy = Eigen::Matrix<double, 5, 1>;
+
 struct CalibratedRangeModel {
   std::optional<double> scale;  ///< rho = (1 + scale) |p_WA - p_WT| + bias [-]
   std::optional<double> scale_sigma;
   std::optional<Eigen::Vector3d> tag_offset_B_m;
   std::optional<Eigen::Vector3d> tag_offset_sigma_m;
   std::optional<double> residual_sigma_m;  ///< robust range-residual 1-sigma after calibration [m]
+  /// measured range = model + c . Y2(u_T) (present when the chosen model has the anisotropy) [m]
+  std::optional<TagAnisotropy> tag_anisotropy_B_m;
+  std::optional<TagAnisotropy> tag_anisotropy_sigma_m;  ///< 1-sigma of each coefficient [m]
 };
 
 struct CalibrationFile {

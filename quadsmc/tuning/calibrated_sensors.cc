@@ -23,6 +23,7 @@ EstimationSpec WithCalibration(EstimationSpec e, const io::CalibrationFile& cal)
       e.multilateration_range_sigma_m = *s;
     }
     if (const auto& o = cal.range_model->tag_offset_B_m) e.uwb.tag_offset_B = *o;
+    if (const auto& c = cal.range_model->tag_anisotropy_B_m) e.uwb.tag_anisotropy_B_m = *c;
   }
   if (cal.imu) {
     if (const auto& s = cal.imu->gyro_bias_sigma_radps) e.imu.gyro.initial_bias_sigma = s->maxCoeff();

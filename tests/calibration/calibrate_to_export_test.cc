@@ -70,6 +70,7 @@ TEST(CalibrateToExport, SurveyAndImuResultsReachTheFirmwareHeader) {
   ASSERT_TRUE(survey.range_model->tag_offset_B_m);
   EXPECT_EQ(sv.at("estimator.tag_offset_B_m")[2].get<double>(),
             static_cast<double>(static_cast<float>((*survey.range_model->tag_offset_B_m)[2])));
+  EXPECT_EQ(sv.count("range_model.tag_anisotropy_B_m"), survey.range_model->tag_anisotropy_B_m ? 1u : 0u);
   EXPECT_FALSE(survey.imu);  // a survey estimates no IMU: the section stays absent
   EXPECT_EQ(sv.count("imu.gyro_bias_B_radps"), 0u);
 
@@ -81,6 +82,37 @@ TEST(CalibrateToExport, SurveyAndImuResultsReachTheFirmwareHeader) {
   }
   EXPECT_EQ(iv.at("imu.accel_matrix")[0].get<double>(),
             static_cast<double>(static_cast<float>((*imu.imu->accel_matrix)(0, 0))));
+}
+
+TEST(CalibrateToExport, TheTagAnisotropyReachesTheFileAndTheFirmwareHeader) {
+  const fs::path dir = fs::temp_directory_path() / ("quadsmc_cal2export_aniso_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // GIVEN a simulated survey whose tag antenna has a direction-dependent delay,
+  // calibrated by `calibrate` with the anisotropy model
+  SyntheticSurveyOptions so;
+  so.duration = 30.0;
+  so.anisotropy_sigma = 0.03;
+  io::WriteFlightLog(MakeSurveyLog(so).log, (dir / "survey").string());
+  apps::CalibrateOptions co;
+  co.log_dir = (dir / "survey").string();
+  co.out_path = (dir / "survey.yaml").string();
+  co.survey.select_model = false;
+  co.survey.estimate_anisotropy = true;
+  apps::RunCalibrate(co);
+  // WHEN the file is read and exported
+  const io::CalibrationFile cal = io::ReadCalibrationFile((dir / "survey.yaml").string());
+  const auto values = ExportedValues((dir / "survey.yaml").string());
+  fs::remove_all(dir);
+  // THEN the file holds the field and its sigmas, and the header its float32 values
+  ASSERT_TRUE(cal.range_model && cal.range_model->tag_anisotropy_B_m && cal.range_model->tag_anisotropy_sigma_m);
+  EXPECT_GT(cal.range_model->tag_anisotropy_B_m->norm(), 0.0);
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(values.at("range_model.tag_anisotropy_B_m")[k].get<double>(),
+              static_cast<double>(static_cast<float>((*cal.range_model->tag_anisotropy_B_m)[k])));
+    EXPECT_EQ(values.at("range_model.tag_anisotropy_sigma_m")[k].get<double>(),
+              static_cast<double>(static_cast<float>((*cal.range_model->tag_anisotropy_sigma_m)[k])));
+  }
 }
 
 }  // namespace

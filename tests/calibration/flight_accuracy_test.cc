@@ -108,6 +108,9 @@ FlightRun RunFlight(const Case& c, double duration_s, double nlos_probability = 
               c.trajectory, c.seed, 100 * run.acc.anchor_mean, 100 * run.acc.anchor_max, 100 * run.acc.trajectory_rms,
               *run.out.result.anchors[0].range_bias, run.out.result.anchors[0].range_bias_sigma);
   std::printf("  solver: %s\n", run.out.diagnostics.solver_summary.c_str());
+  for (const auto& m : run.out.diagnostics.model_scores) {
+    if (m.chosen) std::printf("  chosen model: %s\n", SurveyModelName(m.bias, m.tag_offset).c_str());
+  }
   return run;
 }
 
@@ -252,6 +255,10 @@ TEST(FlightAccuracy, RealFiltering2AgainstTheSurvey) {
     }
   }
   const int n_axes = 3 * static_cast<int>(est.size());
+  for (const auto& m : out.diagnostics.model_scores) {
+    std::printf("  model %s: score %.1f%s\n", SurveyModelName(m.bias, m.tag_offset).c_str(), m.score,
+                m.chosen ? " (chosen)" : "");
+  }
   std::printf("filtering2: raw %.1f cm mean, aligned %.1f / %.1f cm mean / max; within 1 sigma %d/%d, 2 sigma %d/%d\n",
               100 * raw, 100 * aligned, 100 * aligned_max, within_1, n_axes, within_2, n_axes);
   RecordProperty("aligned_mean_cm", std::to_string(100 * aligned));

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <stdexcept>
 
 #include <ceres/manifold.h>
 #include <gtest/gtest.h>
@@ -183,6 +184,64 @@ TEST(FlightResiduals, AnalyticRangeJacobiansMatchAutomaticDifferentiation) {
     const Eigen::RowVector3d t_ad = Eigen::Map<const Eigen::Matrix<double, 1, 4>>(j_ad[2].data()) * plus;
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(t_an[c], t_ad[c], 1e-9 / sigma) << "attitude " << c;
   }
+}
+
+// A 30 s synthetic flight, truth withheld, every range carrying `common_bias_m`.
+io::FlightLog FlightWithCommonBias(std::uint32_t seed, double common_bias_m) {
+  SyntheticSurveyOptions o;
+  o.seed = seed;
+  o.duration = 30.0;
+  o.bias_sigma = 0.0;
+  io::FlightLog log = MakeSurveyLog(o).log;
+  log.truth.reset();
+  for (auto& u : log.uwb) u.range += common_bias_m;
+  return log;
+}
+
+const FlightModelScore& Chosen(const FlightOutput& out) {
+  for (const auto& c : out.diagnostics.model_scores) {
+    if (c.chosen) return c;
+  }
+  throw std::logic_error("no chosen model");
+}
+
+TEST(FlightModelSelection, ScoresEveryCandidateAndFindsTheCommonBias) {
+  // GIVEN a flight whose ranges all carry the tag's 10 cm antenna delay
+  const io::FlightLog log = FlightWithCommonBias(3, 0.1);
+  // WHEN self-calibrated with the defaults (selection on)
+  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  // THEN the six candidates are scored, one is chosen, and it is the shared
+  // bias: 10 cm on ~3000 ranges is ~20 standard errors, and nothing in the
+  // data asks for a tag offset or a bias per anchor
+  ASSERT_EQ(out.diagnostics.model_scores.size(), 6u);
+  int n_chosen = 0;
+  for (const auto& c : out.diagnostics.model_scores) n_chosen += c.chosen ? 1 : 0;
+  EXPECT_EQ(n_chosen, 1);
+  EXPECT_EQ(Chosen(out).bias, BiasModel::kShared);
+  EXPECT_FALSE(Chosen(out).tag_offset);
+  EXPECT_NE(out.result.report_markdown.find("## Model selection"), std::string::npos);
+  // AND the result is the forced run of the chosen model, to the last bit
+  FlightOptions forced;
+  forced.select_model = false;
+  forced.bias = Chosen(out).bias;
+  forced.estimate_tag_offset = Chosen(out).tag_offset;
+  const FlightOutput f = RunFlightCalibration(log, forced);
+  EXPECT_TRUE(f.diagnostics.model_scores.empty());
+  for (std::size_t a = 0; a < out.result.anchors.size(); ++a) {
+    EXPECT_EQ(out.result.anchors[a].p_WA, f.result.anchors[a].p_WA);
+  }
+}
+
+TEST(FlightModelSelection, KeepsNoBiasWhenTheRangesHaveNone) {
+  // GIVEN a flight without any range bias
+  const io::FlightLog log = FlightWithCommonBias(4, 0.0);
+  // WHEN self-calibrated with the defaults
+  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  // THEN a model without a bias is chosen: a shared bias gains only the
+  // noise's chi-square(1) in 2 x cost, less than its ln(n / tau) penalty
+  // (ln of ~3000 / tau > 4); the bias-free result has no range_bias
+  EXPECT_EQ(Chosen(out).bias, BiasModel::kNone);
+  EXPECT_FALSE(out.result.anchors[0].range_bias.has_value());
 }
 
 TEST(FlightCalibration, NeedsAnImu) {

@@ -219,6 +219,16 @@ TEST(SurveyModelSelection, ChoosesTheAnisotropyWhenTheTagAntennaHasOne) {
     // it: RMS error of the 5 coefficients well below their prior of 2 cm).
     EXPECT_GT(out.diagnostics.anisotropy_observed_tag, 0.5);
     EXPECT_NEAR(out.diagnostics.anisotropy_rms_tag, syn.truth.anisotropy_tag.norm(), 0.02);
+    // AND the result carries the field for the calibration file, each
+    // coefficient within 4 of its sigmas (+ 1 cm: the NLOS tail's Huber shift
+    // and the prior's pull towards 0 are not in the sigma) of the truth
+    const auto& rm = out.result.range_model;
+    ASSERT_TRUE(rm.tag_anisotropy_B_m);
+    for (int k = 0; k < 5; ++k) {
+      EXPECT_NEAR((*rm.tag_anisotropy_B_m)[k], syn.truth.anisotropy_tag[k], 4.0 * rm.tag_anisotropy_sigma_m[k] + 0.01)
+          << "coefficient " << k;
+    }
+    EXPECT_TRUE(ToCalibrationFile(out.result).range_model->tag_anisotropy_B_m);
     EXPECT_NE(out.result.report_markdown.find("## Antenna anisotropy"), std::string::npos);
   }
 }

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "quadsmc/core/estimation/antenna_anisotropy.h"
+#include "quadsmc/core/estimation/ekf.h"
 #include "tests/estimation/test_util.h"
 
 namespace quadsmc::estimation {
@@ -120,6 +122,63 @@ TEST(UwbModel, NlosExcessIsPositiveAndHeavyTailed) {
     const double frac = std::count_if(excess.begin(), excess.end(), [xq](double o) { return o > xq; }) / N;
     EXPECT_NEAR(frac, p, 4.0 * std::sqrt(p * (1 - p) / N)) << xq;
   }
+}
+
+TEST(AntennaAnisotropy, HarmonicsAreOrthonormalOverTheSphere) {
+  // GIVEN a Fibonacci lattice of N points, an equal-area quadrature of the sphere
+  const int n = 20000;
+  Eigen::Matrix<double, kAnisotropyTerms, kAnisotropyTerms> gram = Eigen::Matrix<double, 5, 5>::Zero();
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - (2.0 * i + 1.0) / n;
+    const double phi = i * M_PI * (3.0 - std::sqrt(5.0));
+    const Vec3d u(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
+    const auto f = Degree2Harmonics<double>(u);
+    gram += f * f.transpose() / n;
+  }
+  // THEN the mean of Y2_i Y2_j is the identity (|c| is the field's RMS over all
+  // directions, as the calibration file says). The lattice integrates these
+  // quadratics with an error of order 1 / N (5e-5); 1e-3 leaves a margin of 20.
+  EXPECT_LT((gram - Eigen::Matrix<double, 5, 5>::Identity()).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(AntennaAnisotropy, SensorAndEkfApplyTheSameFieldInTheBodyFrame) {
+  // GIVEN a tag field with every coefficient, a lever arm and noise-free ranges
+  UwbSpec spec;
+  spec.noise_variance = 0.0;
+  spec.tag_offset_B = Vec3d(0.05, -0.03, 0.12);
+  spec.tag_anisotropy_B_m << 0.03, -0.02, 0.04, 0.01, -0.05;
+  const UwbModel uwb(FourAnchors(), spec);
+  EkfParams params;
+  params.tag_offset_B = spec.tag_offset_B;
+  params.tag_anisotropy_B_m = spec.tag_anisotropy_B_m;
+  const Ekf ekf(params);
+  Rng rng(21);
+  double largest_field_m = 0.0;
+  for (int trial = 0; trial < 50; ++trial) {
+    // at random poses (any attitude)
+    TrueKinematics x = At(Vec3d(2.5, 2.0, 1.0) + 0.8 * testing::RandomNormal3(&rng));
+    x.R_WB = testing::RandomRotation(&rng, M_PI - 0.1);
+    EkfState s;
+    s.p_WB = x.p_WB;
+    s.q_WB = Eigen::Quaterniond(x.R_WB);
+    UwbModelState st = uwb.InitialState(3);
+    std::array<UwbRange, kMaxAnchors> out;
+    ASSERT_EQ(uwb.Sample(x, 0.0, &st, out), 4);
+    for (int i = 0; i < 4; ++i) {
+      const UwbAnchor& a = uwb.anchors()[out[i].anchor_index];
+      // THEN the simulated range is distance + bias + the field at the direction
+      // from the tag to the anchor in B, and the EKF predicts the same range
+      // (1e-12: the same few products on metre-size values)
+      const Vec3d p_WT = x.p_WB + x.R_WB * spec.tag_offset_B;
+      const Vec3d u_B = x.R_WB.transpose() * (a.p_WA - p_WT).normalized();
+      const double field_m = spec.tag_anisotropy_B_m.dot(Degree2Harmonics<double>(u_B));
+      largest_field_m = std::max(largest_field_m, std::abs(field_m));
+      EXPECT_NEAR(out[i].range, (p_WT - a.p_WA).norm() + a.range_bias + field_m, 1e-12);
+      EXPECT_NEAR(ekf.PredictRange(s, a.p_WA, a.range_bias, nullptr), out[i].range, 1e-12);
+    }
+  }
+  // and the field was not negligible at these poses (it is ~7 cm RMS)
+  EXPECT_GT(largest_field_m, 0.03);
 }
 
 TEST(UwbModel, LeverArmRotatesWithTheBody) {

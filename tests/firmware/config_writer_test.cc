@@ -117,7 +117,8 @@ TEST(CalibrationSection, SaysWhatIsAbsentAndWritesOnlyWhatIsPresent) {
   ConfigWriter w;
   const std::vector<std::string> absent = WriteCalibrationSection(cal, &w);
   EXPECT_EQ(absent, (std::vector<std::string>{"range_model.scale_sigma", "range_model.tag_offset_B_m",
-                                              "range_model.tag_offset_sigma_m", "imu"}));
+                                              "range_model.tag_offset_sigma_m", "range_model.tag_anisotropy_B_m",
+                                              "range_model.tag_anisotropy_sigma_m", "imu"}));
   const std::string h = w.text();
   EXPECT_NE(h.find("#define QUADSMC_CONFIG_HAS_ANCHORS 1"), std::string::npos);
   EXPECT_NE(h.find("#define QUADSMC_CONFIG_ANCHOR_COUNT 1"), std::string::npos);

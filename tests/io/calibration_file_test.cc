@@ -4,6 +4,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -54,6 +55,10 @@ TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
       r.scale_sigma = 1e-4;
       r.tag_offset_B_m = vec();
     }
+    if (trial % 3 != 0) {
+      r.tag_anisotropy_B_m = 0.02 * TagAnisotropy::Random();
+      if (trial % 3 == 1) r.tag_anisotropy_sigma_m = 0.01 * (TagAnisotropy::Random().array().abs() + 0.1);
+    }
     f.range_model = r;
     if (trial % 4 < 2) {
       CalibratedImu m;
@@ -81,6 +86,8 @@ TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
     EXPECT_EQ(b.range_model->scale_sigma, r.scale_sigma);
     EXPECT_EQ(b.range_model->tag_offset_B_m, r.tag_offset_B_m);
     EXPECT_FALSE(b.range_model->tag_offset_sigma_m);
+    EXPECT_EQ(b.range_model->tag_anisotropy_B_m, r.tag_anisotropy_B_m);
+    EXPECT_EQ(b.range_model->tag_anisotropy_sigma_m, r.tag_anisotropy_sigma_m);
     ASSERT_EQ(b.imu.has_value(), f.imu.has_value());
     if (f.imu) {
       EXPECT_EQ(b.imu->gyro_bias_B_radps, f.imu->gyro_bias_B_radps);
@@ -105,6 +112,36 @@ TEST(CalibrationFile, RefusesBadFilesWithFileLineAndField) {
     EXPECT_NE(m.find("id"), std::string::npos) << m;
   }
   fs::remove(p);
+}
+
+TEST(CalibrationFile, RefusesMalformedAnisotropyWithFileLineAndField) {
+  // GIVEN a valid range model, then one anisotropy line that is wrong in one way
+  const std::string head = "range_model:\n  residual_sigma_m: 0.07\n";
+  const std::vector<std::pair<std::string, std::string>> rows = {
+      {"  tag_anisotropy_B_m: [0.01, 0.02, 0.0, 0.01]\n", "expected 5 numbers"},
+      {"  tag_anisotropy_B_m: [0.01, 0.02, 0.0, 0.01, 0.0, 0.1]\n", "expected 5 numbers"},
+      {"  tag_anisotropy_B_m: 0.01\n", "expected a list"},
+      {"  tag_anisotropy_B_m: [0.01, .nan, 0.0, 0.01, 0.0]\n", "tag_anisotropy_B_m[1]"},
+      {"  tag_anisotropy_B_m: [0.01, abc, 0.0, 0.01, 0.0]\n", "tag_anisotropy_B_m[1]"},
+      {"  tag_anisotropy_B_m: [0, 0, 0, 0, 0]\n  tag_anisotropy_sigma_m: [0.01, -0.01, 0, 0, 0]\n", ">= 0"},
+      {"  tag_anisotropy_sigma_m: [0.01, 0.01, 0, 0, 0]\n", "without tag_anisotropy_B_m"},
+  };
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const fs::path p = TempFile("aniso" + std::to_string(i));
+    std::ofstream(p) << head << rows[i].first;
+    // WHEN read, THEN refused at line 3 (or 4 for the sigma after the field), naming the field and the reason
+    try {
+      ReadCalibrationFile(p.string());
+      ADD_FAILURE() << "accepted: " << rows[i].first;
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      const bool sigma_line = rows[i].first.find("\n  tag_anisotropy_sigma_m") != std::string::npos;
+      EXPECT_NE(m.find(p.string() + (sigma_line ? ":4" : ":3")), std::string::npos) << m;
+      EXPECT_NE(m.find("range_model.tag_anisotropy"), std::string::npos) << m;
+      EXPECT_NE(m.find(rows[i].second), std::string::npos) << m;
+    }
+    fs::remove(p);
+  }
 }
 
 TEST(CalibrationFile, RefusesKeysOfEarlierVersionsNamingTheKeyWithItsUnit) {

@@ -20,6 +20,7 @@ io::CalibrationFile FullCalibration() {
   io::CalibratedRangeModel rm;
   rm.residual_sigma_m = 0.05;
   rm.tag_offset_B_m = Eigen::Vector3d(0.02, 0.0, 0.05);
+  rm.tag_anisotropy_B_m = (io::TagAnisotropy() << 0.01, -0.02, 0.005, 0.0, 0.015).finished();
   c.range_model = rm;
   io::CalibratedImu imu;
   imu.gyro_bias_sigma_radps = Eigen::Vector3d(1e-4, 3e-4, 2e-4);
@@ -47,6 +48,8 @@ TEST(WithCalibration, EveryCalibratedValueReachesTheSensorsAndTheEstimator) {
   EXPECT_DOUBLE_EQ(e.range_kf.measurement_variance, 0.05 * 0.05);
   EXPECT_DOUBLE_EQ(e.multilateration_range_sigma_m, 0.05);
   EXPECT_EQ(e.uwb.tag_offset_B, Eigen::Vector3d(0.02, 0.0, 0.05));
+  // the tag antenna's field: in the simulated ranges and (via uwb) in the EKF's range model
+  EXPECT_EQ(e.uwb.tag_anisotropy_B_m, *cal.range_model->tag_anisotropy_B_m);
   // the turn-on bias is the residual after calibration: the largest axis sigma
   EXPECT_DOUBLE_EQ(e.imu.gyro.initial_bias_sigma, 3e-4);
   EXPECT_DOUBLE_EQ(e.imu.accel.initial_bias_sigma, 0.004);

@@ -19,7 +19,8 @@ namespace batch_detail {
 // teach the kernel the field, or reject non-default values of it.
 #if defined(__x86_64__) && defined(__GLIBCXX__)
 static_assert(sizeof(VehicleParams) == 256, "VehicleParams changed: update BatchUnsupportedReason and the kernel");
-static_assert(sizeof(Scenario) == 1568, "Scenario changed: update BatchUnsupportedReason and the kernel");
+// (1608: the UWB tag anisotropy of estimated runs, which the batch rejects as a whole.)
+static_assert(sizeof(Scenario) == 1608, "Scenario changed: update BatchUnsupportedReason and the kernel");
 static_assert(sizeof(DisturbanceSpec) == 96, "DisturbanceSpec changed: update the batch");
 static_assert(sizeof(LoopRates) == 24, "LoopRates changed: update the batch");
 static_assert(sizeof(SmcGains) == 216, "SmcGains changed: update the batch");

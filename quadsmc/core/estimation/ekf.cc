@@ -188,7 +188,15 @@ double Ekf::PredictRange(const EkfState& x, const Vec3d& p_WA, double range_bias
     const Vec3d u = rho > 1e-9 ? Vec3d(diff / rho) : Vec3d::Zero();
     H->noalias() = u.transpose() * J_tag_dx;
   }
-  return rho + range_bias;
+  // The anisotropy's own derivative is left out of H: the field is a few cm
+  // over the whole sphere, so its gradient over the direction is ~|c| per
+  // radian, i.e. |c| / rho per metre of tag motion, against 1 for the
+  // distance term (under 1 % for a 2 cm field at 3 m).
+  const double anisotropy_m =
+      params_.tag_anisotropy_B_m.isZero(0.0) || !(rho > 1e-9)
+          ? 0.0
+          : TagAnisotropyBias(params_.tag_anisotropy_B_m, x.R_WB().transpose() * Vec3d(-diff / rho));
+  return rho + range_bias + anisotropy_m;
 }
 
 void Ekf::Inject(const ErrorVec& dx, EkfState* x) {

@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quadsmc/core/estimation/antenna_anisotropy.h"
 #include "quadsmc/core/estimation/imu_model.h"
 
 namespace quadsmc::estimation {
@@ -51,6 +52,9 @@ struct EkfParams {
   double imu_rate_hz{1000.0};         ///< rate of the IMU samples; each carries noise density^2 * rate
   double gravity_mps2{9.81};
   Vec3d tag_offset_B{Vec3d::Zero()};  ///< UWB tag lever arm in B [m]
+  /// The tag antenna's direction-dependent range bias c . Y2(u_T) [m]
+  /// (antenna_anisotropy.h), added to every predicted range; zero: none.
+  AnisotropyCoefficients tag_anisotropy_B_m{AnisotropyCoefficients::Zero()};
   /// Updates whose normalised innovation squared exceeds this are rejected
   /// (chi-square gate); infinity accepts everything.
   double nis_gate{std::numeric_limits<double>::infinity()};
@@ -131,7 +135,7 @@ class Ekf {
   ErrorCov DiscreteProcessNoise(const EkfState& state, const ImuSample& imu, double dt) const;
   /// Predicted tag position p + R tag_offset_B and H = J_z_dx.
   Vec3d PredictTagPosition(const EkfState& state, PositionJacobian* H) const;
-  /// Predicted range |p + R o - p_WA| + range_bias and H = J_r_dx.
+  /// Predicted range |p + R o - p_WA| + range_bias + c . Y2(u_T) and H = J_r_dx.
   double PredictRange(const EkfState& state, const Vec3d& p_WA, double range_bias, RangeJacobian* H) const;
 
   /// x <- x (+) dx, with the quaternion renormalised.

@@ -208,6 +208,7 @@ class EstimatedStateController {
     estimation::EkfParams p = estimation::EkfParams::FromImuSpec(s.imu);
     p.gravity_mps2 = g;
     p.tag_offset_B = s.uwb.tag_offset_B;
+    p.tag_anisotropy_B_m = s.uwb.tag_anisotropy_B_m;
     p.nis_gate = ChiSquareGate(s.estimator == EstimatorKind::kEkfRanges ? 1 : 3, s.gate_probability);
     return p;
   }

@@ -24,6 +24,15 @@ UwbModelState UwbModel::InitialState(std::uint64_t seed) const {
   return s;
 }
 
+double UwbModel::TagAnisotropy(const TrueKinematics& truth, int anchor_index) const {
+  if (spec_.tag_anisotropy_B_m.isZero(0.0)) return 0.0;
+  const Vec3d p_WT = truth.p_WB + truth.R_WB * spec_.tag_offset_B;
+  const Vec3d d_W = anchors_[static_cast<std::size_t>(anchor_index)].p_WA - p_WT;
+  const double d = d_W.norm();
+  if (!(d > 1e-9)) return 0.0;  // tag at the anchor: no direction
+  return TagAnisotropyBias(spec_.tag_anisotropy_B_m, truth.R_WB.transpose() * (d_W / d));
+}
+
 double UwbModel::TrueDistance(const TrueKinematics& truth, int anchor_index) const {
   const Vec3d p_WT = truth.p_WB + truth.R_WB * spec_.tag_offset_B;
   return (p_WT - anchors_[static_cast<std::size_t>(anchor_index)].p_WA).norm();
@@ -65,7 +74,7 @@ int UwbModel::Sample(const TrueKinematics& truth, double t, UwbModelState* state
     r.t = t;
     r.anchor_index = i;
     r.anchor_id = a.id;
-    r.range = std::max(0.0, TrueDistance(truth, i) + a.range_bias + noise + excess);
+    r.range = std::max(0.0, TrueDistance(truth, i) + a.range_bias + TagAnisotropy(truth, i) + noise + excess);
     r.nlos = nlos;
   }
   return written;

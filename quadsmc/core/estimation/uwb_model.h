@@ -1,10 +1,12 @@
 // UWB two-way-ranging model: tag on the body, N anchors fixed in W.
 //
-//   range_i = |p_WB + R_WB tag_offset_B - p_WA_i| + bias_i + n + o,
+//   range_i = |p_WB + R_WB tag_offset_B - p_WA_i| + bias_i + c . Y2(u_T) + n + o,
 //   n ~ N(0, noise_variance)                    (eq. 38's measurement noise, 0.018 m^2)
 //   o = 0 in line of sight; with probability nlos_probability an NLOS excess
 //   path length o > 0 from a Lomax (Pareto II) law: heavy-tailed, positive.
 //
+// c . Y2(u_T) is the tag antenna's direction-dependent bias (u_T the unit
+// vector from the tag to the anchor in B; antenna_anisotropy.h).
 // Ranges are clamped at 0. Each range may drop out independently.
 #pragma once
 
@@ -14,6 +16,7 @@
 #include <span>
 #include <vector>
 
+#include "quadsmc/core/estimation/antenna_anisotropy.h"
 #include "quadsmc/core/estimation/random.h"
 #include "quadsmc/core/estimation/true_kinematics.h"
 
@@ -42,6 +45,9 @@ struct UwbSpec {
   double nlos_scale{0.3};           ///< Lomax scale [m]: median excess = scale (2^(1/shape) - 1)
   double nlos_shape{2.0};           ///< Lomax shape alpha (> 0); tail P(o > x) ~ x^-alpha
   Vec3d tag_offset_B{Vec3d::Zero()};  ///< tag lever arm from B's origin, in B [m]
+  /// The tag antenna's direction-dependent range bias c . Y2(u_T) [m]
+  /// (antenna_anisotropy.h); zero: none.
+  AnisotropyCoefficients tag_anisotropy_B_m{AnisotropyCoefficients::Zero()};
 };
 
 struct UwbRange {
@@ -75,6 +81,9 @@ class UwbModel {
 
   /// Noise-free, bias-free distance from the tag to anchor i [m].
   double TrueDistance(const TrueKinematics& truth, int anchor_index) const;
+
+  /// The tag antenna's direction-dependent bias for anchor i [m] (0 without a field).
+  double TagAnisotropy(const TrueKinematics& truth, int anchor_index) const;
 
   const std::vector<UwbAnchor>& anchors() const { return anchors_; }
   const UwbSpec& spec() const { return spec_; }

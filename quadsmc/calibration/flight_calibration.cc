@@ -514,9 +514,16 @@ std::vector<FlightModelScore> SelectFlightModel(const io::FlightLog& log, const 
   tau = std::max(tau, 1.0);
   std::vector<FlightModelScore> scores = FlightModelCandidates(n_anchors);
   for (auto& c : scores) ScoreCandidate(log, opt, noise, obs, sigma, tau, x, c);
+  // A later candidate replaces the current choice only when its score is
+  // lower by more than kMargin: a BIC difference above 10 is "very strong"
+  // evidence (Kass and Raftery 1995). A smaller margin is not enough here:
+  // a common bias trades with all anchors moving along their lines of sight,
+  // so "no bias" fits almost as well and wins by its one-parameter penalty
+  // ln(n / tau) alone (measured on simulated flights with a 10 cm bias).
+  constexpr double kMargin = 10.0;
   std::size_t best = 0;
   for (std::size_t i = 1; i < scores.size(); ++i) {
-    if (scores[i].score < scores[best].score) best = i;
+    if (scores[i].score < scores[best].score - kMargin) best = i;
   }
   scores[best].chosen = true;
   return scores;

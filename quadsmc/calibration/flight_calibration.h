@@ -67,9 +67,9 @@ struct FlightModelScore {
   bool chosen{};
 };
 
-/// The flight's candidates in order of preference (a later one is chosen only
-/// with a strictly lower score): shared bias, no bias, the same with the tag
-/// offset, then per-anchor bias without and with it.
+/// The flight's candidates in order of preference (a later one replaces the
+/// choice only with a score lower by more than 10): shared bias, no bias, the
+/// same with the tag offset, then per-anchor bias without and with it.
 std::vector<FlightModelScore> FlightModelCandidates(int n_anchors);
 
 struct FlightDiagnostics {

@@ -232,16 +232,19 @@ TEST(FlightModelSelection, ScoresEveryCandidateAndFindsTheCommonBias) {
   }
 }
 
-TEST(FlightModelSelection, KeepsNoBiasWhenTheRangesHaveNone) {
+TEST(FlightModelSelection, KeepsTheSharedBaselineWhenTheRangesHaveNoBias) {
   // GIVEN a flight without any range bias
   const io::FlightLog log = FlightWithCommonBias(4, 0.0);
   // WHEN self-calibrated with the defaults
   const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
-  // THEN a model without a bias is chosen: a shared bias gains only the
-  // noise's chi-square(1) in 2 x cost, less than its ln(n / tau) penalty
-  // (ln of ~3000 / tau > 4); the bias-free result has no range_bias
-  EXPECT_EQ(Chosen(out).bias, BiasModel::kNone);
-  EXPECT_FALSE(out.result.anchors[0].range_bias.has_value());
+  // THEN the shared bias (the physical baseline, first in the order) is kept:
+  // "no bias" saves one parameter, ln(n / tau) < 10 in score, not enough;
+  // and its bias is within 4 sigma of zero (+ the NLOS tail's Huber shift,
+  // 3 % x 1.5 x 5 cm)
+  EXPECT_EQ(Chosen(out).bias, BiasModel::kShared);
+  EXPECT_FALSE(Chosen(out).tag_offset);
+  ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
+  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.0, 4.0 * out.result.anchors[0].range_bias_sigma + 0.0025);
 }
 
 TEST(FlightCalibration, NeedsAnImu) {

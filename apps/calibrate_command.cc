@@ -46,7 +46,8 @@ Command AddCalibrateCommand(CLI::App& app) {
   CLI::Option* scale_opt =
       cmd->add_flag("--range-scale", f->range_scale, "Survey: also estimate a range scale shared by all anchors");
   CLI::Option* tag_opt =
-      cmd->add_flag("--no-tag-offset", f->no_tag_offset, "Survey and flight: do not estimate a correction to the tag lever arm (forces the model)");
+      cmd->add_flag("--no-tag-offset", f->no_tag_offset,
+                    "Survey and flight: do not estimate a correction to the tag lever arm (forces the model)");
   CLI::Option* prior_opt =
       cmd->add_option("--anchor-prior-scale", f->anchor_prior_scale,
                       "Multiply anchors.yaml sigmas (survey and flight; smaller holds the priors tighter; 0 frees the anchors)")
@@ -67,10 +68,12 @@ Command AddCalibrateCommand(CLI::App& app) {
                    if (method_opt->count() > 0) o.method = f->options.method;
                    if (bias_opt->count() > 0) o.survey.bias = o.flight.bias = ParseBiasModel(f->bias);
                    // Naming the model on the command line forces it: no selection.
-                   if (bias_opt->count() > 0 || tag_opt->count() > 0) o.survey.select_model = o.flight.select_model = false;
+                   if (bias_opt->count() > 0 || tag_opt->count() > 0)
+                     o.survey.select_model = o.flight.select_model = false;
                    if (loss_opt->count() > 0) o.survey.loss = o.flight.loss = ParseRobustLoss(f->loss);
                    if (scale_opt->count() > 0) o.survey.estimate_scale = f->range_scale;
-                   if (tag_opt->count() > 0) o.survey.estimate_tag_offset = o.flight.estimate_tag_offset = !f->no_tag_offset;
+                   if (tag_opt->count() > 0)
+                     o.survey.estimate_tag_offset = o.flight.estimate_tag_offset = !f->no_tag_offset;
                    if (prior_opt->count() > 0) {
                      o.survey.anchor_prior_sigma_scale = o.flight.anchor_prior_sigma_scale = f->anchor_prior_scale;
                    }

@@ -505,8 +505,8 @@ void ScoreCandidate(const io::FlightLog& log, const FlightOptions& opt, const Im
 // anchors' priors stay in the cost, so a model that fits the ranges by
 // moving anchors away from the tape measure pays for it.
 std::vector<FlightModelScore> SelectFlightModel(const io::FlightLog& log, const FlightOptions& opt,
-                                                const ImuNoise& noise, const std::vector<RangeObs>& obs,
-                                                FlightState& x, double sigma) {
+                                                const ImuNoise& noise, const std::vector<RangeObs>& obs, FlightState& x,
+                                                double sigma) {
   const int n_anchors = static_cast<int>(log.anchors.size());
   const std::vector<double> e = RangeResiduals(log, opt, obs, x);
   double tau = 0.0;
@@ -644,8 +644,8 @@ std::vector<FlightModelScore> FlightModelCandidates(int n_anchors) {
     const int nb = b == BiasModel::kNone ? 0 : (b == BiasModel::kShared ? 1 : n_anchors);
     return FlightModelScore{.bias = b, .tag_offset = tag, .n_parameters = nb + (tag ? 3 : 0)};
   };
-  return {make(BiasModel::kShared, false),    make(BiasModel::kNone, false),     make(BiasModel::kShared, true),
-          make(BiasModel::kNone, true),       make(BiasModel::kPerAnchor, false), make(BiasModel::kPerAnchor, true)};
+  return {make(BiasModel::kShared, false), make(BiasModel::kNone, false),      make(BiasModel::kShared, true),
+          make(BiasModel::kNone, true),    make(BiasModel::kPerAnchor, false), make(BiasModel::kPerAnchor, true)};
 }
 
 FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions& opt) {

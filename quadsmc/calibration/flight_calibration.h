@@ -47,9 +47,11 @@ struct FlightOptions {
   /// without the tag offset) by an information criterion over the candidates
   /// of FlightModelCandidates (docs/calibration.md, "Flight model
   /// selection"); the chosen one replaces `bias` and `estimate_tag_offset`.
-  /// false: the model is `bias` and `estimate_tag_offset` as given (the
-  /// command line turns selection off when the user names a model).
-  bool select_model{true};
+  /// false (the default): the model is `bias` and `estimate_tag_offset` as
+  /// given. Off by default because on the real filtering2 log it chose
+  /// per-anchor biases and moved the anchors 47 cm from the survey (19 cm
+  /// with the shared bias): the criterion cannot see the bias/distance trade.
+  bool select_model{false};
 };
 
 /// One candidate range model of the flight and its score.

@@ -208,8 +208,10 @@ const FlightModelScore& Chosen(const FlightOutput& out) {
 TEST(FlightModelSelection, ScoresEveryCandidateAndFindsTheCommonBias) {
   // GIVEN a flight whose ranges all carry the tag's 10 cm antenna delay
   const io::FlightLog log = FlightWithCommonBias(3, 0.1);
-  // WHEN self-calibrated with the defaults (selection on)
-  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  // WHEN self-calibrated with model selection on
+  FlightOptions select;
+  select.select_model = true;
+  const FlightOutput out = RunFlightCalibration(log, select);
   // THEN the six candidates are scored, one is chosen, and it is the shared
   // bias: 10 cm on ~3000 ranges is ~20 standard errors, and nothing in the
   // data asks for a tag offset or a bias per anchor
@@ -235,8 +237,10 @@ TEST(FlightModelSelection, ScoresEveryCandidateAndFindsTheCommonBias) {
 TEST(FlightModelSelection, KeepsTheSharedBaselineWhenTheRangesHaveNoBias) {
   // GIVEN a flight without any range bias
   const io::FlightLog log = FlightWithCommonBias(4, 0.0);
-  // WHEN self-calibrated with the defaults
-  const FlightOutput out = RunFlightCalibration(log, FlightOptions{});
+  // WHEN self-calibrated with model selection on
+  FlightOptions select;
+  select.select_model = true;
+  const FlightOutput out = RunFlightCalibration(log, select);
   // THEN the shared bias (the physical baseline, first in the order) is kept:
   // "no bias" saves one parameter, ln(n / tau) < 10 in score, not enough;
   // and its bias is within 4 sigma of zero (+ the NLOS tail's Huber shift,

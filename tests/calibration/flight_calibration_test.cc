@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <stdexcept>
 
 #include <ceres/manifold.h>
 #include <gtest/gtest.h>
@@ -183,6 +184,71 @@ TEST(FlightResiduals, AnalyticRangeJacobiansMatchAutomaticDifferentiation) {
     const Eigen::RowVector3d t_ad = Eigen::Map<const Eigen::Matrix<double, 1, 4>>(j_ad[2].data()) * plus;
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(t_an[c], t_ad[c], 1e-9 / sigma) << "attitude " << c;
   }
+}
+
+// A 30 s synthetic flight, truth withheld, every range carrying `common_bias_m`.
+io::FlightLog FlightWithCommonBias(std::uint32_t seed, double common_bias_m) {
+  SyntheticSurveyOptions o;
+  o.seed = seed;
+  o.duration = 30.0;
+  o.bias_sigma = 0.0;
+  io::FlightLog log = MakeSurveyLog(o).log;
+  log.truth.reset();
+  for (auto& u : log.uwb) u.range += common_bias_m;
+  return log;
+}
+
+const FlightModelScore& Chosen(const FlightOutput& out) {
+  for (const auto& c : out.diagnostics.model_scores) {
+    if (c.chosen) return c;
+  }
+  throw std::logic_error("no chosen model");
+}
+
+TEST(FlightModelSelection, ScoresEveryCandidateAndFindsTheCommonBias) {
+  // GIVEN a flight whose ranges all carry the tag's 10 cm antenna delay
+  const io::FlightLog log = FlightWithCommonBias(3, 0.1);
+  // WHEN self-calibrated with model selection on
+  FlightOptions select;
+  select.select_model = true;
+  const FlightOutput out = RunFlightCalibration(log, select);
+  // THEN the six candidates are scored, one is chosen, and it is the shared
+  // bias: 10 cm on ~3000 ranges is ~20 standard errors, and nothing in the
+  // data asks for a tag offset or a bias per anchor
+  ASSERT_EQ(out.diagnostics.model_scores.size(), 6u);
+  int n_chosen = 0;
+  for (const auto& c : out.diagnostics.model_scores) n_chosen += c.chosen ? 1 : 0;
+  EXPECT_EQ(n_chosen, 1);
+  EXPECT_EQ(Chosen(out).bias, BiasModel::kShared);
+  EXPECT_FALSE(Chosen(out).tag_offset);
+  EXPECT_NE(out.result.report_markdown.find("## Model selection"), std::string::npos);
+  // AND the result is the forced run of the chosen model, to the last bit
+  FlightOptions forced;
+  forced.select_model = false;
+  forced.bias = Chosen(out).bias;
+  forced.estimate_tag_offset = Chosen(out).tag_offset;
+  const FlightOutput f = RunFlightCalibration(log, forced);
+  EXPECT_TRUE(f.diagnostics.model_scores.empty());
+  for (std::size_t a = 0; a < out.result.anchors.size(); ++a) {
+    EXPECT_EQ(out.result.anchors[a].p_WA, f.result.anchors[a].p_WA);
+  }
+}
+
+TEST(FlightModelSelection, KeepsTheSharedBaselineWhenTheRangesHaveNoBias) {
+  // GIVEN a flight without any range bias
+  const io::FlightLog log = FlightWithCommonBias(4, 0.0);
+  // WHEN self-calibrated with model selection on
+  FlightOptions select;
+  select.select_model = true;
+  const FlightOutput out = RunFlightCalibration(log, select);
+  // THEN the shared bias (the physical baseline, first in the order) is kept:
+  // "no bias" saves one parameter, ln(n / tau) < 10 in score, not enough;
+  // and its bias is within 4 sigma of zero (+ the NLOS tail's Huber shift,
+  // 3 % x 1.5 x 5 cm)
+  EXPECT_EQ(Chosen(out).bias, BiasModel::kShared);
+  EXPECT_FALSE(Chosen(out).tag_offset);
+  ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
+  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.0, 4.0 * out.result.anchors[0].range_bias_sigma + 0.0025);
 }
 
 TEST(FlightCalibration, NeedsAnImu) {

@@ -63,6 +63,14 @@ std::string List(const TagAnisotropy& c) {
   return s.str();
 }
 
+// A sigma is written only when it is known: a covariance that the data leave rank-deficient gives NaN,
+// which is "not estimated" (the file's rule for an absent value), not a number the reader would refuse.
+bool Known(const std::optional<double>& sigma) { return sigma && std::isfinite(*sigma); }
+template <typename Derived>
+bool Known(const std::optional<Derived>& sigma) {
+  return sigma && sigma->allFinite();
+}
+
 std::string Mat(const Eigen::Matrix3d& m) {
   std::ostringstream s;
   s << '[';
@@ -84,8 +92,8 @@ std::string CalibrationYaml(const CalibrationFile& f) {
       y << "  - id: " << a.id << "\n";
       y << "    position_m: " << Vec(a.p_WA_m) << "\n";
       if (a.range_bias_m) y << "    range_bias_m: " << ExactNumber(*a.range_bias_m) << "\n";
-      if (a.range_bias_sigma_m) y << "    range_bias_sigma_m: " << ExactNumber(*a.range_bias_sigma_m) << "\n";
-      if (a.position_sigma_m) y << "    position_sigma_m: " << Vec(*a.position_sigma_m) << "\n";
+      if (Known(a.range_bias_sigma_m)) y << "    range_bias_sigma_m: " << ExactNumber(*a.range_bias_sigma_m) << "\n";
+      if (Known(a.position_sigma_m)) y << "    position_sigma_m: " << Vec(*a.position_sigma_m) << "\n";
     }
   }
   if (f.range_model) {
@@ -96,23 +104,23 @@ std::string CalibrationYaml(const CalibrationFile& f) {
         << "   # robust 1-sigma of the range residuals after calibration: the range noise to assume\n";
     }
     if (rm.scale) y << "  scale: " << ExactNumber(*rm.scale) << "\n";
-    if (rm.scale_sigma) y << "  scale_sigma: " << ExactNumber(*rm.scale_sigma) << "\n";
+    if (Known(rm.scale_sigma)) y << "  scale_sigma: " << ExactNumber(*rm.scale_sigma) << "\n";
     if (rm.tag_offset_B_m) y << "  tag_offset_B_m: " << Vec(*rm.tag_offset_B_m) << "\n";
-    if (rm.tag_offset_sigma_m) y << "  tag_offset_sigma_m: " << Vec(*rm.tag_offset_sigma_m) << "\n";
+    if (Known(rm.tag_offset_sigma_m)) y << "  tag_offset_sigma_m: " << Vec(*rm.tag_offset_sigma_m) << "\n";
     if (rm.tag_anisotropy_B_m) {
       y << "  tag_anisotropy_B_m: " << List(*rm.tag_anisotropy_B_m)
         << "   # range += c . Y2(u_T), u_T unit tag -> anchor in B, Y2 = sqrt(15) xy, sqrt(15) yz, "
            "sqrt(5)/2 (3z^2 - 1), sqrt(15) xz, sqrt(15)/2 (x^2 - y^2)\n";
     }
-    if (rm.tag_anisotropy_sigma_m) y << "  tag_anisotropy_sigma_m: " << List(*rm.tag_anisotropy_sigma_m) << "\n";
+    if (Known(rm.tag_anisotropy_sigma_m)) y << "  tag_anisotropy_sigma_m: " << List(*rm.tag_anisotropy_sigma_m) << "\n";
   }
   if (f.imu) {
     const auto& m = *f.imu;
     y << "imu:\n";
     if (m.gyro_bias_B_radps) y << "  gyro_bias_radps: " << Vec(*m.gyro_bias_B_radps) << "\n";
-    if (m.gyro_bias_sigma_radps) y << "  gyro_bias_sigma_radps: " << Vec(*m.gyro_bias_sigma_radps) << "\n";
+    if (Known(m.gyro_bias_sigma_radps)) y << "  gyro_bias_sigma_radps: " << Vec(*m.gyro_bias_sigma_radps) << "\n";
     if (m.accel_bias_B_mps2) y << "  accel_bias_mps2: " << Vec(*m.accel_bias_B_mps2) << "\n";
-    if (m.accel_bias_sigma_mps2) y << "  accel_bias_sigma_mps2: " << Vec(*m.accel_bias_sigma_mps2) << "\n";
+    if (Known(m.accel_bias_sigma_mps2)) y << "  accel_bias_sigma_mps2: " << Vec(*m.accel_bias_sigma_mps2) << "\n";
     if (m.accel_matrix) y << "  accel_matrix: " << Mat(*m.accel_matrix) << "\n";
     if (m.gyro_matrix) y << "  gyro_matrix: " << Mat(*m.gyro_matrix) << "\n";
   }

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <string>
 #include <utility>
@@ -98,6 +99,39 @@ TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
       EXPECT_FALSE(b.imu->gyro_matrix);  // absent: identity assumed, never written as one
     }
   }
+}
+
+TEST(CalibrationFile, SigmasTheDataLeaveUndeterminedAreWrittenAsNotEstimated) {
+  // GIVEN a result whose covariance was rank-deficient: NaN sigmas beside finite values
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  CalibrationFile f;
+  f.method = "survey";
+  CalibratedAnchor a;
+  a.id = 3;
+  a.p_WA_m = {1.0, 2.0, 0.5};
+  a.range_bias_m = 0.04;
+  a.range_bias_sigma_m = nan;
+  a.position_sigma_m = Eigen::Vector3d(0.01, nan, 0.02);
+  f.anchors.push_back(a);
+  CalibratedRangeModel r;
+  r.residual_sigma_m = 0.05;
+  r.scale = 1e-3;
+  r.scale_sigma = nan;
+  r.tag_offset_B_m = Eigen::Vector3d(0.0, 0.0, 0.1);
+  r.tag_offset_sigma_m = Eigen::Vector3d::Constant(nan);
+  f.range_model = r;
+  // WHEN written and read back (the strict reader refuses a NaN sigma)
+  const CalibrationFile b = RoundTrip(f, "nan_sigmas");
+  // THEN the values are kept and each undetermined sigma is absent, as for a value not estimated
+  ASSERT_EQ(b.anchors.size(), 1u);
+  EXPECT_EQ(b.anchors[0].range_bias_m, a.range_bias_m);
+  EXPECT_FALSE(b.anchors[0].range_bias_sigma_m);
+  EXPECT_FALSE(b.anchors[0].position_sigma_m);
+  ASSERT_TRUE(b.range_model);
+  EXPECT_EQ(b.range_model->scale, r.scale);
+  EXPECT_FALSE(b.range_model->scale_sigma);
+  EXPECT_EQ(b.range_model->tag_offset_B_m, r.tag_offset_B_m);
+  EXPECT_FALSE(b.range_model->tag_offset_sigma_m);
 }
 
 TEST(CalibrationFile, RefusesBadFilesWithFileLineAndField) {

@@ -113,13 +113,13 @@ py::dict LogArrays(const std::vector<LogRow>& log) {
     }
     out[name] = a;
   };
-  scalar("t", [](const LogRow& r) { return r.t; });
+  scalar("t", [](const LogRow& r) { return r.t_s; });
   vec("p_WB", 3, [](const LogRow& r) { return r.p_WB; });
-  vec("p_d", 3, [](const LogRow& r) { return r.p_d; });
+  vec("p_d", 3, [](const LogRow& r) { return r.p_WD; });
   vec("v_WB_W", 3, [](const LogRow& r) { return r.v_WB_W; });
-  vec("e_p", 3, [](const LogRow& r) { return r.e_p; });
-  vec("e_R", 3, [](const LogRow& r) { return r.e_R; });
-  vec("e_w", 3, [](const LogRow& r) { return r.e_w; });
+  vec("e_p", 3, [](const LogRow& r) { return r.e_p_W; });
+  vec("e_R", 3, [](const LogRow& r) { return r.e_R_B; });
+  vec("e_w", 3, [](const LogRow& r) { return r.e_w_B; });
   vec("smc_s_outer_mps", 3, [](const LogRow& r) { return r.smc_s_outer_mps; });
   vec("smc_s_inner_radps", 3, [](const LogRow& r) { return r.smc_s_inner_radps; });
   vec("q_WB", 4, [](const LogRow& r) { return r.q_WB; });

@@ -68,7 +68,7 @@ Eigen::Vector3d MultilaterateNear(const std::vector<std::vector<double>>& ranges
   estimation::MultilaterationOptions mo;
   // Prior anchors are off by up to ~0.3 m: a range "sigma" of that size keeps
   // the consistency test from rejecting every fit.
-  mo.range_sigma = 0.3;
+  mo.range_sigma_m = 0.3;
   mo.has_prior = true;
   mo.prior_p_W = p;
   const estimation::MultilaterationResult r = estimation::Multilaterate(anchors, ranges, mo);

@@ -236,13 +236,13 @@ template <class FlightController>
 
     if (log_row) {
       LogRow row;
-      row.t = t;
+      row.t_s = t;
       row.p_WB = state.p_WB;
-      row.p_d = ref.p_WD;
+      row.p_WD = ref.p_WD;
       row.v_WB_W = state.v_WB_W;
-      row.e_p = e_p;
-      row.e_R = cmd.e_R;
-      row.e_w = cmd.e_w;
+      row.e_p_W = e_p;
+      row.e_R_B = cmd.e_R;
+      row.e_w_B = cmd.e_w;
       row.smc_s_outer_mps = cmd.smc_s_outer_mps;
       row.smc_s_inner_radps = cmd.smc_s_inner_radps;
       row.q_WB = QuaternionWxyz(state.R_WB);

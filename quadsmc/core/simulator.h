@@ -15,9 +15,13 @@ namespace quadsmc {
 
 /// One row of the fixed-rate log.
 struct LogRow {
-  double t{0.0};
-  Vec3d p_WB{Vec3d::Zero()}, p_d{Vec3d::Zero()}, v_WB_W{Vec3d::Zero()};
-  Vec3d e_p{Vec3d::Zero()}, e_R{Vec3d::Zero()}, e_w{Vec3d::Zero()};
+  double t_s{0.0};              ///< time of the row [s]
+  Vec3d p_WB{Vec3d::Zero()};    ///< position of B in W [m]
+  Vec3d p_WD{Vec3d::Zero()};    ///< reference position (the paper's p_d) in W [m]
+  Vec3d v_WB_W{Vec3d::Zero()};  ///< velocity of B in W, expressed in W [m/s]
+  Vec3d e_p_W{Vec3d::Zero()};   ///< position error p_WD - p_WB, in W [m] (zero for attitude-only references)
+  Vec3d e_R_B{Vec3d::Zero()};   ///< the controller's attitude error vector e_R, in B [-]
+  Vec3d e_w_B{Vec3d::Zero()};   ///< the controller's angular-velocity error e_w, in B [rad/s]
   /// SMC sliding variables, outer (eq. 7, in W) and inner (eq. 21, in B); zero for PD and PID.
   Vec3d smc_s_outer_mps{Vec3d::Zero()}, smc_s_inner_radps{Vec3d::Zero()};
   Eigen::Vector4d q_WB{1, 0, 0, 0};  ///< w, x, y, z

@@ -276,15 +276,15 @@ void WriteEstimatorSection(const EstimatorSource& est, const std::optional<Calib
   w->Source(est.Of({"sensors", "uwb", "rate_hz"}, "Section 5.2's 100 Hz (" + spec_note + ")"));
   w->Float(2, ".uwb_rate_hz = ", "estimator.uwb_rate_hz", e.uwb.rate_hz, "Hz");
   const std::optional<CalibratedRangeNoise> noise = CalibratedRangeNoiseOf(cal, calibration_path);
-  const double range_var = noise ? noise->sigma_m * noise->sigma_m : e.uwb.noise_variance;
+  const double range_var = noise ? noise->sigma_m * noise->sigma_m : e.uwb.noise_variance_m2;
   w->Source(noise ? noise->note + ", squared"
                   : est.Of({"sensors", "uwb", "noise_variance_m2"}, "the paper's 0.018 m^2 (eq. 38)"));
   w->Float(2, ".uwb_range_noise_variance_m2 = ", "estimator.uwb_range_noise_variance_m2", range_var, "m^2");
   w->Source(est.Of({"range_kf", "process_variance_m2"}, "the paper's q = 1e-4 m^2 (eq. 38)"));
-  w->Float(2, ".range_kf_q_m2 = ", "estimator.range_kf_q_m2", e.range_kf.process_variance, "m^2");
+  w->Float(2, ".range_kf_q_m2 = ", "estimator.range_kf_q_m2", e.range_kf.process_variance_m2, "m^2");
   w->Source(noise ? noise->note + ", squared"
                   : est.Of({"range_kf", "measurement_variance_m2"}, "the paper's r = 0.018 m^2 (eq. 38)"));
-  w->Float(2, ".range_kf_r_m2 = ", "estimator.range_kf_r_m2", noise ? range_var : e.range_kf.measurement_variance,
+  w->Float(2, ".range_kf_r_m2 = ", "estimator.range_kf_r_m2", noise ? range_var : e.range_kf.measurement_variance_m2,
            "m^2");
   w->Source(noise ? noise->note : est.Of({"multilateration_range_sigma_m"}, "sqrt(0.018) m (" + spec_note + ")"));
   w->Float(2, ".multilateration_range_sigma_m = ", "estimator.multilateration_range_sigma_m",

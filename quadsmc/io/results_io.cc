@@ -76,9 +76,9 @@ void AppendLogCsvRow(const LogRow& r, std::string* out) {
     std::snprintf(buf, sizeof buf, "%.9g,", v);
     *out += buf;
   };
-  put(r.t);
+  put(r.t_s);
   for (const Vec3d* v :
-       {&r.p_WB, &r.p_d, &r.v_WB_W, &r.e_p, &r.e_R, &r.e_w, &r.smc_s_outer_mps, &r.smc_s_inner_radps}) {
+       {&r.p_WB, &r.p_WD, &r.v_WB_W, &r.e_p_W, &r.e_R_B, &r.e_w_B, &r.smc_s_outer_mps, &r.smc_s_inner_radps}) {
     for (int i = 0; i < 3; ++i) put((*v)[i]);
   }
   for (int i = 0; i < 4; ++i) put(r.q_WB[i]);

@@ -104,10 +104,10 @@ EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
       e.uwb.schedule = uwb->GetChoice("schedule", {"simultaneous", "round_robin"}, "simultaneous") == "simultaneous"
                            ? estimation::UwbSchedule::kSimultaneous
                            : estimation::UwbSchedule::kRoundRobin;
-      e.uwb.noise_variance = uwb->GetNonNegative("noise_variance_m2", e.uwb.noise_variance);
+      e.uwb.noise_variance_m2 = uwb->GetNonNegative("noise_variance_m2", e.uwb.noise_variance_m2);
       e.uwb.dropout_probability = GetProbability(&*uwb, "dropout_probability", e.uwb.dropout_probability);
       e.uwb.nlos_probability = GetProbability(&*uwb, "nlos_probability", e.uwb.nlos_probability);
-      e.uwb.nlos_scale = uwb->GetNonNegative("nlos_scale_m", e.uwb.nlos_scale);
+      e.uwb.nlos_scale_m = uwb->GetNonNegative("nlos_scale_m", e.uwb.nlos_scale_m);
       e.uwb.nlos_shape = uwb->GetPositive("nlos_shape", e.uwb.nlos_shape);
       e.uwb.tag_offset_B = uwb->GetVec3("tag_offset_m", e.uwb.tag_offset_B);
       if (uwb->Has("anchors")) e.anchors = ParseAnchors(&*uwb, file);
@@ -123,8 +123,8 @@ EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
     sensors->Finish();
   }
   if (auto r = m.GetOptionalMap("range_kf")) {
-    e.range_kf.process_variance = r->GetNonNegative("process_variance_m2", e.range_kf.process_variance);
-    e.range_kf.measurement_variance = r->GetPositive("measurement_variance_m2", e.range_kf.measurement_variance);
+    e.range_kf.process_variance_m2 = r->GetNonNegative("process_variance_m2", e.range_kf.process_variance_m2);
+    e.range_kf.measurement_variance_m2 = r->GetPositive("measurement_variance_m2", e.range_kf.measurement_variance_m2);
     e.range_kf.gate_sigmas = r->GetPositive("gate_sigmas", e.range_kf.gate_sigmas);
     r->Finish();
   }
@@ -138,11 +138,11 @@ EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
     c->Finish();
   }
   if (auto s = m.GetOptionalMap("initial_sigmas")) {
-    e.initial_sigmas.p = s->GetPositive("p_m", e.initial_sigmas.p);
-    e.initial_sigmas.v = s->GetPositive("v_mps", e.initial_sigmas.v);
-    e.initial_sigmas.theta = s->GetPositive("theta_rad", e.initial_sigmas.theta);
-    e.initial_sigmas.b_a = s->GetPositive("b_a_mps2", e.initial_sigmas.b_a);
-    e.initial_sigmas.b_g = s->GetPositive("b_g_radps", e.initial_sigmas.b_g);
+    e.initial_sigmas.p_m = s->GetPositive("p_m", e.initial_sigmas.p_m);
+    e.initial_sigmas.v_mps = s->GetPositive("v_mps", e.initial_sigmas.v_mps);
+    e.initial_sigmas.theta_rad = s->GetPositive("theta_rad", e.initial_sigmas.theta_rad);
+    e.initial_sigmas.b_a_mps2 = s->GetPositive("b_a_mps2", e.initial_sigmas.b_a_mps2);
+    e.initial_sigmas.b_g_radps = s->GetPositive("b_g_radps", e.initial_sigmas.b_g_radps);
     s->Finish();
   }
   e.multilateration_range_sigma_m = m.GetPositive("multilateration_range_sigma_m", e.multilateration_range_sigma_m);

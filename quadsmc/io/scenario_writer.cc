@@ -214,10 +214,10 @@ void EmitEstimation(YAML::Emitter& y, const EstimationSpec& e, const std::string
       MapWriter uwb(y, sensors.Field("uwb"));
       uwb.Num("rate_hz", e.uwb.rate_hz);
       uwb.Word("schedule", e.uwb.schedule == estimation::UwbSchedule::kSimultaneous ? "simultaneous" : "round_robin");
-      uwb.Num("noise_variance_m2", e.uwb.noise_variance);
+      uwb.Num("noise_variance_m2", e.uwb.noise_variance_m2);
       uwb.Num("dropout_probability", e.uwb.dropout_probability);
       uwb.Num("nlos_probability", e.uwb.nlos_probability);
-      uwb.Num("nlos_scale_m", e.uwb.nlos_scale);
+      uwb.Num("nlos_scale_m", e.uwb.nlos_scale_m);
       uwb.Num("nlos_shape", e.uwb.nlos_shape);
       uwb.Vec("tag_offset_m", e.uwb.tag_offset_B);
       uwb.Key("anchors") << YAML::BeginSeq;
@@ -240,8 +240,8 @@ void EmitEstimation(YAML::Emitter& y, const EstimationSpec& e, const std::string
   m.Key("range_kf");
   {
     MapWriter r(y, m.Field("range_kf"));
-    r.Num("process_variance_m2", e.range_kf.process_variance);
-    r.Num("measurement_variance_m2", e.range_kf.measurement_variance);
+    r.Num("process_variance_m2", e.range_kf.process_variance_m2);
+    r.Num("measurement_variance_m2", e.range_kf.measurement_variance_m2);
     r.NumIfFinite("gate_sigmas", e.range_kf.gate_sigmas);
   }
   m.Key("complementary");
@@ -257,11 +257,11 @@ void EmitEstimation(YAML::Emitter& y, const EstimationSpec& e, const std::string
   m.Key("initial_sigmas");
   {
     MapWriter s(y, m.Field("initial_sigmas"));
-    s.Num("p_m", e.initial_sigmas.p);
-    s.Num("v_mps", e.initial_sigmas.v);
-    s.Num("theta_rad", e.initial_sigmas.theta);
-    s.Num("b_a_mps2", e.initial_sigmas.b_a);
-    s.Num("b_g_radps", e.initial_sigmas.b_g);
+    s.Num("p_m", e.initial_sigmas.p_m);
+    s.Num("v_mps", e.initial_sigmas.v_mps);
+    s.Num("theta_rad", e.initial_sigmas.theta_rad);
+    s.Num("b_a_mps2", e.initial_sigmas.b_a_mps2);
+    s.Num("b_g_radps", e.initial_sigmas.b_g_radps);
   }
   m.Num("multilateration_range_sigma_m", e.multilateration_range_sigma_m);
   m.Num("gate_probability", e.gate_probability);

@@ -84,7 +84,7 @@ void AddMotorCommands(FlightLog& log, const std::vector<LogRow>& rows, const Veh
   const MotorMixer mixer(vehicle.arm_length_m, vehicle.yaw_moment_per_thrust_m);
   std::vector<MotorCommand> motors;
   motors.reserve(rows.size());
-  for (const LogRow& row : rows) motors.push_back({row.t, RemixedThrusts(mixer, c, row.motor_commands_N), 0});
+  for (const LogRow& row : rows) motors.push_back({row.t_s, RemixedThrusts(mixer, c, row.motor_commands_N), 0});
   for (const auto& m : motors) {
     if ((m.thrust_N.array() < 0.0).any()) {
       NoteNegativeThrust(&log.meta);
@@ -136,7 +136,7 @@ void SimulationLogWriter::Add(const LogRow& row) {
     if ((thrust_N.array() < 0.0).any()) {
       negative_thrust_ = true;
     } else {
-      Open(motors_, "motors.csv", kMotorsCsvHeader).Append(MotorsCsvRow(MotorCommand{row.t, thrust_N, 0}));
+      Open(motors_, "motors.csv", kMotorsCsvHeader).Append(MotorsCsvRow(MotorCommand{row.t_s, thrust_N, 0}));
     }
   }
   NoteBuffered();

@@ -18,8 +18,8 @@ EstimationSpec WithCalibration(EstimationSpec e, const io::CalibrationFile& cal)
   if (cal.range_model) {
     if (const auto& s = cal.range_model->residual_sigma_m) {
       const double variance_m2 = *s * *s;
-      e.uwb.noise_variance = variance_m2;
-      e.range_kf.measurement_variance = variance_m2;
+      e.uwb.noise_variance_m2 = variance_m2;
+      e.range_kf.measurement_variance_m2 = variance_m2;
       e.multilateration_range_sigma_m = *s;
     }
     if (const auto& o = cal.range_model->tag_offset_B_m) e.uwb.tag_offset_B = *o;

@@ -642,8 +642,8 @@ std::string WriteTuningOutputs(const TuningOutcome& o, const std::string& dir) {
   const auto& a = o.tracking_start.log;
   const auto& b = o.tracking_tuned.log;
   for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
-    tr << a[i].t << "," << a[i].e_p.norm() << "," << b[i].e_p.norm() << "," << a[i].e_R.norm() << "," << b[i].e_R.norm()
-       << "\n";
+    tr << a[i].t_s << "," << a[i].e_p_W.norm() << "," << b[i].e_p_W.norm() << "," << a[i].e_R_B.norm() << ","
+       << b[i].e_R_B.norm() << "\n";
   }
   io::WriteFileAtomic((d / "tracking.csv").string(), tr.str());
   std::string note;

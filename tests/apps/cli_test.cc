@@ -24,6 +24,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/common/file_contents.h"
 #include "tests/common/temp_root.h"
 
 extern "C" char** environ;
@@ -39,13 +40,6 @@ struct CommandResult {
 
 fs::path TempDir(const std::string& name) { return quadsmc::test::FreshTempDir(name); }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 CommandResult Quadsmc(const std::string& args) {
   // ctest runs each test in its own process, possibly in parallel: name the
   // folder after the test and the call so that no two processes share it.
@@ -55,7 +49,8 @@ CommandResult Quadsmc(const std::string& args) {
   const std::string cmd = std::string(QUADSMC_BIN) + " " + args + " >" + (dir / "out").string() + " 2>" +
                           (dir / "err").string();
   const int status = std::system(cmd.c_str());
-  return CommandResult{WEXITSTATUS(status), Slurp(dir / "out"), Slurp(dir / "err")};
+  return CommandResult{WEXITSTATUS(status), quadsmc::test::FileBytes(dir / "out"),
+                       quadsmc::test::FileBytes(dir / "err")};
 }
 
 TEST(Cli, EverySubcommandHasHelpWithTheExitCodes) {
@@ -162,20 +157,20 @@ TEST(Cli, TuneExitsThreeWhenItsVerdictIsFail) {
   const CommandResult r =
       Quadsmc("tune --no-progress --config " + (dir / "t.yaml").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(r.exit_code, 3) << r.out << r.err;
-  EXPECT_NE(Slurp(dir / "out" / "gains.yaml").find("verdict: fail"), std::string::npos);
+  EXPECT_NE(quadsmc::test::FileBytes(dir / "out" / "gains.yaml").find("verdict: fail"), std::string::npos);
   // AND a search that improves passes with exit 0
   std::ofstream(dir / "t2.yaml") << SmallTuneConfig(12);
   const CommandResult ok =
       Quadsmc("tune --no-progress --config " + (dir / "t2.yaml").string() + " --out " + (dir / "out2").string());
   EXPECT_EQ(ok.exit_code, 0) << ok.out << ok.err;
-  EXPECT_NE(Slurp(dir / "out2" / "gains.yaml").find("verdict: pass"), std::string::npos);
+  EXPECT_NE(quadsmc::test::FileBytes(dir / "out2" / "gains.yaml").find("verdict: pass"), std::string::npos);
 }
 
 TEST(Cli, SimulateWritesMetricsLogAndPlots) {
   const fs::path out = TempDir("sim") / "helix";
   const CommandResult r = Quadsmc("simulate --scenario helix --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const nlohmann::json m = nlohmann::json::parse(Slurp(out / "metrics.json"));
+  const nlohmann::json m = nlohmann::json::parse(quadsmc::test::FileBytes(out / "metrics.json"));
   EXPECT_FALSE(m["diverged"].get<bool>());
   EXPECT_NEAR(m["position"]["x"]["mae"].get<double>(), 1.0, 1e-9);  // p_d(0) - p(0) = 1 m in x
   // log.csv: header plus 100 Hz rows over 20 s.
@@ -226,7 +221,7 @@ TEST(Cli, SimulateExcitationWritesAFlightLogForIdentification) {
   EXPECT_GE(rows(out / "flight_log" / "truth.csv"), 500);
   EXPECT_GT(rows(out / "flight_log" / "uwb.csv"), 1000);
   EXPECT_TRUE(fs::exists(out / "flight_log" / "anchors.yaml"));
-  EXPECT_NE(Slurp(out / "flight_log" / "log.yaml").find("arm_length_m: 0.17"), std::string::npos);
+  EXPECT_NE(quadsmc::test::FileBytes(out / "flight_log" / "log.yaml").find("arm_length_m: 0.17"), std::string::npos);
   // AND with --anchors the UWB part of the log is the given site's: its six anchors, not the paper's four
   const fs::path site = out.parent_path() / "site";
   const std::string survey =
@@ -236,7 +231,7 @@ TEST(Cli, SimulateExcitationWritesAFlightLogForIdentification) {
               (dir / "v.yaml").string() + " --no-plots --out " + site.string());
   ASSERT_EQ(on_site.exit_code, 0) << on_site.err;
   const auto anchors = [](const fs::path& p) {
-    const std::string text = Slurp(p);
+    const std::string text = quadsmc::test::FileBytes(p);
     int n = 0;
     for (std::size_t at = text.find("{id: "); at != std::string::npos; at = text.find("{id: ", at + 1)) ++n;
     return n;
@@ -244,7 +239,8 @@ TEST(Cli, SimulateExcitationWritesAFlightLogForIdentification) {
   EXPECT_EQ(anchors(site / "flight_log" / "anchors.yaml"), 6);
   EXPECT_EQ(anchors(out / "flight_log" / "anchors.yaml"), 4);
   // and the same motion: the anchors change the ranges only
-  EXPECT_EQ(Slurp(site / "flight_log" / "motors.csv"), Slurp(out / "flight_log" / "motors.csv"));
+  EXPECT_EQ(quadsmc::test::FileBytes(site / "flight_log" / "motors.csv"),
+            quadsmc::test::FileBytes(out / "flight_log" / "motors.csv"));
   // AND the excitation's options are refused for any other scenario, and a bad vehicle names its field.
   CommandResult bad = Quadsmc("simulate --scenario helix --seed 2 --out " + (dir / "bad").string());
   EXPECT_EQ(bad.exit_code, 2);
@@ -342,7 +338,8 @@ using Check = std::function<::testing::AssertionResult(const fs::path&)>;
 }
 
 ::testing::AssertionResult JsonParses(const fs::path& p) {
-  if (!nlohmann::json::accept(Slurp(p))) return ::testing::AssertionFailure() << p << " is not whole JSON";
+  if (!nlohmann::json::accept(quadsmc::test::FileBytes(p)))
+    return ::testing::AssertionFailure() << p << " is not whole JSON";
   return ::testing::AssertionSuccess();
 }
 
@@ -370,7 +367,7 @@ void KillAtRandomPoints(const std::string& name, const std::vector<std::string>&
   ASSERT_GT(pid, 0);
   const int status = Wait(pid);
   ASSERT_TRUE(WIFEXITED(status)) << name;
-  EXPECT_EQ(WEXITSTATUS(status), 0) << name << ": " << Slurp(logs / "err");
+  EXPECT_EQ(WEXITSTATUS(status), 0) << name << ": " << quadsmc::test::FileBytes(logs / "err");
   EXPECT_TRUE(complete(target)) << name;
   for (const auto& e : fs::directory_iterator(target.parent_path())) {
     EXPECT_EQ(e.path().filename().string().find(".staging-"), std::string::npos) << e.path();
@@ -397,7 +394,7 @@ TEST(Cli, OutputsAreAllThereOrAbsentAfterKillNine) {
       [](const fs::path& f) {
         if (!fs::exists(fs::path(f).replace_filename("c.report.md")))
           return ::testing::AssertionFailure() << "c.yaml without its report";
-        const std::string y = Slurp(f);
+        const std::string y = quadsmc::test::FileBytes(f);
         if (y.find("anchors:") == std::string::npos) return ::testing::AssertionFailure() << "partial c.yaml";
         return ::testing::AssertionSuccess();
       },
@@ -453,17 +450,19 @@ TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
   const fs::path staging_history = dir / (".tune.staging-" + std::to_string(pid)) / "history.txt";
   while (HistoryPoints(staging_history) < 3) {
     int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "tune ended before the Ctrl-C: " << Slurp(logs / "err");
+    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0)
+        << "tune ended before the Ctrl-C: " << quadsmc::test::FileBytes(logs / "err");
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   kill(pid, SIGINT);
   const int status = Wait(pid);
   ASSERT_TRUE(WIFEXITED(status));
   // THEN it stops at the next evaluation, exit 1 (not finished), and writes a complete folder with the history
-  EXPECT_EQ(WEXITSTATUS(status), 1) << Slurp(logs / "err");
-  EXPECT_NE(Slurp(logs / "out").find("interrupted"), std::string::npos) << Slurp(logs / "out");
+  EXPECT_EQ(WEXITSTATUS(status), 1) << quadsmc::test::FileBytes(logs / "err");
+  EXPECT_NE(quadsmc::test::FileBytes(logs / "out").find("interrupted"), std::string::npos)
+      << quadsmc::test::FileBytes(logs / "out");
   EXPECT_TRUE(HasFiles(dir / "tune", {"gains.yaml", "report.md", "summary.json", "history.txt"}));
-  const std::string first_history = Slurp(dir / "tune" / "history.txt");
+  const std::string first_history = quadsmc::test::FileBytes(dir / "tune" / "history.txt");
   const int first_points = HistoryPoints(dir / "tune" / "history.txt");
   EXPECT_GE(first_points, 3);
   EXPECT_LT(first_points, 120);
@@ -473,8 +472,8 @@ TEST(Cli, TuneStopsOnCtrlCWritesItsHistoryAndResumesFromIt) {
   const pid_t pid2 = Spawn(resume, logs);
   const int status2 = Wait(pid2);
   ASSERT_TRUE(WIFEXITED(status2));
-  EXPECT_NE(WEXITSTATUS(status2), 1) << Slurp(logs / "err");
-  const std::string second_history = Slurp(dir / "tune" / "history.txt");
+  EXPECT_NE(WEXITSTATUS(status2), 1) << quadsmc::test::FileBytes(logs / "err");
+  const std::string second_history = quadsmc::test::FileBytes(dir / "tune" / "history.txt");
   EXPECT_EQ(second_history.substr(0, first_history.size()), first_history);
   EXPECT_GT(HistoryPoints(dir / "tune" / "history.txt"), first_points);
 }
@@ -520,7 +519,7 @@ TEST(Cli, TuneKilledResumesFromItsCheckpointToTheSameGains) {
   // GIVEN the result of an uninterrupted run
   const int whole = Wait(Spawn(args("whole"), logs));
   ASSERT_TRUE(WIFEXITED(whole));
-  ASSERT_NE(WEXITSTATUS(whole), 1) << Slurp(logs / "err");
+  ASSERT_NE(WEXITSTATUS(whole), 1) << quadsmc::test::FileBytes(logs / "err");
   EXPECT_FALSE(fs::exists(dir / ".whole.tune-checkpoint")) << "a finished run removes its checkpoint";
   // WHEN the same run is killed -9 once its first checkpoint is written
   const fs::path checkpoint = dir / ".tune.tune-checkpoint";  // beside --out, as docs/cli.md says
@@ -528,7 +527,8 @@ TEST(Cli, TuneKilledResumesFromItsCheckpointToTheSameGains) {
   ASSERT_GT(pid, 0);
   while (HistoryPoints(checkpoint / "history_pd.txt") < 5) {
     int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "tune ended before the kill: " << Slurp(logs / "err");
+    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0)
+        << "tune ended before the kill: " << quadsmc::test::FileBytes(logs / "err");
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   kill(pid, SIGKILL);
@@ -543,15 +543,17 @@ TEST(Cli, TuneKilledResumesFromItsCheckpointToTheSameGains) {
   resume.push_back("--resume");
   const int resumed = Wait(Spawn(resume, logs));
   ASSERT_TRUE(WIFEXITED(resumed));
-  EXPECT_EQ(WEXITSTATUS(resumed), WEXITSTATUS(whole)) << Slurp(logs / "err");
-  EXPECT_EQ(WithoutWallTime(Slurp(dir / "tune" / "gains.yaml")), WithoutWallTime(Slurp(dir / "whole" / "gains.yaml")));
+  EXPECT_EQ(WEXITSTATUS(resumed), WEXITSTATUS(whole)) << quadsmc::test::FileBytes(logs / "err");
+  EXPECT_EQ(WithoutWallTime(quadsmc::test::FileBytes(dir / "tune" / "gains.yaml")),
+            WithoutWallTime(quadsmc::test::FileBytes(dir / "whole" / "gains.yaml")));
   // The history is a record of evaluated points, not an ordered log: a controller's
   // searches run side by side, and a point that a resumed search finds in the
   // replayed history is not evaluated (nor written) again. So the resumed history
   // holds the same points as the uninterrupted one, each once.
   EXPECT_EQ(HistoryPointSet(dir / "tune" / "history.txt"), HistoryPointSet(dir / "whole" / "history.txt"));
   EXPECT_EQ(HistoryPointSet(dir / "tune" / "history_pd.txt"), HistoryPointSet(dir / "whole" / "history_pd.txt"));
-  EXPECT_NE(Slurp(dir / "tune" / "report.md").find("replayed from the history file"), std::string::npos)
+  EXPECT_NE(quadsmc::test::FileBytes(dir / "tune" / "report.md").find("replayed from the history file"),
+            std::string::npos)
       << "the resumed run replays the checkpoint, not a fresh search";
   EXPECT_FALSE(fs::exists(checkpoint));
 }

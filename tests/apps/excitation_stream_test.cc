@@ -16,6 +16,7 @@
 #include "quadsmc/io/results_io.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sim_flight_log.h"
+#include "tests/common/file_contents.h"
 #include "tests/common/heap_peak.h"
 #include "tests/common/temp_root.h"
 
@@ -26,21 +27,6 @@ namespace fs = std::filesystem;
 
 // log.csv keeps every 10th control step (1 kHz inner loop, 100 Hz log), as simulate's default.
 constexpr long kLogEvery = 10;
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::set<std::string> FilesUnder(const fs::path& dir) {
-  std::set<std::string> names;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) names.insert(fs::relative(e.path(), dir).string());
-  }
-  return names;
-}
 
 ExcitationLogOptions Options(double duration_s, const Vec3d& com_offset_B_m) {
   ExcitationLogOptions o;
@@ -91,10 +77,11 @@ TEST(ExcitationStream, WritesTheBytesOfTheWholeLog) {
     const Streamed s = WriteStreamed(sc, o, streamed);
     // THEN the same files hold the same bytes (pose noise drawn in the same
     // order, thrusts re-mixed the same way, the same log.yaml notes) ...
-    ASSERT_EQ(FilesUnder(whole), FilesUnder(streamed)) << "offset " << com.transpose();
-    EXPECT_EQ(FilesUnder(streamed).count("flight_log/motors.csv"), 1u);
-    for (const std::string& f : FilesUnder(whole)) {
-      EXPECT_TRUE(Slurp(whole / f) == Slurp(streamed / f)) << f << " differs, offset " << com.transpose();
+    ASSERT_EQ(test::FilesUnder(whole), test::FilesUnder(streamed)) << "offset " << com.transpose();
+    EXPECT_EQ(test::FilesUnder(streamed).count("flight_log/motors.csv"), 1u);
+    for (const std::string& f : test::FilesUnder(whole)) {
+      EXPECT_TRUE(test::FileBytes(whole / f) == test::FileBytes(streamed / f))
+          << f << " differs, offset " << com.transpose();
     }
     // ... and the streamed run kept none of its log rows.
     EXPECT_TRUE(s.result.log.empty());

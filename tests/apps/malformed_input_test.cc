@@ -19,6 +19,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/file_contents.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -37,14 +39,7 @@ class RemoveTempRoot : public testing::Environment {
 };
 testing::Environment* const kRemoveTempRoot = testing::AddGlobalTestEnvironment(new RemoveTempRoot);
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string Source(const std::string& rel) { return Slurp(fs::path(QUADSMC_SOURCE_DIR) / rel); }
+std::string Source(const std::string& rel) { return quadsmc::test::FileBytes(fs::path(QUADSMC_SOURCE_DIR) / rel); }
 
 // Text edits that fail the test when the text to change is not there (a table row
 // that silently stopped testing anything).
@@ -150,7 +145,7 @@ void ExpectBadInput(const std::string& table, const std::string& command, const 
     const std::string cmd =
         std::string(QUADSMC_BIN) + " " + Expand(command, dir) + " >/dev/null 2>" + err_file.string();
     const int status = std::system(cmd.c_str());
-    const std::string err = Slurp(err_file);
+    const std::string err = quadsmc::test::FileBytes(err_file);
     EXPECT_EQ(WEXITSTATUS(status), 2) << err;
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
     // A message of a few hundred characters at most, whatever the file held.
@@ -332,7 +327,7 @@ const std::map<std::string, std::string>& BaseLog() {
     EXPECT_EQ(std::system(cmd.c_str()), 0);
     std::map<std::string, std::string> files;
     for (const auto& e : fs::directory_iterator(dir / "flight_log")) {
-      files["log/" + e.path().filename().string()] = Slurp(e.path());
+      files["log/" + e.path().filename().string()] = quadsmc::test::FileBytes(e.path());
     }
     files["log/imu.csv"] = Head(files["log/imu.csv"], 2001);
     files["log/uwb.csv"] = Head(files["log/uwb.csv"], 801);

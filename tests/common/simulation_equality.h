@@ -29,13 +29,14 @@ inline void ExpectBitIdentical(const SimulationResult& a, const SimulationResult
   for (std::size_t i = 0; i < a.log.size(); ++i) {
     const LogRow& x = a.log[i];
     const LogRow& y = b.log[i];
-    const bool same = x.t == y.t && x.p_WB == y.p_WB && x.p_d == y.p_d && x.v_WB_W == y.v_WB_W && x.e_p == y.e_p &&
-                      x.e_R == y.e_R && x.e_w == y.e_w && x.smc_s_outer_mps == y.smc_s_outer_mps &&
-                      x.smc_s_inner_radps == y.smc_s_inner_radps && x.q_WB == y.q_WB && x.u == y.u &&
-                      x.motor_thrusts_N == y.motor_thrusts_N && x.motor_commands_N == y.motor_commands_N &&
-                      x.tilt_rad == y.tilt_rad && x.saturated == y.saturated;
+    const bool same = x.t_s == y.t_s && x.p_WB == y.p_WB && x.p_WD == y.p_WD && x.v_WB_W == y.v_WB_W &&
+                      x.e_p_W == y.e_p_W && x.e_R_B == y.e_R_B && x.e_w_B == y.e_w_B &&
+                      x.smc_s_outer_mps == y.smc_s_outer_mps && x.smc_s_inner_radps == y.smc_s_inner_radps &&
+                      x.q_WB == y.q_WB && x.u == y.u && x.motor_thrusts_N == y.motor_thrusts_N &&
+                      x.motor_commands_N == y.motor_commands_N && x.tilt_rad == y.tilt_rad &&
+                      x.saturated == y.saturated;
     if (!same) {
-      ADD_FAILURE() << what << ": log row " << i << " (t = " << x.t << ") differs";
+      ADD_FAILURE() << what << ": log row " << i << " (t = " << x.t_s << ") differs";
       return;
     }
   }

@@ -286,13 +286,13 @@ TEST(PidCascade, AttitudeIntegralRemovesTheAttitudeOffsetOfASteadyTorque) {
   // THEN without the attitude integral e_R = J^-1 tau / kR exactly (diagonal J):
   // (0.008, -0.0048, 0); 1e-6 covers the decayed transient.
   const Vec3d expect_off = Vec3d(1.25, 1.25, 2.5).cwiseInverse().cwiseProduct(tau) / 50.0;
-  EXPECT_LT((r_off.log.back().e_R - expect_off).norm(), 1e-6);
+  EXPECT_LT((r_off.log.back().e_R_B - expect_off).norm(), 1e-6);
   // and with it e_R vanishes (roots of s^3 + 15 s^2 + 50 s + 40 at -1.0, -3.7, -10.3 1/s).
   PidGains on;
   on.kI_R.setConstant(40.0);
   const SimulationResult r_on = Simulate(with_torque(Hover(on, 30.0)), o);
   ASSERT_FALSE(r_on.diverged);
-  EXPECT_LT(r_on.log.back().e_R.norm(), 1e-6);
+  EXPECT_LT(r_on.log.back().e_R_B.norm(), 1e-6);
   // Either way the position integral holds the vehicle on the reference.
   EXPECT_LT((r_off.final_state.p_WB - Vec3d(0, 0, 1)).norm(), 1e-5);
   EXPECT_LT((r_on.final_state.p_WB - Vec3d(0, 0, 1)).norm(), 1e-5);

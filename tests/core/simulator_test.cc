@@ -166,7 +166,7 @@ TEST(Simulator, InnerReachingLawHoldsAlongAClosedLoopRun) {
     // by up to J^-1 |M_{k+1} - M_k| over the step, about half of it on average.
     const Vec3d dM = b.u.tail<3>() - a.u.tail<3>();
     const double bound = (J_inv * dM).norm() + 1e-6;
-    EXPECT_LE((ds_fd - reach_mid).norm(), bound) << "t = " << a.t;
+    EXPECT_LE((ds_fd - reach_mid).norm(), bound) << "t = " << a.t_s;
     ++checked;
   }
   EXPECT_GT(checked, 4000);

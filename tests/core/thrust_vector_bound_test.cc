@@ -179,12 +179,12 @@ TEST(BoundedCascade, AStepThatSaturatesThenRecovers) {
     for (const LogRow& row : r.log) {
       // T = F_d . b3 <= |F_d| <= max_thrust_N (no motor limits on this vehicle); 1e-9 relative
       // covers the rounding of the scaling.
-      EXPECT_LE(row.u[0], b.max_thrust_N * (1.0 + 1e-9)) << name << " t=" << row.t;
+      EXPECT_LE(row.u[0], b.max_thrust_N * (1.0 + 1e-9)) << name << " t=" << row.t_s;
       RigidBodyState x;
       x.p_WB = row.p_WB;
       x.v_WB_W = row.v_WB_W;
       x.R_WB = Eigen::Quaterniond(row.q_WB[0], row.q_WB[1], row.q_WB[2], row.q_WB[3]).toRotationMatrix();
-      const FlatReference ref = sc.trajectory.Evaluate(row.t);
+      const FlatReference ref = sc.trajectory.Evaluate(row.t_s);
       const Vec3d A = std::visit(
           [&](const auto& g) -> Vec3d {
             using G = std::decay_t<decltype(g)>;
@@ -194,7 +194,7 @@ TEST(BoundedCascade, AStepThatSaturatesThenRecovers) {
           },
           gains);
       if (A.z() > 0.0) {
-        EXPECT_LE(TiltOf(A), b.max_tilt_rad + 1e-12) << name << " t=" << row.t;
+        EXPECT_LE(TiltOf(A), b.max_tilt_rad + 1e-12) << name << " t=" << row.t_s;
       }
       if (std::abs(TiltOf(A) - b.max_tilt_rad) < 1e-9) ++bound_acted;
     }

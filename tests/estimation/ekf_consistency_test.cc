@@ -84,16 +84,16 @@ RunStats Run(std::uint64_t seed, Fusion fusion, double sigma_z, int checkpoint_e
   // Initial estimate = truth (-) a draw from N(0, P0): the filter starts
   // consistent, as the NEES hypothesis requires.
   EkfInitialSigmas sig;
-  sig.p = 0.1;
-  sig.v = 0.1;
+  sig.p_m = 0.1;
+  sig.v_mps = 0.1;
   // 0.01 rad: an attitude initialised by the complementary filter. With
   // 0.05 rad the position-fused filter stays ~17% optimistic (mean NEES 17.7)
   // for the whole 20 s: yaw and the gyro bias are weakly observable from
   // positions and the linearisation about a wrong yaw is not forgotten
   // (docs/estimation.md, "Consistency").
-  sig.theta = 0.01;
-  sig.b_a = spec.accel.initial_bias_sigma;
-  sig.b_g = spec.gyro.initial_bias_sigma;
+  sig.theta_rad = 0.01;
+  sig.b_a_mps2 = spec.accel.initial_bias_sigma;
+  sig.b_g_radps = spec.gyro.initial_bias_sigma;
   const EkfState true0 = EkfStateFromTruth(truth.kinematics(), imu_state);
   EkfState x = ekf.InitialState(0.0, true0.p_WB, true0.v_WB_W, true0.q_WB, sig);
   x.b_a = true0.b_a;
@@ -121,7 +121,8 @@ RunStats Run(std::uint64_t seed, Fusion fusion, double sigma_z, int checkpoint_e
         for (int i = 0; i < n; ++i) {
           const UwbAnchor& a =
               uwb.anchors()[static_cast<std::size_t>(ranges[static_cast<std::size_t>(i)].anchor_index)];
-          ekf.UpdateRange(&x, a.p_WA, ranges[static_cast<std::size_t>(i)].range, a.range_bias, uwb_spec.noise_variance);
+          ekf.UpdateRange(&x, a.p_WA, ranges[static_cast<std::size_t>(i)].range, a.range_bias,
+                          uwb_spec.noise_variance_m2);
         }
       }
     }

@@ -181,8 +181,8 @@ TEST(InLoop, TightlyCoupledEkfIsConsistentInTheLoop) {
     Scenario sc = Experiment(EstimatorKind::kEkfRanges, 100 + run, "pd");
     // The filter's bias priors equal the IMU's turn-on bias spread (the
     // scenario default 0.1 m/s^2 is twice it: conservative, NEES below 15).
-    sc.estimation.initial_sigmas.b_a = sc.estimation.imu.accel.initial_bias_sigma;
-    sc.estimation.initial_sigmas.b_g = sc.estimation.imu.gyro.initial_bias_sigma;
+    sc.estimation.initial_sigmas.b_a_mps2 = sc.estimation.imu.accel.initial_bias_sigma;
+    sc.estimation.initial_sigmas.b_g_radps = sc.estimation.imu.gyro.initial_bias_sigma;
     const SimulationResult r = SimulateEstimated(sc, {}, &rec);
     ASSERT_FALSE(r.diverged);
     if (sum.empty()) sum.assign(rec.nees.size(), 0.0), t = rec.nees_t;

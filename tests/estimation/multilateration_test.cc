@@ -105,7 +105,7 @@ TEST(Multilateration, SurvivesOneOutlier) {
     // poor enough that 1.5 m can be absorbed by moving the fix).
     const Vec3d p = RandomUniform3(&rng, -2.5, 2.5).cwiseProduct(Vec3d(1.0, 1.0, 0.4)) + Vec3d(0, 0, 1.5);
     std::vector<double> d = Ranges(anchors, p);
-    for (double& di : d) di += opt.range_sigma * rng.Normal();
+    for (double& di : d) di += opt.range_sigma_m * rng.Normal();
     const int bad = trial % 8;
     d[bad] += 1.5;
     const MultilaterationResult r = Multilaterate(anchors, d, opt);
@@ -142,7 +142,7 @@ TEST(Multilateration, FourAnchorsNeverGuessWhichRangeIsBad) {
     const MultilaterationResult r = Multilaterate(anchors, d, opt);
     EXPECT_NE(r.status, MultilaterationStatus::kOutlierRejected);
     if (r.status == MultilaterationStatus::kOk) {
-      EXPECT_LE(r.rms_residual, opt.outlier_sigmas * opt.range_sigma);
+      EXPECT_LE(r.rms_residual, opt.outlier_sigmas * opt.range_sigma_m);
     } else {
       // A few of these inconsistent problems also stall Gauss-Newton (a
       // flat valley of the cost): a failure status too, never a wrong "ok".
@@ -173,7 +173,7 @@ TEST(Multilateration, CovarianceMatchesMonteCarlo) {
   const int n = 2000;
   for (int k = 0; k < n; ++k) {
     std::vector<double> d = Ranges(anchors, p);
-    for (double& di : d) di += opt.range_sigma * rng.Normal();
+    for (double& di : d) di += opt.range_sigma_m * rng.Normal();
     const MultilaterationResult r = Multilaterate(anchors, d, opt);
     const Vec3d e = r.p_W - p;
     C += e * e.transpose() / n;

@@ -52,9 +52,9 @@ TEST(UwbModel, NoiseVarianceAndBiasReproduced) {
     const double s2 = (sum2[a] - slots * mean * mean) / (slots - 1);
     // THEN the sample variance is in the 99.9% chi-square interval and the
     // mean is the anchor's bias within 4 standard errors
-    EXPECT_GT((slots - 1) * s2 / spec.noise_variance, ci.lo);
-    EXPECT_LT((slots - 1) * s2 / spec.noise_variance, ci.hi);
-    EXPECT_NEAR(mean, uwb.anchors()[a].range_bias, 4.0 * std::sqrt(spec.noise_variance / slots));
+    EXPECT_GT((slots - 1) * s2 / spec.noise_variance_m2, ci.lo);
+    EXPECT_LT((slots - 1) * s2 / spec.noise_variance_m2, ci.hi);
+    EXPECT_NEAR(mean, uwb.anchors()[a].range_bias, 4.0 * std::sqrt(spec.noise_variance_m2 / slots));
   }
 }
 
@@ -94,9 +94,9 @@ TEST(UwbModel, DropoutRateWithinBinomialBounds) {
 TEST(UwbModel, NlosExcessIsPositiveAndHeavyTailed) {
   // GIVEN noise-free ranges with NLOS on every range
   UwbSpec spec;
-  spec.noise_variance = 0.0;
+  spec.noise_variance_m2 = 0.0;
   spec.nlos_probability = 1.0;
-  spec.nlos_scale = 0.3;
+  spec.nlos_scale_m = 0.3;
   spec.nlos_shape = 2.0;
   const UwbModel uwb(FourAnchors(), spec);
   UwbModelState st = uwb.InitialState(3);
@@ -144,7 +144,7 @@ TEST(AntennaAnisotropy, HarmonicsAreOrthonormalOverTheSphere) {
 TEST(AntennaAnisotropy, SensorAndEkfApplyTheSameFieldInTheBodyFrame) {
   // GIVEN a tag field with every coefficient, a lever arm and noise-free ranges
   UwbSpec spec;
-  spec.noise_variance = 0.0;
+  spec.noise_variance_m2 = 0.0;
   spec.tag_offset_B = Vec3d(0.05, -0.03, 0.12);
   spec.tag_anisotropy_B_m << 0.03, -0.02, 0.04, 0.01, -0.05;
   const UwbModel uwb(FourAnchors(), spec);
@@ -183,7 +183,7 @@ TEST(AntennaAnisotropy, SensorAndEkfApplyTheSameFieldInTheBodyFrame) {
 
 TEST(UwbModel, LeverArmRotatesWithTheBody) {
   UwbSpec spec;
-  spec.noise_variance = 0.0;
+  spec.noise_variance_m2 = 0.0;
   spec.tag_offset_B = Vec3d(0.1, 0.0, 0.05);
   const UwbModel uwb(FourAnchors(), spec);
   UwbModelState st = uwb.InitialState(4);

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "quadsmc/io/input_error.h"
+#include "tests/common/file_contents.h"
 
 namespace quadsmc::io {
 namespace {
@@ -26,13 +27,6 @@ fs::path FreshDir(const std::string& name) {
   return d;
 }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 int Entries(const fs::path& d) {
   int n = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++n;
@@ -43,11 +37,11 @@ TEST(AtomicFile, ReplacesAndLeavesNoTemporary) {
   const fs::path d = FreshDir("file");
   WriteFileAtomic((d / "c.yaml").string(), "first\n");
   WriteFileAtomic((d / "c.yaml").string(), "second\n");
-  EXPECT_EQ(Slurp(d / "c.yaml"), "second\n");
+  EXPECT_EQ(test::FileBytes(d / "c.yaml"), "second\n");
   EXPECT_EQ(Entries(d), 1);
   // Missing parent folders are created, as for every command's --out.
   WriteFileAtomic((d / "a" / "b" / "c.txt").string(), "x");
-  EXPECT_EQ(Slurp(d / "a" / "b" / "c.txt"), "x");
+  EXPECT_EQ(test::FileBytes(d / "a" / "b" / "c.txt"), "x");
 }
 
 TEST(AtomicFile, AFolderInTheWayIsBadInputAndNothingIsWritten) {
@@ -67,21 +61,21 @@ TEST(AtomicFile, StagedFolderAppearsOnlyOnCommitAndReplacesTheOldOneWhole) {
     EXPECT_FALSE(fs::exists(target));
     s.Commit();
   }
-  EXPECT_EQ(Slurp(target / "a.txt"), "1");
+  EXPECT_EQ(test::FileBytes(target / "a.txt"), "1");
   {
     StagedFolder s(target.string() + "/");  // a trailing slash names the same folder
     WriteFileAtomic(s.File("b.txt"), "2");
-    EXPECT_EQ(Slurp(target / "a.txt"), "1");  // the old folder is intact until Commit
+    EXPECT_EQ(test::FileBytes(target / "a.txt"), "1");  // the old folder is intact until Commit
     s.Commit();
   }
   EXPECT_FALSE(fs::exists(target / "a.txt"));  // replaced whole, not merged
-  EXPECT_EQ(Slurp(target / "b.txt"), "2");
+  EXPECT_EQ(test::FileBytes(target / "b.txt"), "2");
   {
     StagedFolder s(target.string());
     WriteFileAtomic(s.File("c.txt"), "3");
     // Destroyed without Commit (an exception in the command): target untouched.
   }
-  EXPECT_EQ(Slurp(target / "b.txt"), "2");
+  EXPECT_EQ(test::FileBytes(target / "b.txt"), "2");
   EXPECT_EQ(Entries(d), 1);  // no staging or old folder left behind
 }
 
@@ -107,8 +101,8 @@ TEST(AtomicFile, AFileInPlaceOfTheTargetFolderIsBadInput) {
 TEST(AtomicFile, WriteFolderAtomic) {
   const fs::path d = FreshDir("folder");
   WriteFolderAtomic((d / "fw").string(), {{"a.h", "A"}, {"b.c", "B"}});
-  EXPECT_EQ(Slurp(d / "fw" / "a.h"), "A");
-  EXPECT_EQ(Slurp(d / "fw" / "b.c"), "B");
+  EXPECT_EQ(test::FileBytes(d / "fw" / "a.h"), "A");
+  EXPECT_EQ(test::FileBytes(d / "fw" / "b.c"), "B");
   EXPECT_EQ(Entries(d), 1);
 }
 
@@ -127,7 +121,7 @@ TEST(AtomicFile, StreamedFileHoldsAtMostItsBufferAndWritesEveryByte) {
   f.Close();
   // THEN the buffer never held more than its size (it drains once full), and the file has every byte
   EXPECT_LT(max_buffered, StreamedFile::kBufferBytes);
-  EXPECT_EQ(Slurp(d / "big.csv"), expected);
+  EXPECT_EQ(test::FileBytes(d / "big.csv"), expected);
 }
 
 TEST(AtomicFile, StreamedFileInAMissingFolderThrowsNamingThePath) {

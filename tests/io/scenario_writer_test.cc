@@ -136,10 +136,10 @@ Scenario EverythingScenario(const std::string& csv_path) {
   e.imu.accel.noise_density *= 0.7;
   e.uwb.rate_hz = 200.0;
   e.uwb.schedule = estimation::UwbSchedule::kRoundRobin;
-  e.uwb.noise_variance = 0.01;
+  e.uwb.noise_variance_m2 = 0.01;
   e.uwb.dropout_probability = 0.05;
   e.uwb.nlos_probability = 0.02;
-  e.uwb.nlos_scale = 0.25;
+  e.uwb.nlos_scale_m = 0.25;
   e.uwb.nlos_shape = 2.5;
   e.uwb.tag_offset_B = Vec3d(0.02, 0.0, 0.05);
   e.anchors = {{0, Vec3d(-3, -3, 0), 0.05},
@@ -150,8 +150,8 @@ Scenario EverythingScenario(const std::string& csv_path) {
   e.magnetometer.enabled = false;
   e.magnetometer.m_W = Vec3d(0.4, 0.1, -0.9);
   e.magnetometer.noise_sigma = 0.01;
-  e.range_kf.process_variance = 2e-4;
-  e.range_kf.measurement_variance = 0.02;
+  e.range_kf.process_variance_m2 = 2e-4;
+  e.range_kf.measurement_variance_m2 = 0.02;
   e.range_kf.gate_sigmas = 4.0;
   e.complementary.k_p = 0.8;
   e.complementary.k_i = 0.04;

@@ -20,6 +20,7 @@
 #include "quadsmc/io/results_io.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sim_flight_log.h"
+#include "tests/common/file_contents.h"
 #include "tests/common/temp_root.h"
 
 namespace quadsmc {
@@ -37,26 +38,10 @@ io::SimulationLogWriter::Options WriterOptions(const std::string& log_csv, long 
   return o;
 }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Every file under `dir`, by path relative to it.
-std::set<std::string> FilesUnder(const fs::path& dir) {
-  std::set<std::string> names;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) names.insert(fs::relative(e.path(), dir).string());
-  }
-  return names;
-}
-
 ::testing::AssertionResult SameFiles(const fs::path& a, const fs::path& b) {
-  if (FilesUnder(a) != FilesUnder(b)) return ::testing::AssertionFailure() << "different file sets";
-  for (const std::string& f : FilesUnder(a)) {
-    if (Slurp(a / f) != Slurp(b / f)) return ::testing::AssertionFailure() << f << " differs";
+  if (test::FilesUnder(a) != test::FilesUnder(b)) return ::testing::AssertionFailure() << "different file sets";
+  for (const std::string& f : test::FilesUnder(a)) {
+    if (test::FileBytes(a / f) != test::FileBytes(b / f)) return ::testing::AssertionFailure() << f << " differs";
   }
   return ::testing::AssertionSuccess();
 }
@@ -121,7 +106,7 @@ TEST(SimulationLogWriter, WritesTheSameBytesAsTheWholeLogWriters) {
   WriteFromMemory(sc, 10, true, whole);
   WriteStreaming(sc, 10, true, streamed);
   // THEN the same files with the same bytes (log.csv, imu, uwb, truth, motors, anchors, log.yaml)
-  EXPECT_EQ(FilesUnder(whole).size(), 7u);
+  EXPECT_EQ(test::FilesUnder(whole).size(), 7u);
   EXPECT_TRUE(fs::exists(whole / "flight_log" / "motors.csv"));
   EXPECT_TRUE(SameFiles(whole, streamed));
 }
@@ -132,7 +117,7 @@ TEST(SimulationLogWriter, TrueStateRunWithoutSensorsWritesTheSameLogCsv) {
   const fs::path whole = FreshDir("whole_true"), streamed = FreshDir("streamed_true");
   WriteFromMemory(sc, 10, false, whole);
   WriteStreaming(sc, 10, false, streamed);
-  EXPECT_EQ(FilesUnder(streamed), std::set<std::string>{"log.csv"});
+  EXPECT_EQ(test::FilesUnder(streamed), std::set<std::string>{"log.csv"});
   EXPECT_TRUE(SameFiles(whole, streamed));
 }
 
@@ -140,7 +125,7 @@ TEST(SimulationLogWriter, APullingRotorVoidsMotorsCsvAsInMemory) {
   // GIVEN control steps whose commands pull on a rotor once (a vehicle without motor limits)
   std::vector<LogRow> rows(300);
   for (std::size_t k = 0; k < rows.size(); ++k) {
-    rows[k].t = 0.001 * static_cast<double>(k);
+    rows[k].t_s = 0.001 * static_cast<double>(k);
     rows[k].motor_commands_N = Vec4d(1.0, 2.0, 3.0, 4.0);
   }
   rows[150].motor_commands_N[2] = -0.5;
@@ -155,7 +140,7 @@ TEST(SimulationLogWriter, APullingRotorVoidsMotorsCsvAsInMemory) {
   writer.Finish(sc.estimation, sc.vehicle, sc.name);
   // THEN no motors.csv, the same note in log.yaml, the same bytes
   EXPECT_FALSE(fs::exists(streamed / "flight_log" / "motors.csv"));
-  EXPECT_NE(Slurp(streamed / "flight_log" / "log.yaml").find("motors.csv not written"), std::string::npos);
+  EXPECT_NE(test::FileBytes(streamed / "flight_log" / "log.yaml").find("motors.csv not written"), std::string::npos);
   EXPECT_TRUE(SameFiles(whole, streamed));
 }
 

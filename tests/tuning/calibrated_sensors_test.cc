@@ -44,8 +44,8 @@ TEST(WithCalibration, EveryCalibratedValueReachesTheSensorsAndTheEstimator) {
     EXPECT_EQ(a.range_bias, i == 2 ? 0.0 : 0.01 * (i + 1));
   }
   // the range noise is the simulated one and the one every range consumer assumes
-  EXPECT_DOUBLE_EQ(e.uwb.noise_variance, 0.05 * 0.05);
-  EXPECT_DOUBLE_EQ(e.range_kf.measurement_variance, 0.05 * 0.05);
+  EXPECT_DOUBLE_EQ(e.uwb.noise_variance_m2, 0.05 * 0.05);
+  EXPECT_DOUBLE_EQ(e.range_kf.measurement_variance_m2, 0.05 * 0.05);
   EXPECT_DOUBLE_EQ(e.multilateration_range_sigma_m, 0.05);
   EXPECT_EQ(e.uwb.tag_offset_B, Eigen::Vector3d(0.02, 0.0, 0.05));
   // the tag antenna's field: in the simulated ranges and (via uwb) in the EKF's range model
@@ -63,14 +63,14 @@ TEST(WithCalibration, EveryCalibratedValueReachesTheSensorsAndTheEstimator) {
 TEST(WithCalibration, AbsentSectionsLeaveTheScenarioAsItWas) {
   // GIVEN a calibration with the IMU section only, without sigmas
   EstimationSpec base;
-  base.uwb.noise_variance = 0.03;
+  base.uwb.noise_variance_m2 = 0.03;
   io::CalibrationFile cal;
   cal.imu = io::CalibratedImu{};
   cal.imu->gyro_bias_B_radps = Eigen::Vector3d(0.01, 0.0, 0.0);
   // WHEN applied THEN nothing changes: the bias is removed by the firmware and its residual is unknown
   const EstimationSpec e = WithCalibration(base, cal);
   EXPECT_EQ(e.anchors.size(), base.anchors.size());
-  EXPECT_EQ(e.uwb.noise_variance, 0.03);
+  EXPECT_EQ(e.uwb.noise_variance_m2, 0.03);
   EXPECT_EQ(e.imu.gyro.initial_bias_sigma, base.imu.gyro.initial_bias_sigma);
 }
 

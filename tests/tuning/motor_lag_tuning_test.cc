@@ -52,13 +52,13 @@ Oscillation MeasureLateOscillation(const SimulationResult& r, double t_from, int
   double lo = 0.0, hi = 0.0, first = -1.0, last = -1.0;
   int crossings = 0;
   for (std::size_t i = 1; i < r.log.size(); ++i) {
-    if (r.log[i].t < t_from) continue;
-    const double e = r.log[i].e_R[axis], e_prev = r.log[i - 1].e_R[axis];
+    if (r.log[i].t_s < t_from) continue;
+    const double e = r.log[i].e_R_B[axis], e_prev = r.log[i - 1].e_R_B[axis];
     lo = std::min(lo, e);
     hi = std::max(hi, e);
     if ((e_prev < 0.0) != (e < 0.0)) {
-      if (first < 0.0) first = r.log[i].t;
-      last = r.log[i].t;
+      if (first < 0.0) first = r.log[i].t_s;
+      last = r.log[i].t_s;
       ++crossings;
     }
   }

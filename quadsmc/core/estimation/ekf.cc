@@ -58,11 +58,11 @@ EkfState Ekf::InitialState(double t_s, const Vec3d& p_WB, const Vec3d& v_WB_W, c
   x.v_WB_W = v_WB_W;
   x.q_WB = q_WB.normalized();
   x.P.setZero();
-  x.P.diagonal().segment<3>(kIdxP).setConstant(s.p * s.p);
-  x.P.diagonal().segment<3>(kIdxV).setConstant(s.v * s.v);
-  x.P.diagonal().segment<3>(kIdxTheta).setConstant(s.theta * s.theta);
-  x.P.diagonal().segment<3>(kIdxBa).setConstant(s.b_a * s.b_a);
-  x.P.diagonal().segment<3>(kIdxBg).setConstant(s.b_g * s.b_g);
+  x.P.diagonal().segment<3>(kIdxP).setConstant(s.p_m * s.p_m);
+  x.P.diagonal().segment<3>(kIdxV).setConstant(s.v_mps * s.v_mps);
+  x.P.diagonal().segment<3>(kIdxTheta).setConstant(s.theta_rad * s.theta_rad);
+  x.P.diagonal().segment<3>(kIdxBa).setConstant(s.b_a_mps2 * s.b_a_mps2);
+  x.P.diagonal().segment<3>(kIdxBg).setConstant(s.b_g_radps * s.b_g_radps);
   return x;
 }
 

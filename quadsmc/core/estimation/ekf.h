@@ -88,11 +88,11 @@ struct EkfState {
 
 /// 1-sigma of the initial error, per block.
 struct EkfInitialSigmas {
-  double p{0.1};       ///< [m]
-  double v{0.1};       ///< [m/s]
-  double theta{0.05};  ///< [rad]
-  double b_a{0.1};     ///< [m/s^2]
-  double b_g{0.02};    ///< [rad/s]
+  double p_m{0.1};         ///< position [m]
+  double v_mps{0.1};       ///< velocity [m/s]
+  double theta_rad{0.05};  ///< attitude error angle [rad]
+  double b_a_mps2{0.1};    ///< accelerometer bias [m/s^2]
+  double b_g_radps{0.02};  ///< gyro bias [rad/s]
 };
 
 struct EkfUpdateResult {

@@ -325,7 +325,7 @@ class EstimatedStateController {
         const estimation::UwbRange& r = m->ranges[static_cast<std::size_t>(i)];
         const auto& a = anchors[static_cast<std::size_t>(r.anchor_index)];
         const estimation::EkfUpdateResult res =
-            ekf_.UpdateRange(&m->ekf, a.p_WA, r.range, a.range_bias, spec_.uwb.noise_variance);
+            ekf_.UpdateRange(&m->ekf, a.p_WA, r.range, a.range_bias, spec_.uwb.noise_variance_m2);
         Count(res, m);
       }
     } else if (n > 0) {
@@ -347,7 +347,7 @@ class EstimatedStateController {
         ++used;
       }
       estimation::MultilaterationOptions opt;
-      opt.range_sigma = spec_.multilateration_range_sigma_m;
+      opt.range_sigma_m = spec_.multilateration_range_sigma_m;
       opt.has_prior = true;
       opt.prior_p_W = m->ekf.p_WB + m->ekf.R_WB() * spec_.uwb.tag_offset_B;
       const auto sol =

@@ -52,18 +52,19 @@ std::string ValidateEstimation(const EstimationSpec& e) {
   }
   const auto& u = e.uwb;
   if (!(u.rate_hz > 0.0)) return "estimation.sensors.uwb.rate_hz: must be > 0";
-  if (!(u.noise_variance >= 0.0)) return "estimation.sensors.uwb.noise_variance_m2: must be >= 0";
+  if (!(u.noise_variance_m2 >= 0.0)) return "estimation.sensors.uwb.noise_variance_m2: must be >= 0";
   if (!(u.dropout_probability >= 0.0 && u.dropout_probability <= 1.0)) {
     return "estimation.sensors.uwb.dropout_probability: must be in [0, 1]";
   }
   if (!(u.nlos_probability >= 0.0 && u.nlos_probability <= 1.0)) {
     return "estimation.sensors.uwb.nlos_probability: must be in [0, 1]";
   }
-  if (!(u.nlos_shape > 0.0) || !(u.nlos_scale >= 0.0)) return "estimation.sensors.uwb.nlos_shape: shape > 0, scale >= 0";
+  if (!(u.nlos_shape > 0.0) || !(u.nlos_scale_m >= 0.0))
+    return "estimation.sensors.uwb.nlos_shape: shape > 0, scale >= 0";
   if (!(e.multilateration_range_sigma_m > 0.0)) return "estimation.multilateration_range_sigma_m: must be > 0";
   if (!(e.gate_probability > 0.5 && e.gate_probability <= 1.0)) return "estimation.gate_probability: must be in (0.5, 1]";
   if (!(e.log_anchor_prior_sigma_m >= 0.0)) return "estimation.log_anchor_prior_sigma_m: must be >= 0";
-  if (!(e.range_kf.process_variance >= 0.0) || !(e.range_kf.measurement_variance > 0.0)) {
+  if (!(e.range_kf.process_variance_m2 >= 0.0) || !(e.range_kf.measurement_variance_m2 > 0.0)) {
     return "estimation.range_kf: process_variance >= 0, measurement_variance > 0";
   }
   const auto& c = e.complementary;

@@ -73,7 +73,8 @@ struct EstimationSpec {
   estimation::ComplementaryFilterParams complementary{.k_mag = 1.0};
   /// The EKF starts at the true initial state (a surveyed, level take-off
   /// spot) with these sigmas and zero bias estimates.
-  estimation::EkfInitialSigmas initial_sigmas{.p = 0.05, .v = 0.05, .theta = 0.01, .b_a = 0.1, .b_g = 0.02};
+  estimation::EkfInitialSigmas initial_sigmas{
+      .p_m = 0.05, .v_mps = 0.05, .theta_rad = 0.01, .b_a_mps2 = 0.1, .b_g_radps = 0.02};
   /// Chi-square gate on the EKF updates, as a probability of a good update
   /// passing (0.999); 1 disables the gate.
   double gate_probability{0.999};

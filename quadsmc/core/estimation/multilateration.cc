@@ -32,8 +32,8 @@ constexpr double kChi2_999[] = {10.828, 13.816, 16.266, 18.467, 20.515, 22.458, 
 static_assert(sizeof(kChi2_999) / sizeof(double) == kMaxAnchors - 3);
 
 bool Consistent(double ssr, double max_abs_residual, int used, const MultilaterationOptions& opt) {
-  const double var = opt.range_sigma * opt.range_sigma;
-  if (max_abs_residual > opt.outlier_sigmas * opt.range_sigma) return false;
+  const double var = opt.range_sigma_m * opt.range_sigma_m;
+  if (max_abs_residual > opt.outlier_sigmas * opt.range_sigma_m) return false;
   return used <= 3 || ssr <= kChi2_999[used - 4] * var;
 }
 
@@ -245,7 +245,7 @@ MultilaterationResult ToResult(const Fit& fit, const MultilaterationOptions& opt
   out.num_used = fit.used;
   out.rms_residual = fit.used > 0 ? std::sqrt(fit.ssr / fit.used) : 0.0;
   const Eigen::LDLT<Mat3d> ldlt(fit.JtJ);
-  out.covariance = opt.range_sigma * opt.range_sigma * ldlt.solve(Mat3d::Identity());
+  out.covariance = opt.range_sigma_m * opt.range_sigma_m * ldlt.solve(Mat3d::Identity());
   return out;
 }
 
@@ -259,7 +259,7 @@ MultilaterationResult Multilaterate(std::span<const Vec3d> p_WA, std::span<const
   }
   const Fit full = SolveSubset(p_WA, ranges, -1, options);
   if (full.status != MultilaterationStatus::kOk) return ToResult(full, options);
-  const double threshold = options.outlier_sigmas * options.range_sigma;
+  const double threshold = options.outlier_sigmas * options.range_sigma_m;
   // Both tests: one residual above outlier_sigmas, or the sum of squares
   // above its chi-square bound (a large outlier spreads over all residuals).
   if (Consistent(full.ssr, full.max_abs_residual, full.used, options)) return ToResult(full, options);

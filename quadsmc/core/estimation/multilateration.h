@@ -37,7 +37,7 @@ inline bool Succeeded(MultilaterationStatus s) {
 }
 
 struct MultilaterationOptions {
-  double range_sigma{std::sqrt(0.018)};  ///< 1-sigma range noise [m] (eq. 38 default)
+  double range_sigma_m{std::sqrt(0.018)};  ///< 1-sigma range noise [m] (eq. 38 default)
   /// A fit is inconsistent when one residual exceeds this many sigmas or the
   /// sum of squared residuals exceeds the 99.9% point of chi2(N - 3) sigma^2.
   double outlier_sigmas{4.0};
@@ -57,7 +57,7 @@ struct MultilaterationOptions {
 struct MultilaterationResult {
   MultilaterationStatus status{MultilaterationStatus::kTooFewAnchors};
   Vec3d p_W{Vec3d::Zero()};                ///< tag position [m]
-  Mat3d covariance{Mat3d::Identity()};     ///< range_sigma^2 (J^T J)^-1 at the solution [m^2]
+  Mat3d covariance{Mat3d::Identity()};     ///< range_sigma_m^2 (J^T J)^-1 at the solution [m^2]
   double rms_residual{0.0};                ///< over the used ranges [m]
   int iterations{0};
   int rejected_anchor{-1};                 ///< index of the dropped range, or -1

@@ -6,20 +6,21 @@
 namespace quadsmc::estimation {
 
 RangeKf::RangeKf(const RangeKfParams& params) : params_(params) {
-  if (params_.process_variance < 0.0 || !(params_.measurement_variance > 0.0) || !(params_.gate_sigmas > 0.0)) {
+  if (params_.process_variance_m2 < 0.0 || !(params_.measurement_variance_m2 > 0.0) || !(params_.gate_sigmas > 0.0)) {
     throw std::invalid_argument("RangeKfParams: q >= 0, r > 0, gate > 0");
   }
 }
 
 void RangeKf::Predict(RangeKfState* state) const {
   for (int i = 0; i < kMaxAnchors; ++i) {
-    if (state->initialised[static_cast<std::size_t>(i)]) state->var[static_cast<std::size_t>(i)] += params_.process_variance;
+    if (state->initialised[static_cast<std::size_t>(i)])
+      state->var[static_cast<std::size_t>(i)] += params_.process_variance_m2;
   }
 }
 
 RangeKfResult RangeKf::Update(RangeKfState* state, int anchor_index, double measured_range) const {
   const auto i = static_cast<std::size_t>(anchor_index);
-  const double r = params_.measurement_variance;
+  const double r = params_.measurement_variance_m2;
   if (!state->initialised[i]) {
     state->initialised[i] = true;
     state->dis[i] = measured_range;

@@ -16,8 +16,8 @@
 namespace quadsmc::estimation {
 
 struct RangeKfParams {
-  double process_variance{1e-4};       ///< q [m^2 per step] (eq. 38, E(zeta zeta^T))
-  double measurement_variance{0.018};  ///< r [m^2] (eq. 38, E(v v^T))
+  double process_variance_m2{1e-4};       ///< q [m^2 per step] (eq. 38, E(zeta zeta^T))
+  double measurement_variance_m2{0.018};  ///< r [m^2] (eq. 38, E(v v^T))
   /// Innovation gate in sigmas of the innovation; infinity disables it. A
   /// gated range is not fused (an NLOS outlier, say) and the prediction stays.
   double gate_sigmas{std::numeric_limits<double>::infinity()};

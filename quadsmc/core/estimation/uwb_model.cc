@@ -11,7 +11,7 @@ UwbModel::UwbModel(std::vector<UwbAnchor> anchors, const UwbSpec& spec) : anchor
   if (anchors_.empty() || static_cast<int>(anchors_.size()) > kMaxAnchors) {
     throw std::invalid_argument("UwbModel: need 1 to kMaxAnchors anchors");
   }
-  if (!(spec_.rate_hz > 0.0) || spec_.noise_variance < 0.0 || !(spec_.nlos_scale >= 0.0) ||
+  if (!(spec_.rate_hz > 0.0) || spec_.noise_variance_m2 < 0.0 || !(spec_.nlos_scale_m >= 0.0) ||
       !(spec_.nlos_shape > 0.0) || spec_.dropout_probability < 0.0 || spec_.dropout_probability > 1.0 ||
       spec_.nlos_probability < 0.0 || spec_.nlos_probability > 1.0) {
     throw std::invalid_argument("UwbSpec: rate > 0, variance >= 0, probabilities in [0, 1], nlos_shape > 0");
@@ -56,7 +56,7 @@ int UwbModel::Sample(const TrueKinematics& truth, double t, UwbModelState* state
   const int count = spec_.schedule == UwbSchedule::kRoundRobin ? 1 : n;
   if (spec_.schedule == UwbSchedule::kRoundRobin) state->next_anchor = (state->next_anchor + 1) % n;
 
-  const double sigma = std::sqrt(spec_.noise_variance);
+  const double sigma = std::sqrt(spec_.noise_variance_m2);
   int written = 0;
   for (int k = 0; k < count; ++k) {
     const int i = (first + k) % n;
@@ -68,7 +68,7 @@ int UwbModel::Sample(const TrueKinematics& truth, double t, UwbModelState* state
     const double noise = sigma * state->rng.Normal();
     if (dropped || written >= static_cast<int>(out.size())) continue;
     // Lomax by inversion: o = scale (u^(-1/alpha) - 1), u in (0, 1].
-    const double excess = nlos ? spec_.nlos_scale * (std::pow(u, -1.0 / spec_.nlos_shape) - 1.0) : 0.0;
+    const double excess = nlos ? spec_.nlos_scale_m * (std::pow(u, -1.0 / spec_.nlos_shape) - 1.0) : 0.0;
     const UwbAnchor& a = anchors_[static_cast<std::size_t>(i)];
     UwbRange& r = out[static_cast<std::size_t>(written++)];
     r.t = t;

@@ -1,7 +1,7 @@
 // UWB two-way-ranging model: tag on the body, N anchors fixed in W.
 //
 //   range_i = |p_WB + R_WB tag_offset_B - p_WA_i| + bias_i + c . Y2(u_T) + n + o,
-//   n ~ N(0, noise_variance)                    (eq. 38's measurement noise, 0.018 m^2)
+//   n ~ N(0, noise_variance_m2)                 (eq. 38's measurement noise, 0.018 m^2)
 //   o = 0 in line of sight; with probability nlos_probability an NLOS excess
 //   path length o > 0 from a Lomax (Pareto II) law: heavy-tailed, positive.
 //
@@ -39,10 +39,10 @@ enum class UwbSchedule {
 struct UwbSpec {
   double rate_hz{100.0};            ///< slot rate [Hz] (Section 5.2: the UWB runs at 100 Hz)
   UwbSchedule schedule{UwbSchedule::kSimultaneous};
-  double noise_variance{0.018};     ///< white range noise [m^2] (eq. 38, E(v v^T))
+  double noise_variance_m2{0.018};  ///< white range noise [m^2] (eq. 38, E(v v^T))
   double dropout_probability{0.0};  ///< per range
   double nlos_probability{0.0};     ///< per range
-  double nlos_scale{0.3};           ///< Lomax scale [m]: median excess = scale (2^(1/shape) - 1)
+  double nlos_scale_m{0.3};         ///< Lomax scale [m]: median excess = scale (2^(1/shape) - 1)
   double nlos_shape{2.0};           ///< Lomax shape alpha (> 0); tail P(o > x) ~ x^-alpha
   Vec3d tag_offset_B{Vec3d::Zero()};  ///< tag lever arm from B's origin, in B [m]
   /// The tag antenna's direction-dependent range bias c . Y2(u_T) [m]

@@ -31,7 +31,7 @@ tidy_one() {
   local db=$1 file=$2 extra=()
   if [ "$db" = build/tidy ]; then
     # The analyzer in its shallow mode (less inlining across calls): it reads a whole module here, and
-    # the default mode cost 6x the CPU of all other checks together (docs/development.md).
+    # in the default mode it took about 5x the CPU of all other checks together (docs/development.md).
     extra=("--header-filter=(quadsmc|apps)/.*\.(h|cc)$" --extra-arg=-Xclang --extra-arg=-analyzer-opt-analyze-headers
            --extra-arg=-Xclang --extra-arg=-analyzer-config --extra-arg=-Xclang --extra-arg=mode=shallow)
   fi

@@ -15,6 +15,7 @@ option(QUADSMC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(QUADSMC_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(QUADSMC_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; use with QUADSMC_SANITIZERS)" OFF)
 option(QUADSMC_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+option(QUADSMC_UNITY_BUILD "Compile the libraries outside the engine, and each module's quick tests, as a few large units" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)

@@ -12,6 +12,7 @@ add_library(quadsmc_commands
   sweep_command.cc
 )
 add_library(quadsmc::commands ALIAS quadsmc_commands)
+quadsmc_unity_build(quadsmc_commands)
 # Position-independent: the Python module (a shared object) links it for `calibrate`.
 set_target_properties(quadsmc_commands PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(quadsmc_commands

@@ -17,3 +17,15 @@ function(quadsmc_package_library target export_name)
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endfunction()
+
+# quadsmc_unity_build(TARGET): with QUADSMC_UNITY_BUILD (the default), the target's sources compile as a
+# few large units of up to eight files each (CMake's unity build) instead of one unit per file: each
+# file's headers (Eigen, Ceres, yaml-cpp, GoogleTest) are parsed and their templates instantiated once
+# per unit instead of once per file, which is most of a full build's time. Not used for quadsmc::core
+# and quadsmc::batch: the engine's instruction counts (docs/BENCHMARKS.md) are taken on its files built
+# one by one, and a unity unit would let the compiler inline across them.
+function(quadsmc_unity_build target)
+  if(QUADSMC_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  endif()
+endfunction()

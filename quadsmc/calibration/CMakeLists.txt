@@ -12,5 +12,6 @@ add_library(quadsmc_calibration
   vehicle_excitation_log.cc
 )
 quadsmc_package_library(quadsmc_calibration calibration)
+quadsmc_unity_build(quadsmc_calibration)
 target_link_libraries(quadsmc_calibration PUBLIC quadsmc::io quadsmc::core Ceres::ceres
                       PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)

@@ -39,5 +39,6 @@ add_library(quadsmc_firmware
   ${QUADSMC_FW_GEN}/quadsmc_control_c.inc
 )
 quadsmc_package_library(quadsmc_firmware firmware)
+quadsmc_unity_build(quadsmc_firmware)
 target_link_libraries(quadsmc_firmware PUBLIC quadsmc::io quadsmc::control_c PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)
 target_compile_definitions(quadsmc_firmware PRIVATE QUADSMC_VERSION="${PROJECT_VERSION}")

@@ -29,5 +29,6 @@ add_library(quadsmc_io
   ${QUADSMC_EMBEDDED_CC}
 )
 quadsmc_package_library(quadsmc_io io)
+quadsmc_unity_build(quadsmc_io)
 target_link_libraries(quadsmc_io PUBLIC quadsmc::core yaml-cpp nlohmann_json::nlohmann_json
                       PRIVATE $<BUILD_INTERFACE:quadsmc_build_flags>)

@@ -9,6 +9,7 @@ add_library(quadsmc_sweep
   mpi_run_exchange.cc
 )
 quadsmc_package_library(quadsmc_sweep sweep)
+quadsmc_unity_build(quadsmc_sweep)
 # The tuner's counter-based Monte-Carlo draw (tuning::SignedUnit) is reused for the samples.
 # Samples that the batched engine supports fly in its SIMD lanes (quadsmc::batch).
 target_link_libraries(quadsmc_sweep PUBLIC quadsmc::core quadsmc::io quadsmc::tuning TBB::tbb

@@ -14,4 +14,5 @@ set_tests_properties(walkthrough_own_vehicle PROPERTIES TIMEOUT 300 COST 55)
 quadsmc_add_test(malformed_input_test SOURCES malformed_input_test.cc COST 30)
 target_compile_definitions(malformed_input_test PRIVATE QUADSMC_BIN="$<TARGET_FILE:quadsmc>")
 add_dependencies(malformed_input_test quadsmc)
-quadsmc_add_test(excitation_stream_test SOURCES excitation_stream_test.cc LIBS quadsmc::calibration)
+# Counts heap bytes with a replaced operator new (tests/common/heap_peak.h): an executable of its own.
+quadsmc_add_test(excitation_stream_test SOURCES excitation_stream_test.cc LIBS quadsmc::calibration ALONE)

@@ -16,7 +16,7 @@ namespace quadsmc::calibration {
 namespace {
 
 // 4 sigma by the estimate's own covariance: < 1e-4 false failures per entry.
-constexpr double kSigmas = 4.0;
+constexpr double kFlightSigmas = 4.0;
 
 // The flight problem's gauge (docs/calibration.md): the estimated anchors keep
 // the centroid and mean heading of the priors. The truth expressed in that
@@ -72,7 +72,7 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
     const AnchorEstimate& e = out.result.anchors[a];
     const Eigen::Vector3d expected = gauge.Apply(syn.truth.p_WA[a]);
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(e.p_WA[k], expected[k], kSigmas * e.position_sigma[k] + shift) << "anchor " << e.id << " axis " << k;
+      EXPECT_NEAR(e.p_WA[k], expected[k], kFlightSigmas * e.position_sigma[k] + shift) << "anchor " << e.id << " axis " << k;
       EXPECT_LT(e.position_sigma[k], 0.5 * o.prior_sigma);  // the flight adds information to the prior
     }
     mean_err += (e.p_WA - expected).norm() / static_cast<double>(syn.truth.p_WA.size());
@@ -80,11 +80,11 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
   // The anchor error must be well below the prior error (E|U(-0.2,0.2)^3| ~ 0.19 m).
   EXPECT_LT(mean_err, 0.1);
   ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
-  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, kSigmas * out.result.anchors[0].range_bias_sigma + shift);
+  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, kFlightSigmas * out.result.anchors[0].range_bias_sigma + shift);
   const ImuEstimate& imu = *out.result.imu;
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR((*imu.gyro_bias)[k], o.gyro_bias_radps[k], kSigmas * imu.gyro_bias_sigma[k]) << k;
-    EXPECT_NEAR((*imu.accel_bias)[k], o.accel_bias_mps2[k], kSigmas * imu.accel_bias_sigma[k]) << k;
+    EXPECT_NEAR((*imu.gyro_bias)[k], o.gyro_bias_radps[k], kFlightSigmas * imu.gyro_bias_sigma[k]) << k;
+    EXPECT_NEAR((*imu.accel_bias)[k], o.accel_bias_mps2[k], kFlightSigmas * imu.accel_bias_sigma[k]) << k;
   }
   // AND the keyframe trajectory follows the truth: RMS below 2x the range noise
   // (it is pinned by ~10 ranges per keyframe and the IMU in between).
@@ -136,7 +136,7 @@ TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {
     EXPECT_LT(b.result.anchors[i].position_sigma.norm(), a.result.anchors[i].position_sigma.norm()) << i;
     const Eigen::Vector3d expected = gauge.Apply(syn.truth.p_WA[i]);
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(b.result.anchors[i].p_WA[k], expected[k], kSigmas * b.result.anchors[i].position_sigma[k]);
+      EXPECT_NEAR(b.result.anchors[i].p_WA[k], expected[k], kFlightSigmas * b.result.anchors[i].position_sigma[k]);
     }
   }
 }

@@ -14,7 +14,7 @@ namespace {
 
 using test::PaperVehicle;
 
-constexpr double kDt = 1e-3;
+constexpr double kMotorTestDt_s = 1e-3;
 
 VehicleParams SmallVehicle() {
   VehicleParams v = PaperVehicle();
@@ -37,7 +37,7 @@ TEST(ActuatorDynamics, ThrustLagFollowsTheExactZeroOrderHoldSolutionForAnyTimeCo
   for (const double tau : {1e-5, 3e-4, 1e-3, 0.025, 1.0}) {
     VehicleParams v = SmallVehicle();
     v.motor_dynamics.time_constant_s = tau;
-    const ActuatorModel model(v, kDt);
+    const ActuatorModel model(v, kMotorTestDt_s);
     const MotorMixer mixer(v.arm_length_m, v.yaw_moment_per_thrust_m);
     ActuatorMemory mem;
     const Vec4d T0(4.0, 5.0, 6.0, 7.0), T1(8.0, 2.0, 5.0, 3.0);
@@ -48,12 +48,12 @@ TEST(ActuatorDynamics, ThrustLagFollowsTheExactZeroOrderHoldSolutionForAnyTimeCo
     for (int n = 1; n <= 50; ++n) {
       const ActuatorOutput out = model.Step(mixer.ToInputs(T1), &mem);
       // THEN every period starts at T1 + (T0 - T1) exp(-(n-1) dt / tau) ...
-      const Vec4d expected = T1 + (T0 - T1) * std::exp(-(n - 1) * kDt / tau);
+      const Vec4d expected = T1 + (T0 - T1) * std::exp(-(n - 1) * kMotorTestDt_s / tau);
       // 1e-12 N: a few ulps of 8 N accumulated over 50 multiplications by exp(-dt/tau).
       EXPECT_LT((out.motor_thrusts_N - expected).norm(), 1e-12) << "tau " << tau << " n " << n;
       // ... and inside the period the thrust is the same closed form at s.
-      const Vec4d mid = T1 + (T0 - T1) * std::exp(-((n - 1) * kDt + 0.5 * kDt) / tau);
-      EXPECT_LT((model.ThrustsAt(mem, 0.5 * kDt) - mid).norm(), 1e-12) << "tau " << tau << " n " << n;
+      const Vec4d mid = T1 + (T0 - T1) * std::exp(-((n - 1) * kMotorTestDt_s + 0.5 * kMotorTestDt_s) / tau);
+      EXPECT_LT((model.ThrustsAt(mem, 0.5 * kMotorTestDt_s) - mid).norm(), 1e-12) << "tau " << tau << " n " << n;
       // Convex combination of T0 and T1: never outside their range (no RK overshoot).
       for (int i = 0; i < 4; ++i) {
         EXPECT_GE(out.motor_thrusts_N[i], std::min(T0[i], T1[i]) - 1e-12);
@@ -67,7 +67,7 @@ TEST(ActuatorDynamics, ComputationDelayAppliesTheCommandOfExactlyDPeriodsBefore)
   for (const int d : {1, 2, 5}) {
     VehicleParams v = SmallVehicle();
     v.computation_delay_periods = d;
-    const ActuatorModel model(v, kDt);
+    const ActuatorModel model(v, kMotorTestDt_s);
     ActuatorMemory mem;
     for (int k = 0; k < 20; ++k) {
       const Vec4d u(20.0 + k, 0.01 * k, -0.02 * k, 0.001 * k);
@@ -84,7 +84,7 @@ TEST(ActuatorDynamics, RotorSpeedModelSettlesOnTheCommandedThrustAndClipsAtTheSp
   v.motor_dynamics.time_constant_s = 0.025;
   v.motor_dynamics.thrust_coefficient_N_per_radps2 = 8.54858e-6;
   v.motor_dynamics.max_speed_radps = 1000.0;  // 8.55 N per motor
-  const ActuatorModel model(v, kDt);
+  const ActuatorModel model(v, kMotorTestDt_s);
   const MotorMixer mixer(v.arm_length_m, v.yaw_moment_per_thrust_m);
   ActuatorMemory mem;
   const Vec4d T_hover = Vec4d::Constant(v.mass_kg * v.gravity_mps2 / 4.0);

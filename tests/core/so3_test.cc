@@ -18,7 +18,7 @@ using estimation::Rng;
 
 // 1e-12 (about 4500 eps): well above the round-off of a few 3x3 products on vectors of norm <= 3
 // (tens of eps), and still twelve orders below the O(1) error of any wrong formula.
-constexpr double kTol = 1e-12;
+constexpr double kSo3Tol = 1e-12;
 
 Vec3d RandomUnit(Rng& rng) {
   Vec3d v;
@@ -37,9 +37,9 @@ TEST(So3, HatVeeAreInverse) {
   Rng rng(1);
   for (int i = 0; i < 100; ++i) {
     const Vec3d w = 3.0 * RandomUnit(rng);
-    EXPECT_LT((Vee(Hat(w)) - w).norm(), kTol);
+    EXPECT_LT((Vee(Hat(w)) - w).norm(), kSo3Tol);
     const Vec3d v = RandomUnit(rng);
-    EXPECT_LT((Hat(w) * v - w.cross(v)).norm(), kTol);
+    EXPECT_LT((Hat(w) * v - w.cross(v)).norm(), kSo3Tol);
   }
 }
 
@@ -56,7 +56,7 @@ TEST(So3, ExpLogIdentitiesAcrossAngleRegimes) {
       const Vec3d back = LogSO3(R);
       // Near pi the log is conditioned like 1/sin(theta); the near-pi branch
       // recovers the axis from the symmetric part to ~sqrt(eps) ~ 1e-8.
-      const double tol = theta > 3.0 ? 1e-7 : kTol;
+      const double tol = theta > 3.0 ? 1e-7 : kSo3Tol;
       EXPECT_LT((back - phi).norm(), tol) << "theta " << theta;
       EXPECT_LT((ExpSO3(back) - R).norm(), 1e-12) << theta;
     }
@@ -69,7 +69,7 @@ TEST(So3, ExpMatchesEigenAngleAxis) {
     const Vec3d axis = RandomUnit(rng);
     const double theta = M_PI * rng.Uniform();
     const Mat3d ref = Eigen::AngleAxisd(theta, axis).toRotationMatrix();
-    EXPECT_LT((ExpSO3<double>(theta * axis) - ref).norm(), kTol);
+    EXPECT_LT((ExpSO3<double>(theta * axis) - ref).norm(), kSo3Tol);
   }
 }
 
@@ -246,8 +246,8 @@ TEST(So3, BodyRatesOfAKnownMotion) {
     const Vec3d w = 2.0 * RandomUnit(rng);
     const Vec3d a = 5.0 * RandomUnit(rng);
     const BodyRates r = BodyRatesFromDerivatives(R0, R0 * Hat(w), R0 * (Hat(a) + Hat(w) * Hat(w)));
-    EXPECT_LT((r.w_AB_B - w).norm(), kTol);
-    EXPECT_LT((r.dw_AB_B - a).norm(), kTol);
+    EXPECT_LT((r.w_AB_B - w).norm(), kSo3Tol);
+    EXPECT_LT((r.dw_AB_B - a).norm(), kSo3Tol);
   }
 }
 
@@ -286,7 +286,7 @@ TEST(So3, Taylor2ArithmeticMatchesCentralDifferences) {
     const Vec3d d_fd = (fp - fm) / (2.0 * kH);
     const Vec3d dd_fd = (fp - 2.0 * f0 + fm) / (kH * kH);
     for (int i = 0; i < 3; ++i) {
-      EXPECT_NEAR(f[i].v, f0[i], kTol);
+      EXPECT_NEAR(f[i].v, f0[i], kSo3Tol);
       EXPECT_NEAR(f[i].d, d_fd[i], 1e-4 * (1.0 + std::abs(d_fd[i])));
       EXPECT_NEAR(f[i].dd, dd_fd[i], 1e-3 * (1.0 + std::abs(dd_fd[i])));
     }

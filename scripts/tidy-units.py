@@ -41,12 +41,29 @@ def flags_without_file(entry):
     return kept
 
 
+def sources_with_commands(database):
+    """Each source of the database with its compile command. A unity build (QUADSMC_UNITY_BUILD) lists
+    its generated unity files instead of the sources; each source they include gets the unity file's
+    command."""
+    by_file = {}
+    for entry in database:
+        unity = os.path.normpath(entry["file"])
+        by_file[unity] = entry
+        if os.path.basename(os.path.dirname(unity)) != "Unity":
+            continue
+        with open(unity, encoding="utf-8") as f:
+            for line in f:
+                if line.startswith('#include "'):
+                    by_file[os.path.normpath(line.split('"')[1])] = entry
+    return by_file
+
+
 def main():
     build_dir, out_dir, modules = sys.argv[1], sys.argv[2], sys.argv[3:]
     root = os.getcwd()
     with open(os.path.join(build_dir, "compile_commands.json"), encoding="utf-8") as f:
         database = json.load(f)
-    by_file = {os.path.normpath(e["file"]): e for e in database}
+    by_file = sources_with_commands(database)
     os.makedirs(out_dir, exist_ok=True)
     units = []
     for module in modules:

@@ -20,3 +20,13 @@ if(QUADSMC_BATCH_STATIC_FLAGS)
 else()
   target_link_libraries(quadsmc_batch PRIVATE PkgConfig::HWY)
 endif()
+
+# Under the sanitizers: UndefinedBehaviorSanitizer's pointer checks (alignment, null, object-size,
+# pointer-overflow, bounds, vptr) on Highway's portable target, whose vectors are arrays of lanes, made
+# this one file take 280 s of CPU to compile with clang-14 -O1 (36 s without them; measured on the
+# portable target alone). AddressSanitizer still checks every load and store of the kernel, and the
+# arithmetic checks (signed overflow, shifts, float-to-int casts, division) stay on.
+if(QUADSMC_SANITIZERS)
+  set_property(SOURCE batch_kernel.cc APPEND PROPERTY COMPILE_OPTIONS
+               -fno-sanitize=alignment,null,object-size,pointer-overflow,bounds,vptr)
+endif()

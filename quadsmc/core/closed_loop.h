@@ -381,9 +381,13 @@ template <class FlightController>
   odeint::runge_kutta4<PlantVector, double, PlantVector, double, FixedArrayAlgebra, SkipZeroOperations> rk4;
   auto dopri = odeint::make_controlled(sc.dopri5_abs_tol, sc.dopri5_rel_tol, odeint::runge_kutta_dopri5<PlantVector>());
   const DisturbedRhs system{true_plant.plant, input, disturbances, disturbances.no_force() && disturbances.no_torque()};
-  const PlantIntegrator<decltype(rk4), decltype(dopri)> integrator{
-      rk4, dopri, sc, system, motors.actuators, sc.vehicle.motor_dynamics.time_constant_s > 0.0,
-      LaggedSubsteps(sc, dt)};
+  const PlantIntegrator<decltype(rk4), decltype(dopri)> integrator{rk4,
+                                                                   dopri,
+                                                                   sc,
+                                                                   system,
+                                                                   motors.actuators,
+                                                                   sc.vehicle.motor_dynamics.time_constant_s > 0.0,
+                                                                   LaggedSubsteps(sc, dt)};
   const double cos_max_tilt = std::cos(sc.divergence.max_tilt_rad);
 
   // p_d at every step; the rest of the reference is set (and read) at outer steps only.

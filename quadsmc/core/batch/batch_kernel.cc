@@ -766,124 +766,169 @@ QUADSMC_PART void AddMetrics(double t, bool late, double n, double dt, const V3&
   if (late) upd(&m->n_late, Ld(m->n_late) + one);
 }
 
-void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics) {
-  namespace odeint = boost::numeric::odeint;
-  const D d;
-  const std::size_t W = hn::Lanes(d);
-  static_assert(HWY_MAX_BYTES / sizeof(double) <= kMaxLanes, "LaneArray too narrow for this target");
-  if (W != p.lanes) return;  // the caller sized the chunk for another target: nothing to run
+// ---------------------------------------------------------------------------
+// The run of one chunk, step by step (RunChunkImpl at the end).
+
+// What a chunk's run changes from step to step.
+struct ChunkRun {
   LaneState x;
-  for (int i = 0; i < 18; ++i) x.x[i] = p.x0[i];
   PlantLanes plant{};
   InputLanes input{};
   CascadeLanes cascade{};
   ReferenceLanes ref{};
   PhaseLanes phase;
-  InitPhase(p, &phase);
-  MetricLanes& met = *metrics;
-  LaneArray active{};
-  for (std::size_t l = 0; l < kMaxLanes; ++l) active.v[l] = l < W ? 1.0 : 0.0;
-  ApplyModelSteps(ctx, -1.0, &plant);  // the vehicle at t = 0, before any step
+  LaneArray active{};  ///< 1.0 on lanes still running
+  double t_outer{0.0};
+  bool first_outer{true};
+};
 
-  odeint::runge_kutta4<LaneState, double, LaneState, double, LaneAlgebra, LaneOperations> rk4;
-  const auto system = [&](const LaneState& xs, LaneState& dxdt, double t) {
-    if (p.any_external) EvaluateExternal(ctx, t, input.force_W_N, input.torque_B_Nm);
-    PlantRhs(plant, input, xs, dxdt);
-  };
-  const V zero = hn::Zero(d);
+// The run at t = 0: the start state, the vehicle before any step, every lane active.
+HWY_INLINE void StartRun(const ChunkParams& p, ChunkContext* ctx, ChunkRun* run) {
+  for (int i = 0; i < 18; ++i) run->x.x[i] = p.x0[i];
+  InitPhase(p, &run->phase);
+  for (std::size_t l = 0; l < kMaxLanes; ++l) run->active.v[l] = l < p.lanes ? 1.0 : 0.0;
+  ApplyModelSteps(ctx, -1.0, &run->plant);  // the vehicle at t = 0, before any step
+}
+
+HWY_INLINE bool AnyActive(const ChunkRun& run) { return !hn::AllFalse(D(), Flag(run.active)); }
+
+// Stops the running lanes whose state is not finite, before anything of step t is recorded.
+HWY_INLINE void StopNonFiniteLanes(const ChunkParams& p, ChunkContext* ctx, double t, const MetricLanes& met,
+                                   ChunkRun* run) {
+  V sum = hn::Zero(D());
+  for (int i = 0; i < 18; ++i) sum = sum + Ld(run->x.x[i]);
+  const Mk bad = hn::And(hn::Not(hn::IsFinite(sum)), Flag(run->active));
+  if (hn::AllFalse(D(), bad)) return;
+  LaneArray b{};
+  St(hn::IfThenElseZero(bad, Sp(1.0)), &b);
+  for (std::size_t l = 0; l < p.lanes; ++l) {
+    if (b.v[l] != 0.0) {
+      MarkDiverged(ctx, l, t, "non-finite state", run->x.x, met);
+      run->active.v[l] = 0.0;
+    }
+  }
+}
+
+// The reference of step k (the analytic lanes over lanes, the others lane by lane) and, at outer
+// steps, the position loop.
+HWY_INLINE void ReferenceAndOuterStep(const ChunkParams& p, ChunkContext* ctx, long k, double t, bool outer,
+                                      ChunkRun* run) {
+  AnalyticReferences(p, t, outer, static_cast<int>(k % p.outer_every), &run->phase, &run->ref);
+  if (p.any_scalar_reference || (outer && (run->first_outer || p.any_feedforward_rates))) {
+    EvaluateReferences(ctx, t, outer, run->first_outer, run->active, &run->ref);
+  }
+  if (!outer) return;
+  OuterStep(p, run->ref, run->x, run->first_outer, &run->cascade);
+  run->t_outer = t;
+  run->first_outer = false;
+}
+
+// The inputs u = (thrust, moment) of this step after the motor limits; sets the plant's held input.
+HWY_INLINE void CommandInputs(const ChunkParams& p, const InnerOut& inner, bool any_limits, ChunkRun* run, V u[4],
+                              V* saturated) {
+  const M3 R = Ld9(&run->x.x[6]);
+  const V3 F = Ld3(run->cascade.force_W_N);
+  u[0] = F.x * R.m[2] + F.y * R.m[5] + F.z * R.m[8];
+  u[1] = inner.moment.x;
+  u[2] = inner.moment.y;
+  u[3] = inner.moment.z;
+  *saturated = hn::Zero(D());
+  if (any_limits) MotorLimits(p, u, saturated);  // without limits it would select u and 0 on every lane
+  St(u[0], &run->input.thrust_N);
+  for (int j = 0; j < 3; ++j) St(u[1 + j], &run->input.moment_B_Nm[j]);
+}
+
+// Position error of step t (zero on attitude-only lanes).
+HWY_INLINE V3 PositionError(const ChunkParams& p, const ChunkRun& run) {
+  const V zero = hn::Zero(D());
+  const V3 zero3{zero, zero, zero};
+  return Sel3(Flag(p.attitude_only), zero3, Ld3(run.ref.p) - Ld3(&run.x.x[0]));
+}
+
+// Stops the running lanes past a divergence limit, checked in the scalar loop's order (the first
+// one that trips is the reason).
+HWY_INLINE void StopLanesPastLimits(const ChunkParams& p, ChunkContext* ctx, double t, const V3& e_p, V cos_tilt,
+                                    const MetricLanes& met, ChunkRun* run) {
+  const Mk positional = hn::Not(Flag(p.attitude_only));
+  const Mk tilt = hn::And(positional, hn::Lt(cos_tilt, Ld(p.cos_max_tilt)));
+  const Mk pos_err = hn::And(positional, hn::Gt(hn::Sqrt(Dot(e_p, e_p)), Ld(p.max_position_error_m)));
+  const V3 w = Ld3(&run->x.x[15]);
+  const Mk rate = hn::Gt(hn::Sqrt(Dot(w, w)), Ld(p.max_angular_rate_radps));
+  const Mk any = hn::And(hn::Or(hn::Or(tilt, pos_err), rate), Flag(run->active));
+  if (hn::AllFalse(D(), any)) return;
   const V one = Sp(1.0);
-  const Mk att_only = Flag(p.attitude_only);
-  const bool any_limits = !hn::AllFalse(d, Flag(p.limits_enabled));
-  double t_outer = 0.0;
-  bool first_outer = true;
+  LaneArray ta{}, pa{}, ra{};
+  St(hn::IfThenElseZero(tilt, one), &ta);
+  St(hn::IfThenElseZero(pos_err, one), &pa);
+  St(hn::IfThenElseZero(rate, one), &ra);
+  for (std::size_t l = 0; l < p.lanes; ++l) {
+    if (run->active.v[l] == 0.0) continue;
+    const char* why = ta.v[l] != 0.0   ? "tilt past the limit"
+                      : pa.v[l] != 0.0 ? "position error past the limit"
+                      : ra.v[l] != 0.0 ? "angular rate past the limit"
+                                       : nullptr;
+    if (why != nullptr) {
+      MarkDiverged(ctx, l, t, why, run->x.x, met);
+      run->active.v[l] = 0.0;
+    }
+  }
+}
+
+// A stopped lane rests at the origin with zero input: its numbers are no longer read, and this
+// keeps them finite (no NaN or overflow work).
+HWY_INLINE void RestStoppedLanes(ChunkRun* run) {
+  const Mk stopped = hn::Not(Flag(run->active));
+  if (hn::AllFalse(D(), stopped)) return;
+  const V zero = hn::Zero(D());
+  for (int i = 0; i < 18; ++i) {
+    const double rest = (i == 6 || i == 10 || i == 14) ? 1.0 : 0.0;
+    St(Sel(stopped, Sp(rest), Ld(run->x.x[i])), &run->x.x[i]);
+  }
+  St(Sel(stopped, zero, Ld(run->input.thrust_N)), &run->input.thrust_N);
+  for (int j = 0; j < 3; ++j) St(Sel(stopped, zero, Ld(run->input.moment_B_Nm[j])), &run->input.moment_B_Nm[j]);
+}
+
+using LaneRk4 = boost::numeric::odeint::runge_kutta4<LaneState, double, LaneState, double, LaneAlgebra, LaneOperations>;
+
+// The plant over one control period from t: `substeps` RK4 steps under the held input, then the
+// attitude's polar step at the end of each outer period.
+HWY_INLINE void AdvancePlant(const ChunkParams& p, ChunkContext* ctx, long k, double t, LaneRk4* rk4, ChunkRun* run) {
+  const auto system = [&](const LaneState& xs, LaneState& dxdt, double ts) {
+    if (p.any_external) EvaluateExternal(ctx, ts, run->input.force_W_N, run->input.torque_B_Nm);
+    PlantRhs(run->plant, run->input, xs, dxdt);
+  };
+  const double h = p.dt_s / p.substeps;
+  for (int j = 0; j < p.substeps; ++j) rk4->do_step(system, run->x, t + j * h, h);
+  if ((k + 1) % p.outer_every == 0) Reorthonormalise(&run->x);
+}
+
+void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics) {
+  static_assert(HWY_MAX_BYTES / sizeof(double) <= kMaxLanes, "LaneArray too narrow for this target");
+  if (hn::Lanes(D()) != p.lanes) return;  // the caller sized the chunk for another target: nothing to run
+  ChunkRun run;
+  StartRun(p, ctx, &run);
+  MetricLanes& met = *metrics;
+  LaneRk4 rk4;
+  const bool any_limits = !hn::AllFalse(D(), Flag(p.limits_enabled));
   for (long k = 0; k < p.n_steps; ++k) {
     const double t = static_cast<double>(k) * p.dt_s;
-    if (p.any_model_steps) ApplyModelSteps(ctx, t, &plant);
-    // Non-finite state: stops the lane before anything of this step is recorded.
-    {
-      V sum = zero;
-      for (int i = 0; i < 18; ++i) sum = sum + Ld(x.x[i]);
-      const Mk bad = hn::And(hn::Not(hn::IsFinite(sum)), Flag(active));
-      if (!hn::AllFalse(d, bad)) {
-        LaneArray b{};
-        St(hn::IfThenElseZero(bad, one), &b);
-        for (std::size_t l = 0; l < W; ++l) {
-          if (b.v[l] != 0.0) {
-            MarkDiverged(ctx, l, t, "non-finite state", x.x, met);
-            active.v[l] = 0.0;
-          }
-        }
-      }
-    }
-    if (hn::AllFalse(d, Flag(active))) break;
-    const bool outer = k % p.outer_every == 0;
-    AnalyticReferences(p, t, outer, static_cast<int>(k % p.outer_every), &phase, &ref);
-    if (p.any_scalar_reference || (outer && (first_outer || p.any_feedforward_rates))) {
-      EvaluateReferences(ctx, t, outer, first_outer, active, &ref);
-    }
-    if (outer) {
-      OuterStep(p, ref, x, first_outer, &cascade);
-      t_outer = t;
-      first_outer = false;
-    }
-    const InnerOut inner = InnerStep(p, cascade, x, t - t_outer);
-    const M3 R = Ld9(&x.x[6]);
-    const V3 F = Ld3(cascade.force_W_N);
-    V u[4] = {F.x * R.m[2] + F.y * R.m[5] + F.z * R.m[8], inner.moment.x, inner.moment.y, inner.moment.z};
-    V saturated = zero;
-    if (any_limits) MotorLimits(p, u, &saturated);  // without limits it would select u and 0 on every lane
-    St(u[0], &input.thrust_N);
-    for (int j = 0; j < 3; ++j) St(u[1 + j], &input.moment_B_Nm[j]);
-
-    const V3 pos = Ld3(&x.x[0]);
-    const V3 zero3{zero, zero, zero};
-    const V3 e_p = Sel3(att_only, zero3, Ld3(ref.p) - pos);
-    const V cos_tilt = R.m[8];
+    if (p.any_model_steps) ApplyModelSteps(ctx, t, &run.plant);
+    StopNonFiniteLanes(p, ctx, t, met, &run);
+    if (!AnyActive(run)) break;
+    ReferenceAndOuterStep(p, ctx, k, t, k % p.outer_every == 0, &run);
+    const InnerOut inner = InnerStep(p, run.cascade, run.x, t - run.t_outer);
+    V u[4], saturated;
+    CommandInputs(p, inner, any_limits, &run, u, &saturated);
+    const V3 e_p = PositionError(p, run);
+    const V cos_tilt = Ld(run.x.x[14]);  // e3 . R_WB e3
     const bool late = t >= p.late_start_s - 1e-12;
     AddMetrics(t, late, static_cast<double>(k + 1), p.dt_s, e_p, inner.e_R, u, saturated, cos_tilt, &met);
-
-    // Limits, in the scalar loop's order (the first one that trips is the reason).
-    const Mk positional = hn::Not(att_only);
-    const Mk tilt = hn::And(positional, hn::Lt(cos_tilt, Ld(p.cos_max_tilt)));
-    const Mk pos_err = hn::And(positional, hn::Gt(hn::Sqrt(Dot(e_p, e_p)), Ld(p.max_position_error_m)));
-    const V3 w = Ld3(&x.x[15]);
-    const Mk rate = hn::Gt(hn::Sqrt(Dot(w, w)), Ld(p.max_angular_rate_radps));
-    const Mk any = hn::And(hn::Or(hn::Or(tilt, pos_err), rate), Flag(active));
-    if (!hn::AllFalse(d, any)) {
-      LaneArray ta{}, pa{}, ra{};
-      St(hn::IfThenElseZero(tilt, one), &ta);
-      St(hn::IfThenElseZero(pos_err, one), &pa);
-      St(hn::IfThenElseZero(rate, one), &ra);
-      for (std::size_t l = 0; l < W; ++l) {
-        if (active.v[l] == 0.0) continue;
-        const char* why = ta.v[l] != 0.0   ? "tilt past the limit"
-                          : pa.v[l] != 0.0 ? "position error past the limit"
-                          : ra.v[l] != 0.0 ? "angular rate past the limit"
-                                           : nullptr;
-        if (why != nullptr) {
-          MarkDiverged(ctx, l, t, why, x.x, met);
-          active.v[l] = 0.0;
-        }
-      }
-      if (hn::AllFalse(d, Flag(active))) break;
-    }
-    // A stopped lane rests at the origin with zero input: its numbers are no
-    // longer read, and this keeps them finite (no NaN or overflow work).
-    const Mk stopped = hn::Not(Flag(active));
-    if (!hn::AllFalse(d, stopped)) {
-      for (int i = 0; i < 18; ++i) {
-        const double rest = (i == 6 || i == 10 || i == 14) ? 1.0 : 0.0;
-        St(Sel(stopped, Sp(rest), Ld(x.x[i])), &x.x[i]);
-      }
-      St(Sel(stopped, zero, Ld(input.thrust_N)), &input.thrust_N);
-      for (int j = 0; j < 3; ++j) St(Sel(stopped, zero, Ld(input.moment_B_Nm[j])), &input.moment_B_Nm[j]);
-    }
-
-    const double h = p.dt_s / p.substeps;
-    for (int j = 0; j < p.substeps; ++j) rk4.do_step(system, x, t + j * h, h);
-    if ((k + 1) % p.outer_every == 0) Reorthonormalise(&x);
+    StopLanesPastLimits(p, ctx, t, e_p, cos_tilt, met, &run);
+    if (!AnyActive(run)) break;
+    RestStoppedLanes(&run);
+    AdvancePlant(p, ctx, k, t, &rk4, &run);
   }
-  Finish(ctx, x.x, active, met);
+  Finish(ctx, run.x.x, run.active, met);
 }
 
 std::size_t LaneWidthImpl() { return hn::Lanes(D()); }

@@ -29,48 +29,74 @@ constexpr double kRelTol = 1e-9;
 // entry of R_e that cancels); below this absolute size two values count as equal.
 constexpr double kAbsFloor = 1e-15;
 
-void ExpectClose(double scalar, double batch, const std::string& what) {
-  if (std::isnan(scalar) || std::isnan(batch)) {
-    EXPECT_EQ(std::isnan(scalar), std::isnan(batch)) << what << ": scalar " << scalar << " batch " << batch;
-    return;
-  }
-  const double tol = kRelTol * std::max(std::abs(scalar), std::abs(batch)) + kAbsFloor;
-  EXPECT_LE(std::abs(scalar - batch), tol) << what << ": scalar " << scalar << " batch " << batch;
+bool Close(double scalar, double batch, double abs_floor = kAbsFloor) {
+  if (std::isnan(scalar) || std::isnan(batch)) return std::isnan(scalar) == std::isnan(batch);
+  const double tol = kRelTol * std::max(std::abs(scalar), std::abs(batch)) + abs_floor;
+  return std::abs(scalar - batch) <= tol;
 }
 
-void ExpectMetricsClose(const SimulationResult& s, const SimulationResult& b, const std::string& name) {
-  EXPECT_EQ(s.diverged, b.diverged) << name;
-  EXPECT_EQ(s.diverged_at_s, b.diverged_at_s) << name;
-  EXPECT_EQ(s.divergence_reason, b.divergence_reason) << name;
+void ExpectClose(double scalar, double batch, const std::string& what, double abs_floor = kAbsFloor) {
+  EXPECT_TRUE(Close(scalar, batch, abs_floor)) << what << ": scalar " << scalar << " batch " << batch;
+}
+
+// Calls f(x, y, what) on every metric of two results and on the final position.
+template <class F>
+void ForEachMetric(const SimulationResult& s, const SimulationResult& b, const std::string& name, F f) {
   const RunMetrics& x = s.metrics;
   const RunMetrics& y = b.metrics;
   for (int i = 0; i < 3; ++i) {
     for (const auto& [ex, ey, kind] : {std::tuple{&x.position[i], &y.position[i], "position"},
                                        std::tuple{&x.attitude[i], &y.attitude[i], "attitude"}}) {
       const std::string w = name + " " + kind + "[" + std::to_string(i) + "].";
-      ExpectClose(ex->iae, ey->iae, w + "iae");
-      ExpectClose(ex->ise, ey->ise, w + "ise");
-      ExpectClose(ex->mae, ey->mae, w + "mae");
-      ExpectClose(ex->rms_last_half, ey->rms_last_half, w + "rms_last_half");
-      ExpectClose(ex->overshoot, ey->overshoot, w + "overshoot");
-      ExpectClose(ex->settling_time_s, ey->settling_time_s, w + "settling_time_s");
-      ExpectClose(ex->min, ey->min, w + "min");
-      ExpectClose(ex->max, ey->max, w + "max");
-      ExpectClose(ex->share_within_band, ey->share_within_band, w + "share_within_band");
-      ExpectClose(ex->std_dev, ey->std_dev, w + "std_dev");
+      f(ex->iae, ey->iae, w + "iae");
+      f(ex->ise, ey->ise, w + "ise");
+      f(ex->mae, ey->mae, w + "mae");
+      f(ex->rms_last_half, ey->rms_last_half, w + "rms_last_half");
+      f(ex->overshoot, ey->overshoot, w + "overshoot");
+      f(ex->settling_time_s, ey->settling_time_s, w + "settling_time_s");
+      f(ex->min, ey->min, w + "min");
+      f(ex->max, ey->max, w + "max");
+      f(ex->share_within_band, ey->share_within_band, w + "share_within_band");
+      f(ex->std_dev, ey->std_dev, w + "std_dev");
     }
   }
   for (int j = 0; j < 4; ++j) {
     const std::string w = name + " inputs[" + std::to_string(j) + "].";
-    ExpectClose(x.inputs[j].isci, y.inputs[j].isci, w + "isci");
-    ExpectClose(x.inputs[j].max_abs, y.inputs[j].max_abs, w + "max_abs");
-    ExpectClose(x.inputs[j].chattering, y.inputs[j].chattering, w + "chattering");
+    f(x.inputs[j].isci, y.inputs[j].isci, w + "isci");
+    f(x.inputs[j].max_abs, y.inputs[j].max_abs, w + "max_abs");
+    f(x.inputs[j].chattering, y.inputs[j].chattering, w + "chattering");
   }
-  ExpectClose(x.attitude_error_rms_last_half, y.attitude_error_rms_last_half, name + " attitude_error_rms_last_half");
-  ExpectClose(x.max_tilt_rad, y.max_tilt_rad, name + " max_tilt_rad");
-  ExpectClose(x.motor_saturation_share, y.motor_saturation_share, name + " motor_saturation_share");
-  ExpectClose(x.duration_s, y.duration_s, name + " duration_s");
-  for (int i = 0; i < 3; ++i) ExpectClose(s.final_state.p_WB[i], b.final_state.p_WB[i], name + " final p_WB");
+  f(x.attitude_error_rms_last_half, y.attitude_error_rms_last_half, name + " attitude_error_rms_last_half");
+  f(x.max_tilt_rad, y.max_tilt_rad, name + " max_tilt_rad");
+  f(x.motor_saturation_share, y.motor_saturation_share, name + " motor_saturation_share");
+  f(x.duration_s, y.duration_s, name + " duration_s");
+  for (int i = 0; i < 3; ++i) f(s.final_state.p_WB[i], b.final_state.p_WB[i], name + " final p_WB");
+}
+
+void ExpectMetricsClose(const SimulationResult& s, const SimulationResult& b, const std::string& name) {
+  EXPECT_EQ(s.diverged, b.diverged) << name;
+  EXPECT_EQ(s.diverged_at_s, b.diverged_at_s) << name;
+  EXPECT_EQ(s.divergence_reason, b.divergence_reason) << name;
+  ForEachMetric(s, b, name, [](double x, double y, const std::string& what) { ExpectClose(x, y, what); });
+}
+
+// The same with the floors of a run whose motors lag: the lag acts on the four motor thrusts,
+// so an input that is exactly zero in exact arithmetic (the thrust of an attitude-only run)
+// carries the rounding noise of the motor thrusts, whose size is that of the largest input;
+// its indices are compared to 1e-9 of that size. The final position of an attitude-only run is
+// rounding drift: the ulp of g (1.8e-15 m/s^2) integrated twice over 4 s is 1.4e-14 m, and
+// 1e-12 m leaves a margin of 70.
+void ExpectLaggedMetricsClose(const SimulationResult& s, const SimulationResult& b, const std::string& name) {
+  EXPECT_EQ(s.diverged, b.diverged) << name;
+  EXPECT_EQ(s.diverged_at_s, b.diverged_at_s) << name;
+  EXPECT_EQ(s.divergence_reason, b.divergence_reason) << name;
+  double input_scale = 0.0;
+  for (const InputIndices& in : s.metrics.inputs) input_scale = std::max(input_scale, in.max_abs);
+  ForEachMetric(s, b, name, [&](double x, double y, const std::string& what) {
+    const bool input = what.find(" inputs[") != std::string::npos;
+    const bool final_position = what.find(" final p_WB") != std::string::npos;
+    ExpectClose(x, y, what, input ? kRelTol * input_scale + kAbsFloor : final_position ? 1e-12 : kAbsFloor);
+  });
 }
 
 // The geometric PID with its attitude integral on (off by default), so that
@@ -120,6 +146,20 @@ bool IllConditioned(const Scenario& sc) {
   const SimulationResult b = Simulate(nudged);
   const double x = a.metrics.position[0].iae, y = b.metrics.position[0].iae;
   return a.diverged != b.diverged || std::abs(x - y) > kRelTol * std::max(std::abs(x), std::abs(y)) + kAbsFloor;
+}
+
+// True when a 1e-15 m change of the initial position moves any metric of Simulate() (or the
+// divergence) by more than the batch tolerance: the run amplifies rounding-level differences, so
+// two paths that differ in the last bits cannot agree to 1e-9 on it. Lag in the loop makes
+// such runs common (a limit cycle behind the motors, metrics that are rounding noise around zero).
+bool AnyMetricIllConditioned(const Scenario& sc) {
+  Scenario nudged = sc;
+  nudged.initial_state.p_WB.x() += 1e-15;
+  const SimulationResult a = Simulate(sc);
+  const SimulationResult b = Simulate(nudged);
+  bool sensitive = a.diverged != b.diverged || a.diverged_at_s != b.diverged_at_s;
+  ForEachMetric(a, b, sc.name, [&](double x, double y, const std::string&) { sensitive = sensitive || !Close(x, y); });
+  return sensitive;
 }
 
 // GIVEN every built-in scenario under SMC+SMC, PD+PD and the geometric PID
@@ -182,6 +222,89 @@ TEST(Batch, RotorDragLanesAgreeWithScalarBesideLanesWithout) {
     for (std::size_t i = 0; i < scenarios.size(); ++i) {
       ExpectMetricsClose(Simulate(scenarios[i]), batch[i], scenarios[i].name);
     }
+  }
+}
+
+// The actuator variants of the lag-and-delay test: a thrust lag with a one-period delay, the
+// rotor-speed model of a 2 kg airframe (lag, speed limit) with a two-period delay, and a lag
+// faster than half a step (0.4 ms at 1 kHz: the plant step is split into more RK4 steps).
+std::vector<Scenario> ActuatedVariants(const Scenario& base) {
+  std::vector<Scenario> out;
+  Scenario thrust_lag = base;
+  thrust_lag.vehicle.motor_dynamics.time_constant_s = 0.02;
+  thrust_lag.vehicle.computation_delay_periods = 1;
+  thrust_lag.name += "/thrust_lag_delay1";
+  out.push_back(thrust_lag);
+  Scenario rotor = base;
+  rotor.vehicle.motor_dynamics.time_constant_s = 0.025;
+  // k_f so that the hover thrust needs a third of the speed limit's thrust.
+  const double w_max = 1071.0;
+  rotor.vehicle.motor_dynamics.thrust_coefficient_N_per_radps2 =
+      3.0 * base.vehicle.mass_kg * base.vehicle.gravity_mps2 / (4.0 * w_max * w_max);
+  rotor.vehicle.motor_dynamics.max_speed_radps = w_max;
+  rotor.vehicle.computation_delay_periods = 2;
+  rotor.name += "/rotor_speed_delay2";
+  out.push_back(rotor);
+  Scenario fast = base;
+  fast.vehicle.motor_dynamics.time_constant_s = 0.4 / base.rates.inner_hz;
+  fast.name += "/fast_lag";
+  out.push_back(fast);
+  Scenario delay_only = base;
+  delay_only.vehicle.computation_delay_periods = 3;
+  delay_only.name += "/delay3";
+  out.push_back(delay_only);
+  return out;
+}
+
+// GIVEN every built-in true-state scenario, as it is and with motor lag (on thrust, on rotor
+//   speed with a speed limit, faster than half a step) and computation delays of 1-3 periods
+// WHEN lanes with and without actuator dynamics run mixed in the same batches
+// THEN every lane agrees with its own Simulate() to the engine's 1e-9, and a lagged, delayed
+//   lane alone in a batch gives the bits it gives among the others.
+TEST(Batch, LagAndDelayLanesAgreeWithScalarBesideIdealLanes) {
+  std::map<std::tuple<double, double, double, int>, std::vector<Scenario>> groups;
+  int actuated = 0, actuated_full = 0;
+  for (const std::string& name : io::EmbeddedNames("scenarios")) {
+    Scenario sc = io::ReadScenario(name);
+    sc.state = StateSource::kTrue;
+    sc.duration_s = std::min(sc.duration_s, 4.0);  // the actuators are checked, not the long run
+    if (!BatchUnsupportedReason(sc).empty()) continue;
+    std::vector<Scenario> runs = ActuatedVariants(sc);
+    runs.insert(runs.begin(), sc);
+    for (Scenario& v : runs) {
+      EXPECT_EQ(BatchUnsupportedReason(v), "") << v.name;
+      // A run that amplifies rounding differences is compared over its first 0.5 s, before the
+      // amplification builds up (its own group: another duration).
+      const bool sensitive = AnyMetricIllConditioned(v);
+      if (sensitive) v.duration_s = 0.5;
+      const auto k = std::tuple{v.duration_s, v.rates.inner_hz, v.rates.outer_hz, v.rates.substeps};
+      groups[k].push_back(v);
+      if (v.vehicle.computation_delay_periods > 0 || v.vehicle.motor_dynamics.time_constant_s > 0.0) {
+        ++actuated;
+        if (!sensitive) ++actuated_full;
+      }
+    }
+  }
+  EXPECT_GE(actuated, 40);
+  EXPECT_GE(actuated_full, 20) << "most lagged and delayed runs should be compared over their full length";
+  for (const auto& [key, scenarios] : groups) {
+    const std::vector<SimulationResult> batch = SimulateBatch(scenarios);
+    ASSERT_EQ(batch.size(), scenarios.size());
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      ExpectLaggedMetricsClose(Simulate(scenarios[i]), batch[i], scenarios[i].name);
+    }
+  }
+  // Lane independence with actuators: each actuated lane of the largest group alone in a batch.
+  const std::vector<Scenario>* largest = &groups.begin()->second;
+  for (const auto& [key, scenarios] : groups) {
+    if (scenarios.size() > largest->size()) largest = &scenarios;
+  }
+  const std::vector<SimulationResult> together = SimulateBatch(*largest);
+  for (std::size_t i = 0; i < largest->size(); ++i) {
+    const Scenario& v = (*largest)[i];
+    if (v.vehicle.computation_delay_periods == 0 && v.vehicle.motor_dynamics.time_constant_s == 0.0) continue;
+    const std::vector<Scenario> alone{v};
+    testing_util::ExpectBitIdentical(SimulateBatch(alone)[0], together[i], v.name + " alone");
   }
 }
 
@@ -402,6 +525,9 @@ TEST(Batch, SaysWhyAScenarioCannotJoinABatch) {
   Scenario dopri = sc;
   dopri.integrator = IntegratorKind::kDopri5;
   EXPECT_NE(BatchUnsupportedReason(dopri).find("dopri5"), std::string::npos);
+  Scenario realistic = sc;
+  realistic.vehicle = io::ReadScenario("hover_realistic").vehicle;  // lag, rotor speed, delay
+  EXPECT_EQ(BatchUnsupportedReason(realistic), "");
   Scenario pid = sc;
   pid.gains = PidGains{};
   EXPECT_EQ(BatchUnsupportedReason(pid), "");

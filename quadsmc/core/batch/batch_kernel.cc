@@ -1,6 +1,7 @@
 // The batched closed loop over Highway vectors: one lane per scenario, the
-// plant, RK4 (Boost.Odeint with a lane algebra), the SMC+SMC and PD+PD cascades,
-// motor limits and divergence checks written once over the lane type V.
+// plant, RK4 (Boost.Odeint with a lane algebra), the SMC+SMC, PD+PD and PID
+// cascades, motor limits, actuator dynamics (delay, motor lag) and divergence
+// checks written once over the lane type V.
 //
 // Compiled once per x86 target (foreach_target.h) and chosen at run time. Every
 // operation is lane-wise and, where the scalar closed loop has a branch, both
@@ -767,6 +768,137 @@ QUADSMC_PART void AddMetrics(double t, bool late, double n, double dt, const V3&
 }
 
 // ---------------------------------------------------------------------------
+// Actuator dynamics (ActuatorModel, quadsmc/core/actuator_dynamics.h) over lanes:
+// the computation delay, the ESC's clipping, the rotor-speed model and the motor
+// lag by its exact zero-order-hold solution, in the scalar model's operations.
+
+// The motor states of the lanes with actuator dynamics, at the start of the current period
+// (thrust [N], or rotor speed [rad/s] on rotor-speed lanes), and the command they settle to.
+struct MotorLanes {
+  LaneArray state_start[4], target[4];
+};
+
+// MotorMixer::ToInputs.
+HWY_INLINE void MixerToInputs(const ChunkParams& p, const V T[4], V u[4]) {
+  const V l = Ld(p.arm_length_m), kq = Ld(p.yaw_moment_per_thrust_m);
+  u[0] = (T[0] + T[2]) + (T[1] + T[3]);
+  u[1] = (T[1] - T[3]) * l;
+  u[2] = (T[2] - T[0]) * l;
+  u[3] = kq * (T[0] - T[1] + T[2] - T[3]);
+}
+
+// The command of `delay_periods` periods before step k (the first command before there was one):
+// a ring of delay_slots commands, read lane by lane at the lane's own age, then written with u_cmd.
+HWY_INLINE void DelayedCommand(const ChunkParams& p, long k, LaneArray* ring, const V u_cmd[4], V due[4]) {
+  const long slots = p.delay_slots;
+  if (k == 0) {
+    for (long s = 0; s < slots; ++s) {
+      for (int j = 0; j < 4; ++j) St(u_cmd[j], &ring[4 * s + j]);
+    }
+  }
+  LaneArray read[4];
+  for (int j = 0; j < 4; ++j) St(u_cmd[j], &read[j]);
+  for (std::size_t l = 0; l < p.lanes; ++l) {
+    const long d = static_cast<long>(p.delay_periods.v[l]);
+    if (d == 0) continue;
+    const long s = ((k - d) % slots + slots) % slots;
+    for (int j = 0; j < 4; ++j) read[j].v[l] = ring[4 * s + j].v[l];
+  }
+  for (int j = 0; j < 4; ++j) {
+    due[j] = Ld(read[j]);
+    St(u_cmd[j], &ring[4 * (k % slots) + j]);
+  }
+}
+
+// Motor thrusts (or speeds) at s into the period: c + (x_k - c) exp(-s / tau) on lagged lanes
+// (`decay` = exp(-s / tau) per lane), the target elsewhere; thrusts k_f w^2 on rotor-speed lanes.
+HWY_INLINE void ThrustsAt(const ChunkParams& p, const MotorLanes& m, V decay, V T[4]) {
+  const Mk lagged = Flag(p.lagged), rotor = Flag(p.rotor_speed);
+  const V kf = Ld(p.thrust_coefficient);
+  for (int i = 0; i < 4; ++i) {
+    const V c = Ld(m.target[i]);
+    const V x = Sel(lagged, c + (Ld(m.state_start[i]) - c) * decay, c);
+    T[i] = Sel(rotor, kf * (x * x), x);
+  }
+}
+
+// ActuatorModel::Step on the actuated lanes: takes this step's command u_cmd and leaves in u the
+// inputs applied at the period's start, in `saturated` 1.0 where the ESC or the speed limit clipped
+// (other lanes keep what u and `saturated` hold).
+QUADSMC_PART void ActuatorStep(const ChunkParams& p, long k, LaneArray* ring, const V u_cmd[4], MotorLanes* m, V u[4],
+                               V* saturated) {
+  const Mk actuated = Flag(p.actuated);
+  V due[4] = {u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3]};
+  if (p.delay_slots > 0) DelayedCommand(p, k, ring, u_cmd, due);
+  // ApplyMotorLimits: ToMotorThrusts, then the per-motor clip where limits are on.
+  const V l = Ld(p.arm_length_m), kq = Ld(p.yaw_moment_per_thrust_m);
+  const V half = Sp(0.5);
+  const V a = half * (due[0] + due[3] / kq);
+  const V b = half * (due[0] - due[3] / kq);
+  V T[4] = {half * (a - due[2] / l), half * (b + due[1] / l), half * (a + due[2] / l), half * (b - due[1] / l)};
+  const Mk limits = Flag(p.limits_enabled);
+  const V lo = Ld(p.thrust_min_N), hi = Ld(p.thrust_max_N);
+  Mk sat = hn::Ne(hn::Zero(D()), hn::Zero(D()));  // all false
+  for (V& Ti : T) {
+    const V clipped = Clamp(Ti, lo, hi);
+    sat = hn::Or(sat, hn::And(limits, hn::Ne(clipped, Ti)));
+    Ti = Sel(limits, clipped, Ti);
+  }
+  V u_sat[4];
+  MixerToInputs(p, T, u_sat);
+  V applied[4];
+  for (int j = 0; j < 4; ++j) applied[j] = Sel(sat, u_sat[j], due[j]);
+  // The target the motors settle to: the clipped thrust, or on rotor-speed lanes
+  // w_c = min(sqrt(max(0, T) / k_f), w_max), where a clip at w_max also counts as saturated.
+  V target[4] = {T[0], T[1], T[2], T[3]};
+  if (p.any_rotor_speed) {
+    const Mk rotor = Flag(p.rotor_speed);
+    const V kf = Ld(p.thrust_coefficient), w_max = Ld(p.max_speed_radps);
+    const V zero = hn::Zero(D());
+    for (int i = 0; i < 4; ++i) {
+      const V w_c = hn::Sqrt(Sel(hn::Lt(zero, T[i]), T[i], zero) / kf);
+      const V w_clipped = Sel(hn::Lt(w_max, w_c), w_max, w_c);  // std::min(w_c, w_max)
+      sat = hn::Or(sat, hn::And(rotor, hn::Ne(w_clipped, w_c)));
+      target[i] = Sel(rotor, w_clipped, T[i]);
+    }
+  }
+  // The lag's state at the end of the last period, by the exact solution over dt; the motors
+  // start at the steady state of the first command.
+  const Mk lagged = Flag(p.lagged);
+  const V exp_dt = Ld(p.lag_exp_dt);
+  for (int i = 0; i < 4; ++i) {
+    const V c_prev = Ld(m->target[i]);
+    const V carried = c_prev + (Ld(m->state_start[i]) - c_prev) * exp_dt;
+    St(k > 0 ? Sel(lagged, carried, target[i]) : target[i], &m->state_start[i]);
+    St(target[i], &m->target[i]);
+  }
+  // With a lag or the rotor-speed model the inputs come from the motor state at s = 0.
+  if (p.any_lagged || p.any_rotor_speed) {
+    V T0[4], u0[4];
+    ThrustsAt(p, *m, Sp(1.0), T0);  // exp(-0 / tau) = 1
+    MixerToInputs(p, T0, u0);
+    const Mk from_motors = hn::Or(lagged, Flag(p.rotor_speed));
+    for (int j = 0; j < 4; ++j) applied[j] = Sel(from_motors, u0[j], applied[j]);
+  }
+  for (int j = 0; j < 4; ++j) u[j] = Sel(actuated, applied[j], u[j]);
+  *saturated = Sel(actuated, hn::IfThenElseZero(sat, Sp(1.0)), *saturated);
+}
+
+// The inputs of the lagged lanes at s into the period (ActuatorModel::InputsAt), into `in`.
+QUADSMC_PART void LaggedInputs(const ChunkParams& p, const MotorLanes& m, double s, InputLanes* in) {
+  LaneArray decay{};
+  for (std::size_t l = 0; l < p.lanes; ++l) {
+    decay.v[l] = p.lagged.v[l] != 0.0 ? std::exp(-s * p.lag_decay_per_s.v[l]) : 1.0;
+  }
+  V T[4], u[4];
+  ThrustsAt(p, m, Ld(decay), T);
+  MixerToInputs(p, T, u);
+  const Mk lagged = Flag(p.lagged);
+  St(Sel(lagged, u[0], Ld(in->thrust_N)), &in->thrust_N);
+  for (int j = 0; j < 3; ++j) St(Sel(lagged, u[1 + j], Ld(in->moment_B_Nm[j])), &in->moment_B_Nm[j]);
+}
+
+// ---------------------------------------------------------------------------
 // The run of one chunk, step by step (RunChunkImpl at the end).
 
 // What a chunk's run changes from step to step.
@@ -777,7 +909,9 @@ struct ChunkRun {
   CascadeLanes cascade{};
   ReferenceLanes ref{};
   PhaseLanes phase;
-  LaneArray active{};  ///< 1.0 on lanes still running
+  MotorLanes motors{};             ///< lanes with actuator dynamics
+  LaneArray* delay_ring{nullptr};  ///< DelayRing of the context
+  LaneArray active{};              ///< 1.0 on lanes still running
   double t_outer{0.0};
   bool first_outer{true};
 };
@@ -788,6 +922,7 @@ HWY_INLINE void StartRun(const ChunkParams& p, ChunkContext* ctx, ChunkRun* run)
   InitPhase(p, &run->phase);
   for (std::size_t l = 0; l < kMaxLanes; ++l) run->active.v[l] = l < p.lanes ? 1.0 : 0.0;
   ApplyModelSteps(ctx, -1.0, &run->plant);  // the vehicle at t = 0, before any step
+  run->delay_ring = DelayRing(ctx);
 }
 
 HWY_INLINE bool AnyActive(const ChunkRun& run) { return !hn::AllFalse(D(), Flag(run.active)); }
@@ -823,17 +958,17 @@ HWY_INLINE void ReferenceAndOuterStep(const ChunkParams& p, ChunkContext* ctx, l
   run->first_outer = false;
 }
 
-// The inputs u = (thrust, moment) of this step after the motor limits; sets the plant's held input.
-HWY_INLINE void CommandInputs(const ChunkParams& p, const InnerOut& inner, bool any_limits, ChunkRun* run, V u[4],
-                              V* saturated) {
+// The inputs u = (thrust, moment) applied from step k, after the motor limits or, on lanes with
+// actuator dynamics, after the delay, the ESC and the motors; sets the plant's held input.
+HWY_INLINE void CommandInputs(const ChunkParams& p, const InnerOut& inner, bool any_limits, long k, ChunkRun* run,
+                              V u[4], V* saturated) {
   const M3 R = Ld9(&run->x.x[6]);
   const V3 F = Ld3(run->cascade.force_W_N);
-  u[0] = F.x * R.m[2] + F.y * R.m[5] + F.z * R.m[8];
-  u[1] = inner.moment.x;
-  u[2] = inner.moment.y;
-  u[3] = inner.moment.z;
+  const V u_cmd[4] = {F.x * R.m[2] + F.y * R.m[5] + F.z * R.m[8], inner.moment.x, inner.moment.y, inner.moment.z};
+  for (int j = 0; j < 4; ++j) u[j] = u_cmd[j];
   *saturated = hn::Zero(D());
   if (any_limits) MotorLimits(p, u, saturated);  // without limits it would select u and 0 on every lane
+  if (p.any_actuated) ActuatorStep(p, k, run->delay_ring, u_cmd, &run->motors, u, saturated);
   St(u[0], &run->input.thrust_N);
   for (int j = 0; j < 3; ++j) St(u[1 + j], &run->input.moment_B_Nm[j]);
 }
@@ -876,7 +1011,7 @@ HWY_INLINE void StopLanesPastLimits(const ChunkParams& p, ChunkContext* ctx, dou
 
 // A stopped lane rests at the origin with zero input: its numbers are no longer read, and this
 // keeps them finite (no NaN or overflow work).
-HWY_INLINE void RestStoppedLanes(ChunkRun* run) {
+HWY_INLINE void RestStoppedLanes(const ChunkParams& p, ChunkRun* run) {
   const Mk stopped = hn::Not(Flag(run->active));
   if (hn::AllFalse(D(), stopped)) return;
   const V zero = hn::Zero(D());
@@ -886,14 +1021,22 @@ HWY_INLINE void RestStoppedLanes(ChunkRun* run) {
   }
   St(Sel(stopped, zero, Ld(run->input.thrust_N)), &run->input.thrust_N);
   for (int j = 0; j < 3; ++j) St(Sel(stopped, zero, Ld(run->input.moment_B_Nm[j])), &run->input.moment_B_Nm[j]);
+  if (!p.any_lagged) return;
+  // Lagged lanes read their inputs from the motor state inside the step: at rest it gives zero.
+  for (int i = 0; i < 4; ++i) {
+    St(Sel(stopped, zero, Ld(run->motors.state_start[i])), &run->motors.state_start[i]);
+    St(Sel(stopped, zero, Ld(run->motors.target[i])), &run->motors.target[i]);
+  }
 }
 
 using LaneRk4 = boost::numeric::odeint::runge_kutta4<LaneState, double, LaneState, double, LaneAlgebra, LaneOperations>;
 
-// The plant over one control period from t: `substeps` RK4 steps under the held input, then the
-// attitude's polar step at the end of each outer period.
+// The plant over one control period from t: `substeps` RK4 steps under the held input (on lagged
+// lanes, the motors' inputs at each stage time), then the attitude's polar step at the end of each
+// outer period.
 HWY_INLINE void AdvancePlant(const ChunkParams& p, ChunkContext* ctx, long k, double t, LaneRk4* rk4, ChunkRun* run) {
   const auto system = [&](const LaneState& xs, LaneState& dxdt, double ts) {
+    if (p.any_lagged) LaggedInputs(p, run->motors, ts - t, &run->input);
     if (p.any_external) EvaluateExternal(ctx, ts, run->input.force_W_N, run->input.torque_B_Nm);
     PlantRhs(run->plant, run->input, xs, dxdt);
   };
@@ -918,14 +1061,14 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
     ReferenceAndOuterStep(p, ctx, k, t, k % p.outer_every == 0, &run);
     const InnerOut inner = InnerStep(p, run.cascade, run.x, t - run.t_outer);
     V u[4], saturated;
-    CommandInputs(p, inner, any_limits, &run, u, &saturated);
+    CommandInputs(p, inner, any_limits, k, &run, u, &saturated);
     const V3 e_p = PositionError(p, run);
     const V cos_tilt = Ld(run.x.x[14]);  // e3 . R_WB e3
     const bool late = t >= p.late_start_s - 1e-12;
     AddMetrics(t, late, static_cast<double>(k + 1), p.dt_s, e_p, inner.e_R, u, saturated, cos_tilt, &met);
     StopLanesPastLimits(p, ctx, t, e_p, cos_tilt, met, &run);
     if (!AnyActive(run)) break;
-    RestStoppedLanes(&run);
+    RestStoppedLanes(p, &run);
     AdvancePlant(p, ctx, k, t, &rk4, &run);
   }
   Finish(ctx, run.x.x, run.active, met);

@@ -27,7 +27,7 @@ struct ChunkParams {
   double dt_s{0.0};
   long n_steps{0};
   int outer_every{1};
-  int substeps{1};
+  int substeps{1};  ///< RK4 steps per inner period, shared by the chunk's lanes (PlantSubsteps)
   double outer_period_s{0.0};
   double duration_s{0.0};
   bool any_external{false};     ///< some lane has an additive force or torque
@@ -48,6 +48,18 @@ struct ChunkParams {
   LaneArray alpha, numerical_rates, propagate, attitude_only;
   // Motors.
   LaneArray limits_enabled, thrust_min_N, thrust_max_N, arm_length_m, yaw_moment_per_thrust_m;
+  // Actuator dynamics (ActuatorModel): lanes with a computation delay, a motor lag or the
+  // rotor-speed model (flags 1.0 or 0.0); the others apply their command at once.
+  LaneArray actuated, lagged, rotor_speed;
+  LaneArray delay_periods;       ///< whole inner periods (0 on lanes without a delay)
+  LaneArray lag_decay_per_s;     ///< 1 / tau on lagged lanes, else 0
+  LaneArray lag_exp_dt;          ///< exp(-dt / tau) on lagged lanes, else 0
+  LaneArray thrust_coefficient;  ///< k_f on rotor-speed lanes, else 1
+  LaneArray max_speed_radps;     ///< the rotor-speed limit on rotor-speed lanes
+  bool any_actuated{false};      ///< some lane has actuator dynamics
+  bool any_lagged{false};        ///< some lane has a motor lag (its inputs change inside a step)
+  bool any_rotor_speed{false};   ///< some lane has the rotor-speed model
+  int delay_slots{0};            ///< the longest delay of the chunk: slots of DelayRing
   // Divergence limits.
   LaneArray cos_max_tilt, max_position_error_m, max_angular_rate_radps;
   LaneArray x0[18];
@@ -112,6 +124,10 @@ void MarkDiverged(ChunkContext* ctx, std::size_t lane, double t, const char* why
                   const MetricLanes& metrics);
 /// Stores the final state and the metrics of every lane still running.
 void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, const MetricLanes& metrics);
+
+/// The chunk's ring of delayed commands: delay_slots x 4 entries (slot-major,
+/// then the inputs u1..u4), owned by the context.
+LaneArray* DelayRing(ChunkContext* ctx);
 
 /// Runs one chunk on the best target the CPU supports (dynamic dispatch).
 void RunChunk(const ChunkParams& params, ChunkContext* ctx, MetricLanes* metrics);

@@ -39,7 +39,10 @@ struct ChunkContext {
   std::array<double, kMaxLanes> mass_kg{};
   std::array<Mat3d, kMaxLanes> inertia{};
   std::size_t model_steps_left{0};  ///< over all lanes; 0 skips the per-step scan
+  std::vector<LaneArray> delay_ring;  ///< ChunkParams::delay_slots x 4 delayed commands
 };
+
+LaneArray* DelayRing(ChunkContext* ctx) { return ctx->delay_ring.data(); }
 
 namespace {
 
@@ -97,13 +100,9 @@ void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_oute
       out->sin_yaw.v[l] = 0.0;
       continue;
     }
-    if (!outer) {
-      const Vec3d p = sc.trajectory.EvaluatePosition(t);
-      for (int i = 0; i < 3; ++i) out->p[i].v[l] = p[i];
-      continue;
-    }
     if (ctx->analytic[l]) {
-      // The kernel evaluated this lane's reference; only the feedforward attitude is left.
+      // The kernel evaluated this lane's reference (at inner steps too, whatever the other
+      // lanes are); only the feedforward attitude is left.
       if (!outer || !(first_outer || sc.rate_source == AttitudeRateSource::kFeedforward)) continue;
       FlatReference ref;
       for (int i = 0; i < 3; ++i) {
@@ -117,6 +116,11 @@ void EvaluateReferences(ChunkContext* ctx, double t, bool outer, bool first_oute
       ref.yaw_rate_radps = out->yaw_rate.v[l];
       ref.yaw_acc_radps2 = out->yaw_acc.v[l];
       SetFeedforward(sc, ref, l, out);
+      continue;
+    }
+    if (!outer) {
+      const Vec3d p = sc.trajectory.EvaluatePosition(t);
+      for (int i = 0; i < 3; ++i) out->p[i].v[l] = p[i];
       continue;
     }
     const FlatReference ref = sc.trajectory.Evaluate(t);
@@ -272,6 +276,15 @@ void Finish(ChunkContext* ctx, const LaneArray x[18], const LaneArray& active, c
 
 namespace {
 
+// RK4 steps per inner period, as the scalar loop takes them: a motor lag faster than half a step
+// splits the step until each is at most tau / 2 (docs/simulation.md, "Motor dynamics").
+int PlantSubsteps(const Scenario& s) {
+  const double tau = s.vehicle.motor_dynamics.time_constant_s;
+  if (!(tau > 0.0)) return s.rates.substeps;
+  const double dt = 1.0 / s.rates.inner_hz;
+  return std::max(s.rates.substeps, static_cast<int>(std::ceil(2.0 * dt / tau - 1e-9)));
+}
+
 LawKind LawOf(const Scenario& s) {
   if (std::holds_alternative<PdGains>(s.gains)) return LawKind::kPd;
   if (std::holds_alternative<PidGains>(s.gains)) return LawKind::kPid;
@@ -327,6 +340,31 @@ void SetAnalyticReference(const Scenario& sc, std::size_t l, ChunkParams* p, Chu
   p->ref_yaw_rate_radps.v[l] = yaw_rate;
 }
 
+// The actuator dynamics of lane l, as ActuatorModel holds them.
+void SetActuators(const Scenario& sc, std::size_t l, ChunkParams* p) {
+  const VehicleParams& veh = sc.vehicle;
+  const MotorDynamics& md = veh.motor_dynamics;
+  p->thrust_coefficient.v[l] = 1.0;  // lanes without the rotor-speed model never read it
+  if (!HasActuatorDynamics(veh)) return;
+  p->any_actuated = true;
+  p->actuated.v[l] = 1.0;
+  p->delay_periods.v[l] = veh.computation_delay_periods;
+  p->delay_slots = std::max(p->delay_slots, veh.computation_delay_periods);
+  if (md.time_constant_s > 0.0) {
+    const double dt = 1.0 / sc.rates.inner_hz;  // ActuatorModel's control period
+    p->any_lagged = true;
+    p->lagged.v[l] = 1.0;
+    p->lag_decay_per_s.v[l] = 1.0 / md.time_constant_s;
+    p->lag_exp_dt.v[l] = std::exp(-dt / md.time_constant_s);
+  }
+  if (md.thrust_coefficient_N_per_radps2 > 0.0) {
+    p->any_rotor_speed = true;
+    p->rotor_speed.v[l] = 1.0;
+    p->thrust_coefficient.v[l] = md.thrust_coefficient_N_per_radps2;
+    p->max_speed_radps.v[l] = md.max_speed_radps;
+  }
+}
+
 void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* ctx) {
   const VehicleParams& veh = sc.vehicle;
   if (const auto* smc = std::get_if<SmcGains>(&sc.gains)) {
@@ -377,6 +415,7 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
   p->thrust_max_N.v[l] = veh.motor_thrust_max_N;
   p->arm_length_m.v[l] = veh.arm_length_m;
   p->yaw_moment_per_thrust_m.v[l] = veh.yaw_moment_per_thrust_m;
+  SetActuators(sc, l, p);
   p->cos_max_tilt.v[l] = std::cos(sc.divergence.max_tilt_rad);
   p->max_position_error_m.v[l] = sc.divergence.max_position_error_m;
   p->max_angular_rate_radps.v[l] = sc.divergence.max_angular_rate_radps;
@@ -404,7 +443,7 @@ void RunOneChunk(std::span<const Scenario> scenarios, const std::vector<std::siz
   p.dt_s = 1.0 / first.rates.inner_hz;
   p.n_steps = std::lround(first.duration_s * first.rates.inner_hz);
   p.outer_every = static_cast<int>(std::lround(first.rates.inner_hz / first.rates.outer_hz));
-  p.substeps = first.rates.substeps;
+  p.substeps = PlantSubsteps(first);
   p.outer_period_s = 1.0 / first.rates.outer_hz;
   p.duration_s = first.duration_s;
   ChunkContext ctx;
@@ -419,6 +458,7 @@ void RunOneChunk(std::span<const Scenario> scenarios, const std::vector<std::siz
     metrics->min_cos_tilt.v[l] = 1.0;
     for (int i = 0; i < 3; ++i) metrics->p_last_violation_t[i].v[l] = -1.0;
   }
+  ctx.delay_ring.resize(4 * static_cast<std::size_t>(p.delay_slots));
   RunChunk(p, &ctx, metrics.get());
   for (std::size_t l = 0; l < n_real; ++l) (*results)[index[l]] = std::move(ctx.results[l]);
 }
@@ -429,10 +469,8 @@ void RunOneChunk(std::span<const Scenario> scenarios, const std::vector<std::siz
 std::string BatchUnsupportedReason(const Scenario& s) {
   if (s.state == StateSource::kEstimated) return "state: estimated runs (sensors and estimators) are not batched";
   if (s.integrator != IntegratorKind::kRk4) return "integrator: only rk4 is batched (dopri5 runs in Simulate())";
-  // Sensor latency acts only in estimated-state runs, rejected above.
-  if (HasActuatorDynamics(s.vehicle)) {
-    return "vehicle: motor dynamics and computation delay are not written for the batch yet (run in Simulate())";
-  }
+  // Sensor latency acts only in estimated-state runs, rejected above; motor lag, the
+  // rotor-speed model and the computation delay run in the lanes.
   return "";
 }
 
@@ -457,11 +495,19 @@ std::vector<SimulationResult> SimulateBatch(std::span<const Scenario> scenarios)
   }
   std::vector<SimulationResult> results(scenarios.size());
   const std::size_t width = batch_detail::DispatchedLaneWidth();
-  // One law per chunk; lanes are independent, so the grouping changes no result.
-  for (const LawKind law : {LawKind::kSmc, LawKind::kPd, LawKind::kPid}) {
+  // One law and one RK4 step count per chunk (a fast motor lag takes more plant steps);
+  // lanes are independent, so the grouping changes no result.
+  std::vector<std::pair<LawKind, int>> kinds;
+  for (const Scenario& s : scenarios) {
+    const std::pair<LawKind, int> kind{batch_detail::LawOf(s), batch_detail::PlantSubsteps(s)};
+    if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) kinds.push_back(kind);
+  }
+  for (const auto& kind : kinds) {
     std::vector<std::size_t> group;
     for (std::size_t i = 0; i < scenarios.size(); ++i) {
-      if (batch_detail::LawOf(scenarios[i]) == law) group.push_back(i);
+      if (batch_detail::LawOf(scenarios[i]) == kind.first && batch_detail::PlantSubsteps(scenarios[i]) == kind.second) {
+        group.push_back(i);
+      }
     }
     for (std::size_t start = 0; start < group.size(); start += width) {
       const std::size_t n_real = std::min(width, group.size() - start);

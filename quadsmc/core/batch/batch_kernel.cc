@@ -944,11 +944,12 @@ HWY_INLINE void StopNonFiniteLanes(const ChunkParams& p, ChunkContext* ctx, doub
   }
 }
 
-// The reference of step k (the analytic lanes over lanes, the others lane by lane) and, at outer
+// The reference of the step j = k mod outer_every into its outer period (the analytic lanes over
+// lanes, the others lane by lane) and, at outer
 // steps, the position loop.
-HWY_INLINE void ReferenceAndOuterStep(const ChunkParams& p, ChunkContext* ctx, long k, double t, bool outer,
-                                      ChunkRun* run) {
-  AnalyticReferences(p, t, outer, static_cast<int>(k % p.outer_every), &run->phase, &run->ref);
+HWY_INLINE void ReferenceAndOuterStep(const ChunkParams& p, ChunkContext* ctx, int j, double t, ChunkRun* run) {
+  const bool outer = j == 0;
+  AnalyticReferences(p, t, outer, j, &run->phase, &run->ref);
   if (p.any_scalar_reference || (outer && (run->first_outer || p.any_feedforward_rates))) {
     EvaluateReferences(ctx, t, outer, run->first_outer, run->active, &run->ref);
   }
@@ -982,7 +983,8 @@ HWY_INLINE V3 PositionError(const ChunkParams& p, const ChunkRun& run) {
 
 // Stops the running lanes past a divergence limit, checked in the scalar loop's order (the first
 // one that trips is the reason).
-HWY_INLINE void StopLanesPastLimits(const ChunkParams& p, ChunkContext* ctx, double t, const V3& e_p, V cos_tilt,
+// Returns true when some lane stopped.
+HWY_INLINE bool StopLanesPastLimits(const ChunkParams& p, ChunkContext* ctx, double t, const V3& e_p, V cos_tilt,
                                     const MetricLanes& met, ChunkRun* run) {
   const Mk positional = hn::Not(Flag(p.attitude_only));
   const Mk tilt = hn::And(positional, hn::Lt(cos_tilt, Ld(p.cos_max_tilt)));
@@ -990,7 +992,7 @@ HWY_INLINE void StopLanesPastLimits(const ChunkParams& p, ChunkContext* ctx, dou
   const V3 w = Ld3(&run->x.x[15]);
   const Mk rate = hn::Gt(hn::Sqrt(Dot(w, w)), Ld(p.max_angular_rate_radps));
   const Mk any = hn::And(hn::Or(hn::Or(tilt, pos_err), rate), Flag(run->active));
-  if (hn::AllFalse(D(), any)) return;
+  if (hn::AllFalse(D(), any)) return false;
   const V one = Sp(1.0);
   LaneArray ta{}, pa{}, ra{};
   St(hn::IfThenElseZero(tilt, one), &ta);
@@ -1007,6 +1009,7 @@ HWY_INLINE void StopLanesPastLimits(const ChunkParams& p, ChunkContext* ctx, dou
       run->active.v[l] = 0.0;
     }
   }
+  return true;
 }
 
 // A stopped lane rests at the origin with zero input: its numbers are no longer read, and this
@@ -1036,12 +1039,19 @@ using LaneRk4 = boost::numeric::odeint::runge_kutta4<LaneState, double, LaneStat
 // outer period.
 HWY_INLINE void AdvancePlant(const ChunkParams& p, ChunkContext* ctx, long k, double t, LaneRk4* rk4, ChunkRun* run) {
   const auto system = [&](const LaneState& xs, LaneState& dxdt, double ts) {
-    if (p.any_lagged) LaggedInputs(p, run->motors, ts - t, &run->input);
     if (p.any_external) EvaluateExternal(ctx, ts, run->input.force_W_N, run->input.torque_B_Nm);
     PlantRhs(run->plant, run->input, xs, dxdt);
   };
+  const auto lagged_system = [&](const LaneState& xs, LaneState& dxdt, double ts) {
+    LaggedInputs(p, run->motors, ts - t, &run->input);
+    system(xs, dxdt, ts);
+  };
   const double h = p.dt_s / p.substeps;
-  for (int j = 0; j < p.substeps; ++j) rk4->do_step(system, run->x, t + j * h, h);
+  if (p.any_lagged) {
+    for (int j = 0; j < p.substeps; ++j) rk4->do_step(lagged_system, run->x, t + j * h, h);
+  } else {
+    for (int j = 0; j < p.substeps; ++j) rk4->do_step(system, run->x, t + j * h, h);
+  }
   if ((k + 1) % p.outer_every == 0) Reorthonormalise(&run->x);
 }
 
@@ -1058,7 +1068,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
     if (p.any_model_steps) ApplyModelSteps(ctx, t, &run.plant);
     StopNonFiniteLanes(p, ctx, t, met, &run);
     if (!AnyActive(run)) break;
-    ReferenceAndOuterStep(p, ctx, k, t, k % p.outer_every == 0, &run);
+    ReferenceAndOuterStep(p, ctx, static_cast<int>(k % p.outer_every), t, &run);
     const InnerOut inner = InnerStep(p, run.cascade, run.x, t - run.t_outer);
     V u[4], saturated;
     CommandInputs(p, inner, any_limits, k, &run, u, &saturated);
@@ -1066,8 +1076,7 @@ void RunChunkImpl(const ChunkParams& p, ChunkContext* ctx, MetricLanes* metrics)
     const V cos_tilt = Ld(run.x.x[14]);  // e3 . R_WB e3
     const bool late = t >= p.late_start_s - 1e-12;
     AddMetrics(t, late, static_cast<double>(k + 1), p.dt_s, e_p, inner.e_R, u, saturated, cos_tilt, &met);
-    StopLanesPastLimits(p, ctx, t, e_p, cos_tilt, met, &run);
-    if (!AnyActive(run)) break;
+    if (StopLanesPastLimits(p, ctx, t, e_p, cos_tilt, met, &run) && !AnyActive(run)) break;
     RestStoppedLanes(p, &run);
     AdvancePlant(p, ctx, k, t, &rk4, &run);
   }

@@ -638,14 +638,20 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
 
 std::vector<FlightModelScore> FlightModelCandidates(int n_anchors) {
   // Order of preference as in the survey: the shared bias (the tag's antenna
-  // delay) first, then its special case no bias, then the tag offset, and the
-  // per-anchor biases last (each trades against its anchor's distance).
+  // delay) first, then its special case no bias, then the tag offset.
+  // Per-anchor biases are not candidates of a flight (they can still be
+  // forced): without truth, an anchor's bias and its distance along its mean
+  // line of sight change the ranges alike up to the cone's curvature, so a
+  // free bias per anchor improves the fit by moving anchors, and a criterion
+  // on the fit alone cannot see that. On the real filtering2 log the
+  // information criterion preferred them and the anchors moved 47 cm mean
+  // from the survey (19 cm with the shared bias).
   const auto make = [&](BiasModel b, bool tag) {
     const int nb = b == BiasModel::kNone ? 0 : (b == BiasModel::kShared ? 1 : n_anchors);
     return FlightModelScore{.bias = b, .tag_offset = tag, .n_parameters = nb + (tag ? 3 : 0)};
   };
-  return {make(BiasModel::kShared, false), make(BiasModel::kNone, false),      make(BiasModel::kShared, true),
-          make(BiasModel::kNone, true),    make(BiasModel::kPerAnchor, false), make(BiasModel::kPerAnchor, true)};
+  return {make(BiasModel::kShared, false), make(BiasModel::kNone, false), make(BiasModel::kShared, true),
+          make(BiasModel::kNone, true)};
 }
 
 FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions& opt) {

@@ -48,9 +48,9 @@ struct FlightOptions {
   /// of FlightModelCandidates (docs/calibration.md, "Flight model
   /// selection"); the chosen one replaces `bias` and `estimate_tag_offset`.
   /// false (the default): the model is `bias` and `estimate_tag_offset` as
-  /// given. Off by default because on the real filtering2 log it chose
-  /// per-anchor biases and moved the anchors 47 cm from the survey (19 cm
-  /// with the shared bias): the criterion cannot see the bias/distance trade.
+  /// given. Off by default because on the real filtering2 log it picks shared
+  /// bias + tag offset, which lands the anchors no closer to the survey than
+  /// the shared bias alone (19.4 against 19.3 cm mean after alignment).
   bool select_model{false};
 };
 
@@ -71,7 +71,8 @@ struct FlightModelScore {
 
 /// The flight's candidates in order of preference (a later one replaces the
 /// choice only with a score lower by more than 10): shared bias, no bias, the
-/// same with the tag offset, then per-anchor bias without and with it.
+/// same with the tag offset. Per-anchor biases are not candidates (without
+/// truth they trade against the anchors' distances); `bias` can force them.
 std::vector<FlightModelScore> FlightModelCandidates(int n_anchors);
 
 struct FlightDiagnostics {

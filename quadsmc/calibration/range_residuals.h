@@ -37,21 +37,32 @@ using TagAnisotropyCoefficients = AnisotropyCoefficients;
 /// which an anchor that sees the tag from one side would otherwise let it do.
 using AnisotropyProjection = Eigen::Matrix<double, 4, kAnisotropyTerms>;
 
+/// The mean of the tag's degree-2 basis Y2(u_T) over the ranges of one
+/// anchor. The tag's field enters that anchor's ranges as c_T . (Y2(u_T) -
+/// m_T): its mean over the anchor's ranges is zero, so the field cannot shift
+/// the anchor's mean range, which (for an anchor that sees the tag from a
+/// narrow cone of directions) would trade against the anchor's distance. The
+/// removed constants are per-anchor range biases -c_T . m_T: the model is
+/// exactly "per-anchor bias + tag field c_T . Y2(u_T)".
+using TagHarmonicMean = TagAnisotropyCoefficients;
+
 /// Direction-dependent range bias [m]: c_A . (Y2(u_A) - P_A^T [1; u_A]) +
-/// c_T . Y2(u_T), with u_A the unit vector from the anchor to the tag (world
-/// frame, see Degree2Harmonics), P_A the anchor's AnisotropyProjection and
-/// u_T the unit vector from the tag to the anchor in the body frame B (the
-/// tag antenna is fixed in B).
+/// c_T . (Y2(u_T) - m_T), with u_A the unit vector from the anchor to the tag
+/// (world frame, see Degree2Harmonics), P_A the anchor's
+/// AnisotropyProjection, u_T the unit vector from the tag to the anchor in
+/// the body frame B (the tag antenna is fixed in B) and m_T the anchor's
+/// TagHarmonicMean.
 template <typename T>
 T AnisotropyBias(const Eigen::Matrix<T, 3, 1>& d_W, const T& d, const Eigen::Matrix3d& R_WB,
-                 const AnisotropyProjection& P_A, const Eigen::Matrix<T, kAnisotropyTerms, 1>& c_A,
+                 const AnisotropyProjection& P_A, const TagHarmonicMean& m_T,
+                 const Eigen::Matrix<T, kAnisotropyTerms, 1>& c_A,
                  const Eigen::Matrix<T, kTagAnisotropyTerms, 1>& c_T) {
   const Eigen::Matrix<T, 3, 1> u_A = d_W / d;                              // anchor -> tag, W
   const Eigen::Matrix<T, 3, 1> u_T = -(R_WB.transpose().cast<T>() * u_A);  // tag -> anchor, B
   Eigen::Matrix<T, 4, 1> g;
   g << T(1), u_A.x(), u_A.y(), u_A.z();
   const Eigen::Matrix<T, kAnisotropyTerms, 1> f_A = Degree2Harmonics(u_A) - P_A.transpose().cast<T>() * g;
-  return c_A.dot(f_A) + c_T.dot(Degree2Harmonics(u_T));
+  return c_A.dot(f_A) + c_T.dot(Degree2Harmonics(u_T) - m_T.cast<T>());
 }
 
 /// r = (rho_meas - rho_model(p_WA, b_A, s, dtag_B)) / sigma   [1]
@@ -91,13 +102,13 @@ class RangeResidual {
 };
 
 /// RangeResidual with the direction-dependent antenna bias of AnisotropyBias:
-/// rho = (1 + s) d + b_A + c_A . Y2(u_A) + c_T . Y2(u_T).
+/// rho = (1 + s) d + b_A + c_A . (Y2(u_A) - P_A^T [1; u_A]) + c_T . (Y2(u_T) - m_T).
 class AnisotropicRangeResidual {
  public:
   AnisotropicRangeResidual(const Eigen::Vector3d& p_WB, const Eigen::Matrix3d& R_WB,
-                           const Eigen::Vector3d& tag_offset_B, const AnisotropyProjection& P_A, double range,
-                           double sigma)
-      : p_WB_(p_WB), R_WB_(R_WB), tag_offset_B_(tag_offset_B), P_A_(P_A), range_(range), sigma_(sigma) {}
+                           const Eigen::Vector3d& tag_offset_B, const AnisotropyProjection& P_A,
+                           const TagHarmonicMean& m_T, double range, double sigma)
+      : p_WB_(p_WB), R_WB_(R_WB), tag_offset_B_(tag_offset_B), P_A_(P_A), m_T_(m_T), range_(range), sigma_(sigma) {}
 
   /// As RangeResidual, plus @param c_A the anchor's coefficients [5] and
   /// @param c_T the tag's [5] (both [m]).
@@ -111,17 +122,17 @@ class AnisotropicRangeResidual {
     const Eigen::Matrix<T, 3, 1> p_WT = p_WB_.cast<T>() + R_WB_.cast<T>() * (tag_offset_B_.cast<T>() + dtag_B);
     const Eigen::Matrix<T, 3, 1> d_W = p_WT - p_WA;
     const T d = d_W.norm();
-    const T b_dir = AnisotropyBias<T>(d_W, d, R_WB_, P_A_, c_A, c_T);
+    const T b_dir = AnisotropyBias<T>(d_W, d, R_WB_, P_A_, m_T_, c_A, c_T);
     r[0] = (T(range_) - ((T(1) + s[0]) * d + b_A[0] + b_dir)) / T(sigma_);
     return true;
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector3d& p_WB, const Eigen::Matrix3d& R_WB,
-                                     const Eigen::Vector3d& tag_offset_B, const AnisotropyProjection& P_A, double range,
-                                     double sigma) {
+                                     const Eigen::Vector3d& tag_offset_B, const AnisotropyProjection& P_A,
+                                     const TagHarmonicMean& m_T, double range, double sigma) {
     return new ceres::AutoDiffCostFunction<AnisotropicRangeResidual, 1, 3, 1, 1, 3, kAnisotropyTerms,
                                            kTagAnisotropyTerms>(
-        new AnisotropicRangeResidual(p_WB, R_WB, tag_offset_B, P_A, range, sigma));
+        new AnisotropicRangeResidual(p_WB, R_WB, tag_offset_B, P_A, m_T, range, sigma));
   }
 
  private:
@@ -129,6 +140,7 @@ class AnisotropicRangeResidual {
   const Eigen::Matrix3d R_WB_;
   const Eigen::Vector3d tag_offset_B_;
   const AnisotropyProjection P_A_;
+  const TagHarmonicMean m_T_;
   const double range_;  // [m]
   const double sigma_;  // [m]
 };

@@ -47,6 +47,25 @@ std::vector<AnisotropyProjection> AnisotropyProjections(const io::FlightLog& log
   return P;
 }
 
+// Each anchor's TagHarmonicMean over its ranges, at the prior anchor
+// positions and the logged lever arm (fixed, like the projections: part of
+// the model's definition).
+std::vector<TagHarmonicMean> TagHarmonicMeans(const io::FlightLog& log, const std::vector<Observation>& obs) {
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  std::vector<TagHarmonicMean> m(n_anchors, TagHarmonicMean::Zero());
+  std::vector<int> n(n_anchors, 0);
+  for (const auto& o : obs) {
+    const Eigen::Matrix3d R_WB = o.R_WB();
+    const Eigen::Vector3d u_A = (o.p_WB + R_WB * log.meta.tag_offset_B - log.anchors[o.anchor].p_WA).normalized();
+    m[o.anchor] += Degree2Harmonics<double>(Eigen::Vector3d(-(R_WB.transpose() * u_A)));
+    ++n[o.anchor];
+  }
+  for (int a = 0; a < n_anchors; ++a) {
+    if (n[a] > 0) m[a] /= static_cast<double>(n[a]);
+  }
+  return m;
+}
+
 double* BiasBlock(Parameters& x, BiasModel m, int anchor) {
   return m == BiasModel::kShared ? &x.bias[0] : &x.bias[anchor];
 }
@@ -325,6 +344,7 @@ Parameters PriorParameters(const io::FlightLog& log, const std::vector<Observati
   x.bias.assign(n_anchors, 0.0);
   x.c_A.assign(n_anchors, AnisotropyCoefficients::Zero());
   x.P_A = AnisotropyProjections(log, obs);
+  x.m_T = TagHarmonicMeans(log, obs);
   return x;
 }
 
@@ -431,6 +451,27 @@ std::vector<Eigen::Vector3d> FillResidualDiagnostics(const io::FlightLog& log, c
 }
 
 // Anchor a's estimate with its sigmas (the prior's when it had no ranges).
+// With the tag field, anchor a's range bias in the file is b - c_T . m_T[a]
+// (the field's mean over the anchor's ranges, removed from the field inside
+// the fit; TagHarmonicMean), so that "bias + c_T . Y2(u_T)" is the fitted
+// model exactly. Its sigma is that of the linear combination, from the joint
+// covariance of the bias and c_T.
+void AddCentredFieldBias(const SurveyOptions& opt, Parameters& x, const JacobianCovariance& jc, int a,
+                         AnchorEstimate& est) {
+  const TagHarmonicMean& m = x.m_T[a];
+  est.range_bias = est.range_bias.value_or(0.0) - x.c_T.dot(m);
+  const auto ic = jc.offset.find(x.c_T.data());
+  if (ic == jc.offset.end()) return;
+  const int n = static_cast<int>(jc.C.rows());
+  Eigen::VectorXd grad = Eigen::VectorXd::Zero(n);
+  grad.segment<kTagAnisotropyTerms>(ic->second) = -m;
+  if (opt.bias != BiasModel::kNone) {
+    const auto ib = jc.offset.find(BiasBlock(x, opt.bias, a));
+    if (ib != jc.offset.end()) grad[ib->second] = 1.0;
+  }
+  est.range_bias_sigma = std::sqrt(std::max(grad.dot(jc.C * grad), 0.0));
+}
+
 AnchorEstimate EstimateOfAnchor(const io::FlightLog& log, const SurveyOptions& opt, Parameters& x,
                                 const JacobianCovariance& jc, int a, bool no_ranges,
                                 std::vector<std::string>& warnings) {
@@ -448,6 +489,7 @@ AnchorEstimate EstimateOfAnchor(const io::FlightLog& log, const SurveyOptions& o
     est.range_bias = *b;
     est.range_bias_sigma = jc.Sigma(b, 0);
   }
+  if (opt.estimate_anisotropy) AddCentredFieldBias(opt, x, jc, a, est);
   return est;
 }
 

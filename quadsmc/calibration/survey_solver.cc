@@ -40,7 +40,8 @@ double PredictRange(const SurveyParameters& x, BiasModel bias, const Eigen::Vect
   const double b = bias == BiasModel::kShared ? x.bias[0] : x.bias[o.anchor];
   const Eigen::Vector3d d_W = p_WT - x.p_WA[o.anchor];
   const double d = d_W.norm();
-  return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, R_WB, x.P_A[o.anchor], x.c_A[o.anchor], x.c_T);
+  return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, R_WB, x.P_A[o.anchor], x.m_T[o.anchor], x.c_A[o.anchor],
+                                                        x.c_T);
 }
 
 void NormalAccumulator::Add(int slot, const RangeRow& row, double w) {
@@ -131,7 +132,7 @@ RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o
     Eigen::Vector4d g4;
     g4 << 1.0, u;
     f_A = Degree2Harmonics<double>(u) - P.transpose() * g4;
-    f_T = Degree2Harmonics<double>(u_T);
+    f_T = Degree2Harmonics<double>(u_T) - x.m_T[a];
     m += x.c_A[a].dot(f_A) + x.c_T.dot(f_T);
     // Gradient of the direction bias in u, then through u = d_W / |d_W|.
     const Eigen::Matrix<double, kAnisotropyTerms, 3> Df_A = Degree2HarmonicsGradient(u) - P.bottomRows<3>().transpose();

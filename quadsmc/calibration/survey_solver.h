@@ -47,6 +47,8 @@ struct SurveyParameters {
   /// Not estimated: each anchor's projection of its basis (part of the
   /// model's definition, fixed from the priors before any solve).
   std::vector<AnisotropyProjection> P_A;
+  /// Not estimated: each anchor's TagHarmonicMean (fixed from the priors).
+  std::vector<TagHarmonicMean> m_T;
 };
 
 /// Model range of one observation [m]: (1 + s) d + b + AnisotropyBias.

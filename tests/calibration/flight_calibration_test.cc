@@ -212,10 +212,11 @@ TEST(FlightModelSelection, ScoresEveryCandidateAndFindsTheCommonBias) {
   FlightOptions select;
   select.select_model = true;
   const FlightOutput out = RunFlightCalibration(log, select);
-  // THEN the six candidates are scored, one is chosen, and it is the shared
-  // bias: 10 cm on ~3000 ranges is ~20 standard errors, and nothing in the
-  // data asks for a tag offset or a bias per anchor
-  ASSERT_EQ(out.diagnostics.model_scores.size(), 6u);
+  // THEN the four candidates (no bias per anchor among them) are scored, one
+  // is chosen, and it is the shared bias: 10 cm on ~3000 ranges is ~20
+  // standard errors, and nothing in the data asks for a tag offset
+  ASSERT_EQ(out.diagnostics.model_scores.size(), 4u);
+  for (const auto& c : out.diagnostics.model_scores) EXPECT_NE(c.bias, BiasModel::kPerAnchor);
   int n_chosen = 0;
   for (const auto& c : out.diagnostics.model_scores) n_chosen += c.chosen ? 1 : 0;
   EXPECT_EQ(n_chosen, 1);

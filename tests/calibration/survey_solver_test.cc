@@ -52,6 +52,7 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     x.bias.push_back(uniform(-0.2, 0.2));
     x.c_A.push_back(AnisotropyCoefficients::Random() * 0.05);
     x.P_A.push_back(AnisotropyProjection::Random());
+    x.m_T.push_back(TagHarmonicMean::Random());
   }
   x.scale = 0.03;
   x.dtag_B = vec3(-0.05, 0.05);
@@ -66,7 +67,8 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     std::map<int, double> analytic;
     for (int p = 0; p < row.n; ++p) analytic[row.col[p]] = row.J[p];
     std::unique_ptr<ceres::CostFunction> cf(
-        AnisotropicRangeResidual::Create(o.p_WB, o.R_WB(), log.meta.tag_offset_B, x.P_A[a], o.range, kSigma));
+        AnisotropicRangeResidual::Create(o.p_WB, o.R_WB(), log.meta.tag_offset_B, x.P_A[a], x.m_T[a], o.range,
+                                         kSigma));
     const double* blocks[] = {x.p_WA[a].data(), &x.bias[a], &x.scale, x.dtag_B.data(), x.c_A[a].data(), x.c_T.data()};
     const int sizes[] = {3, 1, 1, 3, kAnisotropyTerms, kTagAnisotropyTerms};
     std::vector<std::vector<double>> J(6);
@@ -116,6 +118,7 @@ TEST(SurveyProblem, SolvesNoiseFreeRangesToTheTruth) {
   x.bias.assign(4, 0.0);
   x.c_A.assign(4, AnisotropyCoefficients::Zero());
   x.P_A.assign(4, AnisotropyProjection::Zero());
+  x.m_T.assign(4, TagHarmonicMean::Zero());
   SurveyOptions opt;
   opt.estimate_tag_offset = false;
   opt.anchor_prior_sigma_scale = 0.0;  // no prior to pull the estimate off the truth

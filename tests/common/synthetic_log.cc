@@ -131,7 +131,8 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
     if (o.anisotropy_sigma > 0.0 || o.anchor_anisotropy_sigma > 0.0) {
       const AnisotropyCoefficients c_A =
           tr.anisotropy_anchor.empty() ? AnisotropyCoefficients::Zero() : tr.anisotropy_anchor[a];
-      rho += AnisotropyBias<double>(d_W, d_W.norm(), x.R_WB, AnisotropyProjection::Zero(), c_A, tr.anisotropy_tag);
+      rho += AnisotropyBias<double>(d_W, d_W.norm(), x.R_WB, AnisotropyProjection::Zero(), TagHarmonicMean::Zero(), c_A,
+                                    tr.anisotropy_tag);
     }
     if (rng.Bernoulli(o.nlos_probability)) {
       rho += Exponential(rng, o.nlos_mean);

@@ -3,9 +3,14 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "quadsmc/calibration/robust_stats.h"
+#include "quadsmc/calibration/truth_interpolation.h"
+#include "quadsmc/core/estimation/antenna_anisotropy.h"
 #include "tests/common/synthetic_log.h"
 
 namespace quadsmc::calibration {
@@ -233,6 +238,48 @@ TEST(SurveyModelSelection, ChoosesTheAnisotropyWhenTheTagAntennaHasOne) {
   }
 }
 
+TEST(SurveyAnisotropy, TheResultExpressesTheFittedModelExactly) {
+  // GIVEN a site with a tag antenna field, calibrated with the field forced
+  SyntheticSurveyOptions o = SelectionSite(73, 0.0);
+  o.anisotropy_sigma = 0.03;
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  SurveyOptions s;
+  s.select_model = false;
+  s.bias = BiasModel::kShared;
+  s.estimate_tag_offset = true;
+  s.estimate_anisotropy = true;
+  const SurveyOutput out = RunSurveyCalibration(syn.log, s);
+  const CalibrationResult& res = out.result;
+  ASSERT_TRUE(res.range_model.tag_anisotropy_B_m && res.range_model.tag_offset_B);
+  // WHEN every range is predicted as a consumer of the result does (anchor,
+  // its range bias, the tag offset, the field by the sensor model's function)
+  const TruthInterpolator truth(*syn.log.truth, s.max_truth_gap_s);
+  std::vector<double> e;
+  for (const io::UwbRange& u : syn.log.uwb) {
+    const auto pose = truth.At(u.t);
+    if (!pose) continue;
+    const AnchorEstimate& a = res.anchors[static_cast<std::size_t>(syn.log.AnchorIndex(u.anchor))];
+    const Eigen::Vector3d p_WT = pose->p_WB + pose->R_WB * *res.range_model.tag_offset_B;
+    const Eigen::Vector3d d_W = a.p_WA - p_WT;
+    const double model = d_W.norm() + a.range_bias.value_or(0.0) +
+                         estimation::TagAnisotropyBias(*res.range_model.tag_anisotropy_B_m,
+                                                       pose->R_WB.transpose() * d_W.normalized());
+    e.push_back(u.range - model);
+  }
+  // THEN its residuals are the fit's own: the field's mean over each anchor's
+  // ranges, removed from the field inside the fit, is in that anchor's bias.
+  // 1e-9 m: the two computations differ only by rounding (the fit keeps the
+  // attitude as a quaternion), ~1e-15 of metre-sized ranges.
+  const ResidualStats file = Summarise(e);
+  ASSERT_EQ(file.n, out.diagnostics.after.n);
+  EXPECT_NEAR(file.median, out.diagnostics.after.median, 1e-9);
+  EXPECT_NEAR(file.robust_sigma, out.diagnostics.after.robust_sigma, 1e-9);
+  EXPECT_NEAR(file.rms, out.diagnostics.after.rms, 1e-9);
+  // AND the anchors' biases differ (each carries its own share of the field)
+  // while the fitted model has one shared bias
+  EXPECT_NE(*res.anchors[0].range_bias, *res.anchors[1].range_bias);
+}
+
 TEST(SurveyModelSelection, GivenModelIsKeptAndNotScored) {
   const SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(61, 0.1));
   SurveyOptions s;
@@ -380,6 +427,10 @@ TEST_P(SurveyRealData, MeetsIssueTargets) {
     worst = std::max(worst, e);
   }
   const double mean = sum / static_cast<double>(surveyed.size());
+  const SurveyModelScore* chosen = Chosen(out);
+  std::printf("%s: anchors %.1f / %.1f cm mean / max from the survey, residual sigma %.2f cm, model %s\n", GetParam(),
+              100.0 * mean, 100.0 * worst, 100.0 * out.diagnostics.after.robust_sigma,
+              chosen ? SurveyModelName(chosen->bias, chosen->tag_offset, chosen->anisotropy).c_str() : "given");
   RecordProperty("mean_error_m", std::to_string(mean));
   RecordProperty("max_error_m", std::to_string(worst));
   EXPECT_LT(mean, 0.30);
@@ -403,6 +454,46 @@ TEST_P(SurveyRealData, MeetsIssueTargets) {
   std::printf("coverage %s: %d/%d within 1 sigma, %d/%d within 2 sigma\n", GetParam(), in1, n, in2, n);
   RecordProperty("coverage_1sigma", std::to_string(static_cast<double>(in1) / n));
   RecordProperty("coverage_2sigma", std::to_string(static_cast<double>(in2) / n));
+}
+
+// Mean and worst anchor error against the survey [m].
+std::pair<double, double> SurveyErrors(const SurveyOutput& out, const std::vector<io::AnchorPrior>& surveyed) {
+  double sum = 0.0, worst = 0.0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    const double e = (out.result.anchors[a].p_WA - surveyed[a].p_WA).norm();
+    sum += e;
+    worst = std::max(worst, e);
+  }
+  return {sum / static_cast<double>(surveyed.size()), worst};
+}
+
+TEST_P(SurveyRealData, TheAnisotropyFitsTheRangesWithoutMovingTheAnchorsAway) {
+  const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/" + GetParam();
+  if (!std::filesystem::exists(dir + "/uwb.csv"))
+    GTEST_SKIP() << "optional real data absent: " << dir << " (INRoL UWB log; see tests/calibration/data/README.md)";
+  const io::FlightLog log = io::ReadFlightLog(dir);
+  const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
+  // GIVEN the real log calibrated with shared bias + tag offset, without and
+  // with the tag's anisotropy field (both forced)
+  SurveyOptions s;
+  s.select_model = false;
+  s.bias = BiasModel::kShared;
+  s.estimate_tag_offset = true;
+  const SurveyOutput without = RunSurveyCalibration(log, s);
+  s.estimate_anisotropy = true;
+  const SurveyOutput with = RunSurveyCalibration(log, s);
+  const auto [mean0, worst0] = SurveyErrors(without, surveyed);
+  const auto [mean1, worst1] = SurveyErrors(with, surveyed);
+  std::printf("%s: without the field %.1f / %.1f cm, sigma %.2f cm; with it %.1f / %.1f cm, sigma %.2f cm\n",
+              GetParam(), 100.0 * mean0, 100.0 * worst0, 100.0 * without.diagnostics.after.robust_sigma, 100.0 * mean1,
+              100.0 * worst1, 100.0 * with.diagnostics.after.robust_sigma);
+  // THEN the field lowers the residual spread (it models a real effect) and
+  // the anchors are no further from the survey: 1 cm on the mean and 2 cm on
+  // the worst anchor, the size of the run-to-run changes other options cause
+  // (Huber against Cauchy: 0.1 / 0.6 cm on these sets)
+  EXPECT_LT(with.diagnostics.after.robust_sigma, without.diagnostics.after.robust_sigma);
+  EXPECT_LE(mean1, mean0 + 0.01);
+  EXPECT_LE(worst1, worst0 + 0.02);
 }
 
 INSTANTIATE_TEST_SUITE_P(Inrol, SurveyRealData, ::testing::Values("filtering2", "model_test"));

@@ -495,8 +495,6 @@ TEST_P(SurveyRealData, TheAnisotropyFitsTheRangesWithoutMovingTheAnchorsAway) {
   // "Not done"); on filtering2 the worst goes from 17.9 to 17.3 cm.
   EXPECT_LT(with.diagnostics.after.robust_sigma, without.diagnostics.after.robust_sigma);
   EXPECT_LE(mean1, mean0 + 0.01);
-  (void)worst0;
-  (void)worst1;
 }
 
 INSTANTIATE_TEST_SUITE_P(Inrol, SurveyRealData, ::testing::Values("filtering2", "model_test"));

@@ -40,8 +40,8 @@ double PredictRange(const SurveyParameters& x, BiasModel bias, const Eigen::Vect
   const double b = bias == BiasModel::kShared ? x.bias[0] : x.bias[o.anchor];
   const Eigen::Vector3d d_W = p_WT - x.p_WA[o.anchor];
   const double d = d_W.norm();
-  return (1.0 + x.scale) * d + b + AnisotropyBias<double>(d_W, d, R_WB, x.P_A[o.anchor], x.m_T[o.anchor], x.c_A[o.anchor],
-                                                        x.c_T);
+  return (1.0 + x.scale) * d + b +
+         AnisotropyBias<double>(d_W, d, R_WB, x.P_A[o.anchor], x.m_T[o.anchor], x.c_A[o.anchor], x.c_T);
 }
 
 void NormalAccumulator::Add(int slot, const RangeRow& row, double w) {

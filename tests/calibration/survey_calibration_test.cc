@@ -261,9 +261,9 @@ TEST(SurveyAnisotropy, TheResultExpressesTheFittedModelExactly) {
     const AnchorEstimate& a = res.anchors[static_cast<std::size_t>(syn.log.AnchorIndex(u.anchor))];
     const Eigen::Vector3d p_WT = pose->p_WB + pose->R_WB * *res.range_model.tag_offset_B;
     const Eigen::Vector3d d_W = a.p_WA - p_WT;
-    const double model = d_W.norm() + a.range_bias.value_or(0.0) +
-                         estimation::TagAnisotropyBias(*res.range_model.tag_anisotropy_B_m,
-                                                       pose->R_WB.transpose() * d_W.normalized());
+    const double model =
+        d_W.norm() + a.range_bias.value_or(0.0) +
+        estimation::TagAnisotropyBias(*res.range_model.tag_anisotropy_B_m, pose->R_WB.transpose() * d_W.normalized());
     e.push_back(u.range - model);
   }
   // THEN its residuals are the fit's own: the field's mean over each anchor's

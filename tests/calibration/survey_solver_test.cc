@@ -67,8 +67,7 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     std::map<int, double> analytic;
     for (int p = 0; p < row.n; ++p) analytic[row.col[p]] = row.J[p];
     std::unique_ptr<ceres::CostFunction> cf(
-        AnisotropicRangeResidual::Create(o.p_WB, o.R_WB(), log.meta.tag_offset_B, x.P_A[a], x.m_T[a], o.range,
-                                         kSigma));
+        AnisotropicRangeResidual::Create(o.p_WB, o.R_WB(), log.meta.tag_offset_B, x.P_A[a], x.m_T[a], o.range, kSigma));
     const double* blocks[] = {x.p_WA[a].data(), &x.bias[a], &x.scale, x.dtag_B.data(), x.c_A[a].data(), x.c_T.data()};
     const int sizes[] = {3, 1, 1, 3, kAnisotropyTerms, kTagAnisotropyTerms};
     std::vector<std::vector<double>> J(6);

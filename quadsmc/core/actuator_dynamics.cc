@@ -41,10 +41,10 @@ ActuatorOutput ActuatorModel::Step(const Vec4d& u_commanded, ActuatorMemory* m) 
   if (tau_ > 0.0) {
     // The state at the end of the last period, by the exact solution over dt.
     m->state_start = m->started ? Vec4d(m->target + (m->state_start - m->target) * std::exp(-dt_ / tau_)) : target;
-    m->decay = 1.0 / tau_;
+    m->decay_1ps = 1.0 / tau_;
   } else {
     m->state_start = target;
-    m->decay = 0.0;
+    m->decay_1ps = 0.0;
   }
   m->target = target;
   m->started = true;
@@ -56,7 +56,7 @@ ActuatorOutput ActuatorModel::Step(const Vec4d& u_commanded, ActuatorMemory* m) 
 }
 
 Vec4d ActuatorModel::ThrustsAt(const ActuatorMemory& m, double s) const {
-  Vec4d x = m.decay > 0.0 ? Vec4d(m.target + (m.state_start - m.target) * std::exp(-s * m.decay)) : m.target;
+  Vec4d x = m.decay_1ps > 0.0 ? Vec4d(m.target + (m.state_start - m.target) * std::exp(-s * m.decay_1ps)) : m.target;
   if (!rotor_speed_model()) return x;
   return k_f_ * x.cwiseProduct(x);
 }

@@ -31,7 +31,7 @@ struct ActuatorMemory {
   std::size_t head{0};               ///< index of the oldest queued command
   Vec4d state_start{Vec4d::Zero()};  ///< motor thrust [N] or rotor speed [rad/s] at the period's start
   Vec4d target{Vec4d::Zero()};       ///< what the motors settle to under the held command (same unit)
-  double decay{0.0};                 ///< tau > 0: 1 / tau [1/s]; 0: no lag
+  double decay_1ps{0.0};             ///< tau > 0: 1 / tau [1/s]; 0: no lag
 };
 
 /// The actuators of one vehicle at one control period dt. Immutable; the

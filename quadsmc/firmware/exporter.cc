@@ -317,7 +317,7 @@ void WriteEstimatorSection(const EstimatorSource& est, const std::optional<Calib
     w->Floats(2, ".tag_offset_B_m = ", "estimator.tag_offset_B_m", Float3(*cal->range_model->tag_offset_B_m), "m");
   } else {
     w->Source(est.Of({"sensors", "uwb", "tag_offset_m"}, spec_note));
-    w->Floats(2, ".tag_offset_B_m = ", "estimator.tag_offset_B_m", Float3(e.uwb.tag_offset_B), "m");
+    w->Floats(2, ".tag_offset_B_m = ", "estimator.tag_offset_B_m", Float3(e.uwb.tag_offset_B_m), "m");
   }
   w->Line("};");
 }

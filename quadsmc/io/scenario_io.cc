@@ -71,7 +71,7 @@ std::vector<estimation::UwbAnchor> ParseAnchors(YamlMap* uwb, const std::string&
       if (prev.id == anchor.id) a.Fail("id", "duplicate anchor id " + std::to_string(anchor.id));
     }
     anchor.p_WA = a.GetVec3("position_m");
-    anchor.range_bias = a.GetDouble("range_bias_m", 0.0);
+    anchor.range_bias_m = a.GetDouble("range_bias_m", 0.0);
     a.Finish();
     out.push_back(anchor);
   }
@@ -109,7 +109,7 @@ EstimationSpec ParseEstimation(YamlMap m, const std::string& file) {
       e.uwb.nlos_probability = GetProbability(&*uwb, "nlos_probability", e.uwb.nlos_probability);
       e.uwb.nlos_scale_m = uwb->GetNonNegative("nlos_scale_m", e.uwb.nlos_scale_m);
       e.uwb.nlos_shape = uwb->GetPositive("nlos_shape", e.uwb.nlos_shape);
-      e.uwb.tag_offset_B = uwb->GetVec3("tag_offset_m", e.uwb.tag_offset_B);
+      e.uwb.tag_offset_B_m = uwb->GetVec3("tag_offset_m", e.uwb.tag_offset_B_m);
       if (uwb->Has("anchors")) e.anchors = ParseAnchors(&*uwb, file);
       uwb->Finish();
     }

@@ -219,13 +219,13 @@ void EmitEstimation(YAML::Emitter& y, const EstimationSpec& e, const std::string
       uwb.Num("nlos_probability", e.uwb.nlos_probability);
       uwb.Num("nlos_scale_m", e.uwb.nlos_scale_m);
       uwb.Num("nlos_shape", e.uwb.nlos_shape);
-      uwb.Vec("tag_offset_m", e.uwb.tag_offset_B);
+      uwb.Vec("tag_offset_m", e.uwb.tag_offset_B_m);
       uwb.Key("anchors") << YAML::BeginSeq;
       for (std::size_t i = 0; i < e.anchors.size(); ++i) {
         MapWriter a(y, uwb.Field("anchors") + "[" + std::to_string(i) + "]");
         a.Int("id", e.anchors[i].id);
         a.Vec("position_m", e.anchors[i].p_WA);
-        a.Num("range_bias_m", e.anchors[i].range_bias);
+        a.Num("range_bias_m", e.anchors[i].range_bias_m);
       }
       y << YAML::EndSeq;
     }

@@ -39,9 +39,9 @@ FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, 
                         const std::string& scenario_name) {
   FlightLog log;
   log.imu.reserve(record.imu.size());
-  for (const auto& s : record.imu) log.imu.push_back(ImuSample{s.t, s.gyro_B, s.accel_B});
+  for (const auto& s : record.imu) log.imu.push_back(ImuSample{s.t_s, s.gyro_B, s.accel_B});
   log.uwb.reserve(record.uwb.size());
-  for (const auto& r : record.uwb) log.uwb.push_back(UwbRange{r.t, r.anchor_id, r.range, 0});
+  for (const auto& r : record.uwb) log.uwb.push_back(UwbRange{r.t_s, r.anchor_id, r.range_m, 0});
   // A stream of its own (the sensors use 4 seed + 0..2).
   estimation::Rng rng(4 * spec.seed + 3);
   const double s = spec.log_anchor_prior_sigma_m;
@@ -55,7 +55,7 @@ FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, 
   truth.reserve(record.truth.size());
   for (const auto& x : record.truth) truth.push_back(TruthPose{x.t_s, x.p_WB, x.q_WB});
   log.truth = std::move(truth);
-  log.meta.tag_offset_B = spec.uwb.tag_offset_B;
+  log.meta.tag_offset_B = spec.uwb.tag_offset_B_m;
   log.meta.gravity = gravity;
   log.meta.notes["source"] = "quadsmc simulate (scenario " + scenario_name + ")";
   log.meta.notes["seed"] = std::to_string(spec.seed);
@@ -143,12 +143,12 @@ void SimulationLogWriter::Add(const LogRow& row) {
 }
 
 void SimulationLogWriter::Imu(const estimation::ImuSample& s) {
-  Open(imu_, "imu.csv", kImuCsvHeader).Append(ImuCsvRow(ImuSample{s.t, s.gyro_B, s.accel_B}));
+  Open(imu_, "imu.csv", kImuCsvHeader).Append(ImuCsvRow(ImuSample{s.t_s, s.gyro_B, s.accel_B}));
   NoteBuffered();
 }
 
 void SimulationLogWriter::Uwb(const estimation::UwbRange& r) {
-  Open(uwb_, "uwb.csv", kUwbCsvHeader).Append(UwbCsvRow(UwbRange{r.t, r.anchor_id, r.range, 0}));
+  Open(uwb_, "uwb.csv", kUwbCsvHeader).Append(UwbCsvRow(UwbRange{r.t_s, r.anchor_id, r.range_m, 0}));
   NoteBuffered();
 }
 

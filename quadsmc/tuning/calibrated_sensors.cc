@@ -11,7 +11,7 @@ EstimationSpec WithCalibration(EstimationSpec e, const io::CalibrationFile& cal)
       estimation::UwbAnchor u;
       u.id = a.id;
       u.p_WA = a.p_WA_m;
-      u.range_bias = a.range_bias_m.value_or(0.0);
+      u.range_bias_m = a.range_bias_m.value_or(0.0);
       e.anchors.push_back(u);
     }
   }
@@ -22,7 +22,7 @@ EstimationSpec WithCalibration(EstimationSpec e, const io::CalibrationFile& cal)
       e.range_kf.measurement_variance_m2 = variance_m2;
       e.multilateration_range_sigma_m = *s;
     }
-    if (const auto& o = cal.range_model->tag_offset_B_m) e.uwb.tag_offset_B = *o;
+    if (const auto& o = cal.range_model->tag_offset_B_m) e.uwb.tag_offset_B_m = *o;
     if (const auto& c = cal.range_model->tag_anisotropy_B_m) e.uwb.tag_anisotropy_B_m = *c;
   }
   if (cal.imu) {

@@ -18,7 +18,7 @@ namespace quadsmc::tuning {
 ///   range bias has none.
 /// - range_model.residual_sigma_m: the range noise of the simulated UWB and
 ///   the noise the range KF, the multilateration and the EKF assume;
-///   range_model.tag_offset_B: the tag's lever arm;
+///   range_model.tag_offset_B_m: the tag's lever arm;
 ///   range_model.tag_anisotropy_B_m: the tag antenna's direction-dependent
 ///   bias, in the simulated ranges and in the EKF's range model alike.
 /// - imu.*_bias_sigma: the firmware removes the calibrated biases, so the

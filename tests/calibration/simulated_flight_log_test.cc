@@ -47,15 +47,15 @@ TEST(SimulatedFlightLog, ReadsBackToTheSameNumbers) {
   const io::FlightLog back = io::ReadFlightLog(f.folder);
   ASSERT_EQ(back.imu.size(), f.record.imu.size());
   for (std::size_t i = 0; i < back.imu.size(); ++i) {
-    ASSERT_EQ(back.imu[i].t, f.record.imu[i].t);
+    ASSERT_EQ(back.imu[i].t, f.record.imu[i].t_s);
     ASSERT_EQ(back.imu[i].w_m_B, f.record.imu[i].gyro_B);
     ASSERT_EQ(back.imu[i].a_m_B, f.record.imu[i].accel_B);
   }
   ASSERT_EQ(back.uwb.size(), f.record.uwb.size());
   for (std::size_t i = 0; i < back.uwb.size(); ++i) {
-    ASSERT_EQ(back.uwb[i].t, f.record.uwb[i].t);
+    ASSERT_EQ(back.uwb[i].t, f.record.uwb[i].t_s);
     ASSERT_EQ(back.uwb[i].anchor, f.record.uwb[i].anchor_id);
-    ASSERT_EQ(back.uwb[i].range, f.record.uwb[i].range);
+    ASSERT_EQ(back.uwb[i].range, f.record.uwb[i].range_m);
   }
   ASSERT_TRUE(back.truth.has_value());
   ASSERT_EQ(back.truth->size(), f.record.truth.size());
@@ -77,7 +77,7 @@ TEST(SimulatedFlightLog, ReadsBackToTheSameNumbers) {
     EXPECT_GT(off.norm(), 1e-6);
   }
   EXPECT_EQ(back.meta.gravity, f.scenario.vehicle.gravity_mps2);
-  EXPECT_EQ(back.meta.tag_offset_B, f.scenario.estimation.uwb.tag_offset_B);
+  EXPECT_EQ(back.meta.tag_offset_B, f.scenario.estimation.uwb.tag_offset_B_m);
 }
 
 TEST(SimulatedFlightLog, CalibrationRecoversTheSimulatedAnchors) {

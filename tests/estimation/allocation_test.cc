@@ -69,9 +69,9 @@ TEST(Allocation, HotPathsDoNotAllocate) {
     range_kf.Predict(&range_state);
     for (int i = 0; i < n; ++i) {
       const UwbRange& r = ranges[static_cast<std::size_t>(i)];
-      range_kf.Update(&range_state, r.anchor_index, r.range);
-      ekf.UpdateRange(&x, p_WA[static_cast<std::size_t>(r.anchor_index)], r.range, 0.0, 0.018);
-      d[static_cast<std::size_t>(r.anchor_index)] = r.range;
+      range_kf.Update(&range_state, r.anchor_index, r.range_m);
+      ekf.UpdateRange(&x, p_WA[static_cast<std::size_t>(r.anchor_index)], r.range_m, 0.0, 0.018);
+      d[static_cast<std::size_t>(r.anchor_index)] = r.range_m;
     }
     const MultilaterationResult m = Multilaterate(p_WA, d);
     ekf.UpdatePosition(&x, m.p_W, m.covariance);

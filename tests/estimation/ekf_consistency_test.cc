@@ -121,7 +121,7 @@ RunStats Run(std::uint64_t seed, Fusion fusion, double sigma_z, int checkpoint_e
         for (int i = 0; i < n; ++i) {
           const UwbAnchor& a =
               uwb.anchors()[static_cast<std::size_t>(ranges[static_cast<std::size_t>(i)].anchor_index)];
-          ekf.UpdateRange(&x, a.p_WA, ranges[static_cast<std::size_t>(i)].range, a.range_bias,
+          ekf.UpdateRange(&x, a.p_WA, ranges[static_cast<std::size_t>(i)].range_m, a.range_bias_m,
                           uwb_spec.noise_variance_m2);
         }
       }

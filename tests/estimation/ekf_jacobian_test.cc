@@ -37,7 +37,7 @@ ImuSample RandomImu(Rng* rng) {
 
 EkfParams ParamsWithLeverArm() {
   EkfParams p;
-  p.tag_offset_B = Vec3d(0.05, -0.03, 0.12);
+  p.tag_offset_B_m = Vec3d(0.05, -0.03, 0.12);
   return p;
 }
 

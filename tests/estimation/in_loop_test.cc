@@ -110,7 +110,7 @@ TEST(InLoop, SameSeedGivesBitIdenticalMetricsAndLogs) {
     const SimulationResult b = SimulateEstimated(Experiment(kind, 7), {}, &rec_b);
     ExpectBitIdentical(a.metrics, b.metrics);
     ASSERT_EQ(rec_a.uwb.size(), rec_b.uwb.size());
-    for (std::size_t i = 0; i < rec_a.uwb.size(); ++i) ASSERT_EQ(rec_a.uwb[i].range, rec_b.uwb[i].range);
+    for (std::size_t i = 0; i < rec_a.uwb.size(); ++i) ASSERT_EQ(rec_a.uwb[i].range_m, rec_b.uwb[i].range_m);
     ASSERT_EQ(rec_a.imu.size(), rec_b.imu.size());
     EXPECT_EQ(rec_a.imu.back().accel_B, rec_b.imu.back().accel_B);
     // A different seed is a different flight.
@@ -129,7 +129,7 @@ TEST(InLoop, RecordHasOneSamplePerStep) {
   EXPECT_EQ(rec.imu.size(), 19999u);
   EXPECT_EQ(rec.truth.size(), 2000u);
   EXPECT_EQ(rec.uwb.size(), 8000u);
-  EXPECT_DOUBLE_EQ(rec.imu[1].t - rec.imu[0].t, 1e-3);
+  EXPECT_DOUBLE_EQ(rec.imu[1].t_s - rec.imu[0].t_s, 1e-3);
 }
 
 TEST(InLoop, WhatAFlightAccumulatesLivesInItsMemory) {

@@ -41,7 +41,7 @@ TEST(UwbModel, NoiseVarianceAndBiasReproduced) {
     ASSERT_EQ(n, 4);  // simultaneous schedule, no dropouts
     for (int i = 0; i < n; ++i) {
       const int a = out[i].anchor_index;
-      const double e = out[i].range - uwb.TrueDistance(x, a);
+      const double e = out[i].range_m - uwb.TrueDistance(x, a);
       sum[a] += e;
       sum2[a] += e * e;
     }
@@ -54,7 +54,7 @@ TEST(UwbModel, NoiseVarianceAndBiasReproduced) {
     // mean is the anchor's bias within 4 standard errors
     EXPECT_GT((slots - 1) * s2 / spec.noise_variance_m2, ci.lo);
     EXPECT_LT((slots - 1) * s2 / spec.noise_variance_m2, ci.hi);
-    EXPECT_NEAR(mean, uwb.anchors()[a].range_bias, 4.0 * std::sqrt(spec.noise_variance_m2 / slots));
+    EXPECT_NEAR(mean, uwb.anchors()[a].range_bias_m, 4.0 * std::sqrt(spec.noise_variance_m2 / slots));
   }
 }
 
@@ -107,8 +107,8 @@ TEST(UwbModel, NlosExcessIsPositiveAndHeavyTailed) {
     const int n = uwb.Sample(x, k * 0.01, &st, out);
     for (int i = 0; i < n; ++i) {
       EXPECT_TRUE(out[i].nlos);
-      excess.push_back(out[i].range - uwb.TrueDistance(x, out[i].anchor_index) -
-                       uwb.anchors()[out[i].anchor_index].range_bias);
+      excess.push_back(out[i].range_m - uwb.TrueDistance(x, out[i].anchor_index) -
+                       uwb.anchors()[out[i].anchor_index].range_bias_m);
     }
   }
   // THEN every excess is >= 0 (to round-off)
@@ -145,11 +145,11 @@ TEST(AntennaAnisotropy, SensorAndEkfApplyTheSameFieldInTheBodyFrame) {
   // GIVEN a tag field with every coefficient, a lever arm and noise-free ranges
   UwbSpec spec;
   spec.noise_variance_m2 = 0.0;
-  spec.tag_offset_B = Vec3d(0.05, -0.03, 0.12);
+  spec.tag_offset_B_m = Vec3d(0.05, -0.03, 0.12);
   spec.tag_anisotropy_B_m << 0.03, -0.02, 0.04, 0.01, -0.05;
   const UwbModel uwb(FourAnchors(), spec);
   EkfParams params;
-  params.tag_offset_B = spec.tag_offset_B;
+  params.tag_offset_B_m = spec.tag_offset_B_m;
   params.tag_anisotropy_B_m = spec.tag_anisotropy_B_m;
   const Ekf ekf(params);
   Rng rng(21);
@@ -169,12 +169,12 @@ TEST(AntennaAnisotropy, SensorAndEkfApplyTheSameFieldInTheBodyFrame) {
       // THEN the simulated range is distance + bias + the field at the direction
       // from the tag to the anchor in B, and the EKF predicts the same range
       // (1e-12: the same few products on metre-size values)
-      const Vec3d p_WT = x.p_WB + x.R_WB * spec.tag_offset_B;
+      const Vec3d p_WT = x.p_WB + x.R_WB * spec.tag_offset_B_m;
       const Vec3d u_B = x.R_WB.transpose() * (a.p_WA - p_WT).normalized();
       const double field_m = spec.tag_anisotropy_B_m.dot(Degree2Harmonics<double>(u_B));
       largest_field_m = std::max(largest_field_m, std::abs(field_m));
-      EXPECT_NEAR(out[i].range, (p_WT - a.p_WA).norm() + a.range_bias + field_m, 1e-12);
-      EXPECT_NEAR(ekf.PredictRange(s, a.p_WA, a.range_bias, nullptr), out[i].range, 1e-12);
+      EXPECT_NEAR(out[i].range_m, (p_WT - a.p_WA).norm() + a.range_bias_m + field_m, 1e-12);
+      EXPECT_NEAR(ekf.PredictRange(s, a.p_WA, a.range_bias_m, nullptr), out[i].range_m, 1e-12);
     }
   }
   // and the field was not negligible at these poses (it is ~7 cm RMS)
@@ -184,7 +184,7 @@ TEST(AntennaAnisotropy, SensorAndEkfApplyTheSameFieldInTheBodyFrame) {
 TEST(UwbModel, LeverArmRotatesWithTheBody) {
   UwbSpec spec;
   spec.noise_variance_m2 = 0.0;
-  spec.tag_offset_B = Vec3d(0.1, 0.0, 0.05);
+  spec.tag_offset_B_m = Vec3d(0.1, 0.0, 0.05);
   const UwbModel uwb(FourAnchors(), spec);
   UwbModelState st = uwb.InitialState(4);
   TrueKinematics x = At(Vec3d(1, 2, 1));
@@ -194,8 +194,8 @@ TEST(UwbModel, LeverArmRotatesWithTheBody) {
   ASSERT_EQ(n, 4);
   for (int i = 0; i < n; ++i) {
     const UwbAnchor& a = uwb.anchors()[out[i].anchor_index];
-    const double expected = (Vec3d(1, 2.1, 1.05) - a.p_WA).norm() + a.range_bias;
-    EXPECT_NEAR(out[i].range, expected, 1e-12);
+    const double expected = (Vec3d(1, 2.1, 1.05) - a.p_WA).norm() + a.range_bias_m;
+    EXPECT_NEAR(out[i].range_m, expected, 1e-12);
     EXPECT_EQ(out[i].anchor_id, a.id);
   }
 }

@@ -141,7 +141,7 @@ Scenario EverythingScenario(const std::string& csv_path) {
   e.uwb.nlos_probability = 0.02;
   e.uwb.nlos_scale_m = 0.25;
   e.uwb.nlos_shape = 2.5;
-  e.uwb.tag_offset_B = Vec3d(0.02, 0.0, 0.05);
+  e.uwb.tag_offset_B_m = Vec3d(0.02, 0.0, 0.05);
   e.anchors = {{0, Vec3d(-3, -3, 0), 0.05},
                {1, Vec3d(-3, 3, 0.1), -0.02},
                {7, Vec3d(3, 3, 2.5), 0.0},

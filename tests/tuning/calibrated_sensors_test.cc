@@ -41,13 +41,13 @@ TEST(WithCalibration, EveryCalibratedValueReachesTheSensorsAndTheEstimator) {
     const auto& a = e.anchors[static_cast<std::size_t>(i)];
     EXPECT_EQ(a.id, 10 + i);
     EXPECT_EQ(a.p_WA, Eigen::Vector3d(i, 2.0 * i, 0.1 * i));
-    EXPECT_EQ(a.range_bias, i == 2 ? 0.0 : 0.01 * (i + 1));
+    EXPECT_EQ(a.range_bias_m, i == 2 ? 0.0 : 0.01 * (i + 1));
   }
   // the range noise is the simulated one and the one every range consumer assumes
   EXPECT_DOUBLE_EQ(e.uwb.noise_variance_m2, 0.05 * 0.05);
   EXPECT_DOUBLE_EQ(e.range_kf.measurement_variance_m2, 0.05 * 0.05);
   EXPECT_DOUBLE_EQ(e.multilateration_range_sigma_m, 0.05);
-  EXPECT_EQ(e.uwb.tag_offset_B, Eigen::Vector3d(0.02, 0.0, 0.05));
+  EXPECT_EQ(e.uwb.tag_offset_B_m, Eigen::Vector3d(0.02, 0.0, 0.05));
   // the tag antenna's field: in the simulated ranges and (via uwb) in the EKF's range model
   EXPECT_EQ(e.uwb.tag_anisotropy_B_m, *cal.range_model->tag_anisotropy_B_m);
   // the turn-on bias is the residual after calibration: the largest axis sigma

@@ -119,8 +119,8 @@ TEST(TuneProvenance, GainsNameTheirInputsAndExportChecksTheCalibration) {
   EXPECT_EQ(flown.vehicle.mass_kg, 2.1);
   ASSERT_EQ(flown.estimation.anchors.size(), 4u);
   EXPECT_EQ(flown.estimation.anchors[0].p_WA, Eigen::Vector3d(-3.02, -2.97, 0.01));
-  EXPECT_EQ(flown.estimation.anchors[0].range_bias, 0.05);
-  EXPECT_EQ(flown.estimation.anchors[2].range_bias, 0.0);
+  EXPECT_EQ(flown.estimation.anchors[0].range_bias_m, 0.05);
+  EXPECT_EQ(flown.estimation.anchors[2].range_bias_m, 0.0);
   EXPECT_DOUBLE_EQ(flown.estimation.uwb.noise_variance_m2, 0.06 * 0.06);
   EXPECT_DOUBLE_EQ(flown.estimation.imu.gyro.initial_bias_sigma, 0.0003);
 

@@ -168,7 +168,7 @@ void Ekf::Predict(EkfState* x, const ImuSample& imu, double dt) const {
 
 Vec3d Ekf::PredictTagPosition(const EkfState& x, PositionJacobian* H) const {
   const Mat3d R = x.R_WB();
-  const Vec3d& o = params_.tag_offset_B;
+  const Vec3d& o = params_.tag_offset_B_m;
   if (H != nullptr) {
     H->setZero();
     H->block<3, 3>(0, kIdxP).setIdentity();
@@ -178,7 +178,7 @@ Vec3d Ekf::PredictTagPosition(const EkfState& x, PositionJacobian* H) const {
   return x.p_WB + R * o;
 }
 
-double Ekf::PredictRange(const EkfState& x, const Vec3d& p_WA, double range_bias, RangeJacobian* H) const {
+double Ekf::PredictRange(const EkfState& x, const Vec3d& p_WA, double range_bias_m, RangeJacobian* H) const {
   PositionJacobian J_tag_dx;
   const Vec3d p_WT = PredictTagPosition(x, &J_tag_dx);
   const Vec3d diff = p_WT - p_WA;
@@ -196,7 +196,7 @@ double Ekf::PredictRange(const EkfState& x, const Vec3d& p_WA, double range_bias
       params_.tag_anisotropy_B_m.isZero(0.0) || !(rho > 1e-9)
           ? 0.0
           : TagAnisotropyBias(params_.tag_anisotropy_B_m, x.R_WB().transpose() * Vec3d(-diff / rho));
-  return rho + range_bias + anisotropy_m;
+  return rho + range_bias_m + anisotropy_m;
 }
 
 void Ekf::Inject(const ErrorVec& dx, EkfState* x) {
@@ -259,14 +259,14 @@ EkfUpdateResult Ekf::UpdatePosition(EkfState* x, const Vec3d& z_W, const Mat3d& 
   return JosephUpdate<3>(x, y, H, R_z);
 }
 
-EkfUpdateResult Ekf::UpdateRange(EkfState* x, const Vec3d& p_WA, double range, double range_bias,
-                                 double variance) const {
+EkfUpdateResult Ekf::UpdateRange(EkfState* x, const Vec3d& p_WA, double range_m, double range_bias_m,
+                                 double variance_m2) const {
   RangeJacobian H;
-  const double predicted = PredictRange(*x, p_WA, range_bias, &H);
+  const double predicted = PredictRange(*x, p_WA, range_bias_m, &H);
   Eigen::Matrix<double, 1, 1> y;
-  y(0) = range - predicted;
+  y(0) = range_m - predicted;
   Eigen::Matrix<double, 1, 1> R;
-  R(0) = variance;
+  R(0) = variance_m2;
   return JosephUpdate<1>(x, y, H, R);
 }
 

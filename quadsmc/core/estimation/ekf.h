@@ -12,8 +12,8 @@
 // Propagation (eq. 46 with the attitude integrated exactly for constant rate):
 //   f = a_m - b_a, w = g_m - b_g, a_W = R f - g e3
 //   p+ = p + v T + a_W T^2/2,  v+ = v + a_W T,  q+ = q (x) Exp(w T),  b+ = b.
-// Updates: UWB position of the tag z = p + R tag_offset_B (eq. 47), or one
-// range z = |p + R tag_offset_B - p_WA| + range_bias (tightly coupled).
+// Updates: UWB position of the tag z = p + R tag_offset_B_m (eq. 47), or one
+// range z = |p + R tag_offset_B_m - p_WA| + range_bias_m (tightly coupled).
 // Every step is allocation-free (fixed-size Eigen).
 #pragma once
 
@@ -51,7 +51,7 @@ struct EkfParams {
   double accel_bias_random_walk{1.0e-3};                        ///< sigma_wba [m/s^3/sqrt(Hz)]
   double imu_rate_hz{1000.0};         ///< rate of the IMU samples; each carries noise density^2 * rate
   double gravity_mps2{9.81};
-  Vec3d tag_offset_B{Vec3d::Zero()};  ///< UWB tag lever arm in B [m]
+  Vec3d tag_offset_B_m{Vec3d::Zero()};  ///< UWB tag lever arm in B [m]
   /// The tag antenna's direction-dependent range bias c . Y2(u_T) [m]
   /// (antenna_anisotropy.h), added to every predicted range; zero: none.
   AnisotropyCoefficients tag_anisotropy_B_m{AnisotropyCoefficients::Zero()};
@@ -115,10 +115,10 @@ class Ekf {
   /// from Multilaterate. Joseph form; allocation-free.
   EkfUpdateResult UpdatePosition(EkfState* state, const Vec3d& z_W, const Mat3d& R_z) const;
 
-  /// Fuses one two-way range [m] to the anchor at p_WA, with a known
-  /// range_bias [m] and noise variance [m^2]. Allocation-free.
-  EkfUpdateResult UpdateRange(EkfState* state, const Vec3d& p_WA, double range, double range_bias,
-                              double variance) const;
+  /// Fuses one two-way range range_m [m] to the anchor at p_WA, with a known
+  /// range bias range_bias_m [m] and noise variance variance_m2 [m^2]. Allocation-free.
+  EkfUpdateResult UpdateRange(EkfState* state, const Vec3d& p_WA, double range_m, double range_bias_m,
+                              double variance_m2) const;
 
   // --- Pieces, public for tests and for callers who compose their own filter.
 
@@ -133,10 +133,10 @@ class Ekf {
   std::pair<Vec3d, Vec3d> SampleNoiseVariance(const ImuSample& imu) const;
   /// Q_d = G diag(cov n) G^T.
   ErrorCov DiscreteProcessNoise(const EkfState& state, const ImuSample& imu, double dt) const;
-  /// Predicted tag position p + R tag_offset_B and H = J_z_dx.
+  /// Predicted tag position p + R tag_offset_B_m and H = J_z_dx.
   Vec3d PredictTagPosition(const EkfState& state, PositionJacobian* H) const;
-  /// Predicted range |p + R o - p_WA| + range_bias + c . Y2(u_T) and H = J_r_dx.
-  double PredictRange(const EkfState& state, const Vec3d& p_WA, double range_bias, RangeJacobian* H) const;
+  /// Predicted range |p + R o - p_WA| + range_bias_m + c . Y2(u_T) and H = J_r_dx.
+  double PredictRange(const EkfState& state, const Vec3d& p_WA, double range_bias_m, RangeJacobian* H) const;
 
   /// x <- x (+) dx, with the quaternion renormalised.
   static void Inject(const ErrorVec& dx, EkfState* state);

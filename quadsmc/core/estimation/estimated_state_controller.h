@@ -207,7 +207,7 @@ class EstimatedStateController {
   static estimation::EkfParams MakeEkfParams(const EstimationSpec& s, double g) {
     estimation::EkfParams p = estimation::EkfParams::FromImuSpec(s.imu);
     p.gravity_mps2 = g;
-    p.tag_offset_B = s.uwb.tag_offset_B;
+    p.tag_offset_B_m = s.uwb.tag_offset_B_m;
     p.tag_anisotropy_B_m = s.uwb.tag_anisotropy_B_m;
     p.nis_gate = ChiSquareGate(s.estimator == EstimatorKind::kEkfRanges ? 1 : 3, s.gate_probability);
     return p;
@@ -325,14 +325,14 @@ class EstimatedStateController {
         const estimation::UwbRange& r = m->ranges[static_cast<std::size_t>(i)];
         const auto& a = anchors[static_cast<std::size_t>(r.anchor_index)];
         const estimation::EkfUpdateResult res =
-            ekf_.UpdateRange(&m->ekf, a.p_WA, r.range, a.range_bias, spec_.uwb.noise_variance_m2);
+            ekf_.UpdateRange(&m->ekf, a.p_WA, r.range_m, a.range_bias_m, spec_.uwb.noise_variance_m2);
         Count(res, m);
       }
     } else if (n > 0) {
       range_kf_.Predict(&m->range_kf);
       for (int i = 0; i < n; ++i) {
         const estimation::UwbRange& r = m->ranges[static_cast<std::size_t>(i)];
-        range_kf_.Update(&m->range_kf, r.anchor_index, r.range);
+        range_kf_.Update(&m->range_kf, r.anchor_index, r.range_m);
       }
       // Every anchor with a filtered range takes part (a dropped anchor keeps
       // its predicted range for a while, as eq. 38 does).
@@ -343,13 +343,13 @@ class EstimatedStateController {
         const auto ui = static_cast<std::size_t>(i);
         if (!m->range_kf.initialised[ui]) continue;
         p_WA[static_cast<std::size_t>(used)] = anchors[ui].p_WA;
-        dis[static_cast<std::size_t>(used)] = m->range_kf.dis[ui] - anchors[ui].range_bias;
+        dis[static_cast<std::size_t>(used)] = m->range_kf.dis[ui] - anchors[ui].range_bias_m;
         ++used;
       }
       estimation::MultilaterationOptions opt;
       opt.range_sigma_m = spec_.multilateration_range_sigma_m;
       opt.has_prior = true;
-      opt.prior_p_W = m->ekf.p_WB + m->ekf.R_WB() * spec_.uwb.tag_offset_B;
+      opt.prior_p_W = m->ekf.p_WB + m->ekf.R_WB() * spec_.uwb.tag_offset_B_m;
       const auto sol =
           estimation::Multilaterate(std::span<const Vec3d>(p_WA.data(), static_cast<std::size_t>(used)),
                                     std::span<const double>(dis.data(), static_cast<std::size_t>(used)), opt);

@@ -40,7 +40,7 @@ std::string ValidateEstimation(const EstimationSpec& e) {
   std::set<int> ids;
   for (const auto& a : e.anchors) {
     if (!ids.insert(a.id).second) return "estimation.sensors.uwb.anchors: duplicate anchor id " + std::to_string(a.id);
-    if (!a.p_WA.allFinite() || !std::isfinite(a.range_bias)) return "estimation.sensors.uwb.anchors: not finite";
+    if (!a.p_WA.allFinite() || !std::isfinite(a.range_bias_m)) return "estimation.sensors.uwb.anchors: not finite";
   }
   if (!(e.imu.rate_hz > 0.0)) return "estimation.sensors.imu.rate_hz: must be > 0";
   for (const auto* axis : {&e.imu.gyro, &e.imu.accel}) {
@@ -60,12 +60,12 @@ std::string ValidateEstimation(const EstimationSpec& e) {
     return "estimation.sensors.uwb.nlos_probability: must be in [0, 1]";
   }
   if (!(u.nlos_shape > 0.0) || !(u.nlos_scale_m >= 0.0))
-    return "estimation.sensors.uwb.nlos_shape: shape > 0, scale >= 0";
+    return "estimation.sensors.uwb: nlos_shape > 0, nlos_scale_m >= 0";
   if (!(e.multilateration_range_sigma_m > 0.0)) return "estimation.multilateration_range_sigma_m: must be > 0";
   if (!(e.gate_probability > 0.5 && e.gate_probability <= 1.0)) return "estimation.gate_probability: must be in (0.5, 1]";
   if (!(e.log_anchor_prior_sigma_m >= 0.0)) return "estimation.log_anchor_prior_sigma_m: must be >= 0";
   if (!(e.range_kf.process_variance_m2 >= 0.0) || !(e.range_kf.measurement_variance_m2 > 0.0)) {
-    return "estimation.range_kf: process_variance >= 0, measurement_variance > 0";
+    return "estimation.range_kf: process_variance_m2 >= 0, measurement_variance_m2 > 0";
   }
   const auto& c = e.complementary;
   if (c.k_p < 0.0 || c.k_i < 0.0 || c.k_mag < 0.0 || c.k_acc < 0.0) return "estimation.complementary: gains must be >= 0";

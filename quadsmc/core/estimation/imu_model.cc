@@ -76,7 +76,7 @@ ImuSample ImuModel::Sample(const TrueKinematics& truth, double t, ImuModelState*
   state->t_last_s = t;
 
   ImuSample out;
-  out.t = t;
+  out.t_s = t;
   out.gyro_B = truth.w_WB_B + state->b_g + GyroSampleSigma() * NormalVec(&state->rng);
   out.accel_B = IdealSpecificForce(truth) + state->b_a + AccelSampleSigma() * NormalVec(&state->rng);
   out.gyro_clipped = QuantiseAndClip(spec_.gyro, &out.gyro_B);

@@ -49,7 +49,7 @@ struct ImuSpec {
 
 /// One IMU output sample.
 struct ImuSample {
-  double t{0.0};                 ///< sample time [s]
+  double t_s{0.0};               ///< sample time [s]
   Vec3d gyro_B{Vec3d::Zero()};   ///< g_m [rad/s], in B
   Vec3d accel_B{Vec3d::Zero()};  ///< a_m, specific force [m/s^2], in B
   bool gyro_clipped{false};      ///< some gyro axis hit the full scale

@@ -26,7 +26,7 @@ UwbModelState UwbModel::InitialState(std::uint64_t seed) const {
 
 double UwbModel::TagAnisotropy(const TrueKinematics& truth, int anchor_index) const {
   if (spec_.tag_anisotropy_B_m.isZero(0.0)) return 0.0;
-  const Vec3d p_WT = truth.p_WB + truth.R_WB * spec_.tag_offset_B;
+  const Vec3d p_WT = truth.p_WB + truth.R_WB * spec_.tag_offset_B_m;
   const Vec3d d_W = anchors_[static_cast<std::size_t>(anchor_index)].p_WA - p_WT;
   const double d = d_W.norm();
   if (!(d > 1e-9)) return 0.0;  // tag at the anchor: no direction
@@ -34,7 +34,7 @@ double UwbModel::TagAnisotropy(const TrueKinematics& truth, int anchor_index) co
 }
 
 double UwbModel::TrueDistance(const TrueKinematics& truth, int anchor_index) const {
-  const Vec3d p_WT = truth.p_WB + truth.R_WB * spec_.tag_offset_B;
+  const Vec3d p_WT = truth.p_WB + truth.R_WB * spec_.tag_offset_B_m;
   return (p_WT - anchors_[static_cast<std::size_t>(anchor_index)].p_WA).norm();
 }
 
@@ -71,10 +71,10 @@ int UwbModel::Sample(const TrueKinematics& truth, double t, UwbModelState* state
     const double excess = nlos ? spec_.nlos_scale_m * (std::pow(u, -1.0 / spec_.nlos_shape) - 1.0) : 0.0;
     const UwbAnchor& a = anchors_[static_cast<std::size_t>(i)];
     UwbRange& r = out[static_cast<std::size_t>(written++)];
-    r.t = t;
+    r.t_s = t;
     r.anchor_index = i;
     r.anchor_id = a.id;
-    r.range = std::max(0.0, TrueDistance(truth, i) + a.range_bias + TagAnisotropy(truth, i) + noise + excess);
+    r.range_m = std::max(0.0, TrueDistance(truth, i) + a.range_bias_m + TagAnisotropy(truth, i) + noise + excess);
     r.nlos = nlos;
   }
   return written;

@@ -1,6 +1,6 @@
 // UWB two-way-ranging model: tag on the body, N anchors fixed in W.
 //
-//   range_i = |p_WB + R_WB tag_offset_B - p_WA_i| + bias_i + c . Y2(u_T) + n + o,
+//   range_i = |p_WB + R_WB tag_offset_B_m - p_WA_i| + bias_i + c . Y2(u_T) + n + o,
 //   n ~ N(0, noise_variance_m2)                 (eq. 38's measurement noise, 0.018 m^2)
 //   o = 0 in line of sight; with probability nlos_probability an NLOS excess
 //   path length o > 0 from a Lomax (Pareto II) law: heavy-tailed, positive.
@@ -28,7 +28,7 @@ inline constexpr int kMaxAnchors = 16;
 struct UwbAnchor {
   int id{0};                       ///< integer id as in anchors.yaml / uwb.csv
   Vec3d p_WA{Vec3d::Zero()};       ///< antenna position in W [m]
-  double range_bias{0.0};          ///< measured = true distance + range_bias [m]
+  double range_bias_m{0.0};        ///< measured = true distance + range_bias_m [m]
 };
 
 enum class UwbSchedule {
@@ -44,17 +44,17 @@ struct UwbSpec {
   double nlos_probability{0.0};     ///< per range
   double nlos_scale_m{0.3};         ///< Lomax scale [m]: median excess = scale (2^(1/shape) - 1)
   double nlos_shape{2.0};           ///< Lomax shape alpha (> 0); tail P(o > x) ~ x^-alpha
-  Vec3d tag_offset_B{Vec3d::Zero()};  ///< tag lever arm from B's origin, in B [m]
+  Vec3d tag_offset_B_m{Vec3d::Zero()};  ///< tag lever arm from B's origin, in B [m]
   /// The tag antenna's direction-dependent range bias c . Y2(u_T) [m]
   /// (antenna_anisotropy.h); zero: none.
   AnisotropyCoefficients tag_anisotropy_B_m{AnisotropyCoefficients::Zero()};
 };
 
 struct UwbRange {
-  double t{0.0};          ///< [s]
+  double t_s{0.0};        ///< [s]
   int anchor_index{0};    ///< index into the model's anchor list
   int anchor_id{0};       ///< the anchor's id
-  double range{0.0};      ///< [m]
+  double range_m{0.0};    ///< [m]
   bool nlos{false};       ///< an NLOS excess was added (ground truth for tests)
 };
 

@@ -412,6 +412,17 @@ TEST(SurveyCalibration, RequiresTruth) {
 // survey, robust residual sigma <= 12 cm, with the default range model.
 class SurveyRealData : public ::testing::TestWithParam<const char*> {};
 
+// Mean and worst anchor error against the survey [m].
+std::pair<double, double> SurveyErrors(const SurveyOutput& out, const std::vector<io::AnchorPrior>& surveyed) {
+  double sum = 0.0, worst = 0.0;
+  for (std::size_t a = 0; a < surveyed.size(); ++a) {
+    const double e = (out.result.anchors[a].p_WA - surveyed[a].p_WA).norm();
+    sum += e;
+    worst = std::max(worst, e);
+  }
+  return {sum / static_cast<double>(surveyed.size()), worst};
+}
+
 TEST_P(SurveyRealData, MeetsIssueTargets) {
   const std::string dir = std::string(QUADSMC_SHARED_DIR) + "/data/uwb-inrol/" + GetParam();
   if (!std::filesystem::exists(dir + "/uwb.csv"))
@@ -419,14 +430,8 @@ TEST_P(SurveyRealData, MeetsIssueTargets) {
   const io::FlightLog log = io::ReadFlightLog(dir);
   const auto surveyed = io::ReadAnchorsYaml(dir + "/anchors_surveyed.yaml");
   const SurveyOutput out = RunSurveyCalibration(log, SurveyOptions{});
-  double sum = 0.0, worst = 0.0;
-  for (std::size_t a = 0; a < surveyed.size(); ++a) {
-    ASSERT_EQ(out.result.anchors[a].id, surveyed[a].id);
-    const double e = (out.result.anchors[a].p_WA - surveyed[a].p_WA).norm();
-    sum += e;
-    worst = std::max(worst, e);
-  }
-  const double mean = sum / static_cast<double>(surveyed.size());
+  for (std::size_t a = 0; a < surveyed.size(); ++a) ASSERT_EQ(out.result.anchors[a].id, surveyed[a].id);
+  const auto [mean, worst] = SurveyErrors(out, surveyed);
   const SurveyModelScore* chosen = Chosen(out);
   std::printf("%s: anchors %.1f / %.1f cm mean / max from the survey, residual sigma %.2f cm, model %s\n", GetParam(),
               100.0 * mean, 100.0 * worst, 100.0 * out.diagnostics.after.robust_sigma,
@@ -454,17 +459,6 @@ TEST_P(SurveyRealData, MeetsIssueTargets) {
   std::printf("coverage %s: %d/%d within 1 sigma, %d/%d within 2 sigma\n", GetParam(), in1, n, in2, n);
   RecordProperty("coverage_1sigma", std::to_string(static_cast<double>(in1) / n));
   RecordProperty("coverage_2sigma", std::to_string(static_cast<double>(in2) / n));
-}
-
-// Mean and worst anchor error against the survey [m].
-std::pair<double, double> SurveyErrors(const SurveyOutput& out, const std::vector<io::AnchorPrior>& surveyed) {
-  double sum = 0.0, worst = 0.0;
-  for (std::size_t a = 0; a < surveyed.size(); ++a) {
-    const double e = (out.result.anchors[a].p_WA - surveyed[a].p_WA).norm();
-    sum += e;
-    worst = std::max(worst, e);
-  }
-  return {sum / static_cast<double>(surveyed.size()), worst};
 }
 
 TEST_P(SurveyRealData, TheAnisotropyFitsTheRangesWithoutMovingTheAnchorsAway) {

@@ -16,12 +16,12 @@ namespace quadsmc::calibration {
 
 struct AnchorEstimate {
   int id{};
-  Eigen::Vector3d p_WA{Eigen::Vector3d::Zero()};            ///< [m]
-  Eigen::Vector3d position_sigma{Eigen::Vector3d::Zero()};  ///< [m] 1-sigma (0 when held fixed)
-  /// measured range = true distance + range_bias [m]; nullopt when the run's
+  Eigen::Vector3d p_WA{Eigen::Vector3d::Zero()};              ///< [m]
+  Eigen::Vector3d position_sigma_m{Eigen::Vector3d::Zero()};  ///< [m] 1-sigma (0 when held fixed)
+  /// measured range = true distance + range_bias_m [m]; nullopt when the run's
   /// range model has no bias for this anchor.
-  std::optional<double> range_bias;
-  double range_bias_sigma{};  ///< [m]
+  std::optional<double> range_bias_m;
+  double range_bias_sigma_m{};  ///< [m]
 };
 
 /// Range model terms shared by all anchors, when estimated.
@@ -29,8 +29,8 @@ struct RangeModelEstimate {
   std::optional<double> scale;  ///< s in rho = (1 + s) d + b
   double scale_sigma{};
   /// Total tag lever arm (log.yaml value + estimated correction) [m].
-  std::optional<Eigen::Vector3d> tag_offset_B;
-  Eigen::Vector3d tag_offset_sigma{Eigen::Vector3d::Zero()};
+  std::optional<Eigen::Vector3d> tag_offset_B_m;
+  Eigen::Vector3d tag_offset_sigma_m{Eigen::Vector3d::Zero()};
   /// Robust 1-sigma (1.4826 MAD) of the range residuals after calibration [m]:
   /// the range noise a filter flying this site should assume (`export` takes
   /// it for the UWB noise). nullopt when the run had no range residuals.
@@ -42,10 +42,10 @@ struct RangeModelEstimate {
 };
 
 struct ImuEstimate {
-  std::optional<Eigen::Vector3d> gyro_bias;  ///< [rad/s]
-  Eigen::Vector3d gyro_bias_sigma{Eigen::Vector3d::Zero()};
-  std::optional<Eigen::Vector3d> accel_bias;  ///< [m/s^2]
-  Eigen::Vector3d accel_bias_sigma{Eigen::Vector3d::Zero()};
+  std::optional<Eigen::Vector3d> gyro_bias_radps;  ///< [rad/s]
+  Eigen::Vector3d gyro_bias_sigma_radps{Eigen::Vector3d::Zero()};
+  std::optional<Eigen::Vector3d> accel_bias_mps2;  ///< [m/s^2]
+  Eigen::Vector3d accel_bias_sigma_mps2{Eigen::Vector3d::Zero()};
   /// calibrated = matrix * (measured - bias); nullopt = identity assumed.
   std::optional<Eigen::Matrix3d> accel_matrix;
   std::optional<Eigen::Matrix3d> gyro_matrix;

@@ -45,8 +45,8 @@ std::vector<ImuStep> Steps(const std::vector<io::ImuSample>& imu, int from, int 
   std::vector<ImuStep> s;
   s.reserve(std::max(0, to - from));
   for (int k = from; k < to; ++k) {
-    s.push_back(
-        {0.5 * (imu[k].w_m_B + imu[k + 1].w_m_B), 0.5 * (imu[k].a_m_B + imu[k + 1].a_m_B), imu[k + 1].t - imu[k].t});
+    s.push_back({0.5 * (imu[k].w_m_B + imu[k + 1].w_m_B), 0.5 * (imu[k].a_m_B + imu[k + 1].a_m_B),
+                 imu[k + 1].t_s - imu[k].t_s});
   }
   return s;
 }
@@ -114,7 +114,7 @@ struct ImuNoise {
 ImuNoise EstimateImuNoise(const std::vector<io::ImuSample>& imu, double dt, const FlightOptions& opt) {
   const int n_imu = static_cast<int>(imu.size());
   int n_rest = 0;
-  while (n_rest < n_imu && imu[n_rest].t - imu.front().t < opt.initial_static_duration_s) ++n_rest;
+  while (n_rest < n_imu && imu[n_rest].t_s - imu.front().t_s < opt.initial_static_duration_s) ++n_rest;
   Eigen::Vector3d w_mean = Eigen::Vector3d::Zero(), a_mean = Eigen::Vector3d::Zero();
   for (int i = 0; i < n_rest; ++i) {
     w_mean += imu[i].w_m_B / n_rest;
@@ -144,15 +144,15 @@ ImuNoise EstimateImuNoise(const std::vector<io::ImuSample>& imu, double dt, cons
 // Keyframes on every `stride`-th IMU sample over the span covered by ranges.
 std::vector<Keyframe> PlaceKeyframes(const io::FlightLog& log, int stride, double keyframe_dt) {
   const auto& imu = log.imu;
-  const double t_lo = std::max(imu.front().t, log.uwb.front().t);
-  const double t_hi = std::min(imu.back().t, log.uwb.back().t);
+  const double t_lo = std::max(imu.front().t_s, log.uwb.front().t_s);
+  const double t_hi = std::min(imu.back().t_s, log.uwb.back().t_s);
   std::vector<Keyframe> kf;
   for (int i = 0; i < static_cast<int>(imu.size()); i += stride) {
-    if (imu[i].t < t_lo - keyframe_dt) continue;
-    if (imu[i].t > t_hi + keyframe_dt) break;
+    if (imu[i].t_s < t_lo - keyframe_dt) continue;
+    if (imu[i].t_s > t_hi + keyframe_dt) break;
     Keyframe k;
     k.imu_index = i;
-    k.t = imu[i].t;
+    k.t = imu[i].t_s;
     kf.push_back(k);
   }
   return kf;
@@ -167,19 +167,19 @@ std::vector<RangeObs> AttachRanges(const io::FlightLog& log, const std::vector<K
   std::vector<RangeObs> obs;
   int k = 0;
   for (const auto& u : log.uwb) {
-    if (u.t < kf.front().t || u.t >= kf.back().t) {
+    if (u.t_s < kf.front().t || u.t_s >= kf.back().t) {
       ++n_dropped;
       continue;
     }
-    while (k + 1 < n_kf && kf[k + 1].t <= u.t) ++k;
+    while (k + 1 < n_kf && kf[k + 1].t <= u.t_s) ++k;
     RangeObs o;
     o.keyframe = k;
     o.anchor = log.AnchorIndex(u.anchor);
-    o.range = u.range;
+    o.range = u.range_m;
     int m = kf[k].imu_index;
-    while (m + 1 < n_imu && imu[m + 1].t <= u.t) ++m;
+    while (m + 1 < n_imu && imu[m + 1].t_s <= u.t_s) ++m;
     o.steps = Steps(imu, kf[k].imu_index, m);
-    if (u.t > imu[m].t) o.steps.push_back({imu[m].w_m_B, imu[m].a_m_B, u.t - imu[m].t});
+    if (u.t_s > imu[m].t_s) o.steps.push_back({imu[m].w_m_B, imu[m].a_m_B, u.t_s - imu[m].t_s});
     obs.push_back(std::move(o));
   }
   return obs;
@@ -194,9 +194,9 @@ void InitialPositions(const io::FlightLog& log, std::vector<Keyframe>& kf) {
   std::size_t lo = 0;
   for (auto& k : kf) {
     std::vector<std::vector<double>> rs(log.anchors.size());
-    while (lo < log.uwb.size() && log.uwb[lo].t < k.t - 0.15) ++lo;
-    for (std::size_t i = lo; i < log.uwb.size() && log.uwb[i].t <= k.t + 0.15; ++i) {
-      rs[log.AnchorIndex(log.uwb[i].anchor)].push_back(log.uwb[i].range);
+    while (lo < log.uwb.size() && log.uwb[lo].t_s < k.t - 0.15) ++lo;
+    for (std::size_t i = lo; i < log.uwb.size() && log.uwb[i].t_s <= k.t + 0.15; ++i) {
+      rs[log.AnchorIndex(log.uwb[i].anchor)].push_back(log.uwb[i].range_m);
     }
     p = MultilaterateNear(rs, prior_p_WA, p);
     k.p_WB = p;
@@ -290,7 +290,7 @@ std::vector<double> RangeResiduals(const io::FlightLog& log, const FlightOptions
   for (std::size_t i = 0; i < obs.size(); ++i) {
     const auto& o = obs[i];
     const Keyframe& k = x.kf[o.keyframe];
-    FlightRangeFactor f(o.dq, o.dp, o.tau, log.meta.gravity, log.meta.tag_offset_B, o.range, 1.0);
+    FlightRangeFactor f(o.dq, o.dp, o.tau, log.meta.gravity_mps2, log.meta.tag_offset_B_m, o.range, 1.0);
     f(k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), x.p_WA[o.anchor].data(), x.BiasOf(opt.bias, o.anchor),
       x.dtag_B.data(), &e[i]);
   }
@@ -303,7 +303,7 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
                                              const std::vector<RangeObs>& obs, const ImuNoise& noise, double sigma,
                                              FlightState& x) {
   const auto& imu = log.imu;
-  const double g = log.meta.gravity;
+  const double g = log.meta.gravity_mps2;
   const int n_kf = static_cast<int>(x.kf.size());
   const int n_anchors = static_cast<int>(log.anchors.size());
   auto problem = std::make_unique<ceres::Problem>();
@@ -321,13 +321,13 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
   for (auto& k : x.kf) problem->SetManifold(k.q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
   for (const auto& o : obs) {
     Keyframe& k = x.kf[o.keyframe];
-    problem->AddResidualBlock(FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B, o.range, sigma),
+    problem->AddResidualBlock(FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B_m, o.range, sigma),
                               loss, k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), x.p_WA[o.anchor].data(),
                               x.BiasOf(opt.bias, o.anchor), x.dtag_B.data());
   }
   if (log.anchor_ranges) {
     for (const auto& r : *log.anchor_ranges) {
-      problem->AddResidualBlock(AnchorAnchorRangeResidual::Create(r.range, sigma), loss,
+      problem->AddResidualBlock(AnchorAnchorRangeResidual::Create(r.range_m, sigma), loss,
                                 x.p_WA[log.AnchorIndex(r.a)].data(), x.p_WA[log.AnchorIndex(r.b)].data(), &x.b_aa);
     }
   }
@@ -338,11 +338,11 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
     anchor_blocks.push_back(p);
     p_prior.push_back(log.anchors[a].p_WA);
     if (!problem->HasParameterBlock(p)) problem->AddParameterBlock(p, 3);
-    if (log.anchors[a].sigma <= 0.0) {
+    if (log.anchors[a].sigma_m <= 0.0) {
       problem->SetParameterBlockConstant(p);
     } else if (opt.anchor_prior_sigma_scale > 0.0) {
       problem->AddResidualBlock(
-          VectorPriorResidual<3>::Create(log.anchors[a].p_WA, log.anchors[a].sigma * opt.anchor_prior_sigma_scale),
+          VectorPriorResidual<3>::Create(log.anchors[a].p_WA, log.anchors[a].sigma_m * opt.anchor_prior_sigma_scale),
           nullptr, p);
     }
   }
@@ -544,24 +544,24 @@ void FillResult(const io::FlightLog& log, const FlightOptions& opt, const Flight
     AnchorEstimate e;
     e.id = log.anchors[a].id;
     e.p_WA = x.p_WA[a];
-    e.position_sigma = cov.Sigma(x.p_WA[a].data(), 3) * std::sqrt(tau[a]);
+    e.position_sigma_m = cov.Sigma(x.p_WA[a].data(), 3) * std::sqrt(tau[a]);
     if (opt.bias != BiasModel::kNone) {
       double* b = x.BiasOf(opt.bias, static_cast<int>(a));
-      e.range_bias = *b;
-      e.range_bias_sigma = cov.Sigma(b, 1)[0] * std::sqrt(opt.bias == BiasModel::kPerAnchor ? tau[a] : tau_mean);
+      e.range_bias_m = *b;
+      e.range_bias_sigma_m = cov.Sigma(b, 1)[0] * std::sqrt(opt.bias == BiasModel::kPerAnchor ? tau[a] : tau_mean);
     }
     res.anchors.push_back(e);
   }
   ImuEstimate ie;
-  ie.gyro_bias = x.b_g;
-  ie.gyro_bias_sigma = cov.Sigma(x.b_g.data(), 3);
-  ie.accel_bias = x.b_a;
-  ie.accel_bias_sigma = cov.Sigma(x.b_a.data(), 3);
+  ie.gyro_bias_radps = x.b_g;
+  ie.gyro_bias_sigma_radps = cov.Sigma(x.b_g.data(), 3);
+  ie.accel_bias_mps2 = x.b_a;
+  ie.accel_bias_sigma_mps2 = cov.Sigma(x.b_a.data(), 3);
   res.imu = ie;
   res.range_model.residual_sigma_m = diag.after.robust_sigma;
   if (opt.estimate_tag_offset) {
-    res.range_model.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
-    res.range_model.tag_offset_sigma = cov.Sigma(x.dtag_B.data(), 3);
+    res.range_model.tag_offset_B_m = log.meta.tag_offset_B_m + x.dtag_B;
+    res.range_model.tag_offset_sigma_m = cov.Sigma(x.dtag_B.data(), 3);
   }
 }
 
@@ -595,9 +595,9 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
     const auto& e = res.anchors[a];
     const auto& p = log.anchors[a].p_WA;
     m << std::setprecision(3) << "| " << e.id << " | " << p.x() << ", " << p.y() << ", " << p.z() << " | " << e.p_WA.x()
-      << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << std::setprecision(1) << 100 * e.position_sigma.x() << ", "
-      << 100 * e.position_sigma.y() << ", " << 100 * e.position_sigma.z() << " | " << 100 * (e.p_WA - p).norm() << " | "
-      << diag.outliers_per_anchor[a] << " |\n";
+      << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << std::setprecision(1) << 100 * e.position_sigma_m.x()
+      << ", " << 100 * e.position_sigma_m.y() << ", " << 100 * e.position_sigma_m.z() << " | "
+      << 100 * (e.p_WA - p).norm() << " | " << diag.outliers_per_anchor[a] << " |\n";
   }
   m.unsetf(std::ios::floatfield);
   m << std::setprecision(5);
@@ -605,16 +605,17 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
     << (opt.correlated_residuals ? ":" : " (off: white residuals assumed):");
   for (int a = 0; a < n_anchors; ++a) m << " " << res.anchors[a].id << ": " << diag.autocorrelation_time[a];
   m << "\n";
-  if (res.anchors[0].range_bias)
-    m << "\nRange bias (anchor " << res.anchors[0].id << "): " << *res.anchors[0].range_bias << " +- "
-      << res.anchors[0].range_bias_sigma << " m\n";
+  if (res.anchors[0].range_bias_m)
+    m << "\nRange bias (anchor " << res.anchors[0].id << "): " << *res.anchors[0].range_bias_m << " +- "
+      << res.anchors[0].range_bias_sigma_m << " m\n";
   const ImuEstimate& ie = *res.imu;
-  m << "\nGyro bias " << ie.gyro_bias->transpose() << " +- " << ie.gyro_bias_sigma.transpose()
-    << " rad/s\n\nAccel bias " << ie.accel_bias->transpose() << " +- " << ie.accel_bias_sigma.transpose() << " m/s^2\n";
+  m << "\nGyro bias " << ie.gyro_bias_radps->transpose() << " +- " << ie.gyro_bias_sigma_radps.transpose()
+    << " rad/s\n\nAccel bias " << ie.accel_bias_mps2->transpose() << " +- " << ie.accel_bias_sigma_mps2.transpose()
+    << " m/s^2\n";
   m << "\n## Solver\n\n" << diag.solver_summary << "\n\nSolve time " << diag.solve_seconds << " s.\n";
-  if (res.range_model.tag_offset_B) {
-    m << "\nTag offset (log.yaml + correction) " << res.range_model.tag_offset_B->transpose() << " +- "
-      << res.range_model.tag_offset_sigma.transpose() << " m\n";
+  if (res.range_model.tag_offset_B_m) {
+    m << "\nTag offset (log.yaml + correction) " << res.range_model.tag_offset_B_m->transpose() << " +- "
+      << res.range_model.tag_offset_sigma_m.transpose() << " m\n";
   }
   m << "\n## Model selection\n\n";
   if (diag.model_scores.empty()) {
@@ -666,7 +667,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   if (!coplanar.empty()) res.warnings.push_back(coplanar);
 
   std::vector<double> dts;
-  for (std::size_t i = 1; i < log.imu.size(); ++i) dts.push_back(log.imu[i].t - log.imu[i - 1].t);
+  for (std::size_t i = 1; i < log.imu.size(); ++i) dts.push_back(log.imu[i].t_s - log.imu[i - 1].t_s);
   const double dt = Median(dts);
   const ImuNoise noise = EstimateImuNoise(log.imu, dt, opt);
   if (!noise.rest_is_still) res.warnings.push_back("the log does not start at rest: the gyro bias starts at 0");
@@ -687,7 +688,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   const int half = std::max(1, static_cast<int>(std::lround(0.5 / (stride * dt))));  // 1 s smoothing window
   const std::vector<Eigen::Vector3d> ps = SmoothedPositions(x.kf, half);
   InitialVelocities(ps, x.kf);
-  InitialAttitudes(log.imu, ps, half, stride, log.meta.gravity, x.b_g, x.b_a, x.kf);
+  InitialAttitudes(log.imu, ps, half, stride, log.meta.gravity_mps2, x.b_g, x.b_a, x.kf);
 
   const int n_anchors = static_cast<int>(log.anchors.size());
   for (const auto& a : log.anchors) x.p_WA.push_back(a.p_WA);

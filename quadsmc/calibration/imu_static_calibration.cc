@@ -150,7 +150,7 @@ GyroBias GyroBiasFromIntervals(const std::vector<io::ImuSample>& imu, const std:
 // The median IMU period [s].
 double MedianPeriod(const std::vector<io::ImuSample>& imu, const std::string& file) {
   std::vector<double> dts;
-  for (std::size_t i = 1; i < imu.size(); ++i) dts.push_back(imu[i].t - imu[i - 1].t);
+  for (std::size_t i = 1; i < imu.size(); ++i) dts.push_back(imu[i].t_s - imu[i - 1].t_s);
   const double dt = Median(dts);
   if (!(dt > 0.0)) throw io::InputError(file, 0, "t", "IMU time stamps do not advance");
   return dt;
@@ -160,7 +160,7 @@ double MedianPeriod(const std::vector<io::ImuSample>& imu, const std::string& fi
 int MinimalRestSamples(const std::vector<io::ImuSample>& imu, const ImuStaticOptions& opt, const std::string& file) {
   const int n = static_cast<int>(imu.size());
   int n_min = 0;
-  while (n_min < n && imu[n_min].t - imu.front().t < opt.min_initial_rest_s) ++n_min;
+  while (n_min < n && imu[n_min].t_s - imu.front().t_s < opt.min_initial_rest_s) ++n_min;
   if (n_min < 20) {
     throw io::InputError(
         file, 0, "t", "min_initial_rest_s " + FormatDefault(opt.min_initial_rest_s) + " s holds fewer than 20 samples");
@@ -180,8 +180,8 @@ void CheckStillStart(const std::vector<io::ImuSample>& imu, const std::vector<do
     << " s have an accelerometer std of " << a_std_start << " m/s^2 (> " << kMaxRestAccelStd << ")";
   const int first = FirstStillStretch(level, n_min);
   if (first >= 0) {
-    s << "; the first still stretch of >= " << opt.min_initial_rest_s << " s begins at t = " << imu[first].t << " s ("
-      << imu[first].t - imu.front().t << " s in): trim the log to start there";
+    s << "; the first still stretch of >= " << opt.min_initial_rest_s << " s begins at t = " << imu[first].t_s << " s ("
+      << imu[first].t_s - imu.front().t_s << " s in): trim the log to start there";
   } else {
     s << "; no still stretch of >= " << opt.min_initial_rest_s << " s anywhere in the session";
   }
@@ -242,7 +242,7 @@ Eigen::Matrix3d IntegrateMotion(const std::vector<io::ImuSample>& imu, const std
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   for (int i = poses[k].end - 1; i < poses[k + 1].begin; ++i) {
     const Eigen::Vector3d w = M_g * (0.5 * (imu[i].w_m_B + imu[i + 1].w_m_B) - w_mean);
-    R = R * ExpSO3(Eigen::Vector3d(w * (imu[i + 1].t - imu[i].t)));
+    R = R * ExpSO3(Eigen::Vector3d(w * (imu[i + 1].t_s - imu[i].t_s)));
   }
   return R;
 }
@@ -270,7 +270,7 @@ std::string FitGyroMatrix(const std::vector<io::ImuSample>& imu, const std::vect
     std::vector<double> dts_k;
     for (int i = poses[k].end - 1; i <= poses[k + 1].begin; ++i) {
       w.push_back(imu[i].w_m_B);
-      if (i < poses[k + 1].begin) dts_k.push_back(imu[i + 1].t - imu[i].t);
+      if (i < poses[k + 1].begin) dts_k.push_back(imu[i + 1].t_s - imu[i].t_s);
     }
     problem.AddResidualBlock(GyroGravityResidual::Create(std::move(w), std::move(dts_k), w_mean, u[k], u[k + 1]),
                              nullptr, gm);
@@ -307,7 +307,7 @@ std::string ImuStaticReport(const io::FlightLog& log, const ImuStaticOptions& op
   m << "# quadsmc calibration report: imu-static\n\nLog: `" << log.folder << "`\n\n";
   m << "Model: calibrated = M (measured - b); accel M upper triangular (scale + non-orthogonality), gyro M general "
        "3x3 (scale + misalignment to the accel frame). Gravity g = "
-    << log.meta.gravity << " m/s^2.\n\n";
+    << log.meta.gravity_mps2 << " m/s^2.\n\n";
   m << "- initial rest: detected " << diag.initial_rest_s << " s (" << n_init << " samples; at least "
     << opt.min_initial_rest_s << " s required)\n";
   m << "- static poses: " << diag.intervals.size() << " (threshold " << diag.threshold_factor
@@ -318,10 +318,10 @@ std::string ImuStaticReport(const io::FlightLog& log, const ImuStaticOptions& op
     << diag.gyro_angle_rms_before * 180.0 / M_PI << " deg, after " << diag.gyro_angle_rms_after * 180.0 / M_PI
     << " deg\n\n";
   m << "## Estimates (1-sigma)\n\n";
-  m << "- gyro bias [rad/s]: " << est.gyro_bias->transpose() << " +- " << est.gyro_bias_sigma.transpose()
+  m << "- gyro bias [rad/s]: " << est.gyro_bias_radps->transpose() << " +- " << est.gyro_bias_sigma_radps.transpose()
     << " (mean over the " << diag.intervals.size() << " static intervals, " << diag.gyro_bias_samples
     << " samples; sigma = the larger of the white-noise and the between-interval standard errors)\n";
-  m << "- accel bias [m/s^2]: " << est.accel_bias->transpose() << " +- " << est.accel_bias_sigma.transpose()
+  m << "- accel bias [m/s^2]: " << est.accel_bias_mps2->transpose() << " +- " << est.accel_bias_sigma_mps2.transpose()
     << " (Jacobian covariance scaled by the residual variance)\n";
   if (est.accel_matrix) {
     m << "- accel matrix:\n\n```\n" << *est.accel_matrix << "\n```\n";
@@ -396,7 +396,7 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   const std::string file = log.folder.empty() ? "imu.csv" : log.folder + "/imu.csv";
   const auto& imu = log.imu;
   if (imu.size() < 100) throw io::InputError(file, 0, "", "IMU static calibration needs imu.csv (>= 100 samples)");
-  const double g = log.meta.gravity;
+  const double g = log.meta.gravity_mps2;
   ImuStaticOutput out;
   ImuStaticDiagnostics& diag = out.diagnostics;
   CalibrationResult& res = out.result;
@@ -410,15 +410,15 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   const std::vector<double> level = AccelVarianceLevel(imu, half);
   CheckStillStart(imu, level, n_min, opt, file);
   const InitialRest rest = ExtendInitialRest(level, n_min, half);
-  diag.initial_rest_s = imu[rest.n_init - 1].t - imu.front().t + dt;
+  diag.initial_rest_s = imu[rest.n_init - 1].t_s - imu.front().t_s + dt;
   const int min_samples = std::max(2, static_cast<int>(std::lround(opt.min_static_duration_s / dt)));
   ChooseStaticPoses(imu, level, rest.ref, min_samples, g, opt, file, diag);
 
   ImuEstimate est;
   const GyroBias gb = GyroBiasFromIntervals(imu, diag.intervals, half);
   const Eigen::Vector3d w_mean = gb.mean;
-  est.gyro_bias = gb.mean;
-  est.gyro_bias_sigma = gb.sigma;
+  est.gyro_bias_radps = gb.mean;
+  est.gyro_bias_sigma_radps = gb.sigma;
   diag.gyro_bias_samples = gb.samples;
   const AccelFit best = FitAccel(diag.intervals, g, opt, true);
   diag.accel_summary = best.summary;
@@ -428,8 +428,8 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   diag.accel_rms_after = best.rms;
   diag.accel_max_after = best.max_abs;
   const Eigen::Matrix3d M_a = AccelMatrix(best.m);
-  est.accel_bias = best.b_a;
-  est.accel_bias_sigma = best.cov.block<3, 3>(6, 6).diagonal().cwiseSqrt();
+  est.accel_bias_mps2 = best.b_a;
+  est.accel_bias_sigma_mps2 = best.cov.block<3, 3>(6, 6).diagonal().cwiseSqrt();
   if (opt.estimate_accel_matrix) est.accel_matrix = M_a;
   if (!best.cov_ok) res.warnings.push_back("accelerometer covariance could not be computed (rank deficient poses)");
 

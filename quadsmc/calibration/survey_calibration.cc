@@ -31,7 +31,7 @@ std::vector<AnisotropyProjection> AnisotropyProjections(const io::FlightLog& log
   std::vector<Eigen::Matrix<double, 4 + kAnisotropyTerms, 4 + kAnisotropyTerms>> M(
       n_anchors, Eigen::Matrix<double, 4 + kAnisotropyTerms, 4 + kAnisotropyTerms>::Zero());
   for (const auto& o : obs) {
-    const Eigen::Vector3d u = (o.p_WB + o.q_WB * log.meta.tag_offset_B - log.anchors[o.anchor].p_WA).normalized();
+    const Eigen::Vector3d u = (o.p_WB + o.q_WB * log.meta.tag_offset_B_m - log.anchors[o.anchor].p_WA).normalized();
     Eigen::Matrix<double, 4 + kAnisotropyTerms, 1> v;
     v << 1.0, u, Degree2Harmonics<double>(u);
     M[o.anchor] += v * v.transpose();
@@ -56,7 +56,7 @@ std::vector<TagHarmonicMean> TagHarmonicMeans(const io::FlightLog& log, const st
   std::vector<int> n(n_anchors, 0);
   for (const auto& o : obs) {
     const Eigen::Matrix3d R_WB = o.R_WB();
-    const Eigen::Vector3d u_A = (o.p_WB + R_WB * log.meta.tag_offset_B - log.anchors[o.anchor].p_WA).normalized();
+    const Eigen::Vector3d u_A = (o.p_WB + R_WB * log.meta.tag_offset_B_m - log.anchors[o.anchor].p_WA).normalized();
     m[o.anchor] += Degree2Harmonics<double>(Eigen::Vector3d(-(R_WB.transpose() * u_A)));
     ++n[o.anchor];
   }
@@ -77,7 +77,7 @@ double Predict(const Parameters& x, BiasModel m, const Eigen::Vector3d& tag_offs
 std::vector<double> Residuals(const Parameters& x, BiasModel m, const Eigen::Vector3d& tag_offset_B,
                               const std::vector<Observation>& obs) {
   std::vector<double> e(obs.size());
-  for (std::size_t i = 0; i < obs.size(); ++i) e[i] = obs[i].range - Predict(x, m, tag_offset_B, obs[i]);
+  for (std::size_t i = 0; i < obs.size(); ++i) e[i] = obs[i].range_m - Predict(x, m, tag_offset_B, obs[i]);
   return e;
 }
 
@@ -147,12 +147,12 @@ double HuberLoss(double z, double k) {
 // Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
 // holds two separate stretches of the path).
 std::vector<int> FoldOfEachRange(const io::FlightLog& log, const std::vector<Observation>& obs, int k_folds) {
-  const double t0 = log.uwb[obs.front().uwb_row].t, t1 = log.uwb[obs.back().uwb_row].t;
+  const double t0 = log.uwb[obs.front().uwb_row].t_s, t1 = log.uwb[obs.back().uwb_row].t_s;
   const double span = std::max(t1 - t0, 1e-9);
   std::vector<int> fold(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) {
     const int block =
-        std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (log.uwb[obs[i].uwb_row].t - t0) / span));
+        std::min(2 * k_folds - 1, static_cast<int>(2 * k_folds * (log.uwb[obs[i].uwb_row].t_s - t0) / span));
     fold[i] = block % k_folds;
   }
   return fold;
@@ -172,7 +172,7 @@ double CommonRangeSigma(const io::FlightLog& log, const SurveyOptions& opt, cons
   rich.estimate_tag_offset = richest.tag_offset;
   rich.estimate_anisotropy = richest.anisotropy;
   SurveyProblem(log, rich, obs, sigma_prior).Solve(x_rich, opt.max_iterations);
-  return std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B, obs)).robust_sigma, 1e-3);
+  return std::max(Summarise(Residuals(x_rich, rich.bias, log.meta.tag_offset_B_m, obs)).robust_sigma, 1e-3);
 }
 
 // Candidate c's start: the richest solution with the blocks c does not
@@ -203,7 +203,7 @@ std::vector<double> HeldOutLosses(const io::FlightLog& log, const SurveyOptions&
   oc.estimate_anisotropy = c.anisotropy;
   const SurveyProblem problem(log, oc, obs, sigma);
   problem.Solve(x, opt.max_iterations);
-  c.range_sigma_m = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B, obs)).robust_sigma;
+  c.range_sigma_m = Summarise(Residuals(x, oc.bias, log.meta.tag_offset_B_m, obs)).robust_sigma;
   const std::vector<double> e = LeaveFoldOutResiduals(problem, x, obs, fold, k_folds);
   std::vector<double> loss(obs.size());
   double sum = 0.0;
@@ -316,13 +316,13 @@ std::vector<Observation> PairRangesWithTruth(const io::FlightLog& log, double ma
   obs.reserve(log.uwb.size());
   for (std::size_t k = 0; k < log.uwb.size(); ++k) {
     const io::UwbRange& u = log.uwb[k];
-    const auto pose = truth.At(u.t);
+    const auto pose = truth.At(u.t_s);
     if (!pose) {
       ++diag.n_ranges_dropped_truth_gap;
       continue;
     }
     obs.push_back(
-        {log.AnchorIndex(u.anchor), static_cast<int>(k), pose->p_WB, Eigen::Quaterniond(pose->R_WB), u.range});
+        {log.AnchorIndex(u.anchor), static_cast<int>(k), pose->p_WB, Eigen::Quaterniond(pose->R_WB), u.range_m});
   }
   diag.n_ranges_used = static_cast<int>(obs.size());
   if (obs.size() < 10 * log.anchors.size()) {
@@ -373,7 +373,7 @@ FinalFit FitModel(const io::FlightLog& log, const SurveyOptions& opt, const std:
   fit.sigma = sigma_prior;
   for (int pass = 0; pass < (auto_sigma ? 2 : 1); ++pass) {
     if (pass == 1) {
-      const ResidualStats s = Summarise(Residuals(x, opt.bias, log.meta.tag_offset_B, obs));
+      const ResidualStats s = Summarise(Residuals(x, opt.bias, log.meta.tag_offset_B_m, obs));
       fit.sigma = std::max(s.robust_sigma, 1e-3);
     }
     fit.problem = std::make_unique<SurveyProblem>(log, opt, obs, fit.sigma);
@@ -436,7 +436,7 @@ std::vector<Eigen::Vector3d> FillResidualDiagnostics(const io::FlightLog& log, c
       ++diag.anchors[a].n_outliers;
       diag.anchors[a].outlier_lines.push_back(log.uwb[obs[i].uwb_row].line);
     }
-    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].q_WB * (log.meta.tag_offset_B + x.dtag_B);
+    const Eigen::Vector3d p_WT = obs[i].p_WB + obs[i].q_WB * (log.meta.tag_offset_B_m + x.dtag_B);
     los[a] += (x.p_WA[a] - p_WT).normalized();
   }
   for (int a = 0; a < n_anchors; ++a) {
@@ -459,7 +459,7 @@ std::vector<Eigen::Vector3d> FillResidualDiagnostics(const io::FlightLog& log, c
 void AddCentredFieldBias(const SurveyOptions& opt, Parameters& x, const JacobianCovariance& jc, int a,
                          AnchorEstimate& est) {
   const TagHarmonicMean& m = x.m_T[a];
-  est.range_bias = est.range_bias.value_or(0.0) - x.c_T.dot(m);
+  est.range_bias_m = est.range_bias_m.value_or(0.0) - x.c_T.dot(m);
   const auto ic = jc.offset.find(x.c_T.data());
   if (ic == jc.offset.end()) return;
   const int n = static_cast<int>(jc.C.rows());
@@ -469,7 +469,7 @@ void AddCentredFieldBias(const SurveyOptions& opt, Parameters& x, const Jacobian
     const auto ib = jc.offset.find(BiasBlock(x, opt.bias, a));
     if (ib != jc.offset.end()) grad[ib->second] = 1.0;
   }
-  est.range_bias_sigma = std::sqrt(std::max(grad.dot(jc.C * grad), 0.0));
+  est.range_bias_sigma_m = std::sqrt(std::max(grad.dot(jc.C * grad), 0.0));
 }
 
 AnchorEstimate EstimateOfAnchor(const io::FlightLog& log, const SurveyOptions& opt, Parameters& x,
@@ -478,16 +478,16 @@ AnchorEstimate EstimateOfAnchor(const io::FlightLog& log, const SurveyOptions& o
   AnchorEstimate est;
   est.id = log.anchors[a].id;
   est.p_WA = x.p_WA[a];
-  for (int k = 0; k < 3; ++k) est.position_sigma[k] = jc.Sigma(x.p_WA[a].data(), k);
+  for (int k = 0; k < 3; ++k) est.position_sigma_m[k] = jc.Sigma(x.p_WA[a].data(), k);
   if (no_ranges) {
     // Not in the problem: the estimate is the prior, and so is its sigma.
-    est.position_sigma.setConstant(log.anchors[a].sigma);
+    est.position_sigma_m.setConstant(log.anchors[a].sigma_m);
     warnings.push_back("anchor " + std::to_string(est.id) + ": no usable ranges, left at its prior");
   }
   if (opt.bias != BiasModel::kNone) {
     const double* b = BiasBlock(x, opt.bias, a);
-    est.range_bias = *b;
-    est.range_bias_sigma = jc.Sigma(b, 0);
+    est.range_bias_m = *b;
+    est.range_bias_sigma_m = jc.Sigma(b, 0);
   }
   if (opt.estimate_anisotropy) AddCentredFieldBias(opt, x, jc, a, est);
   return est;
@@ -512,8 +512,8 @@ double BiasLosCorrelation(const SurveyOptions& opt, Parameters& x, const Jacobia
 // geometry rules.
 void AddObservabilityWarnings(const io::AnchorPrior& prior, const SurveyOptions& opt, const AnchorEstimate& est,
                               const AnchorDiagnostics& d, bool cov_ok, std::vector<std::string>& warnings) {
-  if (cov_ok && prior.sigma > 0.0) {
-    const Eigen::Vector3d& s = est.position_sigma;
+  if (cov_ok && prior.sigma_m > 0.0) {
+    const Eigen::Vector3d& s = est.position_sigma_m;
     const double horiz = 0.5 * (s.x() + s.y());
     if (s.z() > 0.05 && s.z() > 3.0 * horiz) {
       std::ostringstream w;
@@ -521,7 +521,7 @@ void AddObservabilityWarnings(const io::AnchorPrior& prior, const SurveyOptions&
         << " m vs horizontal " << horiz << " m)";
       warnings.push_back(w.str());
     }
-    const double prior_sigma = prior.sigma * opt.anchor_prior_sigma_scale;
+    const double prior_sigma = prior.sigma_m * opt.anchor_prior_sigma_scale;
     if (opt.anchor_prior_sigma_scale > 0.0 && s.maxCoeff() > 0.7 * prior_sigma) {
       std::ostringstream w;
       w << std::setprecision(3) << "anchor " << d.id << ": position sigma " << s.maxCoeff()
@@ -550,8 +550,8 @@ void FillRangeModel(const io::FlightLog& log, const SurveyOptions& opt, const Pa
     rm.scale_sigma = sigma_of(&x.scale, 0);
   }
   if (opt.estimate_tag_offset) {
-    rm.tag_offset_B = log.meta.tag_offset_B + x.dtag_B;
-    for (int k = 0; k < 3; ++k) rm.tag_offset_sigma[k] = sigma_of(x.dtag_B.data(), k);
+    rm.tag_offset_B_m = log.meta.tag_offset_B_m + x.dtag_B;
+    for (int k = 0; k < 3; ++k) rm.tag_offset_sigma_m[k] = sigma_of(x.dtag_B.data(), k);
   }
   if (opt.estimate_anisotropy) {
     rm.tag_anisotropy_B_m = x.c_T;
@@ -631,7 +631,7 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
 
   const std::vector<Observation> obs = PairRangesWithTruth(log, opt.max_truth_gap_s, diag);
   Parameters x = PriorParameters(log, obs);
-  const std::vector<double> e_before = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
+  const std::vector<double> e_before = Residuals(x, opt.bias, log.meta.tag_offset_B_m, obs);
   diag.before = Summarise(e_before);
 
   // Range sigma: user-given, or estimated. The first solve uses the robust
@@ -650,7 +650,7 @@ SurveyOutput RunSurveyCalibration(const io::FlightLog& log, const SurveyOptions&
   diag.solver_summary = fit.outcome.summary;
   if (!fit.outcome.usable) throw std::runtime_error("survey calibration: solver failed: " + fit.outcome.summary);
 
-  const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B, obs);
+  const std::vector<double> e_after = Residuals(x, opt.bias, log.meta.tag_offset_B_m, obs);
   const JacobianCovariance jc = CorrelatedCovariance(log, opt, obs, e_after, fit, x, diag);
   if (!jc.ok) {
     res.warnings.push_back(

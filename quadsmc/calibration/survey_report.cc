@@ -98,7 +98,8 @@ void WarningsSection(std::ostream& m, const CalibrationResult& r) {
 }
 
 // Prior against estimate per anchor, then the shared range-model terms.
-void AnchorsSection(std::ostream& m, const io::FlightLog& log, const SurveyOptions& opt, const SurveyDiagnostics& d, const CalibrationResult& r) {
+void AnchorsSection(std::ostream& m, const io::FlightLog& log, const SurveyOptions& opt, const SurveyDiagnostics& d,
+                    const CalibrationResult& r) {
   m << "\n## Anchors: prior vs estimate\n\n1-sigma from the Jacobian at the solution, each anchor's ranges weighted by "
        "1 / tau (tau = integrated autocorrelation time of its residuals, in ranges):";
   for (std::size_t a = 0; a < d.autocorrelation_time.size(); ++a) {
@@ -111,11 +112,12 @@ void AnchorsSection(std::ostream& m, const io::FlightLog& log, const SurveyOptio
     const auto& e = r.anchors[a];
     const auto& p = log.anchors[a];
     m << std::fixed << std::setprecision(3);
-    m << "| " << e.id << " | " << p.p_WA.x() << ", " << p.p_WA.y() << ", " << p.p_WA.z() << " | " << p.sigma << " | "
-      << e.p_WA.x() << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << Cm(e.position_sigma.x()) << ", "
-      << Cm(e.position_sigma.y()) << ", " << Cm(e.position_sigma.z()) << " | " << Cm((e.p_WA - p.p_WA).norm()) << " | ";
-    if (e.range_bias) {
-      m << Cm(*e.range_bias) << " +- " << Cm(e.range_bias_sigma);
+    m << "| " << e.id << " | " << p.p_WA.x() << ", " << p.p_WA.y() << ", " << p.p_WA.z() << " | " << p.sigma_m << " | "
+      << e.p_WA.x() << ", " << e.p_WA.y() << ", " << e.p_WA.z() << " | " << Cm(e.position_sigma_m.x()) << ", "
+      << Cm(e.position_sigma_m.y()) << ", " << Cm(e.position_sigma_m.z()) << " | " << Cm((e.p_WA - p.p_WA).norm())
+      << " | ";
+    if (e.range_bias_m) {
+      m << Cm(*e.range_bias_m) << " +- " << Cm(e.range_bias_sigma_m);
     } else {
       m << "-";
     }
@@ -125,16 +127,17 @@ void AnchorsSection(std::ostream& m, const io::FlightLog& log, const SurveyOptio
   m << std::setprecision(6);
   if (r.range_model.scale)
     m << "\nRange scale s = " << *r.range_model.scale << " +- " << r.range_model.scale_sigma << "\n";
-  if (r.range_model.tag_offset_B) {
-    const auto& t = *r.range_model.tag_offset_B;
-    const auto& s = r.range_model.tag_offset_sigma;
+  if (r.range_model.tag_offset_B_m) {
+    const auto& t = *r.range_model.tag_offset_B_m;
+    const auto& s = r.range_model.tag_offset_sigma_m;
     m << "\nTag offset tag_offset_B (log.yaml + correction) = [" << Cm(t.x()) << ", " << Cm(t.y()) << ", " << Cm(t.z())
       << "] cm +- [" << Cm(s.x()) << ", " << Cm(s.y()) << ", " << Cm(s.z()) << "] cm\n";
   }
 }
 
 // The fitted direction-dependent fields, when estimated.
-void AnisotropySection(std::ostream& m, const SurveyOptions& opt, const SurveyDiagnostics& d, const CalibrationResult& r) {
+void AnisotropySection(std::ostream& m, const SurveyOptions& opt, const SurveyDiagnostics& d,
+                       const CalibrationResult& r) {
   if (opt.estimate_anisotropy) {
     m << "\n## Antenna anisotropy\n\nRMS over all directions of the fitted direction-dependent bias, and the share "
          "of its prior uncertainty the data removed (0: never seen, the field stays at its prior of zero; 1: fully "
@@ -167,7 +170,6 @@ void ResidualsSection(std::ostream& m, const SurveyOptions& opt, const SurveyDia
   }
   row("all", d.before, d.after, total_out);
   m << "\nOutlier: |e - median| > " << opt.outlier_sigmas << " x 1.48MAD after calibration.\n";
-
 }
 
 // Residual histograms and the outliers' uwb.csv lines.

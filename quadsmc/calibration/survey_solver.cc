@@ -84,7 +84,7 @@ SurveyProblem::SurveyProblem(const io::FlightLog& log, const SurveyOptions& opt,
   bias_col_.assign(n_anchors, -1);
   c_A_col_.assign(n_anchors, -1);
   for (int a = 0; a < n_anchors; ++a) {
-    if (n_ranges[a] > 0 && log.anchors[a].sigma > 0.0) {
+    if (n_ranges[a] > 0 && log.anchors[a].sigma_m > 0.0) {
       anchor_col_[a] = dim_;
       dim_ += 3;
     }
@@ -117,7 +117,7 @@ RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o
   const int a = o.anchor;
   const int ib = opt_.bias == BiasModel::kShared ? 0 : a;
   const Eigen::Matrix3d R_WB = o.R_WB();
-  const Eigen::Vector3d p_WT = o.p_WB + R_WB * (log_.meta.tag_offset_B + x.dtag_B);
+  const Eigen::Vector3d p_WT = o.p_WB + R_WB * (log_.meta.tag_offset_B_m + x.dtag_B);
   const Eigen::Vector3d d_W = p_WT - x.p_WA[a];
   const double d = d_W.norm();
   const Eigen::Vector3d u = d_W / d;  // anchor -> tag, W
@@ -142,7 +142,7 @@ RangeRow SurveyProblem::Row(const SurveyParameters& x, const RangeObservation& o
   }
   RangeRow row;
   const double inv_s = 1.0 / sigma_;
-  row.r = (o.range - m) * inv_s;
+  row.r = (o.range_m - m) * inv_s;
   if (anchor_col_[a] >= 0) {
     for (int k = 0; k < 3; ++k) Push(row, anchor_col_[a] + k, G[k] * inv_s);
   }
@@ -192,7 +192,7 @@ void SurveyProblem::AddPriors(const SurveyParameters& x, double* cost, Eigen::Ma
   if (opt_.anchor_prior_sigma_scale > 0.0) {
     for (int a = 0; a < n_anchors; ++a) {
       prior(anchor_col_[a], x.p_WA[a].data(), 3, log_.anchors[a].p_WA.data(),
-            log_.anchors[a].sigma * opt_.anchor_prior_sigma_scale);
+            log_.anchors[a].sigma_m * opt_.anchor_prior_sigma_scale);
     }
   }
   for (int a = 0; a < n_anchors; ++a) prior(bias_col_[a], &x.bias[a], 1, nullptr, opt_.bias_prior_sigma_m);

@@ -31,7 +31,7 @@ struct RangeObservation {
   int uwb_row{};  ///< index into log.uwb (its time and uwb.csv line)
   Eigen::Vector3d p_WB{Eigen::Vector3d::Zero()};
   Eigen::Quaterniond q_WB{Eigen::Quaterniond::Identity()};  ///< body to world, unit
-  double range{};                                           ///< [m]
+  double range_m{};                                         ///< [m]
   Eigen::Matrix3d R_WB() const { return q_WB.toRotationMatrix(); }
 };
 

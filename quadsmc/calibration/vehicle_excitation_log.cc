@@ -82,7 +82,7 @@ ExcitationFlight FlyExcitationScenario(const Scenario& scenario, const Excitatio
 
   MotionCaptureNoise noise(o);
   for (auto& pose : *f.log.truth) {
-    const TruthRow noisy = noise.Apply(TruthRow{pose.t, pose.p_WB, pose.q_WB});
+    const TruthRow noisy = noise.Apply(TruthRow{pose.t_s, pose.p_WB, pose.q_WB});
     pose.p_WB = noisy.p_WB;
     pose.q_WB = noisy.q_WB;
   }

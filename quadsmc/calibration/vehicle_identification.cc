@@ -368,7 +368,7 @@ void FillVehicle(const Params& x, const io::FlightLog& log, const VehicleIdOptio
     }
   }
   v.yaw_moment_per_thrust_m = x.k_q[0];
-  v.gravity_mps2 = log.meta.gravity;
+  v.gravity_mps2 = log.meta.gravity_mps2;
   // The lag goes into the vehicle only when the flight resolved it; a guess
   // at the prior would put a lag the data never showed into every tuning run.
   const IdentifiedParameter* tau_p = out.Find("motor_time_constant_s");
@@ -445,7 +445,7 @@ VehicleIdentification RunVehicleIdentification(const io::FlightLog& log, const V
   }
   Params x;
   const PriorModel pm =
-      MakePriors(w, log.meta.gravity, *log.meta.arm_length_m, *log.meta.yaw_moment_per_thrust_m, o, x);
+      MakePriors(w, log.meta.gravity_mps2, *log.meta.arm_length_m, *log.meta.yaw_moment_per_thrust_m, o, x);
   const Fit fit = SolveInPasses(w, cmd, log, s.smooth_s, pm.priors, x, o);
   JacobianCovariance cov = WindowCovariance(fit, pm.priors, x, o);
   AddVelocityNoiseDilution(w.force, *log.truth, s.h_s, x, o, cov);

@@ -14,9 +14,9 @@ namespace {
 bool WindowUsable(const std::vector<io::ImuSample>& imu, std::size_t i, std::size_t j, const HeldCommands& cmd,
                   const WindowSampling& s) {
   bool ok = true;
-  for (std::size_t k = i; k <= j; ++k) ok = ok && (imu[k + 1].t - imu[k].t) < 3.0 * s.dt_imu_s;
-  const double m1 = 0.5 * (imu[j].t + imu[j + 1].t);
-  return ok && cmd.Covers(imu[i].t - s.smooth_s, m1 + s.smooth_s);
+  for (std::size_t k = i; k <= j; ++k) ok = ok && (imu[k + 1].t_s - imu[k].t_s) < 3.0 * s.dt_imu_s;
+  const double m1 = 0.5 * (imu[j].t_s + imu[j + 1].t_s);
+  return ok && cmd.Covers(imu[i].t_s - s.smooth_s, m1 + s.smooth_s);
 }
 
 // The force window over samples [i, j); nullopt where the pose is missing.
@@ -29,8 +29,8 @@ std::optional<ForceWindow> ForceWindowOver(const std::vector<io::ImuSample>& imu
   f.A.setZero();
   const int n = s.n;
   for (std::size_t k = i; k < j; ++k) {
-    const auto p = pose.At(imu[k].t);
-    const auto v = PoseVelocity(pose, 0.5 * (imu[k].t + imu[k + 1].t), s.h_s);
+    const auto p = pose.At(imu[k].t_s);
+    const auto v = PoseVelocity(pose, 0.5 * (imu[k].t_s + imu[k + 1].t_s), s.h_s);
     if (!p || !v) return std::nullopt;
     f.a_mean += imu[k].a_m_B / n;
     if (drag_in_body_frame) {
@@ -44,24 +44,24 @@ std::optional<ForceWindow> ForceWindowOver(const std::vector<io::ImuSample>& imu
       f.v_mean += *v / n;
     }
   }
-  f.t0 = imu[i].t;
-  f.t1 = imu[j].t;
+  f.t0 = imu[i].t_s;
+  f.t1 = imu[j].t_s;
   return f;
 }
 
 // The moment window over samples [i, j]. Gyro samples are rates averaged over
 // their interval: placed at its middle.
 MomentWindow MomentWindowOver(const std::vector<io::ImuSample>& imu, std::size_t i, std::size_t j) {
-  const double m0 = 0.5 * (imu[i].t + imu[i + 1].t), m1 = 0.5 * (imu[j].t + imu[j + 1].t);
+  const double m0 = 0.5 * (imu[i].t_s + imu[i + 1].t_s), m1 = 0.5 * (imu[j].t_s + imu[j + 1].t_s);
   MomentWindow m;
   m.dw_rate = (imu[j].w_m_B - imu[i].w_m_B) / (m1 - m0);
   m.P.setZero();
   m.w_mean.setZero();
   double wsum = 0.0;
   for (std::size_t k = i; k <= j; ++k) {
-    const double mk_prev = k == i ? m0 : 0.5 * (imu[k - 1].t + imu[k].t);
-    const double mk = 0.5 * (imu[k].t + imu[k + 1].t);
-    const double mk_next = k == j ? m1 : 0.5 * (imu[k + 1].t + imu[k + 2].t);
+    const double mk_prev = k == i ? m0 : 0.5 * (imu[k - 1].t_s + imu[k].t_s);
+    const double mk = 0.5 * (imu[k].t_s + imu[k + 1].t_s);
+    const double mk_next = k == j ? m1 : 0.5 * (imu[k + 1].t_s + imu[k + 2].t_s);
     const double wk = 0.5 * ((k == i ? 0.0 : mk - mk_prev) + (k == j ? 0.0 : mk_next - mk));  // trapezoid
     m.P += wk * imu[k].w_m_B * imu[k].w_m_B.transpose();
     m.w_mean += wk * imu[k].w_m_B;
@@ -115,17 +115,17 @@ void LineariseLagged(const std::vector<io::MotorCommand>& motors, double period,
 
 HeldCommands::HeldCommands(const std::vector<io::MotorCommand>& c)
     : c_(c), cum_(c.size() + 1, Eigen::Vector4d::Zero()) {
-  for (std::size_t k = 0; k + 1 < c.size(); ++k) cum_[k + 1] = cum_[k] + c[k].thrust_N * (c[k + 1].t - c[k].t);
+  for (std::size_t k = 0; k + 1 < c.size(); ++k) cum_[k + 1] = cum_[k] + c[k].thrust_N * (c[k + 1].t_s - c[k].t_s);
   std::vector<double> dt;
-  for (std::size_t k = 0; k + 1 < c.size(); ++k) dt.push_back(c[k + 1].t - c[k].t);
+  for (std::size_t k = 0; k + 1 < c.size(); ++k) dt.push_back(c[k + 1].t_s - c[k].t_s);
   period_ = dt.empty() ? 0.0 : Median(dt);
 }
 
 Eigen::Vector4d HeldCommands::Cumulative(double t) const {
   const auto it =
-      std::upper_bound(c_.begin(), c_.end(), t, [](double x, const io::MotorCommand& m) { return x < m.t; });
+      std::upper_bound(c_.begin(), c_.end(), t, [](double x, const io::MotorCommand& m) { return x < m.t_s; });
   const std::size_t k = static_cast<std::size_t>(it - c_.begin()) - 1;
-  return cum_[k] + c_[k].thrust_N * (t - c_[k].t);
+  return cum_[k] + c_[k].thrust_N * (t - c_[k].t_s);
 }
 
 // The ZOH solution T_app(t_k + s) = T_k + (T_app(t_k) - T_k) exp(-s / tau);
@@ -134,7 +134,7 @@ std::vector<io::MotorCommand> LaggedCommands(const std::vector<io::MotorCommand>
   std::vector<io::MotorCommand> out = c;
   Eigen::Vector4d x = c.front().thrust_N;
   for (std::size_t k = 0; k < c.size(); ++k) {
-    const double dt = k + 1 < c.size() ? c[k + 1].t - c[k].t : period_s;
+    const double dt = k + 1 < c.size() ? c[k + 1].t_s - c[k].t_s : period_s;
     const Eigen::Vector4d& target = c[k].thrust_N;
     if (dt <= 0.0) continue;
     const double a = std::exp(-dt / tau_s);
@@ -147,8 +147,9 @@ std::vector<io::MotorCommand> LaggedCommands(const std::vector<io::MotorCommand>
 WindowSampling MeasureSampling(const io::FlightLog& log, const HeldCommands& cmd, const VehicleIdOptions& o,
                                const std::string& dir) {
   std::vector<double> imu_dt, pose_dt;
-  for (std::size_t k = 0; k + 1 < log.imu.size(); ++k) imu_dt.push_back(log.imu[k + 1].t - log.imu[k].t);
-  for (std::size_t k = 0; k + 1 < log.truth->size(); ++k) pose_dt.push_back((*log.truth)[k + 1].t - (*log.truth)[k].t);
+  for (std::size_t k = 0; k + 1 < log.imu.size(); ++k) imu_dt.push_back(log.imu[k + 1].t_s - log.imu[k].t_s);
+  for (std::size_t k = 0; k + 1 < log.truth->size(); ++k)
+    pose_dt.push_back((*log.truth)[k + 1].t_s - (*log.truth)[k].t_s);
   WindowSampling s;
   s.dt_imu_s = Median(imu_dt);
   s.dt_pose_s = Median(pose_dt);

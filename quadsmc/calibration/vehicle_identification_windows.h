@@ -28,9 +28,9 @@ class HeldCommands {
   /// Keeps a reference to `c` (at least one command, times never decreasing).
   explicit HeldCommands(const std::vector<io::MotorCommand>& c);
 
-  double start() const { return c_.front().t; }
+  double start() const { return c_.front().t_s; }
   /// The last command is held for one median period, not indefinitely.
-  double end() const { return c_.back().t + period_; }
+  double end() const { return c_.back().t_s + period_; }
   double period() const { return period_; }  ///< [s] median spacing of the commands
 
   /// Integral of the held commands from start() to t (start() <= t <= end()) [N s].

@@ -61,7 +61,7 @@ class MedianAboveCheck {
 // Ranges in millimetres (or centimetres) show up as an implausible median.
 [[noreturn]] void FailRangeMagnitude(double median, const std::string& path, int line, const std::string& field) {
   std::ostringstream s;
-  s << "median range is " << median << " m (> " << kMaxPlausibleMedianRange
+  s << "median range is " << median << " m (> " << kMaxPlausibleMedianRange_m
     << " m): ranges must be in metres, not millimetres";
   throw InputError(path, line, field, s.str());
 }
@@ -96,7 +96,7 @@ bool ForEachMotorRow(const std::string& p, const std::string& log_yaml, const Lo
   while (t.Next()) {
     const auto& r = t.row();
     MotorCommand c;
-    c.t = r[0];
+    c.t_s = r[0];
     c.line = t.line();
     const Eigen::Vector4d v(r[1], r[2], r[3], r[4]);
     if (use_u) {
@@ -118,7 +118,7 @@ bool ForEachMotorRow(const std::string& p, const std::string& log_yaml, const Lo
 // motors.csv checked, its rows kept in `out` if given.
 void ReadMotors(const std::string& p, const std::string& log_yaml, const LogMetadata& meta,
                 std::vector<MotorCommand>* out) {
-  MedianAboveCheck magnitude(kMaxPlausibleMotorThrust);
+  MedianAboveCheck magnitude(kMaxPlausibleMotorThrust_N);
   int first_line = 0;
   const bool use_u = ForEachMotorRow(p, log_yaml, meta, [&](const MotorCommand& c) {
     if (first_line == 0) first_line = c.line;
@@ -132,7 +132,7 @@ void ReadMotors(const std::string& p, const std::string& log_yaml, const LogMeta
     for (int k = 0; k < 4; ++k) all.push_back(std::abs(c.thrust_N[k]));
   });
   std::ostringstream s;
-  s << "median motor thrust is " << Median(std::move(all)) << " N (> " << kMaxPlausibleMotorThrust
+  s << "median motor thrust is " << Median(std::move(all)) << " N (> " << kMaxPlausibleMotorThrust_N
     << " N): commands must be thrusts in newtons, not PWM microseconds or grams";
   throw InputError(p, first_line, use_u ? "u1" : "T1", s.str());
 }
@@ -144,19 +144,19 @@ void ForEachUwbRow(const std::string& p, const FlightLog& log, const std::functi
   std::vector<UwbRange> same_time;  // the rows of the current time stamp
   while (t.Next()) {
     UwbRange u;
-    u.t = t.row()[0];
+    u.t_s = t.row()[0];
     u.anchor = ToId(t.row()[1], t, "anchor");
-    u.range = t.row()[2];
+    u.range_m = t.row()[2];
     u.line = t.line();
     if (log.AnchorIndex(u.anchor) < 0) {
       throw InputError(p, u.line, "anchor", "anchor id " + std::to_string(u.anchor) + " is not in anchors.yaml");
     }
-    CheckRange(u.range, p, u.line, "range");
-    if (!same_time.empty() && same_time.back().t != u.t) same_time.clear();
+    CheckRange(u.range_m, p, u.line, "range");
+    if (!same_time.empty() && same_time.back().t_s != u.t_s) same_time.clear();
     for (auto prev = same_time.rbegin(); prev != same_time.rend(); ++prev) {
       if (prev->anchor == u.anchor) {
         throw InputError(p, u.line, "anchor",
-                         "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t) +
+                         "anchor " + std::to_string(u.anchor) + " ranged twice at t = " + ExactNumber(u.t_s) +
                              " s (line " + std::to_string(prev->line) + "): a repeated row");
       }
     }
@@ -166,15 +166,15 @@ void ForEachUwbRow(const std::string& p, const FlightLog& log, const std::functi
 }
 
 void ReadUwb(const std::string& p, FlightLog& log, bool keep) {
-  MedianAboveCheck magnitude(kMaxPlausibleMedianRange);
+  MedianAboveCheck magnitude(kMaxPlausibleMedianRange_m);
   if (keep) log.uwb.reserve(CsvRowCountBound(p, 3));
   ForEachUwbRow(p, log, [&](const UwbRange& u) {
-    magnitude.Add(u.range, u.line);
+    magnitude.Add(u.range_m, u.line);
     if (keep) log.uwb.push_back(u);
   });
   if (!magnitude.Failed()) return;
   std::vector<double> ranges;
-  ForEachUwbRow(p, log, [&](const UwbRange& u) { ranges.push_back(u.range); });
+  ForEachUwbRow(p, log, [&](const UwbRange& u) { ranges.push_back(u.range_m); });
   FailRangeMagnitude(Median(std::move(ranges)), p, magnitude.first_line(), "range");
 }
 
@@ -185,7 +185,7 @@ void ReadImu(const std::string& p, FlightLog& log, bool keep) {
     if (!keep) continue;
     const auto& r = t.row();
     ImuSample s;
-    s.t = r[0];
+    s.t_s = r[0];
     s.w_m_B = {r[1], r[2], r[3]};
     s.a_m_B = {r[4], r[5], r[6]};
     log.imu.push_back(s);
@@ -199,7 +199,7 @@ void ReadTruth(const std::string& p, FlightLog& log, bool keep) {
   while (t.Next()) {
     const auto& r = t.row();
     TruthPose pose;
-    pose.t = r[0];
+    pose.t_s = r[0];
     pose.p_WB = {r[1], r[2], r[3]};
     Eigen::Quaterniond q(r[4], r[5], r[6], r[7]);
     const double n = q.norm();
@@ -220,31 +220,31 @@ void ForEachAnchorRangeRow(const std::string& p, const FlightLog& log,
   CsvRowReader t(p, {"t", "a", "b", "range"}, TimeOrder::kNonDecreasing);
   while (t.Next()) {
     AnchorRange x;
-    x.t = t.row()[0];
+    x.t_s = t.row()[0];
     x.a = ToId(t.row()[1], t, "a");
     x.b = ToId(t.row()[2], t, "b");
-    x.range = t.row()[3];
+    x.range_m = t.row()[3];
     for (const auto& [id, field] : {std::pair{x.a, "a"}, std::pair{x.b, "b"}}) {
       if (log.AnchorIndex(id) < 0) {
         throw InputError(p, t.line(), field, "anchor id " + std::to_string(id) + " is not in anchors.yaml");
       }
     }
     if (x.a == x.b) throw InputError(p, t.line(), "b", "an anchor-to-anchor range needs two different anchors");
-    CheckRange(x.range, p, t.line(), "range");
+    CheckRange(x.range_m, p, t.line(), "range");
     fn(x, t.line());
   }
 }
 
 void ReadAnchorRanges(const std::string& p, FlightLog& log, bool keep) {
-  MedianAboveCheck magnitude(kMaxPlausibleMedianRange);
+  MedianAboveCheck magnitude(kMaxPlausibleMedianRange_m);
   std::vector<AnchorRange> ar;
   ForEachAnchorRangeRow(p, log, [&](const AnchorRange& x, int line) {
-    magnitude.Add(x.range, line);
+    magnitude.Add(x.range_m, line);
     if (keep) ar.push_back(x);
   });
   if (magnitude.Failed()) {
     std::vector<double> ranges;
-    ForEachAnchorRangeRow(p, log, [&](const AnchorRange& x, int) { ranges.push_back(x.range); });
+    ForEachAnchorRangeRow(p, log, [&](const AnchorRange& x, int) { ranges.push_back(x.range_m); });
     FailRangeMagnitude(Median(std::move(ranges)), p, magnitude.first_line(), "range");
   }
   if (keep) log.anchor_ranges = std::move(ar);
@@ -254,9 +254,10 @@ LogMetadata ReadLogYaml(const std::string& path) {
   LogMetadata m;
   const YAML::Node root = LoadYamlFile(path);
   YamlMap map(root, path, "");
-  m.tag_offset_B = map.GetVec3("tag_offset_B", Eigen::Vector3d::Zero());
-  m.gravity = map.GetPositive("gravity", 9.81);
-  if (m.gravity < 9.7 || m.gravity > 9.9) map.Fail("gravity", "implausible local gravity (expected 9.7..9.9 m/s^2)");
+  m.tag_offset_B_m = map.GetVec3("tag_offset_B", Eigen::Vector3d::Zero());
+  m.gravity_mps2 = map.GetPositive("gravity", 9.81);
+  if (m.gravity_mps2 < 9.7 || m.gravity_mps2 > 9.9)
+    map.Fail("gravity", "implausible local gravity (expected 9.7..9.9 m/s^2)");
   if (map.Has("arm_length_m")) m.arm_length_m = map.GetPositive("arm_length_m");
   if (map.Has("yaw_moment_per_thrust_m")) m.yaw_moment_per_thrust_m = map.GetPositive("yaw_moment_per_thrust_m");
   // log.yaml may carry free-form notes; keep scalars as text.
@@ -306,7 +307,7 @@ std::vector<AnchorPrior> ReadAnchorsYaml(const std::string& path) {
     AnchorPrior p;
     p.id = a.GetInt("id");
     p.p_WA = a.GetVec3("position");
-    p.sigma = a.GetNonNegative("sigma", 0.0);
+    p.sigma_m = a.GetNonNegative("sigma", 0.0);
     a.Finish();
     if (!ids.insert(p.id).second) a.Fail("id", "duplicate anchor id " + std::to_string(p.id));
     out.push_back(p);
@@ -348,7 +349,7 @@ FlightLog ReadFlightLog(const std::string& folder, const FlightLogParts& keep) {
 
 std::string ImuCsvRow(const ImuSample& s) {
   std::ostringstream out;
-  out << ExactNumber(s.t) << ',' << ExactNumber(s.w_m_B.x()) << ',' << ExactNumber(s.w_m_B.y()) << ','
+  out << ExactNumber(s.t_s) << ',' << ExactNumber(s.w_m_B.x()) << ',' << ExactNumber(s.w_m_B.y()) << ','
       << ExactNumber(s.w_m_B.z()) << ',' << ExactNumber(s.a_m_B.x()) << ',' << ExactNumber(s.a_m_B.y()) << ','
       << ExactNumber(s.a_m_B.z()) << '\n';
   return out.str();
@@ -356,13 +357,13 @@ std::string ImuCsvRow(const ImuSample& s) {
 
 std::string UwbCsvRow(const UwbRange& u) {
   std::ostringstream out;
-  out << ExactNumber(u.t) << ',' << u.anchor << ',' << ExactNumber(u.range) << '\n';
+  out << ExactNumber(u.t_s) << ',' << u.anchor << ',' << ExactNumber(u.range_m) << '\n';
   return out.str();
 }
 
 std::string TruthCsvRow(const TruthPose& x) {
   std::ostringstream out;
-  out << ExactNumber(x.t) << ',' << ExactNumber(x.p_WB.x()) << ',' << ExactNumber(x.p_WB.y()) << ','
+  out << ExactNumber(x.t_s) << ',' << ExactNumber(x.p_WB.x()) << ',' << ExactNumber(x.p_WB.y()) << ','
       << ExactNumber(x.p_WB.z()) << ',' << ExactNumber(x.q_WB.w()) << ',' << ExactNumber(x.q_WB.x()) << ','
       << ExactNumber(x.q_WB.y()) << ',' << ExactNumber(x.q_WB.z()) << '\n';
   return out.str();
@@ -370,7 +371,7 @@ std::string TruthCsvRow(const TruthPose& x) {
 
 std::string MotorsCsvRow(const MotorCommand& c) {
   std::ostringstream out;
-  out << ExactNumber(c.t);
+  out << ExactNumber(c.t_s);
   for (int k = 0; k < 4; ++k) out << ',' << ExactNumber(c.thrust_N[k]);
   out << '\n';
   return out.str();
@@ -381,7 +382,7 @@ std::string AnchorsYamlText(const std::vector<AnchorPrior>& anchors) {
   out << "# prior anchor positions [m] in W, 1-sigma [m] per axis\nanchors:\n";
   for (const auto& a : anchors) {
     out << "  - {id: " << a.id << ", position: [" << ExactNumber(a.p_WA.x()) << ", " << ExactNumber(a.p_WA.y()) << ", "
-        << ExactNumber(a.p_WA.z()) << "], sigma: " << ExactNumber(a.sigma) << "}\n";
+        << ExactNumber(a.p_WA.z()) << "], sigma: " << ExactNumber(a.sigma_m) << "}\n";
   }
   return out.str();
 }
@@ -389,9 +390,9 @@ std::string AnchorsYamlText(const std::vector<AnchorPrior>& anchors) {
 std::string LogYamlText(const LogMetadata& meta) {
   std::ostringstream out;
   out << "# flight-log metadata (format: docs/calibration.md)\n";
-  out << "tag_offset_B: [" << ExactNumber(meta.tag_offset_B.x()) << ", " << ExactNumber(meta.tag_offset_B.y()) << ", "
-      << ExactNumber(meta.tag_offset_B.z()) << "]   # [m] UWB tag in B\n";
-  out << "gravity: " << ExactNumber(meta.gravity) << "   # [m/s^2]\n";
+  out << "tag_offset_B: [" << ExactNumber(meta.tag_offset_B_m.x()) << ", " << ExactNumber(meta.tag_offset_B_m.y())
+      << ", " << ExactNumber(meta.tag_offset_B_m.z()) << "]   # [m] UWB tag in B\n";
+  out << "gravity: " << ExactNumber(meta.gravity_mps2) << "   # [m/s^2]\n";
   if (meta.arm_length_m) out << "arm_length_m: " << ExactNumber(*meta.arm_length_m) << "   # [m] mixer of motors.csv\n";
   if (meta.yaw_moment_per_thrust_m) {
     out << "yaw_moment_per_thrust_m: " << ExactNumber(*meta.yaw_moment_per_thrust_m) << "   # [m] Q_i = k_Q T_i\n";
@@ -439,7 +440,7 @@ void WriteFlightLog(const FlightLog& log, const std::string& folder) {
     auto out = OpenForWrite(p);
     out << "t,a,b,range\n";
     for (const auto& x : *log.anchor_ranges)
-      out << ExactNumber(x.t) << ',' << x.a << ',' << x.b << ',' << ExactNumber(x.range) << '\n';
+      out << ExactNumber(x.t_s) << ',' << x.a << ',' << x.b << ',' << ExactNumber(x.range_m) << '\n';
     CloseChecked(out, p);
   }
   if (log.motors && !log.motors->empty()) {

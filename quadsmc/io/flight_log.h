@@ -17,39 +17,39 @@ namespace quadsmc::io {
 
 /// One row of imu.csv. Both vectors are in the body frame B.
 struct ImuSample {
-  double t{};                              ///< [s]
+  double t_s{};                                    ///< sample time [s]
   Eigen::Vector3d w_m_B{Eigen::Vector3d::Zero()};  ///< measured angular rate [rad/s]
   Eigen::Vector3d a_m_B{Eigen::Vector3d::Zero()};  ///< measured specific force [m/s^2]
 };
 
 /// One row of uwb.csv: measured tag-to-anchor distance.
 struct UwbRange {
-  double t{};      ///< [s]
-  int anchor{};    ///< anchor id (present in anchors.yaml)
-  double range{};  ///< [m]
-  int line{};      ///< 1-based line in uwb.csv (0 for ranges built in memory)
+  double t_s{};      ///< [s]
+  int anchor{};      ///< anchor id (present in anchors.yaml)
+  double range_m{};  ///< [m]
+  int line{};        ///< 1-based line in uwb.csv (0 for ranges built in memory)
 };
 
 /// One anchor of anchors.yaml: prior (tape-measured) position and its 1-sigma.
 struct AnchorPrior {
   int id{};
   Eigen::Vector3d p_WA{Eigen::Vector3d::Zero()};  ///< [m]
-  double sigma{};  ///< [m] per axis; 0 means "known exactly" (held fixed by calibration)
+  double sigma_m{};                               ///< [m] per axis; 0 means "known exactly" (held fixed by calibration)
 };
 
 /// One row of truth.csv: pose of B in W.
 struct TruthPose {
-  double t{};                                           ///< [s]
-  Eigen::Vector3d p_WB{Eigen::Vector3d::Zero()};        ///< [m]
+  double t_s{};                                             ///< [s]
+  Eigen::Vector3d p_WB{Eigen::Vector3d::Zero()};            ///< [m]
   Eigen::Quaterniond q_WB{Eigen::Quaterniond::Identity()};  ///< body-to-world, unit
 };
 
 /// One row of anchor_ranges.csv.
 struct AnchorRange {
-  double t{};      ///< [s]
-  int a{};         ///< anchor id
-  int b{};         ///< anchor id
-  double range{};  ///< [m]
+  double t_s{};      ///< [s]
+  int a{};           ///< anchor id
+  int b{};           ///< anchor id
+  double range_m{};  ///< [m]
 };
 
 /// One row of motors.csv: the per-motor thrust commands, held from t until the
@@ -58,15 +58,15 @@ struct AnchorRange {
 /// Q_i = +k_Q T_i, T2, T4 the other way). A file with u1..u4 columns is
 /// converted to T1..T4 with the mixer of log.yaml on reading.
 struct MotorCommand {
-  double t{};                                         ///< [s]
+  double t_s{};                                       ///< [s]
   Eigen::Vector4d thrust_N{Eigen::Vector4d::Zero()};  ///< T1..T4 [N]
   int line{};                                         ///< 1-based line in motors.csv (0 in memory)
 };
 
 /// log.yaml.
 struct LogMetadata {
-  Eigen::Vector3d tag_offset_B{Eigen::Vector3d::Zero()};  ///< UWB tag position in B [m]
-  double gravity{9.81};                                   ///< local gravity [m/s^2]
+  Eigen::Vector3d tag_offset_B_m{Eigen::Vector3d::Zero()};  ///< UWB tag position in B [m]
+  double gravity_mps2{9.81};                                ///< local gravity [m/s^2]
   /// Mixer geometry the motor commands refer to (required with motors.csv):
   /// centre-to-motor-axis distance l [m] and yaw moment per thrust k_Q [m].
   std::optional<double> arm_length_m;
@@ -96,10 +96,10 @@ struct FlightLog {
 /// @throws InputError naming file, line and field on the first problem:
 ///   missing file/column, empty file, non-numeric cell (stray text line),
 ///   NaN/inf, time going backwards, negative range, ranges whose median is
-///   above kMaxPlausibleMedianRange (millimetres), unknown anchor id,
+///   above kMaxPlausibleMedianRange_m (millimetres), unknown anchor id,
 ///   non-unit quaternion, duplicate anchor id; in motors.csv: neither or both
 ///   of the column sets T1..T4 and u1..u4, a negative thrust, a median motor
-///   command above kMaxPlausibleMotorThrust (PWM microseconds or grams), and
+///   command above kMaxPlausibleMotorThrust_N (PWM microseconds or grams), and
 ///   no arm_length_m / yaw_moment_per_thrust_m in log.yaml.
 FlightLog ReadFlightLog(const std::string& folder);
 
@@ -145,10 +145,10 @@ std::string LogYamlText(const LogMetadata& meta);
 
 /// A median UWB range above this [m] means the file is not in metres
 /// (indoor/outdoor UWB two-way ranging tops out well below 100 m).
-inline constexpr double kMaxPlausibleMedianRange = 100.0;
+inline constexpr double kMaxPlausibleMedianRange_m = 100.0;
 /// A median per-motor command above this [N] means the file is not in newtons
 /// (PWM pulse widths are 1000-2000 us; a 200 N rotor lifts a 80 kg vehicle).
-inline constexpr double kMaxPlausibleMotorThrust = 200.0;
+inline constexpr double kMaxPlausibleMotorThrust_N = 200.0;
 /// |q| must be within this of 1 (files carry >= 6 significant digits).
 inline constexpr double kQuaternionNormTol = 1e-3;
 

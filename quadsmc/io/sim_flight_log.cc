@@ -55,8 +55,8 @@ FlightLog MakeFlightLog(const SensorRecord& record, const EstimationSpec& spec, 
   truth.reserve(record.truth.size());
   for (const auto& x : record.truth) truth.push_back(TruthPose{x.t_s, x.p_WB, x.q_WB});
   log.truth = std::move(truth);
-  log.meta.tag_offset_B = spec.uwb.tag_offset_B_m;
-  log.meta.gravity = gravity;
+  log.meta.tag_offset_B_m = spec.uwb.tag_offset_B_m;
+  log.meta.gravity_mps2 = gravity;
   log.meta.notes["source"] = "quadsmc simulate (scenario " + scenario_name + ")";
   log.meta.notes["seed"] = std::to_string(spec.seed);
   log.meta.notes["anchor_prior"] = "true anchors moved by N(0, " + std::to_string(s) + " m^2) per axis";

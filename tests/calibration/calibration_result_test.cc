@@ -19,7 +19,7 @@ TEST(CalibrationResult, LeavesOutWhatWasNotEstimated) {
   AnchorEstimate a;
   a.id = 3;
   a.p_WA = {1.0, 2.0, 0.1 + 0.2};  // not exactly 0.3: must round-trip exactly
-  a.position_sigma = {0.01, 0.02, 0.03};
+  a.position_sigma_m = {0.01, 0.02, 0.03};
   r.anchors.push_back(a);
   const YAML::Node y = YAML::Load(CalibrationYaml(r));
   ASSERT_TRUE(y["anchors"]);
@@ -30,7 +30,7 @@ TEST(CalibrationResult, LeavesOutWhatWasNotEstimated) {
   EXPECT_FALSE(y["range_model"]);
 
   ImuEstimate imu;
-  imu.accel_bias = Eigen::Vector3d(0.1, 0.2, 0.3);
+  imu.accel_bias_mps2 = Eigen::Vector3d(0.1, 0.2, 0.3);
   imu.accel_matrix = Eigen::Matrix3d::Identity() * 1.01;
   r.imu = imu;
   r.anchors.clear();

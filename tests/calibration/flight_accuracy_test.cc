@@ -63,8 +63,8 @@ Accuracy Evaluate(const SyntheticSurveyLog& syn, const FlightOutput& out) {
   int n = 0;
   for (std::size_t k = 0; k < out.diagnostics.keyframe_t.size(); ++k) {
     const double t = out.diagnostics.keyframe_t[k];
-    while (j + 1 < tr.size() && tr[j].t < t - 1e-9) ++j;
-    if (std::abs(tr[j].t - t) > 1e-9) continue;  // keyframe inside a truth dropout
+    while (j + 1 < tr.size() && tr[j].t_s < t - 1e-9) ++j;
+    if (std::abs(tr[j].t_s - t) > 1e-9) continue;  // keyframe inside a truth dropout
     ss += (g.Apply(out.diagnostics.keyframe_p_WB[k]) - tr[j].p_WB).squaredNorm();
     ++n;
   }
@@ -101,12 +101,12 @@ FlightRun RunFlight(const Case& c, double duration_s, double nlos_probability = 
   run.syn = MakeSurveyLog(run.o);
   io::FlightLog log = run.syn.log;
   log.truth.reset();
-  for (auto& u : log.uwb) u.range += 0.1;
+  for (auto& u : log.uwb) u.range_m += 0.1;
   run.out = RunFlightCalibration(log, FlightOptions{});
   run.acc = Evaluate(run.syn, run.out);
   std::printf("trajectory %d seed %u: anchors %.1f cm mean, %.1f cm max; trajectory RMS %.1f cm; bias %.3f +- %.3f m\n",
               c.trajectory, c.seed, 100 * run.acc.anchor_mean, 100 * run.acc.anchor_max, 100 * run.acc.trajectory_rms,
-              *run.out.result.anchors[0].range_bias, run.out.result.anchors[0].range_bias_sigma);
+              *run.out.result.anchors[0].range_bias_m, run.out.result.anchors[0].range_bias_sigma_m);
   std::printf("  solver: %s\n", run.out.diagnostics.solver_summary.c_str());
   for (const auto& m : run.out.diagnostics.model_scores) {
     if (m.chosen) std::printf("  chosen model: %s\n", SurveyModelName(m.bias, m.tag_offset).c_str());
@@ -143,11 +143,11 @@ void CalibrateAndCheck(const Case& c) {
   for (std::size_t a = 0; a < est.size(); ++a) {
     const Eigen::Vector3d err = g.Apply(est[a]) - syn.truth.p_WA[a];
     for (int k = 0; k < 3; ++k) {
-      EXPECT_LT(std::abs(err[k]), 4.0 * out.result.anchors[a].position_sigma[k] + shift)
+      EXPECT_LT(std::abs(err[k]), 4.0 * out.result.anchors[a].position_sigma_m[k] + shift)
           << "anchor " << a << " axis " << k;
     }
   }
-  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, 4.0 * out.result.anchors[0].range_bias_sigma + shift);
+  EXPECT_NEAR(*out.result.anchors[0].range_bias_m, 0.1, 4.0 * out.result.anchors[0].range_bias_sigma_m + shift);
   // AND the keyframe trajectory is within the range noise (RMS < 5 cm: ~10
   // ranges per keyframe plus the IMU in between pin it to ~1-2 cm)
   EXPECT_LT(acc.trajectory_rms, o.range_sigma_m);
@@ -199,7 +199,7 @@ TEST(FlightAccuracy, StudyOverManyFlights) {
     for (std::size_t a = 0; a < est.size(); ++a) {
       const Eigen::Vector3d e = g.Apply(est[a]) - run.syn.truth.p_WA[a];
       for (int k = 0; k < 3; ++k) {
-        const double z = std::abs(e[k]) / run.out.result.anchors[a].position_sigma[k];
+        const double z = std::abs(e[k]) / run.out.result.anchors[a].position_sigma_m[k];
         ++n_axes;
         within_1 += z <= 1.0 ? 1 : 0;
         within_2 += z <= 2.0 ? 1 : 0;
@@ -249,7 +249,7 @@ TEST(FlightAccuracy, RealFiltering2AgainstTheSurvey) {
     aligned += e.norm() / static_cast<double>(est.size());
     aligned_max = std::max(aligned_max, e.norm());
     for (int k = 0; k < 3; ++k) {
-      const double z = std::abs(e[k]) / out.result.anchors[a].position_sigma[k];
+      const double z = std::abs(e[k]) / out.result.anchors[a].position_sigma_m[k];
       within_1 += z <= 1.0 ? 1 : 0;
       within_2 += z <= 2.0 ? 1 : 0;
     }

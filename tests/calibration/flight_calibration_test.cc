@@ -56,7 +56,7 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
   SyntheticSurveyLog syn = MakeSurveyLog(o);
   io::FlightLog log = syn.log;
   log.truth.reset();
-  for (auto& u : log.uwb) u.range += 0.1;
+  for (auto& u : log.uwb) u.range_m += 0.1;
   FlightOptions fo;
   // The generator's per-sample noise at 200 Hz as densities.
   fo.gyro_noise_density_radps_per_sqrthz = o.gyro_noise_radps / std::sqrt(o.imu_rate_hz);
@@ -72,19 +72,21 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
     const AnchorEstimate& e = out.result.anchors[a];
     const Eigen::Vector3d expected = gauge.Apply(syn.truth.p_WA[a]);
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(e.p_WA[k], expected[k], kFlightSigmas * e.position_sigma[k] + shift) << "anchor " << e.id << " axis " << k;
-      EXPECT_LT(e.position_sigma[k], 0.5 * o.prior_sigma);  // the flight adds information to the prior
+      EXPECT_NEAR(e.p_WA[k], expected[k], kFlightSigmas * e.position_sigma_m[k] + shift)
+          << "anchor " << e.id << " axis " << k;
+      EXPECT_LT(e.position_sigma_m[k], 0.5 * o.prior_sigma);  // the flight adds information to the prior
     }
     mean_err += (e.p_WA - expected).norm() / static_cast<double>(syn.truth.p_WA.size());
   }
   // The anchor error must be well below the prior error (E|U(-0.2,0.2)^3| ~ 0.19 m).
   EXPECT_LT(mean_err, 0.1);
-  ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
-  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.1, kFlightSigmas * out.result.anchors[0].range_bias_sigma + shift);
+  ASSERT_TRUE(out.result.anchors[0].range_bias_m.has_value());
+  EXPECT_NEAR(*out.result.anchors[0].range_bias_m, 0.1,
+              kFlightSigmas * out.result.anchors[0].range_bias_sigma_m + shift);
   const ImuEstimate& imu = *out.result.imu;
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR((*imu.gyro_bias)[k], o.gyro_bias_radps[k], kFlightSigmas * imu.gyro_bias_sigma[k]) << k;
-    EXPECT_NEAR((*imu.accel_bias)[k], o.accel_bias_mps2[k], kFlightSigmas * imu.accel_bias_sigma[k]) << k;
+    EXPECT_NEAR((*imu.gyro_bias_radps)[k], o.gyro_bias_radps[k], kFlightSigmas * imu.gyro_bias_sigma_radps[k]) << k;
+    EXPECT_NEAR((*imu.accel_bias_mps2)[k], o.accel_bias_mps2[k], kFlightSigmas * imu.accel_bias_sigma_mps2[k]) << k;
   }
   // AND the keyframe trajectory follows the truth: RMS below 2x the range noise
   // (it is pinned by ~10 ranges per keyframe and the IMU in between).
@@ -94,8 +96,8 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
   int n = 0;
   for (std::size_t k = 0; k < out.diagnostics.keyframe_t.size(); ++k) {
     const double t = out.diagnostics.keyframe_t[k];
-    while (j + 1 < tr.size() && tr[j].t < t - 1e-9) ++j;
-    if (std::abs(tr[j].t - t) > 1e-9) continue;  // keyframe inside a truth dropout
+    while (j + 1 < tr.size() && tr[j].t_s < t - 1e-9) ++j;
+    if (std::abs(tr[j].t_s - t) > 1e-9) continue;  // keyframe inside a truth dropout
     ss += (out.diagnostics.keyframe_p_WB[k] - gauge.Apply(tr[j].p_WB)).squaredNorm();
     ++n;
   }
@@ -133,10 +135,10 @@ TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {
   // THEN every anchor's position is better determined with them, and still consistent with the truth
   const Gauge gauge = GaugeOf(syn.truth.p_WA, syn.log.anchors);
   for (int i = 0; i < n; ++i) {
-    EXPECT_LT(b.result.anchors[i].position_sigma.norm(), a.result.anchors[i].position_sigma.norm()) << i;
+    EXPECT_LT(b.result.anchors[i].position_sigma_m.norm(), a.result.anchors[i].position_sigma_m.norm()) << i;
     const Eigen::Vector3d expected = gauge.Apply(syn.truth.p_WA[i]);
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(b.result.anchors[i].p_WA[k], expected[k], kFlightSigmas * b.result.anchors[i].position_sigma[k]);
+      EXPECT_NEAR(b.result.anchors[i].p_WA[k], expected[k], kFlightSigmas * b.result.anchors[i].position_sigma_m[k]);
     }
   }
 }
@@ -194,7 +196,7 @@ io::FlightLog FlightWithCommonBias(std::uint32_t seed, double common_bias_m) {
   o.bias_sigma = 0.0;
   io::FlightLog log = MakeSurveyLog(o).log;
   log.truth.reset();
-  for (auto& u : log.uwb) u.range += common_bias_m;
+  for (auto& u : log.uwb) u.range_m += common_bias_m;
   return log;
 }
 
@@ -248,8 +250,8 @@ TEST(FlightModelSelection, KeepsTheSharedBaselineWhenTheRangesHaveNoBias) {
   // 3 % x 1.5 x 5 cm)
   EXPECT_EQ(Chosen(out).bias, BiasModel::kShared);
   EXPECT_FALSE(Chosen(out).tag_offset);
-  ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
-  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.0, 4.0 * out.result.anchors[0].range_bias_sigma + 0.0025);
+  ASSERT_TRUE(out.result.anchors[0].range_bias_m.has_value());
+  EXPECT_NEAR(*out.result.anchors[0].range_bias_m, 0.0, 4.0 * out.result.anchors[0].range_bias_sigma_m + 0.0025);
 }
 
 TEST(FlightCalibration, NeedsAnImu) {

@@ -47,7 +47,7 @@ TEST(ImuStaticCalibration, RecoversSyntheticDefects) {
   // WHEN calibrated with the full model
   const ImuStaticOutput out = RunImuStaticCalibration(log, ImuStaticOptions{});
   const ImuEstimate& e = *out.result.imu;
-  ASSERT_TRUE(e.accel_matrix && e.gyro_matrix && e.accel_bias && e.gyro_bias);
+  ASSERT_TRUE(e.accel_matrix && e.gyro_matrix && e.accel_bias_mps2 && e.gyro_bias_radps);
   // THEN biases are within 4 sigma of the truth, and the sigmas are what the
   // noise allows: gyro bias = mean over every static sample, white noise only
   // here, so sigma = gyro_noise / sqrt(samples) within the 20 % spread of a
@@ -57,11 +57,11 @@ TEST(ImuStaticCalibration, RecoversSyntheticDefects) {
   // (detector + trim, 200 samples) per interval: > 8500, 3.5x the 10 s rest alone.
   EXPECT_GT(out.diagnostics.gyro_bias_samples, 8500);
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR((*e.gyro_bias)[k], o.gyro_bias_radps[k], kSigmas * e.gyro_bias_sigma[k]);
-    EXPECT_GE(e.gyro_bias_sigma[k], 0.95 * white_se);
-    EXPECT_LT(e.gyro_bias_sigma[k], 1.5 * white_se);
-    EXPECT_NEAR((*e.accel_bias)[k], o.accel_bias_mps2[k], kSigmas * e.accel_bias_sigma[k]);
-    EXPECT_LT(e.accel_bias_sigma[k], 5e-3);
+    EXPECT_NEAR((*e.gyro_bias_radps)[k], o.gyro_bias_radps[k], kSigmas * e.gyro_bias_sigma_radps[k]);
+    EXPECT_GE(e.gyro_bias_sigma_radps[k], 0.95 * white_se);
+    EXPECT_LT(e.gyro_bias_sigma_radps[k], 1.5 * white_se);
+    EXPECT_NEAR((*e.accel_bias_mps2)[k], o.accel_bias_mps2[k], kSigmas * e.accel_bias_sigma_mps2[k]);
+    EXPECT_LT(e.accel_bias_sigma_mps2[k], 5e-3);
   }
   // Accel matrix: a pose mean of ~300 samples has noise 0.01/sqrt(300) = 6e-4
   // m/s^2, i.e. 6e-5 relative to g; 30 poses for 9 unknowns. 1e-3 is > 10x that.
@@ -111,7 +111,8 @@ TEST(ImuStaticCalibration, DetectsShortAndLongInitialRests) {
     EXPECT_NEAR(out.diagnostics.initial_rest_s, rest, 1.0) << rest;
     EXPECT_EQ(static_cast<int>(out.diagnostics.intervals.size()), o.n_poses + 1) << rest;
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR((*out.result.imu->gyro_bias)[k], o.gyro_bias_radps[k], kSigmas * out.result.imu->gyro_bias_sigma[k]);
+      EXPECT_NEAR((*out.result.imu->gyro_bias_radps)[k], o.gyro_bias_radps[k],
+                  kSigmas * out.result.imu->gyro_bias_sigma_radps[k]);
     }
   }
 }
@@ -121,7 +122,7 @@ TEST(ImuStaticCalibration, RefusesASessionWithoutInitialRestAndSaysWhatItFound) 
   const SyntheticStaticImuOptions o = DefectiveImu();
   io::FlightLog log = MakeStaticImuLog(o);
   const double t_cut = o.initial_static + 0.5 * o.motion_duration;
-  std::erase_if(log.imu, [&](const io::ImuSample& s) { return s.t < t_cut; });
+  std::erase_if(log.imu, [&](const io::ImuSample& s) { return s.t_s < t_cut; });
   try {
     RunImuStaticCalibration(log, ImuStaticOptions{});
     FAIL() << "a session starting in motion was accepted";
@@ -180,8 +181,8 @@ TEST(ImuStaticCalibration, XsensFullSessionMatchesTheExcerpt) {
   const ImuStaticOutput part = RunImuStaticCalibration(io::ReadFlightLog(ex.string()), ImuStaticOptions{});
   fs::remove_all(ex);
   for (int k = 0; k < 3; ++k) {
-    const double s = std::hypot(full.result.imu->accel_bias_sigma[k], part.result.imu->accel_bias_sigma[k]);
-    EXPECT_NEAR((*full.result.imu->accel_bias)[k], (*part.result.imu->accel_bias)[k], 5.0 * s);
+    const double s = std::hypot(full.result.imu->accel_bias_sigma_mps2[k], part.result.imu->accel_bias_sigma_mps2[k]);
+    EXPECT_NEAR((*full.result.imu->accel_bias_mps2)[k], (*part.result.imu->accel_bias_mps2)[k], 5.0 * s);
   }
 }
 

@@ -47,15 +47,15 @@ TEST(SimulatedFlightLog, ReadsBackToTheSameNumbers) {
   const io::FlightLog back = io::ReadFlightLog(f.folder);
   ASSERT_EQ(back.imu.size(), f.record.imu.size());
   for (std::size_t i = 0; i < back.imu.size(); ++i) {
-    ASSERT_EQ(back.imu[i].t, f.record.imu[i].t_s);
+    ASSERT_EQ(back.imu[i].t_s, f.record.imu[i].t_s);
     ASSERT_EQ(back.imu[i].w_m_B, f.record.imu[i].gyro_B);
     ASSERT_EQ(back.imu[i].a_m_B, f.record.imu[i].accel_B);
   }
   ASSERT_EQ(back.uwb.size(), f.record.uwb.size());
   for (std::size_t i = 0; i < back.uwb.size(); ++i) {
-    ASSERT_EQ(back.uwb[i].t, f.record.uwb[i].t_s);
+    ASSERT_EQ(back.uwb[i].t_s, f.record.uwb[i].t_s);
     ASSERT_EQ(back.uwb[i].anchor, f.record.uwb[i].anchor_id);
-    ASSERT_EQ(back.uwb[i].range, f.record.uwb[i].range_m);
+    ASSERT_EQ(back.uwb[i].range_m, f.record.uwb[i].range_m);
   }
   ASSERT_TRUE(back.truth.has_value());
   ASSERT_EQ(back.truth->size(), f.record.truth.size());
@@ -69,15 +69,15 @@ TEST(SimulatedFlightLog, ReadsBackToTheSameNumbers) {
   ASSERT_EQ(back.anchors.size(), f.scenario.estimation.anchors.size());
   for (std::size_t i = 0; i < back.anchors.size(); ++i) {
     EXPECT_EQ(back.anchors[i].p_WA, f.log.anchors[i].p_WA);
-    EXPECT_EQ(back.anchors[i].sigma, f.scenario.estimation.log_anchor_prior_sigma_m);
+    EXPECT_EQ(back.anchors[i].sigma_m, f.scenario.estimation.log_anchor_prior_sigma_m);
     // The prior is the truth moved by a draw of the documented sigma (0.1 m):
     // within 5 sigma per axis, and really moved.
     const Eigen::Vector3d off = back.anchors[i].p_WA - f.scenario.estimation.anchors[i].p_WA;
     EXPECT_LT(off.cwiseAbs().maxCoeff(), 5 * 0.1);
     EXPECT_GT(off.norm(), 1e-6);
   }
-  EXPECT_EQ(back.meta.gravity, f.scenario.vehicle.gravity_mps2);
-  EXPECT_EQ(back.meta.tag_offset_B, f.scenario.estimation.uwb.tag_offset_B_m);
+  EXPECT_EQ(back.meta.gravity_mps2, f.scenario.vehicle.gravity_mps2);
+  EXPECT_EQ(back.meta.tag_offset_B_m, f.scenario.estimation.uwb.tag_offset_B_m);
 }
 
 TEST(SimulatedFlightLog, CalibrationRecoversTheSimulatedAnchors) {
@@ -110,7 +110,8 @@ TEST(SimulatedFlightLog, CalibrationRecoversTheSimulatedAnchors) {
     for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(err(k)), 3.0 * sig(k)) << "anchor " << id << " axis " << k;
     EXPECT_LT(err.norm(), 0.1) << "anchor " << id;
     const Eigen::Vector3d prior_err = f.log.anchors[i].p_WA - truth.p_WA;
-    RecordProperty("anchor" + std::to_string(id), std::to_string(err.norm()) + " (prior " + std::to_string(prior_err.norm()) + ")");
+    RecordProperty("anchor" + std::to_string(id),
+                   std::to_string(err.norm()) + " (prior " + std::to_string(prior_err.norm()) + ")");
   }
 }
 

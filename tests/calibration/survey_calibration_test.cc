@@ -32,12 +32,12 @@ void ExpectAnchorsRecovered(const SyntheticSurveyLog& syn, const SurveyOutput& o
   for (std::size_t a = 0; a < syn.truth.p_WA.size(); ++a) {
     const AnchorEstimate& e = out.result.anchors[a];
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(e.p_WA[k], syn.truth.p_WA[a][k], kSigmas * e.position_sigma[k] + extra_tol)
+      EXPECT_NEAR(e.p_WA[k], syn.truth.p_WA[a][k], kSigmas * e.position_sigma_m[k] + extra_tol)
           << "anchor " << e.id << " axis " << k;
       // Below 0.1 mm would be a miscomputed covariance (sigma_range / sqrt(n) ~ 1 mm);
       // above half the prior sigma the ranges would add next to nothing.
-      EXPECT_GT(e.position_sigma[k], 1e-4);
-      EXPECT_LT(e.position_sigma[k], 0.5 * syn.log.anchors[a].sigma);
+      EXPECT_GT(e.position_sigma_m[k], 1e-4);
+      EXPECT_LT(e.position_sigma_m[k], 0.5 * syn.log.anchors[a].sigma_m);
     }
   }
 }
@@ -58,8 +58,8 @@ void ExpectChosen(const SurveyOutput& out, BiasModel bias, bool tag_offset, bool
   // Without anisotropy in the truth the selection must not take it.
   EXPECT_EQ(c->anisotropy, anisotropy) << "chose " << name;
   // The result is the chosen model's: a bias is reported exactly when one was chosen.
-  EXPECT_EQ(out.result.anchors[0].range_bias.has_value(), bias != BiasModel::kNone);
-  EXPECT_EQ(out.result.range_model.tag_offset_B.has_value(), tag_offset);
+  EXPECT_EQ(out.result.anchors[0].range_bias_m.has_value(), bias != BiasModel::kNone);
+  EXPECT_EQ(out.result.range_model.tag_offset_B_m.has_value(), tag_offset);
 }
 
 TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
@@ -82,14 +82,15 @@ TEST(SurveyCalibration, RecoversPerAnchorBiasesWithoutOutliers) {
   // THEN positions, biases and scale are within 4 sigma of the truth
   ExpectAnchorsRecovered(syn, out, 0.0);
   for (std::size_t a = 0; a < syn.truth.bias.size(); ++a) {
-    EXPECT_NEAR(*out.result.anchors[a].range_bias, syn.truth.bias[a], kSigmas * out.result.anchors[a].range_bias_sigma);
+    EXPECT_NEAR(*out.result.anchors[a].range_bias_m, syn.truth.bias[a],
+                kSigmas * out.result.anchors[a].range_bias_sigma_m);
   }
   ASSERT_TRUE(out.result.range_model.scale.has_value());
   EXPECT_NEAR(*out.result.range_model.scale, o.range_scale, kSigmas * out.result.range_model.scale_sigma);
   // AND the residual spread is the simulated noise: 1.4826 MAD of n ~ 6000
   // Gaussian samples has a relative standard error of ~1.6 %; 10 % is loose.
   EXPECT_NEAR(out.diagnostics.after.robust_sigma, o.range_sigma_m, 0.1 * o.range_sigma_m);
-  EXPECT_FALSE(out.result.range_model.tag_offset_B.has_value());  // not estimated -> not reported
+  EXPECT_FALSE(out.result.range_model.tag_offset_B_m.has_value());  // not estimated -> not reported
   // AND that spread goes out as the site's range noise (export's UWB noise).
   ASSERT_TRUE(out.result.range_model.residual_sigma_m.has_value());
   EXPECT_EQ(*out.result.range_model.residual_sigma_m, out.diagnostics.after.robust_sigma);
@@ -107,19 +108,19 @@ TEST(SurveyCalibration, DefaultModelRecoversSharedBiasAndLeverArmDespiteNlos) {
   o.tag_offset_error_B = {0.0, 0.0, 0.08};
   SyntheticSurveyLog syn = MakeSurveyLog(o);
   // bias_sigma = 0 gives zero per-anchor biases; add one common antenna delay.
-  for (auto& u : syn.log.uwb) u.range += 0.12;
+  for (auto& u : syn.log.uwb) u.range_m += 0.12;
   const SurveyOptions s;  // defaults: model chosen by cross-validation, Huber
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
   // THEN selection finds the model that generated the data
   ExpectChosen(out, BiasModel::kShared, true);
   const double shift = HuberShift(o, s);
   ExpectAnchorsRecovered(syn, out, shift);
-  ASSERT_TRUE(out.result.anchors[0].range_bias.has_value());
-  EXPECT_NEAR(*out.result.anchors[0].range_bias, 0.12, kSigmas * out.result.anchors[0].range_bias_sigma + shift);
-  ASSERT_TRUE(out.result.range_model.tag_offset_B.has_value());
+  ASSERT_TRUE(out.result.anchors[0].range_bias_m.has_value());
+  EXPECT_NEAR(*out.result.anchors[0].range_bias_m, 0.12, kSigmas * out.result.anchors[0].range_bias_sigma_m + shift);
+  ASSERT_TRUE(out.result.range_model.tag_offset_B_m.has_value());
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR((*out.result.range_model.tag_offset_B)[k], o.tag_offset_B[k],
-                kSigmas * out.result.range_model.tag_offset_sigma[k] + shift);
+    EXPECT_NEAR((*out.result.range_model.tag_offset_B_m)[k], o.tag_offset_B[k],
+                kSigmas * out.result.range_model.tag_offset_sigma_m[k] + shift);
   }
 }
 
@@ -154,8 +155,8 @@ TEST(SurveyModelSelection, ChoosesPerAnchorBiasWhenTheAnchorsDiffer) {
     // AND the anchors and biases are recovered within their sigmas
     ExpectAnchorsRecovered(syn, out, HuberShift(SelectionSite(seed, kDistinctBiasSigma), SurveyOptions{}));
     for (std::size_t a = 0; a < syn.truth.bias.size(); ++a) {
-      EXPECT_NEAR(*out.result.anchors[a].range_bias, syn.truth.bias[a],
-                  kSigmas * out.result.anchors[a].range_bias_sigma +
+      EXPECT_NEAR(*out.result.anchors[a].range_bias_m, syn.truth.bias[a],
+                  kSigmas * out.result.anchors[a].range_bias_sigma_m +
                       HuberShift(SelectionSite(seed, kDistinctBiasSigma), SurveyOptions{}));
     }
     // AND the report names every candidate and the choice
@@ -171,7 +172,7 @@ TEST(SurveyModelSelection, ChoosesSharedBiasWhenAllAnchorsShareOne) {
     SCOPED_TRACE(seed);
     // GIVEN no per-anchor bias but one common antenna delay of 12 cm
     SyntheticSurveyLog syn = MakeSurveyLog(SelectionSite(seed, 0.0));
-    for (auto& u : syn.log.uwb) u.range += 0.12;
+    for (auto& u : syn.log.uwb) u.range_m += 0.12;
     const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
     // THEN one shared bias, not eight
     ExpectChosen(out, BiasModel::kShared, false);
@@ -188,8 +189,8 @@ TEST(SurveyModelSelection, ChoosesOneBiasNearZeroWhenThereIsNone) {
     // within 4 sigma plus the Huber shift of the one-sided NLOS tail.
     ExpectChosen(out, BiasModel::kShared, false);
     EXPECT_NEAR(
-        *out.result.anchors[0].range_bias, 0.0,
-        kSigmas * out.result.anchors[0].range_bias_sigma + HuberShift(SelectionSite(seed, 0.0), SurveyOptions{}));
+        *out.result.anchors[0].range_bias_m, 0.0,
+        kSigmas * out.result.anchors[0].range_bias_sigma_m + HuberShift(SelectionSite(seed, 0.0), SurveyOptions{}));
   }
 }
 
@@ -250,21 +251,21 @@ TEST(SurveyAnisotropy, TheResultExpressesTheFittedModelExactly) {
   s.estimate_anisotropy = true;
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
   const CalibrationResult& res = out.result;
-  ASSERT_TRUE(res.range_model.tag_anisotropy_B_m && res.range_model.tag_offset_B);
+  ASSERT_TRUE(res.range_model.tag_anisotropy_B_m && res.range_model.tag_offset_B_m);
   // WHEN every range is predicted as a consumer of the result does (anchor,
   // its range bias, the tag offset, the field by the sensor model's function)
   const TruthInterpolator truth(*syn.log.truth, s.max_truth_gap_s);
   std::vector<double> e;
   for (const io::UwbRange& u : syn.log.uwb) {
-    const auto pose = truth.At(u.t);
+    const auto pose = truth.At(u.t_s);
     if (!pose) continue;
     const AnchorEstimate& a = res.anchors[static_cast<std::size_t>(syn.log.AnchorIndex(u.anchor))];
-    const Eigen::Vector3d p_WT = pose->p_WB + pose->R_WB * *res.range_model.tag_offset_B;
+    const Eigen::Vector3d p_WT = pose->p_WB + pose->R_WB * *res.range_model.tag_offset_B_m;
     const Eigen::Vector3d d_W = a.p_WA - p_WT;
     const double model =
-        d_W.norm() + a.range_bias.value_or(0.0) +
+        d_W.norm() + a.range_bias_m.value_or(0.0) +
         estimation::TagAnisotropyBias(*res.range_model.tag_anisotropy_B_m, pose->R_WB.transpose() * d_W.normalized());
-    e.push_back(u.range - model);
+    e.push_back(u.range_m - model);
   }
   // THEN its residuals are the fit's own: the field's mean over each anchor's
   // ranges, removed from the field inside the fit, is in that anchor's bias.
@@ -277,7 +278,7 @@ TEST(SurveyAnisotropy, TheResultExpressesTheFittedModelExactly) {
   EXPECT_NEAR(file.rms, out.diagnostics.after.rms, 1e-9);
   // AND the anchors' biases differ (each carries its own share of the field)
   // while the fitted model has one shared bias
-  EXPECT_NE(*res.anchors[0].range_bias, *res.anchors[1].range_bias);
+  EXPECT_NE(*res.anchors[0].range_bias_m, *res.anchors[1].range_bias_m);
 }
 
 TEST(SurveyModelSelection, GivenModelIsKeptAndNotScored) {
@@ -288,7 +289,7 @@ TEST(SurveyModelSelection, GivenModelIsKeptAndNotScored) {
   const SurveyOutput out = RunSurveyCalibration(syn.log, s);
   EXPECT_TRUE(out.diagnostics.model_scores.empty());
   // shared: every anchor reports the same bias
-  EXPECT_EQ(*out.result.anchors[0].range_bias, *out.result.anchors[5].range_bias);
+  EXPECT_EQ(*out.result.anchors[0].range_bias_m, *out.result.anchors[5].range_bias_m);
   EXPECT_NE(out.result.report_markdown.find("given by the user"), std::string::npos);
 }
 
@@ -331,7 +332,7 @@ TEST(SurveyCalibration, DropsRangesInTruthGapsAndCountsThem) {
   int expected = 0;
   for (const auto& u : syn.log.uwb) {
     for (std::size_t i = 1; i < tr.size(); ++i) {
-      if (tr[i].t - tr[i - 1].t > 0.05 + 1e-9 && u.t > tr[i - 1].t && u.t < tr[i].t) ++expected;
+      if (tr[i].t_s - tr[i - 1].t_s > 0.05 + 1e-9 && u.t_s > tr[i - 1].t_s && u.t_s < tr[i].t_s) ++expected;
     }
   }
   ASSERT_GT(expected, 0);
@@ -395,7 +396,7 @@ TEST(SurveyCalibration, AnchorWithoutRangesStaysAtItsPriorAndSaysSo) {
   std::erase_if(syn.log.uwb, [&](const io::UwbRange& u) { return u.anchor == silent; });
   const SurveyOutput out = RunSurveyCalibration(syn.log, SurveyOptions{});
   EXPECT_EQ(out.result.anchors[2].p_WA, syn.log.anchors[2].p_WA);
-  EXPECT_EQ(out.result.anchors[2].position_sigma, Eigen::Vector3d::Constant(syn.log.anchors[2].sigma));
+  EXPECT_EQ(out.result.anchors[2].position_sigma_m, Eigen::Vector3d::Constant(syn.log.anchors[2].sigma_m));
   bool warned = false;
   for (const auto& w : out.result.warnings) warned |= w.find("no usable ranges") != std::string::npos;
   EXPECT_TRUE(warned);
@@ -451,7 +452,7 @@ TEST_P(SurveyRealData, MeetsIssueTargets) {
   for (std::size_t a = 0; a < surveyed.size(); ++a) {
     for (int k = 0; k < 3; ++k, ++n) {
       const double z =
-          std::abs(out.result.anchors[a].p_WA[k] - surveyed[a].p_WA[k]) / out.result.anchors[a].position_sigma[k];
+          std::abs(out.result.anchors[a].p_WA[k] - surveyed[a].p_WA[k]) / out.result.anchors[a].position_sigma_m[k];
       in1 += z <= 1.0;
       in2 += z <= 2.0;
     }

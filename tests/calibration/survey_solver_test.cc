@@ -28,7 +28,7 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     return Eigen::Vector3d(uniform(lo, hi), uniform(lo, hi), uniform(lo, hi));
   };
   io::FlightLog log;
-  log.meta.tag_offset_B = {0.02, -0.01, 0.1};
+  log.meta.tag_offset_B_m = {0.02, -0.01, 0.1};
   for (int a = 0; a < 3; ++a) log.anchors.push_back({a + 1, vec3(-3.0, 3.0), 0.3});
   SurveyOptions opt;
   opt.bias = BiasModel::kPerAnchor;
@@ -43,7 +43,7 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     o.anchor = i % 3;
     o.p_WB = vec3(-1.5, 1.5);
     o.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(uniform(0.0, 3.1), vec3(-1.0, 1.0).normalized()));
-    o.range = uniform(1.0, 5.0);
+    o.range_m = uniform(1.0, 5.0);
     obs.push_back(o);
   }
   SurveyParameters x;
@@ -66,8 +66,8 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     const RangeRow row = problem.Row(x, o);
     std::map<int, double> analytic;
     for (int p = 0; p < row.n; ++p) analytic[row.col[p]] = row.J[p];
-    std::unique_ptr<ceres::CostFunction> cf(
-        AnisotropicRangeResidual::Create(o.p_WB, o.R_WB(), log.meta.tag_offset_B, x.P_A[a], x.m_T[a], o.range, kSigma));
+    std::unique_ptr<ceres::CostFunction> cf(AnisotropicRangeResidual::Create(o.p_WB, o.R_WB(), log.meta.tag_offset_B_m,
+                                                                             x.P_A[a], x.m_T[a], o.range_m, kSigma));
     const double* blocks[] = {x.p_WA[a].data(), &x.bias[a], &x.scale, x.dtag_B.data(), x.c_A[a].data(), x.c_T.data()};
     const int sizes[] = {3, 1, 1, 3, kAnisotropyTerms, kTagAnisotropyTerms};
     std::vector<std::vector<double>> J(6);
@@ -79,7 +79,7 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
     double r = 0.0;
     ASSERT_TRUE(cf->Evaluate(blocks, &r, J_ptr.data()));
     EXPECT_NEAR(row.r, r, kTol);
-    EXPECT_NEAR(o.range - PredictRange(x, opt.bias, log.meta.tag_offset_B, o), r * kSigma, kTol);
+    EXPECT_NEAR(o.range_m - PredictRange(x, opt.bias, log.meta.tag_offset_B_m, o), r * kSigma, kTol);
     int n_entries = 0;
     for (int b = 0; b < 6; ++b) {
       ASSERT_TRUE(col.count(blocks[b])) << "block " << b << " not free";
@@ -109,7 +109,7 @@ TEST(SurveyProblem, SolvesNoiseFreeRangesToTheTruth) {
     RangeObservation o;
     o.anchor = i % 4;
     o.p_WB = {uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(0.5, 2.0)};
-    o.range = (o.p_WB - truth[o.anchor]).norm() + kBias;
+    o.range_m = (o.p_WB - truth[o.anchor]).norm() + kBias;
     obs.push_back(o);
   }
   SurveyParameters x;

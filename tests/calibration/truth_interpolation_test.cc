@@ -17,7 +17,8 @@ std::vector<io::TruthPose> ConstantRateTurn() {
   const Eigen::Vector3d axis = Eigen::Vector3d(1, 2, 3).normalized();
   for (int i = 0; i <= 10; ++i) {
     const double t = 0.01 * i;
-    tr.push_back({t, Eigen::Vector3d(1.0 + 2.0 * t, -t, 0.5), Eigen::Quaterniond(ExpSO3(Eigen::Vector3d(4.0 * t * axis)))});
+    tr.push_back(
+        {t, Eigen::Vector3d(1.0 + 2.0 * t, -t, 0.5), Eigen::Quaterniond(ExpSO3(Eigen::Vector3d(4.0 * t * axis)))});
   }
   return tr;
 }
@@ -42,15 +43,15 @@ TEST(TruthInterpolation, RefusesOutsideAndAcrossGaps) {
   EXPECT_FALSE(interp.At(-0.001).has_value());
   EXPECT_FALSE(interp.At(0.1001).has_value());
   EXPECT_FALSE(interp.At(0.05).has_value());
-  EXPECT_TRUE(interp.At(0.02).has_value());   // on a sample next to the gap
+  EXPECT_TRUE(interp.At(0.02).has_value());  // on a sample next to the gap
   EXPECT_TRUE(interp.At(0.09).has_value());
   EXPECT_TRUE(interp.At(0.095).has_value());
 }
 
 TEST(TruthInterpolation, SlerpTakesTheShortArcForSignFlippedQuaternions) {
   std::vector<io::TruthPose> tr(2);
-  tr[0].t = 0.0;
-  tr[1].t = 0.01;
+  tr[0].t_s = 0.0;
+  tr[1].t_s = 0.01;
   tr[0].q_WB = Eigen::Quaterniond(RotZ(0.1));
   tr[1].q_WB = Eigen::Quaterniond(RotZ(0.2));
   tr[1].q_WB.coeffs() *= -1.0;  // same rotation, opposite hemisphere

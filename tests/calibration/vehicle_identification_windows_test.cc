@@ -29,7 +29,7 @@ TEST(VehicleIdentificationWindows, LaggedCommandsAreTheExactMeansOfTheFirstOrder
   // THEN each hold interval carries the mean of the closed-form response over it
   ASSERT_EQ(lagged.size(), c.size());
   for (std::size_t k = 0; k < c.size(); ++k) {
-    const double a = c[k].t - 1.0, b = a + kPeriodS;
+    const double a = c[k].t_s - 1.0, b = a + kPeriodS;
     const double mean = a < 0.0 ? 1.0 : 2.0 - tau * (std::exp(-a / tau) - std::exp(-b / tau)) / kPeriodS;
     // 1e-12 N: a few roundings of O(1) thrusts (the recursion carries the state exactly)
     EXPECT_NEAR(lagged[k].thrust_N[0], mean, 1e-12) << k;

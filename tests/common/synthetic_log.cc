@@ -65,8 +65,8 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
   SyntheticSurveyLog out;
   io::FlightLog& log = out.log;
   SyntheticSurveyTruth& tr = out.truth;
-  log.meta.gravity = o.gravity_mps2;
-  log.meta.tag_offset_B = o.tag_offset_B - o.tag_offset_error_B;
+  log.meta.gravity_mps2 = o.gravity_mps2;
+  log.meta.tag_offset_B_m = o.tag_offset_B - o.tag_offset_error_B;
   tr.tag_offset_B = o.tag_offset_B;
   tr.range_scale = o.range_scale;
 
@@ -89,7 +89,7 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
     prior.id = 10 + a;  // ids need not start at 0
     const double ex = UniformSym(rng), ey = UniformSym(rng), ez = UniformSym(rng);
     prior.p_WA = p + o.prior_error * Eigen::Vector3d(ex, ey, ez);
-    prior.sigma = o.prior_sigma;
+    prior.sigma_m = o.prior_sigma;
     log.anchors.push_back(prior);
   }
 
@@ -152,7 +152,7 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
       const Eigen::Vector3d a_W = (xp.p_WB - 2.0 * x0.p_WB + xm.p_WB) / (h * h);
       const Eigen::Vector3d w_B = LogSO3(xm.R_WB.transpose() * xp.R_WB) / (2.0 * h);
       io::ImuSample s;
-      s.t = t;
+      s.t_s = t;
       s.w_m_B = w_B + o.gyro_bias_radps + o.gyro_noise_radps * Normal3(rng);
       s.a_m_B = x0.R_WB.transpose() * (a_W + o.gravity_mps2 * Eigen::Vector3d::UnitZ()) + o.accel_bias_mps2 +
                 o.accel_noise_mps2 * Normal3(rng);
@@ -165,14 +165,14 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
 io::FlightLog MakeStaticImuLog(const SyntheticStaticImuOptions& o) {
   estimation::Rng rng(o.seed);
   io::FlightLog log;
-  log.meta.gravity = o.gravity_mps2;
+  log.meta.gravity_mps2 = o.gravity_mps2;
   const Eigen::Matrix3d Ma_inv = o.accel_matrix.inverse();
   const Eigen::Matrix3d Mg_inv = o.gyro_matrix.inverse();
   const double dt = 1.0 / o.rate_hz;
   double t = 0.0;
   const auto emit = [&](const Eigen::Matrix3d& R_WB, const Eigen::Vector3d& w_B) {
     io::ImuSample s;
-    s.t = t;
+    s.t_s = t;
     const Eigen::Vector3d f_B = R_WB.transpose() * (o.gravity_mps2 * Eigen::Vector3d::UnitZ());
     s.a_m_B = Ma_inv * f_B + o.accel_bias_mps2 + o.accel_noise_mps2 * Normal3(rng);
     s.w_m_B = Mg_inv * w_B + o.gyro_bias_radps + o.gyro_noise_radps * Normal3(rng);

@@ -107,8 +107,8 @@ TEST(FlightLogMemory, PeakIsTheKeptRowsPlusAConstant) {
   EXPECT_TRUE(part.imu.empty());
   ASSERT_EQ(part.uwb.size(), all.uwb.size());
   for (std::size_t i = 0; i < all.uwb.size(); ++i) {
-    EXPECT_EQ(part.uwb[i].t, all.uwb[i].t);
-    EXPECT_EQ(part.uwb[i].range, all.uwb[i].range);
+    EXPECT_EQ(part.uwb[i].t_s, all.uwb[i].t_s);
+    EXPECT_EQ(part.uwb[i].range_m, all.uwb[i].range_m);
     EXPECT_EQ(part.uwb[i].line, all.uwb[i].line);
   }
   ASSERT_EQ(part.truth->size(), all.truth->size());
@@ -119,7 +119,7 @@ TEST(FlightLogMemory, PeakIsTheKeptRowsPlusAConstant) {
 TEST(FlightLogMemory, RangesInMillimetresAreRefusedWhetherKeptOrNot) {
   // GIVEN ranges in millimetres (median 5000 "m")
   FlightLog made = MakeLog(400, 100, 200);
-  for (auto& u : made.uwb) u.range *= 1000.0;
+  for (auto& u : made.uwb) u.range_m *= 1000.0;
   const fs::path dir = Written("mem_mm", made);
   // THEN the median check (decided by counting as the rows stream past) refuses
   // them with the median in the message, kept or not.

@@ -19,8 +19,8 @@ class FlightLogTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("quadsmc_flight_log_test_" + std::string(info->name()) + "_" +
-                                        std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() /
+           ("quadsmc_flight_log_test_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -59,13 +59,13 @@ TEST_F(FlightLogTest, ReadsValidFolder) {
   ASSERT_EQ(log.uwb.size(), 4u);
   EXPECT_EQ(log.uwb[1].anchor, 1);
   EXPECT_EQ(log.uwb[1].line, 3);
-  EXPECT_DOUBLE_EQ(log.uwb[1].range, 3.1);
+  EXPECT_DOUBLE_EQ(log.uwb[1].range_m, 3.1);
   ASSERT_EQ(log.anchors.size(), 2u);
   EXPECT_DOUBLE_EQ(log.anchors[1].p_WA.y(), 4.0);
   ASSERT_TRUE(log.truth.has_value());
   EXPECT_NEAR(log.truth->at(1).q_WB.norm(), 1.0, 1e-15);  // normalised on read
-  EXPECT_DOUBLE_EQ(log.meta.gravity, 9.80);
-  EXPECT_DOUBLE_EQ(log.meta.tag_offset_B.z(), 0.01);
+  EXPECT_DOUBLE_EQ(log.meta.gravity_mps2, 9.80);
+  EXPECT_DOUBLE_EQ(log.meta.tag_offset_B_m.z(), 0.01);
   EXPECT_EQ(log.meta.notes.at("notes"), "hand-made test log");
   EXPECT_FALSE(log.anchor_ranges.has_value());
 }
@@ -73,7 +73,7 @@ TEST_F(FlightLogTest, ReadsValidFolder) {
 TEST_F(FlightLogTest, GravityDefaultsTo981WithoutLogYaml) {
   WriteValid();
   fs::remove(dir_ / "log.yaml");
-  EXPECT_DOUBLE_EQ(ReadFlightLog(dir_.string()).meta.gravity, 9.81);
+  EXPECT_DOUBLE_EQ(ReadFlightLog(dir_.string()).meta.gravity_mps2, 9.81);
 }
 
 TEST_F(FlightLogTest, ExtraColumnsAndColumnOrderAreAccepted) {
@@ -81,7 +81,7 @@ TEST_F(FlightLogTest, ExtraColumnsAndColumnOrderAreAccepted) {
   Write("uwb.csv", "range,rssi,anchor,t\n2.5,-80,0,0.0\n3.1,-81,1,0.0\n");
   const FlightLog log = ReadFlightLog(dir_.string());
   ASSERT_EQ(log.uwb.size(), 2u);
-  EXPECT_DOUBLE_EQ(log.uwb[1].range, 3.1);
+  EXPECT_DOUBLE_EQ(log.uwb[1].range_m, 3.1);
   EXPECT_EQ(log.uwb[1].anchor, 1);
 }
 
@@ -100,12 +100,12 @@ TEST_F(FlightLogTest, RoundTripIsExact) {
     const double t_sample = 1.7e9 + 0.0013 * i;
     log.imu.push_back({t_sample, {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}});
     log.uwb.push_back({t, i % 3, std::abs(u(rng)), 0});
-    log.truth->push_back({t_sample, {u(rng), u(rng), u(rng)},
-                          Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized()});
+    log.truth->push_back(
+        {t_sample, {u(rng), u(rng), u(rng)}, Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized()});
     log.anchor_ranges->push_back({t, i % 3, (i + 1) % 3, std::abs(u(rng))});
   }
-  log.meta.tag_offset_B = {u(rng), u(rng), u(rng)};
-  log.meta.gravity = 9.80665;
+  log.meta.tag_offset_B_m = {u(rng), u(rng), u(rng)};
+  log.meta.gravity_mps2 = 9.80665;
   log.meta.notes["site"] = "lab: hall 3";
   // WHEN written and read back
   WriteFlightLog(log, (dir_ / "a").string());
@@ -114,25 +114,25 @@ TEST_F(FlightLogTest, RoundTripIsExact) {
   ASSERT_EQ(back.imu.size(), log.imu.size());
   ASSERT_EQ(back.uwb.size(), log.uwb.size());
   for (std::size_t i = 0; i < log.imu.size(); ++i) {
-    EXPECT_EQ(back.imu[i].t, log.imu[i].t);
+    EXPECT_EQ(back.imu[i].t_s, log.imu[i].t_s);
     EXPECT_EQ(back.imu[i].w_m_B, log.imu[i].w_m_B);
     EXPECT_EQ(back.imu[i].a_m_B, log.imu[i].a_m_B);
-    EXPECT_EQ(back.uwb[i].t, log.uwb[i].t);
+    EXPECT_EQ(back.uwb[i].t_s, log.uwb[i].t_s);
     EXPECT_EQ(back.uwb[i].anchor, log.uwb[i].anchor);
-    EXPECT_EQ(back.uwb[i].range, log.uwb[i].range);
+    EXPECT_EQ(back.uwb[i].range_m, log.uwb[i].range_m);
     EXPECT_EQ(back.truth->at(i).p_WB, log.truth->at(i).p_WB);
     // the reader renormalises: equal to within a few ulp
     EXPECT_NEAR(back.truth->at(i).q_WB.w(), log.truth->at(i).q_WB.w(), 4e-16);
     EXPECT_NEAR(back.truth->at(i).q_WB.z(), log.truth->at(i).q_WB.z(), 4e-16);
-    EXPECT_EQ(back.anchor_ranges->at(i).range, log.anchor_ranges->at(i).range);
+    EXPECT_EQ(back.anchor_ranges->at(i).range_m, log.anchor_ranges->at(i).range_m);
     EXPECT_EQ(back.anchor_ranges->at(i).b, log.anchor_ranges->at(i).b);
   }
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(back.anchors[i].p_WA, log.anchors[i].p_WA);
-    EXPECT_EQ(back.anchors[i].sigma, log.anchors[i].sigma);
+    EXPECT_EQ(back.anchors[i].sigma_m, log.anchors[i].sigma_m);
   }
-  EXPECT_EQ(back.meta.tag_offset_B, log.meta.tag_offset_B);
-  EXPECT_EQ(back.meta.gravity, log.meta.gravity);
+  EXPECT_EQ(back.meta.tag_offset_B_m, log.meta.tag_offset_B_m);
+  EXPECT_EQ(back.meta.gravity_mps2, log.meta.gravity_mps2);
   EXPECT_EQ(back.meta.notes.at("site"), "lab: hall 3");
   // AND writing what was read gives the same files byte for byte
   WriteFlightLog(back, (dir_ / "b").string());
@@ -264,7 +264,8 @@ TEST_F(FlightLogTest, DuplicateAnchorInYaml) {
 
 TEST_F(FlightLogTest, UnknownKeyInAnchorsYaml) {
   WriteValid();
-  Write("anchors.yaml", "anchors:\n  - {id: 0, position: [0, 0, 2], sigma: 0.3, sigam: 1}\n  - {id: 1, position: [0, 4, 2]}\n");
+  Write("anchors.yaml",
+        "anchors:\n  - {id: 0, position: [0, 0, 2], sigma: 0.3, sigam: 1}\n  - {id: 1, position: [0, 4, 2]}\n");
   ExpectError(dir_, "anchors.yaml", 2, "anchors[0].sigam", "unknown field");
 }
 

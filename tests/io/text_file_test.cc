@@ -109,8 +109,8 @@ TEST_F(TextFileTest, FlightLogWithCrlfAndByteOrderMarkReadsTheSameLog) {
   const FlightLog b = ReadFlightLog((dir_ / "crlf_bom").string());
   ASSERT_EQ(a.uwb.size(), b.uwb.size());
   for (std::size_t i = 0; i < a.uwb.size(); ++i) {
-    EXPECT_EQ(a.uwb[i].t, b.uwb[i].t);
-    EXPECT_EQ(a.uwb[i].range, b.uwb[i].range);
+    EXPECT_EQ(a.uwb[i].t_s, b.uwb[i].t_s);
+    EXPECT_EQ(a.uwb[i].range_m, b.uwb[i].range_m);
     EXPECT_EQ(a.uwb[i].line, b.uwb[i].line);
   }
   ASSERT_EQ(a.imu.size(), b.imu.size());

@@ -362,7 +362,7 @@ HWY_INLINE void Derivatives(const PlantLanes& pl, const InputLanes& in, const La
   for (int i = 0; i < 3; ++i) {
     St(Ld(xs.x[3 + i]), &dx.x[i]);
     V a = (T * R.m[3 * i + 2] - Ld(pl.drag[i]) * Ld(xs.x[3 + i]) + Ld(in.force_W_N[i])) * inv_m;
-    if (i == 2) a = a - Ld(pl.gravity);
+    if (i == 2) a = a - Ld(pl.gravity_mps2);
     St(a, &dx.x[3 + i]);
   }
   if (pl.any_rotor_drag) AddRotorDrag(pl, R, xs, dx);

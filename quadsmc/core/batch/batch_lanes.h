@@ -75,7 +75,7 @@ struct ChunkParams {
 
 /// The true vehicle the plant integrates (changes at mass or inertia steps).
 struct PlantLanes {
-  LaneArray inv_mass, drag[3], gravity, inertia[9], inertia_inv[9];
+  LaneArray inv_mass, drag[3], gravity_mps2, inertia[9], inertia_inv[9];
   LaneArray rotor_drag[3];     ///< D (B) per lane; 0 where the vehicle has none
   bool any_rotor_drag{false};  ///< some lane has D != 0 (else the term is skipped)
 };

@@ -38,7 +38,7 @@ struct ChunkContext {
   std::array<std::size_t, kMaxLanes> next_model_step{};
   std::array<double, kMaxLanes> mass_kg{};
   std::array<Mat3d, kMaxLanes> inertia{};
-  std::size_t model_steps_left{0};  ///< over all lanes; 0 skips the per-step scan
+  std::size_t model_steps_left{0};    ///< over all lanes; 0 skips the per-step scan
   std::vector<LaneArray> delay_ring;  ///< ChunkParams::delay_slots x 4 delayed commands
 };
 
@@ -57,7 +57,7 @@ void SetPlantLane(const Scenario& sc, double mass_kg, const Mat3d& inertia, std:
   const PlantParams pp =
       MakePlantParams(mass_kg, inertia, veh.drag_Ns_per_m, veh.gravity_mps2, veh.rotor_drag_B_Ns_per_m);
   plant->inv_mass.v[l] = 1.0 / pp.mass_kg;  // as QuadrotorPlant caches it
-  plant->gravity.v[l] = pp.gravity_mps2;
+  plant->gravity_mps2.v[l] = pp.gravity_mps2;
   for (int i = 0; i < 3; ++i) plant->drag[i].v[l] = pp.drag_Ns_per_m[i];
   for (int i = 0; i < 3; ++i) plant->rotor_drag[i].v[l] = pp.rotor_drag_B_Ns_per_m[i];
   plant->any_rotor_drag = plant->any_rotor_drag || !pp.rotor_drag_B_Ns_per_m.isZero(0.0);

@@ -1,19 +1,19 @@
 #include "quadsmc/core/desired_attitude.h"
 
 #include <cmath>
-#include <random>
 
 #include <gtest/gtest.h>
+
+#include "tests/common/random_states.h"
 
 namespace quadsmc {
 namespace {
 
-Vec3d RandomThrustDirection(std::mt19937_64& rng) {
+Vec3d RandomThrustDirection(estimation::Rng& rng) {
   // Thrust vectors within 80 degrees of vertical, the domain of a flying quadrotor.
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   Vec3d a;
   do {
-    a = Vec3d(u(rng), u(rng), u(rng) + 1.2);
+    a = test::UniformVec3(rng, -1.0, 1.0) + Vec3d(0.0, 0.0, 1.2);
   } while (a.normalized().z() < std::cos(80.0 * M_PI / 180.0));
   return 9.81 * a;
 }
@@ -39,22 +39,20 @@ TEST(DesiredRotation, PrintedEq13IsOffByPiInYaw_ErratumE1) {
   // The printed cross-product order gives Rz(pi) at z_b = e3, psi = 0 ...
   EXPECT_LT((DesiredRotationAsPrinted(Vec3d(0, 0, 1), 0.0) - RotZ(M_PI)).norm(), 1e-15);
   // ... and the correct matrix times Rz(pi) for any input.
-  std::mt19937_64 rng(21);
-  std::uniform_real_distribution<double> yaw(-M_PI, M_PI);
+  estimation::Rng rng(21);
   for (int i = 0; i < 200; ++i) {
     const Vec3d A = RandomThrustDirection(rng);
-    const double psi = yaw(rng);
+    const double psi = test::UniformIn(rng, -M_PI, M_PI);
     const Mat3d R = DesiredRotation(A, psi, Vec3d::UnitZ());
     EXPECT_LT((DesiredRotationAsPrinted(A, psi) - R * RotZ(M_PI)).norm(), 1e-12);
   }
 }
 
 TEST(DesiredRotation, IsARotationWithTheCommandedAxisAndHeading) {
-  std::mt19937_64 rng(22);
-  std::uniform_real_distribution<double> yaw(-M_PI, M_PI);
+  estimation::Rng rng(22);
   for (int i = 0; i < 500; ++i) {
     const Vec3d A = RandomThrustDirection(rng);
-    const double psi = yaw(rng);
+    const double psi = test::UniformIn(rng, -M_PI, M_PI);
     const Mat3d R = DesiredRotation(A, psi, Vec3d::UnitZ());
     EXPECT_TRUE(IsRotation(R, 1e-12));
     EXPECT_LT((R.col(2) - A.normalized()).norm(), 1e-14);

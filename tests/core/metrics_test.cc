@@ -4,7 +4,6 @@
 #include "quadsmc/core/metrics.h"
 
 #include <cmath>
-#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -25,18 +24,21 @@ struct Sample {
 
 // A decaying oscillation plus seeded noise: crosses zero, settles, has a tail.
 std::vector<Sample> Samples(double dt, int n, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, 0.01);
+  estimation::Rng rng(seed);
+  const auto noise = [&rng] { return test::NormalWith(rng, 0.01); };
   std::vector<Sample> s;
   for (int k = 0; k < n; ++k) {
     const double t = k * dt;
     Sample x;
     x.t = t;
     for (int i = 0; i < 3; ++i) {
-      x.e_p[i] = (0.5 + 0.2 * i) * std::exp(-t) * std::cos((2.0 + i) * t) + noise(rng);
-      x.e_R[i] = 0.1 * std::exp(-2.0 * t) * std::sin((1.0 + i) * t) + 0.1 * noise(rng);
+      x.e_p[i] = (0.5 + 0.2 * i) * std::exp(-t) * std::cos((2.0 + i) * t) + noise();
+      x.e_R[i] = 0.1 * std::exp(-2.0 * t) * std::sin((1.0 + i) * t) + 0.1 * noise();
     }
-    x.u = Vec4d(10.0 + noise(rng), noise(rng), noise(rng), 0.1 * noise(rng));
+    x.u[0] = 10.0 + noise();
+    x.u[1] = noise();
+    x.u[2] = noise();
+    x.u[3] = 0.1 * noise();
     x.saturated = k % 7 == 0;
     x.cos_tilt = std::cos(0.3 * std::exp(-t));
     s.push_back(x);

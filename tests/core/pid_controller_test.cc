@@ -1,7 +1,5 @@
 #include "quadsmc/core/pid_controller.h"
 
-#include <random>
-
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
 #include <gtest/gtest.h>
 
@@ -23,7 +21,7 @@ PdGains PdPartOf(const PidGains& g) { return PdGains{g.kp, g.kd, g.kR, g.kw, g.t
 
 TEST(PidLaw, IsThePdLawPlusTheIntegralTermsAtRandomStates) {
   // GIVEN random states, references and integral states, and a PD law with the same kp, kd, kR, kw
-  std::mt19937_64 rng(41);
+  estimation::Rng rng(41);
   PidGains g;
   g.ki = Vec3d(4, 6, 8);
   g.kI_R = Vec3d(3, 2, 1);
@@ -110,7 +108,7 @@ Vec3d RateErrorRate(const PidController& ctrl, const QuadrotorPlant& plant, cons
 
 TEST(PidInner, MomentLawGivesTheLinearErrorDynamicsAtRandomStates) {
   // GIVEN random attitudes, rates, references and attitude integrals on a full inertia
-  std::mt19937_64 rng(42);
+  estimation::Rng rng(42);
   PidGains g;
   g.kR = Vec3d(50, 40, 30);
   g.kw = Vec3d(15, 12, 10);
@@ -150,7 +148,7 @@ TEST(PidInner, MomentLawGivesTheLinearErrorDynamicsAtRandomStates) {
 
 TEST(PidOuter, ThrustLawGivesTheLinearErrorDynamicsWhenAttitudeIsTracked) {
   // GIVEN random states, references and position integrals, the body at R_WD (the inner loop's job)
-  std::mt19937_64 rng(43);
+  estimation::Rng rng(43);
   PidGains g;
   g.kp = Vec3d(18, 15, 20);
   g.kd = Vec3d(10, 9, 11);

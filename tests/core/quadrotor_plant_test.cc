@@ -1,11 +1,11 @@
 #include "quadsmc/core/quadrotor_plant.h"
 
-#include <random>
-
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
 
 #include "quadsmc/core/plant_algebra.h"
 #include <gtest/gtest.h>
+
+#include "tests/common/random_states.h"
 
 namespace quadsmc {
 namespace {
@@ -99,30 +99,28 @@ TEST(QuadrotorPlant, DerivativesAcceptFloat) {
 // The simulator's specialised derivative and odeint stepping through the
 // fixed-size algebra claim bit-identity with the generic path (each skipped
 // term is an exact zero); compared with ==, no tolerance.
-RigidBodyState RandomState(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> d(-3.0, 3.0);
+RigidBodyState RandomState(estimation::Rng& rng) {
   RigidBodyState s;
-  s.p_WB = Vec3d(d(rng), d(rng), d(rng));
-  s.v_WB_W = Vec3d(d(rng), d(rng), d(rng));
-  s.R_WB = ExpSO3<double>(Vec3d(d(rng), d(rng), d(rng)));
-  s.w_WB_B = Vec3d(d(rng), d(rng), d(rng));
+  s.p_WB = test::UniformVec3(rng, -3.0, 3.0);
+  s.v_WB_W = test::UniformVec3(rng, -3.0, 3.0);
+  s.R_WB = ExpSO3<double>(test::UniformVec3(rng, -3.0, 3.0));
+  s.w_WB_B = test::UniformVec3(rng, -3.0, 3.0);
   return s;
 }
 
-PlantInput<double> RandomInput(std::mt19937_64& rng, bool external) {
-  std::uniform_real_distribution<double> d(-2.0, 2.0);
+PlantInput<double> RandomInput(estimation::Rng& rng, bool external) {
   PlantInput<double> u;
-  u.thrust_N = 20.0 + d(rng);
-  u.moment_B_Nm = Vec3d(d(rng), d(rng), d(rng));
+  u.thrust_N = 20.0 + test::UniformIn(rng, -2.0, 2.0);
+  u.moment_B_Nm = test::UniformVec3(rng, -2.0, 2.0);
   if (external) {
-    u.force_ext_W_N = Vec3d(d(rng), d(rng), d(rng));
-    u.torque_ext_B_Nm = Vec3d(d(rng), d(rng), d(rng));
+    u.force_ext_W_N = test::UniformVec3(rng, -2.0, 2.0);
+    u.torque_ext_B_Nm = test::UniformVec3(rng, -2.0, 2.0);
   }
   return u;
 }
 
 TEST(QuadrotorPlant, SpecialisedDerivativeIsBitIdenticalToTheGenericOne) {
-  std::mt19937_64 rng(11);
+  estimation::Rng rng(11);
   Mat3d J_full;
   J_full << 0.02, 0.001, -0.0005, 0.001, 0.025, 0.0002, -0.0005, 0.0002, 0.04;
   const QuadrotorPlant diagonal(MakePlantParams(1.7, Vec3d(0.02, 0.021, 0.04).asDiagonal(), Vec3d(0.1, 0.2, 0.3), 9.8));
@@ -158,7 +156,7 @@ TEST(QuadrotorPlant, SpecialisedDerivativeIsBitIdenticalToTheGenericOne) {
 //   a few ulp of the O(10) terms), it only touches dv/dt, it never adds energy
 //   (v . F <= 0 for D >= 0), and the specialised derivative stays bit-identical.
 TEST(QuadrotorPlant, RotorDragIsTheBodyFrameForceOfItsEquation) {
-  std::mt19937_64 rng(21);
+  estimation::Rng rng(21);
   const double m = 1.3;
   const Vec3d D(0.45, 0.3, 0.06);
   const Mat3d J = Vec3d(0.02, 0.021, 0.04).asDiagonal();
@@ -190,7 +188,7 @@ TEST(QuadrotorPlant, RotorDragIsTheBodyFrameForceOfItsEquation) {
 // THEN both give the same acceleration whatever the attitude (R k I R^T = k I):
 //   the paper's isotropic drag is the isotropic case of the rotor drag.
 TEST(QuadrotorPlant, IsotropicRotorDragEqualsTheWorldFrameDrag) {
-  std::mt19937_64 rng(22);
+  estimation::Rng rng(22);
   const double k = 0.3;
   const Mat3d J = Vec3d(0.02, 0.021, 0.04).asDiagonal();
   const QuadrotorPlant body(MakePlantParams(1.3, J, Vec3d::Zero(), 9.8, Vec3d::Constant(k)));
@@ -207,7 +205,7 @@ TEST(QuadrotorPlant, IsotropicRotorDragEqualsTheWorldFrameDrag) {
 }
 
 TEST(QuadrotorPlant, FixedArrayAlgebraStepsBitIdenticallyToOdeintsDefault) {
-  std::mt19937_64 rng(12);
+  estimation::Rng rng(12);
   const QuadrotorPlant plant(MakePlantParams(1.7, Vec3d(0.02, 0.021, 0.04).asDiagonal(), Vec3d(0.1, 0.2, 0.3), 9.8));
   odeint::runge_kutta4<PlantVector> reference;
   odeint::runge_kutta4<PlantVector, double, PlantVector, double, FixedArrayAlgebra, SkipZeroOperations> fast;

@@ -1,7 +1,5 @@
 #include "quadsmc/core/smc_controller.h"
 
-#include <random>
-
 #include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
 #include <gtest/gtest.h>
 
@@ -19,7 +17,7 @@ using test::RandomVec;
 
 TEST(SmcInner, AttitudeErrorRateMatchesFiniteDifferences_Eq23) {
   // GIVEN random R_e and e_w, with R_e moving as dR_e/dt = R_e hat(e_w) (eq. 16)
-  std::mt19937_64 rng(31);
+  estimation::Rng rng(31);
   const double eps = 0.7, h = 1e-5;
   for (int i = 0; i < 300; ++i) {
     const Mat3d Re = RandomRotation(rng, 3.0);
@@ -53,7 +51,7 @@ Vec3d InnerSlidingRate(const SmcController& ctrl, const QuadrotorPlant& plant, c
 
 TEST(SmcInner, MomentLawEnforcesTheReachingLawAtRandomStates_Eq22_ErratumE2) {
   // GIVEN random attitudes, rates and references, and the corrected eq. (25)
-  std::mt19937_64 rng(32);
+  estimation::Rng rng(32);
   SmcGains g;
   g.inner.beta = Vec3d(10, 8, 12);
   g.inner.lambda = Vec3d(5, 4, 6);
@@ -88,7 +86,7 @@ TEST(SmcInner, MomentLawEnforcesTheReachingLawAtRandomStates_Eq22_ErratumE2) {
 TEST(SmcInner, PrintedEq25DoesNotEnforceTheReachingLaw_ErratumE2) {
   // The printed bracket J(-beta de_R + w x Jw - J hat(e_w) R_e^T w_d + J R_e^T dw_d + J(-lambda s - gamma sgn))
   // mixes units; on the Table 1 inertia its ds/dt misses the reaching law by orders of magnitude.
-  std::mt19937_64 rng(33);
+  estimation::Rng rng(33);
   SmcGains g;
   g.inner.phi = Vec3d::Constant(1e-9);  // sat(s/phi) = sgn(s), as printed
   const NominalModel model = PaperModel();
@@ -121,7 +119,7 @@ TEST(SmcInner, PrintedEq25DoesNotEnforceTheReachingLaw_ErratumE2) {
 TEST(SmcOuter, ThrustLawEnforcesTheReachingLawWhenAttitudeIsTracked_Eq8) {
   // GIVEN random positions, velocities and references, with the body at R_WD
   // (the inner loop's job) so the full F_d is delivered.
-  std::mt19937_64 rng(34);
+  estimation::Rng rng(34);
   SmcGains g;
   g.outer.c = Vec3d(1.3, 1.5, 2.0);
   g.outer.k = Vec3d(1.2, 1.0, 2.2);

@@ -2,7 +2,6 @@
 // maps into, its rates through the feedforward, and the closed loop with it.
 #include <cmath>
 #include <limits>
-#include <random>
 #include <string>
 #include <type_traits>
 #include <variant>
@@ -42,11 +41,10 @@ TEST(BoundThrustVector, MapsIntoTheConeAndTheBallAndKeepsWhatIsInside) {
   const double m = 2.0, g = 9.81;
   const ThrustVectorBound b = Bound(35.0, 2.5 * m * g);
   const double a_max = b.max_thrust_N / m;
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(-40.0, 40.0);
+  estimation::Rng rng(7);
   int tilted = 0, shortened = 0, inside = 0;
   for (int i = 0; i < 4000; ++i) {
-    const Vec3d A(u(rng), u(rng), u(rng));
+    const Vec3d A = test::UniformVec3(rng, -40.0, 40.0);
     const Vec3d B = BoundThrustVector(A, b, m);
     if (!(A.z() > 0.0)) {
       EXPECT_EQ(B, Vec3d::Zero()) << "no thrust direction inside the cone points down";

@@ -1,8 +1,8 @@
 #include "quadsmc/core/vehicle.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include "tests/common/random_states.h"
 
 namespace quadsmc {
 namespace {
@@ -20,11 +20,11 @@ TEST(MotorMixer, MatchesEq5ForKnownThrusts) {
 }
 
 TEST(MotorMixer, InverseIsExactOnRandomInputs) {
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> d(-5.0, 20.0);
+  estimation::Rng rng(11);
   const MotorMixer mixer(0.17, 0.013);
   for (int i = 0; i < 200; ++i) {
-    const Vec4d T(d(rng), d(rng), d(rng), d(rng));
+    Vec4d T;
+    for (int k = 0; k < 4; ++k) T[k] = test::UniformIn(rng, -5.0, 20.0);
     EXPECT_LT((mixer.ToMotorThrusts(mixer.ToInputs(T)) - T).norm(), 1e-12);
     const Vec4d u = mixer.ToInputs(T);
     EXPECT_LT((mixer.ToInputs(mixer.ToMotorThrusts(u)) - u).norm(), 1e-12);

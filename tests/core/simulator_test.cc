@@ -212,6 +212,22 @@ TEST(Simulator, RejectsTheImproperEq35UnlessAllowed) {
   EXPECT_NO_THROW(Simulate(s));
 }
 
+// GIVEN estimation specs with one field out of range each
+// THEN the message names it by its scenario-file key, unit suffix included: the part
+//   before ':' is the dotted path the scenario reader reports the error at.
+TEST(ValidateEstimation, NamesEachFieldByItsScenarioKey) {
+  ASSERT_EQ(ValidateEstimation(EstimationSpec{}), "");
+  EstimationSpec kf;
+  kf.range_kf.measurement_variance_m2 = 0.0;
+  EXPECT_EQ(ValidateEstimation(kf), "estimation.range_kf: process_variance_m2 >= 0, measurement_variance_m2 > 0");
+  EstimationSpec nlos;
+  nlos.uwb.nlos_scale_m = -1.0;
+  EXPECT_EQ(ValidateEstimation(nlos), "estimation.sensors.uwb: nlos_shape > 0, nlos_scale_m >= 0");
+  EstimationSpec prior;
+  prior.log_anchor_prior_sigma_m = -0.1;  // read from estimation.flight_log.anchor_prior_sigma_m
+  EXPECT_EQ(ValidateEstimation(prior), "estimation.flight_log.anchor_prior_sigma_m: must be >= 0");
+}
+
 TEST(Simulator, FeedforwardOnlyRatesLetStiffOuterGainsOscillate) {
   // Why numerical differentiation is the default (docs/controllers.md): with
   // eta/phi = 48 the position loop asks R_WD to move faster than the inner loop

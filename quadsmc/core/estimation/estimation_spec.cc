@@ -63,7 +63,7 @@ std::string ValidateEstimation(const EstimationSpec& e) {
     return "estimation.sensors.uwb: nlos_shape > 0, nlos_scale_m >= 0";
   if (!(e.multilateration_range_sigma_m > 0.0)) return "estimation.multilateration_range_sigma_m: must be > 0";
   if (!(e.gate_probability > 0.5 && e.gate_probability <= 1.0)) return "estimation.gate_probability: must be in (0.5, 1]";
-  if (!(e.log_anchor_prior_sigma_m >= 0.0)) return "estimation.log_anchor_prior_sigma_m: must be >= 0";
+  if (!(e.log_anchor_prior_sigma_m >= 0.0)) return "estimation.flight_log.anchor_prior_sigma_m: must be >= 0";
   if (!(e.range_kf.process_variance_m2 >= 0.0) || !(e.range_kf.measurement_variance_m2 > 0.0)) {
     return "estimation.range_kf: process_variance_m2 >= 0, measurement_variance_m2 > 0";
   }

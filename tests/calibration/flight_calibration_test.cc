@@ -3,13 +3,13 @@
 
 #include <cmath>
 #include <memory>
-#include <random>
 #include <stdexcept>
 
 #include <ceres/manifold.h>
 #include <gtest/gtest.h>
 
 #include "quadsmc/core/so3.h"
+#include "tests/common/random_states.h"
 #include "tests/common/synthetic_log.h"
 
 namespace quadsmc::calibration {
@@ -114,13 +114,12 @@ TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {
   plain.truth.reset();
   io::FlightLog with_aa = plain;
   with_aa.anchor_ranges.emplace();
-  std::mt19937 rng(17);
-  std::normal_distribution<double> noise(0.0, 0.05);
+  estimation::Rng rng(17);
   const int n = static_cast<int>(syn.truth.p_WA.size());
   for (int step = 0; step < 30; ++step) {
     for (int a = 0; a < n; ++a) {
       for (int b = a + 1; b < n; ++b) {
-        const double d = (syn.truth.p_WA[a] - syn.truth.p_WA[b]).norm() + 0.05 + noise(rng);
+        const double d = (syn.truth.p_WA[a] - syn.truth.p_WA[b]).norm() + 0.05 + test::NormalWith(rng, 0.05);
         with_aa.anchor_ranges->push_back({0.5 * step, plain.anchors[a].id, plain.anchors[b].id, d});
       }
     }
@@ -146,15 +145,15 @@ TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {
 // PlusJacobian), at poses drawn at random: both are exact derivatives, so only
 // rounding separates them (1e-9 relative to entries of order 1 / sigma).
 TEST(FlightResiduals, AnalyticRangeJacobiansMatchAutomaticDifferentiation) {
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const auto vec = [&](double scale) { return Eigen::Vector3d(scale * u(rng), scale * u(rng), scale * u(rng)); };
+  estimation::Rng rng(5);
+  const auto u = [&rng] { return test::UniformIn(rng, -1.0, 1.0); };
+  const auto vec = [&](double scale) { return Eigen::Vector3d(scale * test::UniformVec3(rng, -1.0, 1.0)); };
   for (int trial = 0; trial < 20; ++trial) {
     const Eigen::Quaterniond dq = QuaternionExp(vec(0.2));
     const Eigen::Vector3d dp = vec(0.05), tag = vec(0.1), p_i = vec(2.0), v_i = vec(1.0), p_WA = vec(4.0),
                           dtag = vec(0.02);
     Eigen::Quaterniond q_i = QuaternionExp(vec(3.0));
-    const double tau = 0.1 * (0.5 + 0.5 * u(rng)), b = 0.1 * u(rng), range = 3.0 + u(rng), sigma = 0.05;
+    const double tau = 0.1 * (0.5 + 0.5 * u()), b = 0.1 * u(), range = 3.0 + u(), sigma = 0.05;
     const std::unique_ptr<ceres::CostFunction> analytic(
         FlightRangeFactor::Create(dq, dp, tau, 9.81, tag, range, sigma));
     const std::unique_ptr<ceres::CostFunction> autodiff(

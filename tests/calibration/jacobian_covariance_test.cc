@@ -1,12 +1,13 @@
 #include "quadsmc/calibration/jacobian_covariance.h"
 
 #include <cmath>
-#include <random>
 
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+
+#include "quadsmc/core/estimation/random.h"
 
 namespace quadsmc::calibration {
 namespace {
@@ -27,8 +28,7 @@ struct LineResidual {
 
 TEST(JacobianCovariance, EqualsTheClosedFormOfALinearFitAndItsWeightedForm) {
   // GIVEN a straight-line fit with known design
-  std::mt19937 rng(3);
-  std::normal_distribution<double> noise(0.0, 0.1);
+  estimation::Rng rng(3);
   double a = 0.0, b = 0.0;
   ceres::Problem problem;
   std::vector<ceres::ResidualBlockId> first, second;
@@ -36,8 +36,8 @@ TEST(JacobianCovariance, EqualsTheClosedFormOfALinearFitAndItsWeightedForm) {
   for (int i = 0; i < 40; ++i) {
     const double x = 0.25 * i, sigma = 0.1;
     (i < 20 ? first : second)
-        .push_back(
-            problem.AddResidualBlock(LineResidual::Create(x, 1.0 + 2.0 * x + noise(rng), sigma), nullptr, &a, &b));
+        .push_back(problem.AddResidualBlock(LineResidual::Create(x, 1.0 + 2.0 * x + 0.1 * rng.Normal(), sigma), nullptr,
+                                            &a, &b));
     const Eigen::Vector2d j(1.0 / sigma, x / sigma);
     (i < 20 ? H1 : H2) += j * j.transpose();
   }
@@ -63,11 +63,10 @@ TEST(JacobianCovariance, ReportsARankDeficientProblem) {
 TEST(IntegratedAutocorrelationTime, MatchesTheAr1ClosedForm) {
   // GIVEN AR(1) series e_k = phi e_{k-1} + w_k, whose tau is (1 + phi) / (1 - phi)
   for (double phi : {0.0, 0.5, 0.9}) {
-    std::mt19937 rng(11);
-    std::normal_distribution<double> w(0.0, 1.0);
+    estimation::Rng rng(11);
     std::vector<double> e(20000);
     double v = 0.0;
-    for (double& x : e) x = v = phi * v + w(rng);
+    for (double& x : e) x = v = phi * v + rng.Normal();
     const double tau = IntegratedAutocorrelationTime(e);
     const double expect = (1.0 + phi) / (1.0 - phi);
     // The truncated sum of sample autocorrelations has a relative spread of

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <random>
 #include <string>
 #include <type_traits>
 #include <variant>
@@ -18,6 +17,7 @@
 #include "quadsmc/firmware/verification.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/scenario_io.h"
+#include "tests/common/random_states.h"
 
 namespace quadsmc::firmware {
 namespace {
@@ -201,10 +201,13 @@ TEST(CMixer, MatchesTheCppMixer) {
   v.motor_thrust_max_N = 9.0;
   const quadsmc_controller_params p = MakeControllerParams(SmcGains{}, v, LoopRates{}, CascadeSettings{});
   const MotorMixer mixer(v.arm_length_m, v.yaw_moment_per_thrust_m);
-  std::mt19937 rng(6);
-  std::uniform_real_distribution<double> T(0.0, 40.0), M(-1.0, 1.0);
+  estimation::Rng rng(6);
   for (int k = 0; k < 500; ++k) {
-    const Vec4d u(T(rng), M(rng), M(rng), 0.05 * M(rng));
+    Vec4d u;
+    u[0] = test::UniformIn(rng, 0.0, 40.0);
+    u[1] = test::UniformIn(rng, -1.0, 1.0);
+    u[2] = test::UniformIn(rng, -1.0, 1.0);
+    u[3] = 0.05 * test::UniformIn(rng, -1.0, 1.0);
     float uf[4] = {float(u[0]), float(u[1]), float(u[2]), float(u[3])};
     float motors[4];
     quadsmc_mix_to_motors(&p.vehicle, uf, motors);

@@ -3,7 +3,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -12,6 +11,7 @@
 #include <unistd.h>
 
 #include "quadsmc/io/input_error.h"
+#include "tests/common/random_states.h"
 
 namespace quadsmc::io {
 namespace {
@@ -32,10 +32,11 @@ CalibrationFile RoundTrip(const CalibrationFile& f, const std::string& name) {
 
 TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
   // GIVEN files with random values, and every optional value present or absent
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-3.0, 3.0), pos(1e-4, 0.5);
-  const auto vec = [&] { return Eigen::Vector3d(u(rng), u(rng), u(rng)); };
-  const auto svec = [&] { return Eigen::Vector3d(pos(rng), pos(rng), pos(rng)); };
+  estimation::Rng rng(7);
+  const auto u = [&rng] { return test::UniformIn(rng, -3.0, 3.0); };
+  const auto pos = [&rng] { return test::UniformIn(rng, 1e-4, 0.5); };
+  const auto vec = [&rng] { return test::UniformVec3(rng, -3.0, 3.0); };
+  const auto svec = [&rng] { return test::UniformVec3(rng, 1e-4, 0.5); };
   for (int trial = 0; trial < 8; ++trial) {
     const bool on = trial % 2 == 0;
     CalibrationFile f;
@@ -44,21 +45,22 @@ TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
       CalibratedAnchor c;
       c.id = 10 * a + trial;
       c.p_WA_m = vec();
-      if (on || a == 1) c.range_bias_m = u(rng);
-      if (on) c.range_bias_sigma_m = pos(rng);
+      if (on || a == 1) c.range_bias_m = u();
+      if (on) c.range_bias_sigma_m = pos();
       if (a != 2) c.position_sigma_m = svec();
       f.anchors.push_back(c);
     }
     CalibratedRangeModel r;
-    r.residual_sigma_m = pos(rng);
+    r.residual_sigma_m = pos();
     if (on) {
-      r.scale = 1e-3 * u(rng);
+      r.scale = 1e-3 * u();
       r.scale_sigma = 1e-4;
       r.tag_offset_B_m = vec();
     }
     if (trial % 3 != 0) {
-      r.tag_anisotropy_B_m = 0.02 * TagAnisotropy::Random();
-      if (trial % 3 == 1) r.tag_anisotropy_sigma_m = 0.01 * (TagAnisotropy::Random().array().abs() + 0.1);
+      r.tag_anisotropy_B_m = 0.02 * test::UniformMatrix<TagAnisotropy>(rng, -1.0, 1.0);
+      if (trial % 3 == 1)
+        r.tag_anisotropy_sigma_m = 0.01 * (test::UniformMatrix<TagAnisotropy>(rng, -1.0, 1.0).array().abs() + 0.1);
     }
     f.range_model = r;
     if (trial % 4 < 2) {
@@ -66,7 +68,7 @@ TEST(CalibrationFile, WriterAndReaderRoundTripEveryValueExactly) {
       m.gyro_bias_B_radps = 1e-2 * vec();
       if (on) m.accel_bias_sigma_mps2 = svec();
       m.accel_bias_B_mps2 = 0.1 * vec();
-      m.accel_matrix = Eigen::Matrix3d::Identity() + 0.01 * Eigen::Matrix3d::Random();
+      m.accel_matrix = Eigen::Matrix3d::Identity() + 0.01 * test::UniformMatrix<Eigen::Matrix3d>(rng, -1.0, 1.0);
       f.imu = m;
     }
     // WHEN written and read back

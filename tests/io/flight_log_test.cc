@@ -2,12 +2,13 @@
 
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+
+#include "tests/common/random_states.h"
 
 namespace quadsmc::io {
 namespace {
@@ -87,10 +88,11 @@ TEST_F(FlightLogTest, ExtraColumnsAndColumnOrderAreAccepted) {
 
 TEST_F(FlightLogTest, RoundTripIsExact) {
   // GIVEN a log with random full-precision doubles (seeded)
-  std::mt19937 rng(12345);
-  std::uniform_real_distribution<double> u(-10.0, 10.0);
+  estimation::Rng rng(12345);
+  // Braced lists take their draws left to right; the quaternion's are drawn before its constructor.
+  const auto u = [&rng] { return test::UniformIn(rng, -10.0, 10.0); };
   FlightLog log;
-  for (int i = 0; i < 3; ++i) log.anchors.push_back({i, {u(rng), u(rng), u(rng)}, 0.1 + 0.01 * i});
+  for (int i = 0; i < 3; ++i) log.anchors.push_back({i, {u(), u(), u()}, 0.1 + 0.01 * i});
   double t = 1.7e9;  // a Unix-epoch origin: 9 significant digits would lose the sub-second part
   log.truth.emplace();
   log.anchor_ranges.emplace();
@@ -98,13 +100,14 @@ TEST_F(FlightLogTest, RoundTripIsExact) {
     t += 0.004 * (i % 3);  // steps of 0 keep shared time stamps (of ranges to different anchors)
     // IMU and pose: one sample per time stamp, sub-millisecond steps on the epoch origin.
     const double t_sample = 1.7e9 + 0.0013 * i;
-    log.imu.push_back({t_sample, {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}});
-    log.uwb.push_back({t, i % 3, std::abs(u(rng)), 0});
-    log.truth->push_back({t_sample, {u(rng), u(rng), u(rng)},
-                          Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized()});
-    log.anchor_ranges->push_back({t, i % 3, (i + 1) % 3, std::abs(u(rng))});
+    log.imu.push_back({t_sample, {u(), u(), u()}, {u(), u(), u()}});
+    log.uwb.push_back({t, i % 3, std::abs(u()), 0});
+    const Eigen::Vector3d p_WB = test::UniformVec3(rng, -10.0, 10.0);
+    const Eigen::Vector4d q = test::UniformMatrix<Eigen::Vector4d>(rng, -10.0, 10.0);
+    log.truth->push_back({t_sample, p_WB, Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized()});
+    log.anchor_ranges->push_back({t, i % 3, (i + 1) % 3, std::abs(u())});
   }
-  log.meta.tag_offset_B = {u(rng), u(rng), u(rng)};
+  log.meta.tag_offset_B = {u(), u(), u()};
   log.meta.gravity = 9.80665;
   log.meta.notes["site"] = "lab: hall 3";
   // WHEN written and read back

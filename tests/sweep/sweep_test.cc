@@ -6,7 +6,6 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -17,6 +16,7 @@
 
 #include "apps/sweep_command.h"
 #include "quadsmc/core/batch/batch_simulator.h"
+#include "quadsmc/core/estimation/random.h"
 #include "quadsmc/core/simulator.h"
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
@@ -272,11 +272,10 @@ TEST(StatisticsTest, WilsonIntervalKnownValues) {
 
 TEST(StatisticsTest, SpillSelectionEqualsSorting) {
   // Values of both signs, zeros, an infinity and NaNs in three columns.
-  std::mt19937_64 gen(5);
-  std::normal_distribution<double> nd(0.0, 3.0);
+  estimation::Rng gen(5);
   const int rows = 9000, width = 3;
   std::vector<double> data(static_cast<std::size_t>(rows * width));
-  for (double& v : data) v = nd(gen);
+  for (double& v : data) v = 3.0 * gen.Normal();
   data[4] = std::numeric_limits<double>::quiet_NaN();
   data[7] = 0.0;
   data[10] = -0.0;

@@ -1,10 +1,10 @@
 #include "quadsmc/tuning/history.h"
+#include "tests/common/random_states.h"
 #include "tests/common/temp_root.h"
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <random>
 
 #include <gtest/gtest.h>
 
@@ -13,16 +13,16 @@ namespace {
 
 TEST(History, RoundTripIsBitExactAndRefusesAnotherConfig) {
   const auto path = (quadsmc::test::FreshTempDir("history") / "history.txt").string();
-  std::mt19937_64 rng(9);
-  std::normal_distribution<double> n(0.0, 1e3);
+  estimation::Rng rng(9);
+  const auto n = [&rng] { return quadsmc::test::NormalWith(rng, 1e3); };
   std::vector<HistoryEntry> written;
   {
     HistoryWriter w(path, 0x1234, false);
     for (int i = 0; i < 50; ++i) {
       HistoryEntry e;
-      for (int k = 0; k < 4; ++k) e.u.push_back(n(rng) * std::pow(10.0, k - 8));  // tiny and large values
-      e.value.objective = n(rng);
-      e.value.constraints = {n(rng), -std::abs(n(rng))};
+      for (int k = 0; k < 4; ++k) e.u.push_back(n() * std::pow(10.0, k - 8));  // tiny and large values
+      e.value.objective = n();
+      e.value.constraints = {n(), -std::abs(n())};
       w.Append(e);
       written.push_back(e);
     }

@@ -1,11 +1,11 @@
 #include "quadsmc/tuning/parameter_space.h"
 
 #include <cmath>
-#include <random>
-
 #include <iterator>
 
 #include <gtest/gtest.h>
+
+#include "tests/common/random_states.h"
 
 namespace quadsmc::tuning {
 namespace {
@@ -20,11 +20,11 @@ TEST(ParameterSpace, TiedAxesMoveTogetherAndFrozenGainsStay) {
                                {"outer.c", AxisSet::kZ, 0.1, 10.0, true},
                                {"inner.beta", AxisSet::kAll, 1.0, 100.0, true},
                                {"inner.epsilon", AxisSet::kAll, 0.1, 2.0, false}});
-  std::mt19937_64 rng(42);
+  estimation::Rng rng(42);
   for (int trial = 0; trial < 100; ++trial) {
     std::vector<double> u(4);
     const auto lo = space.lower(), hi = space.upper();
-    for (int i = 0; i < 4; ++i) u[i] = std::uniform_real_distribution<double>(lo[i], hi[i])(rng);
+    for (int i = 0; i < 4; ++i) u[i] = test::UniformIn(rng, lo[i], hi[i]);
     // WHEN mapped to gains
     const auto g = std::get<SmcGains>(space.ToGains(u));
     // THEN tied components are equal, each equals its parameter's value, and others are untouched

@@ -14,7 +14,6 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <random>
 #include <sstream>
 #include <set>
 #include <string>
@@ -24,6 +23,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "quadsmc/core/estimation/random.h"
 #include "tests/common/file_contents.h"
 #include "tests/common/temp_root.h"
 
@@ -351,12 +351,11 @@ using Check = std::function<::testing::AssertionResult(const fs::path&)>;
 void KillAtRandomPoints(const std::string& name, const std::vector<std::string>& args, const fs::path& target,
                         const Check& complete, int kills, double max_delay_s, unsigned seed) {
   const fs::path logs = TempDir("kill_logs_" + name);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> delay(0.0, max_delay_s);
+  quadsmc::estimation::Rng rng(seed);
   for (int i = 0; i < kills; ++i) {
     const pid_t pid = Spawn(args, logs);
     ASSERT_GT(pid, 0);
-    std::this_thread::sleep_for(std::chrono::duration<double>(delay(rng)));
+    std::this_thread::sleep_for(std::chrono::duration<double>(max_delay_s * rng.Uniform()));
     kill(pid, SIGKILL);
     Wait(pid);
     if (fs::exists(target)) {

@@ -9,6 +9,7 @@
 
 #include "quadsmc/calibration/range_residuals.h"
 #include "quadsmc/core/estimation/random.h"
+#include "tests/common/random_states.h"
 
 namespace quadsmc::calibration {
 namespace {
@@ -23,10 +24,8 @@ namespace {
 // to rounding: 1e-10 on values of order 1 to 100 (whitened, sigma 0.05 m).
 TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
   estimation::Rng rng(20261216);
-  const auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * rng.Uniform(); };
-  const auto vec3 = [&](double lo, double hi) {
-    return Eigen::Vector3d(uniform(lo, hi), uniform(lo, hi), uniform(lo, hi));
-  };
+  const auto uniform = [&](double lo, double hi) { return test::UniformIn(rng, lo, hi); };
+  const auto vec3 = [&](double lo, double hi) { return test::UniformVec3(rng, lo, hi); };
   io::FlightLog log;
   log.meta.tag_offset_B_m = {0.02, -0.01, 0.1};
   for (int a = 0; a < 3; ++a) log.anchors.push_back({a + 1, vec3(-3.0, 3.0), 0.3});
@@ -48,15 +47,16 @@ TEST(SurveyProblem, AnalyticRowMatchesAutomaticDifferentiation) {
   }
   SurveyParameters x;
   for (const auto& a : log.anchors) x.p_WA.push_back(a.p_WA + vec3(-0.2, 0.2));
+  // The fields in [-1, 1) as Eigen's Random() would give, but from the seeded stream (Random() uses std::rand).
   for (int a = 0; a < 3; ++a) {
     x.bias.push_back(uniform(-0.2, 0.2));
-    x.c_A.push_back(AnisotropyCoefficients::Random() * 0.05);
-    x.P_A.push_back(AnisotropyProjection::Random());
-    x.m_T.push_back(TagHarmonicMean::Random());
+    x.c_A.push_back(test::UniformMatrix<AnisotropyCoefficients>(rng, -1.0, 1.0) * 0.05);
+    x.P_A.push_back(test::UniformMatrix<AnisotropyProjection>(rng, -1.0, 1.0));
+    x.m_T.push_back(test::UniformMatrix<TagHarmonicMean>(rng, -1.0, 1.0));
   }
   x.scale = 0.03;
   x.dtag_B = vec3(-0.05, 0.05);
-  x.c_T = TagAnisotropyCoefficients::Random() * 0.05;
+  x.c_T = test::UniformMatrix<TagAnisotropyCoefficients>(rng, -1.0, 1.0) * 0.05;
   const SurveyProblem problem(log, opt, obs, kSigma);
   std::map<const double*, int> col;
   for (const auto& [b, c] : problem.FreeBlocks(x)) col[b] = c;

@@ -6,9 +6,10 @@
 
 #include <boost/math/distributions/chi_squared.hpp>
 
-#include "quadsmc/core/so3.h"
 #include "quadsmc/core/estimation/random.h"
 #include "quadsmc/core/estimation/true_kinematics.h"
+#include "quadsmc/core/so3.h"
+#include "tests/common/random_states.h"
 
 namespace quadsmc::estimation::testing {
 
@@ -23,24 +24,10 @@ inline Interval ChiSquareInterval(double dof, double alpha) {
   return {boost::math::quantile(dist, 0.5 * alpha), boost::math::quantile(dist, 1.0 - 0.5 * alpha)};
 }
 
-inline Vec3d RandomNormal3(Rng* rng) {
-  const double x = rng->Normal();
-  const double y = rng->Normal();
-  const double z = rng->Normal();
-  return Vec3d(x, y, z);
-}
-
-inline Vec3d RandomUniform3(Rng* rng, double lo, double hi) {
-  const double x = rng->Uniform();
-  const double y = rng->Uniform();
-  const double z = rng->Uniform();
-  return Vec3d(lo + (hi - lo) * x, lo + (hi - lo) * y, lo + (hi - lo) * z);
-}
-
-inline Mat3d RandomRotation(Rng* rng, double max_angle) {
-  const Vec3d axis = RandomNormal3(rng).normalized();
-  return ExpSO3(Vec3d(max_angle * rng->Uniform() * axis));
-}
+// The estimation tests pass their generator by pointer; the draws are those of tests/common/random_states.h.
+inline Vec3d RandomNormal3(Rng* rng) { return test::NormalVec3(*rng); }
+inline Vec3d RandomUniform3(Rng* rng, double lo, double hi) { return test::UniformVec3(*rng, lo, hi); }
+inline Mat3d RandomRotation(Rng* rng, double max_angle) { return test::RandomRotation(*rng, max_angle); }
 
 /// A flying body whose body rate and world acceleration are piecewise
 /// constant over each step dt and that moves by exactly the discrete model

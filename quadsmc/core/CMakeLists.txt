@@ -21,5 +21,11 @@ target_link_libraries(quadsmc_core PUBLIC Eigen3::Eigen Boost::headers PRIVATE $
 # Sensor models and estimators add their sources to the same target.
 add_subdirectory(estimation)
 
+# The engine's instruction counts (docs/BENCHMARKS.md) are taken on a Release build with one unit
+# per file; the sanitizer tree takes none, so there the core compiles as unity units like the rest.
+if(QUADSMC_SANITIZERS)
+  quadsmc_unity_build(quadsmc_core)
+endif()
+
 # The batched engine (Highway), a library of its own: see batch/CMakeLists.txt.
 add_subdirectory(batch)

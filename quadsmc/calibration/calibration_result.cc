@@ -38,12 +38,12 @@ io::CalibrationFile ToCalibrationFile(const CalibrationResult& res) {
   if (res.imu) {
     const auto& m = *res.imu;
     io::CalibratedImu c;
-    if (m.gyro_bias_radps) {
-      c.gyro_bias_B_radps = *m.gyro_bias_radps;
+    if (m.gyro_bias_B_radps) {
+      c.gyro_bias_B_radps = *m.gyro_bias_B_radps;
       c.gyro_bias_sigma_radps = m.gyro_bias_sigma_radps;
     }
-    if (m.accel_bias_mps2) {
-      c.accel_bias_B_mps2 = *m.accel_bias_mps2;
+    if (m.accel_bias_B_mps2) {
+      c.accel_bias_B_mps2 = *m.accel_bias_B_mps2;
       c.accel_bias_sigma_mps2 = m.accel_bias_sigma_mps2;
     }
     c.accel_matrix = m.accel_matrix;

@@ -42,9 +42,9 @@ struct RangeModelEstimate {
 };
 
 struct ImuEstimate {
-  std::optional<Eigen::Vector3d> gyro_bias_radps;  ///< [rad/s]
+  std::optional<Eigen::Vector3d> gyro_bias_B_radps;  ///< [rad/s]
   Eigen::Vector3d gyro_bias_sigma_radps{Eigen::Vector3d::Zero()};
-  std::optional<Eigen::Vector3d> accel_bias_mps2;  ///< [m/s^2]
+  std::optional<Eigen::Vector3d> accel_bias_B_mps2;  ///< [m/s^2]
   Eigen::Vector3d accel_bias_sigma_mps2{Eigen::Vector3d::Zero()};
   /// calibrated = matrix * (measured - bias); nullopt = identity assumed.
   std::optional<Eigen::Matrix3d> accel_matrix;

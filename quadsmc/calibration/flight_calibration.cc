@@ -553,9 +553,9 @@ void FillResult(const io::FlightLog& log, const FlightOptions& opt, const Flight
     res.anchors.push_back(e);
   }
   ImuEstimate ie;
-  ie.gyro_bias_radps = x.b_g;
+  ie.gyro_bias_B_radps = x.b_g;
   ie.gyro_bias_sigma_radps = cov.Sigma(x.b_g.data(), 3);
-  ie.accel_bias_mps2 = x.b_a;
+  ie.accel_bias_B_mps2 = x.b_a;
   ie.accel_bias_sigma_mps2 = cov.Sigma(x.b_a.data(), 3);
   res.imu = ie;
   res.range_model.residual_sigma_m = diag.after.robust_sigma;
@@ -609,8 +609,8 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
     m << "\nRange bias (anchor " << res.anchors[0].id << "): " << *res.anchors[0].range_bias_m << " +- "
       << res.anchors[0].range_bias_sigma_m << " m\n";
   const ImuEstimate& ie = *res.imu;
-  m << "\nGyro bias " << ie.gyro_bias_radps->transpose() << " +- " << ie.gyro_bias_sigma_radps.transpose()
-    << " rad/s\n\nAccel bias " << ie.accel_bias_mps2->transpose() << " +- " << ie.accel_bias_sigma_mps2.transpose()
+  m << "\nGyro bias " << ie.gyro_bias_B_radps->transpose() << " +- " << ie.gyro_bias_sigma_radps.transpose()
+    << " rad/s\n\nAccel bias " << ie.accel_bias_B_mps2->transpose() << " +- " << ie.accel_bias_sigma_mps2.transpose()
     << " m/s^2\n";
   m << "\n## Solver\n\n" << diag.solver_summary << "\n\nSolve time " << diag.solve_seconds << " s.\n";
   if (res.range_model.tag_offset_B_m) {

@@ -318,10 +318,10 @@ std::string ImuStaticReport(const io::FlightLog& log, const ImuStaticOptions& op
     << diag.gyro_angle_rms_before * 180.0 / M_PI << " deg, after " << diag.gyro_angle_rms_after * 180.0 / M_PI
     << " deg\n\n";
   m << "## Estimates (1-sigma)\n\n";
-  m << "- gyro bias [rad/s]: " << est.gyro_bias_radps->transpose() << " +- " << est.gyro_bias_sigma_radps.transpose()
+  m << "- gyro bias [rad/s]: " << est.gyro_bias_B_radps->transpose() << " +- " << est.gyro_bias_sigma_radps.transpose()
     << " (mean over the " << diag.intervals.size() << " static intervals, " << diag.gyro_bias_samples
     << " samples; sigma = the larger of the white-noise and the between-interval standard errors)\n";
-  m << "- accel bias [m/s^2]: " << est.accel_bias_mps2->transpose() << " +- " << est.accel_bias_sigma_mps2.transpose()
+  m << "- accel bias [m/s^2]: " << est.accel_bias_B_mps2->transpose() << " +- " << est.accel_bias_sigma_mps2.transpose()
     << " (Jacobian covariance scaled by the residual variance)\n";
   if (est.accel_matrix) {
     m << "- accel matrix:\n\n```\n" << *est.accel_matrix << "\n```\n";
@@ -417,7 +417,7 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   ImuEstimate est;
   const GyroBias gb = GyroBiasFromIntervals(imu, diag.intervals, half);
   const Eigen::Vector3d w_mean = gb.mean;
-  est.gyro_bias_radps = gb.mean;
+  est.gyro_bias_B_radps = gb.mean;
   est.gyro_bias_sigma_radps = gb.sigma;
   diag.gyro_bias_samples = gb.samples;
   const AccelFit best = FitAccel(diag.intervals, g, opt, true);
@@ -428,7 +428,7 @@ ImuStaticOutput RunImuStaticCalibration(const io::FlightLog& log, const ImuStati
   diag.accel_rms_after = best.rms;
   diag.accel_max_after = best.max_abs;
   const Eigen::Matrix3d M_a = AccelMatrix(best.m);
-  est.accel_bias_mps2 = best.b_a;
+  est.accel_bias_B_mps2 = best.b_a;
   est.accel_bias_sigma_mps2 = best.cov.block<3, 3>(6, 6).diagonal().cwiseSqrt();
   if (opt.estimate_accel_matrix) est.accel_matrix = M_a;
   if (!best.cov_ok) res.warnings.push_back("accelerometer covariance could not be computed (rank deficient poses)");

@@ -30,7 +30,7 @@ TEST(CalibrationResult, LeavesOutWhatWasNotEstimated) {
   EXPECT_FALSE(y["range_model"]);
 
   ImuEstimate imu;
-  imu.accel_bias_mps2 = Eigen::Vector3d(0.1, 0.2, 0.3);
+  imu.accel_bias_B_mps2 = Eigen::Vector3d(0.1, 0.2, 0.3);
   imu.accel_matrix = Eigen::Matrix3d::Identity() * 1.01;
   r.imu = imu;
   r.anchors.clear();

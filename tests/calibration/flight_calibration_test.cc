@@ -85,8 +85,8 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
               kFlightSigmas * out.result.anchors[0].range_bias_sigma_m + shift);
   const ImuEstimate& imu = *out.result.imu;
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR((*imu.gyro_bias_radps)[k], o.gyro_bias_radps[k], kFlightSigmas * imu.gyro_bias_sigma_radps[k]) << k;
-    EXPECT_NEAR((*imu.accel_bias_mps2)[k], o.accel_bias_mps2[k], kFlightSigmas * imu.accel_bias_sigma_mps2[k]) << k;
+    EXPECT_NEAR((*imu.gyro_bias_B_radps)[k], o.gyro_bias_radps[k], kFlightSigmas * imu.gyro_bias_sigma_radps[k]) << k;
+    EXPECT_NEAR((*imu.accel_bias_B_mps2)[k], o.accel_bias_mps2[k], kFlightSigmas * imu.accel_bias_sigma_mps2[k]) << k;
   }
   // AND the keyframe trajectory follows the truth: RMS below 2x the range noise
   // (it is pinned by ~10 ranges per keyframe and the IMU in between).

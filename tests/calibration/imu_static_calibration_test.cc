@@ -47,7 +47,7 @@ TEST(ImuStaticCalibration, RecoversSyntheticDefects) {
   // WHEN calibrated with the full model
   const ImuStaticOutput out = RunImuStaticCalibration(log, ImuStaticOptions{});
   const ImuEstimate& e = *out.result.imu;
-  ASSERT_TRUE(e.accel_matrix && e.gyro_matrix && e.accel_bias_mps2 && e.gyro_bias_radps);
+  ASSERT_TRUE(e.accel_matrix && e.gyro_matrix && e.accel_bias_B_mps2 && e.gyro_bias_B_radps);
   // THEN biases are within 4 sigma of the truth, and the sigmas are what the
   // noise allows: gyro bias = mean over every static sample, white noise only
   // here, so sigma = gyro_noise / sqrt(samples) within the 20 % spread of a
@@ -57,10 +57,10 @@ TEST(ImuStaticCalibration, RecoversSyntheticDefects) {
   // (detector + trim, 200 samples) per interval: > 8500, 3.5x the 10 s rest alone.
   EXPECT_GT(out.diagnostics.gyro_bias_samples, 8500);
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR((*e.gyro_bias_radps)[k], o.gyro_bias_radps[k], kSigmas * e.gyro_bias_sigma_radps[k]);
+    EXPECT_NEAR((*e.gyro_bias_B_radps)[k], o.gyro_bias_radps[k], kSigmas * e.gyro_bias_sigma_radps[k]);
     EXPECT_GE(e.gyro_bias_sigma_radps[k], 0.95 * white_se);
     EXPECT_LT(e.gyro_bias_sigma_radps[k], 1.5 * white_se);
-    EXPECT_NEAR((*e.accel_bias_mps2)[k], o.accel_bias_mps2[k], kSigmas * e.accel_bias_sigma_mps2[k]);
+    EXPECT_NEAR((*e.accel_bias_B_mps2)[k], o.accel_bias_mps2[k], kSigmas * e.accel_bias_sigma_mps2[k]);
     EXPECT_LT(e.accel_bias_sigma_mps2[k], 5e-3);
   }
   // Accel matrix: a pose mean of ~300 samples has noise 0.01/sqrt(300) = 6e-4
@@ -111,7 +111,7 @@ TEST(ImuStaticCalibration, DetectsShortAndLongInitialRests) {
     EXPECT_NEAR(out.diagnostics.initial_rest_s, rest, 1.0) << rest;
     EXPECT_EQ(static_cast<int>(out.diagnostics.intervals.size()), o.n_poses + 1) << rest;
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR((*out.result.imu->gyro_bias_radps)[k], o.gyro_bias_radps[k],
+      EXPECT_NEAR((*out.result.imu->gyro_bias_B_radps)[k], o.gyro_bias_radps[k],
                   kSigmas * out.result.imu->gyro_bias_sigma_radps[k]);
     }
   }
@@ -182,7 +182,7 @@ TEST(ImuStaticCalibration, XsensFullSessionMatchesTheExcerpt) {
   fs::remove_all(ex);
   for (int k = 0; k < 3; ++k) {
     const double s = std::hypot(full.result.imu->accel_bias_sigma_mps2[k], part.result.imu->accel_bias_sigma_mps2[k]);
-    EXPECT_NEAR((*full.result.imu->accel_bias_mps2)[k], (*part.result.imu->accel_bias_mps2)[k], 5.0 * s);
+    EXPECT_NEAR((*full.result.imu->accel_bias_B_mps2)[k], (*part.result.imu->accel_bias_B_mps2)[k], 5.0 * s);
   }
 }
 

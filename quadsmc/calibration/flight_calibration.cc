@@ -26,7 +26,13 @@ struct RangeObs {
   int keyframe{};
   int anchor{};  // index into log.anchors
   double range{};
-  std::vector<ImuStep> steps;                             // from the keyframe to the range time
+  // The IMU from the keyframe to the range time, as indices into log.imu (a
+  // long log holds millions of ranges; the steps are made again when needed):
+  // full steps over samples [imu_from, imu_to), then a step of tail_dt_s [s]
+  // on sample imu_to when the range falls after it (tail_dt_s > 0).
+  int imu_from{};
+  int imu_to{};
+  double tail_dt_s{};
   Eigen::Quaterniond dq{Eigen::Quaterniond::Identity()};  // increments at the current bias
   Eigen::Vector3d dp{Eigen::Vector3d::Zero()};
   double tau{};
@@ -40,15 +46,28 @@ struct Keyframe {
   Eigen::Quaterniond q_WB{Eigen::Quaterniond::Identity()};  // storage x, y, z, w (Eigen)
 };
 
+// Appends the full midpoint steps over samples [from, to) to `steps`.
+void AppendSteps(const std::vector<io::ImuSample>& imu, int from, int to, std::vector<ImuStep>* steps) {
+  for (int k = from; k < to; ++k) {
+    steps->push_back({0.5 * (imu[k].w_m_B + imu[k + 1].w_m_B), 0.5 * (imu[k].a_m_B + imu[k + 1].a_m_B),
+                      imu[k + 1].t_s - imu[k].t_s});
+  }
+}
+
 // Full midpoint steps over samples [from, to).
 std::vector<ImuStep> Steps(const std::vector<io::ImuSample>& imu, int from, int to) {
   std::vector<ImuStep> s;
   s.reserve(std::max(0, to - from));
-  for (int k = from; k < to; ++k) {
-    s.push_back({0.5 * (imu[k].w_m_B + imu[k + 1].w_m_B), 0.5 * (imu[k].a_m_B + imu[k + 1].a_m_B),
-                 imu[k + 1].t_s - imu[k].t_s});
-  }
+  AppendSteps(imu, from, to, &s);
   return s;
+}
+
+// The steps of RangeObs `o`: full steps from its keyframe, then the partial
+// step to the range time. Written into `steps` (reused across ranges).
+void RangeSteps(const std::vector<io::ImuSample>& imu, const RangeObs& o, std::vector<ImuStep>* steps) {
+  steps->clear();
+  AppendSteps(imu, o.imu_from, o.imu_to, steps);
+  if (o.tail_dt_s > 0.0) steps->push_back({imu[o.imu_to].w_m_B, imu[o.imu_to].a_m_B, o.tail_dt_s});
 }
 
 // Tag position from the ranges near one time: the median range per anchor
@@ -178,8 +197,9 @@ std::vector<RangeObs> AttachRanges(const io::FlightLog& log, const std::vector<K
     o.range = u.range_m;
     int m = kf[k].imu_index;
     while (m + 1 < n_imu && imu[m + 1].t_s <= u.t_s) ++m;
-    o.steps = Steps(imu, kf[k].imu_index, m);
-    if (u.t_s > imu[m].t_s) o.steps.push_back({imu[m].w_m_B, imu[m].a_m_B, u.t_s - imu[m].t_s});
+    o.imu_from = kf[k].imu_index;
+    o.imu_to = m;
+    if (u.t_s > imu[m].t_s) o.tail_dt_s = u.t_s - imu[m].t_s;
     obs.push_back(std::move(o));
   }
   return obs;
@@ -274,9 +294,11 @@ struct FlightState {
 };
 
 // The range increments at the current IMU biases.
-void UpdateIncrements(const FlightState& x, std::vector<RangeObs>& obs) {
+void UpdateIncrements(const io::FlightLog& log, const FlightState& x, std::vector<RangeObs>& obs) {
+  std::vector<ImuStep> steps;
   for (auto& o : obs) {
-    const Preintegrated<double> d = Preintegrate<double>(o.steps, x.b_g.data(), x.b_a.data());
+    RangeSteps(log.imu, o, &steps);
+    const Preintegrated<double> d = Preintegrate<double>(steps, x.b_g.data(), x.b_a.data());
     o.dq = d.dq;
     o.dp = d.dp;
     o.tau = d.dt;
@@ -370,7 +392,7 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
   ceres::Solver::Summary summary;
   for (int pass = 0; pass < 2; ++pass) {
     if (pass > 0) {
-      UpdateIncrements(x, obs);
+      UpdateIncrements(log, x, obs);
       if (auto_sigma) sigma = std::max(Summarise(RangeResiduals(log, opt, obs, x)).robust_sigma, 1e-3);
     }
     problem = BuildProblem(log, opt, obs, noise, sigma, x);
@@ -694,7 +716,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   for (const auto& a : log.anchors) x.p_WA.push_back(a.p_WA);
   x.bias.assign(n_anchors, 0.0);
   const FlightState x0 = x;  // the initial guess, for a refit of the chosen model
-  UpdateIncrements(x, obs);
+  UpdateIncrements(log, x, obs);
   diag.before = Summarise(RangeResiduals(log, opt, obs, x));
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -709,7 +731,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     if (opt_used.bias != opt.bias || opt_used.estimate_tag_offset != opt.estimate_tag_offset) {
       // Refit from the initial guess, so the result equals a forced run of that model.
       x = x0;
-      UpdateIncrements(x, obs);
+      UpdateIncrements(log, x, obs);
       problem = SolveFlight(log, opt_used, noise, obs, x, diag);
     }
   }

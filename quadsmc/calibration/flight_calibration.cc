@@ -551,6 +551,35 @@ std::vector<FlightModelScore> SelectFlightModel(const io::FlightLog& log, const 
   return scores;
 }
 
+// A warning when some anchor ends farther from anchors.yaml than its prior
+// allows: more than kPriorSigmas prior sigmas on an axis. With a Gaussian prior
+// of the stated sigma that has a probability of about 6e-7 per axis, so the
+// data and the prior disagree: either the prior's sigmas are too small, or the
+// flight leaves the problem nearly unobservable (a flight that never changes
+// its yaw lets a constant tilt trade with a horizontal accelerometer bias, and
+// the whole solution turns with it). Empty when every anchor is within it.
+std::string PriorDisagreement(const io::FlightLog& log, const FlightState& x) {
+  constexpr double kPriorSigmas = 5.0;
+  std::ostringstream w;
+  int n = 0;
+  double worst = 0.0;
+  for (std::size_t a = 0; a < log.anchors.size(); ++a) {
+    const io::AnchorPrior& prior = log.anchors[a];
+    if (prior.sigma_m <= 0.0) continue;  // held fixed
+    const double sigmas = (x.p_WA[a] - prior.p_WA).cwiseAbs().maxCoeff() / prior.sigma_m;
+    if (sigmas <= kPriorSigmas) continue;
+    w << (n++ == 0 ? "" : ", ") << prior.id;
+    worst = std::max(worst, sigmas);
+  }
+  if (n == 0) return "";
+  std::ostringstream msg;
+  msg << "anchor" << (n > 1 ? "s " : " ") << w.str() << " moved more than " << kPriorSigmas
+      << " prior sigmas from anchors.yaml (up to " << std::setprecision(3) << worst
+      << "): either the prior sigmas are too small, or the flight does not determine the anchors (a flight "
+         "without yaw changes lets tilt trade with the accelerometer bias); do not use this result without a check";
+  return msg.str();
+}
+
 // Anchors, range bias, IMU biases and the range model, with their sigmas. An
 // anchor's position is determined by its own ranges (the prior is ~20x
 // weaker), so n / tau_a independent ranges widen its sigma by sqrt(tau_a);
@@ -743,6 +772,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   diag.outliers_per_anchor = OutliersPerAnchor(obs, e_after, diag.after, opt_used.outlier_sigmas, n_anchors);
   diag.autocorrelation_time = AutocorrelationTimes(obs, e_after, n_anchors, opt_used.correlated_residuals);
   FillResult(log, opt_used, cov, diag, x, res);
+  if (const std::string w = PriorDisagreement(log, x); !w.empty()) res.warnings.push_back(w);
   for (const auto& k : x.kf) {
     diag.keyframe_t.push_back(k.t);
     diag.keyframe_p_WB.push_back(k.p_WB);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <string>
 
 #include <ceres/manifold.h>
 #include <gtest/gtest.h>
@@ -103,6 +104,36 @@ TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
   }
   ASSERT_GT(n, 100);
   EXPECT_LT(std::sqrt(ss / n), 2.0 * o.range_sigma_m);
+  // AND no warning says that an anchor left its prior (priors at most 0.2 m off per axis at a
+  // 0.3 m sigma: under 1 sigma, far from the 5 sigmas the warning needs).
+  for (const std::string& w : out.result.warnings) EXPECT_EQ(w.find("prior sigmas"), std::string::npos) << w;
+}
+
+TEST(FlightCalibration, WarnsWhenAnAnchorEndsFarFromItsPrior) {
+  // GIVEN the 30 s flight above with the prior of anchor 3 put 3 m off along x at the same 0.3 m sigma:
+  // its ranges place it near the truth, about 3 m - 3/8 m (the gauge keeps the priors' centroid) from
+  // the prior, some 9 prior sigmas
+  SyntheticSurveyOptions o;
+  o.seed = 3;
+  o.duration = 30.0;
+  o.bias_sigma = 0.0;
+  SyntheticSurveyLog syn = MakeSurveyLog(o);
+  io::FlightLog log = syn.log;
+  log.truth.reset();
+  log.anchors[2].p_WA.x() += 3.0;
+  FlightOptions fo;
+  fo.gyro_noise_density_radps_per_sqrthz = o.gyro_noise_radps / std::sqrt(o.imu_rate_hz);
+  fo.accel_noise_density_mps2_per_sqrthz = o.accel_noise_mps2 / std::sqrt(o.imu_rate_hz);
+  // WHEN self-calibrated
+  const FlightOutput out = RunFlightCalibration(log, fo);
+  // THEN one warning names that anchor, and only that one
+  int n = 0;
+  for (const std::string& w : out.result.warnings) {
+    if (w.find("prior sigmas") == std::string::npos) continue;
+    ++n;
+    EXPECT_NE(w.find("anchor " + std::to_string(log.anchors[2].id) + " moved"), std::string::npos) << w;
+  }
+  EXPECT_EQ(n, 1);
 }
 
 TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {

@@ -47,21 +47,36 @@ Gauge GaugeOf(const std::vector<Eigen::Vector3d>& p_true, const std::vector<io::
   return g;
 }
 
-TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
-  // GIVEN a 30 s synthetic flight with IMU biases, a common range bias, 3 % NLOS,
-  // and anchor priors 20 cm off; truth removed from the log
+// A 30 s synthetic flight with IMU biases, 3 % NLOS and anchor priors 20 cm off, truth removed
+// from the log, and the flight options with the generator's per-sample noise at 200 Hz as densities.
+struct ThirtySecondFlight {
   SyntheticSurveyOptions o;
-  o.seed = 3;
-  o.duration = 30.0;
-  o.bias_sigma = 0.0;
-  SyntheticSurveyLog syn = MakeSurveyLog(o);
-  io::FlightLog log = syn.log;
-  log.truth.reset();
-  for (auto& u : log.uwb) u.range_m += 0.1;
+  SyntheticSurveyLog syn;
+  io::FlightLog log;
   FlightOptions fo;
-  // The generator's per-sample noise at 200 Hz as densities.
-  fo.gyro_noise_density_radps_per_sqrthz = o.gyro_noise_radps / std::sqrt(o.imu_rate_hz);
-  fo.accel_noise_density_mps2_per_sqrthz = o.accel_noise_mps2 / std::sqrt(o.imu_rate_hz);
+};
+
+ThirtySecondFlight MakeThirtySecondFlight() {
+  ThirtySecondFlight f;
+  f.o.seed = 3;
+  f.o.duration = 30.0;
+  f.o.bias_sigma = 0.0;
+  f.syn = MakeSurveyLog(f.o);
+  f.log = f.syn.log;
+  f.log.truth.reset();
+  f.fo.gyro_noise_density_radps_per_sqrthz = f.o.gyro_noise_radps / std::sqrt(f.o.imu_rate_hz);
+  f.fo.accel_noise_density_mps2_per_sqrthz = f.o.accel_noise_mps2 / std::sqrt(f.o.imu_rate_hz);
+  return f;
+}
+
+TEST(FlightCalibration, RecoversAnchorsBiasesAndTrajectoryWithoutTruth) {
+  // GIVEN the 30 s flight with a common range bias of 0.1 m
+  ThirtySecondFlight f = MakeThirtySecondFlight();
+  const SyntheticSurveyOptions& o = f.o;
+  const SyntheticSurveyLog& syn = f.syn;
+  io::FlightLog& log = f.log;
+  const FlightOptions& fo = f.fo;
+  for (auto& u : log.uwb) u.range_m += 0.1;
   // WHEN self-calibrated
   const FlightOutput out = RunFlightCalibration(log, fo);
   const Gauge gauge = GaugeOf(syn.truth.p_WA, syn.log.anchors);
@@ -113,25 +128,16 @@ TEST(FlightCalibration, WarnsWhenAnAnchorEndsFarFromItsPrior) {
   // GIVEN the 30 s flight above with the prior of anchor 3 put 3 m off along x at the same 0.3 m sigma:
   // its ranges place it near the truth, about 3 m - 3/8 m (the gauge keeps the priors' centroid) from
   // the prior, some 9 prior sigmas
-  SyntheticSurveyOptions o;
-  o.seed = 3;
-  o.duration = 30.0;
-  o.bias_sigma = 0.0;
-  SyntheticSurveyLog syn = MakeSurveyLog(o);
-  io::FlightLog log = syn.log;
-  log.truth.reset();
-  log.anchors[2].p_WA.x() += 3.0;
-  FlightOptions fo;
-  fo.gyro_noise_density_radps_per_sqrthz = o.gyro_noise_radps / std::sqrt(o.imu_rate_hz);
-  fo.accel_noise_density_mps2_per_sqrthz = o.accel_noise_mps2 / std::sqrt(o.imu_rate_hz);
+  ThirtySecondFlight f = MakeThirtySecondFlight();
+  f.log.anchors[2].p_WA.x() += 3.0;
   // WHEN self-calibrated
-  const FlightOutput out = RunFlightCalibration(log, fo);
+  const FlightOutput out = RunFlightCalibration(f.log, f.fo);
   // THEN one warning names that anchor, and only that one
   int n = 0;
   for (const std::string& w : out.result.warnings) {
     if (w.find("prior sigmas") == std::string::npos) continue;
     ++n;
-    EXPECT_NE(w.find("anchor " + std::to_string(log.anchors[2].id) + " moved"), std::string::npos) << w;
+    EXPECT_NE(w.find("anchor " + std::to_string(f.log.anchors[2].id) + " moved"), std::string::npos) << w;
   }
   EXPECT_EQ(n, 1);
 }

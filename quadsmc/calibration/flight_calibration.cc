@@ -555,9 +555,10 @@ std::vector<FlightModelScore> SelectFlightModel(const io::FlightLog& log, const 
 // allows: more than kPriorSigmas prior sigmas on an axis. With a Gaussian prior
 // of the stated sigma that has a probability of about 6e-7 per axis, so the
 // data and the prior disagree: either the prior's sigmas are too small, or the
-// flight leaves the problem nearly unobservable (a flight that never changes
-// its yaw lets a constant tilt trade with a horizontal accelerometer bias, and
-// the whole solution turns with it). Empty when every anchor is within it.
+// flight leaves the problem nearly unobservable (measured: flights that never
+// change their yaw gave metres-wrong anchors and accelerometer biases of a few
+// m/s^2, presumably a constant tilt trading with the horizontal accelerometer
+// bias; docs/calibration.md, "Not done"). Empty when every anchor is within it.
 std::string PriorDisagreement(const io::FlightLog& log, const FlightState& x) {
   constexpr double kPriorSigmas = 5.0;
   std::ostringstream w;

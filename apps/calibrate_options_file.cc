@@ -152,7 +152,7 @@ void ReadVehicleId(io::YamlMap& m, calibration::VehicleIdOptions& o) {
 }  // namespace
 
 void ApplyOptionsFile(const std::string& path, CalibrateOptions& o) {
-  if (!std::filesystem::is_regular_file(path)) throw io::InputError(path, 0, "", io::NotAFileReason(path));
+  if (!io::IsRegularFile(path)) throw io::InputError(path, 0, "", io::NotAFileReason(path));
   io::YamlMap root(io::LoadYamlFile(path), path, "");
   if (root.Has("method"))
     o.method = root.GetChoice("method", {"auto", "survey", "imu-static", "flight", "vehicle"}, "");

@@ -4,6 +4,7 @@
 
 #include "quadsmc/io/atomic_file.h"
 #include "quadsmc/io/input_error.h"
+#include "quadsmc/io/text_file.h"
 
 namespace quadsmc::apps {
 namespace {
@@ -19,8 +20,8 @@ std::string PickMethod(const CalibrateOptions& o) {
                          "unknown method '" + o.method + "' (expected auto, survey, imu-static, flight or vehicle)");
   }
   const fs::path d(o.log_dir);
-  const bool uwb = fs::exists(d / "uwb.csv"), truth = fs::exists(d / "truth.csv"), imu = fs::exists(d / "imu.csv");
-  if (fs::exists(d / "motors.csv") && imu && truth) return "vehicle";
+  const bool uwb = io::PathExists(d / "uwb.csv"), truth = io::PathExists(d / "truth.csv"), imu = io::PathExists(d / "imu.csv");
+  if (io::PathExists(d / "motors.csv") && imu && truth) return "vehicle";
   if (uwb && truth) return "survey";
   if (uwb && imu) return "flight";
   if (uwb) {

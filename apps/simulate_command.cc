@@ -22,6 +22,7 @@
 #include "quadsmc/io/results_io.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sim_flight_log.h"
+#include "quadsmc/io/text_file.h"
 
 namespace quadsmc::apps {
 
@@ -49,7 +50,7 @@ calibration::ExcitationLogOptions ExcitationOptions(const SimulateOptions& o) {
 }  // namespace
 
 bool IsExcitationScenario(const std::string& scenario) {
-  return (scenario == kExcitation || scenario == kExcitationHover) && !std::filesystem::exists(scenario);
+  return (scenario == kExcitation || scenario == kExcitationHover) && !io::PathExists(scenario);
 }
 
 namespace {

@@ -26,6 +26,7 @@
 #include "quadsmc/io/input_error.h"
 #include "quadsmc/io/scenario_io.h"
 #include "quadsmc/io/sha256.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
 
 #ifndef QUADSMC_VERSION
@@ -62,7 +63,7 @@ std::string ReadWhole(const std::string& path) {
 
 // The bytes a gains argument refers to (file or built-in), for hashing.
 std::string GainsBytes(const std::string& path_or_name) {
-  if (fs::is_regular_file(path_or_name)) return ReadWhole(path_or_name);
+  if (io::IsRegularFile(path_or_name)) return ReadWhole(path_or_name);
   if (auto t = io::EmbeddedFile("gains", path_or_name)) return *t;
   return "";
 }
@@ -95,7 +96,7 @@ struct EstimatorSource {
 
 YAML::Node EstimationNodeOfScenarioFile(const std::string& name) {
   try {
-    const YAML::Node root = fs::is_regular_file(name) ? io::LoadYamlFile(name)
+    const YAML::Node root = io::IsRegularFile(name) ? io::LoadYamlFile(name)
                                                       : io::LoadYamlString(*io::EmbeddedFile("scenarios", name), name);
     return root.IsMap() && root["estimation"] ? root["estimation"] : YAML::Node(YAML::NodeType::Undefined);
   } catch (const std::exception&) {
@@ -106,7 +107,7 @@ YAML::Node EstimationNodeOfScenarioFile(const std::string& name) {
 EstimatorSource ResolveEstimator(const ExportOptions& opt, const io::GainsFile& gf, const ValidationSet& set) {
   EstimatorSource src;
   if (!opt.estimation.empty()) {
-    if (!fs::is_regular_file(opt.estimation)) throw io::InputError(opt.estimation, 0, "", "no such estimation file");
+    if (!io::IsRegularFile(opt.estimation)) throw io::InputError(opt.estimation, 0, "", "no such estimation file");
     const YAML::Node root = io::LoadYamlFile(opt.estimation);
     if (root.IsMap() && root["trajectory"]) {
       // A whole scenario: read (and checked) as `simulate` would.

@@ -128,7 +128,7 @@ std::string CalibrationYaml(const CalibrationFile& f) {
 }
 
 CalibrationFile ReadCalibrationFile(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) throw InputError(path, 0, "", NotAFileReason(path));
+  if (!IsRegularFile(path)) throw InputError(path, 0, "", NotAFileReason(path));
   YamlMap root(LoadYamlFile(path), path, "");
   CalibrationFile out;
   out.method = root.GetString("method", "");

@@ -12,6 +12,7 @@
 #include "quadsmc/core/vehicle.h"
 #include "quadsmc/io/csv_table.h"
 #include "quadsmc/io/exact_number.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::io {
@@ -322,8 +323,8 @@ FlightLog ReadFlightLog(const std::string& folder, const FlightLogParts& keep) {
   FlightLog log;
   log.folder = folder;
   const fs::path dir(folder);
-  if (!fs::is_directory(dir)) throw InputError(folder, 0, "", "not a folder");
-  const auto has = [&](const char* name) { return fs::exists(dir / name); };
+  if (!IsDirectory(dir)) throw InputError(folder, 0, "", "not a folder");
+  const auto has = [&](const char* name) { return PathExists(dir / name); };
   const auto path = [&](const char* name) { return (dir / name).string(); };
   if (!has("imu.csv") && !has("uwb.csv")) {
     throw InputError(folder, 0, "", "flight-log folder holds neither imu.csv nor uwb.csv");

@@ -84,7 +84,7 @@ GainsFile ParseGains(const YAML::Node& node, const std::string& file, const std:
 }
 
 GainsFile ReadGainsFile(const std::string& path_or_name) {
-  if (std::filesystem::is_regular_file(path_or_name)) return ParseGains(LoadYamlFile(path_or_name), path_or_name, "");
+  if (IsRegularFile(path_or_name)) return ParseGains(LoadYamlFile(path_or_name), path_or_name, "");
   if (auto text = EmbeddedFile("gains", path_or_name)) {
     const std::string name = "<built-in gains " + path_or_name + ">";
     return ParseGains(LoadYamlString(*text, name), name, "");

@@ -1,5 +1,4 @@
 #include "quadsmc/io/scenario_io.h"
-#include "quadsmc/io/text_file.h"
 
 #include <cmath>
 #include <filesystem>
@@ -9,6 +8,7 @@
 #include "quadsmc/io/csv_table.h"
 #include "quadsmc/io/embedded_data.h"
 #include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/io/yaml_reader.h"
 
 namespace quadsmc::io {
@@ -231,7 +231,7 @@ VehicleParams ParseVehicle(const YAML::Node& node, const std::string& file, cons
 }
 
 VehicleParams ReadVehicle(const std::string& path_or_name) {
-  if (fs::is_regular_file(path_or_name)) return ParseVehicle(LoadYamlFile(path_or_name), path_or_name, "");
+  if (IsRegularFile(path_or_name)) return ParseVehicle(LoadYamlFile(path_or_name), path_or_name, "");
   if (auto text = EmbeddedFile("vehicles", path_or_name)) {
     const std::string name = "<built-in vehicle " + path_or_name + ">";
     return ParseVehicle(LoadYamlString(*text, name), name, "");
@@ -457,7 +457,7 @@ VehicleParams ParseScenarioVehicle(YamlMap& m, const std::string& file, const st
   }
   const std::string veh = m.GetString("vehicle", "paper_table1");
   try {
-    return ReadVehicle(fs::exists(Resolve(base_dir, veh)) ? Resolve(base_dir, veh) : veh);
+    return ReadVehicle(PathExists(Resolve(base_dir, veh)) ? Resolve(base_dir, veh) : veh);
   } catch (const InputError& e) {
     if (e.file() == veh) m.Fail("vehicle", e.what());
     throw;
@@ -481,7 +481,7 @@ ControllerGains ParseScenarioGains(YamlMap& m, const std::string& file, const st
   } else {
     const std::string ref = m.GetString("gains");
     try {
-      gains = ReadGainsFile(fs::exists(Resolve(base_dir, ref)) ? Resolve(base_dir, ref) : ref).gains;
+      gains = ReadGainsFile(PathExists(Resolve(base_dir, ref)) ? Resolve(base_dir, ref) : ref).gains;
     } catch (const InputError& e) {
       if (e.file() == ref) m.Fail("gains", e.what());
       throw;
@@ -615,7 +615,7 @@ Scenario ParseScenario(const YAML::Node& node, const std::string& file, const st
 }
 
 Scenario ReadScenario(const std::string& path_or_name) {
-  if (fs::is_regular_file(path_or_name)) {
+  if (IsRegularFile(path_or_name)) {
     return ParseScenario(LoadYamlFile(path_or_name), path_or_name, fs::path(path_or_name).parent_path().string());
   }
   if (auto text = EmbeddedFile("scenarios", path_or_name)) {

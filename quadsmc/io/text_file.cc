@@ -65,6 +65,21 @@ std::string NotAFileReason(const std::string& path) {
   return std::filesystem::is_directory(path, ec) ? "is a folder, not a file" : "no such file";
 }
 
+bool PathExists(const std::filesystem::path& path) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
+
+bool IsRegularFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
+}
+
+bool IsDirectory(const std::filesystem::path& path) {
+  std::error_code ec;
+  return std::filesystem::is_directory(path, ec);
+}
+
 std::string Excerpt(const std::string& text, std::size_t max_chars) {
   if (text.size() <= max_chars) return text;
   return text.substr(0, max_chars) + "... (" + std::to_string(text.size()) + " characters)";

@@ -2,6 +2,7 @@
 // the folder, unreadable and wrong-encoding cases become one-line InputErrors.
 #pragma once
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -24,6 +25,14 @@ std::ifstream OpenTextFile(const std::string& path);
 /// Why `path` cannot be read as a file: "is a folder, not a file" or "no such file"
 /// (for the message of a reader that also accepts built-in names).
 std::string NotAFileReason(const std::string& path);
+
+/// Whether `path` names something that exists / a regular file. Never throws:
+/// a name the system cannot even look up (longer than its file-name limit, a
+/// typo pasted into a scenario) is absent, so a reader that also accepts
+/// built-in names goes on to its name lookup and its one-line error.
+bool PathExists(const std::filesystem::path& path);
+bool IsRegularFile(const std::filesystem::path& path);
+bool IsDirectory(const std::filesystem::path& path);
 
 /// `text` shortened to at most `max_chars` characters for an error message (a
 /// 2 MB line of a broken file must not become a 2 MB message).

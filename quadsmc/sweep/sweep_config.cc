@@ -199,7 +199,7 @@ void ParseVary(io::YamlMap vary, SweepConfig* c) {
 std::string Resolve(const std::string& name, const std::string& base_dir) {
   if (fs::path(name).is_absolute() || base_dir.empty()) return name;
   const fs::path p = fs::path(base_dir) / name;
-  return fs::exists(p) ? p.string() : name;
+  return io::PathExists(p) ? p.string() : name;
 }
 
 }  // namespace
@@ -232,7 +232,7 @@ SweepConfig ParseSweepConfig(const YAML::Node& root, const std::string& file, co
 }
 
 SweepConfig ReadSweepConfig(const std::string& path_or_name) {
-  if (fs::is_regular_file(path_or_name)) {
+  if (io::IsRegularFile(path_or_name)) {
     return ParseSweepConfig(io::LoadYamlFile(path_or_name), path_or_name,
                             fs::path(path_or_name).parent_path().string());
   }

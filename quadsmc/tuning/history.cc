@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "quadsmc/io/text_file.h"
+
 namespace quadsmc::tuning {
 
 std::uint64_t Fnv1a64(const std::string& bytes) {
@@ -23,7 +25,7 @@ std::string HashHex(std::uint64_t h) {
 }
 
 HistoryWriter::HistoryWriter(const std::string& path, std::uint64_t hash, bool append) {
-  const bool exists = std::filesystem::exists(path);
+  const bool exists = io::PathExists(path);
   if (!std::filesystem::path(path).parent_path().empty()) std::filesystem::create_directories(std::filesystem::path(path).parent_path());
   file_ = std::fopen(path.c_str(), append && exists ? "a" : "w");
   if (!file_) throw std::runtime_error(path + ": cannot open the history file for writing");

@@ -14,6 +14,7 @@
 #include <tbb/task_arena.h>
 
 #include "quadsmc/io/gains_io.h"
+#include "quadsmc/io/text_file.h"
 #include "quadsmc/tuning/history.h"
 #include "quadsmc/tuning/scenario_set.h"
 
@@ -98,7 +99,7 @@ void PrepareController(const ControllerJob& job, const Evaluator& train, const E
   t.space = std::make_unique<ParameterSpace>(job.start, job.parameters);
   t.start = job.start;
   if (!job.history_path.empty()) {
-    const bool resume = opt.resume && std::filesystem::exists(job.history_path);
+    const bool resume = opt.resume && io::PathExists(job.history_path);
     if (resume) setup->resumed = ReadHistory(job.history_path, job.hash);
     setup->writer = std::make_unique<HistoryWriter>(job.history_path, job.hash, resume);
   }

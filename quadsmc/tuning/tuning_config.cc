@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string Resolve(const std::string& base_dir, const std::string& p) {
-  if (base_dir.empty() || fs::path(p).is_absolute() || !fs::exists(fs::path(base_dir) / p)) return p;
+  if (base_dir.empty() || fs::path(p).is_absolute() || !io::PathExists(fs::path(base_dir) / p)) return p;
   return (fs::path(base_dir) / p).string();
 }
 
@@ -510,11 +510,11 @@ TuningConfig ReadTuningConfig(const std::string& path, const TuningInputs& input
     if (!text) throw std::runtime_error("the embedded tuning default is missing (data/tuning/default.yaml)");
     return ParseTuningConfig(*text, "<built-in tuning default>", "", inputs);
   }
-  if (!fs::exists(path)) {
+  if (!io::PathExists(path)) {
     if (const auto text = io::EmbeddedFile("tuning", path))
       return ParseTuningConfig(*text, "<built-in tuning " + path + ">", "", inputs);
   }
-  if (!fs::exists(path)) {
+  if (!io::PathExists(path)) {
     throw io::InputError(
         path, 0, "", "no such file, and not a built-in tuning config (default, smc_vs_pd, realistic, estimated_state)");
   }

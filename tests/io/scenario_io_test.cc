@@ -84,6 +84,26 @@ TEST(ScenarioIo, ErrorsStayOnOneLineWhateverTheFileHolds) {
   }
 }
 
+// Found by fuzz_scenario: a vehicle name longer than the system's file-name limit (255 bytes)
+// made the file lookup throw std::filesystem::filesystem_error ("File name too long"), which
+// escaped the parser. Such a name is no file, so it is an unknown built-in name: one InputError
+// naming the key. The same for the gains' name, looked up the same way.
+TEST(ScenarioIo, ANameLongerThanAFileNameCanBeIsAnUnknownName) {
+  const std::string finding = std::string(QUADSMC_SOURCE_DIR) + "/tests/io/data/fuzz_scenario_long_vehicle_name.yaml";
+  const std::string long_name(300, 'x');
+  const std::string vehicle = WriteTemp("long_vehicle.yaml", "vehicle: " + long_name + "\n");
+  const std::string gains = WriteTemp("long_gains.yaml", "gains: " + long_name + "\n");
+  for (const auto& [path, key] : {std::pair{finding, "vehicle"}, std::pair{vehicle, "vehicle"}, std::pair{gains, "gains"}}) {
+    try {
+      ReadScenario(path);
+      ADD_FAILURE() << path << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path);
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(ScenarioIo, ReadsEveryFieldItDocuments) {
   const std::string path = WriteTemp("full.yaml", R"(name: full
 vehicle: quad_2kg_realistic

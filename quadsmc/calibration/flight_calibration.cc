@@ -4,12 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <memory>
 #include <sstream>
 
 #include <ceres/ceres.h>
-#include <ceres/covariance.h>
 
 #include <Eigen/SVD>
 
@@ -395,6 +395,7 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
       UpdateIncrements(log, x, obs);
       if (auto_sigma) sigma = std::max(Summarise(RangeResiduals(log, opt, obs, x)).robust_sigma, 1e-3);
     }
+    problem.reset();  // one problem in memory at a time
     problem = BuildProblem(log, opt, obs, noise, sigma, x);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -412,12 +413,14 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
   return problem;
 }
 
-// Marginal sigmas of the calibration unknowns (trajectory marginalised).
+// Marginal sigmas of the calibration unknowns (trajectory marginalised): the
+// Schur complement of the information onto them, with H kept sparse, so a
+// long log costs memory for its keyframes and not for its millions of ranges
+// (a sparse QR of the Jacobian, Ceres' covariance, held about 0.4 kB per range).
 class FlightCovariance {
  public:
-  FlightCovariance(ceres::Problem& problem, const FlightOptions& opt, FlightState& x)
-      : problem_(problem), cov_(Options(opt)) {
-    std::vector<const double*> blocks;
+  FlightCovariance(ceres::Problem& problem, const FlightOptions& opt, FlightState& x) : problem_(problem) {
+    std::vector<double*> blocks;
     for (auto& p : x.p_WA) {
       if (!problem.IsParameterBlockConstant(p.data())) blocks.push_back(p.data());
     }
@@ -429,32 +432,21 @@ class FlightCovariance {
     blocks.push_back(x.b_g.data());
     blocks.push_back(x.b_a.data());
     if (opt.estimate_tag_offset) blocks.push_back(x.dtag_B.data());
-    std::vector<std::pair<const double*, const double*>> pairs;
-    pairs.reserve(blocks.size());
-    for (const double* b : blocks) pairs.emplace_back(b, b);
-    ok_ = cov_.Compute(pairs, &problem);
+    cov_ = MarginalCovariance(problem, blocks);
   }
-  bool ok() const { return ok_; }
+  bool ok() const { return cov_.ok; }
   // NaN when the covariance failed, 0 for a fixed or absent block.
   Eigen::VectorXd Sigma(double* b, int n) const {
     Eigen::VectorXd s = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
-    if (!ok_) return s;
+    if (!cov_.ok) return s;
     if (!problem_.HasParameterBlock(b) || problem_.IsParameterBlockConstant(b)) return Eigen::VectorXd::Zero(n);
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(n, n);
-    cov_.GetCovarianceBlock(b, b, C.data());
-    return C.diagonal().cwiseSqrt();
+    for (int k = 0; k < n; ++k) s[k] = cov_.Sigma(b, k);
+    return s;
   }
 
  private:
-  static ceres::Covariance::Options Options(const FlightOptions& opt) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::SPARSE_QR;
-    co.num_threads = opt.num_threads;
-    return co;
-  }
   ceres::Problem& problem_;
-  ceres::Covariance cov_;
-  bool ok_{false};
+  JacobianCovariance cov_;
 };
 
 // Ranges further than outlier_sigmas robust sigmas from the median, per anchor.
@@ -761,6 +753,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     if (opt_used.bias != opt.bias || opt_used.estimate_tag_offset != opt.estimate_tag_offset) {
       // Refit from the initial guess, so the result equals a forced run of that model.
       x = x0;
+      problem.reset();  // one problem in memory at a time
       UpdateIncrements(log, x, obs);
       problem = SolveFlight(log, opt_used, noise, obs, x, diag);
     }

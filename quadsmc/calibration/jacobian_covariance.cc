@@ -9,6 +9,8 @@
 #include <ceres/crs_matrix.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 
 #include "quadsmc/calibration/robust_stats.h"
 
@@ -45,7 +47,119 @@ void AddInformation(ceres::Problem& problem, const std::vector<double*>& blocks,
   }
 }
 
+// The information H = J^T J split into the nuisance parameters n (the first
+// n_nuisance columns of J) and those of interest c (the rest): H_nn sparse
+// (lower triangle), the coupling H_cn and H_cc (lower triangle) dense.
+struct SplitInformation {
+  int n_nuisance{};
+  Eigen::SparseMatrix<double> H_nn;
+  Eigen::MatrixXd H_cn;
+  Eigen::MatrixXd H_cc;
+  std::vector<Eigen::Triplet<double>> pending_nn;  // H_nn terms not yet summed into H_nn
+
+  // Sums the pending terms into H_nn (duplicates add up).
+  void Flush() {
+    Eigen::SparseMatrix<double> chunk(H_nn.rows(), H_nn.cols());
+    chunk.setFromTriplets(pending_nn.begin(), pending_nn.end());
+    H_nn += chunk;
+    pending_nn.clear();
+  }
+};
+
+// Adds the products of every row of `crs` into `info`, each pair of a row's
+// entries once (lower triangle). The nuisance terms wait in pending_nn, and
+// are summed into H_nn when there are `flush` of them: memory of H and a
+// bounded list, whatever the number of rows.
+void AddRows(const ceres::CRSMatrix& crs, std::size_t flush, SplitInformation* info) {
+  const int n = info->n_nuisance;
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int p = crs.rows[r]; p < crs.rows[r + 1]; ++p) {
+      for (int q = crs.rows[r]; q < crs.rows[r + 1]; ++q) {
+        const int i = crs.cols[p];
+        const int j = crs.cols[q];
+        if (i < j) continue;
+        const double v = crs.values[p] * crs.values[q];
+        if (j >= n) {
+          info->H_cc(i - n, j - n) += v;
+        } else if (i >= n) {
+          info->H_cn(i - n, j) += v;
+        } else {
+          info->pending_nn.emplace_back(i, j, v);
+        }
+      }
+    }
+    if (info->pending_nn.size() >= flush) info->Flush();
+  }
+}
+
+// The information of every residual block of `problem` in the columns of
+// `ordered` (nuisance blocks first), a bounded chunk of residual blocks per
+// Jacobian evaluation. The same sums in the same order for any chunking.
+SplitInformation Information(ceres::Problem& problem, const std::vector<double*>& ordered, int n_nuisance,
+                             int n_interest, const MarginalCovarianceOptions& options) {
+  const std::size_t chunk = std::max<std::size_t>(1, options.residual_blocks_per_evaluation);
+  SplitInformation info;
+  info.n_nuisance = n_nuisance;
+  info.H_nn.resize(n_nuisance, n_nuisance);
+  info.H_cn = Eigen::MatrixXd::Zero(n_interest, n_nuisance);
+  info.H_cc = Eigen::MatrixXd::Zero(n_interest, n_interest);
+  std::vector<ceres::ResidualBlockId> ids;
+  problem.GetResidualBlocks(&ids);
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = ordered;
+  eo.apply_loss_function = true;
+  eo.num_threads = 1;
+  for (std::size_t begin = 0; begin < ids.size(); begin += chunk) {
+    const auto first = ids.begin() + static_cast<std::ptrdiff_t>(begin);
+    eo.residual_blocks.assign(first, first + static_cast<std::ptrdiff_t>(std::min(chunk, ids.size() - begin)));
+    ceres::CRSMatrix crs;
+    double cost = 0.0;
+    problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+    AddRows(crs, options.pending_terms, &info);
+  }
+  info.Flush();
+  return info;
+}
+
 }  // namespace
+
+JacobianCovariance MarginalCovariance(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                      const MarginalCovarianceOptions& options) {
+  // Columns: the free blocks not in `blocks` (nuisance), then the free ones of `blocks`.
+  std::vector<double*> all;
+  problem.GetParameterBlocks(&all);
+  std::vector<double*> ordered;
+  for (double* b : all) {
+    if (!problem.IsParameterBlockConstant(b) && std::find(blocks.begin(), blocks.end(), b) == blocks.end())
+      ordered.push_back(b);
+  }
+  int n_nuisance = 0;
+  for (double* b : ordered) n_nuisance += problem.ParameterBlockTangentSize(b);
+  std::map<const double*, int> offset;
+  int n_interest = 0;
+  for (double* b : blocks) {
+    if (!problem.HasParameterBlock(b) || problem.IsParameterBlockConstant(b)) continue;
+    ordered.push_back(b);
+    offset[b] = n_interest;
+    n_interest += problem.ParameterBlockTangentSize(b);
+  }
+  const SplitInformation info = Information(problem, ordered, n_nuisance, n_interest, options);
+  Eigen::MatrixXd S = info.H_cc.selfadjointView<Eigen::Lower>();
+  if (n_nuisance > 0) {
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt(info.H_nn);
+    const bool definite = ldlt.info() == Eigen::Success && ldlt.vectorD().minCoeff() > 1e-14 * ldlt.vectorD().maxCoeff();
+    if (!definite) {
+      JacobianCovariance out;
+      out.offset = std::move(offset);
+      out.C = Eigen::MatrixXd::Constant(n_interest, n_interest, std::numeric_limits<double>::quiet_NaN());
+      return out;
+    }
+    const Eigen::MatrixXd X = ldlt.solve(Eigen::MatrixXd(info.H_cn.transpose()));  // H_nn^-1 H_nc
+    S -= info.H_cn * X;
+    S = 0.5 * (S + S.transpose()).eval();  // symmetric to rounding
+  }
+  return CovarianceFromInformation(S, std::move(offset));
+}
 
 double JacobianCovariance::Sigma(const double* b, int k) const {
   const auto it = offset.find(b);

@@ -4,6 +4,7 @@
 // "Uncertainty".
 #pragma once
 
+#include <cstddef>
 #include <map>
 #include <vector>
 
@@ -35,6 +36,25 @@ struct JacobianCovariance {
 /// smallest eigenvalue of the information is below 1e-14 of the largest.
 JacobianCovariance ComputeJacobianCovariance(ceres::Problem& problem, const std::vector<double*>& blocks,
                                              const std::vector<ResidualGroup>& groups = {});
+
+/// The joint covariance of the parameter `blocks` with every other free
+/// parameter block of the problem marginalised (a trajectory's keyframes, say):
+/// the inverse of the Schur complement H_cc - H_cn H_nn^-1 H_nc of the
+/// information H = J^T J (whitened residuals, robust loss applied, tangent
+/// space of each block's manifold) onto `blocks`. H_nn is kept sparse and
+/// factored by a sparse LDL^T, so memory is that of H (not of J): a long
+/// log's millions of residuals cost time, not memory. Blocks held constant
+/// stay fixed. Rank deficient (ok false, C NaN) when H_nn is not positive
+/// definite to 1e-14 of its largest pivot, or the Schur complement fails
+/// CovarianceFromInformation's test. docs/calibration.md, "Uncertainty".
+/// How MarginalCovariance bounds its working memory; the result does not
+/// depend on these beyond rounding (the order of some sums changes).
+struct MarginalCovarianceOptions {
+  std::size_t residual_blocks_per_evaluation{16384};  ///< residual blocks per Jacobian evaluation
+  std::size_t pending_terms{std::size_t{1} << 19};     ///< H_nn products held before they are summed (16 B each)
+};
+JacobianCovariance MarginalCovariance(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                      const MarginalCovarianceOptions& options = {});
 
 /// C = H^-1 for a symmetric information matrix H (full, not one triangle),
 /// with `offset` the first row of each block; rank deficient (ok false, C

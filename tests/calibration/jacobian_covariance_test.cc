@@ -3,11 +3,14 @@
 #include <cmath>
 
 #include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 #include "quadsmc/core/estimation/random.h"
+#include "tests/common/random_states.h"
 
 namespace quadsmc::calibration {
 namespace {
@@ -58,6 +61,108 @@ TEST(JacobianCovariance, ReportsARankDeficientProblem) {
   ceres::Problem problem;
   for (int i = 0; i < 5; ++i) problem.AddResidualBlock(LineResidual::Create(1.0, 2.0, 0.1), nullptr, &a, &b);
   EXPECT_FALSE(ComputeJacobianCovariance(problem, {&a, &b}).ok);
+}
+
+// r = (R(q) u + p - y) / sigma, a rotated and shifted point: a nuisance pose
+// (q on the quaternion manifold, p) per residual group, and a shared offset c.
+struct PosePointResidual {
+  PosePointResidual(const Eigen::Vector3d& u, const Eigen::Vector3d& y, double sigma) : u_(u), y_(y), sigma_(sigma) {}
+  template <typename T>
+  bool operator()(const T* q, const T* p, const T* c, T* r) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> Q(q);
+    const Eigen::Matrix<T, 3, 1> x = Q * u_.cast<T>();
+    for (int k = 0; k < 3; ++k) r[k] = (x[k] + p[k] + c[k] - T(y_[k])) / T(sigma_);
+    return true;
+  }
+  static ceres::CostFunction* Create(const Eigen::Vector3d& u, const Eigen::Vector3d& y, double sigma) {
+    return new ceres::AutoDiffCostFunction<PosePointResidual, 3, 4, 3, 3>(new PosePointResidual(u, y, sigma));
+  }
+  const Eigen::Vector3d u_, y_;
+  const double sigma_;
+};
+
+// Poses that each see a few points, with a prior on each position (the offset
+// c trades with every position otherwise): an interest block c coupled to
+// many nuisance blocks, as a trajectory's keyframes are coupled to anchors.
+struct PoseProblem {
+  explicit PoseProblem(int n_poses) : q(n_poses), p(n_poses) {
+    estimation::Rng rng(5);
+    for (int i = 0; i < n_poses; ++i) {
+      q[i] = Eigen::Quaterniond(test::RandomRotation(rng, 3.0));
+      p[i] = test::NormalVec3(rng);
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d u = test::NormalVec3(rng);
+        problem.AddResidualBlock(PosePointResidual::Create(u, q[i] * u + p[i], 0.1), nullptr, q[i].coeffs().data(),
+                                 p[i].data(), c.data());
+      }
+      problem.SetManifold(q[i].coeffs().data(), new ceres::EigenQuaternionManifold);
+      problem.AddResidualBlock(new ceres::NormalPrior(Eigen::Matrix3d::Identity() / 0.5, p[i]), nullptr, p[i].data());
+    }
+    problem.AddParameterBlock(&scale, 1);
+    problem.SetParameterBlockConstant(&scale);  // constant: stays out of both covariances
+  }
+  // Reference: the c block of the inverse of the whole dense J^T J.
+  Eigen::Matrix3d DenseMarginal() {
+    std::vector<double*> order;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      order.push_back(q[i].coeffs().data());
+      order.push_back(p[i].data());
+    }
+    order.push_back(c.data());
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = order;
+    ceres::CRSMatrix crs;
+    problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs);
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int r = 0; r < crs.num_rows; ++r) {
+      for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
+    }
+    const Eigen::MatrixXd C = (J.transpose() * J).inverse();
+    return C.bottomRightCorner<3, 3>();
+  }
+  ceres::Problem problem;
+  std::vector<Eigen::Quaterniond> q;
+  std::vector<Eigen::Vector3d> p;
+  Eigen::Vector3d c{Eigen::Vector3d::Zero()};
+  double scale{1.0};
+};
+
+TEST(MarginalCovariance, EqualsTheBlockOfTheDenseInverseWhateverTheChunking) {
+  // GIVEN 60 poses (quaternion manifold + position, 360 nuisance unknowns) and a shared offset
+  PoseProblem pp(60);
+  const Eigen::Matrix3d dense = pp.DenseMarginal();
+  // WHEN the offset's covariance is computed with the poses marginalised: by
+  // default, and with one residual block per evaluation and 7 pending terms
+  // (so the chunking and the sums into the sparse H are exercised)
+  MarginalCovarianceOptions tiny;
+  tiny.residual_blocks_per_evaluation = 1;
+  tiny.pending_terms = 7;
+  for (const MarginalCovarianceOptions& o : {MarginalCovarianceOptions{}, tiny}) {
+    const JacobianCovariance m = MarginalCovariance(pp.problem, {pp.c.data(), &pp.scale}, o);
+    // THEN it equals the dense inverse's block to rounding: 1e-10 relative
+    // (a 363-unknown inverse of condition ~1e4 against a sparse LDL^T)
+    ASSERT_TRUE(m.ok);
+    ASSERT_EQ(m.C.rows(), 3);
+    EXPECT_LT((m.C - dense).norm(), 1e-10 * dense.norm());
+    EXPECT_DOUBLE_EQ(m.Sigma(pp.c.data(), 2), std::sqrt(m.C(2, 2)));
+    EXPECT_EQ(m.Sigma(&pp.scale, 0), 0.0);  // constant: not in the covariance
+  }
+}
+
+TEST(MarginalCovariance, ReportsANuisanceThatTheDataDoNotDetermine) {
+  // GIVEN the pose problem without the position priors: c + p_i is all the data see
+  PoseProblem pp(5);
+  std::vector<ceres::ResidualBlockId> ids;
+  pp.problem.GetResidualBlocks(&ids);
+  for (auto id : ids) {
+    std::vector<double*> blocks;
+    pp.problem.GetParameterBlocksForResidualBlock(id, &blocks);
+    if (blocks.size() == 1) pp.problem.RemoveResidualBlock(id);
+  }
+  // THEN the marginal covariance is not ok and NaN
+  const JacobianCovariance m = MarginalCovariance(pp.problem, {pp.c.data()});
+  EXPECT_FALSE(m.ok);
+  EXPECT_TRUE(std::isnan(m.C(0, 0)));
 }
 
 TEST(IntegratedAutocorrelationTime, MatchesTheAr1ClosedForm) {

@@ -18,6 +18,14 @@ namespace quadsmc::fuzz {
 inline std::filesystem::path FreshFolder() {
   static const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("quadsmc_fuzz_" + std::to_string(::getpid()));
+  // Removed when the run ends (libFuzzer exits normally after its -runs).
+  struct RemoveAtExit {
+    ~RemoveAtExit() {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  };
+  static const RemoveAtExit remove_at_exit;
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
   std::filesystem::create_directories(dir);

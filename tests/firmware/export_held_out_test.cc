@@ -1,8 +1,6 @@
 // The exported C controller flies the tuner's held-out scenarios.
 // A small real tune writes gains.yaml (with its held-out scenarios inline);
 // export reads that file as it is and flies exactly those scenarios.
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -18,6 +16,7 @@
 #include "quadsmc/tuning/report.h"
 #include "quadsmc/tuning/tuner.h"
 #include "quadsmc/tuning/tuning_config.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc::firmware {
 namespace {
@@ -25,10 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("quadsmc_held_out_test_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return test::FreshTempDir("held_out/" + name);  // removed when the test program ends
 }
 
 std::string Read(const fs::path& p) {

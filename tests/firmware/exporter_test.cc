@@ -1,8 +1,6 @@
 // quadsmc export: round trip, CRC and schema, determinism, refusals, bad inputs.
 #include "quadsmc/firmware/exporter.h"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -21,6 +19,7 @@
 #include "quadsmc/firmware/verification.h"
 #include "quadsmc/io/gains_io.h"
 #include "quadsmc/io/input_error.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc::firmware {
 namespace {
@@ -28,10 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("quadsmc_fw_test_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return test::FreshTempDir("fw/" + name);  // removed when the test program ends
 }
 
 std::string Write(const fs::path& p, const std::string& text) {

@@ -1,8 +1,6 @@
 // The one atomic writer: files and folders appear whole or not at all.
 #include "quadsmc/io/atomic_file.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +12,7 @@
 
 #include "quadsmc/io/input_error.h"
 #include "tests/common/file_contents.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc::io {
 namespace {
@@ -21,10 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path d = fs::path(testing::TempDir()) / ("quadsmc_atomic_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return test::FreshTempDir("atomic_" + name);  // removed when the test program ends
 }
 
 int Entries(const fs::path& d) {

@@ -3,8 +3,6 @@
 // be slow); the work is counted instead, as the bytes the loader allocates, and
 // doubling the input must not much more than double them. A quadratic loader
 // (a dense n x n system, a copy of the rows per row) quadruples them.
-#include <unistd.h>
-
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -16,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "quadsmc/io/scenario_io.h"
+#include "tests/common/temp_root.h"
 
 namespace {
 
@@ -42,7 +41,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path Dir() {
-  const fs::path d = fs::path(testing::TempDir()) / ("quadsmc_large_" + std::to_string(::getpid()));
+  const fs::path d = test::TempRoot() / "large";  // removed when the test program ends
   fs::create_directories(d);
   return d;
 }

@@ -24,6 +24,7 @@
 #include "quadsmc/sweep/sampler.h"
 #include "quadsmc/sweep/statistics.h"
 #include "quadsmc/sweep/sweep.h"
+#include "tests/common/temp_root.h"
 
 namespace quadsmc::sweep {
 namespace {
@@ -54,8 +55,9 @@ std::vector<std::string> Split(const std::string& line) {
 }
 
 fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("quadsmc_sweep_test_" + name);
+  const fs::path p = test::TempRoot() / ("sweep_" + name);  // removed when the test program ends
   fs::remove_all(p);
+  fs::create_directories(test::TempRoot());
   return p;
 }
 
@@ -405,7 +407,9 @@ class SweepConfigErrors : public ::testing::Test {
       apps::RunSweepCommand(o, sink);
     } catch (const io::InputError& e) {
       EXPECT_FALSE(fs::exists(dir / "out")) << "no output folder on bad input";
-      return std::string(e.what()).substr(file.string().size());
+      // Without the config's path when the message starts with it (a scenario's own error names its file).
+      const std::string what = e.what();
+      return what.rfind(file.string(), 0) == 0 ? what.substr(file.string().size()) : what;
     }
     return "no error";
   }

@@ -319,6 +319,34 @@ std::vector<double> RangeResiduals(const io::FlightLog& log, const FlightOptions
   return e;
 }
 
+// The range factors, one residual block per keyframe and anchor (each
+// range through the robust loss inside it): the ranges of keyframe k are
+// consecutive in `obs`, in time order, and stay in that order per anchor.
+void AddRangeGroups(const io::FlightLog& log, const FlightOptions& opt, const std::vector<RangeObs>& obs,
+                    double sigma, FlightState& x, ceres::Problem& problem) {
+  std::vector<std::vector<GroupedRange>> per_anchor(log.anchors.size());
+  for (std::size_t begin = 0; begin < obs.size();) {
+    const int k = obs[begin].keyframe;
+    std::size_t end = begin;
+    for (; end < obs.size() && obs[end].keyframe == k; ++end) {
+      const RangeObs& o = obs[end];
+      per_anchor[o.anchor].push_back({o.dq, o.dp, o.tau, o.range});
+    }
+    Keyframe& kf = x.kf[k];
+    for (std::size_t a = 0; a < per_anchor.size(); ++a) {
+      if (per_anchor[a].empty()) continue;
+      const int anchor = static_cast<int>(a);
+      problem.AddResidualBlock(new FlightRangeGroupCost(std::move(per_anchor[a]), log.meta.gravity_mps2,
+                                                        log.meta.tag_offset_B_m, sigma, opt.loss,
+                                                        opt.loss_scale_sigmas),
+                               nullptr, kf.p_WB.data(), kf.v_WB_W.data(), kf.q_WB.coeffs().data(),
+                               x.p_WA[anchor].data(), x.BiasOf(opt.bias, anchor), x.dtag_B.data());
+      per_anchor[a].clear();
+    }
+    begin = end;
+  }
+}
+
 // The Ceres problem: IMU factors, range factors under the robust loss,
 // anchor-to-anchor ranges, anchor priors, the gauge, and the fixed blocks.
 std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const FlightOptions& opt,
@@ -329,9 +357,6 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
   const int n_kf = static_cast<int>(x.kf.size());
   const int n_anchors = static_cast<int>(log.anchors.size());
   auto problem = std::make_unique<ceres::Problem>();
-  ceres::LossFunction* loss = nullptr;
-  if (opt.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(opt.loss_scale_sigmas);
-  if (opt.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(opt.loss_scale_sigmas);
   for (int k = 0; k + 1 < n_kf; ++k) {
     Keyframe& a = x.kf[k];
     Keyframe& b = x.kf[k + 1];
@@ -341,13 +366,12 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
         b.q_WB.coeffs().data(), x.b_g.data(), x.b_a.data());
   }
   for (auto& k : x.kf) problem->SetManifold(k.q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
-  for (const auto& o : obs) {
-    Keyframe& k = x.kf[o.keyframe];
-    problem->AddResidualBlock(FlightRangeFactor::Create(o.dq, o.dp, o.tau, g, log.meta.tag_offset_B_m, o.range, sigma),
-                              loss, k.p_WB.data(), k.v_WB_W.data(), k.q_WB.coeffs().data(), x.p_WA[o.anchor].data(),
-                              x.BiasOf(opt.bias, o.anchor), x.dtag_B.data());
-  }
-  if (log.anchor_ranges) {
+  AddRangeGroups(log, opt, obs, sigma, x, *problem);
+  if (log.anchor_ranges && !log.anchor_ranges->empty()) {
+    // A few dozen ranges: one block each, under Ceres's loss (the problem owns it once a block uses it).
+    ceres::LossFunction* loss = nullptr;
+    if (opt.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(opt.loss_scale_sigmas);
+    if (opt.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(opt.loss_scale_sigmas);
     for (const auto& r : *log.anchor_ranges) {
       problem->AddResidualBlock(AnchorAnchorRangeResidual::Create(r.range_m, sigma), loss,
                                 x.p_WA[log.AnchorIndex(r.a)].data(), x.p_WA[log.AnchorIndex(r.b)].data(), &x.b_aa);
@@ -471,15 +495,6 @@ std::vector<double> AutocorrelationTimes(const std::vector<RangeObs>& obs, const
     if (series[a].size() > 2) tau[a] = IntegratedAutocorrelationTime(series[a]);
   }
   return tau;
-}
-
-// Ceres's robust cost 1/2 rho(r^2) of one whitened residual r (HuberLoss and
-// CauchyLoss with scale a, as in BuildProblem).
-double RobustCost(RobustLoss loss, double a, double r) {
-  const double s = r * r;
-  if (loss == RobustLoss::kHuber) return 0.5 * (s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a);
-  if (loss == RobustLoss::kCauchy) return 0.5 * a * a * std::log1p(s / (a * a));
-  return 0.5 * s;
 }
 
 // One solve of candidate c, warm-started from the state x of the given

@@ -9,9 +9,12 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
+#include <utility>
 #include <vector>
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/cost_function.h>
 #include <ceres/dynamic_autodiff_cost_function.h>
 #include <ceres/jet.h>
 #include <ceres/sized_cost_function.h>
@@ -19,6 +22,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "quadsmc/calibration/robust_stats.h"
 #include "quadsmc/core/so3.h"
 
 namespace quadsmc::calibration {
@@ -227,17 +231,25 @@ class AnalyticFlightRangeCost : public ceres::SizedCostFunction<1, 3, 3, 4, 3, 1
   explicit AnalyticFlightRangeCost(FlightRangeFactor f) : f_(std::move(f)) {}
 
   bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    Row(f_.dq_, f_.dp_, f_.tau_, f_.range_, f_.gravity_mps2_, f_.tag_offset_B_, f_.sigma_, x, r, jac);
+    return true;
+  }
+
+  /// The residual and, for each non-null row pointer of `jac` (blocks p_i,
+  /// v_i, q_i, p_WA, b, dtag_B), its row of the Jacobian: the formulas above.
+  static void Row(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp, double tau, double range,
+                  double gravity_mps2, const Eigen::Vector3d& tag_offset_B, double sigma, double const* const* x,
+                  double* r, double* const* jac) {
     using Vec = Eigen::Vector3d;
     const Eigen::Map<const Vec> pi(x[0]), vi(x[1]), p_WA(x[3]), dtag_B(x[5]);
     const Eigen::Map<const Eigen::Quaterniond> qi(x[2]);
-    const double tau = f_.tau_;
-    const Vec g_W(0.0, 0.0, -f_.gravity_mps2_);
-    const Vec w = f_.dp_ + f_.dq_ * (f_.tag_offset_B_ + dtag_B);
+    const Vec g_W(0.0, 0.0, -gravity_mps2);
+    const Vec w = dp + dq * (tag_offset_B + dtag_B);
     const Vec e = p_WA - (pi + vi * tau + 0.5 * g_W * tau * tau + qi * w);
     const double n = e.norm();
-    r[0] = (f_.range_ - (n + x[4][0])) / f_.sigma_;
-    if (jac == nullptr) return true;
-    const Eigen::RowVector3d g = e.transpose() / (n * f_.sigma_);
+    r[0] = (range - (n + x[4][0])) / sigma;
+    if (jac == nullptr) return;
+    const Eigen::RowVector3d g = e.transpose() / (n * sigma);
     const auto row = [](double* j) { return Eigen::Map<Eigen::RowVector3d>(j); };
     if (jac[0] != nullptr) row(jac[0]) = g;
     if (jac[1] != nullptr) row(jac[1]) = tau * g;
@@ -254,13 +266,71 @@ class AnalyticFlightRangeCost : public ceres::SizedCostFunction<1, 3, 3, 4, 3, 1
       J[3] = g.dot(2.0 * u.cross(w));
     }
     if (jac[3] != nullptr) row(jac[3]) = -g;
-    if (jac[4] != nullptr) jac[4][0] = -1.0 / f_.sigma_;
-    if (jac[5] != nullptr) row(jac[5]) = g * (qi * f_.dq_).toRotationMatrix();
-    return true;
+    if (jac[4] != nullptr) jac[4][0] = -1.0 / sigma;
+    if (jac[5] != nullptr) row(jac[5]) = g * (qi * dq).toRotationMatrix();
   }
 
  private:
   const FlightRangeFactor f_;
+};
+
+/// One range of a FlightRangeGroupCost: the increments from its keyframe to
+/// the range time (at the pass's IMU bias) and the measured range [m].
+struct GroupedRange {
+  Eigen::Quaterniond dq{Eigen::Quaterniond::Identity()};
+  Eigen::Vector3d dp{Eigen::Vector3d::Zero()};
+  double tau{};
+  double range{};
+};
+
+/// The ranges from one keyframe's interval to one anchor as one residual
+/// block: residual i is range i's FlightRangeFactor residual through the
+/// robust loss in square-root form (RobustRoot), so the block's cost r^T r / 2
+/// is the sum of the per-range robust costs, with no loss function on the
+/// block (Ceres would apply one to the block's whole norm). Same parameter
+/// blocks as FlightRangeFactor. A long log holds millions of ranges: one
+/// block per keyframe and anchor keeps Ceres's per-block bookkeeping (the
+/// block, its cost function, the product terms of J^T J) to one per group.
+class FlightRangeGroupCost : public ceres::CostFunction {
+ public:
+  FlightRangeGroupCost(std::vector<GroupedRange> ranges, double gravity_mps2, const Eigen::Vector3d& tag_offset_B,
+                       double sigma, RobustLoss loss, double loss_scale)
+      : ranges_(std::move(ranges)),
+        gravity_mps2_(gravity_mps2),
+        tag_offset_B_(tag_offset_B),
+        sigma_(sigma),
+        loss_(loss),
+        loss_scale_(loss_scale) {
+    set_num_residuals(static_cast<int>(ranges_.size()));
+    *mutable_parameter_block_sizes() = {3, 3, 4, 3, 1, 3};
+  }
+
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    constexpr int kSizes[6] = {3, 3, 4, 3, 1, 3};
+    double* rows[6] = {};
+    for (std::size_t i = 0; i < ranges_.size(); ++i) {
+      const GroupedRange& g = ranges_[i];
+      for (int k = 0; k < 6; ++k) {
+        rows[k] = jac != nullptr && jac[k] != nullptr ? jac[k] + i * kSizes[k] : nullptr;
+      }
+      AnalyticFlightRangeCost::Row(g.dq, g.dp, g.tau, g.range, gravity_mps2_, tag_offset_B_, sigma_, x, &r[i],
+                                   jac != nullptr ? rows : nullptr);
+      const RootResidual u = RobustRoot(loss_, loss_scale_, r[i]);
+      r[i] = u.value;
+      for (int k = 0; k < 6 && jac != nullptr; ++k) {
+        for (int c = 0; c < kSizes[k] && rows[k] != nullptr; ++c) rows[k][c] *= u.derivative;
+      }
+    }
+    return true;
+  }
+
+ private:
+  const std::vector<GroupedRange> ranges_;
+  const double gravity_mps2_;
+  const Eigen::Vector3d tag_offset_B_;
+  const double sigma_;
+  const RobustLoss loss_;
+  const double loss_scale_;
 };
 
 inline ceres::CostFunction* FlightRangeFactor::Create(const Eigen::Quaterniond& dq, const Eigen::Vector3d& dp,

@@ -1,4 +1,4 @@
-// Robust summary statistics of residuals.
+// Robust summary statistics of residuals, and the robust losses of the solvers.
 #pragma once
 
 #include <algorithm>
@@ -41,6 +41,39 @@ inline ResidualStats Summarise(const std::vector<double>& e) {
   s.robust_sigma = kMadToSigma * Median(dev);
   s.rms = std::sqrt(ss / static_cast<double>(e.size()));
   return s;
+}
+
+enum class RobustLoss { kNone, kHuber, kCauchy };
+
+/// The robust cost rho(r^2) / 2 of one whitened residual r, as Ceres's
+/// HuberLoss(a) (rho(s) = s for s <= a^2, 2 a sqrt(s) - a^2 beyond) and
+/// CauchyLoss(a) (rho(s) = a^2 ln(1 + s / a^2)) define it; r^2 / 2 for kNone.
+inline double RobustCost(RobustLoss loss, double a, double r) {
+  const double s = r * r;
+  if (loss == RobustLoss::kHuber) return 0.5 * (s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a);
+  if (loss == RobustLoss::kCauchy) return 0.5 * a * a * std::log1p(s / (a * a));
+  return 0.5 * s;
+}
+
+/// A robust loss in square-root form: the residual u = sign(r) sqrt(rho(r^2))
+/// whose square is the robust cost (u^2 / 2 = RobustCost), and du/dr.
+struct RootResidual {
+  double value{};
+  double derivative{};  ///< du/dr = rho'(r^2) |r| / sqrt(rho(r^2)); 1 at r = 0
+};
+
+/// `r` through the loss in square-root form (see RootResidual). A least-squares
+/// solver given u instead of r minimises the same robust cost with the same
+/// gradient (u du/dr = rho'(r^2) r); its Gauss-Newton weight of a residual is
+/// (du/dr)^2, which is 1 inside the Huber threshold and 1 / (2 |r| / a - 1)
+/// beyond it (Ceres's own correction of a residual block with a loss gives rho' = a / |r|).
+inline RootResidual RobustRoot(RobustLoss loss, double a, double r) {
+  const double s = r * r;
+  if (loss == RobustLoss::kNone || s == 0.0 || (loss == RobustLoss::kHuber && s <= a * a)) return {r, 1.0};
+  const double rho = 2.0 * RobustCost(loss, a, r);
+  const double rho1 = loss == RobustLoss::kHuber ? a / std::sqrt(s) : 1.0 / (1.0 + s / (a * a));
+  const double u = std::copysign(std::sqrt(rho), r);
+  return {u, rho1 * std::abs(r) / std::sqrt(rho)};
 }
 
 }  // namespace quadsmc::calibration

@@ -12,7 +12,6 @@
 namespace quadsmc::calibration {
 
 enum class BiasModel { kNone, kShared, kPerAnchor };
-enum class RobustLoss { kNone, kHuber, kCauchy };
 
 /// The user-selectable range model and solver settings. Defaults are the
 /// model that meets the real-data targets (docs/calibration.md).

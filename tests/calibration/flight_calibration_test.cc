@@ -1,12 +1,15 @@
 #include "quadsmc/calibration/flight_calibration.h"
 #include "quadsmc/calibration/flight_residuals.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
+#include <ceres/loss_function.h>
 #include <ceres/manifold.h>
+#include <ceres/problem.h>
 #include <gtest/gtest.h>
 
 #include "quadsmc/core/so3.h"
@@ -222,6 +225,73 @@ TEST(FlightResiduals, AnalyticRangeJacobiansMatchAutomaticDifferentiation) {
     const Eigen::RowVector3d t_ad = Eigen::Map<const Eigen::Matrix<double, 1, 4>>(j_ad[2].data()) * plus;
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(t_an[c], t_ad[c], 1e-9 / sigma) << "attitude " << c;
   }
+}
+
+// A group of ranges as one block (each through the loss in square-root form)
+// against the same ranges as single blocks under Ceres's own loss: the same
+// robust cost and the same gradient J^T r at random states, so the solver
+// minimises the same function (only its Gauss-Newton weights of ranges beyond
+// the Huber threshold differ). Residuals of 0.1-10 sigmas cross the threshold
+// of 1.5 sigmas both ways. Only rounding separates them: 1e-12 relative.
+TEST(FlightResiduals, ARangeGroupHasTheCostAndGradientOfItsRangesUnderTheLoss) {
+  estimation::Rng rng(8);
+  const auto vec = [&](double scale) { return Eigen::Vector3d(scale * test::UniformVec3(rng, -1.0, 1.0)); };
+  const double sigma = 0.05, g = 9.81;
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    Eigen::Vector3d p_i = vec(2.0), v_i = vec(1.0), p_WA = vec(4.0), dtag = vec(0.02), tag = vec(0.1);
+    Eigen::Quaterniond q_i = QuaternionExp(vec(3.0));
+    double b = 0.05;
+    double* x[] = {p_i.data(), v_i.data(), q_i.coeffs().data(), p_WA.data(), &b, dtag.data()};
+    std::vector<GroupedRange> ranges;
+    ceres::Problem singles;
+    for (int i = 0; i < 12; ++i) {
+      GroupedRange r{QuaternionExp(vec(0.2)), vec(0.05), 0.01 * (i + 1), 0.0};
+      // The range that gives a residual of about +-(0.1 .. 10) sigma at this state.
+      const double pred = (p_WA - (p_i + v_i * r.tau + 0.5 * Eigen::Vector3d(0, 0, -g) * r.tau * r.tau +
+                                   q_i * (r.dp + r.dq * (tag + dtag))))
+                              .norm() +
+                          b;
+      r.range = pred + (i % 2 == 0 ? 1.0 : -1.0) * sigma * std::pow(10.0, -1.0 + 2.0 * i / 11.0);
+      ranges.push_back(r);
+      ceres::LossFunction* l = loss == RobustLoss::kHuber    ? static_cast<ceres::LossFunction*>(new ceres::HuberLoss(1.5))
+                               : loss == RobustLoss::kCauchy ? new ceres::CauchyLoss(1.5)
+                                                             : nullptr;
+      singles.AddResidualBlock(FlightRangeFactor::Create(r.dq, r.dp, r.tau, g, tag, r.range, sigma), l, x[0], x[1],
+                               x[2], x[3], x[4], x[5]);
+    }
+    ceres::Problem grouped;
+    grouped.AddResidualBlock(new FlightRangeGroupCost(ranges, g, tag, sigma, loss, 1.5), nullptr, x[0], x[1], x[2], x[3],
+                             x[4], x[5]);
+    double cost_s = 0.0, cost_g = 0.0;
+    std::vector<double> grad_s, grad_g;
+    singles.Evaluate(ceres::Problem::EvaluateOptions(), &cost_s, nullptr, &grad_s, nullptr);
+    grouped.Evaluate(ceres::Problem::EvaluateOptions(), &cost_g, nullptr, &grad_g, nullptr);
+    EXPECT_NEAR(cost_g, cost_s, 1e-12 * cost_s) << static_cast<int>(loss);
+    ASSERT_EQ(grad_g.size(), grad_s.size());
+    double scale = 0.0;
+    for (double v : grad_s) scale = std::max(scale, std::abs(v));
+    for (std::size_t k = 0; k < grad_s.size(); ++k) EXPECT_NEAR(grad_g[k], grad_s[k], 1e-12 * scale) << k;
+  }
+}
+
+// The square-root form of each loss: u^2 / 2 is the robust cost, du/dr its
+// derivative (central differences, step 1e-6: error ~1e-12 from the third
+// derivative plus rounding 1e-10), 1 at r = 0 and inside the Huber threshold.
+TEST(RobustRoot, SquaresToTheRobustCostAndDifferentiatesIt) {
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    for (double r : {-7.0, -2.0, -1.5000001, -0.3, 0.0, 1e-9, 0.3, 1.4, 1.6, 3.0, 25.0}) {
+      const RootResidual u = RobustRoot(loss, 1.5, r);
+      EXPECT_NEAR(0.5 * u.value * u.value, RobustCost(loss, 1.5, r), 1e-12 * (1.0 + r * r)) << r;
+      EXPECT_GE(u.value * r, 0.0) << "keeps the sign of r";
+      const double h = 1e-6;
+      const double fd = (RobustRoot(loss, 1.5, r + h).value - RobustRoot(loss, 1.5, r - h).value) / (2.0 * h);
+      EXPECT_NEAR(u.derivative, fd, 1e-6) << static_cast<int>(loss) << " r " << r;
+    }
+    EXPECT_EQ(RobustRoot(loss, 1.5, 0.0).derivative, 1.0);
+  }
+  EXPECT_EQ(RobustRoot(RobustLoss::kHuber, 1.5, 1.2).derivative, 1.0);
+  EXPECT_NEAR(RobustRoot(RobustLoss::kHuber, 1.5, 4.5).derivative * RobustRoot(RobustLoss::kHuber, 1.5, 4.5).derivative,
+              1.0 / (2.0 * 4.5 / 1.5 - 1.0), 1e-12);
 }
 
 // A 30 s synthetic flight, truth withheld, every range carrying `common_bias_m`.

@@ -431,5 +431,13 @@ TEST_F(SweepConfigErrors, NameFileLineAndField) {
             std::string::npos);
 }
 
+// Found by fuzz_sweep_config: a scenario name longer than the system's file-name limit made the
+// file lookup throw std::filesystem::filesystem_error out of the parser. It is an unknown name.
+TEST_F(SweepConfigErrors, ANameLongerThanAFileNameCanBeIsAnUnknownScenario) {
+  EXPECT_NE(Error("schema: quadsmc.sweep/1\nscenarios: [" + std::string(300, 'x') + "]\n").find("not a built-in scenario"),
+            std::string::npos);
+  EXPECT_THROW(ReadSweepConfig(kData + "fuzz_sweep_config_long_scenario_name.yaml"), io::InputError);
+}
+
 }  // namespace
 }  // namespace quadsmc::sweep

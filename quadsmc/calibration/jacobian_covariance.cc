@@ -17,24 +17,32 @@
 namespace quadsmc::calibration {
 namespace {
 
-// Adds weight * J^T J (lower triangle) to H, with J the Jacobian of the given
-// residual blocks (rows) in the given parameter blocks (columns). Row by row
-// from Ceres' sparse matrix, a bounded chunk of blocks at a time: memory of H
-// and one chunk, whatever the length of the log (a dense J would be rows x dim
-// doubles). The rows are added in the same order for any chunk size.
-void AddInformation(ceres::Problem& problem, const std::vector<double*>& blocks,
-                    const std::vector<ceres::ResidualBlockId>& ids, double weight, Eigen::MatrixXd* H) {
-  constexpr std::size_t kChunk = 16384;
+// Calls `use` with the Jacobian (Ceres' sparse rows, columns in the order of
+// `blocks`, robust loss applied) of the residual blocks `ids`, `chunk` blocks
+// at a time: memory of one chunk, whatever the length of the log (a dense J
+// would be rows x dim doubles). The rows come in the same order for any chunk.
+template <typename Use>
+void ForEachJacobianChunk(ceres::Problem& problem, const std::vector<double*>& blocks,
+                          const std::vector<ceres::ResidualBlockId>& ids, std::size_t chunk, Use&& use) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
   eo.apply_loss_function = true;
   eo.num_threads = 1;
-  for (std::size_t begin = 0; begin < ids.size(); begin += kChunk) {
+  for (std::size_t begin = 0; begin < ids.size(); begin += chunk) {
     const auto first = ids.begin() + static_cast<std::ptrdiff_t>(begin);
-    eo.residual_blocks.assign(first, first + static_cast<std::ptrdiff_t>(std::min(kChunk, ids.size() - begin)));
+    eo.residual_blocks.assign(first, first + static_cast<std::ptrdiff_t>(std::min(chunk, ids.size() - begin)));
     ceres::CRSMatrix crs;
     double cost = 0.0;
     problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+    use(crs);
+  }
+}
+
+// Adds weight * J^T J (lower triangle) to H, with J the Jacobian of the given
+// residual blocks (rows) in the given parameter blocks (columns).
+void AddInformation(ceres::Problem& problem, const std::vector<double*>& blocks,
+                    const std::vector<ceres::ResidualBlockId>& ids, double weight, Eigen::MatrixXd* H) {
+  ForEachJacobianChunk(problem, blocks, ids, 16384, [&](const ceres::CRSMatrix& crs) {
     for (int r = 0; r < crs.num_rows; ++r) {
       for (int p = crs.rows[r]; p < crs.rows[r + 1]; ++p) {
         for (int q = crs.rows[r]; q < crs.rows[r + 1]; ++q) {
@@ -44,7 +52,7 @@ void AddInformation(ceres::Problem& problem, const std::vector<double*>& blocks,
         }
       }
     }
-  }
+  });
 }
 
 // The information H = J^T J split into the nuisance parameters n (the first
@@ -94,7 +102,7 @@ void AddRows(const ceres::CRSMatrix& crs, std::size_t flush, SplitInformation* i
 
 // The information of every residual block of `problem` in the columns of
 // `ordered` (nuisance blocks first), a bounded chunk of residual blocks per
-// Jacobian evaluation. The same sums in the same order for any chunking.
+// Jacobian evaluation.
 SplitInformation Information(ceres::Problem& problem, const std::vector<double*>& ordered, int n_nuisance,
                              int n_interest, const MarginalCovarianceOptions& options) {
   const std::size_t chunk = std::max<std::size_t>(1, options.residual_blocks_per_evaluation);
@@ -105,18 +113,8 @@ SplitInformation Information(ceres::Problem& problem, const std::vector<double*>
   info.H_cc = Eigen::MatrixXd::Zero(n_interest, n_interest);
   std::vector<ceres::ResidualBlockId> ids;
   problem.GetResidualBlocks(&ids);
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = ordered;
-  eo.apply_loss_function = true;
-  eo.num_threads = 1;
-  for (std::size_t begin = 0; begin < ids.size(); begin += chunk) {
-    const auto first = ids.begin() + static_cast<std::ptrdiff_t>(begin);
-    eo.residual_blocks.assign(first, first + static_cast<std::ptrdiff_t>(std::min(chunk, ids.size() - begin)));
-    ceres::CRSMatrix crs;
-    double cost = 0.0;
-    problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
-    AddRows(crs, options.pending_terms, &info);
-  }
+  ForEachJacobianChunk(problem, ordered, ids, chunk,
+                       [&](const ceres::CRSMatrix& crs) { AddRows(crs, options.pending_terms, &info); });
   info.Flush();
   return info;
 }

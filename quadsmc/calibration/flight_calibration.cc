@@ -367,13 +367,9 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
   }
   for (auto& k : x.kf) problem->SetManifold(k.q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
   AddRangeGroups(log, opt, obs, sigma, x, *problem);
-  if (log.anchor_ranges && !log.anchor_ranges->empty()) {
-    // A few dozen ranges: one block each, under Ceres's loss (the problem owns it once a block uses it).
-    ceres::LossFunction* loss = nullptr;
-    if (opt.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(opt.loss_scale_sigmas);
-    if (opt.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(opt.loss_scale_sigmas);
+  if (log.anchor_ranges) {
     for (const auto& r : *log.anchor_ranges) {
-      problem->AddResidualBlock(AnchorAnchorRangeResidual::Create(r.range_m, sigma), loss,
+      problem->AddResidualBlock(new AnchorAnchorRangeCost(r.range_m, sigma, opt.loss, opt.loss_scale_sigmas), nullptr,
                                 x.p_WA[log.AnchorIndex(r.a)].data(), x.p_WA[log.AnchorIndex(r.b)].data(), &x.b_aa);
     }
   }

@@ -339,24 +339,35 @@ inline ceres::CostFunction* FlightRangeFactor::Create(const Eigen::Quaterniond& 
   return new AnalyticFlightRangeCost(FlightRangeFactor(dq, dp, tau, gravity_mps2, tag_offset_B, range, sigma));
 }
 
-/// Anchor-to-anchor range: r = (rho - (|p_A - p_B| + b_AA)) / sigma   [1]
-class AnchorAnchorRangeResidual {
+/// Anchor-to-anchor range: r = (rho - (|p_A - p_B| + b_AA)) / sigma   [1],
+/// through the robust loss in square-root form (RobustRoot), as the range
+/// groups: the flight problem carries no Ceres loss function. With d = p_A -
+/// p_B and u' = du/dr: du/dp_A = -u' d^T / (|d| sigma) = -du/dp_B, du/db_AA = -u' / sigma.
+class AnchorAnchorRangeCost : public ceres::SizedCostFunction<1, 3, 3, 1> {
  public:
-  AnchorAnchorRangeResidual(double range, double sigma) : range_(range), sigma_(sigma) {}
-  template <typename T>
-  bool operator()(const T* const p_a, const T* const p_b, const T* const b_aa, T* r) const {
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> a(p_a), bb(p_b);
-    r[0] = (T(range_) - ((a - bb).norm() + b_aa[0])) / T(sigma_);
+  AnchorAnchorRangeCost(double range, double sigma, RobustLoss loss, double loss_scale)
+      : range_(range), sigma_(sigma), loss_(loss), loss_scale_(loss_scale) {}
+
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    const Eigen::Map<const Eigen::Vector3d> a(x[0]), b(x[1]);
+    const Eigen::Vector3d d = a - b;
+    const double n = d.norm();
+    const RootResidual u = RobustRoot(loss_, loss_scale_, (range_ - (n + x[2][0])) / sigma_);
+    r[0] = u.value;
+    if (jac == nullptr) return true;
+    const Eigen::RowVector3d g = u.derivative * d.transpose() / (n * sigma_);
+    const auto row = [](double* j) { return Eigen::Map<Eigen::RowVector3d>(j); };
+    if (jac[0] != nullptr) row(jac[0]) = -g;
+    if (jac[1] != nullptr) row(jac[1]) = g;
+    if (jac[2] != nullptr) jac[2][0] = -u.derivative / sigma_;
     return true;
-  }
-  static ceres::CostFunction* Create(double range, double sigma) {
-    return new ceres::AutoDiffCostFunction<AnchorAnchorRangeResidual, 1, 3, 3, 1>(
-        new AnchorAnchorRangeResidual(range, sigma));
   }
 
  private:
   const double range_;
   const double sigma_;
+  const RobustLoss loss_;
+  const double loss_scale_;
 };
 
 /// Gauge of the flight problem (4 residuals, stiff): the estimated anchors

@@ -67,6 +67,7 @@ struct SplitInformation {
 
   // Sums the pending terms into H_nn (duplicates add up).
   void Flush() {
+    if (pending_nn.empty() || H_nn.rows() == 0) return;
     Eigen::SparseMatrix<double> chunk(H_nn.rows(), H_nn.cols());
     chunk.setFromTriplets(pending_nn.begin(), pending_nn.end());
     H_nn += chunk;

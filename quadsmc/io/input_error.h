@@ -23,7 +23,7 @@ class InputError : public std::runtime_error {
     // ostringstream rather than operator+: GCC 12 -O2 reports a false
     // -Wrestrict on chained std::string concatenation.
     std::ostringstream s;
-    s << file;
+    s << Printable(file);  // a name from the file may be the "file" (a scenario that is not found)
     if (line > 0) s << ':' << line;
     s << ": ";
     if (!field.empty()) s << "field '" << Printable(field) << "': ";

@@ -294,6 +294,46 @@ TEST(RobustRoot, SquaresToTheRobustCostAndDifferentiatesIt) {
               1.0 / (2.0 * 4.5 / 1.5 - 1.0), 1e-12);
 }
 
+// The anchor-to-anchor range through each loss: u^2 / 2 is the robust cost of
+// its whitened residual, and the analytic rows equal central differences
+// (step 1e-6 m: error ~1e-10 of entries of order 1 / sigma).
+TEST(FlightResiduals, AnchorToAnchorRangeCostAndJacobian) {
+  estimation::Rng rng(9);
+  const double sigma = 0.05;
+  for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    for (int trial = 0; trial < 5; ++trial) {
+      Eigen::Vector3d a = test::UniformVec3(rng, -4.0, 4.0), b = test::UniformVec3(rng, -4.0, 4.0);
+      double b_aa = 0.02;
+      const double range = (a - b).norm() + b_aa + sigma * test::UniformIn(rng, -5.0, 5.0);
+      const AnchorAnchorRangeCost cost(range, sigma, loss, 1.5);
+      double* x[] = {a.data(), b.data(), &b_aa};
+      double u = 0.0, ja[3], jb[3], jc[1];
+      double* jac[] = {ja, jb, jc};
+      ASSERT_TRUE(cost.Evaluate(x, &u, jac));
+      const double r = (range - ((a - b).norm() + b_aa)) / sigma;
+      EXPECT_NEAR(0.5 * u * u, RobustCost(loss, 1.5, r), 1e-12 * (1.0 + r * r));
+      const auto value = [&] {
+        double v = 0.0;
+        EXPECT_TRUE(cost.Evaluate(x, &v, nullptr));
+        return v;
+      };
+      const double h = 1e-6;
+      for (int block = 0; block < 3; ++block) {
+        for (int c = 0; c < (block < 2 ? 3 : 1); ++c) {
+          double& p = x[block][c];
+          const double p0 = p;
+          p = p0 + h;
+          const double up = value();
+          p = p0 - h;
+          const double um = value();
+          p = p0;
+          EXPECT_NEAR(jac[block][c], (up - um) / (2.0 * h), 1e-6 / sigma) << "block " << block << " " << c;
+        }
+      }
+    }
+  }
+}
+
 // A 30 s synthetic flight, truth withheld, every range carrying `common_bias_m`.
 io::FlightLog FlightWithCommonBias(std::uint32_t seed, double common_bias_m) {
   SyntheticSurveyOptions o;

@@ -439,5 +439,18 @@ TEST_F(SweepConfigErrors, ANameLongerThanAFileNameCanBeIsAnUnknownScenario) {
   EXPECT_THROW(ReadSweepConfig(kData + "fuzz_sweep_config_long_scenario_name.yaml"), io::InputError);
 }
 
+// Found by fuzz_sweep_config: a scenario name with a control character in it (yaml-cpp read the
+// file's NUL byte as a line break) became the "file" of the error, whose message then spanned two
+// lines. Every InputError is one line of printable text.
+TEST(SweepConfigFindings, AControlCharacterInANameStaysOutOfTheMessage) {
+  try {
+    ReadSweepConfig(kData + "fuzz_sweep_config_nul_in_name.yaml");
+    ADD_FAILURE() << "accepted";
+  } catch (const io::InputError& e) {
+    const std::string w = e.what();
+    for (const char c : w) EXPECT_FALSE(static_cast<unsigned char>(c) < 0x20 || c == 0x7f) << static_cast<int>(c) << " in: " << w;
+  }
+}
+
 }  // namespace
 }  // namespace quadsmc::sweep

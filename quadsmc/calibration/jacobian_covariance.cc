@@ -137,7 +137,7 @@ JacobianCovariance MarginalCovariance(ceres::Problem& problem, const std::vector
   std::map<const double*, int> offset;
   int n_interest = 0;
   for (double* b : blocks) {
-    if (!problem.HasParameterBlock(b) || problem.IsParameterBlockConstant(b)) continue;
+    if (!problem.HasParameterBlock(b) || problem.IsParameterBlockConstant(b) || offset.count(b) > 0) continue;
     ordered.push_back(b);
     offset[b] = n_interest;
     n_interest += problem.ParameterBlockTangentSize(b);

@@ -436,7 +436,7 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
 // Marginal sigmas of the calibration unknowns (trajectory marginalised): the
 // Schur complement of the information onto them, with H kept sparse, so a
 // long log costs memory for its keyframes and not for its millions of ranges
-// (a sparse QR of the Jacobian, Ceres' covariance, held about 0.4 kB per range).
+// (a sparse QR of the whole Jacobian, Ceres' covariance, took about 0.3 kB per range).
 class FlightCovariance {
  public:
   FlightCovariance(ceres::Problem& problem, const FlightOptions& opt, FlightState& x) : problem_(problem) {

@@ -46,7 +46,7 @@ JacobianCovariance ComputeJacobianCovariance(ceres::Problem& problem, const std:
 /// log's millions of residuals cost time, not memory. Blocks held constant
 /// stay fixed. Rank deficient (ok false, C NaN) when H_nn is not positive
 /// definite to 1e-14 of its largest pivot, or the Schur complement fails
-/// CovarianceFromInformation's test. docs/calibration.md, "Uncertainty".
+/// CovarianceFromInformation's test. docs/calibration.md, "Marginal covariance".
 /// How MarginalCovariance bounds its working memory; the result does not
 /// depend on these beyond rounding (the order of some sums changes).
 struct MarginalCovarianceOptions {

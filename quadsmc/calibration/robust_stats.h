@@ -48,11 +48,12 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 /// The robust cost rho(r^2) / 2 of one whitened residual r, as Ceres's
 /// HuberLoss(a) (rho(s) = s for s <= a^2, 2 a sqrt(s) - a^2 beyond) and
 /// CauchyLoss(a) (rho(s) = a^2 ln(1 + s / a^2)) define it; r^2 / 2 for kNone.
+/// Huber beyond a written as a (|r| - a / 2), the same value.
 inline double RobustCost(RobustLoss loss, double a, double r) {
-  const double s = r * r;
-  if (loss == RobustLoss::kHuber) return 0.5 * (s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a);
-  if (loss == RobustLoss::kCauchy) return 0.5 * a * a * std::log1p(s / (a * a));
-  return 0.5 * s;
+  const double abs_r = std::abs(r);
+  if (loss == RobustLoss::kHuber) return abs_r <= a ? 0.5 * r * r : a * (abs_r - 0.5 * a);
+  if (loss == RobustLoss::kCauchy) return 0.5 * a * a * std::log1p((r * r) / (a * a));
+  return 0.5 * r * r;
 }
 
 /// A robust loss in square-root form: the residual u = sign(r) sqrt(rho(r^2))

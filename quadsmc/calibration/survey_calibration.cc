@@ -138,12 +138,6 @@ std::vector<double> LeaveFoldOutResiduals(const SurveyProblem& problem, const Pa
   return e_out;
 }
 
-// Huber loss of a whitened residual, in the units of 0.5 z^2.
-double HuberLoss(double z, double k) {
-  const double a = std::abs(z);
-  return a <= k ? 0.5 * z * z : k * (a - 0.5 * k);
-}
-
 // Fold of each range: 2 k time blocks, block b in fold b mod k (each fold
 // holds two separate stretches of the path).
 std::vector<int> FoldOfEachRange(const io::FlightLog& log, const std::vector<Observation>& obs, int k_folds) {
@@ -207,7 +201,9 @@ std::vector<double> HeldOutLosses(const io::FlightLog& log, const SurveyOptions&
   const std::vector<double> e = LeaveFoldOutResiduals(problem, x, obs, fold, k_folds);
   std::vector<double> loss(obs.size());
   double sum = 0.0;
-  for (std::size_t i = 0; i < obs.size(); ++i) sum += loss[i] = HuberLoss(e[i] / sigma, opt.loss_scale_sigmas);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    sum += loss[i] = RobustCost(RobustLoss::kHuber, opt.loss_scale_sigmas, e[i] / sigma);
+  }
   c.cv_loss = sum / static_cast<double>(obs.size());
   return loss;
 }

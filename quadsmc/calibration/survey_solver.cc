@@ -170,11 +170,7 @@ double SurveyProblem::RobustWeight(double r) const {
 }
 
 double SurveyProblem::RobustCost(double r) const {
-  const double k = opt_.loss_scale_sigmas;
-  const double a = std::abs(r);
-  if (opt_.loss == RobustLoss::kHuber) return a <= k ? 0.5 * r * r : k * (a - 0.5 * k);
-  if (opt_.loss == RobustLoss::kCauchy) return 0.5 * k * k * std::log1p((r * r) / (k * k));
-  return 0.5 * r * r;
+  return calibration::RobustCost(opt_.loss, opt_.loss_scale_sigmas, r);
 }
 
 void SurveyProblem::AddPriors(const SurveyParameters& x, double* cost, Eigen::MatrixXd* H, Eigen::VectorXd* g) const {

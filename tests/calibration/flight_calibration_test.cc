@@ -275,8 +275,10 @@ TEST(FlightResiduals, ARangeGroupHasTheCostAndGradientOfItsRangesUnderTheLoss) {
 }
 
 // The square-root form of each loss: u^2 / 2 is the robust cost, du/dr its
-// derivative (central differences, step 1e-6: error ~1e-12 from the third
-// derivative plus rounding 1e-10), 1 at r = 0 and inside the Huber threshold.
+// derivative (central differences, step h = 1e-6: rounding ~eps |u| / h < 1e-8
+// at r = 25, and an error of order h where a step straddles the Huber kink at
+// |r| = a = 1.5, where du/dr is continuous but its slope jumps: 1e-6), 1 at
+// r = 0 and inside the Huber threshold.
 TEST(RobustRoot, SquaresToTheRobustCostAndDifferentiatesIt) {
   for (RobustLoss loss : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
     for (double r : {-7.0, -2.0, -1.5000001, -0.3, 0.0, 1e-9, 0.3, 1.4, 1.6, 3.0, 25.0}) {
@@ -296,7 +298,9 @@ TEST(RobustRoot, SquaresToTheRobustCostAndDifferentiatesIt) {
 
 // The anchor-to-anchor range through each loss: u^2 / 2 is the robust cost of
 // its whitened residual, and the analytic rows equal central differences
-// (step 1e-6 m: error ~1e-10 of entries of order 1 / sigma).
+// (step h = 1e-6 m; entries of order 1 / sigma = 20: rounding ~eps |u| / h <
+// 1e-8, and an error of order h / sigma where a step straddles the Huber kink,
+// hence 1e-6 / sigma).
 TEST(FlightResiduals, AnchorToAnchorRangeCostAndJacobian) {
   estimation::Rng rng(9);
   const double sigma = 0.05;

@@ -140,7 +140,8 @@ TEST(MarginalCovariance, EqualsTheBlockOfTheDenseInverseWhateverTheChunking) {
   for (const MarginalCovarianceOptions& o : {MarginalCovarianceOptions{}, tiny}) {
     const JacobianCovariance m = MarginalCovariance(pp.problem, {pp.c.data(), &pp.scale}, o);
     // THEN it equals the dense inverse's block to rounding: 1e-10 relative
-    // (a 363-unknown inverse of condition ~1e4 against a sparse LDL^T)
+    // (measured 2.5e-14: the information has a condition number of 6.5e3, and
+    // a dense inverse and a sparse LDL^T round differently)
     ASSERT_TRUE(m.ok);
     ASSERT_EQ(m.C.rows(), 3);
     EXPECT_LT((m.C - dense).norm(), 1e-10 * dense.norm());

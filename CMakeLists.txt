@@ -78,19 +78,35 @@ if(QUADSMC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
   # The installed package, used by a separate project (tests/consumer): install into the build folder,
-  # configure, build and run. Not under the sanitizers: the consumer does not link their runtime.
-  if(NOT QUADSMC_SANITIZERS)
-    add_test(NAME InstalledPackage.ConsumerSimulatesHelix
-             COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-                     -DPREFIX=${PROJECT_BINARY_DIR}/consumer/prefix -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer/build
-                     -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -DCXX=${CMAKE_CXX_COMPILER}
-                     -P ${PROJECT_SOURCE_DIR}/cmake/RunConsumerTest.cmake)
-    set_tests_properties(InstalledPackage.ConsumerSimulatesHelix PROPERTIES TIMEOUT 600 RESOURCE_LOCK install)
+  # configure, build and run. Under the sanitizers the consumer is built with them too (the installed
+  # libraries need their runtime).
+  set(consumer_flags "")
+  if(QUADSMC_SANITIZERS)
+    set(consumer_flags "-fsanitize=address,undefined")
   endif()
+  add_test(NAME InstalledPackage.ConsumerSimulatesHelix
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -DPREFIX=${PROJECT_BINARY_DIR}/consumer/prefix -DWORK_DIR=${PROJECT_BINARY_DIR}/consumer/build
+                   -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -DCXX=${CMAKE_CXX_COMPILER} -DFLAGS=${consumer_flags}
+                   -P ${PROJECT_SOURCE_DIR}/cmake/RunConsumerTest.cmake)
+  set_tests_properties(InstalledPackage.ConsumerSimulatesHelix PROPERTIES TIMEOUT 600 RESOURCE_LOCK install)
   if(QUADSMC_BUILD_PYTHON)
     # pytest on the module as built (build/python), not an installed copy.
-    add_test(NAME Python.pytest
-             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
+    set(pytest_command ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
+    if(QUADSMC_SANITIZERS)
+      # The interpreter is not instrumented: the sanitizer runtime the module needs is preloaded into it
+      # (tests/python/run_sanitized.sh).
+      if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+        set(runtime_name libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so)
+      else()
+        set(runtime_name libasan.so)
+      endif()
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${runtime_name} OUTPUT_VARIABLE asan_runtime
+                      OUTPUT_STRIP_TRAILING_WHITESPACE)
+      set(pytest_command sh ${PROJECT_SOURCE_DIR}/tests/python/run_sanitized.sh ${asan_runtime} ${Python_EXECUTABLE}
+                         -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
+    endif()
+    add_test(NAME Python.pytest COMMAND ${pytest_command})
     set_tests_properties(Python.pytest PROPERTIES TIMEOUT 600
                          ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;QUADSMC_BIN=$<TARGET_FILE:quadsmc>")
   endif()

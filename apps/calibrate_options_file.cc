@@ -110,6 +110,7 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);
   o.num_threads = ReadCount(m, "num_threads", o.num_threads, 1);
+  o.window_s = m.GetDouble("window_s", o.window_s);  // <= 0: the whole log as one problem
   // Naming the model in the file forces it, as for the survey.
   if (m.Has("bias") || m.Has("estimate_tag_offset")) o.select_model = false;
   o.select_model = m.GetBool("select_model", o.select_model);

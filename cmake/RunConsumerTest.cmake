@@ -1,6 +1,7 @@
 # ctest step (cmake -P): install this build into PREFIX, configure and build tests/consumer against
 # PREFIX only, and run its helix check. Arguments: -DBUILD_DIR= -DSOURCE_DIR= -DPREFIX= -DWORK_DIR=
-# [-DLAUNCHER=] [-DCXX=].
+# [-DLAUNCHER=] [-DCXX=] [-DFLAGS=] (compile and link flags of the consumer: the sanitizers when the
+# installed libraries were built with them).
 function(run)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
@@ -17,6 +18,9 @@ if(LAUNCHER)
 endif()
 if(CXX)
   list(APPEND extra -DCMAKE_CXX_COMPILER=${CXX})
+endif()
+if(FLAGS)
+  list(APPEND extra "-DCMAKE_CXX_FLAGS=${FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${FLAGS}")
 endif()
 run(${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/consumer -B ${WORK_DIR} -DCMAKE_BUILD_TYPE=Release
     -DCMAKE_PREFIX_PATH=${PREFIX} ${extra})

@@ -247,9 +247,10 @@ void InitialVelocities(const std::vector<Eigen::Vector3d>& ps, std::vector<Keyfr
 
 // Attitudes: relative rotations from the gyro, then the initial attitude that
 // best maps the body specific force onto a_W + g e3 (Kabsch), over <= 30 s.
+// With `q_first` (a window after the first), the first keyframe's attitude is given instead.
 void InitialAttitudes(const std::vector<io::ImuSample>& imu, const std::vector<Eigen::Vector3d>& ps, int half,
                       int stride, double g, const Eigen::Vector3d& b_g, const Eigen::Vector3d& b_a,
-                      std::vector<Keyframe>& kf) {
+                      const Eigen::Quaterniond* q_first, std::vector<Keyframe>& kf) {
   const int n_kf = static_cast<int>(kf.size());
   const int n_imu = static_cast<int>(imu.size());
   std::vector<Eigen::Matrix3d> R_rel(n_kf, Eigen::Matrix3d::Identity());
@@ -275,6 +276,11 @@ void InitialAttitudes(const std::vector<io::ImuSample>& imu, const std::vector<E
     const Eigen::Vector3d x = R_rel[k] * f;
     H += x * y.transpose();
   }
+  if (q_first != nullptr) {
+    kf[0].q_WB = *q_first;
+    for (int k = 1; k < n_kf; ++k) kf[k].q_WB = Eigen::Quaterniond(q_first->toRotationMatrix() * R_rel[k]).normalized();
+    return;
+  }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
   D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
@@ -292,6 +298,117 @@ struct FlightState {
   Eigen::Vector3d b_g{Eigen::Vector3d::Zero()}, b_a{Eigen::Vector3d::Zero()};
   double* BiasOf(BiasModel model, int a) { return model == BiasModel::kPerAnchor ? &bias[a] : &bias[0]; }
 };
+
+// How the marginal information of the flight problem is summed: a residual block here holds the
+// ranges of one keyframe interval and anchor (about 20), so 1024 blocks per evaluation keep the
+// Jacobian chunk near 3 MB (16,384, the general default, held about 55 MB of it on a 300 s window).
+MarginalCovarianceOptions FlightInformationOptions() {
+  MarginalCovarianceOptions o;
+  o.residual_blocks_per_evaluation = 1024;
+  return o;
+}
+
+// The calibration unknowns of `x` that the model estimates, in a fixed order: the anchors not held
+// fixed, the range bias (one or per anchor), the gyro and accelerometer biases, the tag offset.
+std::vector<double*> CalibrationBlocks(const io::FlightLog& log, const FlightOptions& opt, FlightState& x) {
+  std::vector<double*> blocks;
+  for (std::size_t a = 0; a < log.anchors.size(); ++a) {
+    if (log.anchors[a].sigma_m > 0.0) blocks.push_back(x.p_WA[a].data());
+  }
+  if (opt.bias == BiasModel::kShared) blocks.push_back(&x.bias[0]);
+  if (opt.bias == BiasModel::kPerAnchor) {
+    for (auto& b : x.bias) blocks.push_back(&b);
+  }
+  blocks.push_back(x.b_g.data());
+  blocks.push_back(x.b_a.data());
+  if (opt.estimate_tag_offset) blocks.push_back(x.dtag_B.data());
+  return blocks;
+}
+
+// The unknowns a window hands to the next: the calibration unknowns (CalibrationBlocks) and the
+// keyframe on the boundary, the last of the window and the first of the next (position,
+// velocity, attitude).
+std::vector<double*> CarriedBlocks(const io::FlightLog& log, const FlightOptions& opt, FlightState& x,
+                                   Keyframe& boundary) {
+  std::vector<double*> blocks = CalibrationBlocks(log, opt, x);
+  blocks.push_back(boundary.p_WB.data());
+  blocks.push_back(boundary.v_WB_W.data());
+  blocks.push_back(boundary.q_WB.coeffs().data());
+  return blocks;
+}
+
+// What the windows solved so far say about the carried unknowns, as the prior of the next window:
+// the cost 1/2 |U d|^2, d = x - x0 on the vectors and d = Minus(q, q0) of Ceres's
+// EigenQuaternionManifold (the tangent the information is in) on the attitude, U^T U the marginal
+// information of the last window (which held the prior of the windows before it). `index` picks
+// the blocks of CarriedBlocks that were in that window's problem; the attitude is the last.
+struct WindowPrior {
+  std::vector<int> index, size;
+  std::vector<double> x0;  // ambient values, block after block
+  Eigen::MatrixXd U;
+};
+
+// The marginal information of the solved window's carried unknowns, as a prior; false when the
+// window's information is singular.
+bool MakeWindowPrior(ceres::Problem& problem, const io::FlightLog& log, const FlightOptions& opt, FlightState& x,
+                     WindowPrior* prior) {
+  const std::vector<double*> blocks = CarriedBlocks(log, opt, x, x.kf.back());
+  const MarginalInformation info = MarginalInformationOf(problem, blocks, FlightInformationOptions());
+  if (!info.ok) return false;
+  WindowPrior p;
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    if (info.offset.count(blocks[i]) == 0) continue;  // not in this window's problem (a bias without ranges)
+    const int n = problem.ParameterBlockSize(blocks[i]);
+    p.index.push_back(static_cast<int>(i));
+    p.size.push_back(n);
+    p.x0.insert(p.x0.end(), blocks[i], blocks[i] + n);
+  }
+  // U = sqrt(Lambda) V^T from S = V Lambda V^T (eigenvalues below zero by rounding clipped).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(info.S);
+  if (eig.info() != Eigen::Success) return false;
+  p.U = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * eig.eigenvectors().transpose();
+  *prior = std::move(p);
+  return true;
+}
+
+// 1/2 |U d|^2 of a WindowPrior over its blocks, in their order (the last is the attitude).
+struct WindowPriorResidual {
+  const WindowPrior& prior;
+  template <typename T>
+  bool operator()(T const* const* parameters, T* residuals) const {
+    const std::size_t n_blocks = prior.size.size();
+    std::vector<T> d;
+    std::size_t at = 0;
+    for (std::size_t b = 0; b + 1 < n_blocks; ++b) {
+      for (int k = 0; k < prior.size[b]; ++k) d.push_back(parameters[b][k] - prior.x0[at + k]);
+      at += prior.size[b];
+    }
+    // Minus(q, q0) = Log(q q0^-1), Log(w, v) = atan2(|v|, w) v / |v| (Ceres's quaternion tangent).
+    const T* q = parameters[n_blocks - 1];  // x, y, z, w (Eigen's storage)
+    const double* q0 = &prior.x0[at];
+    const Eigen::Quaternion<T> dq = Eigen::Map<const Eigen::Quaternion<T>>(q) *
+                                    Eigen::Quaterniond(q0[3], -q0[0], -q0[1], -q0[2]).cast<T>();
+    const Eigen::Matrix<T, 3, 1> v = dq.vec();
+    const T sin_half_sq = v.squaredNorm();
+    // Near the identity, atan2(|v|, w) / |v| -> 1 / w (the derivative stays finite at v = 0).
+    const T scale = sin_half_sq > T(1e-24) ? ceres::atan2(ceres::sqrt(sin_half_sq), dq.w()) / ceres::sqrt(sin_half_sq)
+                                            : T(1.0) / dq.w();
+    for (int k = 0; k < 3; ++k) d.push_back(scale * v[k]);
+    for (Eigen::Index i = 0; i < prior.U.rows(); ++i) {
+      T r(0.0);
+      for (Eigen::Index j = 0; j < prior.U.cols(); ++j) r += prior.U(i, j) * d[j];
+      residuals[i] = r;
+    }
+    return true;
+  }
+};
+
+ceres::CostFunction* MakeWindowPriorCost(const WindowPrior& prior) {
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<WindowPriorResidual, 10>(new WindowPriorResidual{prior});
+  for (int n : prior.size) cost->AddParameterBlock(n);
+  cost->SetNumResiduals(static_cast<int>(prior.U.rows()));
+  return cost;
+}
 
 // The range increments at the current IMU biases.
 void UpdateIncrements(const io::FlightLog& log, const FlightState& x, std::vector<RangeObs>& obs) {
@@ -349,9 +466,11 @@ void AddRangeGroups(const io::FlightLog& log, const FlightOptions& opt, const st
 
 // The Ceres problem: IMU factors, range factors under the robust loss,
 // anchor-to-anchor ranges, anchor priors, the gauge, and the fixed blocks.
+// With `prior` (a window after the first), the posterior of the windows before replaces the
+// anchor priors and the gauge (both are part of it).
 std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const FlightOptions& opt,
                                              const std::vector<RangeObs>& obs, const ImuNoise& noise, double sigma,
-                                             FlightState& x) {
+                                             FlightState& x, const WindowPrior* prior) {
   const auto& imu = log.imu;
   const double g = log.meta.gravity_mps2;
   const int n_kf = static_cast<int>(x.kf.size());
@@ -382,18 +501,25 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
     if (!problem->HasParameterBlock(p)) problem->AddParameterBlock(p, 3);
     if (log.anchors[a].sigma_m <= 0.0) {
       problem->SetParameterBlockConstant(p);
-    } else if (opt.anchor_prior_sigma_scale > 0.0) {
+    } else if (opt.anchor_prior_sigma_scale > 0.0 && prior == nullptr) {
       problem->AddResidualBlock(
           VectorPriorResidual<3>::Create(log.anchors[a].p_WA, log.anchors[a].sigma_m * opt.anchor_prior_sigma_scale),
           nullptr, p);
     }
   }
-  // Gauge: origin and heading of W = those of the prior anchor set (0.1 mm stiff).
-  problem->AddResidualBlock(AnchorGaugeResidual::Create(p_prior, 1e-4), nullptr, anchor_blocks);
+  if (prior == nullptr) {
+    // Gauge: origin and heading of W = those of the prior anchor set (0.1 mm stiff).
+    problem->AddResidualBlock(AnchorGaugeResidual::Create(p_prior, 1e-4), nullptr, anchor_blocks);
+  } else {
+    const std::vector<double*> all = CarriedBlocks(log, opt, x, x.kf.front());
+    std::vector<double*> blocks;
+    for (int i : prior->index) blocks.push_back(all[i]);
+    problem->AddResidualBlock(MakeWindowPriorCost(*prior), nullptr, blocks);
+  }
   if (opt.bias == BiasModel::kNone) problem->SetParameterBlockConstant(&x.bias[0]);
   if (!opt.estimate_tag_offset) {
     problem->SetParameterBlockConstant(x.dtag_B.data());
-  } else if (opt.tag_offset_prior_sigma_m > 0.0) {
+  } else if (opt.tag_offset_prior_sigma_m > 0.0 && prior == nullptr) {
     problem->AddResidualBlock(VectorPriorResidual<3>::Create(Eigen::Vector3d::Zero(), opt.tag_offset_prior_sigma_m),
                               nullptr, x.dtag_B.data());
   }
@@ -403,20 +529,28 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
 // Two solver passes: a coarse one (a few iterations at a conservative sigma),
 // then one with the re-estimated range sigma and the increments at the new
 // IMU bias. Returns the final problem (for the covariance).
+// `windowed`: a window of a long log, whose range sigma is re-estimated until it changes by
+// less than 2 % (at most 4 passes): a short window's first pass lands less close than a whole
+// log's, and the sigma weighs what the window hands to the next.
 std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const FlightOptions& opt, const ImuNoise& noise,
-                                            std::vector<RangeObs>& obs, FlightState& x, FlightDiagnostics& diag) {
+                                            const WindowPrior* prior, bool windowed, std::vector<RangeObs>& obs,
+                                            FlightState& x, FlightDiagnostics& diag) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool auto_sigma = opt.range_sigma_m <= 0.0;
   double sigma = auto_sigma ? std::max(diag.before.robust_sigma, 0.05) : opt.range_sigma_m;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
-  for (int pass = 0; pass < 2; ++pass) {
+  const int max_passes = windowed && auto_sigma ? 4 : 2;
+  for (int pass = 0; pass < max_passes; ++pass) {
     if (pass > 0) {
       UpdateIncrements(log, x, obs);
-      if (auto_sigma) sigma = std::max(Summarise(RangeResiduals(log, opt, obs, x)).robust_sigma, 1e-3);
+      const double sigma_new =
+          auto_sigma ? std::max(Summarise(RangeResiduals(log, opt, obs, x)).robust_sigma, 1e-3) : sigma;
+      if (pass >= 2 && std::abs(sigma_new - sigma) < 0.02 * sigma) break;  // the last problem stands
+      sigma = sigma_new;
     }
     problem.reset();  // one problem in memory at a time
-    problem = BuildProblem(log, opt, obs, noise, sigma, x);
+    problem = BuildProblem(log, opt, obs, noise, sigma, x, prior);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     so.max_num_iterations = pass == 0 ? std::min(opt.max_iterations, 8) : opt.max_iterations;
@@ -439,21 +573,8 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
 // (a sparse QR of the whole Jacobian, Ceres' covariance, took about 0.3 kB per range).
 class FlightCovariance {
  public:
-  FlightCovariance(ceres::Problem& problem, const FlightOptions& opt, FlightState& x) : problem_(problem) {
-    std::vector<double*> blocks;
-    for (auto& p : x.p_WA) {
-      if (!problem.IsParameterBlockConstant(p.data())) blocks.push_back(p.data());
-    }
-    if (opt.bias != BiasModel::kNone) {
-      for (auto& b : x.bias) {
-        if (problem.HasParameterBlock(&b)) blocks.push_back(&b);
-      }
-    }
-    blocks.push_back(x.b_g.data());
-    blocks.push_back(x.b_a.data());
-    if (opt.estimate_tag_offset) blocks.push_back(x.dtag_B.data());
-    cov_ = MarginalCovariance(problem, blocks);
-  }
+  FlightCovariance(ceres::Problem& problem, const io::FlightLog& log, const FlightOptions& opt, FlightState& x)
+      : problem_(problem), cov_(MarginalCovariance(problem, CalibrationBlocks(log, opt, x), FlightInformationOptions())) {}
   bool ok() const { return cov_.ok; }
   // NaN when the covariance failed, 0 for a fixed or absent block.
   Eigen::VectorXd Sigma(double* b, int n) const {
@@ -504,7 +625,7 @@ void ScoreCandidate(const io::FlightLog& log, const FlightOptions& opt, const Im
   if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);
   if (c.bias == BiasModel::kPerAnchor) std::fill(x.bias.begin(), x.bias.end(), x.bias[0]);
   if (!c.tag_offset) x.dtag_B.setZero();
-  const std::unique_ptr<ceres::Problem> problem = BuildProblem(log, oc, obs, noise, sigma, x);
+  const std::unique_ptr<ceres::Problem> problem = BuildProblem(log, oc, obs, noise, sigma, x, nullptr);
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   so.max_num_iterations = opt.max_iterations;
@@ -640,6 +761,18 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
   m << "- ranges used " << diag.n_ranges_used << ", outside the IMU span " << diag.n_ranges_dropped << "\n";
   m << "- range sigma used " << diag.range_sigma_used << " m; residual 1.4826 MAD before (initial guess) "
     << diag.before.robust_sigma << " m, after " << diag.after.robust_sigma << " m\n";
+  if (diag.windows.size() > 1) {
+    m << "\n## Windows\n\nThe log is longer than `window_s`: solved in " << diag.windows.size()
+      << " windows in time order, each with the calibration posterior of the windows before it as its prior "
+         "(the model chosen on the first).\n\n| window | ranges from [s] | to [s] | keyframes | ranges | range sigma "
+         "used [cm] | residual 1.4826 MAD [cm] | solver |\n|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t w = 0; w < diag.windows.size(); ++w) {
+      const FlightWindow& fw = diag.windows[w];
+      m << "| " << w + 1 << " | " << fw.t0_s << " | " << fw.t1_s << " | " << fw.n_keyframes << " | " << fw.n_ranges
+        << " | " << 100.0 * fw.range_sigma_used_m << " | " << 100.0 * fw.residual_sigma_m << " | " << fw.solver_summary
+        << " |\n";
+    }
+  }
   m << "\n## Warnings\n\n";
   if (res.warnings.empty()) m << "none\n";
   for (const auto& w : res.warnings) m << "- " << w << "\n";
@@ -690,6 +823,131 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
   return m.str();
 }
 
+// Windows shorter than this many keyframe intervals are not made (30 s at the default 0.2 s).
+constexpr int kMinWindowKeyframes = 150;
+
+// The keyframes [first, last] of each window: the keyframes of the whole log cut into windows of
+// equal counts, each at most window_s [s] long and of at least kMinWindowKeyframes intervals,
+// neighbours sharing their boundary keyframe; one window when window_s <= 0 or the log fits in one.
+std::vector<std::pair<int, int>> KeyframeWindows(const std::vector<Keyframe>& kf, double window_s) {
+  const int n_intervals = static_cast<int>(kf.size()) - 1;
+  const double span = kf.back().t - kf.front().t;
+  if (window_s <= 0.0 || !(span > window_s)) return {{0, n_intervals}};
+  const int by_length = static_cast<int>(std::ceil(span / window_s));
+  const int n = std::max(1, std::min(by_length, n_intervals / kMinWindowKeyframes));
+  std::vector<std::pair<int, int>> windows;
+  windows.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    windows.emplace_back(static_cast<int>(static_cast<long>(n_intervals) * i / n),
+                         static_cast<int>(static_cast<long>(n_intervals) * (i + 1) / n));
+  }
+  return windows;
+}
+
+// The part of the log one window solves: the IMU samples from its first to its last keyframe,
+// the ranges between them (at or after the first, before the last), the anchors (at the
+// estimates so far after the first window, for the initial trajectory), and the anchor-to-anchor
+// ranges in the first window only (they are counted once).
+io::FlightLog WindowLog(const io::FlightLog& log, const Keyframe& first_kf, const Keyframe& last_kf, bool first,
+                        const std::vector<Eigen::Vector3d>& p_WA_so_far) {
+  io::FlightLog w;
+  w.meta = log.meta;
+  w.folder = log.folder;
+  w.anchors = log.anchors;
+  if (!first) {
+    for (std::size_t a = 0; a < w.anchors.size(); ++a) w.anchors[a].p_WA = p_WA_so_far[a];
+  }
+  if (first) w.anchor_ranges = log.anchor_ranges;
+  w.imu.assign(log.imu.begin() + first_kf.imu_index, log.imu.begin() + last_kf.imu_index + 1);
+  for (const io::UwbRange& u : log.uwb) {
+    if (u.t_s >= first_kf.t && u.t_s < last_kf.t) w.uwb.push_back(u);
+  }
+  return w;
+}
+
+// Keyframes on every `stride`-th IMU sample of a window's log, its first and last sample included.
+std::vector<Keyframe> WindowKeyframes(const io::FlightLog& log, int stride) {
+  std::vector<Keyframe> kf;
+  for (int i = 0; i < static_cast<int>(log.imu.size()); i += stride) {
+    Keyframe k;
+    k.imu_index = i;
+    k.t = log.imu[i].t_s;
+    kf.push_back(k);
+  }
+  return kf;
+}
+
+// One solved window (or the whole log): its unknowns, its problem (for the covariance, or the
+// next window's prior), the options of the model it used, its ranges and their residuals at the
+// initial guess.
+struct SolvedWindow {
+  FlightState x;
+  std::unique_ptr<ceres::Problem> problem;
+  FlightOptions opt_used;
+  std::vector<RangeObs> obs;
+  std::vector<double> e_before;
+};
+
+// Keyframes, ranges, the initial guess and the solve of the whole log or of one window. `start`
+// holds what the previous window hands on (null for the first window and the whole log:
+// anchors.yaml, zero biases, the rest's gyro bias): its calibration unknowns and its last
+// keyframe, which is this window's first; `prior` what the windows before say about them. Model
+// selection (when on) runs on the first window only.
+SolvedWindow SolveWindow(const io::FlightLog& log, const FlightOptions& opt, const ImuNoise& noise, double dt,
+                         bool windowed, const FlightState* start, const WindowPrior* prior, FlightDiagnostics& diag) {
+  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
+  SolvedWindow sw;
+  FlightState& x = sw.x;
+  const int stride = std::max(1, static_cast<int>(std::lround(opt.keyframe_dt_s / dt)));
+  x.kf = windowed ? WindowKeyframes(log, stride) : PlaceKeyframes(log, stride, opt.keyframe_dt_s);
+  const int n_kf = static_cast<int>(x.kf.size());
+  if (n_kf < 20) throw io::InputError(dir + "uwb.csv", 0, "t", "uwb.csv and imu.csv overlap by less than 20 keyframes");
+  diag.n_keyframes = n_kf;
+  sw.obs = AttachRanges(log, x.kf, diag.n_ranges_dropped);
+  diag.n_ranges_used = static_cast<int>(sw.obs.size());
+
+  x.b_g = start != nullptr ? start->b_g : noise.b_g0;
+  if (start != nullptr) x.b_a = start->b_a;
+  InitialPositions(log, x.kf);
+  if (start != nullptr) x.kf[0].p_WB = start->kf.back().p_WB;
+  const int half = std::max(1, static_cast<int>(std::lround(0.5 / (stride * dt))));  // 1 s smoothing window
+  const std::vector<Eigen::Vector3d> ps = SmoothedPositions(x.kf, half);
+  InitialVelocities(ps, x.kf);
+  if (start != nullptr) x.kf[0].v_WB_W = start->kf.back().v_WB_W;
+  InitialAttitudes(log.imu, ps, half, stride, log.meta.gravity_mps2, x.b_g, x.b_a,
+                   start != nullptr ? &start->kf.back().q_WB : nullptr, x.kf);
+
+  const int n_anchors = static_cast<int>(log.anchors.size());
+  for (const auto& a : log.anchors) x.p_WA.push_back(a.p_WA);
+  x.bias.assign(n_anchors, 0.0);
+  if (start != nullptr) {
+    x.bias = start->bias;
+    x.dtag_B = start->dtag_B;
+  }
+  const FlightState x0 = x;  // the initial guess, for a refit of the chosen model
+  UpdateIncrements(log, x, sw.obs);
+  sw.e_before = RangeResiduals(log, opt, sw.obs, x);
+  diag.before = Summarise(sw.e_before);
+
+  sw.problem = SolveFlight(log, opt, noise, prior, windowed, sw.obs, x, diag);
+  sw.opt_used = opt;
+  if (opt.select_model && prior == nullptr) {
+    diag.model_scores = SelectFlightModel(log, opt, noise, sw.obs, x, diag.range_sigma_used);
+    const auto chosen = std::find_if(diag.model_scores.begin(), diag.model_scores.end(),
+                                     [](const FlightModelScore& c) { return c.chosen; });
+    sw.opt_used.bias = chosen->bias;
+    sw.opt_used.estimate_tag_offset = chosen->tag_offset;
+    if (sw.opt_used.bias != opt.bias || sw.opt_used.estimate_tag_offset != opt.estimate_tag_offset) {
+      // Refit from the initial guess, so the result equals a forced run of that model.
+      x = x0;
+      sw.problem.reset();  // one problem in memory at a time
+      UpdateIncrements(log, x, sw.obs);
+      sw.problem = SolveFlight(log, sw.opt_used, noise, prior, windowed, sw.obs, x, diag);
+    }
+  }
+  return sw;
+}
+
 }  // namespace
 
 std::vector<FlightModelScore> FlightModelCandidates(int n_anchors) {
@@ -724,64 +982,112 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   std::vector<double> dts;
   for (std::size_t i = 1; i < log.imu.size(); ++i) dts.push_back(log.imu[i].t_s - log.imu[i - 1].t_s);
   const double dt = Median(dts);
+  dts = {};
   const ImuNoise noise = EstimateImuNoise(log.imu, dt, opt);
   if (!noise.rest_is_still) res.warnings.push_back("the log does not start at rest: the gyro bias starts at 0");
   diag.gyro_noise_density_radps_per_sqrthz = noise.n_g;
   diag.accel_noise_density_mps2_per_sqrthz = noise.n_a;
-
-  FlightState x;
   const int stride = std::max(1, static_cast<int>(std::lround(opt.keyframe_dt_s / dt)));
-  x.kf = PlaceKeyframes(log, stride, opt.keyframe_dt_s);
-  const int n_kf = static_cast<int>(x.kf.size());
-  if (n_kf < 20) throw io::InputError(dir + "uwb.csv", 0, "t", "uwb.csv and imu.csv overlap by less than 20 keyframes");
-  diag.n_keyframes = n_kf;
-  std::vector<RangeObs> obs = AttachRanges(log, x.kf, diag.n_ranges_dropped);
-  diag.n_ranges_used = static_cast<int>(obs.size());
-
-  x.b_g = noise.b_g0;
-  InitialPositions(log, x.kf);
-  const int half = std::max(1, static_cast<int>(std::lround(0.5 / (stride * dt))));  // 1 s smoothing window
-  const std::vector<Eigen::Vector3d> ps = SmoothedPositions(x.kf, half);
-  InitialVelocities(ps, x.kf);
-  InitialAttitudes(log.imu, ps, half, stride, log.meta.gravity_mps2, x.b_g, x.b_a, x.kf);
-
+  const std::vector<Keyframe> kf_all = PlaceKeyframes(log, stride, opt.keyframe_dt_s);
+  if (kf_all.size() < 20)
+    throw io::InputError(dir + "uwb.csv", 0, "t", "uwb.csv and imu.csv overlap by less than 20 keyframes");
+  const std::vector<std::pair<int, int>> windows = KeyframeWindows(kf_all, opt.window_s);
   const int n_anchors = static_cast<int>(log.anchors.size());
-  for (const auto& a : log.anchors) x.p_WA.push_back(a.p_WA);
-  x.bias.assign(n_anchors, 0.0);
-  const FlightState x0 = x;  // the initial guess, for a refit of the chosen model
-  UpdateIncrements(log, x, obs);
-  diag.before = Summarise(RangeResiduals(log, opt, obs, x));
-
   const auto t0 = std::chrono::steady_clock::now();
-  std::unique_ptr<ceres::Problem> problem = SolveFlight(log, opt, noise, obs, x, diag);
-  FlightOptions opt_used = opt;
-  if (opt.select_model) {
-    diag.model_scores = SelectFlightModel(log, opt, noise, obs, x, diag.range_sigma_used);
-    const auto chosen = std::find_if(diag.model_scores.begin(), diag.model_scores.end(),
-                                     [](const FlightModelScore& c) { return c.chosen; });
-    opt_used.bias = chosen->bias;
-    opt_used.estimate_tag_offset = chosen->tag_offset;
-    if (opt_used.bias != opt.bias || opt_used.estimate_tag_offset != opt.estimate_tag_offset) {
-      // Refit from the initial guess, so the result equals a forced run of that model.
-      x = x0;
-      problem.reset();  // one problem in memory at a time
-      UpdateIncrements(log, x, obs);
-      problem = SolveFlight(log, opt_used, noise, obs, x, diag);
-    }
-  }
-  diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  FlightCovariance cov(*problem, opt_used, x);
 
-  const std::vector<double> e_after = RangeResiduals(log, opt_used, obs, x);
-  diag.after = Summarise(e_after);
-  diag.outliers_per_anchor = OutliersPerAnchor(obs, e_after, diag.after, opt_used.outlier_sigmas, n_anchors);
-  diag.autocorrelation_time = AutocorrelationTimes(obs, e_after, n_anchors, opt_used.correlated_residuals);
-  FillResult(log, opt_used, cov, diag, x, res);
-  if (const std::string w = PriorDisagreement(log, x); !w.empty()) res.warnings.push_back(w);
-  for (const auto& k : x.kf) {
-    diag.keyframe_t.push_back(k.t);
-    diag.keyframe_p_WB.push_back(k.p_WB);
+  if (windows.size() == 1) {  // the whole log as one problem
+    SolvedWindow sw = SolveWindow(log, opt, noise, dt, false, nullptr, nullptr, diag);
+    diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const FlightCovariance cov(*sw.problem, log, sw.opt_used, sw.x);
+    const std::vector<double> e_after = RangeResiduals(log, sw.opt_used, sw.obs, sw.x);
+    diag.after = Summarise(e_after);
+    diag.outliers_per_anchor = OutliersPerAnchor(sw.obs, e_after, diag.after, sw.opt_used.outlier_sigmas, n_anchors);
+    diag.autocorrelation_time = AutocorrelationTimes(sw.obs, e_after, n_anchors, sw.opt_used.correlated_residuals);
+    diag.windows.push_back({sw.x.kf.front().t, sw.x.kf.back().t, diag.n_keyframes, diag.n_ranges_used,
+                            diag.range_sigma_used, diag.after.robust_sigma, diag.solver_summary});
+    FillResult(log, sw.opt_used, cov, diag, sw.x, res);
+    if (const std::string w = PriorDisagreement(log, sw.x); !w.empty()) res.warnings.push_back(w);
+    for (const auto& k : sw.x.kf) {
+      diag.keyframe_t.push_back(k.t);
+      diag.keyframe_p_WB.push_back(k.p_WB);
+    }
+    res.report_markdown = FlightReport(log, sw.opt_used, noise, stride * dt, diag, res);
+    return out;
   }
+
+  // Window after window; each hands its calibration unknowns and its last keyframe, with their
+  // marginal information, to the next. The range residuals are kept per anchor in time order
+  // (8 bytes a range, and as many at the initial guesses) for the statistics of the whole log.
+  FlightOptions opt_used = opt;
+  std::vector<std::vector<double>> e_per_anchor(n_anchors);
+  {
+    std::vector<std::size_t> count(n_anchors, 0);
+    for (const io::UwbRange& u : log.uwb) ++count[log.AnchorIndex(u.anchor)];
+    for (int a = 0; a < n_anchors; ++a) e_per_anchor[a].reserve(count[a]);  // no growth slack
+  }
+  std::vector<double> e_before;
+  e_before.reserve(log.uwb.size());
+  WindowPrior prior;
+  FlightState carried;
+  for (std::size_t w = 0; w < windows.size(); ++w) {
+    const Keyframe& first_kf = kf_all[windows[w].first];
+    const Keyframe& last_kf = kf_all[windows[w].second];
+    const io::FlightLog wlog = WindowLog(log, first_kf, last_kf, w == 0, carried.p_WA);
+    FlightDiagnostics wd;
+    SolvedWindow sw =
+        SolveWindow(wlog, opt_used, noise, dt, true, w == 0 ? nullptr : &carried, w == 0 ? nullptr : &prior, wd);
+    if (w == 0) {
+      opt_used = sw.opt_used;  // the model chosen on the first window holds for the others
+      diag.model_scores = wd.model_scores;
+    }
+    diag.n_keyframes += wd.n_keyframes - (w == 0 ? 0 : 1);  // the boundary keyframe once
+    diag.n_ranges_used += wd.n_ranges_used;
+    diag.solver_summary = wd.solver_summary;
+    const std::vector<double> e = RangeResiduals(wlog, opt_used, sw.obs, sw.x);
+    for (std::size_t i = 0; i < e.size(); ++i) e_per_anchor[sw.obs[i].anchor].push_back(e[i]);
+    e_before.insert(e_before.end(), sw.e_before.begin(), sw.e_before.end());
+    for (std::size_t k = w == 0 ? 0 : 1; k < sw.x.kf.size(); ++k) {
+      diag.keyframe_t.push_back(sw.x.kf[k].t);
+      diag.keyframe_p_WB.push_back(sw.x.kf[k].p_WB);
+    }
+    diag.windows.push_back({first_kf.t, last_kf.t, wd.n_keyframes, wd.n_ranges_used, wd.range_sigma_used,
+                            Summarise(e).robust_sigma, wd.solver_summary});
+    if (w + 1 < windows.size()) {
+      if (!MakeWindowPrior(*sw.problem, wlog, opt_used, sw.x, &prior)) {
+        throw std::runtime_error("flight calibration: window " + std::to_string(w + 1) +
+                                 " does not determine the calibration (its information is singular)");
+      }
+      carried = std::move(sw.x);
+      continue;
+    }
+    // The last window's problem holds what every window says about the calibration.
+    diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    diag.before = Summarise(e_before);
+    e_before = {};
+    std::vector<double> e_all;
+    for (const auto& series : e_per_anchor) e_all.insert(e_all.end(), series.begin(), series.end());
+    diag.after = Summarise(e_all);
+    diag.outliers_per_anchor.assign(n_anchors, 0);
+    diag.autocorrelation_time.assign(n_anchors, 1.0);
+    for (int a = 0; a < n_anchors; ++a) {
+      for (double ei : e_per_anchor[a]) {
+        if (std::abs(ei - diag.after.median) > opt_used.outlier_sigmas * diag.after.robust_sigma)
+          ++diag.outliers_per_anchor[a];
+      }
+      if (opt_used.correlated_residuals && e_per_anchor[a].size() > 2)
+        diag.autocorrelation_time[a] = IntegratedAutocorrelationTime(e_per_anchor[a]);
+    }
+    double n_sum = 0.0, sigma_sum = 0.0;
+    for (const FlightWindow& fw : diag.windows) {
+      n_sum += fw.n_ranges;
+      sigma_sum += fw.n_ranges * fw.range_sigma_used_m;
+    }
+    diag.range_sigma_used = sigma_sum / n_sum;
+    const FlightCovariance cov(*sw.problem, log, opt_used, sw.x);
+    FillResult(log, opt_used, cov, diag, sw.x, res);
+    if (const std::string warn = PriorDisagreement(log, sw.x); !warn.empty()) res.warnings.push_back(warn);
+  }
+  diag.n_ranges_dropped = static_cast<int>(log.uwb.size()) - diag.n_ranges_used;
   res.report_markdown = FlightReport(log, opt_used, noise, stride * dt, diag, res);
   return out;
 }

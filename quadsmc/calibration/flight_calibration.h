@@ -52,6 +52,12 @@ struct FlightOptions {
   /// bias + tag offset, which lands the anchors no closer to the survey than
   /// the shared bias alone (19.4 against 19.3 cm mean after alignment).
   bool select_model{false};
+  /// [s] the longest part of the log solved as one problem. A longer log is cut
+  /// into equal windows of at most this length (none under 150 keyframes),
+  /// solved in time order, each with the calibration posterior of the windows
+  /// before it as its prior (docs/calibration.md, "Long logs"): memory is that
+  /// of one window. <= 0: the whole log as one problem.
+  double window_s{300.0};
 };
 
 /// One candidate range model of the flight and its score.
@@ -75,6 +81,14 @@ struct FlightModelScore {
 /// truth they trade against the anchors' distances); `bias` can force them.
 std::vector<FlightModelScore> FlightModelCandidates(int n_anchors);
 
+/// One window of a long log (the whole log when it fits in one).
+struct FlightWindow {
+  double t0_s{}, t1_s{};  ///< ranges in [t0, t1) [s]
+  int n_keyframes{}, n_ranges{};
+  double range_sigma_used_m{}, residual_sigma_m{};  ///< [m]
+  std::string solver_summary;
+};
+
 struct FlightDiagnostics {
   int n_keyframes{};
   int n_ranges_used{};
@@ -86,7 +100,8 @@ struct FlightDiagnostics {
   std::vector<double> autocorrelation_time;  ///< per anchor, of its range residuals (1: white)
   /// Model selection: every candidate with its score (empty when the model was given).
   std::vector<FlightModelScore> model_scores;
-  std::string solver_summary;
+  std::string solver_summary;  ///< of the last window
+  std::vector<FlightWindow> windows;
   double solve_seconds{};
   /// Keyframe trajectory (times [s], positions [m]), for evaluation.
   std::vector<double> keyframe_t;

@@ -122,8 +122,8 @@ SplitInformation Information(ceres::Problem& problem, const std::vector<double*>
 
 }  // namespace
 
-JacobianCovariance MarginalCovariance(ceres::Problem& problem, const std::vector<double*>& blocks,
-                                      const MarginalCovarianceOptions& options) {
+MarginalInformation MarginalInformationOf(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                          const MarginalCovarianceOptions& options) {
   // Columns: the free blocks not in `blocks` (nuisance), then the free ones of `blocks`.
   std::vector<double*> all;
   problem.GetParameterBlocks(&all);
@@ -134,30 +134,42 @@ JacobianCovariance MarginalCovariance(ceres::Problem& problem, const std::vector
   }
   int n_nuisance = 0;
   for (double* b : ordered) n_nuisance += problem.ParameterBlockTangentSize(b);
-  std::map<const double*, int> offset;
+  MarginalInformation out;
   int n_interest = 0;
   for (double* b : blocks) {
-    if (!problem.HasParameterBlock(b) || problem.IsParameterBlockConstant(b) || offset.count(b) > 0) continue;
+    if (!problem.HasParameterBlock(b) || problem.IsParameterBlockConstant(b) || out.offset.count(b) > 0) continue;
     ordered.push_back(b);
-    offset[b] = n_interest;
+    out.offset[b] = n_interest;
     n_interest += problem.ParameterBlockTangentSize(b);
   }
   const SplitInformation info = Information(problem, ordered, n_nuisance, n_interest, options);
-  Eigen::MatrixXd S = info.H_cc.selfadjointView<Eigen::Lower>();
+  out.S = info.H_cc.selfadjointView<Eigen::Lower>();
+  out.ok = true;
   if (n_nuisance > 0) {
     const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt(info.H_nn);
     const bool definite = ldlt.info() == Eigen::Success && ldlt.vectorD().minCoeff() > 1e-14 * ldlt.vectorD().maxCoeff();
     if (!definite) {
-      JacobianCovariance out;
-      out.offset = std::move(offset);
-      out.C = Eigen::MatrixXd::Constant(n_interest, n_interest, std::numeric_limits<double>::quiet_NaN());
+      out.ok = false;
+      out.S = Eigen::MatrixXd::Constant(n_interest, n_interest, std::numeric_limits<double>::quiet_NaN());
       return out;
     }
     const Eigen::MatrixXd X = ldlt.solve(Eigen::MatrixXd(info.H_cn.transpose()));  // H_nn^-1 H_nc
-    S -= info.H_cn * X;
-    S = 0.5 * (S + S.transpose()).eval();  // symmetric to rounding
+    out.S -= info.H_cn * X;
+    out.S = 0.5 * (out.S + out.S.transpose()).eval();  // symmetric to rounding
   }
-  return CovarianceFromInformation(S, std::move(offset));
+  return out;
+}
+
+JacobianCovariance MarginalCovariance(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                      const MarginalCovarianceOptions& options) {
+  MarginalInformation info = MarginalInformationOf(problem, blocks, options);
+  if (!info.ok) {
+    JacobianCovariance out;
+    out.offset = std::move(info.offset);
+    out.C = std::move(info.S);  // NaN
+    return out;
+  }
+  return CovarianceFromInformation(info.S, std::move(info.offset));
 }
 
 double JacobianCovariance::Sigma(const double* b, int k) const {

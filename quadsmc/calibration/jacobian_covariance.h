@@ -56,6 +56,17 @@ struct MarginalCovarianceOptions {
 JacobianCovariance MarginalCovariance(ceres::Problem& problem, const std::vector<double*>& blocks,
                                       const MarginalCovarianceOptions& options = {});
 
+/// The information S = H_cc - H_cn H_nn^-1 H_nc that MarginalCovariance inverts:
+/// what the problem's residuals say about `blocks` with everything else
+/// marginalised (ok false, S NaN, when H_nn is not positive definite).
+struct MarginalInformation {
+  bool ok{};
+  Eigen::MatrixXd S;                    ///< in the order of `blocks` (tangent space)
+  std::map<const double*, int> offset;  ///< first row of each block in S
+};
+MarginalInformation MarginalInformationOf(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                          const MarginalCovarianceOptions& options = {});
+
 /// C = H^-1 for a symmetric information matrix H (full, not one triangle),
 /// with `offset` the first row of each block; rank deficient (ok false, C
 /// NaN) when the smallest eigenvalue is below 1e-14 of the largest.

@@ -55,7 +55,7 @@ TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
       "method: imu-static\n"
       "survey:\n  bias: per-anchor\n  range_sigma_m: 0.07\n  estimate_tag_offset: false\n"
       "imu_static:\n  min_initial_rest_s: 2.5\n  threshold_factors: [3, 5]\n  estimate_gyro_matrix: false\n"
-      "flight:\n  keyframe_dt_s: 0.3\n  loss: cauchy\n");
+      "flight:\n  keyframe_dt_s: 0.3\n  loss: cauchy\n  window_s: 0\n");
   CalibrateOptions o;
   const CalibrateOptions defaults;
   // WHEN applied
@@ -73,6 +73,7 @@ TEST_F(OptionsFileTest, SetsNamedOptionsOfEveryMethodAndLeavesTheRest) {
   EXPECT_EQ(o.imu_static.window_s, defaults.imu_static.window_s);
   EXPECT_EQ(o.flight.keyframe_dt_s, 0.3);  // not the default (0.2)
   EXPECT_EQ(o.flight.loss, RobustLoss::kCauchy);
+  EXPECT_EQ(o.flight.window_s, 0.0);  // one problem (the default cuts logs over 300 s)
   EXPECT_EQ(o.flight.bias, defaults.flight.bias);
 }
 

@@ -4,6 +4,8 @@ quadsmc_add_test(truth_interpolation_test SOURCES truth_interpolation_test.cc LI
 quadsmc_add_test(calibration_result_test SOURCES calibration_result_test.cc LIBS quadsmc::calibration)
 quadsmc_add_test(imu_static_calibration_test SOURCES imu_static_calibration_test.cc LIBS quadsmc::calibration quadsmc_synthetic_logs)
 quadsmc_add_test(flight_calibration_test SOURCES flight_calibration_test.cc LIBS quadsmc::calibration quadsmc_synthetic_logs)
+# Its own binary: it replaces the global allocation functions to count the heap (tests/common/heap_peak.h).
+quadsmc_add_test(flight_window_test SOURCES flight_window_test.cc LIBS quadsmc::calibration quadsmc_synthetic_logs ALONE)
 # Reaches the `calibrate` command (apps/calibrate_run.h) on a simulated flight log.
 quadsmc_add_test(simulated_flight_log_test SOURCES simulated_flight_log_test.cc LIBS quadsmc::commands)
 quadsmc_add_test(calibrate_to_export_test SOURCES calibrate_to_export_test.cc LIBS quadsmc::commands quadsmc_synthetic_logs)

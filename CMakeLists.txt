@@ -39,14 +39,16 @@ target_compile_options(quadsmc_build_flags INTERFACE
   $<$<BOOL:${QUADSMC_WERROR}>:-Werror>
   # GCC 12 reports false -Wrestrict on std::string concatenation at -O2 (GCC bug 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<COMPILE_LANGUAGE:CXX>>:-Wno-restrict>)
+# -O2 for the sanitizer tree: with clang-14 its tests ran in about 0.73 of their -O1 time and the tree
+# built no slower (measured, docs/development.md "What each step costs").
+set(QUADSMC_SANITIZER_OPT -O2 CACHE STRING "Optimisation level of the sanitizer build")
 if(QUADSMC_SANITIZERS)
-  # -O1 keeps the sanitized suite fast enough for CI (ASan's recommendation).
   # -g1 (after Debug's -g, so it wins): line tables only, enough for ASan's file:line stack traces;
   # full debug info made this heavily templated tree compile ~26 % slower (one TU: 54 s vs 39 s).
   target_compile_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                         -fno-sanitize-recover=all -O1 -g1)
+                         -fno-sanitize-recover=all ${QUADSMC_SANITIZER_OPT} -g1)
   target_link_options(quadsmc_build_flags INTERFACE -fsanitize=address,undefined)
-  # GCC documents -Wmaybe-uninitialized as unreliable with sanitizers; at -O1 +
+  # GCC documents -Wmaybe-uninitialized as unreliable with sanitizers; optimised +
   # ASan it fires inside <regex> and <functional>. The Release build keeps it.
   target_compile_options(quadsmc_build_flags INTERFACE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()

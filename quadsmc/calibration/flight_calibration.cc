@@ -893,16 +893,15 @@ struct SolvedWindow {
 // anchors.yaml, zero biases, the rest's gyro bias): its calibration unknowns and its last
 // keyframe, which is this window's first; `prior` what the windows before say about them. Model
 // selection (when on) runs on the first window only.
+// `kf`: the keyframes of the whole log, or of the window (WindowKeyframes).
 SolvedWindow SolveWindow(const io::FlightLog& log, const FlightOptions& opt, const ImuNoise& noise, double dt,
-                         bool windowed, const FlightState* start, const WindowPrior* prior, FlightDiagnostics& diag) {
-  const std::string dir = log.folder.empty() ? "" : log.folder + "/";
+                         bool windowed, std::vector<Keyframe> kf, const FlightState* start, const WindowPrior* prior,
+                         FlightDiagnostics& diag) {
   SolvedWindow sw;
   FlightState& x = sw.x;
   const int stride = std::max(1, static_cast<int>(std::lround(opt.keyframe_dt_s / dt)));
-  x.kf = windowed ? WindowKeyframes(log, stride) : PlaceKeyframes(log, stride, opt.keyframe_dt_s);
-  const int n_kf = static_cast<int>(x.kf.size());
-  if (n_kf < 20) throw io::InputError(dir + "uwb.csv", 0, "t", "uwb.csv and imu.csv overlap by less than 20 keyframes");
-  diag.n_keyframes = n_kf;
+  x.kf = std::move(kf);
+  diag.n_keyframes = static_cast<int>(x.kf.size());
   sw.obs = AttachRanges(log, x.kf, diag.n_ranges_dropped);
   diag.n_ranges_used = static_cast<int>(sw.obs.size());
 
@@ -996,7 +995,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   const auto t0 = std::chrono::steady_clock::now();
 
   if (windows.size() == 1) {  // the whole log as one problem
-    SolvedWindow sw = SolveWindow(log, opt, noise, dt, false, nullptr, nullptr, diag);
+    SolvedWindow sw = SolveWindow(log, opt, noise, dt, false, kf_all, nullptr, nullptr, diag);
     diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const FlightCovariance cov(*sw.problem, log, sw.opt_used, sw.x);
     const std::vector<double> e_after = RangeResiduals(log, sw.opt_used, sw.obs, sw.x);
@@ -1034,8 +1033,8 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     const Keyframe& last_kf = kf_all[windows[w].second];
     const io::FlightLog wlog = WindowLog(log, first_kf, last_kf, w == 0, carried.p_WA);
     FlightDiagnostics wd;
-    SolvedWindow sw =
-        SolveWindow(wlog, opt_used, noise, dt, true, w == 0 ? nullptr : &carried, w == 0 ? nullptr : &prior, wd);
+    SolvedWindow sw = SolveWindow(wlog, opt_used, noise, dt, true, WindowKeyframes(wlog, stride),
+                                  w == 0 ? nullptr : &carried, w == 0 ? nullptr : &prior, wd);
     if (w == 0) {
       opt_used = sw.opt_used;  // the model chosen on the first window holds for the others
       diag.model_scores = wd.model_scores;

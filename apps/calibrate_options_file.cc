@@ -106,6 +106,7 @@ void ReadFlight(io::YamlMap& m, calibration::FlightOptions& o) {
   o.loss = ReadLoss(m, o.loss);
   o.loss_scale_sigmas = m.GetPositive("loss_scale_sigmas", o.loss_scale_sigmas);
   o.range_sigma_m = m.GetDouble("range_sigma_m", o.range_sigma_m);
+  o.per_anchor_range_sigma = m.GetBool("per_anchor_range_sigma", o.per_anchor_range_sigma);
   o.correlated_residuals = m.GetBool("correlated_residuals", o.correlated_residuals);
   o.outlier_sigmas = m.GetPositive("outlier_sigmas", o.outlier_sigmas);
   o.max_iterations = ReadCount(m, "max_iterations", o.max_iterations, 1);

@@ -440,7 +440,7 @@ std::vector<double> RangeResiduals(const io::FlightLog& log, const FlightOptions
 // range through the robust loss inside it): the ranges of keyframe k are
 // consecutive in `obs`, in time order, and stay in that order per anchor.
 void AddRangeGroups(const io::FlightLog& log, const FlightOptions& opt, const std::vector<RangeObs>& obs,
-                    double sigma, FlightState& x, ceres::Problem& problem) {
+                    const std::vector<double>& sigma_a, FlightState& x, ceres::Problem& problem) {
   std::vector<std::vector<GroupedRange>> per_anchor(log.anchors.size());
   for (std::size_t begin = 0; begin < obs.size();) {
     const int k = obs[begin].keyframe;
@@ -454,7 +454,7 @@ void AddRangeGroups(const io::FlightLog& log, const FlightOptions& opt, const st
       if (per_anchor[a].empty()) continue;
       const int anchor = static_cast<int>(a);
       problem.AddResidualBlock(new FlightRangeGroupCost(std::move(per_anchor[a]), log.meta.gravity_mps2,
-                                                        log.meta.tag_offset_B_m, sigma, opt.loss,
+                                                        log.meta.tag_offset_B_m, sigma_a[a], opt.loss,
                                                         opt.loss_scale_sigmas),
                                nullptr, kf.p_WB.data(), kf.v_WB_W.data(), kf.q_WB.coeffs().data(),
                                x.p_WA[anchor].data(), x.BiasOf(opt.bias, anchor), x.dtag_B.data());
@@ -470,7 +470,8 @@ void AddRangeGroups(const io::FlightLog& log, const FlightOptions& opt, const st
 // anchor priors and the gauge (both are part of it).
 std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const FlightOptions& opt,
                                              const std::vector<RangeObs>& obs, const ImuNoise& noise, double sigma,
-                                             FlightState& x, const WindowPrior* prior) {
+                                             FlightState& x, const WindowPrior* prior,
+                                             const std::vector<double>* sigma_per_anchor = nullptr) {
   const auto& imu = log.imu;
   const double g = log.meta.gravity_mps2;
   const int n_kf = static_cast<int>(x.kf.size());
@@ -485,7 +486,9 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
         b.q_WB.coeffs().data(), x.b_g.data(), x.b_a.data());
   }
   for (auto& k : x.kf) problem->SetManifold(k.q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
-  AddRangeGroups(log, opt, obs, sigma, x, *problem);
+  AddRangeGroups(log, opt, obs,
+                 sigma_per_anchor != nullptr ? *sigma_per_anchor : std::vector<double>(log.anchors.size(), sigma), x,
+                 *problem);
   if (log.anchor_ranges) {
     for (const auto& r : *log.anchor_ranges) {
       problem->AddResidualBlock(new AnchorAnchorRangeCost(r.range_m, sigma, opt.loss, opt.loss_scale_sigmas), nullptr,
@@ -526,6 +529,41 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
   return problem;
 }
 
+// The range sigmas of one solver pass: the robust sigma (1.4826 MAD) of all
+// range residuals, and per anchor that of its own residuals (the common one for
+// an anchor with fewer than kMinRangesForOwnSigma, or for all when `per_anchor`
+// is false). Anchors differ: on the real filtering2 log the four below the tag
+// scatter 11-13 cm and the four above 5-7 cm, and one common sigma weighs the
+// noisier anchors as much as the cleaner ones.
+struct RangeSigmas {
+  double common{};
+  std::vector<double> per_anchor;
+};
+constexpr int kMinRangesForOwnSigma = 50;  // MAD of 50 Gaussian samples: ~11 % relative spread
+
+RangeSigmas EstimateRangeSigmas(const std::vector<RangeObs>& obs, const std::vector<double>& e, std::size_t n_anchors,
+                                bool per_anchor) {
+  RangeSigmas s;
+  s.common = std::max(Summarise(e).robust_sigma, 1e-3);
+  s.per_anchor.assign(n_anchors, s.common);
+  if (!per_anchor) return s;
+  std::vector<std::vector<double>> series(n_anchors);
+  for (std::size_t i = 0; i < obs.size(); ++i) series[obs[i].anchor].push_back(e[i]);
+  for (std::size_t a = 0; a < n_anchors; ++a) {
+    if (static_cast<int>(series[a].size()) >= kMinRangesForOwnSigma)
+      s.per_anchor[a] = std::max(Summarise(series[a]).robust_sigma, 1e-3);
+  }
+  return s;
+}
+
+// The largest relative change from (common, per_anchor) to `s`.
+double RelativeChange(const RangeSigmas& s, double common, const std::vector<double>& per_anchor) {
+  double change = std::abs(s.common - common) / common;
+  for (std::size_t a = 0; a < per_anchor.size(); ++a)
+    change = std::max(change, std::abs(s.per_anchor[a] - per_anchor[a]) / per_anchor[a]);
+  return change;
+}
+
 // Two solver passes: a coarse one (a few iterations at a conservative sigma),
 // then one with the re-estimated range sigma and the increments at the new
 // IMU bias. Returns the final problem (for the covariance).
@@ -541,16 +579,20 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
   const int max_passes = windowed && auto_sigma ? 4 : 2;
+  std::vector<double> sigma_a(log.anchors.size(), sigma);
   for (int pass = 0; pass < max_passes; ++pass) {
     if (pass > 0) {
       UpdateIncrements(log, x, obs);
-      const double sigma_new =
-          auto_sigma ? std::max(Summarise(RangeResiduals(log, opt, obs, x)).robust_sigma, 1e-3) : sigma;
-      if (pass >= 2 && std::abs(sigma_new - sigma) < 0.02 * sigma) break;  // the last problem stands
-      sigma = sigma_new;
+      if (auto_sigma) {
+        const RangeSigmas s = EstimateRangeSigmas(obs, RangeResiduals(log, opt, obs, x), sigma_a.size(),
+                                                  opt.per_anchor_range_sigma);
+        if (pass >= 2 && RelativeChange(s, sigma, sigma_a) < 0.02) break;  // the last problem stands
+        sigma = s.common;
+        sigma_a = s.per_anchor;
+      }
     }
     problem.reset();  // one problem in memory at a time
-    problem = BuildProblem(log, opt, obs, noise, sigma, x, prior);
+    problem = BuildProblem(log, opt, obs, noise, sigma, x, prior, &sigma_a);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     so.max_num_iterations = pass == 0 ? std::min(opt.max_iterations, 8) : opt.max_iterations;
@@ -562,6 +604,7 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
   diag.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   diag.solver_summary = summary.BriefReport();
   diag.range_sigma_used = sigma;
+  diag.range_sigma_per_anchor = sigma_a;
   if (!summary.IsSolutionUsable())
     throw std::runtime_error("flight calibration: solver failed: " + diag.solver_summary);
   return problem;
@@ -761,6 +804,12 @@ std::string FlightReport(const io::FlightLog& log, const FlightOptions& opt, con
   m << "- ranges used " << diag.n_ranges_used << ", outside the IMU span " << diag.n_ranges_dropped << "\n";
   m << "- range sigma used " << diag.range_sigma_used << " m; residual 1.4826 MAD before (initial guess) "
     << diag.before.robust_sigma << " m, after " << diag.after.robust_sigma << " m\n";
+  if (opt.per_anchor_range_sigma && opt.range_sigma_m <= 0.0 && !diag.range_sigma_per_anchor.empty()) {
+    m << "- ranges weighted per anchor by the robust sigma of its own residuals [cm]:";
+    for (std::size_t a = 0; a < diag.range_sigma_per_anchor.size(); ++a)
+      m << " " << log.anchors[a].id << ": " << std::setprecision(3) << 100.0 * diag.range_sigma_per_anchor[a];
+    m << std::setprecision(4) << "\n";
+  }
   if (diag.windows.size() > 1) {
     m << "\n## Windows\n\nThe log is longer than `window_s`: solved in " << diag.windows.size()
       << " windows in time order, each with the calibration posterior of the windows before it as its prior "
@@ -1019,6 +1068,7 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
   // (8 bytes a range, and as many at the initial guesses) for the statistics of the whole log.
   FlightOptions opt_used = opt;
   std::vector<std::vector<double>> e_per_anchor(n_anchors);
+  std::vector<double> sigma_per_anchor_sum(n_anchors, 0.0);  // over ranges, for the report
   {
     std::vector<std::size_t> count(n_anchors, 0);
     for (const io::UwbRange& u : log.uwb) ++count[log.AnchorIndex(u.anchor)];
@@ -1043,7 +1093,11 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
     diag.n_ranges_used += wd.n_ranges_used;
     diag.solver_summary = wd.solver_summary;
     const std::vector<double> e = RangeResiduals(wlog, opt_used, sw.obs, sw.x);
-    for (std::size_t i = 0; i < e.size(); ++i) e_per_anchor[sw.obs[i].anchor].push_back(e[i]);
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      const int a = sw.obs[i].anchor;
+      e_per_anchor[a].push_back(e[i]);
+      sigma_per_anchor_sum[a] += wd.range_sigma_per_anchor[a];
+    }
     e_before.insert(e_before.end(), sw.e_before.begin(), sw.e_before.end());
     for (std::size_t k = w == 0 ? 0 : 1; k < sw.x.kf.size(); ++k) {
       diag.keyframe_t.push_back(sw.x.kf[k].t);
@@ -1082,6 +1136,11 @@ FlightOutput RunFlightCalibration(const io::FlightLog& log, const FlightOptions&
       sigma_sum += fw.n_ranges * fw.range_sigma_used_m;
     }
     diag.range_sigma_used = sigma_sum / n_sum;
+    diag.range_sigma_per_anchor.assign(n_anchors, diag.range_sigma_used);
+    for (int a = 0; a < n_anchors; ++a) {  // the mean over the anchor's ranges
+      if (!e_per_anchor[a].empty())
+        diag.range_sigma_per_anchor[a] = sigma_per_anchor_sum[a] / static_cast<double>(e_per_anchor[a].size());
+    }
     const FlightCovariance cov(*sw.problem, log, opt_used, sw.x);
     FillResult(log, opt_used, cov, diag, sw.x, res);
     if (const std::string warn = PriorDisagreement(log, sw.x); !warn.empty()) res.warnings.push_back(warn);

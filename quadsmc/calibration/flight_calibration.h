@@ -36,6 +36,10 @@ struct FlightOptions {
   RobustLoss loss{RobustLoss::kHuber};
   double loss_scale_sigmas{1.5};
   double range_sigma_m{0.0};  ///< [m]; <= 0: estimated (two passes, as the survey)
+  /// With an estimated range sigma: each anchor's ranges weighted by the robust
+  /// sigma of its own residuals (an anchor with fewer than 50 ranges keeps the
+  /// common one); false: one sigma for all anchors.
+  bool per_anchor_range_sigma{true};
   double outlier_sigmas{3.0};
   /// Widen each anchor's sigmas by sqrt(tau_a), tau_a the integrated
   /// autocorrelation time of its range residuals (n / tau_a independent
@@ -94,7 +98,8 @@ struct FlightDiagnostics {
   int n_ranges_used{};
   int n_ranges_dropped{};  ///< outside the IMU span
   double gyro_noise_density_radps_per_sqrthz{}, accel_noise_density_mps2_per_sqrthz{};
-  double range_sigma_used{};
+  double range_sigma_used{};  ///< [m] the common range sigma of the last pass
+  std::vector<double> range_sigma_per_anchor;  ///< [m] what each anchor's ranges were weighted with
   ResidualStats before, after;  ///< range residuals at the initial guess / solution
   std::vector<int> outliers_per_anchor;
   std::vector<double> autocorrelation_time;  ///< per anchor, of its range residuals (1: white)

@@ -51,10 +51,18 @@ Preintegrated<T> Preintegrate(const std::vector<ImuStep>& steps, const T* b_g_pt
   Preintegrated<T> x;
   for (const auto& s : steps) {
     const T dt(s.dt);
-    const Eigen::Matrix<T, 3, 1> a = x.dq * (s.a_m_B.cast<T>() - b_a);
+    const Eigen::Matrix<T, 3, 1> phi = (s.w_m_B.cast<T>() - b_g) * dt;
+    // The step's specific force is the mean of its end samples, so it is
+    // rotated by the attitude at mid-step, dq Exp(phi / 2), to first order
+    // f + (phi / 2) x f: with the attitude at the step's start instead, the
+    // rotation during the step (|phi| / 2 ~ 2.5 mrad at 1 rad/s and 200 Hz)
+    // tilts the 9.8 m/s^2 of thrust by a coherent ~0.025 m/s^2, which the
+    // IMU factors, stiff at 0.02 m/s^2 of noise per sample, do not forgive.
+    const Eigen::Matrix<T, 3, 1> f = s.a_m_B.cast<T>() - b_a;
+    const Eigen::Matrix<T, 3, 1> a = x.dq * Eigen::Matrix<T, 3, 1>(f + T(0.5) * phi.cross(f));
     x.dp += x.dv * dt + T(0.5) * a * dt * dt;
     x.dv += a * dt;
-    x.dq = x.dq * QuaternionExp<T>(Eigen::Matrix<T, 3, 1>((s.w_m_B.cast<T>() - b_g) * dt));
+    x.dq = x.dq * QuaternionExp<T>(phi);
     x.dt += dt;
   }
   return x;

@@ -107,7 +107,13 @@ FlightRun RunFlight(const Case& c, double duration_s, double nlos_probability = 
   std::printf("trajectory %d seed %u: anchors %.1f cm mean, %.1f cm max; trajectory RMS %.1f cm; bias %.3f +- %.3f m\n",
               c.trajectory, c.seed, 100 * run.acc.anchor_mean, 100 * run.acc.anchor_max, 100 * run.acc.trajectory_rms,
               *run.out.result.anchors[0].range_bias_m, run.out.result.anchors[0].range_bias_sigma_m);
-  std::printf("  solver: %s\n", run.out.diagnostics.solver_summary.c_str());
+  const FlightDiagnostics& d = run.out.diagnostics;
+  double tau_mean = 0.0;
+  for (double tau : d.autocorrelation_time) tau_mean += tau / static_cast<double>(d.autocorrelation_time.size());
+  std::printf("  range sigma %.1f mm, residual %.1f mm, mean autocorrelation time %.2f; noise gyro %.2e, accel %.2e\n",
+              1e3 * d.range_sigma_used, 1e3 * d.after.robust_sigma, tau_mean, d.gyro_noise_density_radps_per_sqrthz,
+              d.accel_noise_density_mps2_per_sqrthz);
+  std::printf("  solver: %s\n", d.solver_summary.c_str());
   for (const auto& m : run.out.diagnostics.model_scores) {
     if (m.chosen) std::printf("  chosen model: %s\n", SurveyModelName(m.bias, m.tag_offset).c_str());
   }
@@ -216,11 +222,15 @@ TEST(FlightAccuracy, StudyOverManyFlights) {
       " axes within 1 sigma %d/%d, within 2 sigma %d/%d\n",
       means.size(), duration_s, 100 * mean, 100 * sorted[sorted.size() / 2], 100 * sorted.back(), within_1, n_axes,
       within_2, n_axes);
+  // The 3 cm target is about the typical 90 s flight: its median must meet it.
+  if (duration_s == 90.0) {
+    EXPECT_LT(sorted[sorted.size() / 2], 0.03);
+  }
 }
 
 // Real data without its truth (GPLv3, read in place when present). Measured
-// after the yaw + translation alignment: 19 / 29 cm mean / max (priors 34 /
-// 40 cm raw), 9/24 axis errors within 1 sigma and 18/24 within 2. The bounds
+// after the yaw + translation alignment: 16.6 / 26.7 cm mean / max (priors 34 /
+// 40 cm raw), 9/24 axis errors within 1 sigma and 19/24 within 2. The bounds
 // below guard those figures with room for a different solver path: the
 // flight must improve on the priors, and the sigmas widened by the residual
 // autocorrelation must cover at least half the errors at 2 sigma (with white
@@ -263,6 +273,9 @@ TEST(FlightAccuracy, RealFiltering2AgainstTheSurvey) {
               100 * raw, 100 * aligned, 100 * aligned_max, within_1, n_axes, within_2, n_axes);
   RecordProperty("aligned_mean_cm", std::to_string(100 * aligned));
   EXPECT_LT(raw, 0.8 * prior);
+  // Weighing each anchor by its own range noise took the aligned mean from 19.4 to 16.6 cm;
+  // 18 cm leaves 1.4 cm for another solver path and still catches the loss of the weighting.
+  EXPECT_LT(aligned, 0.18);
   EXPECT_LE(out.diagnostics.after.robust_sigma, 0.12);
   EXPECT_GE(2 * within_2, n_axes);
 }

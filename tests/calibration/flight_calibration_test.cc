@@ -145,6 +145,49 @@ TEST(FlightCalibration, WarnsWhenAnAnchorEndsFarFromItsPrior) {
   EXPECT_EQ(n, 1);
 }
 
+TEST(FlightCalibration, WeighsEachAnchorByTheNoiseOfItsOwnRanges) {
+  // GIVEN a 60 s flight whose four lower anchors range with 12 cm of noise and the
+  // four upper ones with 3 cm (no NLOS, so the noise is the only spread)
+  SyntheticSurveyOptions o;
+  o.seed = 4;
+  o.duration = 60.0;
+  o.nlos_probability = 0.0;
+  o.bias_sigma = 0.0;
+  o.range_sigma_per_anchor_m = {0.12, 0.12, 0.12, 0.12, 0.03, 0.03, 0.03, 0.03};
+  const SyntheticSurveyLog syn = MakeSurveyLog(o);
+  io::FlightLog log = syn.log;
+  log.truth.reset();
+  FlightOptions common;
+  common.per_anchor_range_sigma = false;
+  // WHEN self-calibrated with each anchor's own range sigma (the default), and with one for all
+  const FlightOutput w = RunFlightCalibration(log, FlightOptions{});
+  const FlightOutput c = RunFlightCalibration(log, common);
+  // THEN each anchor's ranges were weighted with its own noise: 750 ranges per anchor give
+  // the 1.4826 MAD a relative spread of sqrt(1.36 / 750) = 4.3 %, so 15 % is 3.5 of it
+  ASSERT_EQ(w.diagnostics.range_sigma_per_anchor.size(), 8u);
+  for (int a = 0; a < 8; ++a) {
+    EXPECT_NEAR(w.diagnostics.range_sigma_per_anchor[a], o.range_sigma_per_anchor_m[a],
+                0.15 * o.range_sigma_per_anchor_m[a])
+        << "anchor " << a;
+  }
+  // AND the anchors are within their (now smaller) sigmas of the truth in the gauge frame
+  const Gauge gauge = GaugeOf(syn.truth.p_WA, syn.log.anchors);
+  for (int a = 0; a < 8; ++a) {
+    const AnchorEstimate& e = w.result.anchors[a];
+    const Eigen::Vector3d expected = gauge.Apply(syn.truth.p_WA[a]);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(e.p_WA[k], expected[k], kFlightSigmas * e.position_sigma_m[k]) << "anchor " << e.id << " axis " << k;
+    }
+    // AND a clean anchor is better determined than under the common sigma, which is the
+    // spread of all anchors' ranges together (~8 cm here) and so discounts its 3 cm ranges.
+    if (a >= 4) {
+      EXPECT_LT(e.position_sigma_m.norm(), c.result.anchors[a].position_sigma_m.norm()) << "anchor " << e.id;
+    }
+  }
+  // AND one sigma for all is the common one
+  for (double s : c.diagnostics.range_sigma_per_anchor) EXPECT_EQ(s, c.diagnostics.range_sigma_used);
+}
+
 TEST(FlightCalibration, AnchorToAnchorRangesAddInformation) {
   // GIVEN a short flight, with and without 2 Hz anchor-to-anchor ranges (5 cm noise, 0.05 m common delay)
   SyntheticSurveyOptions o;

@@ -127,7 +127,10 @@ SyntheticSurveyLog MakeSurveyLog(const SyntheticSurveyOptions& o) {
     const Pose x = TrajectoryAt(o.trajectory, t);
     const Eigen::Vector3d p_WT = x.p_WB + x.R_WB * o.tag_offset_B;
     const Eigen::Vector3d d_W = p_WT - tr.p_WA[a];
-    double rho = (1.0 + o.range_scale) * d_W.norm() + tr.bias[a] + o.range_sigma_m * rng.Normal();
+    const double sigma_m = o.range_sigma_per_anchor_m.empty()
+                               ? o.range_sigma_m
+                               : o.range_sigma_per_anchor_m[a % o.range_sigma_per_anchor_m.size()];
+    double rho = (1.0 + o.range_scale) * d_W.norm() + tr.bias[a] + sigma_m * rng.Normal();
     if (o.anisotropy_sigma > 0.0 || o.anchor_anisotropy_sigma > 0.0) {
       const AnisotropyCoefficients c_A =
           tr.anisotropy_anchor.empty() ? AnisotropyCoefficients::Zero() : tr.anisotropy_anchor[a];

@@ -27,6 +27,8 @@ struct SyntheticSurveyOptions {
   bool coplanar_anchors{false};  ///< put every anchor at the box's upper height
   bool collinear_anchors{false}; ///< put every anchor on the box's x axis edge
   double range_sigma_m{0.05};    ///< [m] Gaussian range noise
+  /// [m] per anchor a, range_sigma_per_anchor_m[a % size] replaces range_sigma_m (empty: not used)
+  std::vector<double> range_sigma_per_anchor_m{};
   double bias_sigma{0.1};        ///< [m] per-anchor true biases ~ N(0, bias_sigma^2)
   double range_scale{0.0};       ///< true s in rho = (1 + s) d + b
   /// [m] true tag antenna anisotropy: every coefficient of Degree2Harmonics

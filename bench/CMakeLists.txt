@@ -24,3 +24,10 @@ target_link_libraries(batch_once PRIVATE quadsmc::batch quadsmc::io minimal_base
 # One cost evaluation of the default tune (a controller on the training or held-out set).
 add_executable(tune_once tune_once.cc)
 target_link_libraries(tune_once PRIVATE quadsmc::tuning quadsmc_build_flags)
+
+# Instructions the CPU executes inside one function, by single-stepping (for the AVX-512 builds
+# valgrind cannot run; Linux x86-64 only): bench/count_instructions.sh drives it.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_executable(step_count step_count.cc)
+  target_link_libraries(step_count PRIVATE quadsmc_build_flags)
+endif()

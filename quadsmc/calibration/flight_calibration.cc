@@ -532,14 +532,14 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
 // The range sigmas of one solver pass: the robust sigma (1.4826 MAD) of all
 // range residuals, and per anchor that of its own residuals (the common one for
 // an anchor with fewer than kMinRangesForOwnSigma, or for all when `per_anchor`
-// is false). Anchors differ: on the real filtering2 log the four below the tag
-// scatter 11-13 cm and the four above 5-7 cm, and one common sigma weighs the
-// noisier anchors as much as the cleaner ones.
+// is false). Anchors differ: on the real filtering2 log the four below the
+// flight scatter 9.2-11.5 cm and the four above it 5.3-5.6 cm, and one common
+// sigma weighs the noisier anchors as much as the cleaner ones.
 struct RangeSigmas {
   double common{};
   std::vector<double> per_anchor;
 };
-constexpr int kMinRangesForOwnSigma = 50;  // MAD of 50 Gaussian samples: ~11 % relative spread
+constexpr int kMinRangesForOwnSigma = 50;  // the MAD of n Gaussian samples spreads by sqrt(1.36 / n): 16 % at 50
 
 RangeSigmas EstimateRangeSigmas(const std::vector<RangeObs>& obs, const std::vector<double>& e, std::size_t n_anchors,
                                 bool per_anchor) {

@@ -179,7 +179,8 @@ TEST(FlightCalibration, WeighsEachAnchorByTheNoiseOfItsOwnRanges) {
       EXPECT_NEAR(e.p_WA[k], expected[k], kFlightSigmas * e.position_sigma_m[k]) << "anchor " << e.id << " axis " << k;
     }
     // AND a clean anchor is better determined than under the common sigma, which is the
-    // spread of all anchors' ranges together (~8 cm here) and so discounts its 3 cm ranges.
+    // spread of all anchors' ranges together (the 1.4826 MAD of 12 and 3 cm noise mixed half
+    // and half is 5.3 cm) and so discounts its 3 cm ranges.
     if (a >= 4) {
       EXPECT_LT(e.position_sigma_m.norm(), c.result.anchors[a].position_sigma_m.norm()) << "anchor " << e.id;
     }

@@ -89,17 +89,17 @@ int main(int argc, char** argv) {
   const std::uintptr_t entry = LoadBase(pid, argv[2]) + offset;
   const long original = Patch(pid, entry, 0xcc);  // int3 at the function's entry
   std::uint64_t total = 0, calls = 0;
+  long pending_signal = 0;  // a signal the program received while stopped, delivered on resuming it
   for (;;) {
-    if (ptrace(PTRACE_CONT, pid, nullptr, nullptr) < 0) Die("cont");
+    if (ptrace(PTRACE_CONT, pid, nullptr, reinterpret_cast<void*>(pending_signal)) < 0) Die("cont");
+    pending_signal = 0;
     Wait(pid, &status);
     if (WIFEXITED(status) || WIFSIGNALED(status)) break;
     const int sig = WSTOPSIG(status);
     user_regs_struct regs{};
     if (ptrace(PTRACE_GETREGS, pid, nullptr, &regs) < 0) Die("getregs");
     if (sig != SIGTRAP || regs.rip != entry + 1) {  // another signal: pass it on
-      if (ptrace(PTRACE_CONT, pid, nullptr, reinterpret_cast<void*>(static_cast<long>(sig))) < 0) Die("cont");
-      Wait(pid, &status);
-      if (WIFEXITED(status) || WIFSIGNALED(status)) break;
+      pending_signal = sig;
       continue;
     }
     // At the breakpoint: put the instruction back, step from the entry to the return.
@@ -112,9 +112,15 @@ int main(int argc, char** argv) {
     const std::uintptr_t entry_rsp = regs.rsp;
     std::uint64_t n = 0;
     for (;;) {
-      if (ptrace(PTRACE_SINGLESTEP, pid, nullptr, nullptr) < 0) Die("step");
+      if (ptrace(PTRACE_SINGLESTEP, pid, nullptr, reinterpret_cast<void*>(pending_signal)) < 0) Die("step");
+      pending_signal = 0;
       Wait(pid, &status);
       if (WIFEXITED(status) || WIFSIGNALED(status)) Die("the program ended inside the function");
+      // A signal stop is not a retired instruction: deliver the signal with the next step.
+      if (WSTOPSIG(status) != SIGTRAP) {
+        pending_signal = WSTOPSIG(status);
+        continue;
+      }
       ++n;
       if (ptrace(PTRACE_GETREGS, pid, nullptr, &regs) < 0) Die("getregs");
       if (regs.rip == return_address && regs.rsp > entry_rsp) break;

@@ -466,12 +466,13 @@ void AddRangeGroups(const io::FlightLog& log, const FlightOptions& opt, const st
 
 // The Ceres problem: IMU factors, range factors under the robust loss,
 // anchor-to-anchor ranges, anchor priors, the gauge, and the fixed blocks.
+// Anchor a's ranges are whitened by sigma_per_anchor[a], the anchor-to-anchor ranges by `sigma`.
 // With `prior` (a window after the first), the posterior of the windows before replaces the
 // anchor priors and the gauge (both are part of it).
 std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const FlightOptions& opt,
                                              const std::vector<RangeObs>& obs, const ImuNoise& noise, double sigma,
-                                             FlightState& x, const WindowPrior* prior,
-                                             const std::vector<double>* sigma_per_anchor = nullptr) {
+                                             const std::vector<double>& sigma_per_anchor, FlightState& x,
+                                             const WindowPrior* prior) {
   const auto& imu = log.imu;
   const double g = log.meta.gravity_mps2;
   const int n_kf = static_cast<int>(x.kf.size());
@@ -486,9 +487,7 @@ std::unique_ptr<ceres::Problem> BuildProblem(const io::FlightLog& log, const Fli
         b.q_WB.coeffs().data(), x.b_g.data(), x.b_a.data());
   }
   for (auto& k : x.kf) problem->SetManifold(k.q_WB.coeffs().data(), new ceres::EigenQuaternionManifold);
-  AddRangeGroups(log, opt, obs,
-                 sigma_per_anchor != nullptr ? *sigma_per_anchor : std::vector<double>(log.anchors.size(), sigma), x,
-                 *problem);
+  AddRangeGroups(log, opt, obs, sigma_per_anchor, x, *problem);
   if (log.anchor_ranges) {
     for (const auto& r : *log.anchor_ranges) {
       problem->AddResidualBlock(new AnchorAnchorRangeCost(r.range_m, sigma, opt.loss, opt.loss_scale_sigmas), nullptr,
@@ -592,7 +591,7 @@ std::unique_ptr<ceres::Problem> SolveFlight(const io::FlightLog& log, const Flig
       }
     }
     problem.reset();  // one problem in memory at a time
-    problem = BuildProblem(log, opt, obs, noise, sigma, x, prior, &sigma_a);
+    problem = BuildProblem(log, opt, obs, noise, sigma, sigma_a, x, prior);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     so.max_num_iterations = pass == 0 ? std::min(opt.max_iterations, 8) : opt.max_iterations;
@@ -668,7 +667,8 @@ void ScoreCandidate(const io::FlightLog& log, const FlightOptions& opt, const Im
   if (c.bias == BiasModel::kNone) std::fill(x.bias.begin(), x.bias.end(), 0.0);
   if (c.bias == BiasModel::kPerAnchor) std::fill(x.bias.begin(), x.bias.end(), x.bias[0]);
   if (!c.tag_offset) x.dtag_B.setZero();
-  const std::unique_ptr<ceres::Problem> problem = BuildProblem(log, oc, obs, noise, sigma, x, nullptr);
+  const std::unique_ptr<ceres::Problem> problem =
+      BuildProblem(log, oc, obs, noise, sigma, std::vector<double>(log.anchors.size(), sigma), x, nullptr);
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   so.max_num_iterations = opt.max_iterations;

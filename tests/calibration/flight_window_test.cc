@@ -26,17 +26,21 @@ struct Runs {
 
 // A 100 s synthetic flight (turning yaw, 8 anchors, 3 % NLOS, a common range bias of 0.1 m),
 // calibrated as one problem and with window_s 34 s: three windows of about 33 s (at least 150
-// keyframes each, the fewest a window may have).
-Runs CalibrateBothWays() {
+// keyframes each, the fewest a window may have). With `bias` kPerAnchor the anchors' biases
+// differ (drawn with a sigma of 0.1 m) and the flight estimates one per anchor.
+Runs CalibrateBothWays(BiasModel bias = BiasModel::kShared) {
   Runs r;
   r.o.seed = 5;
   r.o.duration = 100.0;
-  r.o.bias_sigma = 0.0;
+  r.o.bias_sigma = bias == BiasModel::kPerAnchor ? 0.1 : 0.0;
   r.syn = MakeSurveyLog(r.o);
   io::FlightLog log = r.syn.log;
   log.truth.reset();
-  for (auto& u : log.uwb) u.range_m += 0.1;
+  if (bias == BiasModel::kShared) {
+    for (auto& u : log.uwb) u.range_m += 0.1;
+  }
   FlightOptions fo;
+  fo.bias = bias;
   fo.gyro_noise_density_radps_per_sqrthz = r.o.gyro_noise_radps / std::sqrt(r.o.imu_rate_hz);
   fo.accel_noise_density_mps2_per_sqrthz = r.o.accel_noise_mps2 / std::sqrt(r.o.imu_rate_hz);
   fo.window_s = 0.0;
@@ -61,35 +65,38 @@ void ExpectWindowsPartitionTheLog(const Runs& r) {
   EXPECT_NE(r.windowed.result.report_markdown.find("## Windows"), std::string::npos);
 }
 
-// The windowed result is the joint one within a fraction of its sigmas.
-void ExpectTheJointAnswer(const Runs& r) {
+// The windowed result is the joint one within `within` of its sigmas.
+void ExpectTheJointAnswer(const Runs& r, double within) {
   // The windows see the same data and the same factors; a window hands its calibration unknowns
   // and its last keyframe on with their marginal information, so in a linear problem the result
   // would be the joint one exactly. What differs: the earlier windows' information is taken at
   // their own estimate (a linearisation of a nearly linear problem), each window estimates its own
-  // range sigma, and the autocorrelation times come from the same residual series. Measured: the
-  // estimates differ by at most 0.09 sigma (anchors, IMU biases, range bias), the sigmas by at
-  // most 2.3 % (1.0 % with white residuals). The bounds leave room for another machine's
-  // rounding; a window that lost its prior or its boundary keyframe fails them (an earlier version
-  // that started each window on a trajectory of its own: up to 1.2 sigma and 18 %, measured).
+  // range sigma, and the autocorrelation times come from the same residual series. Measured with
+  // the shared bias: the estimates differ by at most 0.12 sigma (anchors, IMU biases, range
+  // bias), the sigmas by at most 2.3 % (1.0 % with white residuals); with a bias per anchor, 0.28
+  // sigma and 4 %. The bounds leave room for another machine's rounding; a window that lost its
+  // prior or its boundary keyframe fails them (an earlier version that started each window on a
+  // trajectory of its own: up to 1.2 sigma and 18 %, measured).
   for (std::size_t a = 0; a < r.joint.result.anchors.size(); ++a) {
     const AnchorEstimate& j = r.joint.result.anchors[a];
     const AnchorEstimate& w = r.windowed.result.anchors[a];
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(w.p_WA[k], j.p_WA[k], 0.25 * j.position_sigma_m[k]) << "anchor " << j.id << " axis " << k;
+      EXPECT_NEAR(w.p_WA[k], j.p_WA[k], within * j.position_sigma_m[k]) << "anchor " << j.id << " axis " << k;
       EXPECT_NEAR(w.position_sigma_m[k], j.position_sigma_m[k], 0.05 * j.position_sigma_m[k])
           << "anchor " << j.id << " axis " << k;
     }
   }
-  const AnchorEstimate& j0 = r.joint.result.anchors[0];
-  const AnchorEstimate& w0 = r.windowed.result.anchors[0];
-  ASSERT_TRUE(j0.range_bias_m && w0.range_bias_m);
-  EXPECT_NEAR(*w0.range_bias_m, *j0.range_bias_m, 0.25 * j0.range_bias_sigma_m);
+  for (std::size_t a = 0; a < r.joint.result.anchors.size(); ++a) {  // one bias shared, or one each
+    const AnchorEstimate& j = r.joint.result.anchors[a];
+    const AnchorEstimate& w = r.windowed.result.anchors[a];
+    ASSERT_TRUE(j.range_bias_m && w.range_bias_m);
+    EXPECT_NEAR(*w.range_bias_m, *j.range_bias_m, within * j.range_bias_sigma_m) << "anchor " << j.id;
+  }
   const ImuEstimate& ji = *r.joint.result.imu;
   const ImuEstimate& wi = *r.windowed.result.imu;
   for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR((*wi.accel_bias_B_mps2)[k], (*ji.accel_bias_B_mps2)[k], 0.25 * ji.accel_bias_sigma_mps2[k]) << k;
-    EXPECT_NEAR((*wi.gyro_bias_B_radps)[k], (*ji.gyro_bias_B_radps)[k], 0.25 * ji.gyro_bias_sigma_radps[k]) << k;
+    EXPECT_NEAR((*wi.accel_bias_B_mps2)[k], (*ji.accel_bias_B_mps2)[k], within * ji.accel_bias_sigma_mps2[k]) << k;
+    EXPECT_NEAR((*wi.gyro_bias_B_radps)[k], (*ji.gyro_bias_B_radps)[k], within * ji.gyro_bias_sigma_radps[k]) << k;
   }
 }
 
@@ -113,12 +120,23 @@ TEST(FlightWindows, ALongLogInWindowsGivesTheJointAnswerInTheMemoryOfOneWindow) 
   }
   {
     SCOPED_TRACE("the joint answer");
-    ExpectTheJointAnswer(r);
+    ExpectTheJointAnswer(r, 0.25);
   }
   {
     SCOPED_TRACE("the memory of one window");
     ExpectTheMemoryOfOneWindow(r);
   }
+}
+
+// The same with a bias per anchor (forced; the flight does not choose it): each anchor's bias is
+// carried from window to window with its information like the shared one. The bound is wider
+// (0.4 sigma, measured 0.28): an anchor's bias and its distance along its mean line of sight are
+// correlated near 1 in this model, so the linearised prior of a window carries that pair less
+// exactly than the shared bias, which every anchor's ranges see.
+TEST(FlightWindows, PerAnchorBiasesInWindowsGiveTheJointAnswer) {
+  const Runs r = CalibrateBothWays(BiasModel::kPerAnchor);
+  ExpectWindowsPartitionTheLog(r);
+  ExpectTheJointAnswer(r, 0.4);
 }
 
 }  // namespace

@@ -17,6 +17,7 @@ add_library(minimal_baseline STATIC minimal_baseline.cc)
 target_link_libraries(minimal_baseline PRIVATE quadsmc_build_flags)
 add_executable(batch_bench batch_bench.cc)
 target_link_libraries(batch_bench PRIVATE quadsmc::batch quadsmc::io minimal_baseline benchmark::benchmark
+                                  $<$<NOT:$<BOOL:${QUADSMC_BATCH_STATIC_FLAGS}>>:PkgConfig::HWY>
                                   quadsmc_build_flags)
 add_executable(batch_once batch_once.cc)
 target_link_libraries(batch_once PRIVATE quadsmc::batch quadsmc::io minimal_baseline quadsmc_build_flags)

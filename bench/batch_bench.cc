@@ -1,11 +1,19 @@
 // The batched engine against the scalar loop and a minimal hand-written
 // baseline, in one run so that the ratios hold on a noisy machine:
 //   build/bench/batch_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// (QUADSMC_BENCH_TARGET below narrows the dispatch).
 // Per-lane figures are the counter `per_lane`: CPU time of one batch / lanes (CPU time, not wall
 // time, because the development machine is shared and wall time there counts other jobs' work).
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <vector>
+
+#if !defined(QUADSMC_BATCH_STATIC)
+#include <hwy/targets.h>
+#endif
 
 #include "bench/minimal_baseline.h"
 #include "quadsmc/core/batch/batch_simulator.h"
@@ -67,4 +75,25 @@ BENCHMARK(BM_MinimalBaseline20s)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// QUADSMC_BENCH_TARGET=AVX2 caps the dispatch at AVX2 (4 lanes), =BASELINE forces the build's
+// static baseline target (HWY_SCALAR on plain x86-64, 1 lane): the widths compared on one CPU.
+int main(int argc, char** argv) {
+#if !defined(QUADSMC_BATCH_STATIC)
+  if (const char* cap = std::getenv("QUADSMC_BENCH_TARGET"); cap != nullptr && *cap != '\0') {
+    if (std::strcmp(cap, "AVX2") == 0) {
+      hwy::SetSupportedTargetsForTest(hwy::SupportedTargets() & ~(HWY_AVX3 | HWY_AVX3_DL));
+    } else if (std::strcmp(cap, "BASELINE") == 0) {
+      hwy::SetSupportedTargetsForTest(HWY_STATIC_TARGET);
+    } else {
+      std::fprintf(stderr, "QUADSMC_BENCH_TARGET: AVX2 or BASELINE, not %s\n", cap);
+      return 2;
+    }
+    hwy::GetChosenTarget().Update(hwy::SupportedTargets());
+  }
+#endif
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

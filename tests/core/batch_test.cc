@@ -8,6 +8,7 @@
 #include <tuple>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #if !defined(QUADSMC_BATCH_STATIC)
 #include <hwy/targets.h>
@@ -225,6 +226,49 @@ TEST(Batch, RotorDragLanesAgreeWithScalarBesideLanesWithout) {
   }
 }
 
+// A vehicle's inertia with products of inertia: its principal axes turned off the body axes by
+// Q (0.2, -0.1 and 0.15 rad about x, y, z), J' = Q J Q^T, the same principal moments. The batch
+// runs the inertia products in full only when some lane needs them, so this checks that path.
+Mat3d WithProductsOfInertia(const Mat3d& J) {
+  const Mat3d Q = (Eigen::AngleAxisd(0.2, Vec3d::UnitX()) * Eigen::AngleAxisd(-0.1, Vec3d::UnitY()) *
+                   Eigen::AngleAxisd(0.15, Vec3d::UnitZ()))
+                      .toRotationMatrix();
+  return Q * J * Q.transpose();
+}
+
+// GIVEN every built-in scenario on true state, with its own controller and with products of
+//   inertia on its vehicle (the plant's and the controller's nominal inertia)
+// WHEN the two kinds run mixed in the same batches
+// THEN every lane agrees with its own Simulate() to the engine's 1e-9.
+TEST(Batch, FullInertiaLanesAgreeWithScalarBesideDiagonalLanes) {
+  std::map<std::tuple<double, double, double, int>, std::vector<Scenario>> groups;
+  int full = 0;
+  for (const std::string& name : io::EmbeddedNames("scenarios")) {
+    Scenario sc = io::ReadScenario(name);
+    sc.state = StateSource::kTrue;
+    sc.duration_s = std::min(sc.duration_s, 4.0);  // the products are checked, not the long run
+    if (!BatchUnsupportedReason(sc).empty() || IllConditioned(sc)) continue;
+    const auto key = std::tuple{sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz, sc.rates.substeps};
+    groups[key].push_back(sc);
+    sc.vehicle.inertia_B_kgm2 = WithProductsOfInertia(sc.vehicle.inertia_B_kgm2);
+    sc.name += "/products_of_inertia";
+    // A variant whose own metrics move by more than 1e-9 under a 1e-15 m nudge of its start
+    // cannot be compared at 1e-9 (measured: the rectangle's max tilt, 8e-6 rad, the arccosine
+    // of a cosine within 4e-11 of 1, where one ulp of the cosine is 2e-6 of the angle).
+    if (AnyMetricIllConditioned(sc)) continue;
+    groups[key].push_back(sc);
+    ++full;
+  }
+  EXPECT_GE(full, 8) << "most built-in scenarios should be batchable with products of inertia";
+  for (const auto& [key, scenarios] : groups) {
+    const std::vector<SimulationResult> batch = SimulateBatch(scenarios);
+    ASSERT_EQ(batch.size(), scenarios.size());
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      ExpectMetricsClose(Simulate(scenarios[i]), batch[i], scenarios[i].name);
+    }
+  }
+}
+
 // The actuator variants of the lag-and-delay test: a thrust lag with a one-period delay, the
 // rotor-speed model of a 2 kg airframe (lag, speed limit) with a two-period delay, and a lag
 // faster than half a step (0.4 ms at 1 kHz: the plant step is split into more RK4 steps).
@@ -390,8 +434,8 @@ Scenario ShortHelix(double duration_s) {
   return sc;
 }
 
-// Neighbours for the lane-independence test: varied gains and vehicles, and
-// every few lanes one that diverges early (tilt, position error or rate).
+// Neighbours for the lane-independence test: varied gains and vehicles (some with products of
+// inertia), and every few lanes one that diverges early (tilt, position error or rate).
 Scenario Neighbour(std::size_t i, double duration_s) {
   Scenario sc = ShortHelix(duration_s);
   const double f = 0.7 + 0.05 * static_cast<double>(i % 13);
@@ -408,6 +452,9 @@ Scenario Neighbour(std::size_t i, double duration_s) {
     sc.gains = g;
   }
   sc.vehicle.mass_kg *= 0.9 + 0.02 * static_cast<double>(i % 7);
+  // Products of inertia on every fourth lane (2 and 6 of 8): a chunk with one runs the inertia
+  // products in full for all its lanes, which must not change the probe's bits.
+  if (i % 4 == 2) sc.vehicle.inertia_B_kgm2 = WithProductsOfInertia(sc.vehicle.inertia_B_kgm2);
   switch (i % 5) {
     case 1:  // starts upside down: the tilt check stops it at once
       sc.initial_state.R_WB = RotX(M_PI);

@@ -372,15 +372,19 @@ HWY_INLINE void Derivatives(const PlantLanes& pl, const InputLanes& in, const La
     St(r2 * w0 - r0 * w2, &dx.x[7 + 3 * r]);
     St(r0 * w1 - r1 * w0, &dx.x[8 + 3 * r]);
   }
-  const M3 J = Ld9(pl.inertia);
-  const M3 Ji = Ld9(pl.inertia_inv);
+  // J w and J^-1 t; with diagonal inertias (every lane's, the usual vehicle file) only the diagonal
+  // products: the full products add exact zeros, which change no bit but the sign of a zero.
+  const bool full = pl.any_full_inertia;
   const V3 w{w0, w1, w2};
-  const V3 Jw = MulV(J, w);
+  const V3 Jw = full ? MulV(Ld9(pl.inertia), w)
+                     : V3{Ld(pl.inertia[0]) * w0, Ld(pl.inertia[4]) * w1, Ld(pl.inertia[8]) * w2};
   const V m0 = Ld(in.moment_B_Nm[0]) + Ld(in.torque_B_Nm[0]);
   const V m1 = Ld(in.moment_B_Nm[1]) + Ld(in.torque_B_Nm[1]);
   const V m2 = Ld(in.moment_B_Nm[2]) + Ld(in.torque_B_Nm[2]);
   const V3 t{m0 - (w1 * Jw.z - w2 * Jw.y), m1 - (w2 * Jw.x - w0 * Jw.z), m2 - (w0 * Jw.y - w1 * Jw.x)};
-  St3(MulV(Ji, t), &dx.x[15]);
+  St3(full ? MulV(Ld9(pl.inertia_inv), t)
+           : V3{Ld(pl.inertia_inv[0]) * t.x, Ld(pl.inertia_inv[4]) * t.y, Ld(pl.inertia_inv[8]) * t.z},
+      &dx.x[15]);
 }
 
 // The right-hand side RK4 calls (a part of its own for the profile build).
@@ -617,6 +621,13 @@ struct InnerOut {
   V3 moment, e_R;
 };
 
+// J v with the controller's nominal inertia: the diagonal products alone when every lane's J is
+// diagonal (the full product adds exact zeros, which change no bit but the sign of a zero).
+HWY_INLINE V3 NominalInertiaTimes(const ChunkParams& p, const V3& v) {
+  if (p.full_nominal_inertia) return MulV(Ld9(p.inertia), v);
+  return {Ld(p.inertia[0]) * v.x, Ld(p.inertia[4]) * v.y, Ld(p.inertia[8]) * v.z};
+}
+
 // CascadeController::InnerStep with the law's ComputeInner; tau = t - t_outer.
 QUADSMC_PART InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, const LaneState& xs, double tau) {
   M3 R_WD = Ld9(c.R_held);
@@ -632,7 +643,6 @@ QUADSMC_PART InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, con
   }
   const M3 R = Ld9(&xs.x[6]);
   const V3 w = Ld3(&xs.x[15]);
-  const M3 J = Ld9(p.inertia);
   const M3 R_e = TMul(R_WD, R);  // eq. (14)
   InnerOut out;
   if (p.law == LawKind::kSmc) {
@@ -646,7 +656,7 @@ QUADSMC_PART InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, con
     const V3 de_R = Scale(eps, Scale(tr, e_w) - TMulV(R_e, e_w));  // eq. (23)
     const V3 reach = Neg(lambda) * s - gamma * Sat(s / phi);       // eq. (22)
     const V3 dw_req = Neg(beta) * de_R - Cross(e_w, w_d_in_B) + TMulV(R_e, dw_d) + reach;
-    out.moment = Cross(w, MulV(J, w)) + MulV(J, dw_req);  // eq. (25) as corrected
+    out.moment = Cross(w, NominalInertiaTimes(p, w)) + NominalInertiaTimes(p, dw_req);  // eq. (25) as corrected
     out.e_R = e_R;
   } else {
     const V3 kR = Ld3(&p.gain[6]), kw = Ld3(&p.gain[9]);
@@ -656,7 +666,8 @@ QUADSMC_PART InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, con
     V3 feedback = Neg(kR) * e_R - kw * e_w;
     // PidController::ComputeInner: the attitude integral joins the feedback.
     if (p.law == LawKind::kPid) feedback = feedback - Ld3(&p.gain[18]) * Ld3(c.i_R);
-    out.moment = MulV(J, feedback) + Cross(w, MulV(J, w)) - MulV(J, Cross(w, w_WD_B) - TMulV(R_e, dw_d));
+    out.moment = NominalInertiaTimes(p, feedback) + Cross(w, NominalInertiaTimes(p, w)) -
+                 NominalInertiaTimes(p, Cross(w, w_WD_B) - TMulV(R_e, dw_d));
     out.e_R = e_R;
   }
   return out;
@@ -931,6 +942,7 @@ HWY_INLINE bool AnyActive(const ChunkRun& run) { return !hn::AllFalse(D(), Flag(
 HWY_INLINE void StopNonFiniteLanes(const ChunkParams& p, ChunkContext* ctx, double t, const MetricLanes& met,
                                    ChunkRun* run) {
   V sum = hn::Zero(D());
+#pragma GCC unroll 18
   for (int i = 0; i < 18; ++i) sum = sum + Ld(run->x.x[i]);
   const Mk bad = hn::And(hn::Not(hn::IsFinite(sum)), Flag(run->active));
   if (hn::AllFalse(D(), bad)) return;

@@ -44,6 +44,7 @@ struct ChunkParams {
   LaneArray tilt_bounded, tan_max_tilt, max_accel_mps2;
   // The controller's nominal model.
   LaneArray mass_kg, drag_over_mass[3], gravity_mps2, inertia[9];
+  bool full_nominal_inertia{false};  ///< some lane's nominal inertia has a non-zero off-diagonal entry
   // Cascade settings (flags are 1.0 or 0.0).
   LaneArray alpha, numerical_rates, propagate, attitude_only;
   // Motors.
@@ -78,6 +79,9 @@ struct PlantLanes {
   LaneArray inv_mass, drag[3], gravity_mps2, inertia[9], inertia_inv[9];
   LaneArray rotor_drag[3];     ///< D (B) per lane; 0 where the vehicle has none
   bool any_rotor_drag{false};  ///< some lane has D != 0 (else the term is skipped)
+  /// Some lane's inertia or its inverse has a non-zero off-diagonal entry (else the products
+  /// with them skip the zero terms, which change no bit but the sign of an exact zero).
+  bool any_full_inertia{false};
 };
 
 /// The reference of one step, per lane.

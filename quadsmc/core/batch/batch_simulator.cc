@@ -65,6 +65,7 @@ void SetPlantLane(const Scenario& sc, double mass_kg, const Mat3d& inertia, std:
     for (int c = 0; c < 3; ++c) {
       plant->inertia[3 * r + c].v[l] = pp.inertia_B_kgm2(r, c);
       plant->inertia_inv[3 * r + c].v[l] = pp.inertia_inv_B(r, c);
+      if (r != c && (pp.inertia_B_kgm2(r, c) != 0.0 || pp.inertia_inv_B(r, c) != 0.0)) plant->any_full_inertia = true;
     }
   }
 }
@@ -402,7 +403,10 @@ void FillLane(const Scenario& sc, std::size_t l, ChunkParams* p, ChunkContext* c
   SetVec(Vec3d(model.drag_Ns_per_m / model.mass_kg), p->drag_over_mass, l);
   p->gravity_mps2.v[l] = model.gravity_mps2;
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) p->inertia[3 * r + c].v[l] = model.inertia_B_kgm2(r, c);
+    for (int c = 0; c < 3; ++c) {
+      p->inertia[3 * r + c].v[l] = model.inertia_B_kgm2(r, c);
+      if (r != c && model.inertia_B_kgm2(r, c) != 0.0) p->full_nominal_inertia = true;
+    }
   }
   const CascadeSettings cs = CascadeSettingsOf(sc);
   p->alpha.v[l] = cs.outer_period_s / (cs.rate_filter_time_constant_s + cs.outer_period_s);

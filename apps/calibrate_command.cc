@@ -40,8 +40,8 @@ Command AddCalibrateCommand(CLI::App& app) {
                       "docs/calibration.md); the flags below override it");
   CLI::Option* bias_opt = cmd->add_option(
       "--bias", f->bias,
-      "Range-bias model (survey and flight): none, shared, per-anchor (default: chosen from the data, by "
-      "cross-validation for the survey and an information criterion for the flight)");
+      "Range-bias model (survey and flight): none, shared, per-anchor (default: the survey chooses it from the "
+      "data by cross-validation; the flight uses shared unless the options file sets flight.select_model)");
   CLI::Option* loss_opt = cmd->add_option("--loss", f->loss, "Robust loss (survey and flight): huber (default), cauchy, none");
   CLI::Option* scale_opt =
       cmd->add_flag("--range-scale", f->range_scale, "Survey: also estimate a range scale shared by all anchors");

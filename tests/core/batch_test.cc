@@ -197,33 +197,48 @@ TEST(Batch, AgreesWithScalarOnEveryBuiltInScenarioAndEveryController) {
   EXPECT_LE(ill_conditioned, 3) << "only the saturated gust scenario is known to be chaotic";
 }
 
+// Every built-in true-state scenario (cut to 4 s: a model term is checked, not the long run), once
+// as it is and once as `make_variant` changes it (named name + suffix), the two kinds mixed in the
+// batches of equal duration and rates; every lane is compared with its own Simulate() to the
+// engine's 1e-9. A variant that is ill-conditioned itself (AnyMetricIllConditioned) is left out when
+// `drop_ill_conditioned_variants`. Returns the number of variants compared.
+template <class MakeVariant>
+int ExpectVariantsAgreeWithScalarBesideTheOriginals(const std::string& suffix, MakeVariant make_variant,
+                                                    bool drop_ill_conditioned_variants) {
+  std::map<std::tuple<double, double, double, int>, std::vector<Scenario>> groups;
+  int variants = 0;
+  for (const std::string& name : io::EmbeddedNames("scenarios")) {
+    Scenario sc = io::ReadScenario(name);
+    sc.state = StateSource::kTrue;
+    sc.duration_s = std::min(sc.duration_s, 4.0);
+    if (!BatchUnsupportedReason(sc).empty() || IllConditioned(sc)) continue;
+    const auto key = std::tuple{sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz, sc.rates.substeps};
+    groups[key].push_back(sc);
+    make_variant(sc);
+    sc.name += suffix;
+    if (drop_ill_conditioned_variants && AnyMetricIllConditioned(sc)) continue;
+    groups[key].push_back(sc);
+    ++variants;
+  }
+  for (const auto& [key, scenarios] : groups) {
+    const std::vector<SimulationResult> batch = SimulateBatch(scenarios);
+    EXPECT_EQ(batch.size(), scenarios.size());
+    for (std::size_t i = 0; i < scenarios.size() && i < batch.size(); ++i) {
+      ExpectMetricsClose(Simulate(scenarios[i]), batch[i], scenarios[i].name);
+    }
+  }
+  return variants;
+}
+
 // GIVEN the built-in true-state scenarios, each once as it is and once with a
 //   rotor drag D (body frame, anisotropic, so R D R^T differs from D) on its vehicle
 // WHEN the two kinds run mixed in the same batches (lanes with D = 0 beside lanes with D)
 // THEN every lane agrees with its own Simulate() to the engine's 1e-9.
 TEST(Batch, RotorDragLanesAgreeWithScalarBesideLanesWithout) {
-  std::map<std::tuple<double, double, double, int>, std::vector<Scenario>> groups;
-  int with_drag = 0;
-  for (const std::string& name : io::EmbeddedNames("scenarios")) {
-    Scenario sc = io::ReadScenario(name);
-    sc.state = StateSource::kTrue;
-    sc.duration_s = std::min(sc.duration_s, 4.0);  // the term is checked, not the long run
-    if (!BatchUnsupportedReason(sc).empty() || IllConditioned(sc)) continue;
-    const auto key = std::tuple{sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz, sc.rates.substeps};
-    groups[key].push_back(sc);
-    sc.vehicle.rotor_drag_B_Ns_per_m = sc.vehicle.mass_kg * Vec3d(0.35, 0.25, 0.05);
-    sc.name += "/rotor_drag";
-    groups[key].push_back(sc);
-    ++with_drag;
-  }
+  const int with_drag = ExpectVariantsAgreeWithScalarBesideTheOriginals(
+      "/rotor_drag",
+      [](Scenario& sc) { sc.vehicle.rotor_drag_B_Ns_per_m = sc.vehicle.mass_kg * Vec3d(0.35, 0.25, 0.05); }, false);
   EXPECT_GE(with_drag, 8) << "most built-in scenarios should be batchable with rotor drag";
-  for (const auto& [key, scenarios] : groups) {
-    const std::vector<SimulationResult> batch = SimulateBatch(scenarios);
-    ASSERT_EQ(batch.size(), scenarios.size());
-    for (std::size_t i = 0; i < scenarios.size(); ++i) {
-      ExpectMetricsClose(Simulate(scenarios[i]), batch[i], scenarios[i].name);
-    }
-  }
 }
 
 // A vehicle's inertia with products of inertia: its principal axes turned off the body axes by
@@ -236,37 +251,18 @@ Mat3d WithProductsOfInertia(const Mat3d& J) {
   return Q * J * Q.transpose();
 }
 
-// GIVEN every built-in scenario on true state, with its own controller and with products of
-//   inertia on its vehicle (the plant's and the controller's nominal inertia)
+// GIVEN the built-in true-state scenarios, each once as it is and once with products of inertia
+//   on its vehicle (the plant's and the controller's nominal inertia)
 // WHEN the two kinds run mixed in the same batches
-// THEN every lane agrees with its own Simulate() to the engine's 1e-9.
+// THEN every lane agrees with its own Simulate() to the engine's 1e-9. A variant whose own metrics
+// move by more than 1e-9 under a 1e-15 m nudge of its start cannot be compared at 1e-9 and is left
+// out (measured: the rectangle's max tilt, 8e-6 rad, the arccosine of a cosine within 4e-11 of 1,
+// where one ulp of the cosine is 2e-6 of the angle).
 TEST(Batch, FullInertiaLanesAgreeWithScalarBesideDiagonalLanes) {
-  std::map<std::tuple<double, double, double, int>, std::vector<Scenario>> groups;
-  int full = 0;
-  for (const std::string& name : io::EmbeddedNames("scenarios")) {
-    Scenario sc = io::ReadScenario(name);
-    sc.state = StateSource::kTrue;
-    sc.duration_s = std::min(sc.duration_s, 4.0);  // the products are checked, not the long run
-    if (!BatchUnsupportedReason(sc).empty() || IllConditioned(sc)) continue;
-    const auto key = std::tuple{sc.duration_s, sc.rates.inner_hz, sc.rates.outer_hz, sc.rates.substeps};
-    groups[key].push_back(sc);
-    sc.vehicle.inertia_B_kgm2 = WithProductsOfInertia(sc.vehicle.inertia_B_kgm2);
-    sc.name += "/products_of_inertia";
-    // A variant whose own metrics move by more than 1e-9 under a 1e-15 m nudge of its start
-    // cannot be compared at 1e-9 (measured: the rectangle's max tilt, 8e-6 rad, the arccosine
-    // of a cosine within 4e-11 of 1, where one ulp of the cosine is 2e-6 of the angle).
-    if (AnyMetricIllConditioned(sc)) continue;
-    groups[key].push_back(sc);
-    ++full;
-  }
+  const int full = ExpectVariantsAgreeWithScalarBesideTheOriginals(
+      "/products_of_inertia",
+      [](Scenario& sc) { sc.vehicle.inertia_B_kgm2 = WithProductsOfInertia(sc.vehicle.inertia_B_kgm2); }, true);
   EXPECT_GE(full, 8) << "most built-in scenarios should be batchable with products of inertia";
-  for (const auto& [key, scenarios] : groups) {
-    const std::vector<SimulationResult> batch = SimulateBatch(scenarios);
-    ASSERT_EQ(batch.size(), scenarios.size());
-    for (std::size_t i = 0; i < scenarios.size(); ++i) {
-      ExpectMetricsClose(Simulate(scenarios[i]), batch[i], scenarios[i].name);
-    }
-  }
 }
 
 // The actuator variants of the lag-and-delay test: a thrust lag with a one-period delay, the

@@ -8,8 +8,8 @@
 #include <tuple>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 #if !defined(QUADSMC_BATCH_STATIC)
 #include <hwy/targets.h>
 #endif

@@ -376,8 +376,8 @@ HWY_INLINE void Derivatives(const PlantLanes& pl, const InputLanes& in, const La
   // products: the full products add exact zeros, which change no bit but the sign of a zero.
   const bool full = pl.any_full_inertia;
   const V3 w{w0, w1, w2};
-  const V3 Jw = full ? MulV(Ld9(pl.inertia), w)
-                     : V3{Ld(pl.inertia[0]) * w0, Ld(pl.inertia[4]) * w1, Ld(pl.inertia[8]) * w2};
+  const V3 Jw =
+      full ? MulV(Ld9(pl.inertia), w) : V3{Ld(pl.inertia[0]) * w0, Ld(pl.inertia[4]) * w1, Ld(pl.inertia[8]) * w2};
   const V m0 = Ld(in.moment_B_Nm[0]) + Ld(in.torque_B_Nm[0]);
   const V m1 = Ld(in.moment_B_Nm[1]) + Ld(in.torque_B_Nm[1]);
   const V m2 = Ld(in.moment_B_Nm[2]) + Ld(in.torque_B_Nm[2]);

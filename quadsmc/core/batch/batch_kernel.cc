@@ -341,6 +341,14 @@ struct InputLanes {
   LaneArray thrust_N, moment_B_Nm[3], force_W_N[3], torque_B_Nm[3];
 };
 
+// M v for an inertia (or its inverse) M, row-major over lanes: the diagonal products alone unless
+// `full` (some lane's M has an off-diagonal entry). The full product adds exact zeros to the
+// diagonal one, which change no bit but the sign of a zero sum.
+HWY_INLINE V3 InertiaTimes(const LaneArray M[9], bool full, const V3& v) {
+  if (full) return MulV(Ld9(M), v);
+  return {Ld(M[0]) * v.x, Ld(M[4]) * v.y, Ld(M[8]) * v.z};
+}
+
 // The rotor drag -R D R^T v / m added to dv/dt, in the operation order of
 // QuadrotorPlant::RotorDragAcceleration (lanes with D = 0 add an exact zero).
 HWY_INLINE void AddRotorDrag(const PlantLanes& pl, const M3& R, const LaneState& xs, LaneState& dx) {
@@ -372,19 +380,13 @@ HWY_INLINE void Derivatives(const PlantLanes& pl, const InputLanes& in, const La
     St(r2 * w0 - r0 * w2, &dx.x[7 + 3 * r]);
     St(r0 * w1 - r1 * w0, &dx.x[8 + 3 * r]);
   }
-  // J w and J^-1 t; with diagonal inertias (every lane's, the usual vehicle file) only the diagonal
-  // products: the full products add exact zeros, which change no bit but the sign of a zero.
-  const bool full = pl.any_full_inertia;
   const V3 w{w0, w1, w2};
-  const V3 Jw =
-      full ? MulV(Ld9(pl.inertia), w) : V3{Ld(pl.inertia[0]) * w0, Ld(pl.inertia[4]) * w1, Ld(pl.inertia[8]) * w2};
+  const V3 Jw = InertiaTimes(pl.inertia, pl.any_full_inertia, w);
   const V m0 = Ld(in.moment_B_Nm[0]) + Ld(in.torque_B_Nm[0]);
   const V m1 = Ld(in.moment_B_Nm[1]) + Ld(in.torque_B_Nm[1]);
   const V m2 = Ld(in.moment_B_Nm[2]) + Ld(in.torque_B_Nm[2]);
   const V3 t{m0 - (w1 * Jw.z - w2 * Jw.y), m1 - (w2 * Jw.x - w0 * Jw.z), m2 - (w0 * Jw.y - w1 * Jw.x)};
-  St3(full ? MulV(Ld9(pl.inertia_inv), t)
-           : V3{Ld(pl.inertia_inv[0]) * t.x, Ld(pl.inertia_inv[4]) * t.y, Ld(pl.inertia_inv[8]) * t.z},
-      &dx.x[15]);
+  St3(InertiaTimes(pl.inertia_inv, pl.any_full_inertia, t), &dx.x[15]);
 }
 
 // The right-hand side RK4 calls (a part of its own for the profile build).
@@ -621,13 +623,6 @@ struct InnerOut {
   V3 moment, e_R;
 };
 
-// J v with the controller's nominal inertia: the diagonal products alone when every lane's J is
-// diagonal (the full product adds exact zeros, which change no bit but the sign of a zero).
-HWY_INLINE V3 NominalInertiaTimes(const ChunkParams& p, const V3& v) {
-  if (p.full_nominal_inertia) return MulV(Ld9(p.inertia), v);
-  return {Ld(p.inertia[0]) * v.x, Ld(p.inertia[4]) * v.y, Ld(p.inertia[8]) * v.z};
-}
-
 // CascadeController::InnerStep with the law's ComputeInner; tau = t - t_outer.
 QUADSMC_PART InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, const LaneState& xs, double tau) {
   M3 R_WD = Ld9(c.R_held);
@@ -656,7 +651,8 @@ QUADSMC_PART InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, con
     const V3 de_R = Scale(eps, Scale(tr, e_w) - TMulV(R_e, e_w));  // eq. (23)
     const V3 reach = Neg(lambda) * s - gamma * Sat(s / phi);       // eq. (22)
     const V3 dw_req = Neg(beta) * de_R - Cross(e_w, w_d_in_B) + TMulV(R_e, dw_d) + reach;
-    out.moment = Cross(w, NominalInertiaTimes(p, w)) + NominalInertiaTimes(p, dw_req);  // eq. (25) as corrected
+    out.moment = Cross(w, InertiaTimes(p.inertia, p.full_nominal_inertia, w)) +
+                 InertiaTimes(p.inertia, p.full_nominal_inertia, dw_req);  // eq. (25) as corrected
     out.e_R = e_R;
   } else {
     const V3 kR = Ld3(&p.gain[6]), kw = Ld3(&p.gain[9]);
@@ -666,8 +662,9 @@ QUADSMC_PART InnerOut InnerStep(const ChunkParams& p, const CascadeLanes& c, con
     V3 feedback = Neg(kR) * e_R - kw * e_w;
     // PidController::ComputeInner: the attitude integral joins the feedback.
     if (p.law == LawKind::kPid) feedback = feedback - Ld3(&p.gain[18]) * Ld3(c.i_R);
-    out.moment = NominalInertiaTimes(p, feedback) + Cross(w, NominalInertiaTimes(p, w)) -
-                 NominalInertiaTimes(p, Cross(w, w_WD_B) - TMulV(R_e, dw_d));
+    out.moment = InertiaTimes(p.inertia, p.full_nominal_inertia, feedback) +
+                 Cross(w, InertiaTimes(p.inertia, p.full_nominal_inertia, w)) -
+                 InertiaTimes(p.inertia, p.full_nominal_inertia, Cross(w, w_WD_B) - TMulV(R_e, dw_d));
     out.e_R = e_R;
   }
   return out;
